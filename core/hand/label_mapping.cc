@@ -1,0 +1,111 @@
+#include "core/hand/label_mapping.h"
+
+#include <charconv>
+#include <fmt/format.h>
+
+namespace handkin {
+namespace {
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+Status MappingError(std::string message) {
+  return InvalidArgumentError("labels-mapping-invalid", std::move(message));
+}
+
+}  // namespace
+
+LabelMapping LabelMapping::Default() {
+  LabelMapping m;
+  for (const auto& b : AllBones()) m.labels_[Index(b.bone)] = b.default_label;
+  return m;
+}
+
+StatusOr<LabelMapping> LabelMapping::Parse(std::string_view text) {
+  LabelMapping m;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    const size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string_view item = Trim(text.substr(pos, comma - pos));
+    pos = comma + 1;
+    if (item.empty()) {
+      if (comma == text.size()) break;
+      return MappingError("empty entry in label mapping (expected BONE:VALUE,BONE:VALUE,...)");
+    }
+    const size_t colon = item.find(':');
+    if (colon == std::string_view::npos) {
+      return MappingError(fmt::format("label mapping entry '{}' is not BONE:VALUE", item));
+    }
+    const std::string_view name = Trim(item.substr(0, colon));
+    const std::string_view value_text = Trim(item.substr(colon + 1));
+    const auto bone = BoneFromName(name);
+    if (!bone) {
+      return MappingError(fmt::format(
+          "label mapping names unknown bone '{}' (bones are MC1-MC5, PP1-PP5, PM2-PM5, PD1-PD5)",
+          name));
+    }
+    int64_t value = 0;
+    const auto [end, ec] =
+        std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
+    if (ec != std::errc() || end != value_text.data() + value_text.size() || value <= 0) {
+      return MappingError(fmt::format(
+          "label value '{}' for {} is not a positive integer", value_text, NameOf(*bone)));
+    }
+    if (m.Contains(*bone)) {
+      return MappingError(fmt::format("label mapping gives {} twice", NameOf(*bone)));
+    }
+    if (auto other = m.BoneOf(value)) {
+      return MappingError(fmt::format("label value {} is given to both {} and {}", value,
+                                      NameOf(*other), NameOf(*bone)));
+    }
+    m.labels_[Index(*bone)] = value;
+  }
+  if (m.size() == 0) return MappingError("label mapping is empty");
+  return m;
+}
+
+Status LabelMapping::Set(Bone bone, int64_t value) {
+  if (value <= 0) {
+    return MappingError(fmt::format("label value {} for {} must be positive", value, NameOf(bone)));
+  }
+  if (auto other = BoneOf(value); other && *other != bone) {
+    return MappingError(fmt::format("label value {} already stands for {}", value, NameOf(*other)));
+  }
+  labels_[Index(bone)] = value;
+  return Status::Ok();
+}
+
+std::optional<int64_t> LabelMapping::LabelOf(Bone bone) const {
+  const int64_t v = labels_[Index(bone)];
+  if (v == 0) return std::nullopt;
+  return v;
+}
+
+std::optional<Bone> LabelMapping::BoneOf(int64_t value) const {
+  if (value == 0) return std::nullopt;
+  for (int i = 0; i < kBoneCount; ++i) {
+    if (labels_[i] == value) return static_cast<Bone>(i);
+  }
+  return std::nullopt;
+}
+
+int LabelMapping::size() const {
+  int n = 0;
+  for (int64_t v : labels_) n += v != 0;
+  return n;
+}
+
+std::string LabelMapping::ToString() const {
+  std::string out;
+  for (int i = 0; i < kBoneCount; ++i) {
+    if (labels_[i] == 0) continue;
+    if (!out.empty()) out += ',';
+    out += fmt::format("{}:{}", NameOf(static_cast<Bone>(i)), labels_[i]);
+  }
+  return out;
+}
+
+}  // namespace handkin

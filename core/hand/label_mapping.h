@@ -1,0 +1,47 @@
+// Which label value in a label map stands for which bone.
+//
+// The default is DESIGN.md's (MC1=1, PP1=2, ..., PD5=19; 0 background). An upload may give
+// its own mapping as "MC1:1,PP1:2,..."; it replaces the default entirely, so a bone it does
+// not name is not expected in the volume.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+
+#include "core/hand/topology.h"
+#include "core/util/status.h"
+
+namespace handkin {
+
+class LabelMapping {
+ public:
+  // No bone mapped.
+  LabelMapping() = default;
+
+  static LabelMapping Default();
+  // "MC1:1, PP1:2". Errors (reason "labels-mapping-invalid"): unknown bone, a bone or a
+  // value given twice, a value that is not a positive integer, an empty mapping.
+  static StatusOr<LabelMapping> Parse(std::string_view text);
+
+  // Maps bone to value (> 0), replacing any earlier value for that bone.
+  Status Set(Bone bone, int64_t value);
+
+  std::optional<int64_t> LabelOf(Bone bone) const;
+  std::optional<Bone> BoneOf(int64_t value) const;
+  bool Contains(Bone bone) const { return labels_[Index(bone)] != 0; }
+  int size() const;
+
+  // "MC1:1,PP1:2,..." in bone order; Parse(ToString()) round-trips.
+  std::string ToString() const;
+
+  friend bool operator==(const LabelMapping&, const LabelMapping&) = default;
+
+ private:
+  std::array<int64_t, kBoneCount> labels_{};  // 0: not mapped
+};
+
+}  // namespace handkin

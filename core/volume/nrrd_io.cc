@@ -1,0 +1,264 @@
+// NRRD (and 3D Slicer's .seg.nrrd) through teem.
+//
+// teem keeps its error messages in a process-wide "biff" store that is not thread-safe, so
+// every call into teem holds one mutex. The header is read first with skipData, checked,
+// and only then is the data loaded.
+#include <teem/nrrd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fmt/format.h>
+#include <mutex>
+#include <string_view>
+
+#include "core/volume/raw_volume.h"
+
+namespace handkin::volume_internal {
+namespace {
+
+std::mutex& TeemMutex() {
+  static std::mutex m;
+  return m;
+}
+
+// Takes teem's accumulated error text (caller holds the mutex) as one line.
+std::string TakeTeemError() {
+  char* err = biffGetDone(NRRD);
+  std::string text = err ? err : "";
+  free(err);
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  // teem prefixes each nested call with "[nrrd] name: "; keep the innermost, most specific.
+  const size_t last = text.rfind("[nrrd]");
+  if (last != std::string::npos && last > 0) text = text.substr(last);
+  for (char& c : text) {
+    if (c == '\n') c = ' ';
+  }
+  return text;
+}
+
+struct NrrdNuker {
+  void operator()(Nrrd* n) const {
+    if (n) nrrdNuke(n);
+  }
+};
+using NrrdPtr = std::unique_ptr<Nrrd, NrrdNuker>;
+
+StatusOr<ScalarType> ScalarTypeOfNrrd(int type) {
+  switch (type) {
+    case nrrdTypeUChar: return ScalarType::kUInt8;
+    case nrrdTypeChar: return ScalarType::kInt8;
+    case nrrdTypeUShort: return ScalarType::kUInt16;
+    case nrrdTypeShort: return ScalarType::kInt16;
+    case nrrdTypeUInt: return ScalarType::kUInt32;
+    case nrrdTypeInt: return ScalarType::kInt32;
+    case nrrdTypeULLong: return ScalarType::kUInt64;
+    case nrrdTypeLLong: return ScalarType::kInt64;
+    case nrrdTypeFloat: return ScalarType::kFloat32;
+    case nrrdTypeDouble: return ScalarType::kFloat64;
+    default: break;
+  }
+  return InvalidArgumentError("volume-type-unsupported",
+                              fmt::format("NRRD type {} is not a scalar type handkin can read",
+                                          type));
+}
+
+StatusOr<double> UnitToMillimetres(const char* unit) {
+  const std::string_view u = unit ? unit : "";
+  if (u.empty() || u == "mm" || u == "millimeter" || u == "millimetre") return 1.0;
+  if (u == "m" || u == "meter" || u == "metre") return 1000.0;
+  if (u == "um" || u == "micron" || u == "\xC2\xB5m") return 0.001;
+  if (u == "cm") return 10.0;
+  return InvalidArgumentError("volume-header-invalid",
+                              fmt::format("space unit '{}' is not a length handkin knows", u));
+}
+
+// Converts the named space to RAS: the sign flips to apply to x and y.
+StatusOr<Eigen::Vector3d> ToRasFlips(int space) {
+  switch (space) {
+    case nrrdSpaceRightAnteriorSuperior:
+    case nrrdSpaceRightAnteriorSuperiorTime:
+    case nrrdSpaceScannerXYZ:
+    case nrrdSpaceScannerXYZTime:
+    case nrrdSpace3DRightHanded:
+    case nrrdSpace3DRightHandedTime:
+    case nrrdSpaceUnknown:  // "space dimension: 3" without a name
+      return Eigen::Vector3d(1, 1, 1);
+    case nrrdSpaceLeftPosteriorSuperior:
+    case nrrdSpaceLeftPosteriorSuperiorTime:
+      return Eigen::Vector3d(-1, -1, 1);
+    case nrrdSpaceLeftAnteriorSuperior:
+    case nrrdSpaceLeftAnteriorSuperiorTime:
+      return Eigen::Vector3d(-1, 1, 1);
+    default: break;
+  }
+  return InvalidArgumentError(
+      "volume-orientation-missing",
+      fmt::format("NRRD space '{}' is not a right-handed 3-D anatomical space",
+                  airEnumStr(nrrdSpace, space)));
+}
+
+std::string SpaceName(int space) {
+  if (space == nrrdSpaceUnknown) return "unnamed space";
+  return airEnumStr(nrrdSpace, space);
+}
+
+std::optional<std::string> KeyValue(const Nrrd& n, const std::string& key) {
+  char* v = nrrdKeyValueGet(&n, key.c_str());
+  if (!v) return std::nullopt;
+  std::string out = v;
+  free(v);
+  return out;
+}
+
+// Slicer's "Segment<i>_Name", "Segment<i>_LabelValue", "Segment<i>_Layer".
+StatusOr<std::vector<SegmentInfo>> SlicerSegments(const std::string& path, const Nrrd& n,
+                                                  int64_t layers) {
+  std::vector<SegmentInfo> segments;
+  for (int i = 0;; ++i) {
+    const std::string prefix = fmt::format("Segment{}_", i);
+    auto name = KeyValue(n, prefix + "Name");
+    if (!name) break;
+    SegmentInfo s;
+    s.name = *name;
+    s.label_value = 1;
+    s.layer = layers > 1 && !KeyValue(n, prefix + "Layer") ? i : 0;
+    for (auto [field, target] : {std::pair{"LabelValue", &s.label_value}, {"Layer", &s.layer}}) {
+      if (auto text = KeyValue(n, prefix + field)) {
+        char* end = nullptr;
+        const long long v = std::strtoll(text->c_str(), &end, 10);
+        if (end == text->c_str() || *end != '\0' || v < 0) {
+          return InvalidArgumentError(
+              "volume-header-invalid",
+              fmt::format("{}: {}{} = '{}' is not a non-negative integer", path, prefix, field,
+                          *text));
+        }
+        *target = v;
+      }
+    }
+    if (s.layer >= layers) {
+      return InvalidArgumentError(
+          "volume-header-invalid",
+          fmt::format("{}: segment '{}' is in layer {} but the file has {} layer(s)", path,
+                      s.name, s.layer, layers));
+    }
+    segments.push_back(std::move(s));
+  }
+  return segments;
+}
+
+// Interprets a loaded (or header-only) nrrd. Caller holds the teem mutex.
+StatusOr<VolumeHeader> HeaderFromNrrd(const std::string& path, const Nrrd& n,
+                                      const VolumeLimits& limits) {
+  VolumeHeader h;
+  h.format = VolumeFormat::kNrrd;
+  HANDKIN_ASSIGN_OR_RETURN(h.scalar_type, ScalarTypeOfNrrd(n.type));
+
+  // A 4-D .seg.nrrd carries its layers on a leading non-spatial axis.
+  unsigned first_space_axis = 0;
+  if (n.dim == 4 && !nrrdSpaceVecExists(n.spaceDim, n.axis[0].spaceDirection) &&
+      nrrdSpaceVecExists(n.spaceDim, n.axis[1].spaceDirection)) {
+    first_space_axis = 1;
+    h.layers = static_cast<int64_t>(n.axis[0].size);
+    if (h.layers > 64) {
+      return InvalidArgumentError(
+          "volume-not-3d",
+          fmt::format("{} is 4-D with {} values along its first axis; only a Slicer "
+                      "segmentation's layer axis (a few layers) is allowed",
+                      path, h.layers));
+    }
+  } else if (n.dim != 3) {
+    return InvalidArgumentError(
+        "volume-not-3d", fmt::format("{} has {} dimensions; a volume must have 3", path, n.dim));
+  }
+  for (int a = 0; a < 3; ++a) h.grid.dims[a] = static_cast<int64_t>(n.axis[first_space_axis + a].size);
+  HANDKIN_RETURN_IF_ERROR(CheckDimensions(h.grid.dims, limits).WithContext(path));
+
+  if (n.spaceDim != 3) {
+    return InvalidArgumentError(
+        "volume-orientation-missing",
+        fmt::format("{} has no 3-D space directions and origin, so the voxels have no position "
+                    "in the scanner frame (teem: space dimension {})",
+                    path, n.spaceDim));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d flips, ToRasFlips(n.space));
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  for (int a = 0; a < 3; ++a) {
+    const double* dir = n.axis[first_space_axis + a].spaceDirection;
+    if (!nrrdSpaceVecExists(3, dir)) {
+      return InvalidArgumentError(
+          "volume-orientation-missing",
+          fmt::format("{}: axis {} has no space direction", path, first_space_axis + a));
+    }
+    for (int r = 0; r < 3; ++r) m(r, a) = dir[r];
+  }
+  for (int r = 0; r < 3; ++r) {
+    m(r, 3) = std::isfinite(n.spaceOrigin[r]) ? n.spaceOrigin[r] : 0.0;
+  }
+  for (int r = 0; r < 3; ++r) {
+    auto scale = UnitToMillimetres(n.spaceUnits[r]);
+    if (!scale.ok()) return scale.status().WithContext(path);
+    m.row(r).head<4>() *= *scale * flips[r];
+  }
+  // Direction lengths are the spacings: check them before the transform as a whole.
+  for (int a = 0; a < 3; ++a) {
+    const double len = m.col(a).head<3>().norm();
+    if (!std::isfinite(len) || len == 0.0) {
+      return InvalidArgumentError(
+          "volume-spacing-invalid",
+          fmt::format("{}: the space direction of axis {} has length {}; voxel spacing must be "
+                      "finite and non-zero",
+                      path, first_space_axis + a, len));
+    }
+  }
+  h.grid.index_to_scanner = m;
+  HANDKIN_RETURN_IF_ERROR(CheckTransform(m).WithContext(path));
+  h.orientation_source = fmt::format("space directions ({})", SpaceName(n.space));
+  HANDKIN_ASSIGN_OR_RETURN(h.segments, SlicerSegments(path, n, h.layers));
+  return h;
+}
+
+StatusOr<NrrdPtr> LoadLocked(const std::string& path, bool header_only) {
+  NrrdPtr n(nrrdNew());
+  NrrdIoState* nio = nrrdIoStateNew();
+  nrrdIoStateSet(nio, nrrdIoStateSkipData, header_only ? AIR_TRUE : AIR_FALSE);
+  const int failed = nrrdLoad(n.get(), path.c_str(), nio);
+  nrrdIoStateNix(nio);
+  if (failed) {
+    const std::string err = TakeTeemError();
+    if (!header_only) {
+      return InvalidArgumentError(
+          "volume-truncated",
+          fmt::format("{}: the voxel data could not be read in full; the file is truncated or "
+                      "corrupt ({})",
+                      path, err));
+    }
+    return InvalidArgumentError("volume-header-invalid",
+                                fmt::format("{}: bad NRRD header ({})", path, err));
+  }
+  return n;
+}
+
+}  // namespace
+
+StatusOr<VolumeHeader> ReadNrrdHeader(const std::string& path, const VolumeLimits& limits) {
+  std::lock_guard lock(TeemMutex());
+  HANDKIN_ASSIGN_OR_RETURN(NrrdPtr n, LoadLocked(path, /*header_only=*/true));
+  return HeaderFromNrrd(path, *n, limits);
+}
+
+StatusOr<RawVolume> LoadNrrd(const std::string& path, const VolumeLimits& limits) {
+  std::lock_guard lock(TeemMutex());
+  {
+    // Refuse bad or huge headers before teem allocates the data.
+    HANDKIN_ASSIGN_OR_RETURN(NrrdPtr header, LoadLocked(path, /*header_only=*/true));
+    HANDKIN_RETURN_IF_ERROR(HeaderFromNrrd(path, *header, limits).status());
+  }
+  HANDKIN_ASSIGN_OR_RETURN(NrrdPtr n, LoadLocked(path, /*header_only=*/false));
+  RawVolume raw;
+  HANDKIN_ASSIGN_OR_RETURN(raw.header, HeaderFromNrrd(path, *n, limits));
+  raw.data = n->data;
+  raw.owner = std::shared_ptr<Nrrd>(n.release(), NrrdNuker());
+  return raw;
+}
+
+}  // namespace handkin::volume_internal

@@ -1,0 +1,229 @@
+// Writing NIfTI (libnifti2) and NRRD (teem). Files are written under a temporary name in
+// the target directory and renamed into place, so a reader never sees half a file.
+#include <nifti2_io.h>
+#include <teem/nrrd.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <mutex>
+#include <unistd.h>
+
+#include "core/volume/volume.h"
+
+namespace handkin {
+namespace {
+
+template <typename T>
+struct Types;
+template <> struct Types<uint8_t> { static constexpr int kNifti = DT_UINT8; static constexpr int kNrrd = nrrdTypeUChar; };
+template <> struct Types<int8_t> { static constexpr int kNifti = DT_INT8; static constexpr int kNrrd = nrrdTypeChar; };
+template <> struct Types<uint16_t> { static constexpr int kNifti = DT_UINT16; static constexpr int kNrrd = nrrdTypeUShort; };
+template <> struct Types<int16_t> { static constexpr int kNifti = DT_INT16; static constexpr int kNrrd = nrrdTypeShort; };
+template <> struct Types<int32_t> { static constexpr int kNifti = DT_INT32; static constexpr int kNrrd = nrrdTypeInt; };
+template <> struct Types<float> { static constexpr int kNifti = DT_FLOAT32; static constexpr int kNrrd = nrrdTypeFloat; };
+template <> struct Types<double> { static constexpr int kNifti = DT_FLOAT64; static constexpr int kNrrd = nrrdTypeDouble; };
+
+// "<dir>/.<name>.tmp<pid>-<n><ending>": same directory (so rename is atomic), same ending (the
+// libraries pick compression from it).
+std::string TemporaryPathFor(const std::string& path, std::string_view ending) {
+  static std::atomic<int> counter{0};
+  const std::filesystem::path p(path);
+  std::string stem = p.filename().string();
+  stem.resize(stem.size() - ending.size());
+  return (p.parent_path() / fmt::format(".{}.tmp{}-{}{}", stem, getpid(), counter++, ending))
+      .string();
+}
+
+Status CommitTemporary(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    return UnavailableError("volume-write-failed",
+                            fmt::format("cannot rename {} to {}: {}", tmp, path, ec.message()));
+  }
+  return Status::Ok();
+}
+
+bool EndsWith(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+template <typename T>
+Status CheckDataSize(const Grid& grid, std::span<const T> data, int64_t layers) {
+  if (static_cast<int64_t>(data.size()) != grid.VoxelCount() * layers) {
+    return InvalidArgumentError(
+        "volume-write-invalid",
+        fmt::format("{} values given for {} voxels x {} layers", data.size(), grid.VoxelCount(),
+                    layers));
+  }
+  return Status::Ok();
+}
+
+std::mutex& NrrdWriteMutex() {
+  static std::mutex m;
+  return m;
+}
+
+}  // namespace
+
+template <typename T>
+Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> data,
+                  const NiftiWriteOptions& options) {
+  HANDKIN_RETURN_IF_ERROR(CheckDataSize(grid, data, 1));
+  const std::string_view ending = EndsWith(path, ".nii.gz") ? ".nii.gz" : ".nii";
+  if (!EndsWith(path, ending)) {
+    return InvalidArgumentError("volume-write-invalid",
+                                fmt::format("{}: a NIfTI file name must end in .nii or .nii.gz",
+                                            path));
+  }
+  const int64_t dims[8] = {3, grid.dims[0], grid.dims[1], grid.dims[2], 1, 1, 1, 1};
+  nifti_image* nim = nifti_make_new_nim(dims, Types<T>::kNifti, 0);
+  if (!nim) return InternalError("libnifti2 could not create an image header");
+
+  nim->nifti_type = options.version == 2 ? NIFTI_FTYPE_NIFTI2_1 : NIFTI_FTYPE_NIFTI1_1;
+  nim->xyz_units = NIFTI_UNITS_MM;
+  nim->sform_code = NIFTI_XFORM_SCANNER_ANAT;
+  nim->qform_code = NIFTI_XFORM_SCANNER_ANAT;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) nim->sto_xyz.m[r][c] = grid.index_to_scanner(r, c);
+  }
+  nim->sto_ijk = nifti_dmat44_inverse(nim->sto_xyz);
+  // The qform can only hold a rotation, spacings and a flip: the nearest such transform.
+  nifti_dmat44_to_quatern(nim->sto_xyz, &nim->quatern_b, &nim->quatern_c, &nim->quatern_d,
+                          &nim->qoffset_x, &nim->qoffset_y, &nim->qoffset_z, &nim->dx, &nim->dy,
+                          &nim->dz, &nim->qfac);
+  nim->pixdim[0] = nim->qfac;
+  nim->pixdim[1] = nim->dx;
+  nim->pixdim[2] = nim->dy;
+  nim->pixdim[3] = nim->dz;
+  nim->qto_xyz = nifti_quatern_to_dmat44(nim->quatern_b, nim->quatern_c, nim->quatern_d,
+                                         nim->qoffset_x, nim->qoffset_y, nim->qoffset_z,
+                                         nim->dx, nim->dy, nim->dz, nim->qfac);
+  nim->qto_ijk = nifti_dmat44_inverse(nim->qto_xyz);
+  std::snprintf(nim->descrip, sizeof(nim->descrip), "%s", options.description.c_str());
+
+  const std::string tmp = TemporaryPathFor(path, ending);
+  free(nim->fname);
+  free(nim->iname);
+  nim->fname = strdup(tmp.c_str());
+  nim->iname = strdup(tmp.c_str());
+  nim->data = const_cast<T*>(data.data());  // written, not modified
+  const std::string mode = fmt::format("wb{}", std::clamp(options.compression_level, 1, 9));
+  znzFile fp = nifti_image_write_hdr_img(nim, 3, mode.c_str());  // 3: write data, leave open
+  const bool wrote = fp != nullptr;
+  if (fp) znzclose(fp);
+  nim->data = nullptr;  // not ours to free
+  nifti_image_free(nim);
+
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(tmp, ec);
+  if (!wrote || ec || size == 0) {
+    std::filesystem::remove(tmp, ec);
+    return UnavailableError("volume-write-failed", fmt::format("could not write {}", path));
+  }
+  return CommitTemporary(tmp, path);
+}
+
+template <typename T>
+Status WriteNrrd(const std::string& path, const Grid& grid, std::span<const T> data,
+                 const NrrdWriteOptions& options) {
+  HANDKIN_RETURN_IF_ERROR(CheckDataSize(grid, data, options.layers));
+  if (!EndsWith(path, ".nrrd")) {
+    return InvalidArgumentError("volume-write-invalid",
+                                fmt::format("{}: an NRRD file name must end in .nrrd", path));
+  }
+  const bool layered = options.layers > 1;
+  const unsigned dim = layered ? 4 : 3;
+  size_t sizes[4];
+  unsigned a = 0;
+  if (layered) sizes[a++] = static_cast<size_t>(options.layers);
+  for (int i = 0; i < 3; ++i) sizes[a++] = static_cast<size_t>(grid.dims[i]);
+
+  const Eigen::Vector3d flip = options.lps ? Eigen::Vector3d(-1, -1, 1) : Eigen::Vector3d(1, 1, 1);
+  double directions[NRRD_DIM_MAX][NRRD_SPACE_DIM_MAX];
+  int kinds[NRRD_DIM_MAX];
+  a = 0;
+  if (layered) {
+    for (double& d : directions[a]) d = AIR_NAN;
+    kinds[a++] = nrrdKindList;
+  }
+  for (int i = 0; i < 3; ++i, ++a) {
+    for (int r = 0; r < NRRD_SPACE_DIM_MAX; ++r) {
+      directions[a][r] = r < 3 ? flip[r] * grid.index_to_scanner(r, i) : AIR_NAN;
+    }
+    kinds[a] = nrrdKindDomain;
+  }
+  double origin[NRRD_SPACE_DIM_MAX];
+  for (int r = 0; r < 3; ++r) origin[r] = flip[r] * grid.index_to_scanner(r, 3);
+
+  const std::string tmp = TemporaryPathFor(path, ".nrrd");
+  std::string error;
+  {
+    std::lock_guard lock(NrrdWriteMutex());
+    Nrrd* n = nrrdNew();
+    NrrdIoState* nio = nrrdIoStateNew();
+    bool failed = nrrdWrap_nva(n, const_cast<T*>(data.data()), Types<T>::kNrrd, dim, sizes) != 0;
+    failed = failed ||
+             nrrdSpaceSet(n, options.lps ? nrrdSpaceLeftPosteriorSuperior
+                                         : nrrdSpaceRightAnteriorSuperior) != 0;
+    if (!failed) {
+      nrrdSpaceOriginSet(n, origin);
+      nrrdAxisInfoSet_nva(n, nrrdAxisInfoSpaceDirection, directions);
+      nrrdAxisInfoSet_nva(n, nrrdAxisInfoKind, kinds);
+      for (const auto& [k, v] : options.key_values) nrrdKeyValueAdd(n, k.c_str(), v.c_str());
+      nio->encoding = options.gzip ? nrrdEncodingGzip : nrrdEncodingRaw;
+      failed = nrrdSave(tmp.c_str(), n, nio) != 0;
+    }
+    if (failed) {
+      char* err = biffGetDone(NRRD);
+      error = err ? err : "unknown error";
+      free(err);
+    }
+    nrrdIoStateNix(nio);
+    nrrdNix(n);  // leaves the caller's data alone
+  }
+  if (!error.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    return UnavailableError("volume-write-failed",
+                            fmt::format("could not write {}: {}", path, error));
+  }
+  return CommitTemporary(tmp, path);
+}
+
+Status WriteLabelVolumeNifti(const std::string& path, const LabelVolume& volume,
+                             const LabelMapping& mapping, const NiftiWriteOptions& options) {
+  int64_t max_label = 0;
+  for (const auto& b : AllBones()) max_label = std::max(max_label, mapping.LabelOf(b.bone).value_or(0));
+  auto write = [&](auto zero) -> Status {
+    using T = decltype(zero);
+    std::vector<T> values(volume.bone_codes.size());
+    for (size_t i = 0; i < values.size(); ++i) {
+      const auto bone = LabelVolume::BoneOfCode(volume.bone_codes[i]);
+      values[i] = bone ? static_cast<T>(mapping.LabelOf(*bone).value_or(0)) : T{0};
+    }
+    return WriteNifti<T>(path, volume.grid, values, options);
+  };
+  if (max_label <= 255) return write(uint8_t{0});
+  if (max_label <= 65535) return write(uint16_t{0});
+  return InvalidArgumentError("labels-mapping-invalid", "label values above 65535 cannot be written");
+}
+
+#define HANDKIN_INSTANTIATE_WRITERS(T)                                                    \
+  template Status WriteNifti<T>(const std::string&, const Grid&, std::span<const T>,     \
+                                const NiftiWriteOptions&);                               \
+  template Status WriteNrrd<T>(const std::string&, const Grid&, std::span<const T>,      \
+                               const NrrdWriteOptions&);
+HANDKIN_INSTANTIATE_WRITERS(uint8_t)
+HANDKIN_INSTANTIATE_WRITERS(int8_t)
+HANDKIN_INSTANTIATE_WRITERS(uint16_t)
+HANDKIN_INSTANTIATE_WRITERS(int16_t)
+HANDKIN_INSTANTIATE_WRITERS(int32_t)
+HANDKIN_INSTANTIATE_WRITERS(float)
+HANDKIN_INSTANTIATE_WRITERS(double)
+#undef HANDKIN_INSTANTIATE_WRITERS
+
+}  // namespace handkin
