@@ -1,1 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# handkin_test(NAME LABEL sources...): one GoogleTest binary; every TEST is a ctest test
+# carrying LABEL (unit, api, e2e), so `ctest -L unit` runs a subset.
+function(handkin_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE handkin_test_support handkin_warnings)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120)
+endfunction()
+
+add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc)
+target_include_directories(handkin_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(handkin_test_support
+  PUBLIC handkin_server GTest::gtest GTest::gtest_main GTest::gmock
+  PRIVATE handkin_warnings)
+target_compile_definitions(handkin_test_support PUBLIC
+  HANDKIN_BINARY="$<TARGET_FILE:handkin>"
+  HANDKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_subdirectory(unit)

@@ -1,5 +1,6 @@
 #include "core/geometry/triangle_mesh.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
 #include <fmt/format.h>

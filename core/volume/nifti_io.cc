@@ -7,6 +7,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -91,6 +92,7 @@ struct RawHeaderFacts {
   int version = 0;
   std::array<int64_t, 8> dim{};
   int datatype = 0;
+  std::array<double, 4> pixdim{};
   int64_t bytes_per_voxel = 0;
   double vox_offset = 0;
 };
@@ -118,6 +120,7 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, const Head& hea
     }
     for (int i = 0; i < 8; ++i) f.dim[i] = Load<int16_t>(head, 40 + 2 * i, swap);
     f.datatype = Load<int16_t>(head, 70, swap);
+    for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<float>(head, 76 + 4 * i, swap);
     f.vox_offset = Load<float>(head, 108, swap);
   } else if (size_le == 540 || size_be == 540) {
     swap = size_le != 540;
@@ -130,6 +133,7 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, const Head& hea
     }
     for (int i = 0; i < 8; ++i) f.dim[i] = Load<int64_t>(head, 16 + 8 * i, swap);
     f.datatype = Load<int16_t>(head, 12, swap);
+    for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<double>(head, 104 + 8 * i, swap);
     f.vox_offset = static_cast<double>(Load<int64_t>(head, 168, swap));
   } else {
     return InvalidArgumentError("volume-wrong-magic",
@@ -157,7 +161,16 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, const Head& hea
                       f.dim[0], f.dim[i], i));
     }
   }
-  HANDKIN_RETURN_IF_ERROR(ScalarTypeOfDatatype(f.datatype).status());
+  HANDKIN_RETURN_IF_ERROR(ScalarTypeOfDatatype(f.datatype).status().WithContext(path));
+  // libnifti2 quietly replaces a zero spacing by 1, so it is checked on the raw bytes.
+  for (int i = 1; i <= 3; ++i) {
+    if (!std::isfinite(f.pixdim[i]) || f.pixdim[i] == 0.0) {
+      return InvalidArgumentError(
+          "volume-spacing-invalid",
+          fmt::format("{}: voxel spacing pixdim[{}] = {} must be finite and non-zero", path, i,
+                      f.pixdim[i]));
+    }
+  }
   int nbyper = 0;
   int swapsize = 0;
   nifti_datatype_sizes(f.datatype, &nbyper, &swapsize);
@@ -188,15 +201,6 @@ StatusOr<VolumeHeader> HeaderFromImage(const std::string& path, const nifti_imag
   HANDKIN_ASSIGN_OR_RETURN(h.scalar_type, ScalarTypeOfDatatype(nim.datatype));
   h.grid.dims = {nim.nx, nim.ny, nim.nz};
   HANDKIN_RETURN_IF_ERROR(CheckDimensions(h.grid.dims, limits).WithContext(path));
-
-  for (int i = 1; i <= 3; ++i) {
-    if (!std::isfinite(nim.pixdim[i]) || nim.pixdim[i] == 0.0) {
-      return InvalidArgumentError(
-          "volume-spacing-invalid",
-          fmt::format("{}: voxel spacing pixdim[{}] = {} must be finite and non-zero", path, i,
-                      nim.pixdim[i]));
-    }
-  }
   if (nim.sform_code > 0) {
     h.grid.index_to_scanner = ToEigen(nim.sto_xyz);
     h.orientation_source = "sform";

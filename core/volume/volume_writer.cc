@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fmt/format.h>
 #include <mutex>
@@ -104,23 +105,52 @@ Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> 
                                          nim->dx, nim->dy, nim->dz, nim->qfac);
   nim->qto_ijk = nifti_dmat44_inverse(nim->qto_xyz);
   std::snprintf(nim->descrip, sizeof(nim->descrip), "%s", options.description.c_str());
+  nim->data = const_cast<T*>(data.data());  // read by the header conversion, not modified
 
-  const std::string tmp = TemporaryPathFor(path, ending);
-  free(nim->fname);
-  free(nim->iname);
-  nim->fname = strdup(tmp.c_str());
-  nim->iname = strdup(tmp.c_str());
-  nim->data = const_cast<T*>(data.data());  // written, not modified
-  const std::string mode = fmt::format("wb{}", std::clamp(options.compression_level, 1, 9));
-  znzFile fp = nifti_image_write_hdr_img(nim, 3, mode.c_str());  // 3: write data, leave open
-  const bool wrote = fp != nullptr;
-  if (fp) znzclose(fp);
+  // The header comes from libnifti2; header, extension flag and data are written here
+  // because libnifti2 3.0.1 writes single-file NIfTI-2 with its data over its header, and
+  // because its writer cannot be given a gzip level.
+  const bool nifti2 = options.version == 2;
+  nifti_1_header h1;
+  nifti_2_header h2;
+  const int converted = nifti2 ? nifti_convert_nim2n2hdr(nim, &h2) : nifti_convert_nim2n1hdr(nim, &h1);
   nim->data = nullptr;  // not ours to free
   nifti_image_free(nim);
+  if (converted != 0) return InternalError("libnifti2 could not build the NIfTI header");
+  const size_t header_bytes = nifti2 ? sizeof(h2) : sizeof(h1);
+  const int64_t vox_offset = nifti2 ? 544 : 352;  // header + 4-byte extension flag, 16-aligned
+  if (nifti2) {
+    h2.vox_offset = vox_offset;
+    std::memcpy(h2.magic, "n+2\0\r\n\032\n", 8);
+  } else {
+    h1.vox_offset = static_cast<float>(vox_offset);
+    std::memcpy(h1.magic, "n+1", 4);
+  }
 
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(tmp, ec);
-  if (!wrote || ec || size == 0) {
+  const std::string tmp = TemporaryPathFor(path, ending);
+  const std::string mode = fmt::format("wb{}", std::clamp(options.compression_level, 1, 9));
+  znzFile fp = znzopen(tmp.c_str(), mode.c_str(), ending == ".nii.gz" ? 1 : 0);
+  bool wrote = fp != nullptr;
+  if (wrote) {
+    const char extension_flag[4] = {0, 0, 0, 0};
+    const std::vector<char> padding(static_cast<size_t>(vox_offset) - header_bytes - 4, 0);
+    wrote = znzwrite(nifti2 ? static_cast<const void*>(&h2) : static_cast<const void*>(&h1),
+                     header_bytes, 1, fp) == 1 &&
+            znzwrite(extension_flag, 4, 1, fp) == 1 &&
+            (padding.empty() || znzwrite(padding.data(), padding.size(), 1, fp) == 1);
+    // gzwrite takes an unsigned length: write large volumes in pieces.
+    const auto* bytes = reinterpret_cast<const char*>(data.data());
+    size_t left = data.size() * sizeof(T);
+    while (wrote && left > 0) {
+      const size_t piece = std::min<size_t>(left, size_t{1} << 26);
+      wrote = znzwrite(bytes, 1, piece, fp) == piece;
+      bytes += piece;
+      left -= piece;
+    }
+    wrote = Xznzclose(&fp) == 0 && wrote;
+  }
+  if (!wrote) {
+    std::error_code ec;
     std::filesystem::remove(tmp, ec);
     return UnavailableError("volume-write-failed", fmt::format("could not write {}", path));
   }

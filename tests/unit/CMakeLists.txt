@@ -1,0 +1,21 @@
+handkin_test(core_geometry_test unit
+  geometry/rotation_test.cc
+  geometry/rotation_mean_test.cc
+  geometry/absolute_orientation_test.cc
+  geometry/rigid_transform_test.cc
+  geometry/triangle_mesh_test.cc)
+
+handkin_test(core_hand_test unit
+  hand/topology_test.cc
+  hand/label_mapping_test.cc)
+
+handkin_test(core_util_test unit
+  util/status_test.cc
+  util/random_test.cc
+  util/thread_pool_test.cc)
+
+handkin_test(core_volume_test unit
+  volume/volume_read_write_test.cc
+  volume/volume_validation_test.cc
+  volume/seg_nrrd_test.cc
+  volume/inspect_command_test.cc)

@@ -1,0 +1,48 @@
+#include "core/util/status.h"
+
+#include <gtest/gtest.h>
+
+#include "api/problem.h"
+#include <nlohmann/json.hpp>
+
+namespace handkin {
+namespace {
+
+StatusOr<int> Half(int x) {
+  if (x % 2) return InvalidArgumentError("odd", "odd number");
+  return x / 2;
+}
+
+StatusOr<int> Quarter(int x) {
+  HANDKIN_ASSIGN_OR_RETURN(int h, Half(x));
+  HANDKIN_ASSIGN_OR_RETURN(int q, Half(h));
+  return q;
+}
+
+TEST(Status, CarriesCodeReasonAndMessage) {
+  const Status s = InvalidArgumentError("volume-truncated", "file ends early");
+  EXPECT_FALSE(s.ok());
+  EXPECT_EQ(s.ToString(), "invalid_argument [volume-truncated]: file ends early");
+  EXPECT_EQ(s.WithContext("p07").message(), "p07: file ends early");
+  EXPECT_EQ(s.WithContext("p07").reason(), "volume-truncated");
+  EXPECT_TRUE(Status::Ok().ok());
+}
+
+TEST(StatusOr, PropagatesErrorsThroughTheMacros) {
+  EXPECT_EQ(*Quarter(8), 2);
+  EXPECT_EQ(Quarter(6).status().reason(), "odd");
+  EXPECT_EQ(Quarter(5).status().reason(), "odd");
+}
+
+TEST(Problem, MapsStatusToProblemJsonWithAStableType) {
+  const auto j = api::ProblemJson(InvalidArgumentError("labels-missing", "no PD5"), "/v1/x");
+  EXPECT_EQ(j["type"], "https://handkin.dev/problems/labels-missing");
+  EXPECT_EQ(j["status"], 400);
+  EXPECT_EQ(j["detail"], "no PD5");
+  EXPECT_EQ(j["instance"], "/v1/x");
+  EXPECT_EQ(api::HttpStatusOf(StatusCode::kNotFound), 404);
+  EXPECT_EQ(api::HttpStatusOf(StatusCode::kResourceExhausted), 413);
+}
+
+}  // namespace
+}  // namespace handkin
