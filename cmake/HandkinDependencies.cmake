@@ -28,6 +28,13 @@ target_include_directories(handkin_nifti SYSTEM INTERFACE "${NIFTI_INCLUDE_DIR}"
 target_compile_definitions(handkin_nifti INTERFACE HAVE_ZLIB)
 target_link_libraries(handkin_nifti INTERFACE "${NIFTI2_LIBRARY}" "${ZNZ_LIBRARY}" ZLIB::ZLIB m)
 
+# libdeflate: gzip for the .nii.gz writer, three times faster than zlib at the same ratio.
+find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
+find_library(LIBDEFLATE_LIBRARY NAMES deflate REQUIRED)
+add_library(handkin_libdeflate INTERFACE IMPORTED)
+target_include_directories(handkin_libdeflate SYSTEM INTERFACE "${LIBDEFLATE_INCLUDE_DIR}")
+target_link_libraries(handkin_libdeflate INTERFACE "${LIBDEFLATE_LIBRARY}")
+
 # teem (NRRD): its CMake config expects lib/Teem-1.12.0/, the library is in /usr/lib.
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY NAMES teem REQUIRED)

@@ -8,7 +8,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "handkin 0.1.0");
   handkin::cli::RegisterInspectCommand(app);
-  // PHANTOM
+  handkin::cli::RegisterPhantomCommand(app);
   CLI11_PARSE(app, argc, argv);
   return handkin::cli::ExitCode();
 }

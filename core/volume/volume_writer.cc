@@ -1,9 +1,13 @@
 // Writing NIfTI (libnifti2) and NRRD (teem). Files are written under a temporary name in
 // the target directory and renamed into place, so a reader never sees half a file.
 #include <nifti2_io.h>
+#include <libdeflate.h>
 #include <teem/nrrd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdio>
+#include <initializer_list>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -63,6 +67,42 @@ Status CheckDataSize(const Grid& grid, std::span<const T> data, int64_t layers) 
   return Status::Ok();
 }
 
+// Writes the parts one after another; with level > 0 as gzip (libdeflate), in members of at
+// most 32 MiB so memory stays bounded. Concatenated gzip members are one valid gzip stream
+// (RFC 1952), which zlib, libnifti2, nibabel and ITK all read.
+bool WriteFileMaybeGzipped(const std::string& path, std::initializer_list<std::span<const char>> parts,
+                           int level) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return false;
+  bool ok = true;
+  if (level <= 0) {
+    for (const auto& part : parts) ok = ok && std::fwrite(part.data(), 1, part.size(), f) == part.size();
+  } else {
+    libdeflate_compressor* c = libdeflate_alloc_compressor(std::clamp(level, 1, 12));
+    constexpr size_t kMember = size_t{32} << 20;
+    std::vector<char> in, out;
+    in.reserve(kMember);
+    auto flush = [&] {
+      out.resize(libdeflate_gzip_compress_bound(c, in.size()));
+      const size_t n = libdeflate_gzip_compress(c, in.data(), in.size(), out.data(), out.size());
+      ok = ok && n > 0 && std::fwrite(out.data(), 1, n, f) == n;
+      in.clear();
+    };
+    for (const auto& part : parts) {
+      for (size_t pos = 0; pos < part.size();) {
+        const size_t take = std::min(kMember - in.size(), part.size() - pos);
+        in.insert(in.end(), part.data() + pos, part.data() + pos + take);
+        pos += take;
+        if (in.size() == kMember) flush();
+      }
+    }
+    if (!in.empty()) flush();
+    libdeflate_free_compressor(c);
+  }
+  ok = std::fclose(f) == 0 && ok;
+  return ok;
+}
+
 std::mutex& NrrdWriteMutex() {
   static std::mutex m;
   return m;
@@ -109,7 +149,7 @@ Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> 
 
   // The header comes from libnifti2; header, extension flag and data are written here
   // because libnifti2 3.0.1 writes single-file NIfTI-2 with its data over its header, and
-  // because its writer cannot be given a gzip level.
+  // because libdeflate compresses three times faster than the zlib its writer uses.
   const bool nifti2 = options.version == 2;
   nifti_1_header h1;
   nifti_2_header h2;
@@ -128,27 +168,13 @@ Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> 
   }
 
   const std::string tmp = TemporaryPathFor(path, ending);
-  const std::string mode = fmt::format("wb{}", std::clamp(options.compression_level, 1, 9));
-  znzFile fp = znzopen(tmp.c_str(), mode.c_str(), ending == ".nii.gz" ? 1 : 0);
-  bool wrote = fp != nullptr;
-  if (wrote) {
-    const char extension_flag[4] = {0, 0, 0, 0};
-    const std::vector<char> padding(static_cast<size_t>(vox_offset) - header_bytes - 4, 0);
-    wrote = znzwrite(nifti2 ? static_cast<const void*>(&h2) : static_cast<const void*>(&h1),
-                     header_bytes, 1, fp) == 1 &&
-            znzwrite(extension_flag, 4, 1, fp) == 1 &&
-            (padding.empty() || znzwrite(padding.data(), padding.size(), 1, fp) == 1);
-    // gzwrite takes an unsigned length: write large volumes in pieces.
-    const auto* bytes = reinterpret_cast<const char*>(data.data());
-    size_t left = data.size() * sizeof(T);
-    while (wrote && left > 0) {
-      const size_t piece = std::min<size_t>(left, size_t{1} << 26);
-      wrote = znzwrite(bytes, 1, piece, fp) == piece;
-      bytes += piece;
-      left -= piece;
-    }
-    wrote = Xznzclose(&fp) == 0 && wrote;
-  }
+  std::vector<char> head(static_cast<size_t>(vox_offset), 0);  // header, extension flag, padding
+  std::memcpy(head.data(), nifti2 ? static_cast<const void*>(&h2) : static_cast<const void*>(&h1),
+              header_bytes);
+  const bool wrote = WriteFileMaybeGzipped(
+      tmp, {std::span<const char>(head), std::span<const char>(reinterpret_cast<const char*>(data.data()),
+                                                             data.size() * sizeof(T))},
+      ending == ".nii.gz" ? options.compression_level : 0);
   if (!wrote) {
     std::error_code ec;
     std::filesystem::remove(tmp, ec);

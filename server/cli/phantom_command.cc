@@ -1,0 +1,101 @@
+// `handkin phantom`: writes the built-in phantom hand (label maps, images, truth).
+#include <chrono>
+#include <fmt/format.h>
+
+#include "core/phantom/phantom.h"
+#include "server/cli/cli_util.h"
+#include "server/cli/commands.h"
+#include "server/cli/console_progress.h"
+#include "server/thread_pool.h"
+
+namespace handkin::cli {
+namespace {
+
+struct PhantomArgs {
+  std::string out;
+  int postures = 50;
+  double voxel = 0.38;
+  double acq_voxel = 0;  // 0: twice the voxel
+  uint64_t seed = 1;
+  std::string bones;
+  std::vector<std::string> joint_types;
+  bool no_image = false;
+  int compression = 1;
+  int threads = 0;
+  bool quiet = false;
+};
+
+StatusOr<PhantomOptions> OptionsFrom(const PhantomArgs& a) {
+  PhantomOptions o;
+  o.seed = a.seed;
+  o.postures.count = a.postures;
+  o.scan.voxel_mm = a.voxel;
+  o.scan.acquisition_voxel_mm = a.acq_voxel > 0 ? a.acq_voxel : 2 * a.voxel;
+  o.scan.image = !a.no_image;
+  o.compression_level = a.compression;
+  // Distance fields finer than the voxels are wasted, coarser ones show.
+  o.model.sdf_spacing_mm = std::clamp(a.voxel * 0.66, 0.15, 1.0);
+  HANDKIN_ASSIGN_OR_RETURN(o.bones, ParseBoneList(a.bones));
+  for (const std::string& item : a.joint_types) {
+    const size_t eq = item.find('=');
+    const auto joint = JointFromName(item.substr(0, eq));
+    const auto type = eq == std::string::npos ? std::nullopt : JointTypeFromName(item.substr(eq + 1));
+    if (!joint || !type) {
+      return InvalidArgumentError(
+          "phantom-options-invalid",
+          fmt::format("--joint-type '{}' must be JOINT=TYPE, e.g. MCP3=3oia (types 1a 2cia 2oia "
+                      "2ia 2ona 2na 3oia 3ona)",
+                      item));
+    }
+    o.model.types[Index(*joint)] = *type;
+  }
+  std::string why;
+  if (!o.IsValid(&why)) return InvalidArgumentError("phantom-options-invalid", why);
+  return o;
+}
+
+int RunPhantom(const PhantomArgs& args) {
+  auto options = OptionsFrom(args);
+  if (!options.ok()) return ReportError(options.status());
+  ThreadPool pool(args.threads);
+  ConsoleProgress progress("phantom", args.quiet);
+  const auto start = std::chrono::steady_clock::now();
+  auto truth = WritePhantom(*options, args.out, pool, progress);
+  progress.Finish();
+  if (!truth.ok()) return ReportError(truth.status());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const TruthPosture& ref = truth->postures.front();
+  if (!args.quiet) {
+    fmt::print("wrote {} postures ({} + reference p00) of {} bones to {} in {:.1f} s on {} threads\n",
+               truth->postures.size(), truth->postures.size() - 1, truth->bones.size(), args.out,
+               seconds, pool.concurrency());
+    fmt::print("  reference label map: {}\n  truth: {}/truth.json\n", ref.grid.Describe(), args.out);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterPhantomCommand(CLI::App& app) {
+  auto args = std::make_shared<PhantomArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "phantom", "Write the built-in phantom hand: label maps, MRI-like images and the truth");
+  cmd->add_option("--out", args->out, "output directory")->required();
+  cmd->add_option("--postures", args->postures, "postures besides the reference posture")
+      ->capture_default_str();
+  cmd->add_option("--voxel", args->voxel, "segmentation voxel size (mm)")->capture_default_str();
+  cmd->add_option("--acq-voxel", args->acq_voxel,
+                  "acquisition voxel size (mm) the image is formed at (default: twice --voxel)");
+  cmd->add_option("--seed", args->seed, "random seed; the same seed gives the same files")
+      ->capture_default_str();
+  cmd->add_option("--bones", args->bones, "only these bones, e.g. MC2,PP2,PM2 (default: all 19)");
+  cmd->add_option("--joint-type", args->joint_types,
+                  "give a joint another type, e.g. --joint-type MCP3=3oia (repeatable)");
+  cmd->add_flag("--no-image", args->no_image, "write label maps only");
+  cmd->add_option("--compression", args->compression, "gzip level 1-9")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "worker threads (default: all cores)");
+  cmd->add_flag("--quiet", args->quiet, "no progress or summary");
+  cmd->callback([args] { ExitCode() = RunPhantom(*args); });
+}
+
+}  // namespace handkin::cli
