@@ -36,11 +36,13 @@ StatusOr<BoneShape> LoadShape(Bone b, const Eigen::Vector3d& shift, double sdf_s
   s.bone = b;
   HANDKIN_ASSIGN_OR_RETURN(s.mesh, LoadBoneMesh(b));
   s.mesh.Transform(Eigen::Matrix3d::Identity(), shift);
-  s.volume_mm3 = s.mesh.SignedVolume();
-  s.centroid = s.mesh.SolidCentroid();
   s.cortex_mm = CortexOf(InfoOf(b).kind);
   // The margin covers the widest band the phantom samples (tendons, soft tissue edges).
   s.sdf = SignedDistanceField::FromMesh(s.mesh, sdf_spacing, 3.0);
+  // The phantom's bone is the field's inside; the divergence theorem on the mesh would be
+  // misled by PD5's inward-facing patch.
+  s.volume_mm3 = s.sdf.InsideVolume();
+  s.centroid = s.sdf.InsideCentroid();
   return s;
 }
 
@@ -268,8 +270,11 @@ StatusOr<HandModel> HandModel::Build(const HandModelOptions& options, ParallelFo
   Eigen::Vector3d palm_centre = Eigen::Vector3d::Zero();
   for (Bone b : {Bone::kMC2, Bone::kMC3, Bone::kMC4, Bone::kMC5}) palm_centre += model.bone(b).centroid / 4;
   if (fr.palmar.dot(model.bone(Bone::kMC1).centroid - palm_centre) < 0) fr.palmar = -fr.palmar;
-  fr.radial = fr.palmar.cross(fr.distal);
-  if (fr.radial.dot(radial0) < 0) fr.radial = -fr.radial;
+  // A right hand: (distal, palmar, radial) is right-handed.
+  fr.radial = fr.distal.cross(fr.palmar);
+  if (fr.radial.dot(radial0) < 0) {
+    return InternalError("the bone meshes are not a right hand (thumb on the ulnar side)");
+  }
 
   for (const auto& info : AllJoints()) {
     const BoneShape& parent = model.bone(info.parent);

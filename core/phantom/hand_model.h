@@ -66,6 +66,7 @@ struct HandModelOptions {
   bool IsValid(std::string* why) const;
 };
 
+// Orthonormal; for a right hand radial = distal x palmar.
 struct HandFrame {
   Eigen::Vector3d distal;  // along the extended fingers
   Eigen::Vector3d palmar;  // out of the palm

@@ -5,64 +5,65 @@
 namespace handkin {
 namespace {
 
-// Inside test by winding numbers along rays parallel to axis `a`: every voxel centre gets +1
-// in votes[] if the mesh winds around it along that axis.
-void VoteAlongAxis(const TriangleMesh& mesh, const Eigen::Vector3d& origin, double h,
-                   const std::array<int, 3>& n, int a, std::vector<uint8_t>& votes) {
-  const int u = (a + 1) % 3, v = (a + 2) % 3;  // (u, v, a) is right-handed
-  struct Hit {
-    int64_t column;
-    double t;
-    int sign;
-  };
-  std::vector<Hit> hits;
-  // An irrational offset keeps rays off vertices and shared edges, where a crossing could be
-  // counted twice or not at all.
-  const double du = 0.1234567 * 1e-3 * h, dv = 0.2345678 * 1e-3 * h;
+// The solid enclosed by a mesh: every voxel the surface passes through, and every voxel that
+// cannot be reached from the grid's border without crossing the surface. Unlike ray parity or
+// winding numbers this is blind to triangle orientation, duplicated sheets and inner walls,
+// all of which the PD5 mesh has.
+std::vector<uint8_t> SolidVoxels(const TriangleMesh& mesh, const Eigen::Vector3d& origin, double h,
+                                 const std::array<int, 3>& n) {
+  const int64_t sy = n[0], sz = static_cast<int64_t>(n[0]) * n[1];
+  const size_t count = static_cast<size_t>(sz) * n[2];
+  enum : uint8_t { kUnknown = 0, kSurface = 1, kExterior = 2 };
+  std::vector<uint8_t> state(count, kUnknown);
+  // Samples a third of a voxel apart cannot step over a voxel the surface crosses.
   for (const auto& tri : mesh.triangles) {
     const Eigen::Vector3d& p0 = mesh.vertices[tri[0]];
-    const Eigen::Vector3d& p1 = mesh.vertices[tri[1]];
-    const Eigen::Vector3d& p2 = mesh.vertices[tri[2]];
-    const double area = (p1[u] - p0[u]) * (p2[v] - p0[v]) - (p1[v] - p0[v]) * (p2[u] - p0[u]);
-    if (std::abs(area) < 1e-18) continue;
-    const double umin = std::min({p0[u], p1[u], p2[u]}), umax = std::max({p0[u], p1[u], p2[u]});
-    const double vmin = std::min({p0[v], p1[v], p2[v]}), vmax = std::max({p0[v], p1[v], p2[v]});
-    const int i0 = std::max(0, static_cast<int>(std::ceil((umin - origin[u] - du) / h)));
-    const int i1 = std::min(n[u] - 1, static_cast<int>(std::floor((umax - origin[u] - du) / h)));
-    const int j0 = std::max(0, static_cast<int>(std::ceil((vmin - origin[v] - dv) / h)));
-    const int j1 = std::min(n[v] - 1, static_cast<int>(std::floor((vmax - origin[v] - dv) / h)));
-    for (int j = j0; j <= j1; ++j) {
-      const double cv = origin[v] + j * h + dv;
-      for (int i = i0; i <= i1; ++i) {
-        const double cu = origin[u] + i * h + du;
-        const double w0 = ((p1[u] - cu) * (p2[v] - cv) - (p1[v] - cv) * (p2[u] - cu)) / area;
-        const double w1 = ((p2[u] - cu) * (p0[v] - cv) - (p2[v] - cv) * (p0[u] - cu)) / area;
-        const double w2 = 1.0 - w0 - w1;
-        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        hits.push_back({static_cast<int64_t>(i) + static_cast<int64_t>(n[u]) * j,
-                        w0 * p0[a] + w1 * p1[a] + w2 * p2[a], area > 0 ? 1 : -1});
+    const Eigen::Vector3d e1 = mesh.vertices[tri[1]] - p0;
+    const Eigen::Vector3d e2 = mesh.vertices[tri[2]] - p0;
+    const double longest = std::max({e1.norm(), e2.norm(), (e2 - e1).norm()});
+    const int steps = static_cast<int>(std::ceil(longest / (h / 3))) + 1;
+    for (int a = 0; a <= steps; ++a) {
+      for (int b = 0; a + b <= steps; ++b) {
+        const Eigen::Vector3d p = p0 + (static_cast<double>(a) / steps) * e1 + (static_cast<double>(b) / steps) * e2;
+        const Eigen::Vector3d u = (p - origin) / h;
+        const int64_t i = std::lround(u.x()), j = std::lround(u.y()), k = std::lround(u.z());
+        if (i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2]) {
+          state[i + sy * j + sz * k] = kSurface;
+        }
       }
     }
   }
-  std::sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) {
-    return x.column != y.column ? x.column < y.column : x.t < y.t;
-  });
-  std::array<int64_t, 3> stride = {1, n[0], static_cast<int64_t>(n[0]) * n[1]};
-  for (size_t s = 0; s < hits.size();) {
-    size_t e = s;
-    while (e < hits.size() && hits[e].column == hits[s].column) ++e;
-    const int i = static_cast<int>(hits[s].column % n[u]);
-    const int j = static_cast<int>(hits[s].column / n[u]);
-    int winding = 0;
-    size_t next = s;
-    for (int k = 0; k < n[a]; ++k) {
-      const double t = origin[a] + k * h;
-      // A triangle facing +a (positive area) is where the ray leaves the solid.
-      while (next < e && hits[next].t < t) winding -= hits[next++].sign;
-      if (winding > 0) votes[i * stride[u] + j * stride[v] + k * stride[a]]++;
+  // Flood the exterior from the border (6-connected).
+  std::vector<int64_t> queue;
+  auto seed = [&](int64_t p) {
+    if (state[p] == kUnknown) {
+      state[p] = kExterior;
+      queue.push_back(p);
     }
-    s = e;
+  };
+  for (int k = 0; k < n[2]; ++k) {
+    for (int j = 0; j < n[1]; ++j) {
+      for (int i = 0; i < n[0]; ++i) {
+        if (i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1) {
+          seed(i + sy * j + sz * k);
+        }
+      }
+    }
   }
+  while (!queue.empty()) {
+    const int64_t p = queue.back();
+    queue.pop_back();
+    const int64_t i = p % sy, j = (p / sy) % n[1], k = p / sz;
+    if (i > 0) seed(p - 1);
+    if (i + 1 < n[0]) seed(p + 1);
+    if (j > 0) seed(p - sy);
+    if (j + 1 < n[1]) seed(p + sy);
+    if (k > 0) seed(p - sz);
+    if (k + 1 < n[2]) seed(p + sz);
+  }
+  std::vector<uint8_t> solid(count);
+  for (size_t p = 0; p < count; ++p) solid[p] = state[p] != kExterior;
+  return solid;
 }
 
 // 1-D squared Euclidean distance transform (Felzenszwalb & Huttenlocher 2012): out[q] =
@@ -135,21 +136,18 @@ SignedDistanceField SignedDistanceField::FromMesh(const TriangleMesh& mesh, doub
   for (int a = 0; a < 3; ++a) f.n_[a] = static_cast<int>(std::ceil((hi[a] - lo[a]) / spacing)) + 1;
   const size_t count = static_cast<size_t>(f.n_[0]) * f.n_[1] * f.n_[2];
 
-  std::vector<uint8_t> votes(count, 0);
-  for (int a = 0; a < 3; ++a) VoteAlongAxis(mesh, f.origin_, spacing, f.n_, a, votes);
-  std::vector<uint8_t> inside(count), outside(count);
-  for (size_t i = 0; i < count; ++i) {
-    inside[i] = votes[i] >= 2;
-    outside[i] = !inside[i];
-  }
+  const std::vector<uint8_t> inside = SolidVoxels(mesh, f.origin_, spacing, f.n_);
+  std::vector<uint8_t> outside(count);
+  for (size_t i = 0; i < count; ++i) outside[i] = !inside[i];
   const std::vector<double> to_inside = SquaredDistanceTo(inside, f.n_);
   const std::vector<double> to_outside = SquaredDistanceTo(outside, f.n_);
   std::vector<float> raw(count);
   for (size_t i = 0; i < count; ++i) {
-    // Half a voxel puts the zero level between the last inside and first outside centres.
+    // The surface runs through the centres of the voxels it crosses, which count as solid:
+    // the zero level belongs there, not half a voxel further out.
     raw[i] = static_cast<float>(
-        inside[i] ? -(std::sqrt(to_outside[i]) - 0.5) * spacing
-                  : (std::sqrt(std::min(to_inside[i], 1e12)) - 0.5) * spacing);
+        inside[i] ? -(std::sqrt(to_outside[i]) - 1.0) * spacing
+                  : std::sqrt(std::min(to_inside[i], 1e12)) * spacing);
   }
   // One separable [1 2 1]/4 pass takes the voxel staircase out of the level sets.
   const std::array<int64_t, 3> stride = {1, f.n_[0], static_cast<int64_t>(f.n_[0]) * f.n_[1]};
@@ -175,6 +173,22 @@ double SignedDistanceField::InsideVolume() const {
   int64_t n = 0;
   for (float v : d_) n += v < 0;
   return static_cast<double>(n) * spacing_ * spacing_ * spacing_;
+}
+
+Eigen::Vector3d SignedDistanceField::InsideCentroid() const {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int64_t n = 0;
+  size_t p = 0;
+  for (int k = 0; k < n_[2]; ++k) {
+    for (int j = 0; j < n_[1]; ++j) {
+      for (int i = 0; i < n_[0]; ++i, ++p) {
+        if (d_[p] >= 0) continue;
+        sum += Eigen::Vector3d(i, j, k);
+        ++n;
+      }
+    }
+  }
+  return origin_ + spacing_ * sum / static_cast<double>(std::max<int64_t>(n, 1));
 }
 
 double SignedDistanceField::OutsideValue(const Eigen::Vector3d& u) const {

@@ -1,8 +1,8 @@
 // A signed distance field of a closed triangle mesh, sampled on a regular grid: negative
 // inside, positive outside, in millimetres.
 //
-// Built by voxelising the mesh (ray winding numbers along all three axes, majority vote, so
-// that a few non-manifold edges cannot streak the volume) and an exact Euclidean distance
+// Built by voxelising the mesh (the surface's voxels plus whatever the outside cannot reach,
+// so that non-manifold edges, flipped triangles and inner walls do no harm) and an exact Euclidean distance
 // transform of the inside and outside sets (Felzenszwalb & Huttenlocher), lightly smoothed.
 // Accurate to about half the grid spacing, which is all the phantom needs: its bones *are*
 // the zero level set of this field.
@@ -53,6 +53,8 @@ class SignedDistanceField {
   double spacing() const { return spacing_; }
   // Volume of the region where the field is negative, counted on the grid (mm^3).
   double InsideVolume() const;
+  // Centroid of that region (mm).
+  Eigen::Vector3d InsideCentroid() const;
 
  private:
   double OutsideValue(const Eigen::Vector3d& u) const;

@@ -19,3 +19,11 @@ handkin_test(core_volume_test unit
   volume/volume_validation_test.cc
   volume/seg_nrrd_test.cc
   volume/inspect_command_test.cc)
+
+handkin_test(core_phantom_test unit
+  phantom/hand_model_test.cc
+  phantom/posture_sampler_test.cc
+  phantom/phantom_files_test.cc)
+
+handkin_test(core_kinematics_test unit
+  kinematics/joint_axes_test.cc)
