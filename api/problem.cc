@@ -27,8 +27,8 @@ int HttpStatusOf(StatusCode code) {
 }
 
 nlohmann::json ProblemJson(const Status& status, const std::string& instance) {
-  const std::string reason = status.reason().empty() ? std::string(StatusCodeName(status.code()))
-                                                     : status.reason();
+  const std::string reason =
+      status.reason().empty() ? std::string(StatusCodeName(status.code())) : status.reason();
   nlohmann::json j = {
       {"type", kProblemTypeBase + reason},
       {"title", std::string(StatusCodeName(status.code()))},

@@ -11,12 +11,13 @@ struct ThreadPool::Batch {
   std::atomic<int64_t> next{0};
   std::mutex mu;
   std::condition_variable finished;
-  int64_t done = 0;  // guarded by mu
+  int64_t done = 0;          // guarded by mu
   std::exception_ptr error;  // guarded by mu
 };
 
 ThreadPool::ThreadPool(int concurrency) {
-  if (concurrency <= 0) concurrency = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (concurrency <= 0)
+    concurrency = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   for (int i = 1; i < concurrency; ++i) workers_.emplace_back([this] { WorkerLoop(); });
 }
 

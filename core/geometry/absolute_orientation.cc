@@ -34,10 +34,10 @@ std::optional<RigidTransform> AlignThreePoints(const std::array<Eigen::Vector3d,
   const double ny_norm = ny.norm();
   // Degenerate relative to the triangle's size: twice the area below 1e-9 of the squared
   // longest side means the points are collinear to working precision.
-  const double scale_x = std::max({(x[1] - x[0]).squaredNorm(), (x[2] - x[0]).squaredNorm(),
-                                   (x[2] - x[1]).squaredNorm()});
-  const double scale_y = std::max({(y[1] - y[0]).squaredNorm(), (y[2] - y[0]).squaredNorm(),
-                                   (y[2] - y[1]).squaredNorm()});
+  const double scale_x = std::max(
+      {(x[1] - x[0]).squaredNorm(), (x[2] - x[0]).squaredNorm(), (x[2] - x[1]).squaredNorm()});
+  const double scale_y = std::max(
+      {(y[1] - y[0]).squaredNorm(), (y[2] - y[0]).squaredNorm(), (y[2] - y[1]).squaredNorm()});
   if (!(nx_norm > 1e-9 * scale_x) || !(ny_norm > 1e-9 * scale_y)) return std::nullopt;
 
   const Eigen::Vector3d ux = nx / nx_norm;

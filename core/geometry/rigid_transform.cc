@@ -30,10 +30,9 @@ RelativeMotion RelativeMotionOf(const Eigen::Matrix3d& proximal_rotation,
                                 const Eigen::Vector3d& distal_displacement,
                                 const Eigen::Vector3d& distal_centroid) {
   const Eigen::Matrix3d rp_inv = proximal_rotation.transpose();
-  return {rp_inv * distal_rotation,
-          rp_inv * (distal_centroid + distal_displacement - proximal_displacement -
-                    proximal_centroid) +
-              proximal_centroid - distal_centroid};
+  return {rp_inv * distal_rotation, rp_inv * (distal_centroid + distal_displacement -
+                                              proximal_displacement - proximal_centroid) +
+                                        proximal_centroid - distal_centroid};
 }
 
 }  // namespace handkin

@@ -49,7 +49,11 @@ Eigen::Vector3d RandomUnitVector(Rng& rng);
 // Skew-symmetric cross-product matrix [v]x.
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v);
 
-constexpr double DegToRad(double deg) { return deg * 0.017453292519943295; }
-constexpr double RadToDeg(double rad) { return rad * 57.29577951308232; }
+constexpr double DegToRad(double deg) {
+  return deg * 0.017453292519943295;
+}
+constexpr double RadToDeg(double rad) {
+  return rad * 57.29577951308232;
+}
 
 }  // namespace handkin

@@ -32,8 +32,8 @@ RotationMean MeanRotation(std::span<const Eigen::Matrix3d> rotations,
   for (mean.iterations = 0; mean.iterations < options.max_iterations; ++mean.iterations) {
     Eigen::Vector3d step = Eigen::Vector3d::Zero();
     for (size_t i = 0; i < rotations.size(); ++i) {
-      step += WeightAt(weights, i) *
-              RotationVectorFromMatrix(mean.rotation.transpose() * rotations[i]);
+      step +=
+          WeightAt(weights, i) * RotationVectorFromMatrix(mean.rotation.transpose() * rotations[i]);
     }
     step /= weight_sum;
     mean.rotation = ProjectToRotation(mean.rotation * MatrixFromRotationVector(step));

@@ -1,9 +1,10 @@
 #include "core/geometry/triangle_mesh.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
-#include <fmt/format.h>
 #include <unordered_map>
 
 namespace handkin {
@@ -55,16 +56,16 @@ StatusOr<TriangleMesh> ParseBinaryStl(std::span<const uint8_t> bytes) {
   constexpr size_t kHeader = 84;
   constexpr size_t kRecord = 50;
   if (bytes.size() < kHeader) {
-    return InvalidArgumentError("stl-invalid",
-                                fmt::format("STL data has {} bytes, less than its 84-byte header",
-                                            bytes.size()));
+    return InvalidArgumentError(
+        "stl-invalid",
+        fmt::format("STL data has {} bytes, less than its 84-byte header", bytes.size()));
   }
   uint32_t count;
   std::memcpy(&count, bytes.data() + 80, 4);
   if (bytes.size() < kHeader + static_cast<size_t>(count) * kRecord) {
     return InvalidArgumentError(
-        "stl-invalid", fmt::format("STL data declares {} triangles but holds only {} bytes",
-                                   count, bytes.size()));
+        "stl-invalid",
+        fmt::format("STL data declares {} triangles but holds only {} bytes", count, bytes.size()));
   }
   TriangleMesh mesh;
   mesh.triangles.reserve(count);

@@ -1,7 +1,8 @@
 #include "core/hand/label_mapping.h"
 
-#include <charconv>
 #include <fmt/format.h>
+
+#include <charconv>
 
 namespace handkin {
 namespace {
@@ -51,8 +52,8 @@ StatusOr<LabelMapping> LabelMapping::Parse(std::string_view text) {
     const auto [end, ec] =
         std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
     if (ec != std::errc() || end != value_text.data() + value_text.size() || value <= 0) {
-      return MappingError(fmt::format(
-          "label value '{}' for {} is not a positive integer", value_text, NameOf(*bone)));
+      return MappingError(fmt::format("label value '{}' for {} is not a positive integer",
+                                      value_text, NameOf(*bone)));
     }
     if (m.Contains(*bone)) {
       return MappingError(fmt::format("label mapping gives {} twice", NameOf(*bone)));

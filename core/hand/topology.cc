@@ -9,14 +9,14 @@ namespace {
 using B = Bone;
 using K = BoneKind;
 constexpr std::array<BoneInfo, kBoneCount> kBones = {{
-    {B::kMC1, "MC1", 1, 1, K::kMetacarpal},    {B::kPP1, "PP1", 2, 1, K::kProximalPhalanx},
-    {B::kPD1, "PD1", 3, 1, K::kDistalPhalanx}, {B::kMC2, "MC2", 4, 2, K::kMetacarpal},
-    {B::kPP2, "PP2", 5, 2, K::kProximalPhalanx}, {B::kPM2, "PM2", 6, 2, K::kMiddlePhalanx},
-    {B::kPD2, "PD2", 7, 2, K::kDistalPhalanx}, {B::kMC3, "MC3", 8, 3, K::kMetacarpal},
-    {B::kPP3, "PP3", 9, 3, K::kProximalPhalanx}, {B::kPM3, "PM3", 10, 3, K::kMiddlePhalanx},
-    {B::kPD3, "PD3", 11, 3, K::kDistalPhalanx}, {B::kMC4, "MC4", 12, 4, K::kMetacarpal},
+    {B::kMC1, "MC1", 1, 1, K::kMetacarpal},       {B::kPP1, "PP1", 2, 1, K::kProximalPhalanx},
+    {B::kPD1, "PD1", 3, 1, K::kDistalPhalanx},    {B::kMC2, "MC2", 4, 2, K::kMetacarpal},
+    {B::kPP2, "PP2", 5, 2, K::kProximalPhalanx},  {B::kPM2, "PM2", 6, 2, K::kMiddlePhalanx},
+    {B::kPD2, "PD2", 7, 2, K::kDistalPhalanx},    {B::kMC3, "MC3", 8, 3, K::kMetacarpal},
+    {B::kPP3, "PP3", 9, 3, K::kProximalPhalanx},  {B::kPM3, "PM3", 10, 3, K::kMiddlePhalanx},
+    {B::kPD3, "PD3", 11, 3, K::kDistalPhalanx},   {B::kMC4, "MC4", 12, 4, K::kMetacarpal},
     {B::kPP4, "PP4", 13, 4, K::kProximalPhalanx}, {B::kPM4, "PM4", 14, 4, K::kMiddlePhalanx},
-    {B::kPD4, "PD4", 15, 4, K::kDistalPhalanx}, {B::kMC5, "MC5", 16, 5, K::kMetacarpal},
+    {B::kPD4, "PD4", 15, 4, K::kDistalPhalanx},   {B::kMC5, "MC5", 16, 5, K::kMetacarpal},
     {B::kPP5, "PP5", 17, 5, K::kProximalPhalanx}, {B::kPM5, "PM5", 18, 5, K::kMiddlePhalanx},
     {B::kPD5, "PD5", 19, 5, K::kDistalPhalanx},
 }};
@@ -67,12 +67,24 @@ std::string_view Trim(std::string_view s) {
 
 }  // namespace
 
-std::span<const BoneInfo, kBoneCount> AllBones() { return kBones; }
-std::span<const JointInfo, kJointCount> AllJoints() { return kJoints; }
-const BoneInfo& InfoOf(Bone b) { return kBones[Index(b)]; }
-const JointInfo& InfoOf(Joint j) { return kJoints[Index(j)]; }
-std::string_view NameOf(Bone b) { return InfoOf(b).name; }
-std::string_view NameOf(Joint j) { return InfoOf(j).name; }
+std::span<const BoneInfo, kBoneCount> AllBones() {
+  return kBones;
+}
+std::span<const JointInfo, kJointCount> AllJoints() {
+  return kJoints;
+}
+const BoneInfo& InfoOf(Bone b) {
+  return kBones[Index(b)];
+}
+const JointInfo& InfoOf(Joint j) {
+  return kJoints[Index(j)];
+}
+std::string_view NameOf(Bone b) {
+  return InfoOf(b).name;
+}
+std::string_view NameOf(Joint j) {
+  return InfoOf(j).name;
+}
 
 std::optional<Bone> BoneFromName(std::string_view name) {
   name = Trim(name);
@@ -105,7 +117,9 @@ std::vector<Joint> ChildJointsOf(Bone b) {
   return out;
 }
 
-std::span<const Joint, kJointCount> JointsInTreeOrder() { return kTreeOrder; }
+std::span<const Joint, kJointCount> JointsInTreeOrder() {
+  return kTreeOrder;
+}
 
 std::vector<Joint> ChainTo(Bone b) {
   std::vector<Joint> chain;

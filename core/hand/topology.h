@@ -16,20 +16,47 @@ inline constexpr int kJointCount = 18;
 
 // In default-label order: Bone b has default label static_cast<int>(b) + 1.
 enum class Bone : uint8_t {
-  kMC1, kPP1, kPD1,
-  kMC2, kPP2, kPM2, kPD2,
-  kMC3, kPP3, kPM3, kPD3,
-  kMC4, kPP4, kPM4, kPD4,
-  kMC5, kPP5, kPM5, kPD5,
+  kMC1,
+  kPP1,
+  kPD1,
+  kMC2,
+  kPP2,
+  kPM2,
+  kPD2,
+  kMC3,
+  kPP3,
+  kPM3,
+  kPD3,
+  kMC4,
+  kPP4,
+  kPM4,
+  kPD4,
+  kMC5,
+  kPP5,
+  kPM5,
+  kPD5,
 };
 
 // In DESIGN.md's order.
 enum class Joint : uint8_t {
-  kCMC1, kIMC3, kIMC4, kIMC5, kMCP1, kIP1,
-  kMCP2, kPIP2, kDIP2,
-  kMCP3, kPIP3, kDIP3,
-  kMCP4, kPIP4, kDIP4,
-  kMCP5, kPIP5, kDIP5,
+  kCMC1,
+  kIMC3,
+  kIMC4,
+  kIMC5,
+  kMCP1,
+  kIP1,
+  kMCP2,
+  kPIP2,
+  kDIP2,
+  kMCP3,
+  kPIP3,
+  kDIP3,
+  kMCP4,
+  kPIP4,
+  kDIP4,
+  kMCP5,
+  kPIP5,
+  kDIP5,
 };
 
 enum class BoneKind : uint8_t { kMetacarpal, kProximalPhalanx, kMiddlePhalanx, kDistalPhalanx };
@@ -52,8 +79,12 @@ struct JointInfo {
   JointKind kind;
 };
 
-inline constexpr int Index(Bone b) { return static_cast<int>(b); }
-inline constexpr int Index(Joint j) { return static_cast<int>(j); }
+inline constexpr int Index(Bone b) {
+  return static_cast<int>(b);
+}
+inline constexpr int Index(Joint j) {
+  return static_cast<int>(j);
+}
 
 std::span<const BoneInfo, kBoneCount> AllBones();
 std::span<const JointInfo, kJointCount> AllJoints();

@@ -7,11 +7,15 @@
 namespace handkin {
 namespace {
 
-Status JsonError(const std::string& what) { return InvalidArgumentError("json-invalid", what); }
+Status JsonError(const std::string& what) {
+  return InvalidArgumentError("json-invalid", what);
+}
 
 }  // namespace
 
-nlohmann::json ToJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+nlohmann::json ToJson(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 nlohmann::json ToJson(const Eigen::Matrix3d& m) {
   nlohmann::json rows = nlohmann::json::array();

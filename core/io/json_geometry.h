@@ -16,7 +16,7 @@ namespace handkin {
 
 nlohmann::json ToJson(const Eigen::Vector3d& v);
 nlohmann::json ToJson(const Eigen::Matrix3d& m);  // rows
-nlohmann::json ToJson(const Grid& g);              // {"dims", "spacing_mm", "index_to_scanner"}
+nlohmann::json ToJson(const Grid& g);             // {"dims", "spacing_mm", "index_to_scanner"}
 
 StatusOr<Eigen::Vector3d> Vector3FromJson(const nlohmann::json& j);
 StatusOr<Eigen::Matrix3d> Matrix3FromJson(const nlohmann::json& j);

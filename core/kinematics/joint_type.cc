@@ -18,9 +18,15 @@ constexpr std::array<JointTypeInfo, kJointTypeCount> kTypes = {{
 
 }  // namespace
 
-std::span<const JointTypeInfo, kJointTypeCount> AllJointTypes() { return kTypes; }
-const JointTypeInfo& InfoOf(JointType type) { return kTypes[static_cast<int>(type)]; }
-std::string_view NameOf(JointType type) { return InfoOf(type).name; }
+std::span<const JointTypeInfo, kJointTypeCount> AllJointTypes() {
+  return kTypes;
+}
+const JointTypeInfo& InfoOf(JointType type) {
+  return kTypes[static_cast<int>(type)];
+}
+std::string_view NameOf(JointType type) {
+  return InfoOf(type).name;
+}
 
 std::optional<JointType> JointTypeFromName(std::string_view name) {
   for (const auto& t : kTypes) {

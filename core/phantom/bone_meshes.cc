@@ -1,7 +1,7 @@
 #include "core/phantom/bone_meshes.h"
 
 // Symbols defined by the generated bone_meshes_data.S (.incbin of each STL file).
-#define HANDKIN_BONE_SYMBOLS(name)                   \
+#define HANDKIN_BONE_SYMBOLS(name)                        \
   extern "C" const uint8_t handkin_bone_##name##_begin[]; \
   extern "C" const uint8_t handkin_bone_##name##_end[];
 HANDKIN_BONE_SYMBOLS(MC1)

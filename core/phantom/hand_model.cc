@@ -1,9 +1,10 @@
 #include "core/phantom/hand_model.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <fmt/format.h>
 
 #include "core/geometry/rotation.h"
 #include "core/phantom/bone_meshes.h"
@@ -145,9 +146,10 @@ JointTruth AxesOfType(Joint joint, JointType type, const JointAnatomy& a) {
   const Eigen::Vector3d b = Perpendicular(a.abduction, f);
   Eigen::Vector3d l = f.cross(b);
   if (l.dot(a.longitudinal) < 0) l = -l;
-  const Eigen::Vector3d second = info.orthogonal || info.coupled
-                                     ? b
-                                     : (std::cos(25 * kDeg) * b + std::sin(25 * kDeg) * f).normalized();
+  const Eigen::Vector3d second =
+      info.orthogonal || info.coupled
+          ? b
+          : (std::cos(25 * kDeg) * b + std::sin(25 * kDeg) * f).normalized();
   const double e = a.offset_mm;
   auto role_range = [&](MotionRole r) {
     const auto& deg = a.range[static_cast<int>(r)];
@@ -263,12 +265,14 @@ StatusOr<HandModel> HandModel::Build(const HandModelOptions& options, ParallelFo
   // The hand's own frame, from the four finger metacarpals and the thumb.
   HandFrame& fr = model.frame_;
   fr.distal = Eigen::Vector3d::Zero();
-  for (Bone b : {Bone::kMC2, Bone::kMC3, Bone::kMC4, Bone::kMC5}) fr.distal += model.bone(b).long_axis;
+  for (Bone b : {Bone::kMC2, Bone::kMC3, Bone::kMC4, Bone::kMC5})
+    fr.distal += model.bone(b).long_axis;
   fr.distal.normalize();
   const Eigen::Vector3d radial0 = model.bone(Bone::kMC2).centroid - model.bone(Bone::kMC5).centroid;
   fr.palmar = fr.distal.cross(radial0).normalized();
   Eigen::Vector3d palm_centre = Eigen::Vector3d::Zero();
-  for (Bone b : {Bone::kMC2, Bone::kMC3, Bone::kMC4, Bone::kMC5}) palm_centre += model.bone(b).centroid / 4;
+  for (Bone b : {Bone::kMC2, Bone::kMC3, Bone::kMC4, Bone::kMC5})
+    palm_centre += model.bone(b).centroid / 4;
   if (fr.palmar.dot(model.bone(Bone::kMC1).centroid - palm_centre) < 0) fr.palmar = -fr.palmar;
   // A right hand: (distal, palmar, radial) is right-handed.
   fr.radial = fr.distal.cross(fr.palmar);
@@ -331,7 +335,8 @@ std::array<RigidTransform, kBoneCount> HandModel::BonePoses(const RigidTransform
   poses[Index(kRootBone)] = root;
   for (Joint j : JointsInTreeOrder()) {
     const JointInfo& info = InfoOf(j);
-    poses[Index(info.child)] = poses[Index(info.parent)] * joints_[Index(j)].axes.Motion(q[Index(j)]);
+    poses[Index(info.child)] =
+        poses[Index(info.parent)] * joints_[Index(j)].axes.Motion(q[Index(j)]);
   }
   return poses;
 }

@@ -50,8 +50,8 @@ struct BoneShape {
 struct JointTruth {
   Joint joint = Joint::kMCP2;
   JointAxes axes;
-  std::vector<MotionRole> roles;               // one per coordinate
-  std::vector<std::array<double, 2>> range;    // [min, max] per coordinate, radians
+  std::vector<MotionRole> roles;             // one per coordinate
+  std::vector<std::array<double, 2>> range;  // [min, max] per coordinate, radians
 };
 
 struct HandModelOptions {

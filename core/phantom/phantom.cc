@@ -1,8 +1,9 @@
 #include "core/phantom/phantom.h"
 
+#include <fmt/format.h>
+
 #include <atomic>
 #include <filesystem>
-#include <fmt/format.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -98,7 +99,8 @@ nlohmann::json PhantomTruth::ToJson() const {
   }
   j["bones"] = bones_json;
   nlohmann::json joints_json = nlohmann::json::array();
-  for (const auto& info : AllJoints()) joints_json.push_back(JointJson(info, joints[Index(info.joint)]));
+  for (const auto& info : AllJoints())
+    joints_json.push_back(JointJson(info, joints[Index(info.joint)]));
   j["joints"] = joints_json;
   nlohmann::json postures_json = nlohmann::json::array();
   for (const TruthPosture& p : postures) {
@@ -234,8 +236,8 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
     if (s.ok() && options.scan.image) {
       t.image_file = PostureFile(posture.name, "image");
       write.description = fmt::format("handkin phantom {} image", posture.name);
-      s = WriteNifti<int16_t>((std::filesystem::path(directory) / t.image_file).string(),
-                              scan.grid, scan.image, write);
+      s = WriteNifti<int16_t>((std::filesystem::path(directory) / t.image_file).string(), scan.grid,
+                              scan.image, write);
     }
     errors[i] = s;
     progress.Update(done.fetch_add(1) + 1, total, posture.name);
@@ -259,7 +261,8 @@ StatusOr<PhantomTruth> ReadPhantomTruth(const std::string& path) {
   std::ifstream f(path);
   if (!f) return NotFoundError("truth-unreadable", fmt::format("cannot open {}", path));
   nlohmann::json j = nlohmann::json::parse(f, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return InvalidArgumentError("truth-invalid", fmt::format("{} is not JSON", path));
+  if (j.is_discarded())
+    return InvalidArgumentError("truth-invalid", fmt::format("{} is not JSON", path));
   return PhantomTruth::FromJson(j);
 }
 

@@ -9,10 +9,9 @@
 // p00 is the reference posture. The same options and seed give the same files.
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json_fwd.hpp>
 
 #include "core/phantom/hand_model.h"
 #include "core/phantom/posture_sampler.h"

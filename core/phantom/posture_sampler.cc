@@ -1,8 +1,9 @@
 #include "core/phantom/posture_sampler.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <numeric>
 #include <optional>
 
@@ -96,9 +97,11 @@ bool PostureSamplerOptions::IsValid(std::string* why) const {
   return true;
 }
 
-double MinimumClearance(const HandModel& model, const std::array<RigidTransform, kBoneCount>& poses) {
+double MinimumClearance(const HandModel& model,
+                        const std::array<RigidTransform, kBoneCount>& poses) {
   std::array<std::vector<Eigen::Vector3d>, kBoneCount> samples;
-  for (int i = 0; i < kBoneCount; ++i) samples[i] = SurfaceSamples(model.bone(static_cast<Bone>(i)));
+  for (int i = 0; i < kBoneCount; ++i)
+    samples[i] = SurfaceSamples(model.bone(static_cast<Bone>(i)));
   return LeastClearance(model, samples, poses, -1e9).mm;
 }
 
@@ -119,7 +122,8 @@ std::vector<Posture> SamplePostures(const HandModel& model, const PostureSampler
       const Factor factor = FactorOf(info, jt.roles[k]);
       const double w = kWeight[factor];
       std::vector<double> z(n);
-      for (int i = 0; i < n; ++i) z[i] = w * factors[i][factor] + std::sqrt(1 - w * w) * rng.Normal();
+      for (int i = 0; i < n; ++i)
+        z[i] = w * factors[i][factor] + std::sqrt(1 - w * w) * rng.Normal();
       // Rank transform: stratified over the range, correlations kept, ends reached exactly.
       std::vector<int> order(n);
       std::iota(order.begin(), order.end(), 0);
@@ -135,7 +139,8 @@ std::vector<Posture> SamplePostures(const HandModel& model, const PostureSampler
   }
 
   std::array<std::vector<Eigen::Vector3d>, kBoneCount> samples;
-  for (int i = 0; i < kBoneCount; ++i) samples[i] = SurfaceSamples(model.bone(static_cast<Bone>(i)));
+  for (int i = 0; i < kBoneCount; ++i)
+    samples[i] = SurfaceSamples(model.bone(static_cast<Bone>(i)));
 
   // The hand's centre, about which it moves a little between scans.
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();

@@ -18,15 +18,15 @@
 namespace handkin {
 
 struct PostureSamplerOptions {
-  int count = 50;                       // postures besides the reference posture
-  double global_rotation_deg = 3.0;     // the whole hand moves up to this between scans
-  double global_translation_mm = 3.0;   // ... and this
-  double clearance_mm = 0.6;            // least distance between bones not sharing a joint
+  int count = 50;                      // postures besides the reference posture
+  double global_rotation_deg = 3.0;    // the whole hand moves up to this between scans
+  double global_translation_mm = 3.0;  // ... and this
+  double clearance_mm = 0.6;           // least distance between bones not sharing a joint
   bool IsValid(std::string* why) const;
 };
 
 struct Posture {
-  std::string name;  // "p00" for the reference posture, then "p01", ...
+  std::string name;     // "p00" for the reference posture, then "p01", ...
   RigidTransform root;  // the motion of MC2 (and with it the whole hand)
   JointCoordinates coordinates;
   std::array<RigidTransform, kBoneCount> poses;  // every bone, from the reference posture
@@ -39,6 +39,7 @@ std::vector<Posture> SamplePostures(const HandModel& model, const PostureSampler
 
 // The least clearance (mm) between any two bones that do not share a joint, estimated from
 // surface samples; used by SamplePostures and by tests.
-double MinimumClearance(const HandModel& model, const std::array<RigidTransform, kBoneCount>& poses);
+double MinimumClearance(const HandModel& model,
+                        const std::array<RigidTransform, kBoneCount>& poses);
 
 }  // namespace handkin

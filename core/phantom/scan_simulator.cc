@@ -1,8 +1,9 @@
 #include "core/phantom/scan_simulator.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 
 #include "core/geometry/rotation.h"
 #include "core/phantom/noise_field.h"
@@ -20,9 +21,12 @@ constexpr double kFat = 0.55;
 constexpr double kTendon = 0.07;
 constexpr double kSignalScale = 2000.0;  // int16 grey values, marrow near 2000
 
-double Clamp01(double v) { return std::clamp(v, 0.0, 1.0); }
+double Clamp01(double v) {
+  return std::clamp(v, 0.0, 1.0);
+}
 
-double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                       const Eigen::Vector3d& b) {
   const Eigen::Vector3d ab = b - a;
   const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
   return (p - a - t * ab).norm();
@@ -48,12 +52,12 @@ struct PlacedBone {
   Bone bone;
   const BoneShape* shape;
   RigidTransform pose;
-  Eigen::Vector3d box_lo, box_hi;  // posed mesh bounds in the slab frame
-  double soft_mm;                  // soft tissue around it
+  Eigen::Vector3d box_lo, box_hi;                         // posed mesh bounds in the slab frame
+  double soft_mm;                                         // soft tissue around it
   std::array<std::array<Eigen::Vector3d, 2>, 2> tendons;  // reference-frame segments
   std::array<double, 2> tendon_radius;
-  double gain;                     // marrow signal in this scan
-  double threshold_offset;         // segmentation threshold offset (mm)
+  double gain;                         // marrow signal in this scan
+  double threshold_offset;             // segmentation threshold offset (mm)
   int64_t slab_k0 = -1, slab_k1 = -1;  // segmentation slices left out, [k0, k1)
 };
 
@@ -65,7 +69,8 @@ void ForVoxelsInBox(const Slab& slab, double h, const std::array<int64_t, 3>& di
   std::array<int64_t, 3> a, b;
   for (int d = 0; d < 3; ++d) {
     a[d] = std::max<int64_t>(0, static_cast<int64_t>(std::floor((lo[d] - slab.lo[d]) / h - 0.5)));
-    b[d] = std::min<int64_t>(dims[d] - 1, static_cast<int64_t>(std::ceil((hi[d] - slab.lo[d]) / h - 0.5)));
+    b[d] = std::min<int64_t>(dims[d] - 1,
+                             static_cast<int64_t>(std::ceil((hi[d] - slab.lo[d]) / h - 0.5)));
   }
   for (int64_t k = a[2]; k <= b[2]; ++k) {
     for (int64_t j = a[1]; j <= b[1]; ++j) {
@@ -108,7 +113,8 @@ std::vector<PlacedBone> PlaceBones(const HandModel& model,
     for (int side = 0; side < 2; ++side) {
       const double sign = side == 0 ? 1.0 : -1.0;
       const Eigen::Vector3d off = sign * (r + 1.4) * n;
-      p.tendons[side] = {p.shape->proximal_end + off - 3.0 * l, p.shape->distal_end + off + 3.0 * l};
+      p.tendons[side] = {p.shape->proximal_end + off - 3.0 * l,
+                         p.shape->distal_end + off + 3.0 * l};
       p.tendon_radius[side] = side == 0 ? 1.1 : 0.7;
     }
     p.gain = kMarrow * rng.Uniform(0.85, 1.15);
@@ -156,8 +162,8 @@ class Banding {
   double operator()(const Eigen::Vector3d& x) const {
     if (depth_ <= 0) return 1.0;
     const Eigen::Vector3d d = x - centre_;
-    const double psi =
-        (direction_.dot(d) + curvature_ * d.squaredNorm()) / wavelength_ + phase_ + 0.25 * wobble_(x);
+    const double psi = (direction_.dot(d) + curvature_ * d.squaredNorm()) / wavelength_ + phase_ +
+                       0.25 * wobble_(x);
     const double s = psi - std::floor(psi) - 0.5;
     return 1.0 - depth_ * std::exp(-s * s / (2 * 0.015 * 0.015));
   }
@@ -179,21 +185,25 @@ std::vector<float> AcquireImage(const Slab& slab, double h, const std::array<int
 
   for (size_t bi = 0; bi < placed.size(); ++bi) {
     const PlacedBone& p = placed[bi];
-    const RigidTransform to_ref = p.pose.Inverse() * RigidTransform{slab.tilt, Eigen::Vector3d::Zero()};
+    const RigidTransform to_ref =
+        p.pose.Inverse() * RigidTransform{slab.tilt, Eigen::Vector3d::Zero()};
     const double reach = p.soft_mm + 1.0;
     const Eigen::Vector3d sdf_lo = p.shape->sdf.min_corner(), sdf_hi = p.shape->sdf.max_corner();
     ForVoxelsInBox(slab, h, dims, p.box_lo.array() - reach, p.box_hi.array() + reach,
                    [&](int64_t i, int64_t j, int64_t k, const Eigen::Vector3d& y) {
                      const Eigen::Vector3d r = to_ref * y;
                      const int64_t v = linear(i, j, k);
-                     const double skin = SegmentDistance(r, p.shape->proximal_end, p.shape->distal_end) -
-                                         (p.shape->radius_mm + p.soft_mm);
+                     const double skin =
+                         SegmentDistance(r, p.shape->proximal_end, p.shape->distal_end) -
+                         (p.shape->radius_mm + p.soft_mm);
                      skin_d[v] = std::min<float>(skin_d[v], static_cast<float>(skin));
                      for (int t = 0; t < 2; ++t) {
-                       const double td = SegmentDistance(r, p.tendons[t][0], p.tendons[t][1]) - p.tendon_radius[t];
+                       const double td = SegmentDistance(r, p.tendons[t][0], p.tendons[t][1]) -
+                                         p.tendon_radius[t];
                        tendon_d[v] = std::min<float>(tendon_d[v], static_cast<float>(td));
                      }
-                     if ((r.array() < sdf_lo.array()).any() || (r.array() > sdf_hi.array()).any()) return;
+                     if ((r.array() < sdf_lo.array()).any() || (r.array() > sdf_hi.array()).any())
+                       return;
                      const double d = p.shape->sdf.Sample(r);
                      if (d < bone_d[v]) {
                        bone_d[v] = static_cast<float>(d);
@@ -214,7 +224,8 @@ std::vector<float> AcquireImage(const Slab& slab, double h, const std::array<int
   const Eigen::Vector3d x_step = slab.tilt.col(0) * h;
   for (int64_t k = 0; k < dims[2]; ++k) {
     for (int64_t j = 0; j < dims[1]; ++j) {
-      const Eigen::Vector3d x_row = slab.tilt * (slab.lo + h * Eigen::Vector3d(0.5, j + 0.5, k + 0.5));
+      const Eigen::Vector3d x_row =
+          slab.tilt * (slab.lo + h * Eigen::Vector3d(0.5, j + 0.5, k + 0.5));
       for (int64_t i = 0; i < dims[0]; ++i) {
         const int64_t v = linear(i, j, k);
         const Eigen::Vector3d x = x_row + static_cast<double>(i) * x_step;
@@ -260,9 +271,11 @@ std::vector<int16_t> Interpolate(const std::vector<float>& acq, const std::array
     taps[d].resize(static_cast<size_t>(ns[d]));
     for (int64_t s = 0; s < ns[d]; ++s) {
       const double u = std::clamp((s + 0.5) * hs / ha - 0.5, 0.0, static_cast<double>(na[d] - 1));
-      const int64_t i0 = std::min<int64_t>(static_cast<int64_t>(u), std::max<int64_t>(0, na[d] - 2));
+      const int64_t i0 =
+          std::min<int64_t>(static_cast<int64_t>(u), std::max<int64_t>(0, na[d] - 2));
       const bool single = na[d] == 1;
-      taps[d][s] = {i0 * stride[d], single ? 0 : stride[d], single ? 0.0f : static_cast<float>(u - i0)};
+      taps[d][s] = {i0 * stride[d], single ? 0 : stride[d],
+                    single ? 0.0f : static_cast<float>(u - i0)};
     }
   }
   std::vector<int16_t> out(static_cast<size_t>(ns[0] * ns[1] * ns[2]));
@@ -275,7 +288,8 @@ std::vector<int16_t> Interpolate(const std::vector<float>& acq, const std::array
         const float c00 = c[0] + x.weight * (c[x.step] - c[0]);
         const float c10 = c[y.step] + x.weight * (c[y.step + x.step] - c[y.step]);
         const float c01 = c[z.step] + x.weight * (c[z.step + x.step] - c[z.step]);
-        const float c11 = c[z.step + y.step] + x.weight * (c[z.step + y.step + x.step] - c[z.step + y.step]);
+        const float c11 =
+            c[z.step + y.step] + x.weight * (c[z.step + y.step + x.step] - c[z.step + y.step]);
         const float c0 = c00 + y.weight * (c10 - c00);
         const float c1 = c01 + y.weight * (c11 - c01);
         *o++ = static_cast<int16_t>(std::min(32767.0f, c0 + z.weight * (c1 - c0) + 0.5f));
@@ -338,8 +352,8 @@ Scan SimulateScan(const HandModel& model, const std::array<RigidTransform, kBone
     const double start = k_lo + (k_hi - k_lo) * rng.Uniform(0.15, 0.85) - 0.5 * thickness;
     p.slab_k0 = static_cast<int64_t>(std::floor(start));
     p.slab_k1 = static_cast<int64_t>(std::ceil(start + thickness));
-    scan.imperfections.push_back(fmt::format("{}: slices {}..{} not segmented", NameOf(p.bone),
-                                             p.slab_k0, p.slab_k1 - 1));
+    scan.imperfections.push_back(
+        fmt::format("{}: slices {}..{} not segmented", NameOf(p.bone), p.slab_k0, p.slab_k1 - 1));
   }
 
   // Labels: the cancellous region of each bone, d < -cortex, with the segmenter's offsets.
@@ -355,20 +369,22 @@ Scan SimulateScan(const HandModel& model, const std::array<RigidTransform, kBone
     return p.shape->sdf.Sample(to_ref[bi] * y) + p.shape->cortex_mm + offset;
   };
   std::vector<int> owner_of_label(256, -1);
-  for (size_t bi = 0; bi < placed.size(); ++bi) owner_of_label[Index(placed[bi].bone) + 1] = static_cast<int>(bi);
+  for (size_t bi = 0; bi < placed.size(); ++bi)
+    owner_of_label[Index(placed[bi].bone) + 1] = static_cast<int>(bi);
   for (size_t bi = 0; bi < placed.size(); ++bi) {
     const PlacedBone& p = placed[bi];
     const uint8_t label = static_cast<uint8_t>(Index(p.bone) + 1);
-    ForVoxelsInBox(slab, hs, ns, p.box_lo, p.box_hi,
-                   [&](int64_t i, int64_t j, int64_t k, const Eigen::Vector3d& y) {
-                     if (k >= p.slab_k0 && k < p.slab_k1) return;
-                     const double m = margin_of(bi, y, k);
-                     if (m >= 0) return;
-                     uint8_t& slot = scan.labels[static_cast<size_t>(i + ns[0] * (j + ns[1] * k))];
-                     // Where two bones touch, the voxel goes to the one it lies deeper in.
-                     if (slot != 0 && margin_of(static_cast<size_t>(owner_of_label[slot]), y, k) <= m) return;
-                     slot = label;
-                   });
+    ForVoxelsInBox(
+        slab, hs, ns, p.box_lo, p.box_hi,
+        [&](int64_t i, int64_t j, int64_t k, const Eigen::Vector3d& y) {
+          if (k >= p.slab_k0 && k < p.slab_k1) return;
+          const double m = margin_of(bi, y, k);
+          if (m >= 0) return;
+          uint8_t& slot = scan.labels[static_cast<size_t>(i + ns[0] * (j + ns[1] * k))];
+          // Where two bones touch, the voxel goes to the one it lies deeper in.
+          if (slot != 0 && margin_of(static_cast<size_t>(owner_of_label[slot]), y, k) <= m) return;
+          slot = label;
+        });
   }
   for (uint8_t v : scan.labels) {
     if (v) ++scan.voxel_counts[v - 1];

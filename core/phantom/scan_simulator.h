@@ -25,17 +25,17 @@
 namespace handkin {
 
 struct ScanOptions {
-  double voxel_mm = 0.38;              // segmentation grid
-  double acquisition_voxel_mm = 0.76;  // where the image is formed, before interpolation
-  double margin_mm = 8.0;              // field of view beyond the outermost bone
-  double max_tilt_deg = 4.0;           // slab orientation against the scanner axes
-  bool image = true;                   // also simulate the grey-value image
-  double noise_sigma = 0.03;           // Rician noise, relative to the marrow signal
-  double boundary_jitter_mm = 0.2;     // smooth offset of the segmented boundary
-  double slice_jitter_mm = 0.1;        // per-slice offset (slice-by-slice manual work)
-  double threshold_spread_mm = 0.15;   // per bone and posture
+  double voxel_mm = 0.38;                  // segmentation grid
+  double acquisition_voxel_mm = 0.76;      // where the image is formed, before interpolation
+  double margin_mm = 8.0;                  // field of view beyond the outermost bone
+  double max_tilt_deg = 4.0;               // slab orientation against the scanner axes
+  bool image = true;                       // also simulate the grey-value image
+  double noise_sigma = 0.03;               // Rician noise, relative to the marrow signal
+  double boundary_jitter_mm = 0.2;         // smooth offset of the segmented boundary
+  double slice_jitter_mm = 0.1;            // per-slice offset (slice-by-slice manual work)
+  double threshold_spread_mm = 0.15;       // per bone and posture
   double missing_slab_probability = 0.08;  // per bone and posture
-  double banding_depth = 0.7;          // 0: no banding stripes
+  double banding_depth = 0.7;              // 0: no banding stripes
   bool IsValid(std::string* why) const;
 };
 

@@ -24,7 +24,8 @@ std::vector<uint8_t> SolidVoxels(const TriangleMesh& mesh, const Eigen::Vector3d
     const int steps = static_cast<int>(std::ceil(longest / (h / 3))) + 1;
     for (int a = 0; a <= steps; ++a) {
       for (int b = 0; a + b <= steps; ++b) {
-        const Eigen::Vector3d p = p0 + (static_cast<double>(a) / steps) * e1 + (static_cast<double>(b) / steps) * e2;
+        const Eigen::Vector3d p =
+            p0 + (static_cast<double>(a) / steps) * e1 + (static_cast<double>(b) / steps) * e2;
         const Eigen::Vector3d u = (p - origin) / h;
         const int64_t i = std::lround(u.x()), j = std::lround(u.y()), k = std::lround(u.z());
         if (i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2]) {
@@ -145,9 +146,8 @@ SignedDistanceField SignedDistanceField::FromMesh(const TriangleMesh& mesh, doub
   for (size_t i = 0; i < count; ++i) {
     // The surface runs through the centres of the voxels it crosses, which count as solid:
     // the zero level belongs there, not half a voxel further out.
-    raw[i] = static_cast<float>(
-        inside[i] ? -(std::sqrt(to_outside[i]) - 1.0) * spacing
-                  : std::sqrt(std::min(to_inside[i], 1e12)) * spacing);
+    raw[i] = static_cast<float>(inside[i] ? -(std::sqrt(to_outside[i]) - 1.0) * spacing
+                                          : std::sqrt(std::min(to_inside[i], 1e12)) * spacing);
   }
   // One separable [1 2 1]/4 pass takes the voxel staircase out of the level sets.
   const std::array<int64_t, 3> stride = {1, f.n_[0], static_cast<int64_t>(f.n_[0]) * f.n_[1]};

@@ -2,10 +2,10 @@
 // inside, positive outside, in millimetres.
 //
 // Built by voxelising the mesh (the surface's voxels plus whatever the outside cannot reach,
-// so that non-manifold edges, flipped triangles and inner walls do no harm) and an exact Euclidean distance
-// transform of the inside and outside sets (Felzenszwalb & Huttenlocher), lightly smoothed.
-// Accurate to about half the grid spacing, which is all the phantom needs: its bones *are*
-// the zero level set of this field.
+// so that non-manifold edges, flipped triangles and inner walls do no harm) and an exact Euclidean
+// distance transform of the inside and outside sets (Felzenszwalb & Huttenlocher), lightly
+// smoothed. Accurate to about half the grid spacing, which is all the phantom needs: its bones
+// *are* the zero level set of this field.
 #pragma once
 
 #include <Eigen/Core>
@@ -36,7 +36,8 @@ class SignedDistanceField {
     const int i = static_cast<int>(u.x()), j = static_cast<int>(u.y()), k = static_cast<int>(u.z());
     const double fx = u.x() - i, fy = u.y() - j, fz = u.z() - k;
     const size_t sx = 1, sy = static_cast<size_t>(n_[0]), sz = sy * static_cast<size_t>(n_[1]);
-    const float* c = &d_[static_cast<size_t>(i) + sy * static_cast<size_t>(j) + sz * static_cast<size_t>(k)];
+    const float* c =
+        &d_[static_cast<size_t>(i) + sy * static_cast<size_t>(j) + sz * static_cast<size_t>(k)];
     const double c00 = c[0] + fx * (c[sx] - c[0]);
     const double c10 = c[sy] + fx * (c[sy + sx] - c[sy]);
     const double c01 = c[sz] + fx * (c[sz + sx] - c[sz]);

@@ -13,7 +13,9 @@ uint64_t SplitMix64(uint64_t& x) {
   return z ^ (z >> 31);
 }
 
-uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+uint64_t Rotl(uint64_t x, int k) {
+  return (x << k) | (x >> (64 - k));
+}
 
 }  // namespace
 
@@ -40,7 +42,9 @@ uint64_t Rng::NextU64() {
   return result;
 }
 
-double Rng::Uniform() { return static_cast<double>(NextU64() >> 11) * 0x1.0p-53; }
+double Rng::Uniform() {
+  return static_cast<double>(NextU64() >> 11) * 0x1.0p-53;
+}
 
 uint64_t Rng::UniformInt(uint64_t n) {
   // Lemire's nearly-divisionless method would be faster; rejection keeps it exact and simple.

@@ -85,7 +85,7 @@ Status UnavailableError(std::string reason, std::string message);
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : state_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  StatusOr(T value) : state_(std::move(value)) {}        // NOLINT(google-explicit-constructor)
   StatusOr(Status status) : state_(std::move(status)) {  // NOLINT(google-explicit-constructor)
     assert(!std::get<Status>(state_).ok() && "StatusOr built from an OK Status");
   }
@@ -113,9 +113,9 @@ class [[nodiscard]] StatusOr {
 #define HANDKIN_STATUS_CONCAT(a, b) HANDKIN_STATUS_CONCAT_INNER(a, b)
 
 // Returns from the enclosing function if `expr` (a Status) is not OK.
-#define HANDKIN_RETURN_IF_ERROR(expr)                     \
-  do {                                                    \
-    ::handkin::Status handkin_status_tmp_ = (expr);       \
+#define HANDKIN_RETURN_IF_ERROR(expr)                          \
+  do {                                                         \
+    ::handkin::Status handkin_status_tmp_ = (expr);            \
     if (!handkin_status_tmp_.ok()) return handkin_status_tmp_; \
   } while (false)
 

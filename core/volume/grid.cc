@@ -1,8 +1,9 @@
 #include "core/volume/grid.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/LU>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 
 namespace handkin {
@@ -17,9 +18,13 @@ Grid Grid::AxisAligned(const std::array<int64_t, 3>& dims, const Eigen::Vector3d
   return g;
 }
 
-double Grid::VoxelVolume() const { return std::abs(Directions().determinant()); }
+double Grid::VoxelVolume() const {
+  return std::abs(Directions().determinant());
+}
 
-Eigen::Vector3d Grid::Spacing() const { return Directions().colwise().norm().transpose(); }
+Eigen::Vector3d Grid::Spacing() const {
+  return Directions().colwise().norm().transpose();
+}
 
 Eigen::Vector3d Grid::ScannerToIndex(const Eigen::Vector3d& xyz) const {
   return Directions().inverse() * (xyz - Origin());

@@ -3,6 +3,7 @@
 // The header is checked here before the library sees it, so that every problem gets a
 // precise message (the library only prints to stderr and returns NULL) and absurd sizes are
 // refused before anything is allocated.
+#include <fmt/format.h>
 #include <nifti2_io.h>
 #include <zlib.h>
 
@@ -11,7 +12,6 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fmt/format.h>
 #include <mutex>
 
 #include "core/volume/raw_volume.h"
@@ -127,18 +127,17 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, const Head& hea
     f.version = 2;
     if (head.bytes.size() < 540) {
       return InvalidArgumentError(
-          "volume-truncated",
-          fmt::format("{} ends after {} bytes, inside its NIfTI-2 header", path,
-                      head.bytes.size()));
+          "volume-truncated", fmt::format("{} ends after {} bytes, inside its NIfTI-2 header", path,
+                                          head.bytes.size()));
     }
     for (int i = 0; i < 8; ++i) f.dim[i] = Load<int64_t>(head, 16 + 8 * i, swap);
     f.datatype = Load<int16_t>(head, 12, swap);
     for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<double>(head, 104 + 8 * i, swap);
     f.vox_offset = static_cast<double>(Load<int64_t>(head, 168, swap));
   } else {
-    return InvalidArgumentError("volume-wrong-magic",
-                                fmt::format("{} is not a NIfTI file (header size {})", path,
-                                            size_le));
+    return InvalidArgumentError(
+        "volume-wrong-magic",
+        fmt::format("{} is not a NIfTI file (header size {})", path, size_le));
   }
 
   if (f.dim[0] < 3 || f.dim[0] > 7) {
@@ -148,9 +147,8 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, const Head& hea
   }
   for (int i = 1; i <= f.dim[0]; ++i) {
     if (f.dim[i] <= 0) {
-      return InvalidArgumentError(
-          "volume-header-invalid",
-          fmt::format("{}: dimension {} has size {}", path, i, f.dim[i]));
+      return InvalidArgumentError("volume-header-invalid",
+                                  fmt::format("{}: dimension {} has size {}", path, i, f.dim[i]));
     }
   }
   for (int i = 4; i <= f.dim[0]; ++i) {
@@ -194,8 +192,8 @@ Eigen::Matrix4d ToEigen(const nifti_dmat44& m) {
   return e;
 }
 
-StatusOr<VolumeHeader> HeaderFromImage(const std::string& path, const nifti_image& nim,
-                                       int version, const VolumeLimits& limits) {
+StatusOr<VolumeHeader> HeaderFromImage(const std::string& path, const nifti_image& nim, int version,
+                                       const VolumeLimits& limits) {
   VolumeHeader h;
   h.format = version == 2 ? VolumeFormat::kNifti2 : VolumeFormat::kNifti1;
   HANDKIN_ASSIGN_OR_RETURN(h.scalar_type, ScalarTypeOfDatatype(nim.datatype));
@@ -262,8 +260,8 @@ StatusOr<RawVolume> LoadNifti(const std::string& path, const VolumeLimits& limit
     return InvalidArgumentError(
         "volume-truncated",
         fmt::format("{} holds {} bytes of voxel data; its header promises {}", path,
-                    std::max<int64_t>(0, opened.head.file_size -
-                                             static_cast<int64_t>(opened.facts.vox_offset)),
+                    std::max<int64_t>(
+                        0, opened.head.file_size - static_cast<int64_t>(opened.facts.vox_offset)),
                     data_bytes));
   }
   if (nifti_image_load(opened.image.get()) != 0 || opened.image->data == nullptr) {

@@ -3,11 +3,11 @@
 // teem keeps its error messages in a process-wide "biff" store that is not thread-safe, so
 // every call into teem holds one mutex. The header is read first with skipData, checked,
 // and only then is the data loaded.
+#include <fmt/format.h>
 #include <teem/nrrd.h>
 
 #include <cmath>
 #include <cstdlib>
-#include <fmt/format.h>
 #include <mutex>
 #include <string_view>
 
@@ -57,9 +57,9 @@ StatusOr<ScalarType> ScalarTypeOfNrrd(int type) {
     case nrrdTypeDouble: return ScalarType::kFloat64;
     default: break;
   }
-  return InvalidArgumentError("volume-type-unsupported",
-                              fmt::format("NRRD type {} is not a scalar type handkin can read",
-                                          type));
+  return InvalidArgumentError(
+      "volume-type-unsupported",
+      fmt::format("NRRD type {} is not a scalar type handkin can read", type));
 }
 
 StatusOr<double> UnitToMillimetres(const char* unit) {
@@ -84,11 +84,9 @@ StatusOr<Eigen::Vector3d> ToRasFlips(int space) {
     case nrrdSpaceUnknown:  // "space dimension: 3" without a name
       return Eigen::Vector3d(1, 1, 1);
     case nrrdSpaceLeftPosteriorSuperior:
-    case nrrdSpaceLeftPosteriorSuperiorTime:
-      return Eigen::Vector3d(-1, -1, 1);
+    case nrrdSpaceLeftPosteriorSuperiorTime: return Eigen::Vector3d(-1, -1, 1);
     case nrrdSpaceLeftAnteriorSuperior:
-    case nrrdSpaceLeftAnteriorSuperiorTime:
-      return Eigen::Vector3d(-1, 1, 1);
+    case nrrdSpaceLeftAnteriorSuperiorTime: return Eigen::Vector3d(-1, 1, 1);
     default: break;
   }
   return InvalidArgumentError(
@@ -127,10 +125,9 @@ StatusOr<std::vector<SegmentInfo>> SlicerSegments(const std::string& path, const
         char* end = nullptr;
         const long long v = std::strtoll(text->c_str(), &end, 10);
         if (end == text->c_str() || *end != '\0' || v < 0) {
-          return InvalidArgumentError(
-              "volume-header-invalid",
-              fmt::format("{}: {}{} = '{}' is not a non-negative integer", path, prefix, field,
-                          *text));
+          return InvalidArgumentError("volume-header-invalid",
+                                      fmt::format("{}: {}{} = '{}' is not a non-negative integer",
+                                                  path, prefix, field, *text));
         }
         *target = v;
       }
@@ -138,8 +135,8 @@ StatusOr<std::vector<SegmentInfo>> SlicerSegments(const std::string& path, const
     if (s.layer >= layers) {
       return InvalidArgumentError(
           "volume-header-invalid",
-          fmt::format("{}: segment '{}' is in layer {} but the file has {} layer(s)", path,
-                      s.name, s.layer, layers));
+          fmt::format("{}: segment '{}' is in layer {} but the file has {} layer(s)", path, s.name,
+                      s.layer, layers));
     }
     segments.push_back(std::move(s));
   }
@@ -170,7 +167,8 @@ StatusOr<VolumeHeader> HeaderFromNrrd(const std::string& path, const Nrrd& n,
     return InvalidArgumentError(
         "volume-not-3d", fmt::format("{} has {} dimensions; a volume must have 3", path, n.dim));
   }
-  for (int a = 0; a < 3; ++a) h.grid.dims[a] = static_cast<int64_t>(n.axis[first_space_axis + a].size);
+  for (int a = 0; a < 3; ++a)
+    h.grid.dims[a] = static_cast<int64_t>(n.axis[first_space_axis + a].size);
   HANDKIN_RETURN_IF_ERROR(CheckDimensions(h.grid.dims, limits).WithContext(path));
 
   if (n.spaceDim != 3) {

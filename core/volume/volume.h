@@ -45,15 +45,24 @@ enum class VolumeFormat { kNifti1, kNifti2, kNrrd };
 std::string_view VolumeFormatName(VolumeFormat format);
 
 enum class ScalarType {
-  kUInt8, kInt8, kUInt16, kInt16, kUInt32, kInt32, kUInt64, kInt64, kFloat32, kFloat64,
+  kUInt8,
+  kInt8,
+  kUInt16,
+  kInt16,
+  kUInt32,
+  kInt32,
+  kUInt64,
+  kInt64,
+  kFloat32,
+  kFloat64,
 };
 std::string_view ScalarTypeName(ScalarType type);
 bool IsIntegerType(ScalarType type);
 
 // Refuse files whose header asks for more than this, before any data is allocated.
 struct VolumeLimits {
-  int64_t max_dim = 4096;                    // voxels along any axis
-  int64_t max_voxels = int64_t{1} << 31;     // voxels in all (about 2.1e9)
+  int64_t max_dim = 4096;                 // voxels along any axis
+  int64_t max_voxels = int64_t{1} << 31;  // voxels in all (about 2.1e9)
   // NRRD detached headers name their data files ("data file: x.raw"). Uploads turn this off:
   // file names that come from clients never become paths.
   bool allow_detached_data = true;
@@ -116,7 +125,8 @@ struct LabelReadOptions {
 };
 
 StatusOr<VolumeHeader> ReadVolumeHeader(const std::string& path, const VolumeLimits& limits = {});
-StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOptions& options = {});
+StatusOr<LabelVolume> ReadLabelVolume(const std::string& path,
+                                      const LabelReadOptions& options = {});
 StatusOr<GreyVolume> ReadGreyVolume(const std::string& path, const VolumeLimits& limits = {});
 
 // OK if the image lies on the label map's grid: same dimensions and every corner within
@@ -126,9 +136,9 @@ Status CheckSameGrid(const Grid& labels, const Grid& image);
 // ---- Writing -------------------------------------------------------------------------------
 
 struct NiftiWriteOptions {
-  int version = 1;             // 1: NIfTI-1 (n+1), 2: NIfTI-2 (n+2)
-  int compression_level = 6;   // gzip level for .nii.gz (1 fastest .. 9 smallest)
-  std::string description;     // the header's descrip field (up to 79 characters)
+  int version = 1;            // 1: NIfTI-1 (n+1), 2: NIfTI-2 (n+2)
+  int compression_level = 6;  // gzip level for .nii.gz (1 fastest .. 9 smallest)
+  std::string description;    // the header's descrip field (up to 79 characters)
 };
 
 // Writes a .nii or .nii.gz (by the path's ending) with sform and qform set to the grid's

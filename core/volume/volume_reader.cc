@@ -1,11 +1,10 @@
 // Reading volumes: the format from the first bytes, then labels or grey values.
+#include <fmt/format.h>
 #include <zlib.h>
 
 #include <Eigen/LU>
-
 #include <cmath>
 #include <cstring>
-#include <fmt/format.h>
 #include <string_view>
 #include <unordered_map>
 
@@ -65,17 +64,16 @@ Status CheckDimensions(const std::array<int64_t, 3>& dims, const VolumeLimits& l
     if (dims[a] > limits.max_dim) {
       return InvalidArgumentError(
           "volume-too-large",
-          fmt::format("{} x {} x {} voxels: dimension {} exceeds the limit of {}", dims[0],
-                      dims[1], dims[2], a + 1, limits.max_dim));
+          fmt::format("{} x {} x {} voxels: dimension {} exceeds the limit of {}", dims[0], dims[1],
+                      dims[2], a + 1, limits.max_dim));
     }
   }
   // Each factor is at most max_dim (<< 2^21), so the product cannot overflow int64.
   const int64_t voxels = dims[0] * dims[1] * dims[2];
   if (voxels > limits.max_voxels) {
     return InvalidArgumentError(
-        "volume-too-large",
-        fmt::format("{} x {} x {} = {} voxels exceeds the limit of {}", dims[0], dims[1], dims[2],
-                    voxels, limits.max_voxels));
+        "volume-too-large", fmt::format("{} x {} x {} = {} voxels exceeds the limit of {}", dims[0],
+                                        dims[1], dims[2], voxels, limits.max_voxels));
   }
   return Status::Ok();
 }
@@ -206,7 +204,8 @@ StatusOr<LabelLookup> BuildLookup(const std::string& path, const VolumeHeader& h
   lookup.per_layer.resize(static_cast<size_t>(header.layers));
   auto put = [&](int64_t layer, int64_t value, uint8_t code) {
     auto& t = lookup.per_layer[static_cast<size_t>(layer)];
-    if (static_cast<int64_t>(t.size()) <= value) t.resize(static_cast<size_t>(value) + 1, kUnknownCode);
+    if (static_cast<int64_t>(t.size()) <= value)
+      t.resize(static_cast<size_t>(value) + 1, kUnknownCode);
     t[static_cast<size_t>(value)] = code;
   };
   for (int64_t l = 0; l < header.layers; ++l) put(l, 0, 0);
@@ -326,8 +325,8 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
             }
             value = static_cast<int64_t>(v);
           } else if constexpr (std::is_same_v<T, uint64_t>) {
-            value = raw_value > static_cast<uint64_t>(INT64_MAX) ? -1
-                                                                 : static_cast<int64_t>(raw_value);
+            value =
+                raw_value > static_cast<uint64_t>(INT64_MAX) ? -1 : static_cast<int64_t>(raw_value);
           } else {
             value = static_cast<int64_t>(raw_value);
           }

@@ -1,19 +1,19 @@
 // Writing NIfTI (libnifti2) and NRRD (teem). Files are written under a temporary name in
 // the target directory and renamed into place, so a reader never sees half a file.
-#include <nifti2_io.h>
+#include <fmt/format.h>
 #include <libdeflate.h>
+#include <nifti2_io.h>
 #include <teem/nrrd.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
-#include <cstdio>
-#include <initializer_list>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fmt/format.h>
+#include <initializer_list>
 #include <mutex>
-#include <unistd.h>
 
 #include "core/volume/volume.h"
 
@@ -22,13 +22,41 @@ namespace {
 
 template <typename T>
 struct Types;
-template <> struct Types<uint8_t> { static constexpr int kNifti = DT_UINT8; static constexpr int kNrrd = nrrdTypeUChar; };
-template <> struct Types<int8_t> { static constexpr int kNifti = DT_INT8; static constexpr int kNrrd = nrrdTypeChar; };
-template <> struct Types<uint16_t> { static constexpr int kNifti = DT_UINT16; static constexpr int kNrrd = nrrdTypeUShort; };
-template <> struct Types<int16_t> { static constexpr int kNifti = DT_INT16; static constexpr int kNrrd = nrrdTypeShort; };
-template <> struct Types<int32_t> { static constexpr int kNifti = DT_INT32; static constexpr int kNrrd = nrrdTypeInt; };
-template <> struct Types<float> { static constexpr int kNifti = DT_FLOAT32; static constexpr int kNrrd = nrrdTypeFloat; };
-template <> struct Types<double> { static constexpr int kNifti = DT_FLOAT64; static constexpr int kNrrd = nrrdTypeDouble; };
+template <>
+struct Types<uint8_t> {
+  static constexpr int kNifti = DT_UINT8;
+  static constexpr int kNrrd = nrrdTypeUChar;
+};
+template <>
+struct Types<int8_t> {
+  static constexpr int kNifti = DT_INT8;
+  static constexpr int kNrrd = nrrdTypeChar;
+};
+template <>
+struct Types<uint16_t> {
+  static constexpr int kNifti = DT_UINT16;
+  static constexpr int kNrrd = nrrdTypeUShort;
+};
+template <>
+struct Types<int16_t> {
+  static constexpr int kNifti = DT_INT16;
+  static constexpr int kNrrd = nrrdTypeShort;
+};
+template <>
+struct Types<int32_t> {
+  static constexpr int kNifti = DT_INT32;
+  static constexpr int kNrrd = nrrdTypeInt;
+};
+template <>
+struct Types<float> {
+  static constexpr int kNifti = DT_FLOAT32;
+  static constexpr int kNrrd = nrrdTypeFloat;
+};
+template <>
+struct Types<double> {
+  static constexpr int kNifti = DT_FLOAT64;
+  static constexpr int kNrrd = nrrdTypeDouble;
+};
 
 // "<dir>/.<name>.tmp<pid>-<n><ending>": same directory (so rename is atomic), same ending (the
 // libraries pick compression from it).
@@ -59,10 +87,9 @@ bool EndsWith(std::string_view s, std::string_view suffix) {
 template <typename T>
 Status CheckDataSize(const Grid& grid, std::span<const T> data, int64_t layers) {
   if (static_cast<int64_t>(data.size()) != grid.VoxelCount() * layers) {
-    return InvalidArgumentError(
-        "volume-write-invalid",
-        fmt::format("{} values given for {} voxels x {} layers", data.size(), grid.VoxelCount(),
-                    layers));
+    return InvalidArgumentError("volume-write-invalid",
+                                fmt::format("{} values given for {} voxels x {} layers",
+                                            data.size(), grid.VoxelCount(), layers));
   }
   return Status::Ok();
 }
@@ -70,13 +97,14 @@ Status CheckDataSize(const Grid& grid, std::span<const T> data, int64_t layers) 
 // Writes the parts one after another; with level > 0 as gzip (libdeflate), in members of at
 // most 32 MiB so memory stays bounded. Concatenated gzip members are one valid gzip stream
 // (RFC 1952), which zlib, libnifti2, nibabel and ITK all read.
-bool WriteFileMaybeGzipped(const std::string& path, std::initializer_list<std::span<const char>> parts,
-                           int level) {
+bool WriteFileMaybeGzipped(const std::string& path,
+                           std::initializer_list<std::span<const char>> parts, int level) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) return false;
   bool ok = true;
   if (level <= 0) {
-    for (const auto& part : parts) ok = ok && std::fwrite(part.data(), 1, part.size(), f) == part.size();
+    for (const auto& part : parts)
+      ok = ok && std::fwrite(part.data(), 1, part.size(), f) == part.size();
   } else {
     libdeflate_compressor* c = libdeflate_alloc_compressor(std::clamp(level, 1, 12));
     constexpr size_t kMember = size_t{32} << 20;
@@ -116,9 +144,9 @@ Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> 
   HANDKIN_RETURN_IF_ERROR(CheckDataSize(grid, data, 1));
   const std::string_view ending = EndsWith(path, ".nii.gz") ? ".nii.gz" : ".nii";
   if (!EndsWith(path, ending)) {
-    return InvalidArgumentError("volume-write-invalid",
-                                fmt::format("{}: a NIfTI file name must end in .nii or .nii.gz",
-                                            path));
+    return InvalidArgumentError(
+        "volume-write-invalid",
+        fmt::format("{}: a NIfTI file name must end in .nii or .nii.gz", path));
   }
   const int64_t dims[8] = {3, grid.dims[0], grid.dims[1], grid.dims[2], 1, 1, 1, 1};
   nifti_image* nim = nifti_make_new_nim(dims, Types<T>::kNifti, 0);
@@ -140,9 +168,9 @@ Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> 
   nim->pixdim[1] = nim->dx;
   nim->pixdim[2] = nim->dy;
   nim->pixdim[3] = nim->dz;
-  nim->qto_xyz = nifti_quatern_to_dmat44(nim->quatern_b, nim->quatern_c, nim->quatern_d,
-                                         nim->qoffset_x, nim->qoffset_y, nim->qoffset_z,
-                                         nim->dx, nim->dy, nim->dz, nim->qfac);
+  nim->qto_xyz =
+      nifti_quatern_to_dmat44(nim->quatern_b, nim->quatern_c, nim->quatern_d, nim->qoffset_x,
+                              nim->qoffset_y, nim->qoffset_z, nim->dx, nim->dy, nim->dz, nim->qfac);
   nim->qto_ijk = nifti_dmat44_inverse(nim->qto_xyz);
   std::snprintf(nim->descrip, sizeof(nim->descrip), "%s", options.description.c_str());
   nim->data = const_cast<T*>(data.data());  // read by the header conversion, not modified
@@ -153,7 +181,8 @@ Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> 
   const bool nifti2 = options.version == 2;
   nifti_1_header h1;
   nifti_2_header h2;
-  const int converted = nifti2 ? nifti_convert_nim2n2hdr(nim, &h2) : nifti_convert_nim2n1hdr(nim, &h1);
+  const int converted =
+      nifti2 ? nifti_convert_nim2n2hdr(nim, &h2) : nifti_convert_nim2n1hdr(nim, &h1);
   nim->data = nullptr;  // not ours to free
   nifti_image_free(nim);
   if (converted != 0) return InternalError("libnifti2 could not build the NIfTI header");
@@ -172,8 +201,9 @@ Status WriteNifti(const std::string& path, const Grid& grid, std::span<const T> 
   std::memcpy(head.data(), nifti2 ? static_cast<const void*>(&h2) : static_cast<const void*>(&h1),
               header_bytes);
   const bool wrote = WriteFileMaybeGzipped(
-      tmp, {std::span<const char>(head), std::span<const char>(reinterpret_cast<const char*>(data.data()),
-                                                             data.size() * sizeof(T))},
+      tmp,
+      {std::span<const char>(head),
+       std::span<const char>(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(T))},
       ending == ".nii.gz" ? options.compression_level : 0);
   if (!wrote) {
     std::error_code ec;
@@ -222,9 +252,8 @@ Status WriteNrrd(const std::string& path, const Grid& grid, std::span<const T> d
     Nrrd* n = nrrdNew();
     NrrdIoState* nio = nrrdIoStateNew();
     bool failed = nrrdWrap_nva(n, const_cast<T*>(data.data()), Types<T>::kNrrd, dim, sizes) != 0;
-    failed = failed ||
-             nrrdSpaceSet(n, options.lps ? nrrdSpaceLeftPosteriorSuperior
-                                         : nrrdSpaceRightAnteriorSuperior) != 0;
+    failed = failed || nrrdSpaceSet(n, options.lps ? nrrdSpaceLeftPosteriorSuperior
+                                                   : nrrdSpaceRightAnteriorSuperior) != 0;
     if (!failed) {
       nrrdSpaceOriginSet(n, origin);
       nrrdAxisInfoSet_nva(n, nrrdAxisInfoSpaceDirection, directions);
@@ -253,7 +282,8 @@ Status WriteNrrd(const std::string& path, const Grid& grid, std::span<const T> d
 Status WriteLabelVolumeNifti(const std::string& path, const LabelVolume& volume,
                              const LabelMapping& mapping, const NiftiWriteOptions& options) {
   int64_t max_label = 0;
-  for (const auto& b : AllBones()) max_label = std::max(max_label, mapping.LabelOf(b.bone).value_or(0));
+  for (const auto& b : AllBones())
+    max_label = std::max(max_label, mapping.LabelOf(b.bone).value_or(0));
   auto write = [&](auto zero) -> Status {
     using T = decltype(zero);
     std::vector<T> values(volume.bone_codes.size());
@@ -265,13 +295,14 @@ Status WriteLabelVolumeNifti(const std::string& path, const LabelVolume& volume,
   };
   if (max_label <= 255) return write(uint8_t{0});
   if (max_label <= 65535) return write(uint16_t{0});
-  return InvalidArgumentError("labels-mapping-invalid", "label values above 65535 cannot be written");
+  return InvalidArgumentError("labels-mapping-invalid",
+                              "label values above 65535 cannot be written");
 }
 
-#define HANDKIN_INSTANTIATE_WRITERS(T)                                                    \
-  template Status WriteNifti<T>(const std::string&, const Grid&, std::span<const T>,     \
-                                const NiftiWriteOptions&);                               \
-  template Status WriteNrrd<T>(const std::string&, const Grid&, std::span<const T>,      \
+#define HANDKIN_INSTANTIATE_WRITERS(T)                                               \
+  template Status WriteNifti<T>(const std::string&, const Grid&, std::span<const T>, \
+                                const NiftiWriteOptions&);                           \
+  template Status WriteNrrd<T>(const std::string&, const Grid&, std::span<const T>,  \
                                const NrrdWriteOptions&);
 HANDKIN_INSTANTIATE_WRITERS(uint8_t)
 HANDKIN_INSTANTIATE_WRITERS(int8_t)

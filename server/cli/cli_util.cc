@@ -1,8 +1,9 @@
 #include "server/cli/cli_util.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cstdio>
-#include <fmt/format.h>
 #include <sstream>
 
 #include "server/cli/commands.h"

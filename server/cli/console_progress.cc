@@ -1,8 +1,9 @@
 #include "server/cli/console_progress.h"
 
-#include <cstdio>
 #include <fmt/format.h>
 #include <unistd.h>
+
+#include <cstdio>
 
 namespace handkin::cli {
 
@@ -12,7 +13,9 @@ ConsoleProgress::ConsoleProgress(std::string label, bool quiet)
       tty_(isatty(STDERR_FILENO) != 0),
       start_(std::chrono::steady_clock::now()) {}
 
-ConsoleProgress::~ConsoleProgress() { Finish(); }
+ConsoleProgress::~ConsoleProgress() {
+  Finish();
+}
 
 void ConsoleProgress::Update(int64_t done, int64_t total, std::string_view message) {
   if (quiet_) return;

@@ -37,10 +37,9 @@ int RunInspect(const InspectArgs& args) {
                         {"scalar_type", ScalarTypeName(header->scalar_type)},
                         {"orientation", header->orientation_source},
                         {"grid", GridJson(header->grid)}};
-  std::string text = fmt::format("{}: {} {}, {}, orientation from {}\n", args.path,
-                                 VolumeFormatName(header->format),
-                                 ScalarTypeName(header->scalar_type), header->grid.Describe(),
-                                 header->orientation_source);
+  std::string text = fmt::format(
+      "{}: {} {}, {}, orientation from {}\n", args.path, VolumeFormatName(header->format),
+      ScalarTypeName(header->scalar_type), header->grid.Describe(), header->orientation_source);
   const Eigen::Vector3d o = header->grid.Origin();
   text += fmt::format("  voxel (0,0,0) at ({:.2f}, {:.2f}, {:.2f}) mm\n", o[0], o[1], o[2]);
 

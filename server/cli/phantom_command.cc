@@ -1,6 +1,7 @@
 // `handkin phantom`: writes the built-in phantom hand (label maps, images, truth).
-#include <chrono>
 #include <fmt/format.h>
+
+#include <chrono>
 
 #include "core/phantom/phantom.h"
 #include "server/cli/cli_util.h"
@@ -39,7 +40,8 @@ StatusOr<PhantomOptions> OptionsFrom(const PhantomArgs& a) {
   for (const std::string& item : a.joint_types) {
     const size_t eq = item.find('=');
     const auto joint = JointFromName(item.substr(0, eq));
-    const auto type = eq == std::string::npos ? std::nullopt : JointTypeFromName(item.substr(eq + 1));
+    const auto type =
+        eq == std::string::npos ? std::nullopt : JointTypeFromName(item.substr(eq + 1));
     if (!joint || !type) {
       return InvalidArgumentError(
           "phantom-options-invalid",
@@ -63,13 +65,16 @@ int RunPhantom(const PhantomArgs& args) {
   auto truth = WritePhantom(*options, args.out, pool, progress);
   progress.Finish();
   if (!truth.ok()) return ReportError(truth.status());
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const TruthPosture& ref = truth->postures.front();
   if (!args.quiet) {
-    fmt::print("wrote {} postures ({} + reference p00) of {} bones to {} in {:.1f} s on {} threads\n",
-               truth->postures.size(), truth->postures.size() - 1, truth->bones.size(), args.out,
-               seconds, pool.concurrency());
-    fmt::print("  reference label map: {}\n  truth: {}/truth.json\n", ref.grid.Describe(), args.out);
+    fmt::print(
+        "wrote {} postures ({} + reference p00) of {} bones to {} in {:.1f} s on {} threads\n",
+        truth->postures.size(), truth->postures.size() - 1, truth->bones.size(), args.out, seconds,
+        pool.concurrency());
+    fmt::print("  reference label map: {}\n  truth: {}/truth.json\n", ref.grid.Describe(),
+               args.out);
   }
   return 0;
 }

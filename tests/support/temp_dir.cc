@@ -1,13 +1,14 @@
 #include "tests/support/temp_dir.h"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace handkin::testing {
 
@@ -38,8 +39,7 @@ CommandResult RunHandkin(const std::string& args) {
   TempDir dir;
   const std::string out = dir.File("out");
   const std::string err = dir.File("err");
-  const std::string command =
-      std::string(HANDKIN_BINARY) + " " + args + " >" + out + " 2>" + err;
+  const std::string command = std::string(HANDKIN_BINARY) + " " + args + " >" + out + " 2>" + err;
   const int status = std::system(command.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

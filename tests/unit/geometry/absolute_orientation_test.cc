@@ -44,8 +44,8 @@ TEST(AlignThreePoints, IsTheLeastSquaresSolutionForNoisyTriangles) {
     std::array<Eigen::Vector3d, 3> x, y;
     for (int k = 0; k < 3; ++k) {
       x[k] = RandomPoint(rng, 20);
-      y[k] = truth * x[k] + Eigen::Vector3d(rng.Normal(0, 0.5), rng.Normal(0, 0.5),
-                                            rng.Normal(0, 0.5));
+      y[k] = truth * x[k] +
+             Eigen::Vector3d(rng.Normal(0, 0.5), rng.Normal(0, 0.5), rng.Normal(0, 0.5));
     }
     const auto three = AlignThreePoints(x, y);
     const auto general = AlignPoints(x, y);

@@ -34,9 +34,9 @@ TEST(MeanRotation, MinimisesTheSumOfSquaredAngularDistances) {
   std::vector<Eigen::Matrix3d> rotations;
   std::vector<double> weights;
   for (int k = 0; k < 30; ++k) {
-    rotations.push_back(center * MatrixFromRotationVector(
-                                     Eigen::Vector3d(rng.Normal(0, 0.3), rng.Normal(0, 0.1),
-                                                     rng.Normal(0.2, 0.2))));
+    rotations.push_back(center *
+                        MatrixFromRotationVector(Eigen::Vector3d(
+                            rng.Normal(0, 0.3), rng.Normal(0, 0.1), rng.Normal(0.2, 0.2))));
     weights.push_back(rng.Uniform(0.2, 3.0));
   }
   const Eigen::Matrix3d mean = MeanRotation(rotations, weights).rotation;

@@ -18,7 +18,8 @@ std::vector<uint8_t> BoxStl(float a, float b, float c) {
   const uint32_t n = 12;
   std::memcpy(bytes.data() + 80, &n, 4);
   for (int t = 0; t < 12; ++t) {
-    for (int k = 0; k < 3; ++k) std::memcpy(bytes.data() + 84 + 50 * t + 12 + 12 * k, v[f[t][k]], 12);
+    for (int k = 0; k < 3; ++k)
+      std::memcpy(bytes.data() + 84 + 50 * t + 12 + 12 * k, v[f[t][k]], 12);
   }
   return bytes;
 }

@@ -51,7 +51,8 @@ TEST(JointAxes, NonIntersectingAxesDisplaceTheCentroidByEquation15) {
   JointAxes j;
   j.type = JointType::k3ona;
   for (int k = 0; k < 3; ++k) {
-    j.axes.push_back({RandomUnitVector(rng), Eigen::Vector3d(rng.Uniform(-9, 9), rng.Uniform(-9, 9), rng.Uniform(-9, 9))});
+    j.axes.push_back({RandomUnitVector(rng),
+                      Eigen::Vector3d(rng.Uniform(-9, 9), rng.Uniform(-9, 9), rng.Uniform(-9, 9))});
   }
   const Eigen::Vector3d cd(40, 5, -3);
   const std::vector<double> q = {0.5, 0.2, -0.9};
@@ -66,10 +67,14 @@ TEST(JointAxes, CoupledHingeTurnsItsSecondAxisByCTimesQ) {
   JointAxes j;
   j.type = JointType::k2cia;
   j.coupling = 0.25;
-  j.axes = {{Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero()}, {Eigen::Vector3d::UnitY(), Eigen::Vector3d::Zero()}};
+  j.axes = {{Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero()},
+            {Eigen::Vector3d::UnitY(), Eigen::Vector3d::Zero()}};
   const std::vector<double> q = {0.4};
   EXPECT_EQ(j.AxisAngles(q), (std::vector<double>{0.4, 0.1}));
-  EXPECT_LT((j.Rotation(q) - Rot(Eigen::Vector3d::UnitZ(), 0.4) * Rot(Eigen::Vector3d::UnitY(), 0.1)).norm(), 1e-14);
+  EXPECT_LT(
+      (j.Rotation(q) - Rot(Eigen::Vector3d::UnitZ(), 0.4) * Rot(Eigen::Vector3d::UnitY(), 0.1))
+          .norm(),
+      1e-14);
 }
 
 }  // namespace

@@ -13,8 +13,8 @@ namespace handkin {
 namespace {
 
 // Coarse distance fields keep these tests fast; the geometry does not depend on them.
-HandModel BuildModel(const std::array<JointType, kJointCount>& types =
-                         HandModelOptions::IntermediateStructure()) {
+HandModel BuildModel(
+    const std::array<JointType, kJointCount>& types = HandModelOptions::IntermediateStructure()) {
   ThreadPool pool(2);
   HandModelOptions options;
   options.sdf_spacing_mm = 0.6;
@@ -40,7 +40,7 @@ TEST(HandModel, BonesHaveTheirMeshesVolumesAndDistanceFields) {
   const HandModel& m = DefaultModel();
   for (const auto& b : AllBones()) {
     const BoneShape& s = m.bone(b.bone);
-    EXPECT_GT(s.volume_mm3, 100.0) << b.name;   // a distal phalanx is ~0.2 cm^3
+    EXPECT_GT(s.volume_mm3, 100.0) << b.name;  // a distal phalanx is ~0.2 cm^3
     EXPECT_LT(s.volume_mm3, 15000.0) << b.name;
     // The distance field's inside is the mesh's solid, to the grid's resolution (PD5's mesh
     // has a patch facing inward, so its divergence-theorem volume is wrong: skipped).
@@ -125,8 +125,12 @@ TEST(HandModel, ForwardKinematicsChainsJointsFromTheRoot) {
   poses = m.BonePoses(root, q);
   // PIP3 moves PM3 and PD3 but not PP3, each 50 degrees relative to PP3.
   EXPECT_LT(AngDist(poses[Index(Bone::kPP3)].rotation, root.rotation), 1e-12);
-  EXPECT_NEAR(RadToDeg(AngDist(poses[Index(Bone::kPM3)].rotation, poses[Index(Bone::kPP3)].rotation)), 50, 1e-9);
-  EXPECT_NEAR(RadToDeg(AngDist(poses[Index(Bone::kPD3)].rotation, poses[Index(Bone::kPP3)].rotation)), 50, 1e-9);
+  EXPECT_NEAR(
+      RadToDeg(AngDist(poses[Index(Bone::kPM3)].rotation, poses[Index(Bone::kPP3)].rotation)), 50,
+      1e-9);
+  EXPECT_NEAR(
+      RadToDeg(AngDist(poses[Index(Bone::kPD3)].rotation, poses[Index(Bone::kPP3)].rotation)), 50,
+      1e-9);
   // The axis points stay put: the joint centre on PP3 is carried only by the root.
   const Eigen::Vector3d c = m.joint(Joint::kPIP3).axes.axes[0].point;
   EXPECT_LT((poses[Index(Bone::kPM3)] * c - root * c).norm(), 1e-9);
@@ -171,7 +175,9 @@ INSTANTIATE_TEST_SUITE_P(AllEight, EveryJointType,
                          ::testing::Values(JointType::k1a, JointType::k2cia, JointType::k2oia,
                                            JointType::k2ia, JointType::k2ona, JointType::k2na,
                                            JointType::k3oia, JointType::k3ona),
-                         [](const auto& p) { return std::string("t") + std::string(NameOf(p.param)); });
+                         [](const auto& p) {
+                           return std::string("t") + std::string(NameOf(p.param));
+                         });
 
 }  // namespace
 }  // namespace handkin

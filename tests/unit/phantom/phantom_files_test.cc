@@ -1,15 +1,14 @@
 // The phantom's files as a lab would receive them: NIfTI label maps and images that read
 // back with the truth's grids, every bone present, and poses that carry the reference
 // posture's bones onto each posture's segmentation.
-#include "core/phantom/phantom.h"
-
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
-#include <fmt/format.h>
 #include <sstream>
 
+#include "core/phantom/phantom.h"
 #include "core/volume/volume.h"
 #include "server/thread_pool.h"
 #include "tests/support/temp_dir.h"
@@ -118,7 +117,9 @@ double Overlap(const LabelVolume& ref, const LabelVolume& posture, Bone b,
         const Eigen::Vector3d x = motion * ref.grid.IndexToScanner(Eigen::Vector3d(i, j, k));
         const Eigen::Vector3d u = posture.grid.ScannerToIndex(x);
         const int64_t pi = std::lround(u.x()), pj = std::lround(u.y()), pk = std::lround(u.z());
-        if (posture.grid.Contains(pi, pj, pk) && posture.bone_codes[posture.grid.Linear(pi, pj, pk)] == code) ++hit;
+        if (posture.grid.Contains(pi, pj, pk) &&
+            posture.bone_codes[posture.grid.Linear(pi, pj, pk)] == code)
+          ++hit;
       }
     }
   }
@@ -220,8 +221,9 @@ TEST(PhantomDeterminism, TheSameSeedGivesTheSameFiles) {
 
 TEST(PhantomCommand, WritesAPhantomAndRefusesBadOptions) {
   TempDir dir;
-  auto r = testing::RunHandkin("phantom --quiet --out " + dir.File("h") +
-                               " --postures 1 --voxel 1.0 --bones MC2,PP2,PM2 --joint-type MCP2=3ona");
+  auto r =
+      testing::RunHandkin("phantom --quiet --out " + dir.File("h") +
+                          " --postures 1 --voxel 1.0 --bones MC2,PP2,PM2 --joint-type MCP2=3ona");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto truth = ReadPhantomTruth(dir.File("h/truth.json"));
   ASSERT_TRUE(truth.ok());
@@ -231,7 +233,8 @@ TEST(PhantomCommand, WritesAPhantomAndRefusesBadOptions) {
   ASSERT_FALSE(labels.ok());  // only three bones were segmented
   EXPECT_EQ(labels.status().reason(), "labels-missing");
 
-  for (const std::string bad : {"--joint-type MCP2=4x", "--bones XX9", "--voxel 0", "--postures 0"}) {
+  for (const std::string bad :
+       {"--joint-type MCP2=4x", "--bones XX9", "--voxel 0", "--postures 0"}) {
     r = testing::RunHandkin("phantom --quiet --out " + dir.File("bad") + " " + bad);
     EXPECT_EQ(r.exit_code, 1) << bad;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << bad << ": " << r.err;

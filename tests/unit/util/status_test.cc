@@ -2,8 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include "api/problem.h"
 #include <nlohmann/json.hpp>
+
+#include "api/problem.h"
 
 namespace handkin {
 namespace {

@@ -20,9 +20,7 @@ TEST(ThreadPool, RunsEveryIndexExactlyOnce) {
 TEST(ThreadPool, NestedRunsComplete) {
   ThreadPool pool(2);
   std::atomic<int64_t> sum{0};
-  pool.Run(8, [&](int64_t i) {
-    pool.Run(100, [&](int64_t j) { sum += i * 100 + j; });
-  });
+  pool.Run(8, [&](int64_t i) { pool.Run(100, [&](int64_t j) { sum += i * 100 + j; }); });
   EXPECT_EQ(sum.load(), 800 * 799 / 2);
 }
 

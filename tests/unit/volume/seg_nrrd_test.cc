@@ -43,7 +43,9 @@ TEST(SegNrrd, BonesAreFoundBySegmentName) {
   ASSERT_TRUE(labels.ok()) << labels.status().ToString();
   EXPECT_EQ(labels->mapping.ToString(), "MC2:1,PP2:2,PM2:3");
   for (size_t i = 0; i < v.size(); ++i) {
-    const uint8_t want = v[i] == 0 ? 0 : LabelVolume::CodeOf(std::array{Bone::kMC2, Bone::kPP2, Bone::kPM2}[v[i] - 1]);
+    const uint8_t want =
+        v[i] == 0 ? 0
+                  : LabelVolume::CodeOf(std::array{Bone::kMC2, Bone::kPP2, Bone::kPM2}[v[i] - 1]);
     ASSERT_EQ(labels->bone_codes[i], want);
   }
 }

@@ -1,9 +1,9 @@
 // Volumes written in the formats labs use read back with the same grid, orientation and
 // labels, for every integer and floating type.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <fmt/format.h>
 #include <sstream>
 
 #include "core/volume/volume.h"
@@ -25,7 +25,9 @@ std::vector<T> Cast(const std::vector<int64_t>& v) {
 void ExpectSameGrid(const Grid& got, const Grid& want, double tol_mm) {
   EXPECT_EQ(got.dims, want.dims);
   EXPECT_LT((got.index_to_scanner - want.index_to_scanner).cwiseAbs().maxCoeff(), tol_mm)
-      << "got\n" << got.index_to_scanner << "\nwant\n" << want.index_to_scanner;
+      << "got\n"
+      << got.index_to_scanner << "\nwant\n"
+      << want.index_to_scanner;
 }
 
 // Reads labels written with values 1..5 as MC1..PD1-ish bones of the default mapping.
@@ -46,7 +48,8 @@ void ExpectLabelsRoundTrip(const std::string& path, const Grid& grid,
 
 template <typename T>
 class LabelTypes : public ::testing::Test {};
-using IntegerAndFloatTypes = ::testing::Types<uint8_t, int8_t, uint16_t, int16_t, int32_t, float, double>;
+using IntegerAndFloatTypes =
+    ::testing::Types<uint8_t, int8_t, uint16_t, int16_t, int32_t, float, double>;
 TYPED_TEST_SUITE(LabelTypes, IntegerAndFloatTypes);
 
 TYPED_TEST(LabelTypes, NiftiOneGzippedRoundTrips) {
@@ -150,8 +153,7 @@ TEST(LabelMapping, AnOverrideMapsOtherValuesToBones) {
   EXPECT_EQ(labels->BonesPresent(), (std::vector<Bone>{Bone::kMC2, Bone::kPP3, Bone::kPD5}));
 
   // Written back with the default values and read with the default mapping: same bones.
-  ASSERT_TRUE(
-      WriteLabelVolumeNifti(dir.File("d.nii.gz"), *labels, LabelMapping::Default()).ok());
+  ASSERT_TRUE(WriteLabelVolumeNifti(dir.File("d.nii.gz"), *labels, LabelMapping::Default()).ok());
   LabelReadOptions defaults;
   defaults.require_all_bones = false;
   auto again = ReadLabelVolume(dir.File("d.nii.gz"), defaults);
@@ -166,9 +168,9 @@ TEST(OtherReaders, NibabelSeesTheSameMillimetreGeometry) {
   const std::string path = dir.File("nb.nii.gz");
   ASSERT_TRUE(WriteNifti<uint8_t>(path, grid, Cast<uint8_t>(SlabLabels(grid, 5))).ok());
   const std::string out = dir.File("affine.txt");
-  const std::string cmd =
-      "/usr/bin/python3 -c \"import nibabel as nb, numpy as np; i = nb.load('" + path +
-      "'); np.savetxt('" + out + "', i.affine); print(i.shape)\" > " + dir.File("shape.txt");
+  const std::string cmd = "/usr/bin/python3 -c \"import nibabel as nb, numpy as np; i = nb.load('" +
+                          path + "'); np.savetxt('" + out + "', i.affine); print(i.shape)\" > " +
+                          dir.File("shape.txt");
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "nibabel is needed (scripts/install-deps.sh)";
   std::istringstream affine(testing::ReadFile(out));
   for (int r = 0; r < 4; ++r) {

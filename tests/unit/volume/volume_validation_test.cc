@@ -60,7 +60,8 @@ TEST_F(VolumeValidation, MissingAndEmptyFiles) {
 }
 
 TEST_F(VolumeValidation, WrongMagic) {
-  testing::WriteFile(dir_.File("png.nii"), std::string("\x89PNG\r\n\x1a\n", 8) + std::string(600, 'x'));
+  testing::WriteFile(dir_.File("png.nii"),
+                     std::string("\x89PNG\r\n\x1a\n", 8) + std::string(600, 'x'));
   ExpectReason(dir_.File("png.nii"), "volume-wrong-magic");
   // An Analyze 7.5 header: right size, no NIfTI magic, no orientation.
   const std::string analyze = ValidNifti("analyze.nii");

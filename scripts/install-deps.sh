@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages handkin builds, tests and runs with. Does nothing when they
+# are all present already; otherwise runs apt-get update first, as a fresh machine needs.
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  g++ cmake ninja-build ccache pkg-config
+  # libraries (DESIGN.md's table)
+  libeigen3-dev libceres-dev libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  libnifti2-dev libniftiio-dev libznz-dev libteem-dev libzip-dev libnanoflann-dev
+  libcli11-dev libspdlog-dev libfmt-dev zlib1g-dev libdeflate-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev python3-nibabel
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "install-deps: installing ${missing[*]}" >&2
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

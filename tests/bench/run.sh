@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The benchmarks: builds what they need and prints one table of figures with the machine
+# they came from. Slow figures live here, not in the tests.
+# Usage: tests/bench/run.sh [--quick]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+quick=0
+[ "${1:-}" = "--quick" ] && quick=1
+"$root/scripts/build.sh" handkin
+handkin="${HANDKIN_BUILD_DIR:-$root/build}/server/handkin"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+
+machine="$(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2/1048576}' /proc/meminfo), $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')"
+printf '%-52s %12s  %s\n' "figure" "value" "target"
+
+seconds() { # command... -> wall seconds
+  local start=$EPOCHREALTIME
+  "$@" >/dev/null 2>&1
+  awk -v a="$start" -v b="$EPOCHREALTIME" 'BEGIN { print b - a }'
+}
+
+postures=50
+[ $quick -eq 1 ] && postures=5
+t=$(seconds "$handkin" phantom --out "$work/phantom" --postures $postures --voxel 0.38 --seed 1 --quiet)
+size=$(du -sm "$work/phantom" | cut -f1)
+printf '%-52s %10.1f s  %s\n' "phantom: $postures postures + reference at (0.38 mm)^3" "$t" "well under 60 s (50 postures)"
+printf '%-52s %10d MB\n' "phantom: files written" "$size"
+t1=$(seconds "$handkin" inspect "$work/phantom/p01_labels.nii.gz")
+printf '%-52s %10.2f s\n' "read + split one label map (inspect p01)" "$t1"
+echo "machine: $machine"
