@@ -26,6 +26,7 @@ add_library(handkin_core STATIC
   geometry/rigid_transform.cc
   geometry/absolute_orientation.cc
   geometry/triangle_mesh.cc
+  geometry/haar_ball.cc
   hand/topology.cc
   hand/label_mapping.cc
   volume/grid.cc
@@ -42,6 +43,9 @@ add_library(handkin_core STATIC
   phantom/posture_sampler.cc
   phantom/scan_simulator.cc
   phantom/phantom.cc
+  registration/bone_points.cc
+  registration/triple_point_set.cc
+  registration/pose_clustering.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,50 @@
+// Bone points by dipolarity (paper Section II-B).
+//
+// Each bone's grey values are padded with zeros outside its mask (the mask's own 0/1 values
+// when there is no image). The dipolarity of a voxel is the length of the sum, over the eight
+// corners of its 3x3x3 neighbourhood, of (I(corner) - I(centre)) times the corner's offset
+// (in millimetres): the difference of the density-weighted centroids of brighter and darker
+// neighbours. It is high near strong edges: the mask's boundary, and high-contrast image
+// edges where the image has them. The top-q % voxels are kept, q chosen so that a bone gets
+// one point per boundary voxel of its mask, clamped to [min_points, max_points] (2,000 to
+// 20,000 for the paper's bones at (0.38 mm)^3), and each is refined to the sub-voxel peak of
+// the score along the three grid axes. The dipole's direction (toward brighter voxels, so
+// into the bone at its boundary) is kept as the point's normal.
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/hand/topology.h"
+#include "core/util/parallel.h"
+#include "core/util/status.h"
+#include "core/volume/volume.h"
+
+namespace handkin {
+
+struct PointExtractionOptions {
+  int min_points = 2000;
+  int max_points = 20000;
+  bool IsValid(std::string* why) const;
+};
+
+struct BonePoints {
+  Bone bone = Bone::kMC2;
+  std::vector<Eigen::Vector3d> points;   // mm, scanner frame
+  std::vector<Eigen::Vector3d> normals;  // unit, toward brighter (into the bone)
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // mean of the points
+  int64_t mask_voxels = 0;
+  double quantile_percent = 0;  // q: the share of the padded box's voxels kept
+};
+
+// The points of each bone in `bones` (empty: every bone present). `image`, if given, must lie
+// on the label map's grid (CheckSameGrid). Bones absent from the label map are skipped.
+StatusOr<std::vector<BonePoints>> ExtractBonePoints(const LabelVolume& labels,
+                                                    const GreyVolume* image,
+                                                    std::span<const Bone> bones,
+                                                    const PointExtractionOptions& options,
+                                                    ParallelFor& parallel);
+
+}  // namespace handkin

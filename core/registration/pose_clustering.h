@@ -1,0 +1,58 @@
+// One correspondence-free estimate of a bone's rigid motion by parameter clustering (paper
+// Section II-B; Hillenbrand 2007, Hillenbrand & Fuchs 2011).
+//
+//  1. A triangle shape is drawn from the reference points X; every triple of the posture's
+//     points Y that is approximately congruent to it (sides within the tolerance) goes into
+//     a hash table keyed by the three sides and, since the points carry the dipoles'
+//     directions, by the directions of the three normals in the triangle's own frame.
+//  2. Triples of X of that shape are drawn; each looks up its congruent Y triples, and
+//     Horn's three-point solution of each pair is a motion hypothesis (kept if the triangles
+//     fit and their normals agree).
+//  3. Each hypothesis is stored as six parameters consistent for clustering: the rotation in
+//     the Haar ball (haar_ball.h) and the displacement of the bone's centroid, each scaled by
+//     its bandwidth; they are counted in bins of one bandwidth.
+//  4. Sampling stops once a bin holds `stop_count` hypotheses (a significant cluster) or
+//     after `max_x_triples`; mean shift, started from the fullest bins, finds the density
+//     maxima, and the largest wins. Its members' mean rotation and displacement are the
+//     estimate.
+//
+// Each call uses its own random subset of the subsampled points (`subset_fraction`), so
+// repeats see different data. Deterministic for a given Rng state.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "core/geometry/rigid_transform.h"
+#include "core/registration/triple_point_set.h"
+#include "core/util/random.h"
+
+namespace handkin {
+
+struct ClusteringOptions {
+  double side_tolerance_mm = 0.8;          // how congruent "approximately congruent" is
+  double rotation_bandwidth = 0.02;        // Haar-ball units (about 3 degrees near identity)
+  double translation_bandwidth_mm = 1.5;
+  double subset_fraction = 0.6;            // share of the subsample each estimate sees
+  int max_x_triples = 2000;
+  int stop_count = 12;
+  double min_side_share = 0.3;             // triangle sides between these shares of the
+  double max_side_share = 0.85;            // bone's extent
+  bool IsValid(std::string* why) const;
+};
+
+struct ClusteringEstimate {
+  RigidTransform motion;      // X -> Y
+  int support = 0;            // hypotheses in the winning mode
+  int hypotheses = 0;         // all hypotheses drawn
+  int x_triples = 0;          // X triples tried
+};
+
+// nullopt if no triangle shape could be drawn or no hypothesis formed (too few points).
+std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet& x,
+                                                           const TriplePointSet& y,
+                                                           const Eigen::Vector3d& centroid,
+                                                           const ClusteringOptions& options,
+                                                           Rng& rng);
+
+}  // namespace handkin

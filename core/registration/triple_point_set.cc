@@ -1,0 +1,53 @@
+#include "core/registration/triple_point_set.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "core/util/random.h"
+
+namespace handkin {
+
+TriplePointSet TriplePointSet::Build(const BonePoints& points, int subsample, uint64_t seed) {
+  TriplePointSet s;
+  const int n_all = static_cast<int>(points.points.size());
+  std::vector<int> order(n_all);
+  std::iota(order.begin(), order.end(), 0);
+  Rng rng(seed);
+  const int n = std::min(n_all, subsample);
+  for (int i = 0; i < n; ++i) {  // partial Fisher-Yates
+    std::swap(order[i], order[i + static_cast<int>(rng.UniformInt(static_cast<uint64_t>(n_all - i)))]);
+  }
+  s.points_.reserve(n);
+  s.normals_.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    s.points_.push_back(points.points[order[i]]);
+    s.normals_.push_back(points.normals[order[i]]);
+  }
+  s.neighbours_.resize(static_cast<size_t>(n) * (n > 0 ? n - 1 : 0));
+  for (int i = 0; i < n; ++i) {
+    Neighbour* row = s.neighbours_.data() + static_cast<size_t>(i) * (n - 1);
+    int k = 0;
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const float d = static_cast<float>((s.points_[i] - s.points_[j]).norm());
+      row[k++] = {d, static_cast<uint32_t>(j)};
+      s.extent_ = std::max(s.extent_, static_cast<double>(d));
+    }
+    std::sort(row, row + (n - 1), [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
+  }
+  return s;
+}
+
+std::span<const TriplePointSet::Neighbour> TriplePointSet::Shell(int i, double d, double tol) const {
+  const int n = size();
+  if (n < 2) return {};
+  const Neighbour* row = neighbours_.data() + static_cast<size_t>(i) * (n - 1);
+  const Neighbour* end = row + (n - 1);
+  const auto lo = std::lower_bound(row, end, static_cast<float>(d - tol),
+                                   [](const Neighbour& a, float v) { return a.distance < v; });
+  const auto hi = std::upper_bound(lo, end, static_cast<float>(d + tol),
+                                   [](float v, const Neighbour& a) { return v < a.distance; });
+  return {lo, hi};
+}
+
+}  // namespace handkin
