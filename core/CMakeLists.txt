@@ -27,6 +27,7 @@ add_library(handkin_core STATIC
   geometry/absolute_orientation.cc
   geometry/triangle_mesh.cc
   geometry/haar_ball.cc
+  geometry/distance_transform.cc
   hand/topology.cc
   hand/label_mapping.cc
   volume/grid.cc
@@ -46,9 +47,13 @@ add_library(handkin_core STATIC
   registration/bone_points.cc
   registration/triple_point_set.cc
   registration/pose_clustering.cc
+  registration/point_distance_grid.cc
+  registration/icp.cc
+  registration/registration.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_core
   PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
+  PRIVATE nanoflann::nanoflann
   PRIVATE handkin_warnings handkin_nifti handkin_teem handkin_libdeflate ZLIB::ZLIB)

@@ -21,7 +21,10 @@ double AngleFromHaarRadius(double rho) {
   for (int i = 0; i < 60; ++i) {
     const double f = t - std::sin(t) - c;
     if (std::abs(f) < 1e-15 * std::max(1.0, c)) break;
-    if (f > 0) hi = t; else lo = t;
+    if (f > 0)
+      hi = t;
+    else
+      lo = t;
     const double df = 1.0 - std::cos(t);
     double next = df > 1e-300 ? t - f / df : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);

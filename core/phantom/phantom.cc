@@ -217,7 +217,11 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
       return;
     }
     const Posture& posture = postures[i];
-    const Scan scan = SimulateScan(model, posture.poses, truth.bones, options.scan,
+    // Every pose is measured against the reference posture, so a lab segments that one with
+    // care: it never has slices left out.
+    ScanOptions scan_options = options.scan;
+    if (i == 0) scan_options.missing_slab_probability = 0;
+    const Scan scan = SimulateScan(model, posture.poses, truth.bones, scan_options,
                                    MixSeed(options.seed, 1000 + static_cast<uint64_t>(i)));
     TruthPosture& t = truth.postures[i];
     t.name = posture.name;

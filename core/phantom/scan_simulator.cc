@@ -25,6 +25,14 @@ double Clamp01(double v) {
   return std::clamp(v, 0.0, 1.0);
 }
 
+// The share of a voxel's signal from the inside of a boundary at signed distance d (inside
+// negative), for a Gaussian point-spread function of width sigma: what an MRI voxel near a
+// locally flat boundary records. Unlike a linear ramp it does not depend on how the voxel
+// grid happens to lie against the boundary.
+double Inside(double d, double sigma) {
+  return 0.5 * std::erfc(d / (std::sqrt(2.0) * sigma));
+}
+
 double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                        const Eigen::Vector3d& b) {
   const Eigen::Vector3d ab = b - a;
@@ -217,6 +225,7 @@ std::vector<float> AcquireImage(const Slab& slab, double h, const std::array<int
   Eigen::Vector3d centre = slab.tilt * (0.5 * (slab.lo + slab.hi));
   const Banding banding(rng, centre, options.banding_depth);
   const double sigma = options.noise_sigma * kSignalScale;
+  const double psf = options.psf_sigma_factor * h;
   std::vector<RigidTransform> to_ref(placed.size());
   for (size_t bi = 0; bi < placed.size(); ++bi) to_ref[bi] = placed[bi].pose.Inverse();
 
@@ -230,18 +239,18 @@ std::vector<float> AcquireImage(const Slab& slab, double h, const std::array<int
         const int64_t v = linear(i, j, k);
         const Eigen::Vector3d x = x_row + static_cast<double>(i) * x_step;
         double signal = 0.0;
-        const bool in_hand = skin_d[v] < h || owner[v] != 0xFF;
-        if (skin_d[v] < h) {
+        const bool in_hand = skin_d[v] < 3 * psf || owner[v] != 0xFF;
+        if (skin_d[v] < 3 * psf) {
           double soft = kSoftTissue * (1.0 + 0.15 * soft_variation(x));
           soft += (kFat - soft) * Clamp01((skin_d[v] + 2.5) / 1.0);  // subcutaneous fat
-          soft += (kTendon - soft) * Clamp01(0.5 - tendon_d[v] / h);
-          signal = soft * Clamp01(0.5 - skin_d[v] / h);
+          soft += (kTendon - soft) * Inside(tendon_d[v], psf);
+          signal = soft * Inside(skin_d[v], psf);
         }
         if (owner[v] != 0xFF) {
           const PlacedBone& p = placed[owner[v]];
           const double d = bone_d[v];
-          const double f_bone = Clamp01(0.5 - d / h);
-          const double f_marrow = Clamp01(0.5 - (d + p.shape->cortex_mm) / h);
+          const double f_bone = Inside(d, psf);
+          const double f_marrow = Inside(d + p.shape->cortex_mm, psf);
           const double marrow = p.gain * (0.9 + 0.1 * trabeculae(to_ref[owner[v]] * x));
           signal = (1 - f_bone) * signal + (f_bone - f_marrow) * kCortex + f_marrow * marrow;
         }
@@ -256,43 +265,70 @@ std::vector<float> AcquireImage(const Slab& slab, double h, const std::array<int
   return image;
 }
 
-// Trilinear interpolation of the acquisition image onto the segmentation grid, as a scanner
-// console or the lab's software does. The weights depend on one coordinate each, so they
-// are tabulated per axis.
+// Interpolation of the acquisition image onto the segmentation grid, as the scanner's
+// zero-filling or the lab's software does: separable Catmull-Rom cubic, which, unlike
+// trilinear interpolation, keeps edges where they are wherever they fall between samples.
+struct CubicTaps {
+  std::array<int64_t, 4> index;
+  std::array<float, 4> weight;
+};
+
+std::vector<CubicTaps> TapsFor(int64_t n_out, double h_out, int64_t n_in, double h_in) {
+  std::vector<CubicTaps> taps(static_cast<size_t>(n_out));
+  for (int64_t s = 0; s < n_out; ++s) {
+    const double u = (s + 0.5) * h_out / h_in - 0.5;
+    const int64_t i0 = static_cast<int64_t>(std::floor(u));
+    const double t = u - static_cast<double>(i0);
+    const double w[4] = {((-0.5 * t + 1.0) * t - 0.5) * t, (1.5 * t - 2.5) * t * t + 1.0,
+                         ((-1.5 * t + 2.0) * t + 0.5) * t, (0.5 * t - 0.5) * t * t};
+    for (int k = 0; k < 4; ++k) {
+      taps[s].index[k] = std::clamp<int64_t>(i0 - 1 + k, 0, n_in - 1);
+      taps[s].weight[k] = static_cast<float>(w[k]);
+    }
+  }
+  return taps;
+}
+
 std::vector<int16_t> Interpolate(const std::vector<float>& acq, const std::array<int64_t, 3>& na,
                                  double ha, const std::array<int64_t, 3>& ns, double hs) {
-  struct Tap {
-    int64_t lower, step;  // offset of the lower neighbour and of the next one along the axis
-    float weight;         // of the upper neighbour
-  };
-  const std::array<int64_t, 3> stride = {1, na[0], na[0] * na[1]};
-  std::array<std::vector<Tap>, 3> taps;
-  for (int d = 0; d < 3; ++d) {
-    taps[d].resize(static_cast<size_t>(ns[d]));
-    for (int64_t s = 0; s < ns[d]; ++s) {
-      const double u = std::clamp((s + 0.5) * hs / ha - 0.5, 0.0, static_cast<double>(na[d] - 1));
-      const int64_t i0 =
-          std::min<int64_t>(static_cast<int64_t>(u), std::max<int64_t>(0, na[d] - 2));
-      const bool single = na[d] == 1;
-      taps[d][s] = {i0 * stride[d], single ? 0 : stride[d],
-                    single ? 0.0f : static_cast<float>(u - i0)};
+  // Along x, then y, then z; each pass keeps the other axes' sizes.
+  const auto tx = TapsFor(ns[0], hs, na[0], ha), ty = TapsFor(ns[1], hs, na[1], ha),
+             tz = TapsFor(ns[2], hs, na[2], ha);
+  std::vector<float> a(static_cast<size_t>(ns[0] * na[1] * na[2]));
+  for (int64_t k = 0; k < na[2]; ++k) {
+    for (int64_t j = 0; j < na[1]; ++j) {
+      const float* in = &acq[static_cast<size_t>(na[0] * (j + na[1] * k))];
+      float* out = &a[static_cast<size_t>(ns[0] * (j + na[1] * k))];
+      for (int64_t i = 0; i < ns[0]; ++i) {
+        const CubicTaps& t = tx[i];
+        out[i] = t.weight[0] * in[t.index[0]] + t.weight[1] * in[t.index[1]] +
+                 t.weight[2] * in[t.index[2]] + t.weight[3] * in[t.index[3]];
+      }
+    }
+  }
+  std::vector<float> b(static_cast<size_t>(ns[0] * ns[1] * na[2]));
+  for (int64_t k = 0; k < na[2]; ++k) {
+    for (int64_t j = 0; j < ns[1]; ++j) {
+      const CubicTaps& t = ty[j];
+      float* out = &b[static_cast<size_t>(ns[0] * (j + ns[1] * k))];
+      for (int64_t i = 0; i < ns[0]; ++i) {
+        float v = 0;
+        for (int q = 0; q < 4; ++q)
+          v += t.weight[q] * a[static_cast<size_t>(i + ns[0] * (t.index[q] + na[1] * k))];
+        out[i] = v;
+      }
     }
   }
   std::vector<int16_t> out(static_cast<size_t>(ns[0] * ns[1] * ns[2]));
-  int16_t* o = out.data();
-  for (const Tap& z : taps[2]) {
-    for (const Tap& y : taps[1]) {
-      const float* plane = acq.data() + z.lower + y.lower;
-      for (const Tap& x : taps[0]) {
-        const float* c = plane + x.lower;
-        const float c00 = c[0] + x.weight * (c[x.step] - c[0]);
-        const float c10 = c[y.step] + x.weight * (c[y.step + x.step] - c[y.step]);
-        const float c01 = c[z.step] + x.weight * (c[z.step + x.step] - c[z.step]);
-        const float c11 =
-            c[z.step + y.step] + x.weight * (c[z.step + y.step + x.step] - c[z.step + y.step]);
-        const float c0 = c00 + y.weight * (c10 - c00);
-        const float c1 = c01 + y.weight * (c11 - c01);
-        *o++ = static_cast<int16_t>(std::min(32767.0f, c0 + z.weight * (c1 - c0) + 0.5f));
+  for (int64_t k = 0; k < ns[2]; ++k) {
+    const CubicTaps& t = tz[k];
+    for (int64_t j = 0; j < ns[1]; ++j) {
+      int16_t* o = &out[static_cast<size_t>(ns[0] * (j + ns[1] * k))];
+      for (int64_t i = 0; i < ns[0]; ++i) {
+        float v = 0;
+        for (int q = 0; q < 4; ++q)
+          v += t.weight[q] * b[static_cast<size_t>(i + ns[0] * (j + ns[1] * t.index[q]))];
+        o[i] = static_cast<int16_t>(std::clamp(v + 0.5f, 0.0f, 32767.0f));
       }
     }
   }
@@ -309,6 +345,10 @@ bool ScanOptions::IsValid(std::string* why) const {
   if (!(acquisition_voxel_mm >= voxel_mm && acquisition_voxel_mm <= 10.0)) {
     *why = fmt::format("acquisition voxel {} mm must lie between the voxel size {} mm and 10 mm",
                        acquisition_voxel_mm, voxel_mm);
+    return false;
+  }
+  if (!(psf_sigma_factor > 0 && psf_sigma_factor <= 2)) {
+    *why = fmt::format("point-spread width {} voxels must lie in (0, 2]", psf_sigma_factor);
     return false;
   }
   if (!(margin_mm >= 0 && margin_mm <= 100 && max_tilt_deg >= 0 && max_tilt_deg <= 45)) {

@@ -5,8 +5,9 @@
 // to the segmentation grid ((0.38 mm)^3), as in the paper (Section II-A): bright cancellous
 // bone (fatty marrow) with a trabecular texture, a dark cortical rim that is thinner in small
 // bones, soft tissue with a brighter subcutaneous fat layer, dark tendons running along the
-// bones, air outside the hand, partial-volume blur at every boundary, Rician noise at the
-// acquisition scale and the dark banding stripes of balanced FFE. The label map follows the
+// bones, air outside the hand, partial-volume blur at every boundary (a Gaussian point-spread
+// function), Rician noise at the acquisition scale and the dark banding stripes of balanced
+// FFE; the interpolation to the segmentation grid is cubic. The label map follows the
 // cancellous/cortical boundary, as the paper's segmenters did, with the imperfections of
 // manual work (Section IV-A): a smoothly varying boundary offset, a slice-by-slice offset, a
 // per-bone threshold offset, and now and then a slab of slices left out. Each posture has its
@@ -27,6 +28,7 @@ namespace handkin {
 struct ScanOptions {
   double voxel_mm = 0.38;                  // segmentation grid
   double acquisition_voxel_mm = 0.76;      // where the image is formed, before interpolation
+  double psf_sigma_factor = 0.5;           // Gaussian point-spread width, in acquisition voxels
   double margin_mm = 8.0;                  // field of view beyond the outermost bone
   double max_tilt_deg = 4.0;               // slab orientation against the scanner axes
   bool image = true;                       // also simulate the grey-value image

@@ -1,9 +1,13 @@
 #include "core/registration/bone_points.h"
 
+#include <fmt/format.h>
+
+#include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fmt/format.h>
+#include <map>
+#include <optional>
 
 namespace handkin {
 namespace {
@@ -34,6 +38,124 @@ std::array<Box, kBoneCount> BoneBoxes(const LabelVolume& labels) {
     }
   }
   return boxes;
+}
+
+// Trilinear interpolation of the image at continuous voxel coordinates (clamped to the grid).
+double SampleImage(const GreyVolume& image, const Eigen::Vector3d& ijk) {
+  const auto& d = image.grid.dims;
+  double f[3];
+  int64_t i0[3];
+  for (int a = 0; a < 3; ++a) {
+    const double u = std::clamp(ijk[a], 0.0, static_cast<double>(d[a] - 1));
+    i0[a] = std::min<int64_t>(static_cast<int64_t>(u), std::max<int64_t>(0, d[a] - 2));
+    f[a] = d[a] > 1 ? u - static_cast<double>(i0[a]) : 0.0;
+  }
+  const int64_t sx = d[0] > 1 ? 1 : 0, sy = d[1] > 1 ? d[0] : 0, sz = d[2] > 1 ? d[0] * d[1] : 0;
+  const float* c = &image.values[static_cast<size_t>(image.grid.Linear(i0[0], i0[1], i0[2]))];
+  const double c00 = c[0] + f[0] * (c[sx] - c[0]);
+  const double c10 = c[sy] + f[0] * (c[sy + sx] - c[sy]);
+  const double c01 = c[sz] + f[0] * (c[sz + sx] - c[sz]);
+  const double c11 = c[sz + sy] + f[0] * (c[sz + sy + sx] - c[sz + sy]);
+  const double c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
+  return c0 + f[2] * (c1 - c0);
+}
+
+// Where the image itself has its edge near a point: along the dipole's direction within
+// `reach` mm, the steepest rise locates the edge, and the point goes to where the intensity
+// crosses half the bright level inside it (robust to blur, where the steepest point of a ramp
+// is not; and blind to how dark the thin cortex outside happens to look, which depends on the
+// partial volume with whatever lies beyond it). The mask only guides where to look, so a
+// segmenter's boundary offsets do not move the point: the paper's "double strategy" and its
+// use of the interpolated image to refine the points.
+struct ImageEdge {
+  Eigen::Vector3d position;
+  double bright;  // the bright level the edge rises to
+};
+
+std::optional<ImageEdge> ImageEdgeNear(const GreyVolume& image, const Eigen::Matrix3d& to_index,
+                                       const Eigen::Vector3d& x, const Eigen::Vector3d& normal,
+                                       double reach, double min_contrast) {
+  constexpr double kStep = 0.1;
+  constexpr int kSide = 8;  // levels are taken within 0.8 mm on either side of the edge
+  const int n = static_cast<int>(std::round(reach / kStep));
+  const int m = n + kSide + 1;
+  std::vector<double> v(2 * m + 1);
+  const Eigen::Vector3d origin_index = image.grid.ScannerToIndex(x);
+  const Eigen::Vector3d step_index = to_index * (normal * kStep);
+  for (int s = -m; s <= m; ++s) v[s + m] = SampleImage(image, origin_index + s * step_index);
+  auto at = [&](int s) { return v[s + m]; };
+  int edge = 0;
+  double best = 0;
+  for (int s = -n; s <= n; ++s) {
+    const double g = at(s + 1) - at(s - 1);  // positive: brighter along the normal
+    if (g > best) {
+      best = g;
+      edge = s;
+    }
+  }
+  if (best <= 0 || edge == -n || edge == n) return std::nullopt;  // no edge inside the window
+  double lo = at(edge), hi = at(edge);
+  for (int s = edge - kSide; s <= edge; ++s) lo = std::min(lo, at(s));
+  for (int s = edge; s <= edge + kSide; ++s) hi = std::max(hi, at(s));
+  // A weak "edge" is noise or texture: where the mask boundary has no image edge behind it
+  // (a slab the segmenter left out, a cut through marrow), the point is dropped.
+  if (hi - lo < min_contrast * hi) return std::nullopt;
+  const double level = 0.5 * hi;
+  // The crossing nearest the steepest point.
+  for (int d = 0; d <= kSide; ++d) {
+    for (int s : {edge + d, edge - d - 1}) {
+      if (s < -m || s + 1 > m) continue;
+      const double a = at(s), b = at(s + 1);
+      if (a <= level && b > level)
+        return ImageEdge{x + (s + (level - a) / (b - a)) * kStep * normal, hi};
+    }
+  }
+  return std::nullopt;
+}
+
+// Edges whose bright side is much darker than that of the edges around them (within a few
+// millimetres) lie in a banding stripe, whose own edges distort the profile: they are
+// dropped. Comparing with the neighbourhood, not the whole bone, keeps the thin parts of small
+// bones, whose marrow is dimmed by partial volume.
+void DropBandedEdges(BonePoints& out, const std::vector<double>& bright, double min_share) {
+  constexpr double kCell = 3.0;
+  struct Cell {
+    double sum = 0;
+    int count = 0;
+  };
+  auto key = [&](const Eigen::Vector3d& x) {
+    const Eigen::Vector3d c = (x / kCell).array().floor();
+    return std::array<int64_t, 3>{static_cast<int64_t>(c.x()), static_cast<int64_t>(c.y()),
+                                  static_cast<int64_t>(c.z())};
+  };
+  std::map<std::array<int64_t, 3>, Cell> cells;
+  for (size_t q = 0; q < out.points.size(); ++q) {
+    Cell& c = cells[key(out.points[q])];
+    c.sum += bright[q];
+    ++c.count;
+  }
+  size_t kept = 0;
+  for (size_t q = 0; q < out.points.size(); ++q) {
+    const auto k = key(out.points[q]);
+    double sum = 0;
+    int count = 0;
+    for (int64_t dz = -1; dz <= 1; ++dz) {
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+          const auto it = cells.find({k[0] + dx, k[1] + dy, k[2] + dz});
+          if (it == cells.end()) continue;
+          sum += it->second.sum;
+          count += it->second.count;
+        }
+      }
+    }
+    if (bright[q] < min_share * sum / count) continue;
+    out.points[kept] = out.points[q];
+    out.normals[kept] = out.normals[q];
+    ++kept;
+  }
+  out.points.resize(kept);
+  out.normals.resize(kept);
 }
 
 BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone bone, const Box& box,
@@ -96,25 +218,49 @@ BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone b
     }
   }
 
-  // Keep the top voxels: one per boundary voxel, within the limits.
+  // Candidates lie in a band of two voxels on either side of the mask's boundary: the edge the
+  // segmenter drew, or the image's own edge next to it. Stripes and texture deep inside the
+  // bone cannot take the places of a dim part of its boundary.
+  std::vector<uint8_t> band(count, 0);
+  for (int64_t k = 1; k + 1 < n[2]; ++k) {
+    for (int64_t j = 1; j + 1 < n[1]; ++j) {
+      for (int64_t i = 1; i + 1 < n[0]; ++i) {
+        const size_t p = static_cast<size_t>(i + sy * j + sz * k);
+        const bool edge = mask[p] != mask[p - 1] || mask[p] != mask[p + 1] ||
+                          mask[p] != mask[p - sy] || mask[p] != mask[p + sy] ||
+                          mask[p] != mask[p - sz] || mask[p] != mask[p + sz];
+        if (!edge) continue;
+        for (int64_t dz = -1; dz <= 1; ++dz) {
+          for (int64_t dy = -1; dy <= 1; ++dy) {
+            for (int64_t dx = -1; dx <= 1; ++dx)
+              band[static_cast<size_t>(static_cast<int64_t>(p) + dx + sy * dy + sz * dz)] = 1;
+          }
+        }
+      }
+    }
+  }
+  // Keep the top voxels: two per boundary voxel of the mask (the edge has an inner and an outer
+  // side), within the limits, so the whole boundary is covered however bright its parts are.
   std::vector<uint32_t> candidates;
   candidates.reserve(count / 4);
   for (size_t p = 0; p < count; ++p) {
-    if (score[p] > 0) candidates.push_back(static_cast<uint32_t>(p));
+    if (band[p] && score[p] > 0) candidates.push_back(static_cast<uint32_t>(p));
   }
   const size_t keep = std::min<size_t>(
-      candidates.size(), static_cast<size_t>(std::clamp<int64_t>(boundary, options.min_points, options.max_points)));
-  std::nth_element(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep), candidates.end(),
-                   [&](uint32_t a, uint32_t b) { return score[a] > score[b]; });
+      candidates.size(), static_cast<size_t>(std::clamp<int64_t>(2 * boundary, options.min_points,
+                                                                 options.max_points)));
+  std::nth_element(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep),
+                   candidates.end(), [&](uint32_t a, uint32_t b) { return score[a] > score[b]; });
   candidates.resize(keep);
   std::sort(candidates.begin(), candidates.end());  // deterministic order
   out.quantile_percent = 100.0 * static_cast<double>(keep) / static_cast<double>(count);
 
+  const Eigen::Matrix3d to_index = labels.grid.Directions().inverse();
   // Sub-voxel refinement: the parabola through the score at -1, 0, +1 along each axis.
   const std::array<int64_t, 3> step = {1, sy, sz};
   out.points.reserve(keep);
   out.normals.reserve(keep);
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  std::vector<double> bright;
   for (uint32_t p : candidates) {
     const int64_t i = p % sy, j = (p / sy) % n[1], k = p / sz;
     Eigen::Vector3d ijk(static_cast<double>(origin[0] + i), static_cast<double>(origin[1] + j),
@@ -126,12 +272,23 @@ BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone b
       const double curvature = s0 - 2 * s1 + s2;
       if (curvature < 0) ijk[a] += std::clamp(0.5 * (s0 - s2) / curvature, -0.5, 0.5);
     }
-    const Eigen::Vector3d x = labels.grid.IndexToScanner(ijk);
-    out.points.push_back(x);
+    Eigen::Vector3d x = labels.grid.IndexToScanner(ijk);
     const Eigen::Vector3f d = dipole[p];
-    out.normals.push_back(d.norm() > 0 ? d.cast<double>().normalized() : Eigen::Vector3d::UnitZ());
-    sum += x;
+    const Eigen::Vector3d normal =
+        d.norm() > 0 ? d.cast<double>().normalized() : Eigen::Vector3d::UnitZ();
+    if (image && options.image_edge_reach_mm > 0) {
+      const auto edge = ImageEdgeNear(*image, to_index, x, normal, options.image_edge_reach_mm,
+                                      options.min_edge_contrast);
+      if (!edge) continue;
+      x = edge->position;
+      bright.push_back(edge->bright);
+    }
+    out.points.push_back(x);
+    out.normals.push_back(normal);
   }
+  if (!bright.empty()) DropBandedEdges(out, bright, options.min_bright_share);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& x : out.points) sum += x;
   if (!out.points.empty()) out.centroid = sum / static_cast<double>(out.points.size());
   return out;
 }
@@ -158,7 +315,8 @@ StatusOr<std::vector<BonePoints>> ExtractBonePoints(const LabelVolume& labels,
   const auto boxes = BoneBoxes(labels);
   std::vector<Bone> todo;
   for (const auto& b : AllBones()) {
-    const bool wanted = bones.empty() || std::find(bones.begin(), bones.end(), b.bone) != bones.end();
+    const bool wanted =
+        bones.empty() || std::find(bones.begin(), bones.end(), b.bone) != bones.end();
     if (wanted && !boxes[Index(b.bone)].empty()) todo.push_back(b.bone);
   }
   std::vector<BonePoints> out(todo.size());

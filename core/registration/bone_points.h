@@ -6,10 +6,13 @@
 // (in millimetres): the difference of the density-weighted centroids of brighter and darker
 // neighbours. It is high near strong edges: the mask's boundary, and high-contrast image
 // edges where the image has them. The top-q % voxels are kept, q chosen so that a bone gets
-// one point per boundary voxel of its mask, clamped to [min_points, max_points] (2,000 to
-// 20,000 for the paper's bones at (0.38 mm)^3), and each is refined to the sub-voxel peak of
-// the score along the three grid axes. The dipole's direction (toward brighter voxels, so
-// into the bone at its boundary) is kept as the point's normal.
+// two points per boundary voxel of its mask (both sides of the edge), clamped to
+// [min_points, max_points] (2,000 to 20,000 for the paper's bones at (0.38 mm)^3), and each is
+// refined to the sub-voxel peak of the score along the three grid axes. With an image, the point
+// then moves to the steepest rise of the (interpolated, unpadded) image along the dipole within
+// image_edge_reach_mm: where the image has a marked edge it wins over the segmenter's boundary,
+// which only told where to look. The dipole's direction (toward brighter voxels, so into the bone
+// at its boundary) is kept as the point's normal.
 #pragma once
 
 #include <Eigen/Core>
@@ -27,13 +30,21 @@ namespace handkin {
 struct PointExtractionOptions {
   int min_points = 2000;
   int max_points = 20000;
+  // With an image, each point moves to the image's own edge within this distance (mm).
+  double image_edge_reach_mm = 1.0;
+  // ... if the image rises there by at least this share of its bright level; points without
+  // such an edge behind them (segmentation artefacts) are dropped.
+  double min_edge_contrast = 0.4;
+  // ... and if its bright side reaches this share of the mean bright level of the edges
+  // around it (darker ones lie in a banding stripe, which distorts them).
+  double min_bright_share = 0.75;
   bool IsValid(std::string* why) const;
 };
 
 struct BonePoints {
   Bone bone = Bone::kMC2;
-  std::vector<Eigen::Vector3d> points;   // mm, scanner frame
-  std::vector<Eigen::Vector3d> normals;  // unit, toward brighter (into the bone)
+  std::vector<Eigen::Vector3d> points;                 // mm, scanner frame
+  std::vector<Eigen::Vector3d> normals;                // unit, toward brighter (into the bone)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // mean of the points
   int64_t mask_voxels = 0;
   double quantile_percent = 0;  // q: the share of the padded box's voxels kept

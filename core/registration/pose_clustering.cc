@@ -1,9 +1,10 @@
 #include "core/registration/pose_clustering.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fmt/format.h>
 #include <unordered_map>
 
 #include "core/geometry/absolute_orientation.h"
@@ -41,10 +42,11 @@ std::optional<Shape> DrawShape(const TriplePointSet& x, const std::vector<uint8_
                                (x.point(k) - x.point(i)).norm()};
     std::sort(s.begin(), s.end(), std::greater<>());
     if (s[2] < lo || s[0] > hi || s[0] - s[1] < gap || s[1] - s[2] < gap) continue;
-    // No sliver triangles: the height over the longest side at least a quarter of it.
+    // No slivers: the height over the longest side must span a good part of the bone's width,
+    // or the rotation about the longest side is poorly determined.
     const double p = 0.5 * (s[0] + s[1] + s[2]);
     const double area = std::sqrt(std::max(0.0, p * (p - s[0]) * (p - s[1]) * (p - s[2])));
-    if (2 * area / s[0] < 0.25 * s[0]) continue;
+    if (2 * area / s[0] < 1.5 * x.principal_sigma()[1]) continue;
     return Shape{s[0], s[1], s[2]};
   }
   return std::nullopt;
@@ -65,7 +67,9 @@ Eigen::Matrix3d TriangleFrame(const Eigen::Vector3d& p1, const Eigen::Vector3d& 
   return f;
 }
 
-int Bin(double v) { return v < -kEdge ? 0 : (v > kEdge ? 2 : 1); }
+int Bin(double v) {
+  return v < -kEdge ? 0 : (v > kEdge ? 2 : 1);
+}
 
 uint32_t ExactKey(const Eigen::Matrix3d& frame, const std::array<Eigen::Vector3d, 3>& normals) {
   uint32_t key = 0;
@@ -88,51 +92,79 @@ void TolerantKeys(const Eigen::Matrix3d& frame, const std::array<Eigen::Vector3d
       if (std::abs(c[a] + kEdge) < kSlack) other = b == 1 ? 0 : 1;
       const size_t m = keys.size();
       for (size_t i = 0; i < m; ++i) {
-        if (other >= 0 && keys.size() < 64) keys.push_back(keys[i] * 3 + static_cast<uint32_t>(other));
+        if (other >= 0 && keys.size() < 64)
+          keys.push_back(keys[i] * 3 + static_cast<uint32_t>(other));
         keys[i] = keys[i] * 3 + static_cast<uint32_t>(b);
       }
     }
   }
 }
 
-// All active Y triples of the shape, filed by normal key (sorted (key, triple) pairs).
+constexpr uint32_t kKeyCount = 19683;  // 27 bins for each of three normals
+
+// Active Y triples of the shape, filed by normal key (a counting sort: keys are small).
 struct CongruentTriples {
   std::vector<Triple> triples;
-  std::vector<std::pair<uint32_t, uint32_t>> index;  // (key, triple), sorted
+  std::vector<uint32_t> offsets;  // kKeyCount + 1
+  std::vector<uint32_t> filed;    // triple indices grouped by key
 
-  std::span<const std::pair<uint32_t, uint32_t>> Lookup(uint32_t key) const {
-    const auto lo = std::lower_bound(index.begin(), index.end(), std::make_pair(key, 0u));
-    auto hi = lo;
-    while (hi != index.end() && hi->first == key) ++hi;
-    return {lo, hi};
+  std::span<const uint32_t> Lookup(uint32_t key) const {
+    return {filed.data() + offsets[key], filed.data() + offsets[key + 1]};
   }
 };
 
 CongruentTriples FileCongruentTriples(const TriplePointSet& y, const std::vector<uint8_t>& active,
-                                      const Shape& s, double tol) {
-  constexpr size_t kMaxTriples = 200000;
+                                      const Shape& s, double tol, size_t max_triples, Rng& rng) {
   CongruentTriples t;
   std::vector<uint32_t> keys;
-  for (int i = 0; i < y.size() && t.triples.size() < kMaxTriples; ++i) {
-    if (!active[i]) continue;
-    const auto shell_a = y.Shell(i, s.a, tol);
-    const auto shell_c = y.Shell(i, s.c, tol);
-    for (const auto& j : shell_a) {
-      if (!active[j.index]) continue;
-      for (const auto& k : shell_c) {
-        if (!active[k.index] || k.index == j.index) continue;
-        const double b = (y.point(static_cast<int>(j.index)) - y.point(static_cast<int>(k.index))).norm();
-        if (std::abs(b - s.b) > tol) continue;
-        const Triple tri = {static_cast<uint32_t>(i), j.index, k.index};
-        const Eigen::Matrix3d frame = TriangleFrame(y.point(i), y.point(static_cast<int>(j.index)),
-                                                    y.point(static_cast<int>(k.index)));
-        TolerantKeys(frame, {y.normal(i), y.normal(static_cast<int>(j.index)), y.normal(static_cast<int>(k.index))}, keys);
-        for (uint32_t key : keys) t.index.emplace_back(key, static_cast<uint32_t>(t.triples.size()));
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;  // (key, triple)
+  // First vertices in random order, so a capped table is a fair sample of the bone.
+  std::vector<int> first;
+  for (int i = 0; i < y.size(); ++i) {
+    if (active[i]) first.push_back(i);
+  }
+  for (size_t f = 0; f < first.size(); ++f) {
+    std::swap(first[f], first[f + rng.UniformInt(first.size() - f)]);
+  }
+  // The inner loop compares squared distances of float copies: it runs a million times.
+  const float b_lo2 = static_cast<float>(std::max(0.0, s.b - tol) * std::max(0.0, s.b - tol));
+  const float b_hi2 = static_cast<float>((s.b + tol) * (s.b + tol));
+  std::vector<uint32_t> js, ks;
+  for (int i : first) {
+    if (t.triples.size() >= max_triples) break;
+    js.clear();
+    ks.clear();
+    for (const auto& j : y.Shell(i, s.a, tol)) {
+      if (active[j.index]) js.push_back(j.index);
+    }
+    if (js.empty()) continue;
+    for (const auto& k : y.Shell(i, s.c, tol)) {
+      if (active[k.index]) ks.push_back(k.index);
+    }
+    for (uint32_t j : js) {
+      const float* pj = y.xyz(static_cast<int>(j));
+      for (uint32_t k : ks) {
+        const float* pk = y.xyz(static_cast<int>(k));
+        const float dx = pj[0] - pk[0], dy = pj[1] - pk[1], dz = pj[2] - pk[2];
+        const float b2 = dx * dx + dy * dy + dz * dz;
+        if (b2 < b_lo2 || b2 > b_hi2 || j == k) continue;
+        const Triple tri = {static_cast<uint32_t>(i), j, k};
+        const Eigen::Matrix3d frame =
+            TriangleFrame(y.point(i), y.point(static_cast<int>(j)), y.point(static_cast<int>(k)));
+        TolerantKeys(frame,
+                     {y.normal(i), y.normal(static_cast<int>(j)), y.normal(static_cast<int>(k))},
+                     keys);
+        for (uint32_t key : keys) pairs.emplace_back(key, static_cast<uint32_t>(t.triples.size()));
         t.triples.push_back(tri);
       }
     }
   }
-  std::sort(t.index.begin(), t.index.end());
+  t.offsets.assign(kKeyCount + 1, 0);
+  for (const auto& [key, tri] : pairs) ++t.offsets[key + 1];
+  for (uint32_t k = 0; k < kKeyCount; ++k) t.offsets[k + 1] += t.offsets[k];
+  t.filed.resize(pairs.size());
+  std::vector<uint32_t> next(t.offsets.begin(), t.offsets.end() - 1);
+  for (const auto& [key, tri] : pairs) t.filed[next[key]++] = tri;
   return t;
 }
 
@@ -147,7 +179,8 @@ std::optional<Triple> DrawTriple(const TriplePointSet& x, const std::vector<uint
   std::vector<uint32_t> thirds;
   for (const auto& k : x.Shell(i, s.c, tol)) {
     if (!active[k.index] || k.index == j.index) continue;
-    const double b = (x.point(static_cast<int>(j.index)) - x.point(static_cast<int>(k.index))).norm();
+    const double b =
+        (x.point(static_cast<int>(j.index)) - x.point(static_cast<int>(k.index))).norm();
     if (std::abs(b - s.b) <= tol) thirds.push_back(k.index);
   }
   if (thirds.empty()) return std::nullopt;
@@ -156,8 +189,8 @@ std::optional<Triple> DrawTriple(const TriplePointSet& x, const std::vector<uint
 
 struct Hypothesis {
   RigidTransform motion;
-  Eigen::Vector3d displacement;  // of the centroid
-  Eigen::Matrix<double, 6, 1> u; // clustering coordinates, in bandwidths
+  Eigen::Vector3d displacement;   // of the centroid
+  Eigen::Matrix<double, 6, 1> u;  // clustering coordinates, in bandwidths
 };
 
 uint64_t BinKey(const Eigen::Matrix<double, 6, 1>& u) {
@@ -211,6 +244,7 @@ bool ClusteringOptions::IsValid(std::string* why) const {
 
 std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet& x,
                                                            const TriplePointSet& y,
+                                                           const PointDistanceGrid& y_distance,
                                                            const Eigen::Vector3d& centroid,
                                                            const ClusteringOptions& o, Rng& rng) {
   if (x.size() < 3 || y.size() < 3) return std::nullopt;
@@ -218,16 +252,21 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   const std::vector<uint8_t> ya = RandomMask(y.size(), o.subset_fraction, rng);
   const double tol = o.side_tolerance_mm;
 
-  std::optional<Shape> shape;
-  CongruentTriples table;
-  // A shape whose congruent triples are rare in Y (it fits poorly on this bone) is redrawn.
-  for (int attempt = 0; attempt < 8; ++attempt) {
-    shape = DrawShape(x, xa, o, rng);
-    if (!shape) return std::nullopt;
-    table = FileCongruentTriples(y, ya, *shape, tol);
-    if (table.triples.size() >= 20) break;
+  // A few shapes, each with its table of congruent Y triples; a shape that hardly occurs in Y
+  // (it fits this bone poorly) is redrawn.
+  std::vector<Shape> shapes;
+  std::vector<CongruentTriples> tables;
+  for (int attempt = 0; attempt < 4 * o.shapes && static_cast<int>(shapes.size()) < o.shapes;
+       ++attempt) {
+    const auto shape = DrawShape(x, xa, o, rng);
+    if (!shape) break;
+    CongruentTriples table =
+        FileCongruentTriples(y, ya, *shape, tol, static_cast<size_t>(o.max_table_triples), rng);
+    if (table.triples.size() < 20) continue;
+    shapes.push_back(*shape);
+    tables.push_back(std::move(table));
   }
-  if (table.triples.empty()) return std::nullopt;
+  if (shapes.empty()) return std::nullopt;
 
   const double max_residual2 = 3.0 * (1.5 * tol) * (1.5 * tol);
   const double min_normal_cos = 0.5;
@@ -243,25 +282,38 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
     return u;
   };
 
-  for (est.x_triples = 0; est.x_triples < o.max_x_triples && best_bin < o.stop_count; ++est.x_triples) {
-    const auto xt = DrawTriple(x, xa, *shape, tol, rng);
+  std::vector<uint32_t> matches;
+  for (est.x_triples = 0; est.x_triples < o.max_x_triples && best_bin < o.stop_count;
+       ++est.x_triples) {
+    const size_t s = static_cast<size_t>(est.x_triples) % shapes.size();
+    const auto xt = DrawTriple(x, xa, shapes[s], tol, rng);
     if (!xt) continue;
-    const std::array<Eigen::Vector3d, 3> xp = {x.point(static_cast<int>((*xt)[0])), x.point(static_cast<int>((*xt)[1])),
-                                               x.point(static_cast<int>((*xt)[2]))};
-    const std::array<Eigen::Vector3d, 3> xn = {x.normal(static_cast<int>((*xt)[0])), x.normal(static_cast<int>((*xt)[1])),
-                                               x.normal(static_cast<int>((*xt)[2]))};
-    const uint32_t key = ExactKey(TriangleFrame(xp[0], xp[1], xp[2]), xn);
-    for (const auto& [k, ti] : table.Lookup(key)) {
-      const Triple& yt = table.triples[ti];
-      const std::array<Eigen::Vector3d, 3> yp = {y.point(static_cast<int>(yt[0])), y.point(static_cast<int>(yt[1])),
-                                                 y.point(static_cast<int>(yt[2]))};
+    std::array<Eigen::Vector3d, 3> xp, xn;
+    for (int v = 0; v < 3; ++v) {
+      xp[v] = x.point(static_cast<int>((*xt)[v]));
+      xn[v] = x.normal(static_cast<int>((*xt)[v]));
+    }
+    matches.clear();
+    const auto found = tables[s].Lookup(ExactKey(TriangleFrame(xp[0], xp[1], xp[2]), xn));
+    matches.assign(found.begin(), found.end());
+    // Many congruent triples for one X triple: try a random few.
+    for (size_t m = 0; m < matches.size() && m < static_cast<size_t>(o.max_matches_per_lookup);
+         ++m) {
+      std::swap(matches[m], matches[m + rng.UniformInt(matches.size() - m)]);
+    }
+    matches.resize(std::min(matches.size(), static_cast<size_t>(o.max_matches_per_lookup)));
+    for (uint32_t ti : matches) {
+      const Triple& yt = tables[s].triples[ti];
+      std::array<Eigen::Vector3d, 3> yp;
+      for (int v = 0; v < 3; ++v) yp[v] = y.point(static_cast<int>(yt[v]));
       const auto m = AlignThreePoints(xp, yp);
       if (!m) continue;
       double residual2 = 0;
       bool normals_agree = true;
       for (int v = 0; v < 3; ++v) {
         residual2 += (*m * xp[v] - yp[v]).squaredNorm();
-        normals_agree &= (m->rotation * xn[v]).dot(y.normal(static_cast<int>(yt[v]))) >= min_normal_cos;
+        normals_agree &=
+            (m->rotation * xn[v]).dot(y.normal(static_cast<int>(yt[v]))) >= min_normal_cos;
       }
       if (residual2 > max_residual2 || !normals_agree) continue;
       Hypothesis h{*m, m->CentroidDisplacement(centroid), {}};
@@ -274,46 +326,79 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   est.hypotheses = static_cast<int>(hyps.size());
   if (hyps.empty()) return std::nullopt;
 
-  // Mean shift from the fullest bins; the densest mode wins.
+  // Density maxima by mean shift from the fullest bins.
   std::vector<std::pair<int, uint64_t>> ranked;
   for (const auto& [key, count] : bins) ranked.emplace_back(count, key);
   std::sort(ranked.begin(), ranked.end(), std::greater<>());
-  std::vector<int> best_members;
-  for (size_t s = 0; s < std::min<size_t>(ranked.size(), 4); ++s) {
+  struct Mode {
+    Eigen::Matrix<double, 6, 1> u;
+    std::vector<int> members;
+    double fit = 0;
+  };
+  std::vector<Mode> modes;
+  for (size_t r = 0; r < ranked.size() && r < static_cast<size_t>(2 * o.modes); ++r) {
     Eigen::Matrix<double, 6, 1> start = Eigen::Matrix<double, 6, 1>::Zero();
     int n = 0;
-    for (size_t k = 0; k < us.size(); ++k) {
-      if (BinKey(us[k]) == ranked[s].second) {
-        start += us[k];
+    for (const auto& u : us) {
+      if (BinKey(u) == ranked[r].second) {
+        start += u;
         ++n;
       }
     }
-    auto [mode, members] = MeanShift(us, start / n);
-    if (members.size() > best_members.size()) best_members = std::move(members);
+    auto [u, members] = MeanShift(us, start / n);
+    if (members.empty()) continue;
+    const bool seen = std::any_of(modes.begin(), modes.end(),
+                                  [&](const Mode& m) { return (m.u - u).norm() < 1.0; });
+    if (!seen) modes.push_back({u, std::move(members), 0.0});
   }
-  if (best_members.empty()) return std::nullopt;
+  if (modes.empty()) return std::nullopt;
+  std::sort(modes.begin(), modes.end(),
+            [](const Mode& a, const Mode& b) { return a.members.size() > b.members.size(); });
+  if (modes.size() > static_cast<size_t>(o.modes)) modes.resize(static_cast<size_t>(o.modes));
 
-  // Re-centre on the mode and shift once more: near a half turn the Haar ball's antipodes are
-  // one rotation, and near the identity its scale is uniform.
-  std::vector<Eigen::Matrix3d> rs;
-  for (int k : best_members) rs.push_back(hyps[k].motion.rotation);
-  const Eigen::Matrix3d pivot = ChordalMeanRotation(rs);
-  Eigen::Vector3d pivot_d = Eigen::Vector3d::Zero();
-  for (int k : best_members) pivot_d += hyps[k].displacement / static_cast<double>(best_members.size());
+  // Weigh the maxima that come close to the largest by how well they lay X onto Y.
+  auto mean_motion = [&](const std::vector<int>& members) {
+    std::vector<Eigen::Matrix3d> rs;
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (int k : members) {
+      rs.push_back(hyps[k].motion.rotation);
+      d += hyps[k].displacement / static_cast<double>(members.size());
+    }
+    return RigidTransform::FromCentroidDisplacement(ChordalMeanRotation(rs), d, centroid);
+  };
+  auto fit_of = [&](const RigidTransform& m) {
+    int on = 0;
+    for (int i = 0; i < x.size(); ++i)
+      on += y_distance.Distance(m * x.point(i)) <= o.fit_tolerance_mm;
+    return static_cast<double>(on) / x.size();
+  };
+  size_t chosen = 0;
+  for (size_t k = 0; k < modes.size(); ++k) {
+    if (modes[k].members.size() * 4 < modes[0].members.size()) break;
+    modes[k].fit = fit_of(mean_motion(modes[k].members));
+    if (modes[k].fit > modes[chosen].fit) chosen = k;
+  }
+
+  // Re-centre on the chosen maximum and shift once more: near a half turn the Haar ball's
+  // antipodes are one rotation, and near the identity its scale is even.
+  const RigidTransform pivot = mean_motion(modes[chosen].members);
+  const Eigen::Vector3d pivot_d = pivot.CentroidDisplacement(centroid);
   std::vector<Eigen::Matrix<double, 6, 1>> local(hyps.size());
-  for (size_t k = 0; k < hyps.size(); ++k) local[k] = coordinates(pivot.transpose() * hyps[k].motion.rotation, hyps[k].displacement - pivot_d);
+  for (size_t k = 0; k < hyps.size(); ++k) {
+    local[k] = coordinates(pivot.rotation.transpose() * hyps[k].motion.rotation,
+                           hyps[k].displacement - pivot_d);
+  }
   const auto [mode, members] = MeanShift(local, Eigen::Matrix<double, 6, 1>::Zero());
   if (members.empty()) return std::nullopt;
-
-  rs.clear();
+  std::vector<Eigen::Matrix3d> rs;
   Eigen::Vector3d d = Eigen::Vector3d::Zero();
   for (int k : members) {
     rs.push_back(hyps[k].motion.rotation);
-    d += hyps[k].displacement;
+    d += hyps[k].displacement / static_cast<double>(members.size());
   }
-  d /= static_cast<double>(members.size());
   est.motion = RigidTransform::FromCentroidDisplacement(MeanRotation(rs).rotation, d, centroid);
   est.support = static_cast<int>(members.size());
+  est.fit = modes[chosen].fit;
   return est;
 }
 

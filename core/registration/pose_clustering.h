@@ -13,8 +13,11 @@
 //     its bandwidth; they are counted in bins of one bandwidth.
 //  4. Sampling stops once a bin holds `stop_count` hypotheses (a significant cluster) or
 //     after `max_x_triples`; mean shift, started from the fullest bins, finds the density
-//     maxima, and the largest wins. Its members' mean rotation and displacement are the
-//     estimate.
+//     maxima. A few triangle shapes are used side by side, so that the true motion collects
+//     support from all of them while a partial symmetry of one shape does not.
+//  5. Where a second maximum comes close to the first (a near-symmetric bone), the maxima are
+//     weighed by how many of X's points they lay onto Y's (`y_distance`), and the best wins.
+//     Its members' mean rotation and displacement are the estimate.
 //
 // Each call uses its own random subset of the subsampled points (`subset_fraction`), so
 // repeats see different data. Deterministic for a given Rng state.
@@ -24,35 +27,41 @@
 #include <string>
 
 #include "core/geometry/rigid_transform.h"
+#include "core/registration/point_distance_grid.h"
 #include "core/registration/triple_point_set.h"
 #include "core/util/random.h"
 
 namespace handkin {
 
 struct ClusteringOptions {
-  double side_tolerance_mm = 0.8;          // how congruent "approximately congruent" is
-  double rotation_bandwidth = 0.02;        // Haar-ball units (about 3 degrees near identity)
-  double translation_bandwidth_mm = 1.5;
-  double subset_fraction = 0.6;            // share of the subsample each estimate sees
-  int max_x_triples = 2000;
-  int stop_count = 12;
-  double min_side_share = 0.3;             // triangle sides between these shares of the
-  double max_side_share = 0.85;            // bone's extent
+  double side_tolerance_mm = 0.8;    // how congruent "approximately congruent" is
+  double rotation_bandwidth = 0.05;  // Haar-ball units (about 7.6 degrees near identity)
+  double translation_bandwidth_mm = 2.5;
+  double subset_fraction = 0.6;  // share of the subsample each estimate sees
+  int max_x_triples = 800;
+  int stop_count = 15;
+  int shapes = 3;                  // triangle shapes drawn per estimate
+  int max_table_triples = 3000;    // congruent Y triples filed per shape
+  int max_matches_per_lookup = 8;  // Y triples tried per X triple
+  int modes = 6;                   // density maxima weighed against the points
+  double fit_tolerance_mm = 1.0;   // a point "lies on" Y within this distance
+  double min_side_share = 0.3;     // triangle sides between these shares of the
+  double max_side_share = 0.85;    // bone's extent
   bool IsValid(std::string* why) const;
 };
 
 struct ClusteringEstimate {
-  RigidTransform motion;      // X -> Y
-  int support = 0;            // hypotheses in the winning mode
-  int hypotheses = 0;         // all hypotheses drawn
-  int x_triples = 0;          // X triples tried
+  RigidTransform motion;  // X -> Y
+  int support = 0;        // hypotheses in the winning mode
+  int hypotheses = 0;     // all hypotheses drawn
+  int x_triples = 0;      // X triples tried
+  double fit = 0.0;       // share of X's points laid onto Y (0..1), if weighed
 };
 
 // nullopt if no triangle shape could be drawn or no hypothesis formed (too few points).
-std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet& x,
-                                                           const TriplePointSet& y,
-                                                           const Eigen::Vector3d& centroid,
-                                                           const ClusteringOptions& options,
-                                                           Rng& rng);
+// y_distance: the distance to Y's points (all of them, not only the subsample).
+std::optional<ClusteringEstimate> EstimatePoseByClustering(
+    const TriplePointSet& x, const TriplePointSet& y, const PointDistanceGrid& y_distance,
+    const Eigen::Vector3d& centroid, const ClusteringOptions& options, Rng& rng);
 
 }  // namespace handkin

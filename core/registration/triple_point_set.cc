@@ -1,5 +1,6 @@
 #include "core/registration/triple_point_set.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <numeric>
 
@@ -15,13 +16,23 @@ TriplePointSet TriplePointSet::Build(const BonePoints& points, int subsample, ui
   Rng rng(seed);
   const int n = std::min(n_all, subsample);
   for (int i = 0; i < n; ++i) {  // partial Fisher-Yates
-    std::swap(order[i], order[i + static_cast<int>(rng.UniformInt(static_cast<uint64_t>(n_all - i)))]);
+    std::swap(order[i],
+              order[i + static_cast<int>(rng.UniformInt(static_cast<uint64_t>(n_all - i)))]);
   }
   s.points_.reserve(n);
   s.normals_.reserve(n);
   for (int i = 0; i < n; ++i) {
     s.points_.push_back(points.points[order[i]]);
     s.normals_.push_back(points.normals[order[i]]);
+    for (int a = 0; a < 3; ++a) s.xyz_.push_back(static_cast<float>(points.points[order[i]][a]));
+  }
+  if (n > 0) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : s.points_) mean += p / n;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& p : s.points_) cov += (p - mean) * (p - mean).transpose() / n;
+    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvalues();
+    s.sigma_ = Eigen::Vector3d(ev[2], ev[1], ev[0]).cwiseMax(0.0).cwiseSqrt();
   }
   s.neighbours_.resize(static_cast<size_t>(n) * (n > 0 ? n - 1 : 0));
   for (int i = 0; i < n; ++i) {
@@ -33,12 +44,14 @@ TriplePointSet TriplePointSet::Build(const BonePoints& points, int subsample, ui
       row[k++] = {d, static_cast<uint32_t>(j)};
       s.extent_ = std::max(s.extent_, static_cast<double>(d));
     }
-    std::sort(row, row + (n - 1), [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
+    std::sort(row, row + (n - 1),
+              [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
   }
   return s;
 }
 
-std::span<const TriplePointSet::Neighbour> TriplePointSet::Shell(int i, double d, double tol) const {
+std::span<const TriplePointSet::Neighbour> TriplePointSet::Shell(int i, double d,
+                                                                 double tol) const {
   const int n = size();
   if (n < 2) return {};
   const Neighbour* row = neighbours_.data() + static_cast<size_t>(i) * (n - 1);

@@ -25,8 +25,12 @@ class TriplePointSet {
   int size() const { return static_cast<int>(points_.size()); }
   const Eigen::Vector3d& point(int i) const { return points_[i]; }
   const Eigen::Vector3d& normal(int i) const { return normals_[i]; }
+  // The point as three floats, for inner loops.
+  const float* xyz(int i) const { return &xyz_[3 * static_cast<size_t>(i)]; }
   // The largest distance between two points of the subsample.
   double extent() const { return extent_; }
+  // Standard deviations of the points along their principal axes, largest first.
+  const Eigen::Vector3d& principal_sigma() const { return sigma_; }
 
   // The other points whose distance from point i lies in [d - tol, d + tol].
   std::span<const Neighbour> Shell(int i, double d, double tol) const;
@@ -34,8 +38,10 @@ class TriplePointSet {
  private:
   std::vector<Eigen::Vector3d> points_;
   std::vector<Eigen::Vector3d> normals_;
+  std::vector<float> xyz_;
   std::vector<Neighbour> neighbours_;  // size() - 1 per point, by distance
   double extent_ = 0.0;
+  Eigen::Vector3d sigma_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace handkin

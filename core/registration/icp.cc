@@ -1,0 +1,153 @@
+#include "core/registration/icp.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <nanoflann.hpp>
+
+#include "core/geometry/rotation.h"
+
+namespace handkin {
+
+struct IcpTarget::Index {
+  struct Cloud {
+    std::vector<Eigen::Vector3d> points;
+    size_t kdtree_get_point_count() const { return points.size(); }
+    double kdtree_get_pt(size_t i, size_t dim) const { return points[i][static_cast<int>(dim)]; }
+    template <class B>
+    bool kdtree_get_bbox(B&) const {
+      return false;
+    }
+  };
+  using Tree =
+      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3>;
+
+  Cloud cloud;
+  std::vector<Eigen::Vector3d> normals;
+  std::unique_ptr<Tree> tree;
+};
+
+IcpTarget::IcpTarget(std::span<const Eigen::Vector3d> points, int normal_neighbours)
+    : index_(std::make_unique<Index>()) {
+  index_->cloud.points.assign(points.begin(), points.end());
+  index_->tree = std::make_unique<Index::Tree>(3, index_->cloud,
+                                               nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  index_->tree->buildIndex();
+  const size_t k =
+      std::min<size_t>(static_cast<size_t>(std::max(3, normal_neighbours)), points.size());
+  std::vector<uint32_t> idx(k);
+  std::vector<double> d2(k);
+  index_->normals.resize(points.size(), Eigen::Vector3d::UnitZ());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const size_t found = index_->tree->knnSearch(points[i].data(), k, idx.data(), d2.data());
+    if (found < 3) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (size_t j = 0; j < found; ++j) mean += points[idx[j]];
+    mean /= static_cast<double>(found);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (size_t j = 0; j < found; ++j)
+      cov += (points[idx[j]] - mean) * (points[idx[j]] - mean).transpose();
+    index_->normals[i] = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+  }
+}
+
+IcpTarget::~IcpTarget() = default;
+IcpTarget::IcpTarget(IcpTarget&&) noexcept = default;
+IcpTarget& IcpTarget::operator=(IcpTarget&&) noexcept = default;
+
+bool IcpOptions::IsValid(std::string* why) const {
+  if (max_iterations < 1 || !(keep_fraction > 0.1 && keep_fraction <= 1) ||
+      !(max_pair_distance_mm > 0) || !(start_factor >= 1) || max_source_points < 10 ||
+      normal_neighbours < 3) {
+    *why =
+        "ICP needs iterations >= 1, keep fraction in (0.1, 1], a positive pair distance, "
+        "a start factor >= 1, >= 10 source points and >= 3 normal neighbours";
+    return false;
+  }
+  return true;
+}
+
+IcpResult IcpTarget::Refine(std::span<const Eigen::Vector3d> source, const RigidTransform& initial,
+                            const IcpOptions& o) const {
+  IcpResult result;
+  result.motion = initial;
+  const size_t stride =
+      std::max<size_t>(1, source.size() / static_cast<size_t>(o.max_source_points));
+  std::vector<Eigen::Vector3d> src;
+  for (size_t i = 0; i < source.size(); i += stride) src.push_back(source[i]);
+
+  struct Pair {
+    Eigen::Vector3d p, n;
+    double r;  // signed point-to-plane distance
+  };
+  std::vector<Pair> pairs;
+  pairs.reserve(src.size());
+  // Pairs within max_distance, trimmed to the keep_fraction closest along the normals.
+  auto pair_up = [&](const RigidTransform& motion, double max_distance) {
+    pairs.clear();
+    const double max_d2 = max_distance * max_distance;
+    for (const auto& x : src) {
+      const Eigen::Vector3d p = motion * x;
+      uint32_t j;
+      double d2;
+      if (index_->tree->knnSearch(p.data(), 1, &j, &d2) != 1 || d2 > max_d2) continue;
+      const Eigen::Vector3d& n = index_->normals[j];
+      pairs.push_back({p, n, (p - index_->cloud.points[j]).dot(n)});
+    }
+    if (pairs.size() < 6) return false;
+    const size_t keep = std::max<size_t>(6, static_cast<size_t>(o.keep_fraction * pairs.size()));
+    std::nth_element(pairs.begin(), pairs.begin() + static_cast<std::ptrdiff_t>(keep - 1),
+                     pairs.end(),
+                     [](const Pair& a, const Pair& b) { return std::abs(a.r) < std::abs(b.r); });
+    pairs.resize(keep);
+    return true;
+  };
+  auto rms = [&] {
+    double sum = 0;
+    for (const Pair& q : pairs) sum += q.r * q.r;
+    return std::sqrt(sum / static_cast<double>(pairs.size()));
+  };
+  if (pair_up(initial, o.max_pair_distance_mm)) result.initial_rms_mm = rms();
+  double limit = o.start_factor * o.max_pair_distance_mm;
+  for (result.iterations = 0; result.iterations < o.max_iterations; ++result.iterations) {
+    const bool final_limit = limit <= o.max_pair_distance_mm;
+    if (!pair_up(result.motion, limit)) break;
+    limit = std::max(o.max_pair_distance_mm, 0.7 * limit);
+    // Minimise sum ((w x (p - c) + t) . n + r)^2 over the small rotation w about the pairs'
+    // centre c and the translation t (centred for conditioning).
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const Pair& q : pairs) c += q.p / static_cast<double>(pairs.size());
+    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    double sum_r2 = 0;
+    for (const Pair& q : pairs) {
+      Eigen::Matrix<double, 6, 1> j;
+      j.head<3>() = (q.p - c).cross(q.n);
+      j.tail<3>() = q.n;
+      a += j * j.transpose();
+      b -= j * q.r;
+      sum_r2 += q.r * q.r;
+    }
+    result.rms_mm = std::sqrt(sum_r2 / static_cast<double>(pairs.size()));
+    result.pairs = static_cast<int>(pairs.size());
+    const Eigen::Matrix<double, 6, 1> step = a.ldlt().solve(b);
+    if (!step.allFinite()) break;
+    const Eigen::Matrix3d dr = MatrixFromRotationVector(step.head<3>());
+    const RigidTransform delta{dr, c - dr * c + step.tail<3>()};
+    result.motion = delta * result.motion;
+    if (final_limit && step.head<3>().norm() < 1e-6 && step.tail<3>().norm() < 1e-5) {
+      result.converged = true;
+      ++result.iterations;
+      break;
+    }
+  }
+  if (pair_up(result.motion, o.max_pair_distance_mm)) {
+    result.rms_mm = rms();
+    result.pairs = static_cast<int>(pairs.size());
+  }
+  return result;
+}
+
+}  // namespace handkin

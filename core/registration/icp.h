@@ -1,0 +1,59 @@
+// Local refinement of a bone's motion: trimmed point-to-plane ICP (Chen & Medioni 1992;
+// trimmed after Chetverikov et al. 2002).
+//
+// From the clustering estimate, each reference point is paired with its nearest posture
+// point; pairs farther than `max_pair_distance_mm` are dropped, then all but the
+// `keep_fraction` closest (by their distance along the posture point's normal) - so missing
+// slabs, banding edges and other partial mismatches do not pull. The linearised
+// point-to-plane problem is solved exactly for the six motion parameters; repeat until the
+// step is tiny.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/geometry/rigid_transform.h"
+
+namespace handkin {
+
+struct IcpOptions {
+  int max_iterations = 40;
+  double keep_fraction = 0.9;
+  // Pairs farther apart are dropped. The limit starts at start_factor times this and shrinks
+  // to it over the first iterations, so a start a few degrees off still finds its pairs.
+  double max_pair_distance_mm = 1.5;
+  double start_factor = 3.0;
+  int max_source_points = 4000;  // reference points used (evenly strided)
+  int normal_neighbours = 12;    // for the posture points' PCA normals
+  bool IsValid(std::string* why) const;
+};
+
+struct IcpResult {
+  RigidTransform motion;
+  int iterations = 0;
+  bool converged = false;
+  double rms_mm = 0;          // point-to-plane residual of the kept pairs, at the end
+  double initial_rms_mm = 0;  // the same measure at the start, with the final pair limit
+  int pairs = 0;              // kept pairs in the last iteration
+};
+
+// The posture's points, indexed once for any number of refinements.
+class IcpTarget {
+ public:
+  IcpTarget(std::span<const Eigen::Vector3d> points, int normal_neighbours);
+  ~IcpTarget();
+  IcpTarget(IcpTarget&&) noexcept;
+  IcpTarget& operator=(IcpTarget&&) noexcept;
+
+  IcpResult Refine(std::span<const Eigen::Vector3d> source, const RigidTransform& initial,
+                   const IcpOptions& options) const;
+
+ private:
+  struct Index;
+  std::unique_ptr<Index> index_;
+};
+
+}  // namespace handkin

@@ -1,0 +1,388 @@
+#include "core/registration/registration.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "core/geometry/rotation.h"
+#include "core/geometry/rotation_mean.h"
+#include "core/registration/point_distance_grid.h"
+#include "core/util/random.h"
+
+namespace handkin {
+namespace {
+
+uint64_t BoneSeed(const RegistrationOptions& o, const std::string& posture, Bone bone) {
+  return MixSeed(MixSeed(o.seed, std::hash<std::string>{}(posture)),
+                 static_cast<uint64_t>(Index(bone)));
+}
+
+struct Repeat {
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d displacement;
+  Eigen::Quaterniond q;
+};
+
+// Greedy clustering of the repeats' rotations: the estimate with the most unassigned
+// neighbours within the threshold and those neighbours form a cluster, until none is left.
+std::vector<std::vector<int>> ClusterRotations(const std::vector<Repeat>& repeats,
+                                               double threshold) {
+  const int n = static_cast<int>(repeats.size());
+  const double cos_half = std::cos(0.5 * threshold);
+  std::vector<std::vector<uint8_t>> near(n, std::vector<uint8_t>(n, 0));
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < n; ++j) {
+      near[i][j] = near[j][i] = std::abs(repeats[i].q.dot(repeats[j].q)) >= cos_half;
+    }
+  }
+  std::vector<uint8_t> assigned(n, 0);
+  std::vector<std::vector<int>> clusters;
+  for (;;) {
+    int best = -1, best_count = 0;
+    for (int i = 0; i < n; ++i) {
+      if (assigned[i]) continue;
+      int count = 0;
+      for (int j = 0; j < n; ++j) count += !assigned[j] && near[i][j];
+      if (count > best_count) {
+        best = i;
+        best_count = count;
+      }
+    }
+    if (best < 0) break;
+    std::vector<int> members;
+    for (int j = 0; j < n; ++j) {
+      if (!assigned[j] && near[best][j]) {
+        members.push_back(j);
+        assigned[j] = 1;
+      }
+    }
+    clusters.push_back(std::move(members));
+  }
+  return clusters;
+}
+
+// Eqs. 3-6 over a cluster's members.
+PoseCluster Summarise(const std::vector<Repeat>& repeats, const std::vector<int>& members) {
+  PoseCluster c;
+  c.size = static_cast<int>(members.size());
+  std::vector<Eigen::Matrix3d> rs;
+  for (int k : members) {
+    rs.push_back(repeats[k].rotation);
+    c.displacement += repeats[k].displacement / static_cast<double>(c.size);
+  }
+  c.rotation = MeanRotation(rs).rotation;
+  double sum_r2 = 0, sum_t2 = 0;
+  for (int k : members) {
+    sum_r2 += std::pow(AngDist(c.rotation, repeats[k].rotation), 2);
+    sum_t2 += (c.displacement - repeats[k].displacement).squaredNorm();
+  }
+  const double n = c.size;
+  c.spread_r = std::sqrt(sum_r2 / n);
+  c.sigma_r = n > 1 ? std::sqrt(sum_r2 / (n * (n - 1))) : 0.0;
+  c.sigma_t = n > 1 ? std::sqrt(sum_t2 / (n * (n - 1))) : 0.0;
+  return c;
+}
+
+void AddFlag(BonePoseEstimate& e, std::string flag) {
+  if (std::find(e.flags.begin(), e.flags.end(), flag) == e.flags.end())
+    e.flags.push_back(std::move(flag));
+}
+
+void UpdateStatus(BonePoseEstimate& e) {
+  if (e.status == PoseStatus::kDiscarded) return;
+  e.status = e.flags.empty() ? PoseStatus::kOk : PoseStatus::kFlagged;
+}
+
+// Takes cluster k as the result and refines it.
+void Choose(BonePoseEstimate& e, int k, const ReferenceBone& reference, const IcpTarget* target,
+            const RegistrationOptions& o) {
+  e.chosen_cluster = k;
+  const PoseCluster& c = e.clusters[k];
+  e.sigma_r = c.sigma_r;
+  e.sigma_t = c.sigma_t;
+  e.clustered_motion =
+      RigidTransform::FromCentroidDisplacement(c.rotation, c.displacement, e.centroid);
+  e.motion = e.clustered_motion;
+  e.refined = false;
+  e.refinement.reset();
+  if (c.size < o.min_cluster_size) {
+    e.status = PoseStatus::kDiscarded;
+    AddFlag(e, "cluster-too-small");
+    return;
+  }
+  if (!o.refine || !target) return;
+  e.refinement = target->Refine(reference.points.points, e.clustered_motion, o.icp);
+  const double moved_deg =
+      RadToDeg(AngDist(e.refinement->motion.rotation, e.clustered_motion.rotation));
+  const double moved_mm = (e.refinement->motion.CentroidDisplacement(e.centroid) -
+                           e.clustered_motion.CentroidDisplacement(e.centroid))
+                              .norm();
+  // The refinement is taken when it fits better; if it had to travel far, the clusters were
+  // off and a person should look.
+  if (e.refinement->pairs > 0 && e.refinement->rms_mm <= e.refinement->initial_rms_mm) {
+    e.motion = e.refinement->motion;
+    e.refined = true;
+    if (moved_deg > o.max_refinement_deg || moved_mm > o.max_refinement_mm)
+      AddFlag(e, "refinement-moved-far");
+  } else {
+    AddFlag(e, "refinement-rejected");
+  }
+}
+
+double TwistAbout(const Eigen::Matrix3d& relative, const Eigen::Vector3d& axis) {
+  Eigen::Quaterniond q(relative);
+  double t = 2.0 * std::atan2(q.vec().dot(axis), q.w());
+  if (t > M_PI) t -= 2 * M_PI;
+  if (t < -M_PI) t += 2 * M_PI;
+  return t;
+}
+
+// The ends of a bone along its long axis in the reference posture; which is proximal is told
+// by the neighbour the bone articulates with.
+struct Ends {
+  Eigen::Vector3d proximal, distal;
+};
+
+Ends EndsOf(const ReferenceBone& r, const Eigen::Vector3d& toward_proximal) {
+  double lo = 1e18, hi = -1e18;
+  for (const auto& p : r.points.points) {
+    const double t = (p - r.points.centroid).dot(r.long_axis);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  Ends e{r.points.centroid + lo * r.long_axis, r.points.centroid + hi * r.long_axis};
+  if ((e.distal - toward_proximal).norm() < (e.proximal - toward_proximal).norm())
+    std::swap(e.proximal, e.distal);
+  return e;
+}
+
+// Is cluster `c` of a bone anatomically possible next to its neighbour's chosen pose? A joint
+// keeps its bones together (the ends that articulate stay within a few millimetres of where
+// they were) and hardly twists about the bone's long axis: a bone estimated end over end, or
+// turned half about its axis, is neither.
+struct Plausibility {
+  double twist = 0;   // radians, about the bone's long axis, relative to the neighbour
+  double gap_mm = 0;  // how much the articulating ends moved apart
+  bool plausible = true;
+};
+
+}  // namespace
+
+void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
+                      const std::vector<BonePoints>& posture_points,
+                      std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& o) {
+  constexpr double kMaxTwist = 1.05;  // 60 degrees
+  auto estimate_of = [&](Bone b) -> BonePoseEstimate* {
+    for (auto& e : estimates) {
+      if (e.bone == b && e.status != PoseStatus::kDiscarded) return &e;
+    }
+    return nullptr;
+  };
+  auto reference_of = [&](Bone b) -> const ReferenceBone* {
+    for (const auto& r : reference) {
+      if (r.points.bone == b) return &r;
+    }
+    return nullptr;
+  };
+  std::vector<Bone> order = {kRootBone};
+  for (Joint j : JointsInTreeOrder()) order.push_back(InfoOf(j).child);
+  for (Bone b : order) {
+    BonePoseEstimate* e = estimate_of(b);
+    const auto parent_joint = ParentJointOf(b);
+    // MC2, the root, is judged against MC3, which lies beside it.
+    const Bone neighbour_bone = parent_joint ? InfoOf(*parent_joint).parent : Bone::kMC3;
+    const BonePoseEstimate* neighbour = estimate_of(neighbour_bone);
+    const ReferenceBone* rb = reference_of(b);
+    const ReferenceBone* rn = reference_of(neighbour_bone);
+    if (!e || !neighbour || !rb || !rn || e->clusters.empty()) continue;
+
+    // Articulating ends: a phalanx's base meets its parent's head; metacarpals sit base to base.
+    const bool base_to_base = !parent_joint || InfoOf(*parent_joint).kind == JointKind::kCMC ||
+                              InfoOf(*parent_joint).kind == JointKind::kIMC;
+    const Ends eb = EndsOf(*rb, rn->points.centroid);
+    const Ends en = EndsOf(*rn, base_to_base ? eb.proximal : rb->points.centroid);
+    const Eigen::Vector3d& here = eb.proximal;
+    const Eigen::Vector3d& there = base_to_base ? en.proximal : en.distal;
+    const double gap0 = (here - there).norm();
+    // Joints move their ends apart by up to about half their distance (metacarpal bases fan
+    // out); a bone end over end moves them by its length.
+    const double tolerance = 4.0 + 0.5 * gap0;
+    auto judge = [&](const PoseCluster& c) {
+      Plausibility p;
+      const RigidTransform m =
+          RigidTransform::FromCentroidDisplacement(c.rotation, c.displacement, e->centroid);
+      p.twist = TwistAbout(neighbour->motion.rotation.transpose() * c.rotation, rb->long_axis);
+      p.gap_mm = (m * here - neighbour->motion * there).norm() - gap0;
+      p.plausible = std::abs(p.twist) <= kMaxTwist && p.gap_mm <= tolerance;
+      return p;
+    };
+
+    const bool ambiguous =
+        std::find(e->flags.begin(), e->flags.end(), "ambiguous") != e->flags.end();
+    const int current = e->chosen_cluster;
+    int best = -1;
+    double best_score = 1e18;
+    for (size_t k = 0; k < e->clusters.size(); ++k) {
+      const PoseCluster& c = e->clusters[k];
+      if (c.size < o.min_cluster_size) break;
+      // Among comparable clusters the most natural wins; otherwise the largest plausible one.
+      if (ambiguous && c.size < o.ambiguity_ratio * e->clusters[0].size && best >= 0) break;
+      const Plausibility p = judge(c);
+      if (!p.plausible) continue;
+      const double score = ambiguous ? std::abs(p.twist) : static_cast<double>(k);
+      if (score < best_score) {
+        best_score = score;
+        best = static_cast<int>(k);
+      }
+      if (!ambiguous) break;
+    }
+    if (best == current) continue;
+    const BonePoints* y = nullptr;
+    for (const auto& pp : posture_points) {
+      if (pp.bone == b) y = &pp;
+    }
+    const IcpTarget target(y->points, o.icp.normal_neighbours);
+    if (best >= 0) {
+      Choose(*e, best, *rb, &target, o);
+      AddFlag(*e, "chosen-by-anatomy");
+      UpdateStatus(*e);
+      continue;
+    }
+    // No cluster is possible: the repeats agreed on a symmetric twin of the pose. Its half
+    // turns about the bone's principal axes are tried, refined, and the plausible one that
+    // fits best is taken, for a person to confirm.
+    const PoseCluster& top = e->clusters[current >= 0 ? current : 0];
+    double best_rms = 1e18;
+    std::optional<PoseCluster> twin;
+    for (int a = 0; a < 3; ++a) {
+      PoseCluster c = top;
+      c.rotation = top.rotation * Rot(rb->principal_axes.col(a), M_PI);  // about the centroid
+      const RigidTransform start =
+          RigidTransform::FromCentroidDisplacement(c.rotation, c.displacement, e->centroid);
+      const IcpResult r = target.Refine(rb->points.points, start, o.icp);
+      c.rotation = r.motion.rotation;
+      c.displacement = r.motion.CentroidDisplacement(e->centroid);
+      if (!judge(c).plausible || r.pairs == 0 || r.rms_mm >= best_rms) continue;
+      best_rms = r.rms_mm;
+      twin = c;
+    }
+    if (!twin) {
+      AddFlag(*e, "implausible");
+      UpdateStatus(*e);
+      continue;
+    }
+    // The twin keeps its source cluster's size and spread: the repeats found it, turned.
+    e->clusters.push_back(*twin);
+    Choose(*e, static_cast<int>(e->clusters.size()) - 1, *rb, &target, o);
+    AddFlag(*e, "chosen-by-anatomy");
+    AddFlag(*e, "symmetric-twin");
+    e->status = PoseStatus::kFlagged;
+  }
+}
+
+std::string_view NameOf(PoseStatus status) {
+  switch (status) {
+    case PoseStatus::kOk: return "ok";
+    case PoseStatus::kFlagged: return "flagged";
+    case PoseStatus::kDiscarded: return "discarded";
+    case PoseStatus::kReviewed: return "reviewed";
+  }
+  return "unknown";
+}
+
+bool RegistrationOptions::IsValid(std::string* why) const {
+  if (repeats < 1 || repeats > 10000) {
+    *why = fmt::format("repeats = {} must lie in [1, 10000]", repeats);
+    return false;
+  }
+  if (subsample < 20 || !(cluster_threshold_deg > 0 && cluster_threshold_deg < 90) ||
+      min_cluster_size < 1 || !(ambiguity_ratio > 0 && ambiguity_ratio <= 1)) {
+    *why =
+        "registration needs subsample >= 20, a cluster threshold in (0, 90) degrees, "
+        "min_cluster_size >= 1 and an ambiguity ratio in (0, 1]";
+    return false;
+  }
+  return clustering.IsValid(why) && icp.IsValid(why);
+}
+
+ReferenceBone PrepareReferenceBone(BonePoints points, const RegistrationOptions& options) {
+  ReferenceBone r;
+  r.triples = TriplePointSet::Build(points, options.subsample,
+                                    MixSeed(options.seed, 0xBE5Eu + Index(points.bone)));
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points.points)
+    cov += (p - points.centroid) * (p - points.centroid).transpose();
+  const Eigen::Matrix3d v = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
+  r.principal_axes << v.col(2), v.col(1), v.col(0);
+  r.long_axis = v.col(2);
+  r.points = std::move(points);
+  return r;
+}
+
+BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& y,
+                              const std::string& posture, const RegistrationOptions& o,
+                              ParallelFor& parallel) {
+  BonePoseEstimate e;
+  e.bone = reference.points.bone;
+  e.posture = posture;
+  e.centroid = reference.points.centroid;
+  const uint64_t seed = BoneSeed(o, posture, e.bone);
+  const TriplePointSet y_triples = TriplePointSet::Build(y, o.subsample, MixSeed(seed, 1));
+  const PointDistanceGrid y_distance = PointDistanceGrid::Build(y.points, 0.5, 3.0);
+
+  std::vector<std::optional<ClusteringEstimate>> results(static_cast<size_t>(o.repeats));
+  parallel.Run(o.repeats, [&](int64_t r) {
+    Rng rng(MixSeed(seed, 100 + static_cast<uint64_t>(r)));
+    results[r] = EstimatePoseByClustering(reference.triples, y_triples, y_distance, e.centroid,
+                                          o.clustering, rng);
+  });
+  std::vector<Repeat> repeats;
+  for (const auto& r : results) {
+    if (!r) continue;
+    repeats.push_back({r->motion.rotation, r->motion.CentroidDisplacement(e.centroid),
+                       Eigen::Quaterniond(r->motion.rotation)});
+  }
+  e.repeats = static_cast<int>(repeats.size());
+  if (repeats.empty()) {
+    e.status = PoseStatus::kDiscarded;
+    AddFlag(e, "no-estimate");
+    return e;
+  }
+  if (2 * e.repeats < o.repeats) AddFlag(e, "few-repeats");
+  for (const auto& members : ClusterRotations(repeats, DegToRad(o.cluster_threshold_deg))) {
+    e.clusters.push_back(Summarise(repeats, members));
+  }
+  if (e.clusters.size() > 1 && e.clusters[1].size >= o.ambiguity_ratio * e.clusters[0].size) {
+    AddFlag(e, "ambiguous");
+  }
+  const IcpTarget target(y.points, o.icp.normal_neighbours);
+  Choose(e, 0, reference, &target, o);
+  UpdateStatus(e);
+  return e;
+}
+
+std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& reference,
+                                              const std::vector<BonePoints>& posture_points,
+                                              const std::string& posture,
+                                              const RegistrationOptions& o, ParallelFor& parallel) {
+  std::vector<std::pair<const ReferenceBone*, const BonePoints*>> work;
+  for (const ReferenceBone& r : reference) {
+    for (const BonePoints& p : posture_points) {
+      if (p.bone == r.points.bone && !p.points.empty() && !r.points.points.empty())
+        work.push_back({&r, &p});
+    }
+  }
+  std::vector<BonePoseEstimate> out(work.size());
+  parallel.Run(static_cast<int64_t>(work.size()), [&](int64_t i) {
+    out[i] = RegisterBone(*work[i].first, *work[i].second, posture, o, Serial());
+  });
+
+  ResolveByAnatomy(reference, posture_points, out, o);
+  return out;
+}
+
+}  // namespace handkin
