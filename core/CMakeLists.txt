@@ -38,6 +38,7 @@ add_library(handkin_core STATIC
   kinematics/joint_type.cc
   kinematics/joint_axes.cc
   io/json_geometry.cc
+  io/pose_json.cc
   phantom/bone_meshes.cc
   phantom/signed_distance.cc
   phantom/hand_model.cc
@@ -50,6 +51,7 @@ add_library(handkin_core STATIC
   registration/point_distance_grid.cc
   registration/icp.cc
   registration/registration.cc
+  registration/repeatability.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})

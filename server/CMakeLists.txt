@@ -3,6 +3,7 @@ add_library(handkin_server STATIC
   thread_pool.cc
   cli/cli_util.cc
   cli/phantom_command.cc
+  cli/register_command.cc
 
   cli/inspect_command.cc
   cli/console_progress.cc

@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "handkin 0.1.0");
   handkin::cli::RegisterInspectCommand(app);
   handkin::cli::RegisterPhantomCommand(app);
+  handkin::cli::RegisterRegisterCommand(app);
   CLI11_PARSE(app, argc, argv);
   return handkin::cli::ExitCode();
 }

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <functional>
 
@@ -368,7 +369,8 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
 std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& reference,
                                               const std::vector<BonePoints>& posture_points,
                                               const std::string& posture,
-                                              const RegistrationOptions& o, ParallelFor& parallel) {
+                                              const RegistrationOptions& o, ParallelFor& parallel,
+                                              Progress& progress) {
   std::vector<std::pair<const ReferenceBone*, const BonePoints*>> work;
   for (const ReferenceBone& r : reference) {
     for (const BonePoints& p : posture_points) {
@@ -377,8 +379,11 @@ std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& 
     }
   }
   std::vector<BonePoseEstimate> out(work.size());
-  parallel.Run(static_cast<int64_t>(work.size()), [&](int64_t i) {
+  std::atomic<int64_t> done{0};
+  const int64_t total = static_cast<int64_t>(work.size());
+  parallel.Run(total, [&](int64_t i) {
     out[i] = RegisterBone(*work[i].first, *work[i].second, posture, o, Serial());
+    progress.Update(++done, total, fmt::format("{} {}", posture, NameOf(out[i].bone)));
   });
 
   ResolveByAnatomy(reference, posture_points, out, o);

@@ -99,11 +99,13 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
                       const std::vector<BonePoints>& posture_points,
                       std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
 
-// Every bone of one posture that both point sets have, then ResolveByAnatomy.
+// Every bone of one posture that both point sets have, then ResolveByAnatomy.// Progress counts
+// bones.
 std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& reference,
                                               const std::vector<BonePoints>& posture_points,
                                               const std::string& posture,
                                               const RegistrationOptions& options,
-                                              ParallelFor& parallel);
+                                              ParallelFor& parallel,
+                                              Progress& progress = NoProgress());
 
 }  // namespace handkin

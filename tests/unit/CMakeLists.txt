@@ -27,3 +27,10 @@ handkin_test(core_phantom_test unit
 
 handkin_test(core_kinematics_test unit
   kinematics/joint_axes_test.cc)
+
+handkin_test(core_registration_test unit
+  registration/haar_ball_test.cc
+  registration/bone_points_test.cc
+  registration/registration_test.cc
+  registration/phantom_registration_test.cc
+  registration/register_command_test.cc)

@@ -1,0 +1,138 @@
+// `handkin register REF_LABELS POSTURE_LABELS`: every bone's motion from the reference posture
+// to the posture, as DESIGN.md's pose JSON.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "core/geometry/rotation.h"
+#include "core/io/pose_json.h"
+#include "core/registration/registration.h"
+#include "core/volume/volume.h"
+#include "server/cli/cli_util.h"
+#include "server/cli/commands.h"
+#include "server/cli/console_progress.h"
+#include "server/thread_pool.h"
+
+namespace handkin::cli {
+namespace {
+
+struct RegisterArgs {
+  std::string ref_labels, posture_labels, ref_image, image, bones, labels, posture;
+  int repeats = 100;
+  uint64_t seed = 1;
+  bool no_refine = false;
+  int threads = 0;
+  bool json = false;
+  bool quiet = false;
+};
+
+// "p07_labels.nii.gz" -> "p07".
+std::string PostureNameOf(const std::string& path) {
+  std::string name = std::filesystem::path(path).filename().string();
+  for (const char* ext : {".seg.nrrd", ".nii.gz", ".nii", ".nrrd", ".nhdr"}) {
+    const std::string e = ext;
+    if (name.size() > e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0) {
+      name.resize(name.size() - e.size());
+      break;
+    }
+  }
+  for (const char* suffix : {"_labels", "-labels", "_seg", "_mask"}) {
+    const std::string s = suffix;
+    if (name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0)
+      name.resize(name.size() - s.size());
+  }
+  return name;
+}
+
+// One posture's volumes, read and turned into bone points.
+StatusOr<std::vector<BonePoints>> LoadPoints(const std::string& labels_path,
+                                             const std::string& image_path,
+                                             const LabelReadOptions& read,
+                                             const std::vector<Bone>& bones, ParallelFor& pool) {
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(labels_path, read));
+  std::optional<GreyVolume> image;
+  if (!image_path.empty()) {
+    HANDKIN_ASSIGN_OR_RETURN(image, ReadGreyVolume(image_path, read.limits));
+    HANDKIN_RETURN_IF_ERROR(CheckSameGrid(labels.grid, image->grid).WithContext(image_path));
+  }
+  return ExtractBonePoints(labels, image ? &*image : nullptr, bones, {}, pool);
+}
+
+int RunRegister(const RegisterArgs& a) {
+  RegistrationOptions options;
+  options.repeats = a.repeats;
+  options.seed = a.seed;
+  options.refine = !a.no_refine;
+  std::string why;
+  if (!options.IsValid(&why))
+    return ReportError(InvalidArgumentError("registration-options-invalid", why));
+  auto bones = ParseBoneList(a.bones);
+  if (!bones.ok()) return ReportError(bones.status());
+  LabelReadOptions read;
+  read.require_all_bones = false;
+  if (!a.labels.empty()) {
+    auto mapping = LabelMapping::Parse(a.labels);
+    if (!mapping.ok()) return ReportError(mapping.status());
+    read.mapping = *mapping;
+  }
+  ThreadPool pool(a.threads);
+  auto ref = LoadPoints(a.ref_labels, a.ref_image, read, *bones, pool);
+  if (!ref.ok()) return ReportError(ref.status());
+  auto posture = LoadPoints(a.posture_labels, a.image, read, *bones, pool);
+  if (!posture.ok()) return ReportError(posture.status());
+  std::vector<ReferenceBone> reference;
+  for (BonePoints& b : *ref) reference.push_back(PrepareReferenceBone(std::move(b), options));
+
+  const std::string name = a.posture.empty() ? PostureNameOf(a.posture_labels) : a.posture;
+  ConsoleProgress progress("register", a.quiet);
+  const auto poses = RegisterPosture(reference, *posture, name, options, pool, progress);
+  progress.Finish();
+
+  if (a.json) {
+    nlohmann::json out = {{"poses", nlohmann::json::array()}};
+    for (const auto& e : poses) out["poses"].push_back(PoseEstimateJson(e));
+    fmt::print("{}\n", out.dump(2));
+    return 0;
+  }
+  fmt::print("{:<4} {:<9} {:>9} {:>9} {:>7} {:>7} {:>8}  {}\n", "bone", "status", "rot_deg",
+             "trans_mm", "sr_deg", "st_mm", "cluster", "flags");
+  for (const auto& e : poses) {
+    std::string flags;
+    for (const auto& f : e.flags) flags += (flags.empty() ? "" : ",") + f;
+    fmt::print("{:<4} {:<9} {:>9.2f} {:>9.2f} {:>7.2f} {:>7.3f} {:>4}/{:<3}  {}\n", NameOf(e.bone),
+               NameOf(e.status), RadToDeg(RotationAngle(e.motion.rotation)),
+               e.motion.CentroidDisplacement(e.centroid).norm(), RadToDeg(e.sigma_r), e.sigma_t,
+               e.chosen_cluster >= 0 ? e.clusters[e.chosen_cluster].size : 0, e.repeats, flags);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterRegisterCommand(CLI::App& app) {
+  auto a = std::make_shared<RegisterArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "register",
+      "Estimate every bone's motion from the reference posture to a posture (pose JSON)");
+  cmd->add_option("REF_LABELS", a->ref_labels, "the reference posture's label map")->required();
+  cmd->add_option("POSTURE_LABELS", a->posture_labels, "the posture's label map")->required();
+  cmd->add_option("--ref-image", a->ref_image, "the reference posture's grey image (same grid)");
+  cmd->add_option("--image", a->image, "the posture's grey image (same grid)");
+  cmd->add_option("--bones", a->bones, "only these bones, e.g. MC2,PP2");
+  cmd->add_option("--labels", a->labels,
+                  "label mapping replacing the default, e.g. MC1:1,PP1:2,...");
+  cmd->add_option("--posture", a->posture,
+                  "the posture's name in the output (default: from the file name)");
+  cmd->add_option("--repeats", a->repeats, "estimates per bone (paper: 100)")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "random seed; the same seed gives the same poses")
+      ->capture_default_str();
+  cmd->add_flag("--no-refine", a->no_refine, "skip the ICP refinement after clustering");
+  cmd->add_option("--threads", a->threads, "worker threads (default: all cores)");
+  cmd->add_flag("--json", a->json, "print the poses as DESIGN.md's pose JSON");
+  cmd->add_flag("--quiet", a->quiet, "no progress line");
+  cmd->callback([a] { ExitCode() = RunRegister(*a); });
+}
+
+}  // namespace handkin::cli

@@ -1,0 +1,168 @@
+// Registration of one bone from point sets: the motion is recovered from different samplings
+// of the same surface despite noise, outliers and a missing part; a symmetric shape is
+// flagged; the confidences follow eqs. 5-6.
+#include "core/registration/registration.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "core/geometry/rotation.h"
+#include "core/phantom/bone_meshes.h"
+#include "core/util/random.h"
+#include "server/thread_pool.h"
+
+namespace handkin {
+namespace {
+
+// n points sampled uniformly (by area) on a mesh, with inward normals.
+BonePoints SampleSurface(const TriangleMesh& mesh, Bone bone, int n, uint64_t seed) {
+  std::vector<double> cumulative;
+  double total = 0;
+  for (const auto& t : mesh.triangles) {
+    total += 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]])
+                       .cross(mesh.vertices[t[2]] - mesh.vertices[t[0]])
+                       .norm();
+    cumulative.push_back(total);
+  }
+  Rng rng(seed);
+  BonePoints p;
+  p.bone = bone;
+  for (int i = 0; i < n; ++i) {
+    const size_t t = std::lower_bound(cumulative.begin(), cumulative.end(), rng.Uniform() * total) -
+                     cumulative.begin();
+    const auto& tri = mesh.triangles[std::min(t, mesh.triangles.size() - 1)];
+    double u = rng.Uniform(), v = rng.Uniform();
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const Eigen::Vector3d& a = mesh.vertices[tri[0]];
+    const Eigen::Vector3d e1 = mesh.vertices[tri[1]] - a, e2 = mesh.vertices[tri[2]] - a;
+    p.points.push_back(a + u * e1 + v * e2);
+    p.normals.push_back(-e1.cross(e2).normalized());
+  }
+  for (const auto& x : p.points) p.centroid += x / n;
+  return p;
+}
+
+BonePoints Moved(const BonePoints& in, const RigidTransform& m) {
+  BonePoints out = in;
+  for (auto& x : out.points) x = m * x;
+  for (auto& n : out.normals) n = m.rotation * n;
+  out.centroid = m * in.centroid;
+  return out;
+}
+
+TEST(RegisterBone, RecoversAMotionFromAnotherSamplingWithNoiseOutliersAndAGap) {
+  const TriangleMesh mesh = *LoadBoneMesh(Bone::kMC3);
+  const BonePoints x = SampleSurface(mesh, Bone::kMC3, 8000, 1);
+  BonePoints y0 = SampleSurface(mesh, Bone::kMC3, 8000, 2);
+  Rng rng(3);
+  // A missing part (a segmenter's gap), noise and outliers.
+  const Eigen::Vector3d hole = y0.points[17];
+  BonePoints y;
+  y.bone = Bone::kMC3;
+  for (size_t i = 0; i < y0.points.size(); ++i) {
+    if ((y0.points[i] - hole).norm() < 6.0) continue;
+    y.points.push_back(y0.points[i] + Eigen::Vector3d(rng.Normal(0, 0.05), rng.Normal(0, 0.05),
+                                                      rng.Normal(0, 0.05)));
+    y.normals.push_back(y0.normals[i]);
+  }
+  for (int i = 0; i < 500; ++i) {
+    y.points.push_back(y0.centroid + Eigen::Vector3d(rng.Uniform(-20, 20), rng.Uniform(-20, 20),
+                                                     rng.Uniform(-20, 20)));
+    y.normals.push_back(RandomUnitVector(rng));
+  }
+  for (const auto& p : y.points) y.centroid += p / static_cast<double>(y.points.size());
+  const RigidTransform truth = RigidTransform::FromCentroidDisplacement(
+      Rot(Eigen::Vector3d(1, 2, 0.5).normalized(), DegToRad(70)), Eigen::Vector3d(12, -30, 5),
+      x.centroid);
+  const BonePoints moved = Moved(y, truth);
+
+  RegistrationOptions o;
+  o.repeats = 30;
+  ThreadPool pool(2);
+  const ReferenceBone ref = PrepareReferenceBone(x, o);
+  const BonePoseEstimate e = RegisterBone(ref, moved, "p01", o, pool);
+  EXPECT_EQ(e.status, PoseStatus::kOk) << (e.flags.empty() ? "" : e.flags[0]);
+  EXPECT_LT(RadToDeg(AngDist(e.motion.rotation, truth.rotation)), 0.3);
+  EXPECT_LT(
+      (e.motion.CentroidDisplacement(e.centroid) - truth.CentroidDisplacement(e.centroid)).norm(),
+      0.1);
+  EXPECT_TRUE(e.refined);
+  // The clusters alone are close, the refinement closer.
+  EXPECT_LT(RadToDeg(AngDist(e.clustered_motion.rotation, truth.rotation)), 5.0);
+  // Eq. 5: sigma_r is the spread over sqrt(n - 1); the repeats mostly agree.
+  const PoseCluster& c = e.clusters[e.chosen_cluster];
+  EXPECT_GE(c.size, 20);
+  EXPECT_NEAR(c.sigma_r, c.spread_r / std::sqrt(c.size - 1.0), 1e-12);
+  EXPECT_EQ(e.repeats, 30);
+}
+
+TEST(RegisterBone, IsDeterministicForASeed) {
+  const TriangleMesh mesh = *LoadBoneMesh(Bone::kPP2);
+  const BonePoints x = SampleSurface(mesh, Bone::kPP2, 3000, 4);
+  const RigidTransform truth{Rot(Eigen::Vector3d::UnitZ(), 0.6), Eigen::Vector3d(3, 4, 5)};
+  const BonePoints y = Moved(SampleSurface(mesh, Bone::kPP2, 3000, 5), truth);
+  RegistrationOptions o;
+  o.repeats = 12;
+  ThreadPool pool(2);
+  const ReferenceBone ref = PrepareReferenceBone(x, o);
+  const auto a = RegisterBone(ref, y, "p02", o, pool);
+  const auto b = RegisterBone(ref, y, "p02", o, Serial());
+  EXPECT_EQ(a.motion.rotation, b.motion.rotation);  // bit for bit, whatever the threads
+  o.seed = 2;
+  const auto c = RegisterBone(ref, y, "p02", o, pool);
+  EXPECT_NE(a.clustered_motion.rotation, c.clustered_motion.rotation);
+}
+
+TEST(RegisterBone, FlagsTheAmbiguityOfASymmetricShape) {
+  // An ellipsoid looks the same after half turns about each of its axes: the repeats cannot
+  // agree on one pose, and the registration must say so instead of guessing silently.
+  TriangleMesh ellipsoid;
+  const int m = 40;
+  for (int i = 0; i <= m; ++i) {
+    for (int j = 0; j < 2 * m; ++j) {
+      const double th = M_PI * i / m, ph = M_PI * j / m;
+      ellipsoid.vertices.emplace_back(14 * std::sin(th) * std::cos(ph),
+                                      6 * std::sin(th) * std::sin(ph), 4 * std::cos(th));
+    }
+  }
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < 2 * m; ++j) {
+      const int a = i * 2 * m + j, b = i * 2 * m + (j + 1) % (2 * m), c = a + 2 * m, d = b + 2 * m;
+      ellipsoid.triangles.push_back({a, c, b});
+      ellipsoid.triangles.push_back({b, c, d});
+    }
+  }
+  const BonePoints x = SampleSurface(ellipsoid, Bone::kPM3, 5000, 6);
+  const RigidTransform truth{Rot(Eigen::Vector3d(0.3, 1, 0.2).normalized(), 0.8),
+                             Eigen::Vector3d(5, 0, -2)};
+  const BonePoints y = Moved(SampleSurface(ellipsoid, Bone::kPM3, 5000, 7), truth);
+  RegistrationOptions o;
+  o.repeats = 60;
+  ThreadPool pool(2);
+  const BonePoseEstimate e = RegisterBone(PrepareReferenceBone(x, o), y, "p03", o, pool);
+  EXPECT_NE(e.status, PoseStatus::kOk);
+  const bool ambiguous = std::find(e.flags.begin(), e.flags.end(), "ambiguous") != e.flags.end();
+  EXPECT_TRUE(ambiguous || e.status == PoseStatus::kDiscarded);
+  ASSERT_GE(e.clusters.size(), 2u);  // every cluster is kept for review
+}
+
+TEST(Icp, RefinesAFewDegreesOffToTheTruth) {
+  const TriangleMesh mesh = *LoadBoneMesh(Bone::kPP3);
+  const BonePoints x = SampleSurface(mesh, Bone::kPP3, 6000, 8);
+  const RigidTransform truth{Rot(Eigen::Vector3d(1, 1, 0).normalized(), 0.9),
+                             Eigen::Vector3d(-5, 7, 2)};
+  const BonePoints y = Moved(SampleSurface(mesh, Bone::kPP3, 6000, 9), truth);
+  const IcpTarget target(y.points, 12);
+  // 5 degrees about the bone's own centroid and 0.8 mm off.
+  const RigidTransform start = RigidTransform::FromCentroidDisplacement(
+      Rot(Eigen::Vector3d(0, 0.6, 0.8), DegToRad(5)) * truth.rotation,
+      truth.CentroidDisplacement(x.centroid) + Eigen::Vector3d(0.8, 0, 0), x.centroid);
+  const IcpResult r = target.Refine(x.points, start, IcpOptions{});
+  EXPECT_LT(RadToDeg(AngDist(r.motion.rotation, truth.rotation)), 0.1);
+  EXPECT_LT(r.rms_mm, r.initial_rms_mm);
+  EXPECT_LT(r.rms_mm, 0.05);
+}
+
+}  // namespace
+}  // namespace handkin
