@@ -19,3 +19,6 @@ target_compile_definitions(handkin_test_support PUBLIC
   HANDKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_subdirectory(unit)
+if(HANDKIN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -25,8 +25,12 @@ struct IcpTarget::Index {
       nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3>;
 
   Cloud cloud;
-  std::vector<Eigen::Vector3d> normals;
   std::unique_ptr<Tree> tree;
+  int neighbours = 12;
+  std::vector<Eigen::Vector3d> normals;  // filled on demand
+  std::vector<uint8_t> has_normal;
+
+  const Eigen::Vector3d& NormalOf(uint32_t i);
 };
 
 IcpTarget::IcpTarget(std::span<const Eigen::Vector3d> points, int normal_neighbours)
@@ -35,22 +39,31 @@ IcpTarget::IcpTarget(std::span<const Eigen::Vector3d> points, int normal_neighbo
   index_->tree = std::make_unique<Index::Tree>(3, index_->cloud,
                                                nanoflann::KDTreeSingleIndexAdaptorParams(10));
   index_->tree->buildIndex();
-  const size_t k =
-      std::min<size_t>(static_cast<size_t>(std::max(3, normal_neighbours)), points.size());
-  std::vector<uint32_t> idx(k);
-  std::vector<double> d2(k);
-  index_->normals.resize(points.size(), Eigen::Vector3d::UnitZ());
-  for (size_t i = 0; i < points.size(); ++i) {
-    const size_t found = index_->tree->knnSearch(points[i].data(), k, idx.data(), d2.data());
-    if (found < 3) continue;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (size_t j = 0; j < found; ++j) mean += points[idx[j]];
-    mean /= static_cast<double>(found);
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (size_t j = 0; j < found; ++j)
-      cov += (points[idx[j]] - mean) * (points[idx[j]] - mean).transpose();
-    index_->normals[i] = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+  index_->neighbours = std::max(3, normal_neighbours);
+  index_->normals.resize(points.size());
+  index_->has_normal.assign(points.size(), 0);
+}
+
+const Eigen::Vector3d& IcpTarget::Index::NormalOf(uint32_t i) {
+  if (has_normal[i]) return normals[i];
+  // PCA over the nearest neighbours, computed when a pair first needs it: ICP touches a
+  // fraction of a large bone's points.
+  const size_t k = std::min<size_t>(static_cast<size_t>(neighbours), cloud.points.size());
+  uint32_t idx[64];
+  double d2[64];
+  const size_t found = tree->knnSearch(cloud.points[i].data(), std::min<size_t>(k, 64), idx, d2);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (size_t j = 0; j < found; ++j) mean += cloud.points[idx[j]];
+  mean /= static_cast<double>(std::max<size_t>(found, 1));
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (size_t j = 0; j < found; ++j) {
+    cov += (cloud.points[idx[j]] - mean) * (cloud.points[idx[j]] - mean).transpose();
   }
+  normals[i] = Eigen::Vector3d::UnitZ();
+  if (found >= 3)
+    normals[i] = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+  has_normal[i] = 1;
+  return normals[i];
 }
 
 IcpTarget::~IcpTarget() = default;
@@ -93,7 +106,7 @@ IcpResult IcpTarget::Refine(std::span<const Eigen::Vector3d> source, const Rigid
       uint32_t j;
       double d2;
       if (index_->tree->knnSearch(p.data(), 1, &j, &d2) != 1 || d2 > max_d2) continue;
-      const Eigen::Vector3d& n = index_->normals[j];
+      const Eigen::Vector3d& n = index_->NormalOf(j);
       pairs.push_back({p, n, (p - index_->cloud.points[j]).dot(n)});
     }
     if (pairs.size() < 6) return false;

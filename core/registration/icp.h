@@ -40,7 +40,8 @@ struct IcpResult {
   int pairs = 0;              // kept pairs in the last iteration
 };
 
-// The posture's points, indexed once for any number of refinements.
+// The posture's points, indexed once for any number of refinements. Normals are computed as
+// refinements need them, so one IcpTarget must not refine from two threads at once.
 class IcpTarget {
  public:
   IcpTarget(std::span<const Eigen::Vector3d> points, int normal_neighbours);
@@ -49,7 +50,7 @@ class IcpTarget {
   IcpTarget& operator=(IcpTarget&&) noexcept;
 
   IcpResult Refine(std::span<const Eigen::Vector3d> source, const RigidTransform& initial,
-                   const IcpOptions& options) const;
+                   const IcpOptions& options) const;  // const for callers; fills the normal cache
 
  private:
   struct Index;

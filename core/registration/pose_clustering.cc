@@ -242,31 +242,60 @@ bool ClusteringOptions::IsValid(std::string* why) const {
   return true;
 }
 
+struct CongruentTripleTables::Impl {
+  std::vector<Shape> shapes;
+  std::vector<CongruentTriples> tables;
+};
+
+CongruentTripleTables::CongruentTripleTables() : impl_(std::make_unique<Impl>()) {}
+CongruentTripleTables::~CongruentTripleTables() = default;
+CongruentTripleTables::CongruentTripleTables(CongruentTripleTables&&) noexcept = default;
+CongruentTripleTables& CongruentTripleTables::operator=(CongruentTripleTables&&) noexcept = default;
+int CongruentTripleTables::shapes() const {
+  return static_cast<int>(impl_->shapes.size());
+}
+
+CongruentTripleTables CongruentTripleTables::Build(const TriplePointSet& x, const TriplePointSet& y,
+                                                   const ClusteringOptions& o, Rng& rng) {
+  CongruentTripleTables t;
+  const std::vector<uint8_t> all_x(static_cast<size_t>(x.size()), 1);
+  const std::vector<uint8_t> all_y(static_cast<size_t>(y.size()), 1);
+  // A shape that hardly occurs in Y (it fits this bone poorly) is redrawn.
+  for (int attempt = 0; attempt < 4 * o.table_shapes && t.shapes() < o.table_shapes; ++attempt) {
+    const auto shape = DrawShape(x, all_x, o, rng);
+    if (!shape) break;
+    CongruentTriples table = FileCongruentTriples(y, all_y, *shape, o.side_tolerance_mm,
+                                                  static_cast<size_t>(o.max_table_triples), rng);
+    if (table.triples.size() < 20) continue;
+    t.impl_->shapes.push_back(*shape);
+    t.impl_->tables.push_back(std::move(table));
+  }
+  return t;
+}
+
 std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet& x,
                                                            const TriplePointSet& y,
+                                                           const CongruentTripleTables& pool,
                                                            const PointDistanceGrid& y_distance,
                                                            const Eigen::Vector3d& centroid,
                                                            const ClusteringOptions& o, Rng& rng) {
-  if (x.size() < 3 || y.size() < 3) return std::nullopt;
+  if (x.size() < 3 || y.size() < 3 || pool.shapes() == 0) return std::nullopt;
   const std::vector<uint8_t> xa = RandomMask(x.size(), o.subset_fraction, rng);
   const std::vector<uint8_t> ya = RandomMask(y.size(), o.subset_fraction, rng);
   const double tol = o.side_tolerance_mm;
 
-  // A few shapes, each with its table of congruent Y triples; a shape that hardly occurs in Y
-  // (it fits this bone poorly) is redrawn.
-  std::vector<Shape> shapes;
-  std::vector<CongruentTriples> tables;
-  for (int attempt = 0; attempt < 4 * o.shapes && static_cast<int>(shapes.size()) < o.shapes;
-       ++attempt) {
-    const auto shape = DrawShape(x, xa, o, rng);
-    if (!shape) break;
-    CongruentTriples table =
-        FileCongruentTriples(y, ya, *shape, tol, static_cast<size_t>(o.max_table_triples), rng);
-    if (table.triples.size() < 20) continue;
-    shapes.push_back(*shape);
-    tables.push_back(std::move(table));
+  // This estimate's few shapes, drawn from the bone pair's tables.
+  std::vector<int> order(static_cast<size_t>(pool.shapes()));
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  const size_t used = std::min(order.size(), static_cast<size_t>(o.shapes));
+  for (size_t i = 0; i < used; ++i)
+    std::swap(order[i], order[i + rng.UniformInt(order.size() - i)]);
+  std::vector<const Shape*> shapes;
+  std::vector<const CongruentTriples*> tables;
+  for (size_t i = 0; i < used; ++i) {
+    shapes.push_back(&pool.impl().shapes[static_cast<size_t>(order[i])]);
+    tables.push_back(&pool.impl().tables[static_cast<size_t>(order[i])]);
   }
-  if (shapes.empty()) return std::nullopt;
 
   const double max_residual2 = 3.0 * (1.5 * tol) * (1.5 * tol);
   const double min_normal_cos = 0.5;
@@ -286,7 +315,7 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   for (est.x_triples = 0; est.x_triples < o.max_x_triples && best_bin < o.stop_count;
        ++est.x_triples) {
     const size_t s = static_cast<size_t>(est.x_triples) % shapes.size();
-    const auto xt = DrawTriple(x, xa, shapes[s], tol, rng);
+    const auto xt = DrawTriple(x, xa, *shapes[s], tol, rng);
     if (!xt) continue;
     std::array<Eigen::Vector3d, 3> xp, xn;
     for (int v = 0; v < 3; ++v) {
@@ -294,8 +323,11 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
       xn[v] = x.normal(static_cast<int>((*xt)[v]));
     }
     matches.clear();
-    const auto found = tables[s].Lookup(ExactKey(TriangleFrame(xp[0], xp[1], xp[2]), xn));
-    matches.assign(found.begin(), found.end());
+    matches.clear();
+    for (uint32_t ti : tables[s]->Lookup(ExactKey(TriangleFrame(xp[0], xp[1], xp[2]), xn))) {
+      const Triple& yt = tables[s]->triples[ti];
+      if (ya[yt[0]] && ya[yt[1]] && ya[yt[2]]) matches.push_back(ti);  // this estimate's subset
+    }
     // Many congruent triples for one X triple: try a random few.
     for (size_t m = 0; m < matches.size() && m < static_cast<size_t>(o.max_matches_per_lookup);
          ++m) {
@@ -303,7 +335,7 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
     }
     matches.resize(std::min(matches.size(), static_cast<size_t>(o.max_matches_per_lookup)));
     for (uint32_t ti : matches) {
-      const Triple& yt = tables[s].triples[ti];
+      const Triple& yt = tables[s]->triples[ti];
       std::array<Eigen::Vector3d, 3> yp;
       for (int v = 0; v < 3; ++v) yp[v] = y.point(static_cast<int>(yt[v]));
       const auto m = AlignThreePoints(xp, yp);

@@ -334,12 +334,15 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
   const uint64_t seed = BoneSeed(o, posture, e.bone);
   const TriplePointSet y_triples = TriplePointSet::Build(y, o.subsample, MixSeed(seed, 1));
   const PointDistanceGrid y_distance = PointDistanceGrid::Build(y.points, 0.5, 3.0);
+  Rng table_rng(MixSeed(seed, 2));
+  const CongruentTripleTables tables =
+      CongruentTripleTables::Build(reference.triples, y_triples, o.clustering, table_rng);
 
   std::vector<std::optional<ClusteringEstimate>> results(static_cast<size_t>(o.repeats));
   parallel.Run(o.repeats, [&](int64_t r) {
     Rng rng(MixSeed(seed, 100 + static_cast<uint64_t>(r)));
-    results[r] = EstimatePoseByClustering(reference.triples, y_triples, y_distance, e.centroid,
-                                          o.clustering, rng);
+    results[r] = EstimatePoseByClustering(reference.triples, y_triples, tables, y_distance,
+                                          e.centroid, o.clustering, rng);
   });
   std::vector<Repeat> repeats;
   for (const auto& r : results) {

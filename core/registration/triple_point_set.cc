@@ -35,17 +35,28 @@ TriplePointSet TriplePointSet::Build(const BonePoints& points, int subsample, ui
     s.sigma_ = Eigen::Vector3d(ev[2], ev[1], ev[0]).cwiseMax(0.0).cwiseSqrt();
   }
   s.neighbours_.resize(static_cast<size_t>(n) * (n > 0 ? n - 1 : 0));
+  std::vector<Neighbour> unsorted(static_cast<size_t>(n > 0 ? n - 1 : 0));
+  std::vector<uint32_t> counts;
   for (int i = 0; i < n; ++i) {
-    Neighbour* row = s.neighbours_.data() + static_cast<size_t>(i) * (n - 1);
     int k = 0;
+    float far = 0;
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
       const float d = static_cast<float>((s.points_[i] - s.points_[j]).norm());
-      row[k++] = {d, static_cast<uint32_t>(j)};
-      s.extent_ = std::max(s.extent_, static_cast<double>(d));
+      unsorted[k++] = {d, static_cast<uint32_t>(j)};
+      far = std::max(far, d);
     }
-    std::sort(row, row + (n - 1),
-              [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
+    s.extent_ = std::max(s.extent_, static_cast<double>(far));
+    // A counting sort by distance in 0.05 mm bins: linear time, and within a bin the order
+    // does not matter to shells a tolerance wide.
+    constexpr float kBin = 0.05f;
+    const size_t bins = static_cast<size_t>(far / kBin) + 2;
+    counts.assign(bins + 1, 0);
+    for (const Neighbour& nb : unsorted) ++counts[static_cast<size_t>(nb.distance / kBin) + 1];
+    for (size_t b = 0; b < bins; ++b) counts[b + 1] += counts[b];
+    Neighbour* row = s.neighbours_.data() + static_cast<size_t>(i) * (n - 1);
+    for (const Neighbour& nb : unsorted)
+      row[counts[static_cast<size_t>(nb.distance / kBin)]++] = nb;
   }
   return s;
 }

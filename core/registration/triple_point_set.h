@@ -32,7 +32,8 @@ class TriplePointSet {
   // Standard deviations of the points along their principal axes, largest first.
   const Eigen::Vector3d& principal_sigma() const { return sigma_; }
 
-  // The other points whose distance from point i lies in [d - tol, d + tol].
+  // The other points whose distance from point i lies in [d - tol, d + tol] (to 0.05 mm: the
+  // lists are sorted by 0.05 mm bins).
   std::span<const Neighbour> Shell(int i, double d, double tol) const;
 
  private:

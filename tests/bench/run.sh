@@ -6,8 +6,15 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 quick=0
 [ "${1:-}" = "--quick" ] && quick=1
-"$root/scripts/build.sh" handkin
-handkin="${HANDKIN_BUILD_DIR:-$root/build}/server/handkin"
+# The peer baseline: Open3D 0.16 from Debian (the registration benchmark compares with it).
+if ! dpkg-query -W -f='${Status}' libopen3d-dev 2>/dev/null | grep -q "install ok installed"; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends libopen3d-dev >/dev/null
+  rm -f "${HANDKIN_BUILD_DIR:-$root/build}/CMakeCache.txt"  # let CMake find it
+fi
+"$root/scripts/build.sh" handkin registration_bench
+build="${HANDKIN_BUILD_DIR:-$root/build}"
+handkin="$build/server/handkin"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
@@ -29,3 +36,10 @@ printf '%-52s %10d MB\n' "phantom: files written" "$size"
 t1=$(seconds "$handkin" inspect "$work/phantom/p01_labels.nii.gz")
 printf '%-52s %10.2f s\n' "read + split one label map (inspect p01)" "$t1"
 echo "machine: $machine"
+
+# Registration: handkin against Open3D's FPFH + RANSAC + point-to-plane ICP, same point clouds.
+if [ $quick -eq 1 ]; then
+  "$build/tests/bench/registration_bench" --phantom "$work/phantom" --postures 5 --open3d-postures 2
+else
+  "$build/tests/bench/registration_bench" --phantom "$work/phantom" --postures 50 --open3d-postures 10
+fi

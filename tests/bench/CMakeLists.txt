@@ -1,0 +1,14 @@
+# Benchmarks: programs that print their figures (tests/bench/run.sh runs them). Not tests.
+add_executable(registration_bench registration_bench.cc)
+target_link_libraries(registration_bench PRIVATE handkin_server handkin_warnings)
+
+# The peer baseline is built only where Open3D 0.16 is installed (tests/bench/run.sh installs
+# libopen3d-dev).
+find_package(Open3D QUIET)  # its version file demands an exact match (0.16.1)
+if(Open3D_FOUND)
+  target_link_libraries(registration_bench PRIVATE Open3D::Open3D)
+  target_compile_definitions(registration_bench PRIVATE HANDKIN_HAVE_OPEN3D)
+  message(STATUS "registration_bench: comparing with Open3D ${Open3D_VERSION}")
+else()
+  message(STATUS "registration_bench: Open3D not found, no peer comparison")
+endif()

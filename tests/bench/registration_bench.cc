@@ -1,0 +1,277 @@
+// Registration benchmark on the phantom hand: time per bone pair, whole-hand time, accuracy
+// against the truth, the repeatability table, and - in the same run, on the same point
+// clouds - Open3D 0.16's FPFH + RANSAC + point-to-plane ICP where Open3D is installed.
+//
+//   registration_bench [--phantom DIR] [--postures N] [--open3d-postures K]
+//                      [--open3d-voxel MM] [--threads T]
+//
+// Without --phantom a phantom of N postures (default 50) is generated in a temporary
+// directory first (not timed).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/geometry/rotation.h"
+#include "core/phantom/phantom.h"
+#include "core/registration/repeatability.h"
+#include "core/volume/volume.h"
+#include "server/thread_pool.h"
+
+#ifdef HANDKIN_HAVE_OPEN3D
+#include <open3d/geometry/PointCloud.h>
+#include <open3d/pipelines/registration/Feature.h>
+#include <open3d/pipelines/registration/Registration.h>
+#endif
+
+namespace handkin {
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+struct Errors {
+  std::vector<double> rot_deg, trans_mm;
+  int wrong_unflagged = 0;  // off by > 5 deg and reported as fine
+  int wrong = 0;            // off by > 5 deg
+  int flips = 0;            // off by > 90 deg
+
+  void Add(double r, double t, bool flagged) {
+    rot_deg.push_back(r);
+    trans_mm.push_back(t);
+    if (r > 5) {
+      ++wrong;
+      wrong_unflagged += !flagged;
+    }
+    flips += r > 90;
+  }
+  static double Percentile(std::vector<double> v, double q) {
+    if (v.empty()) return NAN;
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
+  }
+};
+
+std::string Machine() {
+  const unsigned cores = std::thread::hardware_concurrency();
+  std::string model = "unknown CPU";
+  if (FILE* f = std::fopen("/proc/cpuinfo", "r")) {
+    char line[512];
+    while (std::fgets(line, sizeof line, f)) {
+      if (std::string(line).rfind("model name", 0) == 0) {
+        model = std::string(line).substr(std::string(line).find(':') + 2);
+        model.erase(model.find_last_not_of(" \n") + 1);
+        break;
+      }
+    }
+    std::fclose(f);
+  }
+  return fmt::format("{} cores, {}", cores, model);
+}
+
+#ifdef HANDKIN_HAVE_OPEN3D
+// Open3D's global registration tutorial pipeline at a voxel size suited to bones.
+RigidTransform Open3dRegister(const BonePoints& x, const BonePoints& y, double voxel) {
+  namespace o3g = open3d::geometry;
+  namespace o3r = open3d::pipelines::registration;
+  auto cloud = [](const BonePoints& p) {
+    auto c = std::make_shared<o3g::PointCloud>(p.points);
+    return c;
+  };
+  auto prepare = [&](const std::shared_ptr<o3g::PointCloud>& c) {
+    auto down = c->VoxelDownSample(voxel);
+    down->EstimateNormals(o3g::KDTreeSearchParamHybrid(2 * voxel, 30));
+    auto fpfh = o3r::ComputeFPFHFeature(*down, o3g::KDTreeSearchParamHybrid(5 * voxel, 100));
+    return std::make_pair(down, fpfh);
+  };
+  auto source = cloud(x), target = cloud(y);
+  auto [sd, sf] = prepare(source);
+  auto [td, tf] = prepare(target);
+  const double distance = 1.5 * voxel;
+  o3r::CorrespondenceCheckerBasedOnEdgeLength edge(0.9);
+  o3r::CorrespondenceCheckerBasedOnDistance dist(distance);
+  const auto ransac = o3r::RegistrationRANSACBasedOnFeatureMatching(
+      *sd, *td, *sf, *tf, true, distance, o3r::TransformationEstimationPointToPoint(false), 3,
+      {std::cref<o3r::CorrespondenceChecker>(edge), std::cref<o3r::CorrespondenceChecker>(dist)},
+      o3r::RANSACConvergenceCriteria(100000, 0.999));
+  source->EstimateNormals(o3g::KDTreeSearchParamHybrid(2 * voxel, 30));
+  target->EstimateNormals(o3g::KDTreeSearchParamHybrid(2 * voxel, 30));
+  const auto icp = o3r::RegistrationICP(*source, *target, 0.4 * voxel, ransac.transformation_,
+                                        o3r::TransformationEstimationPointToPlane());
+  RigidTransform m;
+  m.rotation = icp.transformation_.topLeftCorner<3, 3>();
+  m.translation = icp.transformation_.topRightCorner<3, 1>();
+  return m;
+}
+#endif
+
+int Main(int argc, char** argv) {
+  std::string dir;
+  int postures = 50, open3d_postures = 10, threads = 0;
+  double open3d_voxel = 1.0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--phantom") dir = argv[i + 1];
+    if (a == "--postures") postures = std::atoi(argv[i + 1]);
+    if (a == "--open3d-postures") open3d_postures = std::atoi(argv[i + 1]);
+    if (a == "--threads") threads = std::atoi(argv[i + 1]);
+    if (a == "--open3d-voxel") open3d_voxel = std::atof(argv[i + 1]);
+  }
+  ThreadPool pool(threads);
+  std::filesystem::path tmp;
+  if (dir.empty()) {
+    tmp = std::filesystem::temp_directory_path() / fmt::format("handkin-bench-{}", ::getpid());
+    dir = tmp.string();
+    PhantomOptions p;
+    p.postures.count = postures;
+    std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
+    auto t = WritePhantom(p, dir, pool, NoProgress());
+    if (!t.ok()) {
+      std::fprintf(stderr, "%s\n", t.status().ToString().c_str());
+      return 1;
+    }
+  }
+  const PhantomTruth truth = *ReadPhantomTruth(dir + "/truth.json");
+  postures = std::min<int>(postures, static_cast<int>(truth.postures.size()) - 1);
+
+  RegistrationOptions options;
+  double t_points = 0;
+  auto points_of = [&](const TruthPosture& tp) {
+    const double t0 = Now();
+    const LabelVolume labels = *ReadLabelVolume(dir + "/" + tp.labels_file);
+    const GreyVolume image = *ReadGreyVolume(dir + "/" + tp.image_file);
+    auto p = *ExtractBonePoints(labels, &image, {}, {}, pool);
+    t_points += Now() - t0;
+    return p;
+  };
+  std::vector<BonePoints> ref_points = points_of(truth.postures[0]);
+  std::vector<ReferenceBone> reference;
+  for (const BonePoints& b : ref_points) reference.push_back(PrepareReferenceBone(b, options));
+
+  // Per bone pair on one core: posture 1's bones, serially.
+  std::vector<BonePoints> first = points_of(truth.postures[1]);
+  double t_serial = 0;
+  for (size_t b = 0; b < reference.size(); ++b) {
+    const double t0 = Now();
+    (void)RegisterBone(reference[b], first[b], truth.postures[1].name, options, Serial());
+    t_serial += Now() - t0;
+  }
+  const double per_pair = t_serial / static_cast<double>(reference.size());
+
+  // The whole hand on all cores.
+  Errors ours, ours_clustered;
+  std::vector<BonePoseEstimate> all;
+  double t_register = 0;
+  std::vector<std::vector<BonePoints>> kept_points;
+  for (int i = 1; i <= postures; ++i) {
+    const TruthPosture& tp = truth.postures[i];
+    std::vector<BonePoints> pts = i == 1 ? first : points_of(tp);
+    const double t0 = Now();
+    auto poses = RegisterPosture(reference, pts, tp.name, options, pool);
+    t_register += Now() - t0;
+    for (auto& e : poses) {
+      const RigidTransform& t = tp.poses[Index(e.bone)];
+      const double c =
+          (e.motion.CentroidDisplacement(e.centroid) - t.CentroidDisplacement(e.centroid)).norm();
+      if (e.status != PoseStatus::kDiscarded) {
+        ours.Add(RadToDeg(AngDist(e.motion.rotation, t.rotation)), c, e.status != PoseStatus::kOk);
+        ours_clustered.Add(RadToDeg(AngDist(e.clustered_motion.rotation, t.rotation)),
+                           (e.clustered_motion.CentroidDisplacement(e.centroid) -
+                            t.CentroidDisplacement(e.centroid))
+                               .norm(),
+                           e.status != PoseStatus::kOk);
+      }
+      all.push_back(std::move(e));
+    }
+    if (i <= open3d_postures) kept_points.push_back(std::move(pts));
+  }
+  const int pairs = static_cast<int>(all.size());
+  int flagged = 0, discarded = 0;
+  for (const auto& e : all) {
+    flagged += e.status == PoseStatus::kFlagged;
+    discarded += e.status == PoseStatus::kDiscarded;
+  }
+
+  std::printf("\nregistration on the phantom: %d postures x %zu bones, %d repeats each (%s)\n",
+              postures, reference.size(), options.repeats, Machine().c_str());
+  std::printf("%-52s %12s %12s %8s  %s\n", "figure", "handkin", "Open3D", "ratio", "target");
+  auto row = [](const std::string& f, double a, double b, const std::string& target) {
+    std::printf("%-52s %12.3f %12s %8s  %s\n", f.c_str(), a,
+                std::isnan(b) ? "-" : fmt::format("{:.3f}", b).c_str(),
+                std::isnan(b) ? "-" : fmt::format("{:.2f}", a / b).c_str(), target.c_str());
+  };
+
+  Errors peer;
+  double t_peer = NAN;
+#ifdef HANDKIN_HAVE_OPEN3D
+  {
+    double t = 0;
+    for (size_t p = 0; p < kept_points.size(); ++p) {
+      const TruthPosture& tp = truth.postures[p + 1];
+      for (size_t b = 0; b < reference.size(); ++b) {
+        const double t0 = Now();
+        const RigidTransform m =
+            Open3dRegister(reference[b].points, kept_points[p][b], open3d_voxel);
+        t += Now() - t0;
+        const RigidTransform& tm = tp.poses[Index(reference[b].points.bone)];
+        const Eigen::Vector3d c = reference[b].points.centroid;
+        peer.Add(RadToDeg(AngDist(m.rotation, tm.rotation)),
+                 (m.CentroidDisplacement(c) - tm.CentroidDisplacement(c)).norm(), false);
+      }
+    }
+    t_peer = t / static_cast<double>(peer.rot_deg.size());
+  }
+#endif
+  row("time per bone pair, 1 core, 100 repeats (s)", per_pair, t_peer,
+      "<= 0.6 s, < Open3D's one estimate");
+  row(fmt::format("whole hand, {} postures x 19 bones, all cores (s)", postures), t_register, NAN,
+      postures == 50 ? "<= 300 s" : "(50 postures: <= 300 s)");
+  row("  extrapolated to 50 postures (s)", t_register * 50.0 / postures, NAN, "<= 300 s");
+  row("point extraction, all postures (s)", t_points, NAN, "");
+  row("rotation error median (deg)", Errors::Percentile(ours.rot_deg, 0.5),
+      Errors::Percentile(peer.rot_deg, 0.5), "<= 0.3");
+  row("rotation error 90th percentile (deg)", Errors::Percentile(ours.rot_deg, 0.9),
+      Errors::Percentile(peer.rot_deg, 0.9), "<= 1.5");
+  row("centroid error median (mm)", Errors::Percentile(ours.trans_mm, 0.5),
+      Errors::Percentile(peer.trans_mm, 0.5), "<= 0.1");
+  row("poses off by > 5 deg", ours.wrong, peer.rot_deg.empty() ? NAN : peer.wrong, "");
+  row("  of which not flagged (Open3D flags nothing)", ours.wrong_unflagged,
+      peer.rot_deg.empty() ? NAN : peer.wrong, "0");
+  row("poses off by > 90 deg (flips)", ours.flips, peer.rot_deg.empty() ? NAN : peer.flips, "");
+  row("clusters only, before ICP: rotation median (deg)",
+      Errors::Percentile(ours_clustered.rot_deg, 0.5), NAN, "");
+  row("clusters only, before ICP: rotation p90 (deg)",
+      Errors::Percentile(ours_clustered.rot_deg, 0.9), NAN, "");
+  std::printf(
+      "poses: %d, flagged %d, discarded %d; Open3D compared on %zu pairs (%zu postures), voxel "
+      "%.2f mm\n",
+      pairs, flagged, discarded, peer.rot_deg.size(), kept_points.size(), open3d_voxel);
+
+  std::printf(
+      "\nrepeatability (Table I): sigma_r (deg) and sigma_t (mm), min / max / mean over "
+      "postures\n");
+  std::printf("%-5s %6s %6s %6s   %6s %6s %6s\n", "bone", "r min", "r max", "r mean", "t min",
+              "t max", "t mean");
+  for (const auto& r : RepeatabilityTable(all)) {
+    std::printf("%-5s %6.2f %6.2f %6.2f   %6.3f %6.3f %6.3f\n",
+                r.bone ? std::string(NameOf(*r.bone)).c_str() : "all", r.sigma_r_min, r.sigma_r_max,
+                r.sigma_r_mean, r.sigma_t_min, r.sigma_t_max, r.sigma_t_mean);
+  }
+  std::printf(
+      "paper's Table I, all bones: sigma_r 0.1 / 23.7 / 2.9 deg, sigma_t 0.0 / 0.5 / 0.1 mm\n");
+  if (!tmp.empty()) std::filesystem::remove_all(tmp);
+  return 0;
+}
+
+}  // namespace
+}  // namespace handkin
+
+int main(int argc, char** argv) {
+  return handkin::Main(argc, argv);
+}
