@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
 # The main job, end to end on the built-in phantom hand: build, generate the phantom, read its
-# volumes back and show what the pipeline sees.
-# Usage: scripts/demo.sh [--postures N] [--voxel MM] [--out DIR]
+# volumes back, register every bone of the first postures against the reference posture and
+# compare the poses with the phantom's truth.
+# Usage: scripts/demo.sh [--postures N] [--register K] [--voxel MM] [--out DIR]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 postures=50
+register=5
 voxel=0.38
 out="${TMPDIR:-/tmp}/handkin-demo"
 while [ $# -gt 0 ]; do
   case "$1" in
     --postures) postures="$2"; shift 2 ;;
+    --register) register="$2"; shift 2 ;;
     --voxel) voxel="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    *) echo "usage: $0 [--postures N] [--voxel MM] [--out DIR]" >&2; exit 2 ;;
+    *) echo "usage: $0 [--postures N] [--register K] [--voxel MM] [--out DIR]" >&2; exit 2 ;;
   esac
 done
+[ "$register" -gt "$postures" ] && register="$postures"
 "$root/scripts/build.sh" handkin
 handkin="${HANDKIN_BUILD_DIR:-$root/build}/server/handkin"
 
@@ -23,10 +27,20 @@ rm -rf "$out"
 "$handkin" phantom --out "$out" --postures "$postures" --voxel "$voxel" --seed 1
 
 echo "== 2. the reference posture as handkin reads it"
-"$handkin" inspect "$out/p00_labels.nii.gz" --image "$out/p00_image.nii.gz"
-"$handkin" inspect --grey "$out/p00_image.nii.gz"
+"$handkin" inspect "$out/p00_labels.nii.gz" --image "$out/p00_image.nii.gz" | head -3
 
-echo "== 3. a moved posture: its own field of view, same bones"
-"$handkin" inspect "$out/p01_labels.nii.gz" --image "$out/p01_image.nii.gz" | head -4
+echo "== 3. registration: every bone of p01..p$(printf %02d "$register") against p00 (100 repeats each)"
+poses=()
+for i in $(seq 1 "$register"); do
+  p=$(printf "p%02d" "$i")
+  "$handkin" register --json "$out/p00_labels.nii.gz" "$out/${p}_labels.nii.gz" \
+    --ref-image "$out/p00_image.nii.gz" --image "$out/${p}_image.nii.gz" > "$out/${p}_poses.json"
+  poses+=("$out/${p}_poses.json")
+done
+echo "   poses of $p:"
+"$handkin" register "$out/p00_labels.nii.gz" "$out/${p}_labels.nii.gz" \
+  --ref-image "$out/p00_image.nii.gz" --image "$out/${p}_image.nii.gz" --quiet | sed 's/^/   /'
 
-echo "== done: volumes and truth.json in $out"
+echo "== 4. against the phantom's truth"
+"$handkin" compare --truth "$out/truth.json" "${poses[@]}"
+echo "== done: volumes, truth.json and pose JSON in $out"

@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   handkin::cli::RegisterInspectCommand(app);
   handkin::cli::RegisterPhantomCommand(app);
   handkin::cli::RegisterRegisterCommand(app);
+  handkin::cli::RegisterCompareCommand(app);
   CLI11_PARSE(app, argc, argv);
   return handkin::cli::ExitCode();
 }

@@ -285,6 +285,23 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
   }
 }
 
+void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& o) {
+  std::vector<double> rms;
+  for (const auto& e : estimates) {
+    if (e.refined && e.status != PoseStatus::kDiscarded) rms.push_back(e.refinement->rms_mm);
+  }
+  if (rms.size() < 3) return;  // too few bones to know what a good fit looks like here
+  std::nth_element(rms.begin(), rms.begin() + static_cast<std::ptrdiff_t>(rms.size() / 2),
+                   rms.end());
+  const double limit = o.poor_fit_factor * rms[rms.size() / 2];
+  for (auto& e : estimates) {
+    if (e.refined && e.status != PoseStatus::kDiscarded && e.refinement->rms_mm > limit) {
+      AddFlag(e, "poor-fit");
+      UpdateStatus(e);
+    }
+  }
+}
+
 std::string_view NameOf(PoseStatus status) {
   switch (status) {
     case PoseStatus::kOk: return "ok";
@@ -390,6 +407,7 @@ std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& 
   });
 
   ResolveByAnatomy(reference, posture_points, out, o);
+  FlagPoorFits(out, o);
   return out;
 }
 

@@ -43,6 +43,9 @@ struct RegistrationOptions {
   // A refinement that moves farther than this from the clusters' estimate flags the pose.
   double max_refinement_deg = 6.0;
   double max_refinement_mm = 2.0;
+  // A bone whose refined fit leaves residuals above this multiple of the posture's median
+  // (over its bones) is flagged "poor-fit": the points do not lie on one another.
+  double poor_fit_factor = 2.0;
   bool IsValid(std::string* why) const;
 };
 
@@ -99,7 +102,12 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
                       const std::vector<BonePoints>& posture_points,
                       std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
 
-// Every bone of one posture that both point sets have, then ResolveByAnatomy.// Progress counts
+// Flags "poor-fit" every refined bone whose ICP residual exceeds poor_fit_factor times the
+// median over the posture's bones (needs three or more bones).
+void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
+
+// Every bone of one posture that both point sets have, then ResolveByAnatomy and
+// FlagPoorFits.// Progress counts
 // bones.
 std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& reference,
                                               const std::vector<BonePoints>& posture_points,

@@ -12,5 +12,6 @@ int& ExitCode();
 void RegisterInspectCommand(CLI::App& app);
 void RegisterPhantomCommand(CLI::App& app);
 void RegisterRegisterCommand(CLI::App& app);
+void RegisterCompareCommand(CLI::App& app);
 
 }  // namespace handkin::cli

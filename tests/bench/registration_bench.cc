@@ -180,7 +180,26 @@ int Main(int argc, char** argv) {
       const double c =
           (e.motion.CentroidDisplacement(e.centroid) - t.CentroidDisplacement(e.centroid)).norm();
       if (e.status != PoseStatus::kDiscarded) {
-        ours.Add(RadToDeg(AngDist(e.motion.rotation, t.rotation)), c, e.status != PoseStatus::kOk);
+        const double err = RadToDeg(AngDist(e.motion.rotation, t.rotation));
+        if (err > 5 && e.status == PoseStatus::kOk) {
+          std::fprintf(stderr,
+                       "not flagged: %s %s off by %.2f deg (clusters %zu, largest %d, second %d, "
+                       "sigma_r %.2f deg)\n",
+                       e.posture.c_str(), std::string(NameOf(e.bone)).c_str(), err,
+                       e.clusters.size(), e.clusters[0].size,
+                       e.clusters.size() > 1 ? e.clusters[1].size : 0, RadToDeg(e.sigma_r));
+        }
+        if (std::getenv("HANDKIN_BENCH_DUMP")) {
+          std::fprintf(
+              stderr, "DUMP,%s,%s,%.3f,%d,%.3f,%.3f,%.3f,%s\n", e.posture.c_str(),
+              std::string(NameOf(e.bone)).c_str(), err, e.clusters[e.chosen_cluster].size,
+              RadToDeg(e.sigma_r),
+              e.refinement
+                  ? RadToDeg(AngDist(e.refinement->motion.rotation, e.clustered_motion.rotation))
+                  : 0.0,
+              e.refinement ? e.refinement->rms_mm : 0.0, std::string(NameOf(e.status)).c_str());
+        }
+        ours.Add(err, c, e.status != PoseStatus::kOk);
         ours_clustered.Add(RadToDeg(AngDist(e.clustered_motion.rotation, t.rotation)),
                            (e.clustered_motion.CentroidDisplacement(e.centroid) -
                             t.CentroidDisplacement(e.centroid))

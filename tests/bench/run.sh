@@ -10,7 +10,9 @@ quick=0
 if ! dpkg-query -W -f='${Status}' libopen3d-dev 2>/dev/null | grep -q "install ok installed"; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends libopen3d-dev >/dev/null
-  rm -f "${HANDKIN_BUILD_DIR:-$root/build}/CMakeCache.txt"  # let CMake find it
+  if [ -f "${HANDKIN_BUILD_DIR:-$root/build}/CMakeCache.txt" ]; then  # let CMake find it
+    cmake -S "$root" -B "${HANDKIN_BUILD_DIR:-$root/build}" >/dev/null
+  fi
 fi
 "$root/scripts/build.sh" handkin registration_bench
 build="${HANDKIN_BUILD_DIR:-$root/build}"
