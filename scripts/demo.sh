@@ -37,10 +37,7 @@ for i in $(seq 1 "$register"); do
     --ref-image "$out/p00_image.nii.gz" --image "$out/${p}_image.nii.gz" > "$out/${p}_poses.json"
   poses+=("$out/${p}_poses.json")
 done
-echo "   poses of $p:"
-"$handkin" register "$out/p00_labels.nii.gz" "$out/${p}_labels.nii.gz" \
-  --ref-image "$out/p00_image.nii.gz" --image "$out/${p}_image.nii.gz" --quiet | sed 's/^/   /'
-
-echo "== 4. against the phantom's truth"
+echo "== 4. against the phantom's truth (the last posture bone by bone, then all)"
+"$handkin" compare --truth "$out/truth.json" --per-pose "${poses[-1]}" | head -20
 "$handkin" compare --truth "$out/truth.json" "${poses[@]}"
 echo "== done: volumes, truth.json and pose JSON in $out"

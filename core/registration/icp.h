@@ -26,7 +26,7 @@ struct IcpOptions {
   // to it over the first iterations, so a start a few degrees off still finds its pairs.
   double max_pair_distance_mm = 1.5;
   double start_factor = 3.0;
-  int max_source_points = 4000;  // reference points used (evenly strided)
+  int max_source_points = 2500;  // reference points used (evenly strided)
   int normal_neighbours = 12;    // for the posture points' PCA normals
   bool IsValid(std::string* why) const;
 };

@@ -302,6 +302,7 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   std::vector<Hypothesis> hyps;
   std::vector<Eigen::Matrix<double, 6, 1>> us;
   std::unordered_map<uint64_t, int> bins;
+  std::vector<uint64_t> keys;  // each hypothesis's bin
   int best_bin = 0;
   ClusteringEstimate est;
   auto coordinates = [&](const Eigen::Matrix3d& r, const Eigen::Vector3d& d) {
@@ -350,7 +351,8 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
       if (residual2 > max_residual2 || !normals_agree) continue;
       Hypothesis h{*m, m->CentroidDisplacement(centroid), {}};
       h.u = coordinates(h.motion.rotation, h.displacement);
-      best_bin = std::max(best_bin, ++bins[BinKey(h.u)]);
+      keys.push_back(BinKey(h.u));
+      best_bin = std::max(best_bin, ++bins[keys.back()]);
       us.push_back(h.u);
       hyps.push_back(h);
     }
@@ -371,8 +373,9 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   for (size_t r = 0; r < ranked.size() && r < static_cast<size_t>(2 * o.modes); ++r) {
     Eigen::Matrix<double, 6, 1> start = Eigen::Matrix<double, 6, 1>::Zero();
     int n = 0;
-    for (const auto& u : us) {
-      if (BinKey(u) == ranked[r].second) {
+    for (size_t k = 0; k < us.size(); ++k) {
+      const auto& u = us[k];
+      if (keys[k] == ranked[r].second) {
         start += u;
         ++n;
       }

@@ -41,7 +41,7 @@ struct ClusteringOptions {
   double rotation_bandwidth = 0.05;  // Haar-ball units (about 7.6 degrees near identity)
   double translation_bandwidth_mm = 2.5;
   double subset_fraction = 0.6;  // share of the subsample each estimate sees
-  int max_x_triples = 800;
+  int max_x_triples = 300;
   int stop_count = 15;
   int shapes = 3;                  // triangle shapes used per estimate
   int table_shapes = 12;           // shapes filed per bone pair, shared by the repeats

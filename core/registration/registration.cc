@@ -377,11 +377,27 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
   for (const auto& members : ClusterRotations(repeats, DegToRad(o.cluster_threshold_deg))) {
     e.clusters.push_back(Summarise(repeats, members));
   }
-  if (e.clusters.size() > 1 && e.clusters[1].size >= o.ambiguity_ratio * e.clusters[0].size) {
-    AddFlag(e, "ambiguous");
-  }
   const IcpTarget target(y.points, o.icp.normal_neighbours);
   Choose(e, 0, reference, &target, o);
+  // A competing cluster of comparable size is an ambiguity only if it is another pose: spread
+  // repeats of one pose refine to the same place.
+  for (size_t k = 1; k < e.clusters.size(); ++k) {
+    const PoseCluster& c = e.clusters[k];
+    if (c.size < o.ambiguity_ratio * e.clusters[0].size) break;
+    if (!o.refine || !e.refined) {
+      AddFlag(e, "ambiguous");
+      break;
+    }
+    const IcpResult r = target.Refine(
+        reference.points.points,
+        RigidTransform::FromCentroidDisplacement(c.rotation, c.displacement, e.centroid), o.icp);
+    const bool same = AngDist(r.motion.rotation, e.motion.rotation) < DegToRad(2.0) &&
+                      (r.motion.CentroidDisplacement(e.centroid) - e.motion.CentroidDisplacement(e.centroid)).norm() < 1.0;
+    if (!same) {
+      AddFlag(e, "ambiguous");
+      break;
+    }
+  }
   UpdateStatus(e);
   return e;
 }

@@ -4,8 +4,9 @@
 // For each bone the parameter-clustering estimate (pose_clustering.h) is repeated
 // `repeats` times on different random subsets. The repeats' rotations are clustered
 // (greedy: the estimate with most neighbours within `cluster_threshold_deg` and those
-// neighbours form a cluster; repeat). The largest cluster is chosen; where the second comes
-// close to it in size (`ambiguity_ratio`) the bone is near-symmetric and the choice is made
+// neighbours form a cluster; repeat). The largest cluster is chosen; where another comes
+// close to it in size (`ambiguity_ratio`) and does not refine to the same pose, the bone is
+// near-symmetric and the choice is made
 // the way the paper's authors made it by eye (Fig. 5): the cluster implying the smaller
 // rotation about the bone's long axis relative to its neighbouring bone wins, and the pose
 // is flagged for review. From the chosen cluster C come the mean rotation (eq. 3), the mean
@@ -33,7 +34,7 @@ namespace handkin {
 struct RegistrationOptions {
   int repeats = 100;
   uint64_t seed = 1;
-  int subsample = 800;  // points per bone that triples are drawn from
+  int subsample = 600;  // points per bone that triples are drawn from
   ClusteringOptions clustering;
   double cluster_threshold_deg = 10.0;
   int min_cluster_size = 10;
@@ -41,7 +42,7 @@ struct RegistrationOptions {
   bool refine = true;
   IcpOptions icp;
   // A refinement that moves farther than this from the clusters' estimate flags the pose.
-  double max_refinement_deg = 6.0;
+  double max_refinement_deg = 10.0;
   double max_refinement_mm = 2.0;
   // A bone whose refined fit leaves residuals above this multiple of the posture's median
   // (over its bones) is flagged "poor-fit": the points do not lie on one another.

@@ -20,6 +20,7 @@ struct CompareArgs {
   std::vector<std::string> poses;
   std::string truth;
   bool json = false;
+  bool per_pose = false;
 };
 
 double Percentile(std::vector<double> v, double q) {
@@ -88,6 +89,13 @@ int RunCompare(const CompareArgs& a) {
     fmt::print("{}\n", nlohmann::json{{"summary", summary}, {"poses", rows}}.dump(2));
     return 0;
   }
+  if (a.per_pose) {
+    fmt::print("{:<8} {:<5} {:<10} {:>12} {:>12}\n", "posture", "bone", "status", "rot_err_deg", "centroid_mm");
+    for (const auto& r : rows) {
+      fmt::print("{:<8} {:<5} {:<10} {:>12.3f} {:>12.3f}\n", r["posture"].get<std::string>(), r["bone"].get<std::string>(),
+                 r["status"].get<std::string>(), r["rotation_error_deg"].get<double>(), r["centroid_error_mm"].get<double>());
+    }
+  }
   fmt::print("{} poses against the truth ({} discarded):\n", rot.size(), discarded);
   fmt::print("  rotation error   median {:.3f} deg, 90th percentile {:.3f} deg\n",
              Percentile(rot, 0.5), Percentile(rot, 0.9));
@@ -107,6 +115,7 @@ void RegisterCompareCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--truth", a->truth, "the phantom's truth.json")->required();
   cmd->add_flag("--json", a->json, "print JSON");
+  cmd->add_flag("--per-pose", a->per_pose, "also print every pose's errors");
   cmd->callback([a] { ExitCode() = RunCompare(*a); });
 }
 

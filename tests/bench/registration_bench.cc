@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -141,6 +142,26 @@ int Main(int argc, char** argv) {
   postures = std::min<int>(postures, static_cast<int>(truth.postures.size()) - 1);
 
   RegistrationOptions options;
+  // Experiments: HANDKIN_BENCH_SET="stop=10,max_x=400,icp_points=2500" overrides options.
+  if (const char* set = std::getenv("HANDKIN_BENCH_SET")) {
+    std::string text = set;
+    for (size_t pos = 0; pos < text.size();) {
+      const size_t comma = std::min(text.find(',', pos), text.size());
+      const std::string item = text.substr(pos, comma - pos);
+      const size_t eq = item.find('=');
+      const std::string k = item.substr(0, eq);
+      const double v = std::atof(item.substr(eq + 1).c_str());
+      if (k == "stop") options.clustering.stop_count = static_cast<int>(v);
+      if (k == "max_x") options.clustering.max_x_triples = static_cast<int>(v);
+      if (k == "icp_points") options.icp.max_source_points = static_cast<int>(v);
+      if (k == "icp_iter") options.icp.max_iterations = static_cast<int>(v);
+      if (k == "subsample") options.subsample = static_cast<int>(v);
+      if (k == "table_shapes") options.clustering.table_shapes = static_cast<int>(v);
+      if (k == "shapes") options.clustering.shapes = static_cast<int>(v);
+      if (k == "matches") options.clustering.max_matches_per_lookup = static_cast<int>(v);
+      pos = comma + 1;
+    }
+  }
   double t_points = 0;
   auto points_of = [&](const TruthPosture& tp) {
     const double t0 = Now();
@@ -154,15 +175,20 @@ int Main(int argc, char** argv) {
   std::vector<ReferenceBone> reference;
   for (const BonePoints& b : ref_points) reference.push_back(PrepareReferenceBone(b, options));
 
-  // Per bone pair on one core: posture 1's bones, serially.
+  // Per bone pair on one core: the bones of the first three postures, serially.
   std::vector<BonePoints> first = points_of(truth.postures[1]);
   double t_serial = 0;
-  for (size_t b = 0; b < reference.size(); ++b) {
-    const double t0 = Now();
-    (void)RegisterBone(reference[b], first[b], truth.postures[1].name, options, Serial());
-    t_serial += Now() - t0;
+  int serial_pairs = 0;
+  for (int i = 1; i <= std::min(3, postures); ++i) {
+    const std::vector<BonePoints> pts = i == 1 ? first : points_of(truth.postures[i]);
+    for (size_t b = 0; b < reference.size(); ++b) {
+      const double t0 = Now();
+      (void)RegisterBone(reference[b], pts[b], truth.postures[i].name, options, Serial());
+      t_serial += Now() - t0;
+      ++serial_pairs;
+    }
   }
-  const double per_pair = t_serial / static_cast<double>(reference.size());
+  const double per_pair = t_serial / serial_pairs;
 
   // The whole hand on all cores.
   Errors ours, ours_clustered;
@@ -212,9 +238,11 @@ int Main(int argc, char** argv) {
   }
   const int pairs = static_cast<int>(all.size());
   int flagged = 0, discarded = 0;
+  std::map<std::string, int> flag_counts;
   for (const auto& e : all) {
     flagged += e.status == PoseStatus::kFlagged;
     discarded += e.status == PoseStatus::kDiscarded;
+    for (const auto& f : e.flags) ++flag_counts[f];
   }
 
   std::printf("\nregistration on the phantom: %d postures x %zu bones, %d repeats each (%s)\n",
@@ -267,6 +295,9 @@ int Main(int argc, char** argv) {
       Errors::Percentile(ours_clustered.rot_deg, 0.5), NAN, "");
   row("clusters only, before ICP: rotation p90 (deg)",
       Errors::Percentile(ours_clustered.rot_deg, 0.9), NAN, "");
+  std::string flags_text;
+  for (const auto& [f, n] : flag_counts) flags_text += fmt::format(" {} {}", f, n);
+  std::printf("flags:%s\n", flags_text.c_str());
   std::printf(
       "poses: %d, flagged %d, discarded %d; Open3D compared on %zu pairs (%zu postures), voxel "
       "%.2f mm\n",

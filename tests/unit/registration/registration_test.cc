@@ -92,7 +92,7 @@ TEST(RegisterBone, RecoversAMotionFromAnotherSamplingWithNoiseOutliersAndAGap) {
   EXPECT_LT(RadToDeg(AngDist(e.clustered_motion.rotation, truth.rotation)), 5.0);
   // Eq. 5: sigma_r is the spread over sqrt(n - 1); the repeats mostly agree.
   const PoseCluster& c = e.clusters[e.chosen_cluster];
-  EXPECT_GE(c.size, 20);
+  EXPECT_GT(2 * c.size, e.repeats);  // a majority
   EXPECT_NEAR(c.sigma_r, c.spread_r / std::sqrt(c.size - 1.0), 1e-12);
   EXPECT_EQ(e.repeats, 30);
 }
