@@ -402,29 +402,51 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
   return e;
 }
 
+std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
+    const std::vector<ReferenceBone>& reference, const std::vector<PosturePoints>& postures,
+    const RegistrationOptions& o, ParallelFor& parallel, Progress& progress) {
+  // Every (posture, bone) pair is one work item, so all cores stay busy across postures.
+  struct Item {
+    size_t posture;
+    const ReferenceBone* reference;
+    const BonePoints* points;
+  };
+  std::vector<Item> work;
+  for (size_t p = 0; p < postures.size(); ++p) {
+    for (const ReferenceBone& r : reference) {
+      for (const BonePoints& b : postures[p].points) {
+        if (b.bone == r.points.bone && !b.points.empty() && !r.points.points.empty()) {
+          work.push_back({p, &r, &b});
+        }
+      }
+    }
+  }
+  std::vector<BonePoseEstimate> estimates(work.size());
+  std::atomic<int64_t> done{0};
+  const int64_t total = static_cast<int64_t>(work.size());
+  parallel.Run(total, [&](int64_t i) {
+    const Item& w = work[static_cast<size_t>(i)];
+    estimates[static_cast<size_t>(i)] = RegisterBone(*w.reference, *w.points, postures[w.posture].name, o, Serial());
+    progress.Update(++done, total, fmt::format("{} {}", postures[w.posture].name, NameOf(w.points->bone)));
+  });
+  std::vector<std::vector<BonePoseEstimate>> out(postures.size());
+  for (size_t i = 0; i < work.size(); ++i) out[work[i].posture].push_back(std::move(estimates[i]));
+  parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
+    ResolveByAnatomy(reference, postures[static_cast<size_t>(p)].points, out[static_cast<size_t>(p)], o);
+    FlagPoorFits(out[static_cast<size_t>(p)], o);
+  });
+  return out;
+}
+
 std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& reference,
                                               const std::vector<BonePoints>& posture_points,
                                               const std::string& posture,
                                               const RegistrationOptions& o, ParallelFor& parallel,
                                               Progress& progress) {
-  std::vector<std::pair<const ReferenceBone*, const BonePoints*>> work;
-  for (const ReferenceBone& r : reference) {
-    for (const BonePoints& p : posture_points) {
-      if (p.bone == r.points.bone && !p.points.empty() && !r.points.points.empty())
-        work.push_back({&r, &p});
-    }
-  }
-  std::vector<BonePoseEstimate> out(work.size());
-  std::atomic<int64_t> done{0};
-  const int64_t total = static_cast<int64_t>(work.size());
-  parallel.Run(total, [&](int64_t i) {
-    out[i] = RegisterBone(*work[i].first, *work[i].second, posture, o, Serial());
-    progress.Update(++done, total, fmt::format("{} {}", posture, NameOf(out[i].bone)));
-  });
-
-  ResolveByAnatomy(reference, posture_points, out, o);
-  FlagPoorFits(out, o);
-  return out;
+  std::vector<PosturePoints> one(1);
+  one[0].name = posture;
+  one[0].points = posture_points;
+  return std::move(RegisterPostures(reference, one, o, parallel, progress)[0]);
 }
 
 }  // namespace handkin

@@ -107,9 +107,19 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
 // median over the posture's bones (needs three or more bones).
 void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
 
-// Every bone of one posture that both point sets have, then ResolveByAnatomy and
-// FlagPoorFits.// Progress counts
-// bones.
+// A posture's bone points, for registering many postures at once.
+struct PosturePoints {
+  std::string name;
+  std::vector<BonePoints> points;
+};
+
+// Every bone of every posture that both point sets have, all (posture, bone) pairs in
+// parallel; then, per posture, ResolveByAnatomy and FlagPoorFits. Progress counts bone pairs.
+std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
+    const std::vector<ReferenceBone>& reference, const std::vector<PosturePoints>& postures,
+    const RegistrationOptions& options, ParallelFor& parallel, Progress& progress = NoProgress());
+
+// One posture: RegisterPostures for it alone. Progress counts bones.
 std::vector<BonePoseEstimate> RegisterPosture(const std::vector<ReferenceBone>& reference,
                                               const std::vector<BonePoints>& posture_points,
                                               const std::string& posture,
