@@ -21,6 +21,7 @@ add_library(handkin_core STATIC
   util/status.cc
   util/parallel.cc
   util/random.cc
+  util/statistics.cc
   geometry/rotation.cc
   geometry/rotation_mean.cc
   geometry/rigid_transform.cc

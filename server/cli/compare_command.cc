@@ -10,6 +10,7 @@
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
 #include "core/phantom/phantom.h"
+#include "core/util/statistics.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 
@@ -22,12 +23,6 @@ struct CompareArgs {
   bool json = false;
   bool per_pose = false;
 };
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
-}
 
 int RunCompare(const CompareArgs& a) {
   auto truth = ReadPhantomTruth(a.truth);

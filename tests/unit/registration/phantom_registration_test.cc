@@ -8,6 +8,7 @@
 #include "core/geometry/rotation.h"
 #include "core/phantom/phantom.h"
 #include "core/registration/repeatability.h"
+#include "core/util/statistics.h"
 #include "core/volume/volume.h"
 #include "server/thread_pool.h"
 #include "tests/support/temp_dir.h"
@@ -59,10 +60,6 @@ class PhantomRegistration : public ::testing::Test {
   static void CheckRotationsAndCentroidsMatchTheTruth();
   static void CheckEveryPoseOffByMoreThanFiveDegreesIsFlaggedOrDiscarded();
   static void CheckRepeatabilityIsAtLeastThePapersTableI();
-  static double Percentile(std::vector<double> v, double q) {
-    std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
-  }
 
   static testing::TempDir* dir_;
   static PhantomTruth* truth_;
