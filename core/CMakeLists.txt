@@ -38,8 +38,11 @@ add_library(handkin_core STATIC
   volume/volume_writer.cc
   kinematics/joint_type.cc
   kinematics/joint_axes.cc
+  kinematics/motion_role.cc
+  kinematics/forward_kinematics.cc
   io/json_geometry.cc
   io/pose_json.cc
+  io/model_json.cc
   phantom/bone_meshes.cc
   phantom/signed_distance.cc
   phantom/hand_model.cc
@@ -53,10 +56,27 @@ add_library(handkin_core STATIC
   registration/icp.cc
   registration/registration.cc
   registration/repeatability.cc
+  fitting/pose_set.cc
+  fitting/joint_observations.cc
+  fitting/joint_types/joint_type_fit.cc
+  fitting/joint_types/hinge_1a.cc
+  fitting/joint_types/coupled_hinge_2cia.cc
+  fitting/joint_types/condyloid_2oia.cc
+  fitting/joint_types/oblique_condyloid_2ia.cc
+  fitting/joint_types/saddle_2ona.cc
+  fitting/joint_types/oblique_saddle_2na.cc
+  fitting/joint_types/ball_3oia.cc
+  fitting/joint_types/saddle_pivot_3ona.cc
+  fitting/rotation_fit.cc
+  fitting/joint_fit.cc
+  fitting/axis_conventions.cc
+  fitting/hand_fit.cc
+  fitting/chain_fit.cc
+  fitting/closed_form.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_core
   PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
-  PRIVATE nanoflann::nanoflann
+  PRIVATE nanoflann::nanoflann Ceres::ceres
   PRIVATE handkin_warnings handkin_nifti handkin_teem handkin_libdeflate ZLIB::ZLIB)

@@ -5,6 +5,7 @@ add_library(handkin_server STATIC
   cli/phantom_command.cc
   cli/register_command.cc
   cli/compare_command.cc
+  cli/fit_command.cc
   cli/inspect_command.cc
   cli/console_progress.cc
 )

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   handkin::cli::RegisterPhantomCommand(app);
   handkin::cli::RegisterRegisterCommand(app);
   handkin::cli::RegisterCompareCommand(app);
+  handkin::cli::RegisterFitCommand(app);
   CLI11_PARSE(app, argc, argv);
   return handkin::cli::ExitCode();
 }

@@ -187,15 +187,6 @@ JointTruth AxesOfType(Joint joint, JointType type, const JointAnatomy& a) {
 
 }  // namespace
 
-std::string_view NameOf(MotionRole role) {
-  switch (role) {
-    case MotionRole::kFlexion: return "flexion";
-    case MotionRole::kAbduction: return "abduction";
-    case MotionRole::kRotation: return "rotation";
-  }
-  return "unknown";
-}
-
 std::array<JointType, kJointCount> HandModelOptions::IntermediateStructure() {
   std::array<JointType, kJointCount> types;
   types.fill(JointType::k1a);
@@ -331,14 +322,9 @@ JointCoordinates HandModel::ZeroCoordinates() const {
 
 std::array<RigidTransform, kBoneCount> HandModel::BonePoses(const RigidTransform& root,
                                                             const JointCoordinates& q) const {
-  std::array<RigidTransform, kBoneCount> poses;
-  poses[Index(kRootBone)] = root;
-  for (Joint j : JointsInTreeOrder()) {
-    const JointInfo& info = InfoOf(j);
-    poses[Index(info.child)] =
-        poses[Index(info.parent)] * joints_[Index(j)].axes.Motion(q[Index(j)]);
-  }
-  return poses;
+  std::array<JointAxes, kJointCount> axes;
+  for (int j = 0; j < kJointCount; ++j) axes[j] = joints_[j].axes;
+  return ForwardKinematics(axes, root, q);
 }
 
 }  // namespace handkin

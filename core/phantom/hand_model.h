@@ -18,20 +18,16 @@
 
 #include "core/geometry/rigid_transform.h"
 #include "core/geometry/triangle_mesh.h"
+#include "core/hand/hand_frame.h"
 #include "core/hand/topology.h"
+#include "core/kinematics/forward_kinematics.h"
 #include "core/kinematics/joint_axes.h"
+#include "core/kinematics/motion_role.h"
 #include "core/phantom/signed_distance.h"
 #include "core/util/parallel.h"
 #include "core/util/status.h"
 
 namespace handkin {
-
-// One joint's coordinates (radians), InfoOf(type).dof of them; all 18 joints in enum order.
-using JointCoordinates = std::array<std::vector<double>, kJointCount>;
-
-// What each coordinate of a joint does, for names ("MCP2_flexion") and ranges of motion.
-enum class MotionRole : uint8_t { kFlexion, kAbduction, kRotation };
-std::string_view NameOf(MotionRole role);
 
 struct BoneShape {
   Bone bone = Bone::kMC2;
@@ -64,13 +60,6 @@ struct HandModelOptions {
 
   static std::array<JointType, kJointCount> IntermediateStructure();
   bool IsValid(std::string* why) const;
-};
-
-// Orthonormal; for a right hand radial = distal x palmar.
-struct HandFrame {
-  Eigen::Vector3d distal;  // along the extended fingers
-  Eigen::Vector3d palmar;  // out of the palm
-  Eigen::Vector3d radial;  // toward the thumb
 };
 
 class HandModel {

@@ -50,10 +50,10 @@ StatusOr<JointTruth> JointFromJson(const nlohmann::json& j, Joint joint) {
   }
   if (!j.at("coupling").is_null()) t.axes.coupling = j.at("coupling").get<double>();
   for (const auto& c : j.at("coordinates")) {
-    const std::string role = c.at("role").get<std::string>();
-    t.roles.push_back(role == "flexion"     ? MotionRole::kFlexion
-                      : role == "abduction" ? MotionRole::kAbduction
-                                            : MotionRole::kRotation);
+    const auto role = MotionRoleFromName(c.at("role").get<std::string>());
+    if (!role)
+      return InvalidArgumentError("truth-invalid", "unknown coordinate role in truth file");
+    t.roles.push_back(*role);
     t.range.push_back({DegToRad(c.at("range_deg")[0].get<double>()),
                        DegToRad(c.at("range_deg")[1].get<double>())});
   }
@@ -182,6 +182,41 @@ StatusOr<PhantomTruth> PhantomTruth::FromJson(const nlohmann::json& j) {
   }
 }
 
+namespace {
+
+// Everything of the truth but the scans.
+PhantomTruth TruthOf(const PhantomOptions& options, const HandModel& model,
+                     const std::vector<Posture>& postures) {
+  PhantomTruth truth;
+  truth.seed = options.seed;
+  truth.voxel_mm = options.scan.voxel_mm;
+  truth.acquisition_voxel_mm = options.scan.acquisition_voxel_mm;
+  truth.bones = options.BonesOrAll();
+  for (const auto& b : AllBones()) {
+    truth.centroids[Index(b.bone)] = model.bone(b.bone).centroid;
+    truth.volumes_mm3[Index(b.bone)] = model.bone(b.bone).volume_mm3;
+  }
+  for (const auto& j : AllJoints()) truth.joints[Index(j.joint)] = model.joint(j.joint);
+  for (const Posture& posture : postures) {
+    TruthPosture t;
+    t.name = posture.name;
+    t.root = posture.root;
+    t.coordinates = posture.coordinates;
+    t.poses = posture.poses;
+    truth.postures.push_back(std::move(t));
+  }
+  return truth;
+}
+
+}  // namespace
+
+StatusOr<PhantomTruth> SimulateTruth(const PhantomOptions& options, ParallelFor& parallel) {
+  std::string why;
+  if (!options.IsValid(&why)) return InvalidArgumentError("phantom-options-invalid", why);
+  HANDKIN_ASSIGN_OR_RETURN(const HandModel model, HandModel::Build(options.model, parallel));
+  return TruthOf(options, model, SamplePostures(model, options.postures, options.seed));
+}
+
 StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::string& directory,
                                     ParallelFor& parallel, Progress& progress) {
   std::string why;
@@ -196,18 +231,7 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
   progress.Update(0, total, "building the hand model");
   HANDKIN_ASSIGN_OR_RETURN(const HandModel model, HandModel::Build(options.model, parallel));
   const std::vector<Posture> postures = SamplePostures(model, options.postures, options.seed);
-
-  PhantomTruth truth;
-  truth.seed = options.seed;
-  truth.voxel_mm = options.scan.voxel_mm;
-  truth.acquisition_voxel_mm = options.scan.acquisition_voxel_mm;
-  truth.bones = options.BonesOrAll();
-  for (const auto& b : AllBones()) {
-    truth.centroids[Index(b.bone)] = model.bone(b.bone).centroid;
-    truth.volumes_mm3[Index(b.bone)] = model.bone(b.bone).volume_mm3;
-  }
-  for (const auto& j : AllJoints()) truth.joints[Index(j.joint)] = model.joint(j.joint);
-  truth.postures.resize(postures.size());
+  PhantomTruth truth = TruthOf(options, model, postures);
 
   std::atomic<int> done{1};
   std::vector<Status> errors(postures.size());
@@ -224,12 +248,8 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
     const Scan scan = SimulateScan(model, posture.poses, truth.bones, scan_options,
                                    MixSeed(options.seed, 1000 + static_cast<uint64_t>(i)));
     TruthPosture& t = truth.postures[i];
-    t.name = posture.name;
     t.labels_file = PostureFile(posture.name, "labels");
     t.grid = scan.grid;
-    t.root = posture.root;
-    t.coordinates = posture.coordinates;
-    t.poses = posture.poses;
     t.voxel_counts = scan.voxel_counts;
     t.imperfections = scan.imperfections;
     NiftiWriteOptions write;

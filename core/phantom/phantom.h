@@ -64,6 +64,10 @@ struct PhantomTruth {
 StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::string& directory,
                                     ParallelFor& parallel, Progress& progress);
 
+// The truth WritePhantom would write, without simulating or writing any scan (grids and file
+// names stay empty): the model's joints and the sampled postures' poses, for fitting.
+StatusOr<PhantomTruth> SimulateTruth(const PhantomOptions& options, ParallelFor& parallel);
+
 StatusOr<PhantomTruth> ReadPhantomTruth(const std::string& path);
 
 }  // namespace handkin

@@ -13,5 +13,6 @@ void RegisterInspectCommand(CLI::App& app);
 void RegisterPhantomCommand(CLI::App& app);
 void RegisterRegisterCommand(CLI::App& app);
 void RegisterCompareCommand(CLI::App& app);
+void RegisterFitCommand(CLI::App& app);
 
 }  // namespace handkin::cli

@@ -1,0 +1,177 @@
+#include "core/fitting/hand_fit.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+
+#include "core/fitting/axis_conventions.h"
+#include "core/geometry/rotation.h"
+
+namespace handkin {
+namespace {
+
+bool Meets(const Discrepancy& d, const ModelLimits& l) {
+  return d.rot_mean_deg <= l.rot_deg && d.trans_mean_mm <= l.trans_mm;
+}
+
+double Excess(const Discrepancy& d, const ModelLimits& l) {
+  return std::max(d.rot_mean_deg / l.rot_deg, d.trans_mean_mm / l.trans_mm);
+}
+
+void Select(JointModel& m, const ModelLimits& limits, const std::optional<JointType>& pin) {
+  if (pin) {
+    m.type = *pin;
+    m.pinned = true;
+    m.meets_limits = Meets(m.selected().discrepancy, limits);
+    return;
+  }
+  for (const JointTypeFitResult& c : m.candidates) {
+    if (Meets(c.discrepancy, limits)) {
+      m.type = c.type;
+      m.meets_limits = true;
+      return;
+    }
+  }
+  const auto closest =
+      std::min_element(m.candidates.begin(), m.candidates.end(), [&](const auto& a, const auto& b) {
+        return Excess(a.discrepancy, limits) < Excess(b.discrepancy, limits);
+      });
+  m.type = closest->type;
+  m.meets_limits = false;
+}
+
+}  // namespace
+
+StatusOr<HandFitOptions> HandFitOptions::Preset(std::string_view name) {
+  HandFitOptions o;
+  if (name == "simple") {
+    o.limits = {9, 6};
+  } else if (name == "intermediate") {
+    o.limits = {6, 3};
+  } else if (name == "complex") {
+    o.limits = {3, 2};
+  } else {
+    return InvalidArgumentError(
+        "preset-unknown",
+        fmt::format("unknown preset '{}': use simple, intermediate or complex", name));
+  }
+  return o;
+}
+
+bool HandFitOptions::IsValid(std::string* why) const {
+  if (!(limits.rot_deg > 0 && limits.rot_deg <= 180)) {
+    *why = fmt::format("the rotational limit {} deg must lie in (0, 180]", limits.rot_deg);
+    return false;
+  }
+  if (!(limits.trans_mm > 0 && limits.trans_mm <= 1000)) {
+    *why = fmt::format("the translational limit {} mm must lie in (0, 1000]", limits.trans_mm);
+    return false;
+  }
+  if (min_postures < 3) {
+    *why = "a joint needs at least 3 postures to be fitted";
+    return false;
+  }
+  return true;
+}
+
+std::vector<Coordinate> JointModel::Coordinates() const {
+  std::vector<Coordinate> out;
+  const JointTypeFitResult& s = selected();
+  const std::vector<MotionRole>& r = roles[static_cast<int>(type)];
+  for (size_t k = 0; k < r.size(); ++k) {
+    Coordinate c;
+    c.name = fmt::format("{}_{}", NameOf(joint), NameOf(r[k]));
+    c.role = r[k];
+    c.range_deg = {0, 0};  // the reference posture
+    for (const auto& q : s.angles) {
+      if (q.empty()) continue;
+      c.range_deg[0] = std::min(c.range_deg[0], RadToDeg(q[k]));
+      c.range_deg[1] = std::max(c.range_deg[1], RadToDeg(q[k]));
+    }
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+std::array<JointAxes, kJointCount> HandFit::SelectedAxes() const {
+  std::array<JointAxes, kJointCount> axes;
+  for (int j = 0; j < kJointCount; ++j) {
+    if (joints[j].fitted) {
+      axes[j] = joints[j].selected().axes;
+    } else {
+      axes[j].type = JointType::k1a;
+      axes[j].axes = {JointAxis{}};
+    }
+  }
+  return axes;
+}
+
+JointCoordinates HandFit::CoordinatesOf(const std::string& posture) const {
+  JointCoordinates q;
+  for (int j = 0; j < kJointCount; ++j) {
+    const JointModel& m = joints[j];
+    if (!m.fitted) {
+      q[j] = {0.0};
+      continue;
+    }
+    const JointTypeFitResult& s = m.selected();
+    q[j].assign(InfoOf(s.type).dof, 0.0);
+    for (size_t r = 0; r < s.postures.size(); ++r) {
+      if (s.postures[r] == posture && !s.angles[r].empty()) q[j] = s.angles[r];
+    }
+  }
+  return q;
+}
+
+StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
+                          ParallelFor& parallel, Progress& progress) {
+  std::string why;
+  if (!options.IsValid(&why)) return InvalidArgumentError("fit-options-invalid", why);
+  if (poses.size() == 0) return InvalidArgumentError("poses-empty", "no bone poses to fit");
+
+  HandFit fit;
+  fit.limits = options.limits;
+  fit.postures = poses.postures();
+  fit.frame = EstimateHandFrame(poses);
+  std::array<JointObservations, kJointCount> observations;
+  for (const JointInfo& j : AllJoints()) {
+    observations[Index(j.joint)] = ObserveJoint(poses, j.joint, options.weights);
+    JointModel& m = fit.joints[Index(j.joint)];
+    m.joint = j.joint;
+    m.fitted = static_cast<int>(observations[Index(j.joint)].rows.size()) >= options.min_postures;
+    if (m.fitted) {
+      m.candidates.resize(kJointTypeCount);
+      m.roles.resize(kJointTypeCount);
+    }
+  }
+
+  // One work item per (joint, type): 144 of similar size.
+  const int64_t total = int64_t{kJointCount} * kJointTypeCount;
+  std::atomic<int64_t> done{0};
+  progress.Update(0, total, "fitting joints");
+  parallel.Run(total, [&](int64_t i) {
+    const int j = static_cast<int>(i / kJointTypeCount);
+    const auto type = static_cast<JointType>(i % kJointTypeCount);
+    JointModel& m = fit.joints[j];
+    if (m.fitted && !progress.IsCancelled()) {
+      JointTypeFitResult r = FitJointType(observations[j], type, options.joint);
+      m.roles[static_cast<int>(type)] =
+          OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame), fit.frame);
+      m.candidates[static_cast<int>(type)] = std::move(r);
+    }
+    const int64_t n = done.fetch_add(1) + 1;
+    progress.Update(n, total, fmt::format("{} {}", NameOf(static_cast<Joint>(j)), NameOf(type)));
+  });
+  if (progress.IsCancelled()) return CancelledError("fitting cancelled");
+
+  for (JointModel& m : fit.joints) {
+    if (!m.fitted) continue;
+    Select(m, options.limits, options.pinned[Index(m.joint)]);
+    fit.dof += InfoOf(m.type).dof;
+  }
+  return fit;
+}
+
+}  // namespace handkin

@@ -1,0 +1,86 @@
+// The whole hand: every joint fitted with every joint type (joint_fit.h), axes given roles and
+// signs (axis_conventions.h), and one type selected per joint - the simplest that meets the
+// accuracy limits (Section III-A), unless the joint's type is pinned.
+//
+//   HandFitOptions options = HandFitOptions::Preset("intermediate").value();
+//   options.pinned[Index(Joint::kMCP3)] = JointType::k2oia;
+//   StatusOr<HandFit> fit = FitHand(poses, options, parallel, progress);
+//
+// Limits apply to the weighted-mean discrepancies of a joint over all postures (the paper's
+// complex model has a 3 degree limit and a 17.2 degree worst posture). When no type meets
+// them, the one closest to them (the least max(rot / rot_limit, trans / trans_limit)) is
+// selected and the joint is marked as not meeting them.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/fitting/joint_fit.h"
+#include "core/fitting/joint_observations.h"
+#include "core/fitting/pose_set.h"
+#include "core/hand/hand_frame.h"
+#include "core/kinematics/forward_kinematics.h"
+#include "core/kinematics/motion_role.h"
+#include "core/util/parallel.h"
+#include "core/util/progress.h"
+#include "core/util/status.h"
+
+namespace handkin {
+
+struct ModelLimits {
+  double rot_deg = 6;
+  double trans_mm = 3;
+};
+
+struct HandFitOptions {
+  ModelLimits limits;
+  std::array<std::optional<JointType>, kJointCount> pinned;
+  JointFitOptions joint;
+  WeightOptions weights;
+  // Postures a joint needs to be fitted at all (fewer: the joint is left out of the model).
+  int min_postures = 3;
+
+  // `simple` (9 deg, 6 mm), `intermediate` (6 deg, 3 mm), `complex` (3 deg, 2 mm): Fig. 7.
+  static StatusOr<HandFitOptions> Preset(std::string_view name);
+  bool IsValid(std::string* why) const;
+};
+
+struct Coordinate {
+  std::string name;  // "MCP2_flexion"
+  MotionRole role;
+  std::array<double, 2> range_deg;  // over the postures and the reference (0)
+};
+
+struct JointModel {
+  Joint joint = Joint::kMCP2;
+  bool fitted = false;              // false: too few postures observed this joint
+  JointType type = JointType::k1a;  // the selected type
+  bool pinned = false;
+  bool meets_limits = false;
+  std::vector<JointTypeFitResult> candidates;  // every type, in JointType order
+  std::vector<std::vector<MotionRole>> roles;  // per candidate, one per coordinate
+
+  const JointTypeFitResult& selected() const { return candidates[static_cast<int>(type)]; }
+  std::vector<Coordinate> Coordinates() const;  // of the selected type
+};
+
+struct HandFit {
+  ModelLimits limits;
+  HandFrame frame;
+  std::array<JointModel, kJointCount> joints;
+  std::vector<std::string> postures;  // every posture of the pose set
+  int dof = 0;                        // of the selected types, fitted joints only
+
+  // Every fitted joint's selected axes (unfitted ones: a hinge that never moves).
+  std::array<JointAxes, kJointCount> SelectedAxes() const;
+  // The selected types' coordinates in one posture (zeros where it was not observed).
+  JointCoordinates CoordinatesOf(const std::string& posture) const;
+};
+
+StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
+                          ParallelFor& parallel, Progress& progress);
+
+}  // namespace handkin

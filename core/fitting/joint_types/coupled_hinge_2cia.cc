@@ -1,0 +1,17 @@
+// Joint type 2cia, hinge with coupled longitudinal rotation: two intersecting axes and one
+// coordinate q, R = rot(a1, q) rot(a2, c q), the coupling c fitted with the axes (it starts at 0).
+// The second axis starts along either of the two lesser helical directions.
+#include "core/fitting/joint_types/joint_type_fit.h"
+
+namespace handkin {
+namespace {
+
+std::vector<std::vector<Eigen::Vector3d>> Starts(const Eigen::Matrix3d& e) {
+  return {{e.col(0), e.col(1)}, {e.col(0), e.col(2)}};
+}
+
+}  // namespace
+
+const JointTypeFit kCoupledHinge2cia = {JointType::k2cia, AxisParametrisation::kFreeAxes, &Starts};
+
+}  // namespace handkin

@@ -1,0 +1,143 @@
+#include "core/io/model_json.h"
+
+#include <nlohmann/json.hpp>
+
+#include "core/geometry/rotation.h"
+#include "core/io/json_geometry.h"
+
+namespace handkin {
+namespace {
+
+nlohmann::json NullIfEmpty(std::string_view s) {
+  return s.empty() ? nlohmann::json(nullptr) : nlohmann::json(s);
+}
+
+nlohmann::json DiscrepancyJson(const Discrepancy& d) {
+  return {{"rot_mean_deg", d.rot_mean_deg},
+          {"rot_max_deg", d.rot_max_deg},
+          {"trans_mean_mm", d.trans_mean_mm},
+          {"trans_max_mm", d.trans_max_mm}};
+}
+
+nlohmann::json OptionalDiscrepancy(const std::optional<Discrepancy>& d) {
+  return d ? DiscrepancyJson(*d) : nlohmann::json(nullptr);
+}
+
+nlohmann::json Degrees(const std::vector<double>& q) {
+  nlohmann::json a = nlohmann::json::array();
+  for (double v : q) a.push_back(RadToDeg(v));
+  return a;
+}
+
+// Rows: the parent frame's axes in the scanner frame.
+Eigen::Matrix3d ParentFrame(const HandFrame& f) {
+  Eigen::Matrix3d m;
+  m.row(0) = f.radial.transpose();
+  m.row(1) = f.distal.transpose();
+  m.row(2) = f.radial.cross(f.distal).transpose();
+  return m;
+}
+
+nlohmann::json JointJson(const JointModel& m, const HandFit& fit, const PoseSet& poses) {
+  const JointInfo& info = InfoOf(m.joint);
+  nlohmann::json j = {{"name", std::string(info.name)},
+                      {"parent", std::string(NameOf(info.parent))},
+                      {"child", std::string(NameOf(info.child))},
+                      {"fitted", m.fitted}};
+  if (!m.fitted) return j;
+  const JointTypeFitResult& s = m.selected();
+  const JointTypeInfo& type = InfoOf(s.type);
+  const Eigen::Matrix3d to_parent = ParentFrame(fit.frame);
+  const Eigen::Vector3d origin = poses.Centroid(info.parent).value_or(Eigen::Vector3d::Zero());
+  nlohmann::json axes = nlohmann::json::array();
+  for (const JointAxis& a : s.axes.axes) {
+    axes.push_back({{"direction", ToJson(a.direction)},
+                    {"point_mm", ToJson(a.point)},
+                    {"in_parent",
+                     {{"direction", ToJson(Eigen::Vector3d(to_parent * a.direction))},
+                      {"point_mm", ToJson(Eigen::Vector3d(to_parent * (a.point - origin)))}}}});
+  }
+  nlohmann::json coordinates = nlohmann::json::array(), ranges = nlohmann::json::array();
+  for (const Coordinate& c : m.Coordinates()) {
+    coordinates.push_back(
+        {{"name", c.name}, {"role", std::string(NameOf(c.role))}, {"range_deg", c.range_deg}});
+    ranges.push_back(c.range_deg);
+  }
+  nlohmann::json angles = nlohmann::json::object(), errors = nlohmann::json::object();
+  for (size_t r = 0; r < s.postures.size(); ++r) {
+    if (s.angles[r].empty()) continue;
+    angles[s.postures[r]] = Degrees(s.angles[r]);
+    errors[s.postures[r]] = {{"rot_deg", s.rot_error_deg[r]}, {"trans_mm", s.trans_error_mm[r]}};
+  }
+  nlohmann::json candidates = nlohmann::json::array();
+  for (const JointTypeFitResult& c : m.candidates) {
+    candidates.push_back({{"type", std::string(NameOf(c.type))},
+                          {"dof", InfoOf(c.type).dof},
+                          {"meets_limits", c.discrepancy.rot_mean_deg <= fit.limits.rot_deg &&
+                                               c.discrepancy.trans_mean_mm <= fit.limits.trans_mm},
+                          {"discrepancy", DiscrepancyJson(c.discrepancy)},
+                          {"loocv", OptionalDiscrepancy(c.loocv)},
+                          {"converged", c.converged}});
+  }
+  j.update({{"type", std::string(type.name)},
+            {"dof", type.dof},
+            {"pinned", m.pinned},
+            {"meets_limits", m.meets_limits},
+            {"axes", axes},
+            {"coupling", type.coupled ? nlohmann::json(s.axes.coupling) : nlohmann::json(nullptr)},
+            {"coordinates", coordinates},
+            {"angles_deg", angles},
+            {"range_deg", ranges},
+            {"discrepancy", DiscrepancyJson(s.discrepancy)},
+            {"loocv", OptionalDiscrepancy(s.loocv)},
+            {"posture_errors", errors},
+            {"candidates", candidates}});
+  return j;
+}
+
+nlohmann::json ChainJson(const FingerChainFit& c) {
+  nlohmann::json bones = nlohmann::json::array(), postures = nlohmann::json::array();
+  for (Bone b : c.bones) bones.push_back(std::string(NameOf(b)));
+  for (const ChainPostureFit& p : c.postures) {
+    nlohmann::json angles = nlohmann::json::object(), residuals = nlohmann::json::array();
+    for (size_t k = 0; k < c.joints.size(); ++k)
+      angles[std::string(NameOf(c.joints[k]))] = Degrees(p.angles[k]);
+    for (const BoneResidual& r : p.residuals) {
+      residuals.push_back({{"bone", std::string(NameOf(r.bone))},
+                           {"rot_deg", r.rot_deg},
+                           {"trans_mm", r.trans_mm}});
+    }
+    postures.push_back({{"posture", p.posture}, {"angles_deg", angles}, {"residuals", residuals}});
+  }
+  return {{"finger", c.finger},
+          {"bones", bones},
+          {"rot_mean_deg", c.rot_mean_deg},
+          {"trans_mean_mm", c.trans_mean_mm},
+          {"postures", postures}};
+}
+
+}  // namespace
+
+nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJsonOptions& o) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (const JointModel& m : fit.joints) joints.push_back(JointJson(m, fit, poses));
+  nlohmann::json out = {
+      {"id", NullIfEmpty(o.id)},
+      {"hand", NullIfEmpty(o.hand)},
+      {"limits", {{"rot_deg", fit.limits.rot_deg}, {"trans_mm", fit.limits.trans_mm}}},
+      {"dof", fit.dof},
+      {"postures", fit.postures},
+      {"frame",
+       {{"distal", ToJson(fit.frame.distal)},
+        {"palmar", ToJson(fit.frame.palmar)},
+        {"radial", ToJson(fit.frame.radial)}}},
+      {"joints", joints}};
+  if (o.chains) {
+    nlohmann::json chains = nlohmann::json::array();
+    for (const FingerChainFit& c : *o.chains) chains.push_back(ChainJson(c));
+    out["chains"] = chains;
+  }
+  return out;
+}
+
+}  // namespace handkin

@@ -1,0 +1,149 @@
+// `handkin fit POSES.json...`: every joint fitted with every joint type, one type selected per
+// joint at the requested accuracy, printed as a table or as DESIGN.md's model JSON.
+#include <fmt/format.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/fitting/chain_fit.h"
+#include "core/fitting/hand_fit.h"
+#include "core/io/model_json.h"
+#include "server/cli/cli_util.h"
+#include "server/cli/commands.h"
+#include "server/cli/console_progress.h"
+#include "server/thread_pool.h"
+
+namespace handkin::cli {
+namespace {
+
+struct FitArgs {
+  std::vector<std::string> poses;
+  std::string preset;
+  double rot_limit = 0, trans_limit = 0;
+  std::vector<std::string> pins;
+  bool no_loocv = false, no_chains = false, unweighted = false;
+  int threads = 0;
+  bool json = false, quiet = false;
+};
+
+StatusOr<HandFitOptions> OptionsOf(const FitArgs& a) {
+  const bool limits = a.rot_limit > 0 || a.trans_limit > 0;
+  if (limits && !a.preset.empty()) {
+    return InvalidArgumentError("fit-options-invalid",
+                                "give either --preset or --rot-limit/--trans-limit");
+  }
+  if (limits && !(a.rot_limit > 0 && a.trans_limit > 0)) {
+    return InvalidArgumentError("fit-options-invalid", "--rot-limit and --trans-limit go together");
+  }
+  HANDKIN_ASSIGN_OR_RETURN(HandFitOptions o,
+                           HandFitOptions::Preset(a.preset.empty() ? "intermediate" : a.preset));
+  if (limits) o.limits = {a.rot_limit, a.trans_limit};
+  for (const std::string& pin : a.pins) {
+    const size_t eq = pin.find('=');
+    const auto joint = JointFromName(pin.substr(0, eq));
+    const auto type =
+        eq == std::string::npos ? std::nullopt : JointTypeFromName(pin.substr(eq + 1));
+    if (!joint || !type) {
+      return InvalidArgumentError(
+          "pin-invalid", fmt::format("--pin '{}': expected JOINT=TYPE such as MCP3=2oia", pin));
+    }
+    o.pinned[Index(*joint)] = *type;
+  }
+  o.joint.loocv = !a.no_loocv;
+  o.weights.use_weights = !a.unweighted;
+  std::string why;
+  if (!o.IsValid(&why)) return InvalidArgumentError("fit-options-invalid", why);
+  return o;
+}
+
+StatusOr<PoseSet> ReadPoses(const std::vector<std::string>& paths) {
+  PoseSet poses;
+  for (const std::string& path : paths) {
+    std::ifstream f(path);
+    if (!f) return NotFoundError("poses-unreadable", fmt::format("cannot open {}", path));
+    const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+    if (j.is_discarded())
+      return InvalidArgumentError("poses-invalid", fmt::format("{} is not JSON", path));
+    HANDKIN_RETURN_IF_ERROR(poses.AddJson(j).WithContext(path));
+  }
+  return poses;
+}
+
+void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
+  fmt::print("limits: {:.1f} deg, {:.1f} mm; {} DoF\n", fit.limits.rot_deg, fit.limits.trans_mm,
+             fit.dof);
+  fmt::print("{:<6} {:<5} {:>3} {:>9} {:>9} {:>9} {:>9}  {}\n", "joint", "type", "dof", "rot_deg",
+             "trans_mm", "cv_rot", "cv_trans", "ranges (deg)");
+  for (const JointModel& m : fit.joints) {
+    if (!m.fitted) {
+      fmt::print("{:<6} not fitted (too few postures)\n", NameOf(m.joint));
+      continue;
+    }
+    const JointTypeFitResult& s = m.selected();
+    std::string ranges;
+    for (const Coordinate& c : m.Coordinates()) {
+      ranges += fmt::format("{}{} [{:.0f}, {:.0f}]", ranges.empty() ? "" : ", ", NameOf(c.role),
+                            c.range_deg[0], c.range_deg[1]);
+    }
+    fmt::print("{:<6} {:<5} {:>3} {:>9.2f} {:>9.2f} {:>9} {:>9}  {}{}{}\n", NameOf(m.joint),
+               NameOf(m.type), InfoOf(m.type).dof, s.discrepancy.rot_mean_deg,
+               s.discrepancy.trans_mean_mm,
+               s.loocv ? fmt::format("{:.2f}", s.loocv->rot_mean_deg) : "-",
+               s.loocv ? fmt::format("{:.2f}", s.loocv->trans_mean_mm) : "-", ranges,
+               m.pinned ? "  (pinned)" : "", m.meets_limits ? "" : "  (over the limits)");
+  }
+  for (const FingerChainFit& c : chains) {
+    fmt::print("finger {} chain: {} postures, residual {:.2f} deg, {:.2f} mm per bone\n", c.finger,
+               c.postures.size(), c.rot_mean_deg, c.trans_mean_mm);
+  }
+}
+
+int RunFit(const FitArgs& a) {
+  auto options = OptionsOf(a);
+  if (!options.ok()) return ReportError(options.status());
+  auto poses = ReadPoses(a.poses);
+  if (!poses.ok()) return ReportError(poses.status());
+  ThreadPool pool(a.threads);
+  ConsoleProgress progress("fit", a.quiet);
+  auto fit = FitHand(*poses, *options, pool, progress);
+  progress.Finish();
+  if (!fit.ok()) return ReportError(fit.status());
+  std::vector<FingerChainFit> chains;
+  if (!a.no_chains) chains = FitFingerChains(*fit, *poses, {}, pool);
+  if (a.json) {
+    ModelJsonOptions o;
+    o.chains = a.no_chains ? nullptr : &chains;
+    fmt::print("{}\n", ModelJson(*fit, *poses, o).dump(1));
+  } else {
+    PrintTable(*fit, chains);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterFitCommand(CLI::App& app) {
+  auto a = std::make_shared<FitArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "fit", "Fit joint axes and select joint types from bone poses (pose JSON); prints the model");
+  cmd->add_option("POSES", a->poses,
+                  "pose JSON files ({\"poses\": [...]}, as handkin register --json prints)")
+      ->required();
+  cmd->add_option(
+      "--preset", a->preset,
+      "simple (9 deg, 6 mm), intermediate (6 deg, 3 mm; default), complex (3 deg, 2 mm)");
+  cmd->add_option("--rot-limit", a->rot_limit,
+                  "rotational limit on a joint's weighted-mean discrepancy (deg)");
+  cmd->add_option("--trans-limit", a->trans_limit, "translational limit (mm)");
+  cmd->add_option("--pin", a->pins, "fix a joint's type, e.g. --pin MCP3=2oia (repeatable)");
+  cmd->add_flag("--no-loocv", a->no_loocv, "skip the leave-one-out cross-validation");
+  cmd->add_flag("--no-chains", a->no_chains, "skip the whole-finger chain fits");
+  cmd->add_flag("--unweighted", a->unweighted,
+                "weigh every posture the same (ignore sigma_r, sigma_t)");
+  cmd->add_option("--threads", a->threads, "worker threads (default: all cores)");
+  cmd->add_flag("--json", a->json, "print DESIGN.md's model JSON");
+  cmd->add_flag("--quiet", a->quiet, "no progress line");
+  cmd->callback([a] { ExitCode() = RunFit(*a); });
+}
+
+}  // namespace handkin::cli
