@@ -79,22 +79,54 @@ Eigen::Vector3d JointLongDirection(const PoseSet& poses, Joint joint, const Hand
   return Between(poses, info.parent, info.child).value_or(frame.distal);
 }
 
+HandFrame JointFrame(const PoseSet& poses, Joint joint, const HandFrame& frame) {
+  if (InfoOf(joint).finger != 1) return frame;
+  Eigen::Vector3d palm = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (Bone b : {Bone::kMC2, Bone::kMC3, Bone::kMC4, Bone::kMC5}) {
+    if (auto c = poses.Centroid(b)) {
+      palm += *c;
+      ++n;
+    }
+  }
+  const auto child = poses.Centroid(InfoOf(joint).child);
+  if (n == 0 || !child) return frame;
+  const Eigen::Vector3d d = JointLongDirection(poses, joint, frame);
+  Eigen::Vector3d towards = palm / n - *child;
+  towards -= towards.dot(d) * d;
+  if (towards.norm() < 1e-6) return frame;
+  HandFrame f = frame;
+  f.palmar = towards.normalized();
+  // The thumb's CMC abducts out of the palm's plane (palmar abduction).
+  if (InfoOf(joint).kind == JointKind::kCMC) f.radial = frame.palmar;
+  return f;
+}
+
 std::vector<MotionRole> OrientAxes(JointTypeFitResult& fit, const Eigen::Vector3d& long_direction,
                                    const HandFrame& frame) {
   const JointTypeInfo& info = InfoOf(fit.type);
   const std::array<Eigen::Vector3d, 3> ideal = RoleDirections(long_direction, frame);
-  // The assignment of distinct roles to axes with the largest summed |cos|.
-  std::array<int, 3> roles = {0, 1, 2}, best = roles;
-  double best_score = -1;
-  do {
-    double score = 0;
-    for (int k = 0; k < info.axes; ++k)
-      score += std::abs(fit.axes.axes[k].direction.dot(ideal[roles[k]]));
-    if (score > best_score + 1e-12) {
-      best_score = score;
-      best = roles;
-    }
-  } while (std::next_permutation(roles.begin(), roles.end()));
+  // A joint's first motion is flexion: a hinge flexes, a two-coordinate joint flexes and
+  // abducts (in whichever order its axes come), a coupled hinge's second axis is the
+  // longitudinal rotation that goes with flexion, and only three-coordinate joints rotate
+  // freely. Among those roles, the assignment to axes with the largest summed |cos| wins.
+  std::array<int, 3> best = {0, 1, 2};
+  if (info.coupled) {
+    best = {0, 2, 1};
+  } else if (info.axes >= 2) {
+    std::array<int, 3> roles = {0, 1, 2};
+    double best_score = -1;
+    do {
+      if (info.axes == 2 && roles[2] != 2) continue;  // flexion and abduction only
+      double score = 0;
+      for (int k = 0; k < info.axes; ++k)
+        score += std::abs(fit.axes.axes[k].direction.dot(ideal[roles[k]]));
+      if (score > best_score + 1e-12) {
+        best_score = score;
+        best = roles;
+      }
+    } while (std::next_permutation(roles.begin(), roles.end()));
+  }
 
   for (int k = 0; k < info.axes; ++k) {
     const auto role = static_cast<MotionRole>(best[k]);

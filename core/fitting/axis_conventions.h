@@ -25,9 +25,17 @@ HandFrame EstimateHandFrame(const PoseSet& poses);
 // IMC joints use the hand's distal direction.
 Eigen::Vector3d JointLongDirection(const PoseSet& poses, Joint joint, const HandFrame& frame);
 
-// Gives each coordinate of `fit` a role (the axis nearest to the role's ideal direction:
-// flexion about the radio-ulnar line, abduction about the palmar one, rotation about the
-// long direction) and flips axes so that positive angles are flexion, abduction and
+// The directions a joint's roles and signs are read in: `palmar` is where flexion carries the
+// distal bone, `radial` where abduction does. The hand's frame, except for the thumb, which
+// flexes toward the palm's centre (the mean of the MC2-MC5 centroids) and whose CMC abducts
+// out of the palm's plane, toward the hand's palmar side (so the result need not be
+// orthonormal).
+HandFrame JointFrame(const PoseSet& poses, Joint joint, const HandFrame& frame);
+
+// Gives each coordinate of `fit` a role - a hinge's is flexion, a two-coordinate joint's are
+// flexion and abduction, assigned to the axes nearest to their ideal directions (flexion
+// about the radio-ulnar line, abduction about the palmar one, rotation about the long
+// direction) - and flips axes so that positive angles are flexion, abduction and
 // rotation by the right-hand rule about `long_direction`. Angles and coupling are negated
 // with the axes they belong to, so the modelled motion is unchanged. Returns one role per
 // coordinate.

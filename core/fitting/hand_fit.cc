@@ -158,7 +158,8 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     if (m.fitted && !progress.IsCancelled()) {
       JointTypeFitResult r = FitJointType(observations[j], type, options.joint);
       m.roles[static_cast<int>(type)] =
-          OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame), fit.frame);
+          OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame),
+                     JointFrame(poses, m.joint, fit.frame));
       m.candidates[static_cast<int>(type)] = std::move(r);
     }
     const int64_t n = done.fetch_add(1) + 1;

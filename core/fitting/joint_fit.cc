@@ -67,7 +67,8 @@ FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
   for (FittedMotion& m : candidates) {
     double cost = INFINITY;
     RotationFit refined =
-        RefineJointly(obs.rows, obs.child_centroid, skip, m.rotation, m.points, o, &cost);
+        RefineJointly(obs.rows, obs.child_centroid, JointReferencePoint(obs), skip,
+                      m.rotation, m.points, o, &cost);
     if (cost < best_cost) {
       best_cost = cost;
       best = {std::move(refined), m.points};
@@ -169,14 +170,15 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   // as the refitted joint allows to the left-out pose.
   Discrepancy cv;
   for (size_t j = 0; j < obs.rows.size(); ++j) {
-    const FittedMotion left = FitMotion(obs, type, static_cast<int>(j), o.rotation, &full);
+    const FittedMotion left =
+        FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, &full);
     const JointAxes axes = AxesOf(type, left.rotation.axes, left.points, left.rotation.coupling);
     const std::vector<double> q =
         type == JointType::k3ona
             ? FitAnglesJointly(obs.rows[j], obs.child_centroid, left.rotation.axes, left.points,
-                               rot.q[j], o.rotation)
+                               rot.q[j], o.loocv_rotation)
             : FitAngles(obs.rows[j].rotation, type, left.rotation.axes, left.rotation.coupling,
-                        rot.q[j], o.rotation);
+                        rot.q[j], o.loocv_rotation);
     const Errors e = ErrorsOf(axes, obs.rows[j], q, obs.child_centroid);
     cv.rot_mean_deg += obs.rows[j].w_r * e.rot_deg;
     cv.trans_mean_mm += obs.rows[j].w_t * e.trans_mm;

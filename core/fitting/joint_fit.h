@@ -29,6 +29,10 @@ struct Discrepancy {
 struct JointFitOptions {
   RotationFitOptions rotation;
   bool loocv = true;
+  // The leave-one-out refits start from the full-data fit, a posture's worth away from their
+  // optimum; a looser tolerance there changes the cross-validation figures by far less than
+  // their own spread and makes them several times faster (see the fitting benchmark).
+  RotationFitOptions loocv_rotation{.max_iterations = 50, .tolerance = 1e-6};
 };
 
 struct JointTypeFitResult {

@@ -8,6 +8,7 @@
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
 #include "core/phantom/phantom.h"
+#include "core/util/random.h"
 
 namespace handkin {
 
@@ -70,6 +71,42 @@ PoseSet PoseSet::FromTruth(const PhantomTruth& truth, double sigma_r, double sig
       pose.sigma_r = sigma_r;
       pose.sigma_t = sigma_t;
       s.Add(truth.postures[p].name, b, pose);
+    }
+  }
+  return s;
+}
+
+nlohmann::json PoseSet::ToJson() const {
+  nlohmann::json poses = nlohmann::json::array();
+  for (const std::string& posture : postures_) {
+    for (const auto& [key, pose] : poses_) {
+      if (key.first != posture) continue;
+      nlohmann::json j = BonePoseJson(posture, key.second, pose.motion, pose.centroid);
+      j["sigma_r_deg"] = RadToDeg(pose.sigma_r);
+      j["sigma_t_mm"] = pose.sigma_t;
+      j["status"] = pose.discarded ? "discarded" : "ok";
+      poses.push_back(std::move(j));
+    }
+  }
+  return {{"poses", std::move(poses)}};
+}
+
+PoseSet PoseSet::NoisyFromTruth(const PhantomTruth& truth, double sigma_r, double sigma_t,
+                                uint64_t seed) {
+  PoseSet s = FromTruth(truth, sigma_r, sigma_t);
+  Rng rng(seed);
+  // Per component sigma / sqrt(3): the RMS of the vector's length is sigma.
+  const auto noise = [&rng](double sigma) -> Eigen::Vector3d {
+    const double c = sigma / std::sqrt(3.0);
+    const double x = rng.Normal() * c, y = rng.Normal() * c, z = rng.Normal() * c;
+    return {x, y, z};
+  };
+  for (const std::string& posture : s.postures_) {
+    for (Bone b : truth.bones) {
+      BonePose& pose = s.poses_.at({posture, b});
+      const Eigen::Matrix3d r = MatrixFromRotationVector(noise(sigma_r)) * pose.motion.rotation;
+      const Eigen::Vector3d t = pose.motion.CentroidDisplacement(pose.centroid) + noise(sigma_t);
+      pose.motion = RigidTransform::FromCentroidDisplacement(r, t, pose.centroid);
     }
   }
   return s;

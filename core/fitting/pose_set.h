@@ -2,6 +2,7 @@
 // of registration (pose JSON), the phantom's truth, or the store.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
@@ -40,8 +41,18 @@ class PoseSet {
   // repeatedly). Poses with status "discarded" are kept as discarded.
   Status AddJson(const nlohmann::json& document);
 
+  // The same document back: every pose with its rotation, centroid displacement, centroid,
+  // sigmas and status.
+  nlohmann::json ToJson() const;
+
   // The phantom's true poses (every posture but the reference), with the given confidences.
   static PoseSet FromTruth(const PhantomTruth& truth, double sigma_r = 0, double sigma_t = 0);
+  // The true poses as a registration would measure them: every pose turned about its
+  // centroid by an isotropic random rotation with RMS angle sigma_r (radians) and its centroid
+  // moved by an isotropic random displacement with RMS length sigma_t (mm); those sigmas are
+  // recorded as the poses' confidences. Deterministic for a seed.
+  static PoseSet NoisyFromTruth(const PhantomTruth& truth, double sigma_r, double sigma_t,
+                                uint64_t seed);
 
  private:
   std::vector<std::string> postures_;

@@ -130,6 +130,22 @@ void RowMajor(const Eigen::Matrix3d& m, double* out) {
   }
 }
 
+// A vanishing pull of the axis points towards the joint's reference point: a point's place
+// along its own axis moves nothing, and without the pull the normal equations are singular
+// (see FitAxisPositions, which pins it the same way).
+struct PointPrior {
+  double reference[3];
+  double scale;
+
+  template <typename T>
+  bool operator()(const T* points, T* residual) const {
+    for (int k = 0; k < 3; ++k) {
+      for (int i = 0; i < 3; ++i) residual[3 * k + i] = scale * (points[3 * k + i] - reference[i]);
+    }
+    return true;
+  }
+};
+
 ceres::CostFunction* CombinedCost(const JointObservation& row,
                                   const Eigen::Vector3d& child_centroid) {
   auto* f = new CombinedResidual{};
@@ -288,7 +304,8 @@ RotationFit SolveFrom(std::span<const JointObservation> rows, JointType type, in
 }  // namespace
 
 RotationFit RefineJointly(std::span<const JointObservation> rows,
-                          const Eigen::Vector3d& child_centroid, int skip, const RotationFit& start,
+                          const Eigen::Vector3d& child_centroid,
+                          const Eigen::Vector3d& reference_point, int skip, const RotationFit& start,
                           std::vector<Eigen::Vector3d>& points, const RotationFitOptions& o,
                           double* combined_cost) {
   RotationFit fit = start;
@@ -299,11 +316,16 @@ RotationFit RefineJointly(std::span<const JointObservation> rows,
     for (int i = 0; i < 3; ++i) p[3 * k + i] = points[k][i];
   }
   ceres::Problem problem;
+  double total_w_t = 0;
   for (size_t j = 0; j < rows.size(); ++j) {
     if (static_cast<int>(j) == skip || fit.q[j].empty()) continue;
     problem.AddResidualBlock(CombinedCost(rows[j], child_centroid), nullptr, frame, p,
                              fit.q[j].data());
+    total_w_t += rows[j].w_t;
   }
+  auto* prior = new PointPrior{{reference_point[0], reference_point[1], reference_point[2]},
+                               std::sqrt(1e-8 * total_w_t)};
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PointPrior, 9, 9>(prior), nullptr, p);
   problem.SetManifold(frame, new ceres::QuaternionManifold);
   ceres::Solver::Options options = SolverOptions(o);
   auto* ordering = new ceres::ParameterBlockOrdering;

@@ -52,9 +52,11 @@ std::vector<double> FitAngles(const Eigen::Matrix3d& measured, JointType type,
 // where a 3ona joint's frame lies (eq. 11 has a continuum of minima): for it the axes, their
 // positions and the angles are refined together, minimising
 //   sum_j w_rj angdist_j^2 + w_tj |t_mj - t_rj|^2
-// (both terms in units of their own variance). Returns the refined fit; `points` in and out.
+// (both terms in units of their own variance), the points' unobservable places along their
+// axes pinned near `reference_point`. Returns the refined fit; `points` in and out.
 RotationFit RefineJointly(std::span<const JointObservation> rows,
-                          const Eigen::Vector3d& child_centroid, int skip, const RotationFit& start,
+                          const Eigen::Vector3d& child_centroid,
+                          const Eigen::Vector3d& reference_point, int skip, const RotationFit& start,
                           std::vector<Eigen::Vector3d>& points, const RotationFitOptions& options,
                           double* combined_cost);
 

@@ -268,17 +268,24 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
   });
   for (const Status& s : errors) HANDKIN_RETURN_IF_ERROR(s);
 
-  const std::string truth_path = (std::filesystem::path(directory) / "truth.json").string();
-  const std::string tmp = truth_path + ".tmp";
+  HANDKIN_RETURN_IF_ERROR(
+      WritePhantomTruth(truth, (std::filesystem::path(directory) / "truth.json").string()));
+  progress.Update(total, total, "done");
+  return truth;
+}
+
+Status WritePhantomTruth(const PhantomTruth& truth, const std::string& path) {
+  // Written aside and renamed, so a reader never sees half a file.
+  const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp);
     f << truth.ToJson().dump(1) << '\n';
     if (!f) return UnavailableError("phantom-write-failed", fmt::format("cannot write {}", tmp));
   }
-  std::filesystem::rename(tmp, truth_path, ec);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
   if (ec) return UnavailableError("phantom-write-failed", ec.message());
-  progress.Update(total, total, "done");
-  return truth;
+  return Status::Ok();
 }
 
 StatusOr<PhantomTruth> ReadPhantomTruth(const std::string& path) {

@@ -69,5 +69,6 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
 StatusOr<PhantomTruth> SimulateTruth(const PhantomOptions& options, ParallelFor& parallel);
 
 StatusOr<PhantomTruth> ReadPhantomTruth(const std::string& path);
+Status WritePhantomTruth(const PhantomTruth& truth, const std::string& path);
 
 }  // namespace handkin

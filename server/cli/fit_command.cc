@@ -7,6 +7,8 @@
 
 #include "core/fitting/chain_fit.h"
 #include "core/fitting/hand_fit.h"
+#include "core/geometry/rotation.h"
+#include "core/phantom/phantom.h"
 #include "core/io/model_json.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
@@ -22,6 +24,8 @@ struct FitArgs {
   double rot_limit = 0, trans_limit = 0;
   std::vector<std::string> pins;
   bool no_loocv = false, no_chains = false, unweighted = false;
+  double noise_deg = 0, noise_mm = 0;
+  uint64_t noise_seed = 1;
   int threads = 0;
   bool json = false, quiet = false;
 };
@@ -56,14 +60,29 @@ StatusOr<HandFitOptions> OptionsOf(const FitArgs& a) {
   return o;
 }
 
-StatusOr<PoseSet> ReadPoses(const std::vector<std::string>& paths) {
+// A phantom's truth.json is recognised by its joints and postures; its true poses are used,
+// with the simulated registration error of --noise-deg / --noise-mm.
+bool IsPhantomTruth(const nlohmann::json& j) {
+  return j.is_object() && j.contains("joints") && j.contains("postures") && !j.contains("poses");
+}
+
+StatusOr<PoseSet> ReadPoses(const FitArgs& a) {
   PoseSet poses;
-  for (const std::string& path : paths) {
+  for (const std::string& path : a.poses) {
     std::ifstream f(path);
     if (!f) return NotFoundError("poses-unreadable", fmt::format("cannot open {}", path));
     const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
     if (j.is_discarded())
       return InvalidArgumentError("poses-invalid", fmt::format("{} is not JSON", path));
+    if (IsPhantomTruth(j)) {
+      if (a.poses.size() != 1) {
+        return InvalidArgumentError("poses-invalid",
+                                    "a phantom's truth.json is fitted on its own, not merged");
+      }
+      auto truth = PhantomTruth::FromJson(j);
+      if (!truth.ok()) return truth.status().WithContext(path);
+      return PoseSet::NoisyFromTruth(*truth, DegToRad(a.noise_deg), a.noise_mm, a.noise_seed);
+    }
     HANDKIN_RETURN_IF_ERROR(poses.AddJson(j).WithContext(path));
   }
   return poses;
@@ -101,7 +120,11 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
 int RunFit(const FitArgs& a) {
   auto options = OptionsOf(a);
   if (!options.ok()) return ReportError(options.status());
-  auto poses = ReadPoses(a.poses);
+  if (!(a.noise_deg >= 0 && a.noise_mm >= 0)) {
+    return ReportError(InvalidArgumentError("fit-options-invalid",
+                                            "--noise-deg and --noise-mm must be non-negative"));
+  }
+  auto poses = ReadPoses(a);
   if (!poses.ok()) return ReportError(poses.status());
   ThreadPool pool(a.threads);
   ConsoleProgress progress("fit", a.quiet);
@@ -127,7 +150,8 @@ void RegisterFitCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "fit", "Fit joint axes and select joint types from bone poses (pose JSON); prints the model");
   cmd->add_option("POSES", a->poses,
-                  "pose JSON files ({\"poses\": [...]}, as handkin register --json prints)")
+                  "pose JSON files ({\"poses\": [...]}, as handkin register --json prints), or one "
+                  "phantom truth.json")
       ->required();
   cmd->add_option(
       "--preset", a->preset,
@@ -140,6 +164,11 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_flag("--no-chains", a->no_chains, "skip the whole-finger chain fits");
   cmd->add_flag("--unweighted", a->unweighted,
                 "weigh every posture the same (ignore sigma_r, sigma_t)");
+  cmd->add_option("--noise-deg", a->noise_deg,
+                  "truth.json input: RMS rotation error added to every pose (deg)");
+  cmd->add_option("--noise-mm", a->noise_mm,
+                  "truth.json input: RMS centroid error added to every pose (mm)");
+  cmd->add_option("--noise-seed", a->noise_seed, "truth.json input: seed of the added error");
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores)");
   cmd->add_flag("--json", a->json, "print DESIGN.md's model JSON");
   cmd->add_flag("--quiet", a->quiet, "no progress line");

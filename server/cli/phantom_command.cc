@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <filesystem>
 
 #include "core/phantom/phantom.h"
 #include "server/cli/cli_util.h"
@@ -21,6 +22,7 @@ struct PhantomArgs {
   std::string bones;
   std::vector<std::string> joint_types;
   bool no_image = false;
+  bool truth_only = false;
   int compression = 1;
   int threads = 0;
   bool quiet = false;
@@ -56,10 +58,30 @@ StatusOr<PhantomOptions> OptionsFrom(const PhantomArgs& a) {
   return o;
 }
 
+// The truth alone (joints, postures, poses), no scans: input for `handkin fit` in seconds.
+int RunTruthOnly(const PhantomOptions& options, const PhantomArgs& args, ThreadPool& pool) {
+  auto truth = SimulateTruth(options, pool);
+  if (!truth.ok()) return ReportError(truth.status());
+  std::error_code ec;
+  std::filesystem::create_directories(args.out, ec);
+  if (ec) {
+    return ReportError(UnavailableError("phantom-write-failed",
+                                        fmt::format("cannot create {}: {}", args.out, ec.message())));
+  }
+  const std::string path = (std::filesystem::path(args.out) / "truth.json").string();
+  if (Status s = WritePhantomTruth(*truth, path); !s.ok()) return ReportError(s);
+  if (!args.quiet) {
+    fmt::print("wrote the truth of {} postures of {} bones (no scans) to {}\n",
+               truth->postures.size(), truth->bones.size(), path);
+  }
+  return 0;
+}
+
 int RunPhantom(const PhantomArgs& args) {
   auto options = OptionsFrom(args);
   if (!options.ok()) return ReportError(options.status());
   ThreadPool pool(args.threads);
+  if (args.truth_only) return RunTruthOnly(*options, args, pool);
   ConsoleProgress progress("phantom", args.quiet);
   const auto start = std::chrono::steady_clock::now();
   auto truth = WritePhantom(*options, args.out, pool, progress);
@@ -97,6 +119,8 @@ void RegisterPhantomCommand(CLI::App& app) {
   cmd->add_option("--joint-type", args->joint_types,
                   "give a joint another type, e.g. --joint-type MCP3=3oia (repeatable)");
   cmd->add_flag("--no-image", args->no_image, "write label maps only");
+  cmd->add_flag("--truth-only", args->truth_only,
+                "write truth.json only (joints, postures, bone poses), no scans; for handkin fit");
   cmd->add_option("--compression", args->compression, "gzip level 1-9")->capture_default_str();
   cmd->add_option("--threads", args->threads, "worker threads (default: all cores)");
   cmd->add_flag("--quiet", args->quiet, "no progress or summary");
