@@ -132,7 +132,6 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
   if (poses.size() == 0) return InvalidArgumentError("poses-empty", "no bone poses to fit");
 
   HandFit fit;
-  fit.limits = options.limits;
   fit.postures = poses.postures();
   fit.frame = EstimateHandFrame(poses);
   std::array<JointObservations, kJointCount> observations;
@@ -157,9 +156,8 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     JointModel& m = fit.joints[j];
     if (m.fitted && !progress.IsCancelled()) {
       JointTypeFitResult r = FitJointType(observations[j], type, options.joint);
-      m.roles[static_cast<int>(type)] =
-          OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame),
-                     JointFrame(poses, m.joint, fit.frame));
+      m.roles[static_cast<int>(type)] = OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame),
+                                                   JointFrame(poses, m.joint, fit.frame));
       m.candidates[static_cast<int>(type)] = std::move(r);
     }
     const int64_t n = done.fetch_add(1) + 1;
@@ -167,12 +165,20 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
   });
   if (progress.IsCancelled()) return CancelledError("fitting cancelled");
 
+  SelectTypes(fit, options.limits, options.pinned);
+  return fit;
+}
+
+void SelectTypes(HandFit& fit, const ModelLimits& limits,
+                 const std::array<std::optional<JointType>, kJointCount>& pinned) {
+  fit.limits = limits;
+  fit.dof = 0;
   for (JointModel& m : fit.joints) {
+    m.pinned = false;
     if (!m.fitted) continue;
-    Select(m, options.limits, options.pinned[Index(m.joint)]);
+    Select(m, limits, pinned[Index(m.joint)]);
     fit.dof += InfoOf(m.type).dof;
   }
-  return fit;
 }
 
 }  // namespace handkin

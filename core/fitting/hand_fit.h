@@ -83,4 +83,9 @@ struct HandFit {
 StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
                           ParallelFor& parallel, Progress& progress);
 
+// Selects every joint's type again for other limits or pins, from the candidates already
+// fitted (no refitting: a model at another preset costs nothing).
+void SelectTypes(HandFit& fit, const ModelLimits& limits,
+                 const std::array<std::optional<JointType>, kJointCount>& pinned = {});
+
 }  // namespace handkin

@@ -66,9 +66,8 @@ FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
   double best_cost = INFINITY;
   for (FittedMotion& m : candidates) {
     double cost = INFINITY;
-    RotationFit refined =
-        RefineJointly(obs.rows, obs.child_centroid, JointReferencePoint(obs), skip,
-                      m.rotation, m.points, o, &cost);
+    RotationFit refined = RefineJointly(obs.rows, obs.child_centroid, JointReferencePoint(obs),
+                                        skip, m.rotation, m.points, o, &cost);
     if (cost < best_cost) {
       best_cost = cost;
       best = {std::move(refined), m.points};
@@ -170,8 +169,7 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   // as the refitted joint allows to the left-out pose.
   Discrepancy cv;
   for (size_t j = 0; j < obs.rows.size(); ++j) {
-    const FittedMotion left =
-        FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, &full);
+    const FittedMotion left = FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, &full);
     const JointAxes axes = AxesOf(type, left.rotation.axes, left.points, left.rotation.coupling);
     const std::vector<double> q =
         type == JointType::k3ona

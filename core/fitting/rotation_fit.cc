@@ -8,6 +8,7 @@
 #include <Eigen/QR>
 #include <array>
 #include <cmath>
+#include <mutex>
 
 #include "core/fitting/joint_types/joint_type_fit.h"
 #include "core/fitting/rotation_jet.h"
@@ -198,7 +199,19 @@ std::vector<Eigen::Vector3d> Normalised(const std::vector<Eigen::Vector3d>& star
   return axes;
 }
 
+// Levenberg-Marquardt recovers from a failed Cholesky step by raising its damping, which
+// happens routinely in degenerate fits (a 3ona joint fitted to a hinge's exact motion leaves
+// two axes unseen). Ceres warns through glog at every such step; for users that is noise, so
+// only errors are logged.
+void QuietSolverWarnings() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (FLAGS_minloglevel < google::GLOG_ERROR) FLAGS_minloglevel = google::GLOG_ERROR;
+  });
+}
+
 ceres::Solver::Options SolverOptions(const RotationFitOptions& o) {
+  QuietSolverWarnings();
   ceres::Solver::Options s;
   s.linear_solver_type = ceres::DENSE_SCHUR;
   s.max_num_iterations = o.max_iterations;
@@ -305,9 +318,9 @@ RotationFit SolveFrom(std::span<const JointObservation> rows, JointType type, in
 
 RotationFit RefineJointly(std::span<const JointObservation> rows,
                           const Eigen::Vector3d& child_centroid,
-                          const Eigen::Vector3d& reference_point, int skip, const RotationFit& start,
-                          std::vector<Eigen::Vector3d>& points, const RotationFitOptions& o,
-                          double* combined_cost) {
+                          const Eigen::Vector3d& reference_point, int skip,
+                          const RotationFit& start, std::vector<Eigen::Vector3d>& points,
+                          const RotationFitOptions& o, double* combined_cost) {
   RotationFit fit = start;
   std::array<double, 4> frame_quaternion = FrameQuaternion(start.axes);
   double* frame = frame_quaternion.data();
@@ -324,7 +337,7 @@ RotationFit RefineJointly(std::span<const JointObservation> rows,
     total_w_t += rows[j].w_t;
   }
   auto* prior = new PointPrior{{reference_point[0], reference_point[1], reference_point[2]},
-                               std::sqrt(1e-8 * total_w_t)};
+                               std::sqrt(1e-10 * total_w_t)};
   problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PointPrior, 9, 9>(prior), nullptr, p);
   problem.SetManifold(frame, new ceres::QuaternionManifold);
   ceres::Solver::Options options = SolverOptions(o);

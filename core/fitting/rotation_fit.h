@@ -56,9 +56,9 @@ std::vector<double> FitAngles(const Eigen::Matrix3d& measured, JointType type,
 // axes pinned near `reference_point`. Returns the refined fit; `points` in and out.
 RotationFit RefineJointly(std::span<const JointObservation> rows,
                           const Eigen::Vector3d& child_centroid,
-                          const Eigen::Vector3d& reference_point, int skip, const RotationFit& start,
-                          std::vector<Eigen::Vector3d>& points, const RotationFitOptions& options,
-                          double* combined_cost);
+                          const Eigen::Vector3d& reference_point, int skip,
+                          const RotationFit& start, std::vector<Eigen::Vector3d>& points,
+                          const RotationFitOptions& options, double* combined_cost);
 
 // For 3ona, as FitAngles but with RefineJointly's objective: the angles that bring one
 // posture's rotation and centroid displacement closest, axes and points held.

@@ -85,10 +85,12 @@ int RunCompare(const CompareArgs& a) {
     return 0;
   }
   if (a.per_pose) {
-    fmt::print("{:<8} {:<5} {:<10} {:>12} {:>12}\n", "posture", "bone", "status", "rot_err_deg", "centroid_mm");
+    fmt::print("{:<8} {:<5} {:<10} {:>12} {:>12}\n", "posture", "bone", "status", "rot_err_deg",
+               "centroid_mm");
     for (const auto& r : rows) {
-      fmt::print("{:<8} {:<5} {:<10} {:>12.3f} {:>12.3f}\n", r["posture"].get<std::string>(), r["bone"].get<std::string>(),
-                 r["status"].get<std::string>(), r["rotation_error_deg"].get<double>(), r["centroid_error_mm"].get<double>());
+      fmt::print("{:<8} {:<5} {:<10} {:>12.3f} {:>12.3f}\n", r["posture"].get<std::string>(),
+                 r["bone"].get<std::string>(), r["status"].get<std::string>(),
+                 r["rotation_error_deg"].get<double>(), r["centroid_error_mm"].get<double>());
     }
   }
   fmt::print("{} poses against the truth ({} discarded):\n", rot.size(), discarded);

@@ -65,8 +65,8 @@ int RunTruthOnly(const PhantomOptions& options, const PhantomArgs& args, ThreadP
   std::error_code ec;
   std::filesystem::create_directories(args.out, ec);
   if (ec) {
-    return ReportError(UnavailableError("phantom-write-failed",
-                                        fmt::format("cannot create {}: {}", args.out, ec.message())));
+    return ReportError(UnavailableError(
+        "phantom-write-failed", fmt::format("cannot create {}: {}", args.out, ec.message())));
   }
   const std::string path = (std::filesystem::path(args.out) / "truth.json").string();
   if (Status s = WritePhantomTruth(*truth, path); !s.ok()) return ReportError(s);

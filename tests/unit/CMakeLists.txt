@@ -34,3 +34,8 @@ handkin_test(core_registration_test unit
   registration/registration_test.cc
   registration/phantom_registration_test.cc
   registration/register_command_test.cc)
+
+handkin_test(core_fitting_test unit
+  fitting/joint_types_test.cc
+  fitting/phantom_fit_test.cc
+  fitting/fit_command_test.cc)

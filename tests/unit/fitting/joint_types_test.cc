@@ -1,0 +1,188 @@
+// Each of the eight joint types fitted to motions that type generates: exact ones are
+// recovered to 1e-6, noisy ones within what the noise allows.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/fitting/joint_fit.h"
+#include "core/geometry/rotation.h"
+#include "core/util/random.h"
+
+namespace handkin {
+namespace {
+
+constexpr int kPostures = 40;
+
+// The angle between two axes (radians), robust near zero; axes have no sign.
+double AxisAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), std::abs(a.dot(b)));
+}
+
+// Distance between two lines, measured at the point of `b` nearest `at`.
+double LineDistanceNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& at) {
+  const Eigen::Vector3d on_b = b.point + b.direction * b.direction.dot(at - b.point);
+  const Eigen::Vector3d d = on_b - a.point;
+  return (d - a.direction * a.direction.dot(d)).norm();
+}
+
+// A joint of `type` in a random frame: orthogonal types get orthogonal axes, oblique ones
+// axes 37 degrees off orthogonal, non-intersecting ones axes a few millimetres apart.
+JointAxes TrueAxes(JointType type, Rng& rng) {
+  const JointTypeInfo& info = InfoOf(type);
+  const Eigen::Matrix3d frame = RandomRotation(rng);
+  const Eigen::Vector3d p0(rng.Uniform(-5, 5), rng.Uniform(-5, 5), rng.Uniform(-5, 5));
+  JointAxes axes;
+  axes.type = type;
+  for (int k = 0; k < info.axes; ++k) {
+    Eigen::Vector3d d = frame.col(k);
+    if (!info.orthogonal && k > 0) d = (d + 0.75 * frame.col(0)).normalized();
+    Eigen::Vector3d p = p0;
+    if (!info.intersecting)
+      p += 3.0 * k * frame.col((k + 1) % 3) + 2.0 * k * frame.col((k + 2) % 3);
+    axes.axes.push_back({d, p});
+  }
+  if (info.coupled) axes.coupling = 0.4;
+  return axes;
+}
+
+struct Synthetic {
+  JointAxes truth;
+  JointObservations obs;
+  std::vector<RigidTransform> true_motions;
+  double rms_angle = 0;  // of the first coordinate, radians
+};
+
+// Motions of `truth` for random coordinates (the first spans +-60 degrees, the others less),
+// measured with isotropic noise of RMS angle noise_r (rad) and RMS length noise_t (mm).
+Synthetic Generate(JointType type, double noise_r, double noise_t, uint64_t seed) {
+  Rng rng(seed);
+  Synthetic s;
+  s.truth = TrueAxes(type, rng);
+  s.obs.joint = Joint::kMCP3;
+  s.obs.parent_centroid = Eigen::Vector3d(0, 30, 0);
+  s.obs.child_centroid = Eigen::Vector3d(1, -20, 2);
+  const auto noise = [&rng](double sigma) -> Eigen::Vector3d {
+    const double c = sigma / std::sqrt(3.0);
+    const double x = rng.Normal() * c, y = rng.Normal() * c, z = rng.Normal() * c;
+    return {x, y, z};
+  };
+  double sum_q2 = 0;
+  for (int j = 0; j < kPostures; ++j) {
+    std::vector<double> q;
+    for (int k = 0; k < InfoOf(type).dof; ++k) q.push_back(rng.Uniform(-1.05, 1.05) / (1 + k));
+    sum_q2 += q[0] * q[0];
+    const RigidTransform m = s.truth.Motion(q);
+    s.true_motions.push_back(m);
+    JointObservation row;
+    row.posture = "p" + std::to_string(j);
+    row.rotation = MatrixFromRotationVector(noise(noise_r)) * m.rotation;
+    row.displacement = m.CentroidDisplacement(s.obs.child_centroid) + noise(noise_t);
+    // Weights as eqs. 12 and 16 give them for the noise (per-component variances).
+    row.w_r = noise_r > 0 ? 3.0 / (noise_r * noise_r) : 1e6;
+    row.w_t = noise_t > 0 ? 3.0 / (noise_t * noise_t) : 1e6 / 3283.0;
+    s.obs.rows.push_back(row);
+  }
+  s.rms_angle = std::sqrt(sum_q2 / kPostures);
+  return s;
+}
+
+class EveryJointType : public ::testing::TestWithParam<JointType> {};
+
+// 1e-6 in radians (rotations, axis directions) and millimetres (translations, axis lines).
+TEST_P(EveryJointType, RecoversExactMotionsToOneMillionth) {
+  const JointType type = GetParam();
+  const Synthetic s = Generate(type, 0, 0, 100 + static_cast<int>(type));
+  JointFitOptions options;
+  options.loocv = false;
+  const JointTypeFitResult fit = FitJointType(s.obs, type, options);
+
+  EXPECT_LT(DegToRad(fit.discrepancy.rot_max_deg), 1e-6);
+  EXPECT_LT(fit.discrepancy.trans_max_mm, 1e-6);
+  for (int j = 0; j < kPostures; ++j) {
+    const RigidTransform m = fit.axes.Motion(fit.angles[j]);
+    EXPECT_LT(AngDist(m.rotation, s.true_motions[j].rotation), 1e-6);
+    EXPECT_LT((m.translation - s.true_motions[j].translation).norm(), 1e-6);
+  }
+  // Three orthogonal intersecting axes turn a bone into any orientation: their directions are
+  // not determined by the motion (any frame reproduces it), so only the motion is checked.
+  if (type == JointType::k3oia) return;
+  const Eigen::Vector3d at = JointReferencePoint(s.obs);
+  for (size_t k = 0; k < s.truth.axes.size(); ++k) {
+    EXPECT_LT(AxisAngle(fit.axes.axes[k].direction, s.truth.axes[k].direction), 1e-6) << k;
+    EXPECT_LT(LineDistanceNear(fit.axes.axes[k], s.truth.axes[k], at), 1e-6) << k;
+  }
+  if (InfoOf(type).coupled) {
+    EXPECT_NEAR(std::abs(fit.axes.coupling), 0.4, 1e-6);
+  }
+}
+
+TEST_P(EveryJointType, FitsNoisyMotionsWithinTheNoise) {
+  const JointType type = GetParam();
+  const double noise_r = DegToRad(1.0), noise_t = 0.1;
+  const Synthetic s = Generate(type, noise_r, noise_t, 200 + static_cast<int>(type));
+  const JointTypeFitResult fit = FitJointType(s.obs, type, JointFitOptions{});
+  const int dof = InfoOf(type).dof;
+
+  // A correct model leaves the noise as its residual: no more than its RMS, and (with fewer
+  // coordinates than rotational freedoms) not much less.
+  EXPECT_LE(fit.discrepancy.rot_mean_deg, RadToDeg(noise_r));
+  if (dof < 3) {
+    EXPECT_GE(fit.discrepancy.rot_mean_deg, 0.3 * RadToDeg(noise_r));
+  }
+  // The modelled displacement inherits the modelled rotation's error over the lever from the
+  // axis to the centroid (about 25 mm here).
+  EXPECT_LE(fit.discrepancy.trans_mean_mm, noise_t + noise_r * 25.0);
+
+  // The model filters the rotational noise: its rotations lie closer to the true ones than
+  // the measurements do (where it cannot follow every rotation).
+  double model_r = 0, meas_r = 0;
+  for (int j = 0; j < kPostures; ++j) {
+    const RigidTransform m = fit.axes.Motion(fit.angles[j]);
+    const RigidTransform& t = s.true_motions[j];
+    model_r += AngDist(m.rotation, t.rotation);
+    meas_r += AngDist(s.obs.rows[j].rotation, t.rotation);
+  }
+  if (dof < 3) {
+    EXPECT_LT(model_r, meas_r);
+  }
+
+  // Where an axis is fixed by the rotations to first order (hinges, and the orthogonal
+  // two-axis types), its direction is within a few standard errors:
+  // sigma per component / (sqrt(n) * RMS angle).
+  if (type == JointType::k1a || type == JointType::k2oia || type == JointType::k2ona) {
+    const double standard_error =
+        RadToDeg(noise_r / std::sqrt(3.0) / (std::sqrt(kPostures) * s.rms_angle));
+    EXPECT_LT(RadToDeg(AxisAngle(fit.axes.axes[0].direction, s.truth.axes[0].direction)),
+              5 * standard_error);
+  }
+  // Leaving a posture out can only make it harder to explain.
+  ASSERT_TRUE(fit.loocv.has_value());
+  EXPECT_GE(fit.loocv->rot_mean_deg, fit.discrepancy.rot_mean_deg - 1e-9);
+  EXPECT_GE(fit.loocv->trans_mean_mm, fit.discrepancy.trans_mean_mm - 1e-9);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllTypes, EveryJointType,
+                         ::testing::Values(JointType::k1a, JointType::k2cia, JointType::k2oia,
+                                           JointType::k2ia, JointType::k2ona, JointType::k2na,
+                                           JointType::k3oia, JointType::k3ona),
+                         [](const auto& p) { return "t" + std::string(NameOf(p.param)); });
+
+TEST(AxisPositions, PinTheUnseenComponentToThePointNearestTheJoint) {
+  const Synthetic s = Generate(JointType::k1a, 0, 0, 7);
+  JointFitOptions options;
+  options.loocv = false;
+  const JointTypeFitResult fit = FitJointType(s.obs, JointType::k1a, options);
+  const JointAxis& a = fit.axes.axes[0];
+  // The point is the foot of the perpendicular from the joint's reference point.
+  EXPECT_LT(std::abs(a.direction.dot(a.point - JointReferencePoint(s.obs))), 1e-6);
+}
+
+TEST(JointFit, LeavesNothingToFitWithoutObservations) {
+  JointObservations empty;
+  const JointTypeFitResult fit = FitJointType(empty, JointType::k2oia, JointFitOptions{});
+  EXPECT_TRUE(fit.angles.empty());
+  EXPECT_FALSE(fit.loocv.has_value());
+}
+
+}  // namespace
+}  // namespace handkin

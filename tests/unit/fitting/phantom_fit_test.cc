@@ -1,0 +1,296 @@
+// The whole hand fitted to the phantom's true poses, with the error a registration leaves
+// (about 1.5 degrees and 0.15 mm per pose) and without: axes against the truth and against
+// the closed-form SARA / SCoRE estimates, type selection, LOOCV, roles and signs, finger
+// chains and forward kinematics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "core/fitting/chain_fit.h"
+#include "core/fitting/closed_form.h"
+#include "core/fitting/hand_fit.h"
+#include "core/geometry/rotation.h"
+#include "core/phantom/phantom.h"
+#include "server/thread_pool.h"
+
+namespace handkin {
+namespace {
+
+class NoProgress : public Progress {
+ public:
+  void Update(int64_t, int64_t, std::string_view) override {}
+};
+
+double AxisAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return RadToDeg(std::atan2(a.cross(b).norm(), std::abs(a.dot(b))));
+}
+
+// How far line `a` passes from line `b` at b's point nearest `at` (mm).
+double LineDistanceNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& at) {
+  const Eigen::Vector3d on_b = b.point + b.direction * b.direction.dot(at - b.point);
+  const Eigen::Vector3d d = on_b - a.point;
+  return (d - a.direction * a.direction.dot(d)).norm();
+}
+
+// The range a coordinate covers over the phantom's postures (the reference's 0 included).
+std::array<double, 2> CoveredRangeDeg(const PhantomTruth& truth, Joint joint, size_t coordinate) {
+  std::array<double, 2> r = {0, 0};
+  for (const TruthPosture& p : truth.postures) {
+    r[0] = std::min(r[0], RadToDeg(p.coordinates[Index(joint)][coordinate]));
+    r[1] = std::max(r[1], RadToDeg(p.coordinates[Index(joint)][coordinate]));
+  }
+  return r;
+}
+
+constexpr double kNoiseDeg = 1.5, kNoiseMm = 0.15;
+
+// Limits just above what the noise leaves (a hinge explains its poses to about 1.6 degrees
+// and 0.5 mm): every simplification the truth does not allow shows. At the paper's presets the
+// phantom's thumb is simplified - its MCP1 abducts only 25 degrees and its CMC1 axes, 9 mm
+// apart, are explained by intersecting ones to about 2 mm.
+constexpr ModelLimits kNearNoise{3.0, 1.5};
+
+struct Fixture {
+  PhantomTruth truth;
+  PoseSet noisy, exact;
+  HandFit noisy_fit, exact_fit;  // at kNearNoise
+  std::vector<FingerChainFit> exact_chains, noisy_chains;
+};
+
+const Fixture& F() {
+  static const std::unique_ptr<Fixture> f = [] {
+    auto fx = std::make_unique<Fixture>();
+    ThreadPool pool;
+    NoProgress progress;
+    PhantomOptions options;
+    options.model.sdf_spacing_mm = 1.0;  // the poses do not depend on it
+    fx->truth = SimulateTruth(options, pool).value();
+    fx->noisy = PoseSet::NoisyFromTruth(fx->truth, DegToRad(kNoiseDeg), kNoiseMm, 11);
+    fx->exact = PoseSet::FromTruth(fx->truth);
+    HandFitOptions o;
+    o.limits = kNearNoise;
+    fx->noisy_fit = FitHand(fx->noisy, o, pool, progress).value();
+    o.joint.loocv = false;
+    fx->exact_fit = FitHand(fx->exact, o, pool, progress).value();
+    fx->exact_chains = FitFingerChains(fx->exact_fit, fx->exact, {}, pool);
+    fx->noisy_chains = FitFingerChains(fx->noisy_fit, fx->noisy, {}, pool);
+    return fx;
+  }();
+  return *f;
+}
+
+const JointTypeFitResult& TrueTypeFit(const HandFit& fit, const JointTruth& t) {
+  return fit.joints[Index(t.joint)].candidates[static_cast<int>(t.axes.type)];
+}
+
+TEST(PhantomFit, SelectsThePhantomsTrueStructureAtLimitsNearTheNoise) {
+  int true_dof = 0;
+  for (const JointTruth& t : F().truth.joints) {
+    const JointModel& m = F().noisy_fit.joints[Index(t.joint)];
+    EXPECT_EQ(m.type, t.axes.type) << NameOf(t.joint);
+    EXPECT_TRUE(m.meets_limits) << NameOf(t.joint);
+    true_dof += InfoOf(t.axes.type).dof;
+  }
+  EXPECT_EQ(F().noisy_fit.dof, true_dof);
+}
+
+TEST(PhantomFit, SimplerPresetsGiveFewerDegreesOfFreedom) {
+  HandFit fit = F().noisy_fit;
+  EXPECT_EQ(fit.joints[Index(Joint::kCMC1)].type, JointType::k2ona);
+  SelectTypes(fit, HandFitOptions::Preset("complex")->limits);
+  const int complex_dof = fit.dof;
+  EXPECT_LE(complex_dof, F().noisy_fit.dof);
+  SelectTypes(fit, HandFitOptions::Preset("intermediate")->limits);
+  const int intermediate_dof = fit.dof;
+  SelectTypes(fit, HandFitOptions::Preset("simple")->limits);
+  EXPECT_LE(fit.dof, intermediate_dof);
+  EXPECT_LT(intermediate_dof, complex_dof);
+  EXPECT_GE(fit.dof, 18);  // every fitted joint keeps at least one coordinate
+  // The selected type is always the simplest that meets the limits.
+  for (const JointModel& m : fit.joints) {
+    for (int t = 0; t < static_cast<int>(m.type); ++t) {
+      const Discrepancy& d = m.candidates[t].discrepancy;
+      EXPECT_FALSE(d.rot_mean_deg <= 9 && d.trans_mean_mm <= 6) << NameOf(m.joint);
+    }
+  }
+}
+
+TEST(PhantomFit, PinnedTypesAreKept) {
+  HandFit fit = F().noisy_fit;
+  std::array<std::optional<JointType>, kJointCount> pins;
+  pins[Index(Joint::kPIP3)] = JointType::k3ona;
+  SelectTypes(fit, fit.limits, pins);
+  EXPECT_EQ(fit.joints[Index(Joint::kPIP3)].type, JointType::k3ona);
+  EXPECT_TRUE(fit.joints[Index(Joint::kPIP3)].pinned);
+  EXPECT_EQ(fit.dof, F().noisy_fit.dof + 2);
+}
+
+TEST(PhantomFit, HingeAxesAreAtLeastAsCloseAsSara) {
+  for (const JointTruth& t : F().truth.joints) {
+    if (t.axes.type != JointType::k1a) continue;
+    const JointObservations obs = ObserveJoint(F().noisy, t.joint);
+    const Eigen::Vector3d at = JointReferencePoint(obs);
+    const JointAxis& fitted = TrueTypeFit(F().noisy_fit, t).axes.axes[0];
+    const JointAxis sara = SaraAxis(obs);
+    const JointAxis& truth = t.axes.axes[0];
+    // Both use the same rotations for the direction; a hundredth of a degree is rounding.
+    EXPECT_LE(AxisAngleDeg(fitted.direction, truth.direction),
+              AxisAngleDeg(sara.direction, truth.direction) + 0.01)
+        << NameOf(t.joint);
+    EXPECT_LE(LineDistanceNear(fitted, truth, at), LineDistanceNear(sara, truth, at) + 0.02)
+        << NameOf(t.joint);
+  }
+}
+
+TEST(PhantomFit, TwoAxisJointsBeatSaraAndMatchScore) {
+  double fitted_sum = 0, sara_sum = 0;
+  int n = 0;
+  for (const JointTruth& t : F().truth.joints) {
+    if (InfoOf(t.axes.type).axes != 2) continue;
+    const JointObservations obs = ObserveJoint(F().noisy, t.joint);
+    const JointAxes& fitted = TrueTypeFit(F().noisy_fit, t).axes;
+    fitted_sum += AxisAngleDeg(fitted.axes[0].direction, t.axes.axes[0].direction);
+    sara_sum += AxisAngleDeg(SaraAxis(obs).direction, t.axes.axes[0].direction);
+    ++n;
+    if (!InfoOf(t.axes.type).intersecting) continue;
+    // The centre of an intersecting joint: eq. 13 and SCoRE solve the same least-squares
+    // problem, with modelled and with measured rotations.
+    EXPECT_LE((fitted.axes[0].point - t.axes.axes[0].point).norm(),
+              (ScoreCentre(obs) - t.axes.axes[0].point).norm() + 0.05)
+        << NameOf(t.joint);
+  }
+  ASSERT_EQ(n, 6);  // MCP1-5, CMC1
+  // SARA's single axis mixes the two motions; the fitted first axis is far closer on average.
+  EXPECT_LT(fitted_sum / n, 0.5 * sara_sum / n);
+}
+
+TEST(PhantomFit, AxesOfJointsWithLargeRangesAreAccurate) {
+  for (const JointTruth& t : F().truth.joints) {
+    const JointTypeFitResult& fit = TrueTypeFit(F().noisy_fit, t);
+    const Eigen::Vector3d at = JointReferencePoint(ObserveJoint(F().noisy, t.joint));
+    for (size_t k = 0; k < t.axes.axes.size(); ++k) {
+      const std::array<double, 2> covered =
+          CoveredRangeDeg(F().truth, t.joint, std::min(k, t.range.size() - 1));
+      const double range = covered[1] - covered[0];
+      const double angle = AxisAngleDeg(fit.axes.axes[k].direction, t.axes.axes[k].direction);
+      const double offset = LineDistanceNear(fit.axes.axes[k], t.axes.axes[k], at);
+      if (t.axes.type == JointType::k1a && range > 60) {
+        EXPECT_LT(angle, 0.5) << NameOf(t.joint);
+        EXPECT_LT(offset, 0.2) << NameOf(t.joint);
+      } else if (t.axes.type == JointType::k2oia && range > 60) {
+        // A two-axis frame's turn about its common normal is seen by the rotations only to
+        // second order (flexion and abduction together), so it is known to degrees, not
+        // tenths; the axis's place is still fixed by the translations.
+        EXPECT_LT(angle, 5.0) << NameOf(t.joint);
+        EXPECT_LT(offset, 0.2) << NameOf(t.joint);
+      }
+    }
+  }
+}
+
+TEST(PhantomFit, RolesAndSignsMatchTheTruth) {
+  for (const JointTruth& t : F().truth.joints) {
+    const JointModel& m = F().noisy_fit.joints[Index(t.joint)];
+    const std::vector<Coordinate> coordinates = m.Coordinates();
+    ASSERT_EQ(coordinates.size(), t.roles.size()) << NameOf(t.joint);
+    for (size_t k = 0; k < coordinates.size(); ++k) {
+      EXPECT_EQ(coordinates[k].role, t.roles[k]) << NameOf(t.joint) << " " << k;
+      // Same sign: the fitted axis points the way the true one does.
+      EXPECT_GT(m.selected().axes.axes[k].direction.dot(t.axes.axes[k].direction), 0.9)
+          << NameOf(t.joint) << " " << k;
+      // Ranges of motion: those the postures cover, exactly from exact poses, and within about
+      // twice the relative motions' noise (2.1 degrees RMS) from noisy ones.
+      const std::array<double, 2> covered = CoveredRangeDeg(F().truth, t.joint, k);
+      EXPECT_NEAR(coordinates[k].range_deg[0], covered[0], 5) << NameOf(t.joint);
+      EXPECT_NEAR(coordinates[k].range_deg[1], covered[1], 5) << NameOf(t.joint);
+      const Coordinate exact = F().exact_fit.joints[Index(t.joint)].Coordinates()[k];
+      EXPECT_EQ(exact.role, t.roles[k]) << NameOf(t.joint);
+      EXPECT_NEAR(exact.range_deg[0], covered[0], 1e-3) << NameOf(t.joint);
+      EXPECT_NEAR(exact.range_deg[1], covered[1], 1e-3) << NameOf(t.joint);
+    }
+  }
+}
+
+TEST(PhantomFit, LeaveOneOutIsNeverBelowTheFullDataErrorOnAverage) {
+  for (const JointModel& m : F().noisy_fit.joints) {
+    double full = 0, loocv = 0;
+    for (const JointTypeFitResult& c : m.candidates) {
+      ASSERT_TRUE(c.loocv.has_value());
+      full += c.discrepancy.rot_mean_deg + c.discrepancy.trans_mean_mm;
+      loocv += c.loocv->rot_mean_deg + c.loocv->trans_mean_mm;
+    }
+    EXPECT_GE(loocv, full) << NameOf(m.joint);
+    EXPECT_GE(m.selected().loocv->rot_mean_deg, m.selected().discrepancy.rot_mean_deg)
+        << NameOf(m.joint);
+  }
+}
+
+TEST(PhantomFit, ExactPosesAreExplainedExactly) {
+  for (const JointTruth& t : F().truth.joints) {
+    const JointModel& m = F().exact_fit.joints[Index(t.joint)];
+    EXPECT_EQ(m.type, t.axes.type) << NameOf(t.joint);
+    EXPECT_LT(m.selected().discrepancy.rot_max_deg, 1e-5) << NameOf(t.joint);
+    EXPECT_LT(m.selected().discrepancy.trans_max_mm, 1e-5) << NameOf(t.joint);
+  }
+}
+
+TEST(PhantomFit, ForwardKinematicsOfTheFittedModelReproducesEveryPose) {
+  const HandFit& fit = F().exact_fit;
+  const auto axes = fit.SelectedAxes();
+  for (size_t p = 1; p < F().truth.postures.size(); ++p) {
+    const TruthPosture& posture = F().truth.postures[p];
+    const auto poses =
+        ForwardKinematics(axes, posture.poses[Index(Bone::kMC2)], fit.CoordinatesOf(posture.name));
+    for (Bone b : F().truth.bones) {
+      const Eigen::Vector3d& c = F().truth.centroids[Index(b)];
+      EXPECT_LT(RadToDeg(AngDist(poses[Index(b)].rotation, posture.poses[Index(b)].rotation)), 1e-4)
+          << posture.name << " " << NameOf(b);
+      EXPECT_LT((poses[Index(b)] * c - posture.poses[Index(b)] * c).norm(), 1e-4)
+          << posture.name << " " << NameOf(b);
+    }
+  }
+}
+
+TEST(PhantomFit, FingerChainsAgreeWithTheJointFits) {
+  ASSERT_EQ(F().exact_chains.size(), 5u);
+  for (const FingerChainFit& chain : F().exact_chains) {
+    EXPECT_EQ(chain.postures.size(), F().truth.postures.size() - 1);
+    EXPECT_LT(chain.rot_mean_deg, 1e-4) << chain.finger;
+    EXPECT_LT(chain.trans_mean_mm, 1e-4) << chain.finger;
+    for (const ChainPostureFit& p : chain.postures) {
+      const JointCoordinates q = F().exact_fit.CoordinatesOf(p.posture);
+      for (size_t k = 0; k < chain.joints.size(); ++k) {
+        for (size_t c = 0; c < p.angles[k].size(); ++c) {
+          EXPECT_NEAR(RadToDeg(p.angles[k][c]), RadToDeg(q[Index(chain.joints[k])][c]), 1e-3)
+              << p.posture << " " << NameOf(chain.joints[k]);
+        }
+      }
+    }
+  }
+  // With noise, a chain explains every bone of its finger to about the noise.
+  for (const FingerChainFit& chain : F().noisy_chains) {
+    EXPECT_LT(chain.rot_mean_deg, kNoiseDeg) << chain.finger;
+    EXPECT_LT(chain.trans_mean_mm, 3 * kNoiseMm) << chain.finger;
+    for (const ChainPostureFit& p : chain.postures) {
+      EXPECT_EQ(p.residuals.size(), chain.bones.size());
+    }
+  }
+}
+
+TEST(PhantomFit, JointsWithTooFewPosturesAreLeftOut) {
+  PoseSet few;
+  for (const char* posture : {"p01", "p02"}) {
+    for (Bone b : F().truth.bones) few.Add(posture, b, *F().exact.Find(posture, b));
+  }
+  ThreadPool pool;
+  NoProgress progress;
+  HandFitOptions o;
+  o.joint.loocv = false;
+  const HandFit fit = FitHand(few, o, pool, progress).value();
+  EXPECT_EQ(fit.dof, 0);
+  for (const JointModel& m : fit.joints) EXPECT_FALSE(m.fitted);
+}
+
+}  // namespace
+}  // namespace handkin
