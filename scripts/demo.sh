@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # The main job, end to end on the built-in phantom hand: build, generate the phantom, read its
-# volumes back, register every bone of the first postures against the reference posture and
-# compare the poses with the phantom's truth.
+# volumes back, register every bone of every posture against the reference posture, compare
+# the poses with the phantom's truth, fit every joint with every joint type, select the
+# intermediate model and compare it with the truth. About 1.5 minutes on 2 cores; --postures
+# 50 for the paper's number of postures (about 3 minutes).
 # Usage: scripts/demo.sh [--postures N] [--register K] [--voxel MM] [--out DIR]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-postures=50
-register=5
+postures=20
+register=""
 voxel=0.38
 out="${TMPDIR:-/tmp}/handkin-demo"
 while [ $# -gt 0 ]; do
@@ -18,7 +20,7 @@ while [ $# -gt 0 ]; do
     *) echo "usage: $0 [--postures N] [--register K] [--voxel MM] [--out DIR]" >&2; exit 2 ;;
   esac
 done
-[ "$register" -gt "$postures" ] && register="$postures"
+[ -z "$register" ] || [ "$register" -gt "$postures" ] && register="$postures"
 "$root/scripts/build.sh" handkin
 handkin="${HANDKIN_BUILD_DIR:-$root/build}/server/handkin"
 
@@ -40,4 +42,6 @@ done
 echo "== 4. against the phantom's truth (the last posture bone by bone, then all)"
 "$handkin" compare --truth "$out/truth.json" --per-pose "${poses[-1]}" | head -20
 "$handkin" compare --truth "$out/truth.json" "${poses[@]}"
-echo "== done: volumes, truth.json and pose JSON in $out"
+echo "== 5. fit: 18 joints x 8 joint types with leave-one-out cross-validation, intermediate preset"
+"$handkin" fit "${poses[@]}" --preset intermediate --out "$out/model.json" --truth "$out/truth.json"
+echo "== done: volumes, truth.json, pose JSON and model.json in $out"

@@ -24,6 +24,8 @@ struct FitArgs {
   double rot_limit = 0, trans_limit = 0;
   std::vector<std::string> pins;
   bool no_loocv = false, no_chains = false, unweighted = false;
+  std::string truth;  // a phantom's truth.json to compare the model with
+  std::string out;    // where to write the model JSON
   double noise_deg = 0, noise_mm = 0;
   uint64_t noise_seed = 1;
   int threads = 0;
@@ -117,12 +119,55 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
   }
 }
 
+// The fitted model against a phantom's truth: per joint the true and selected types, and the
+// selected axes' direction and line errors (each true axis against the nearest fitted one).
+void PrintAgainstTruth(const HandFit& fit, const PhantomTruth& truth) {
+  fmt::print("against the truth:\n{:<6} {:<5} {:<5} {:>10} {:>10}\n", "joint", "true", "fit",
+             "axis_deg", "axis_mm");
+  int same = 0;
+  for (const JointTruth& t : truth.joints) {
+    const JointModel& m = fit.joints[Index(t.joint)];
+    if (!m.fitted) continue;
+    same += m.type == t.axes.type;
+    const Eigen::Vector3d at = 0.5 * (truth.centroids[Index(InfoOf(t.joint).parent)] +
+                                      truth.centroids[Index(InfoOf(t.joint).child)]);
+    double worst_deg = 0, worst_mm = 0;
+    for (const JointAxis& ta : t.axes.axes) {
+      double best_deg = 180, best_mm = 0;
+      for (const JointAxis& fa : m.selected().axes.axes) {
+        const double deg =
+            RadToDeg(std::atan2(fa.direction.cross(ta.direction).norm(),
+                                std::abs(fa.direction.dot(ta.direction))));
+        if (deg >= best_deg) continue;
+        best_deg = deg;
+        const Eigen::Vector3d on_t = ta.point + ta.direction * ta.direction.dot(at - ta.point);
+        const Eigen::Vector3d d = on_t - fa.point;
+        best_mm = (d - fa.direction * fa.direction.dot(d)).norm();
+      }
+      worst_deg = std::max(worst_deg, best_deg);
+      worst_mm = std::max(worst_mm, best_mm);
+    }
+    fmt::print("{:<6} {:<5} {:<5} {:>10.2f} {:>10.2f}\n", NameOf(t.joint), NameOf(t.axes.type),
+               NameOf(m.type), worst_deg, worst_mm);
+  }
+  fmt::print("{} of {} joints have the true type\n", same, kJointCount);
+}
+
 int RunFit(const FitArgs& a) {
   auto options = OptionsOf(a);
   if (!options.ok()) return ReportError(options.status());
   if (!(a.noise_deg >= 0 && a.noise_mm >= 0)) {
     return ReportError(InvalidArgumentError("fit-options-invalid",
                                             "--noise-deg and --noise-mm must be non-negative"));
+  }
+  StatusOr<PhantomTruth> truth = PhantomTruth{};
+  if (!a.truth.empty()) {
+    if (a.json) {
+      return ReportError(InvalidArgumentError(
+          "fit-options-invalid", "--truth prints a table: use --out FILE for the model JSON"));
+    }
+    truth = ReadPhantomTruth(a.truth);
+    if (!truth.ok()) return ReportError(truth.status());
   }
   auto poses = ReadPoses(a);
   if (!poses.ok()) return ReportError(poses.status());
@@ -133,13 +178,22 @@ int RunFit(const FitArgs& a) {
   if (!fit.ok()) return ReportError(fit.status());
   std::vector<FingerChainFit> chains;
   if (!a.no_chains) chains = FitFingerChains(*fit, *poses, {}, pool);
+  ModelJsonOptions o;
+  o.chains = a.no_chains ? nullptr : &chains;
+  if (!a.out.empty()) {
+    std::ofstream f(a.out);
+    f << ModelJson(*fit, *poses, o).dump(1) << '\n';
+    if (!f) {
+      return ReportError(
+          UnavailableError("model-write-failed", fmt::format("cannot write {}", a.out)));
+    }
+  }
   if (a.json) {
-    ModelJsonOptions o;
-    o.chains = a.no_chains ? nullptr : &chains;
     fmt::print("{}\n", ModelJson(*fit, *poses, o).dump(1));
   } else {
     PrintTable(*fit, chains);
   }
+  if (!a.truth.empty()) PrintAgainstTruth(*fit, *truth);
   return 0;
 }
 
@@ -159,7 +213,9 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_option("--rot-limit", a->rot_limit,
                   "rotational limit on a joint's weighted-mean discrepancy (deg)");
   cmd->add_option("--trans-limit", a->trans_limit, "translational limit (mm)");
-  cmd->add_option("--pin", a->pins, "fix a joint's type, e.g. --pin MCP3=2oia (repeatable)");
+  // One value per --pin, so that the pose files after it stay positional.
+  cmd->add_option("--pin", a->pins, "fix a joint's type, e.g. --pin MCP3=2oia (repeatable)")
+      ->allow_extra_args(false);
   cmd->add_flag("--no-loocv", a->no_loocv, "skip the leave-one-out cross-validation");
   cmd->add_flag("--no-chains", a->no_chains, "skip the whole-finger chain fits");
   cmd->add_flag("--unweighted", a->unweighted,
@@ -171,6 +227,9 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_option("--noise-seed", a->noise_seed, "truth.json input: seed of the added error");
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores)");
   cmd->add_flag("--json", a->json, "print DESIGN.md's model JSON");
+  cmd->add_option("--out", a->out, "also write the model JSON to this file");
+  cmd->add_option("--truth", a->truth,
+                  "a phantom's truth.json: print the model against it (types, axis errors)");
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   cmd->callback([a] { ExitCode() = RunFit(*a); });
 }

@@ -117,7 +117,8 @@ void RegisterPhantomCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--bones", args->bones, "only these bones, e.g. MC2,PP2,PM2 (default: all 19)");
   cmd->add_option("--joint-type", args->joint_types,
-                  "give a joint another type, e.g. --joint-type MCP3=3oia (repeatable)");
+                  "give a joint another type, e.g. --joint-type MCP3=3oia (repeatable)")
+      ->allow_extra_args(false);
   cmd->add_flag("--no-image", args->no_image, "write label maps only");
   cmd->add_flag("--truth-only", args->truth_only,
                 "write truth.json only (joints, postures, bone poses), no scans; for handkin fit");

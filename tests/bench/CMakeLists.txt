@@ -12,3 +12,6 @@ if(Open3D_FOUND)
 else()
   message(STATUS "registration_bench: Open3D not found, no peer comparison")
 endif()
+
+add_executable(fitting_bench fitting_bench.cc)
+target_link_libraries(fitting_bench PRIVATE handkin_server handkin_warnings)

@@ -14,7 +14,7 @@ if ! dpkg-query -W -f='${Status}' libopen3d-dev 2>/dev/null | grep -q "install o
     cmake -S "$root" -B "${HANDKIN_BUILD_DIR:-$root/build}" >/dev/null
   fi
 fi
-"$root/scripts/build.sh" handkin registration_bench
+"$root/scripts/build.sh" handkin registration_bench fitting_bench
 build="${HANDKIN_BUILD_DIR:-$root/build}"
 handkin="$build/server/handkin"
 work="$(mktemp -d)"
@@ -44,4 +44,11 @@ if [ $quick -eq 1 ]; then
   "$build/tests/bench/registration_bench" --phantom "$work/phantom" --postures 5 --open3d-postures 2
 else
   "$build/tests/bench/registration_bench" --phantom "$work/phantom" --postures 50 --open3d-postures 10
+fi
+
+# Fitting: the whole hand on the phantom's truth with registration-like error.
+if [ $quick -eq 1 ]; then
+  "$build/tests/bench/fitting_bench" --seeds 1
+else
+  "$build/tests/bench/fitting_bench" --seeds 3
 fi

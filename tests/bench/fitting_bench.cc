@@ -1,0 +1,165 @@
+// Fitting benchmark: the whole hand (18 joints x 8 types, with leave-one-out cross-validation)
+// on the phantom's true poses with registration-like error, timed on this machine, and the
+// fitted axes' accuracy against the truth beside the closed-form SARA / SCoRE estimates.
+//
+//   fitting_bench [--postures 50] [--seeds 3] [--noise-deg 1.5] [--noise-mm 0.15] [--threads N]
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+
+#include "core/fitting/chain_fit.h"
+#include "core/fitting/closed_form.h"
+#include "core/fitting/hand_fit.h"
+#include "core/geometry/rotation.h"
+#include "core/phantom/phantom.h"
+#include "core/util/statistics.h"
+#include "server/thread_pool.h"
+
+namespace handkin {
+namespace {
+
+class NoProgress : public Progress {
+ public:
+  void Update(int64_t, int64_t, std::string_view) override {}
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+double AxisAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return RadToDeg(std::atan2(a.cross(b).norm(), std::abs(a.dot(b))));
+}
+
+double LineDistanceNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& at) {
+  const Eigen::Vector3d on_b = b.point + b.direction * b.direction.dot(at - b.point);
+  const Eigen::Vector3d d = on_b - a.point;
+  return (d - a.direction * a.direction.dot(d)).norm();
+}
+
+struct Errors {
+  std::vector<double> fit_deg, sara_deg, fit_mm, sara_mm;
+};
+
+void Row(const std::string& figure, const std::string& value, const std::string& target = "") {
+  fmt::print("{:<52} {:>14}  {}\n", figure, value, target);
+}
+
+std::string MeanMax(const std::vector<double>& v, const char* unit) {
+  if (v.empty()) return "-";
+  return fmt::format("{:.2f}/{:.2f} {}", Mean(v), *std::max_element(v.begin(), v.end()), unit);
+}
+
+int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads) {
+  ThreadPool pool(threads);
+  NoProgress progress;
+  PhantomOptions options;
+  options.postures.count = postures;
+  options.model.sdf_spacing_mm = 1.0;
+  const PhantomTruth truth = SimulateTruth(options, pool).value();
+  fmt::print("fitting: {} postures, error per pose {:.2f} deg / {:.2f} mm RMS, {} seeds, {} "
+             "threads\n",
+             postures, noise_deg, noise_mm, seeds, pool.concurrency());
+
+  std::vector<double> full_s, no_loocv_s, chain_s, loocv_ratio;
+  Errors hinge, hinge_large, mcp_flexion;
+  std::vector<double> centre_fit, centre_score, true_structure;
+  std::array<std::vector<double>, 3> preset_dof;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const PoseSet poses =
+        PoseSet::NoisyFromTruth(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(seed));
+    HandFitOptions o;
+    o.limits = {3.0, 1.5};
+    auto start = std::chrono::steady_clock::now();
+    HandFit fit = FitHand(poses, o, pool, progress).value();
+    full_s.push_back(Seconds(start));
+    start = std::chrono::steady_clock::now();
+    const auto chains = FitFingerChains(fit, poses, {}, pool);
+    chain_s.push_back(Seconds(start));
+    o.joint.loocv = false;
+    start = std::chrono::steady_clock::now();
+    (void)FitHand(poses, o, pool, progress).value();
+    no_loocv_s.push_back(Seconds(start));
+
+    int matches = 0;
+    for (const JointTruth& t : truth.joints) {
+      const JointModel& m = fit.joints[Index(t.joint)];
+      matches += m.type == t.axes.type;
+      const JointTypeFitResult& r = m.candidates[static_cast<int>(t.axes.type)];
+      loocv_ratio.push_back(r.loocv->rot_mean_deg / r.discrepancy.rot_mean_deg);
+      const JointObservations obs = ObserveJoint(poses, t.joint);
+      const Eigen::Vector3d at = JointReferencePoint(obs);
+      const JointAxis sara = SaraAxis(obs);
+      const JointAxis& a = r.axes.axes[0];
+      const JointAxis& truth_axis = t.axes.axes[0];
+      double lo = 0, hi = 0;
+      for (const TruthPosture& p : truth.postures) {
+        lo = std::min(lo, RadToDeg(p.coordinates[Index(t.joint)][0]));
+        hi = std::max(hi, RadToDeg(p.coordinates[Index(t.joint)][0]));
+      }
+      auto add = [&](Errors& e) {
+        e.fit_deg.push_back(AxisAngleDeg(a.direction, truth_axis.direction));
+        e.sara_deg.push_back(AxisAngleDeg(sara.direction, truth_axis.direction));
+        e.fit_mm.push_back(LineDistanceNear(a, truth_axis, at));
+        e.sara_mm.push_back(LineDistanceNear(sara, truth_axis, at));
+      };
+      if (t.axes.type == JointType::k1a) {
+        add(hinge);
+        if (hi - lo > 60) add(hinge_large);
+      }
+      if (t.axes.type == JointType::k2oia) {
+        add(mcp_flexion);
+        centre_fit.push_back((a.point - truth_axis.point).norm());
+        centre_score.push_back((ScoreCentre(obs) - truth_axis.point).norm());
+      }
+    }
+    true_structure.push_back(matches);
+    int k = 0;
+    for (const char* preset : {"simple", "intermediate", "complex"}) {
+      SelectTypes(fit, HandFitOptions::Preset(preset)->limits);
+      preset_dof[k++].push_back(fit.dof);
+    }
+  }
+
+  Row("whole hand, 18 joints x 8 types, with LOOCV", fmt::format("{:.2f} s", Mean(full_s)),
+      "<= 10 s");
+  Row("whole hand without LOOCV", fmt::format("{:.2f} s", Mean(no_loocv_s)));
+  Row("finger chain fits (5 fingers)", fmt::format("{:.3f} s", Mean(chain_s)));
+  Row("true types selected at (3 deg, 1.5 mm)", fmt::format("{:.1f} / 18", Mean(true_structure)));
+  Row("DoF at simple / intermediate / complex",
+      fmt::format("{:.0f} / {:.0f} / {:.0f}", Mean(preset_dof[0]), Mean(preset_dof[1]),
+                  Mean(preset_dof[2])),
+      "truth: 24");
+  Row("LOOCV / full-data rot. error (true type, mean)", fmt::format("{:.3f}", Mean(loocv_ratio)),
+      ">= 1");
+  Row("hinge axis direction, fit (mean/max)", MeanMax(hinge.fit_deg, "deg"));
+  Row("hinge axis direction, SARA", MeanMax(hinge.sara_deg, "deg"));
+  Row("hinge axis offset, fit", MeanMax(hinge.fit_mm, "mm"));
+  Row("hinge axis offset, SARA", MeanMax(hinge.sara_mm, "mm"));
+  Row("hinges with ROM > 60 deg: direction, fit", MeanMax(hinge_large.fit_deg, "deg"), "<= 0.5");
+  Row("hinges with ROM > 60 deg: offset, fit", MeanMax(hinge_large.fit_mm, "mm"), "<= 0.2");
+  Row("MCP flexion axis direction, fit", MeanMax(mcp_flexion.fit_deg, "deg"));
+  Row("MCP flexion axis direction, SARA", MeanMax(mcp_flexion.sara_deg, "deg"));
+  Row("MCP flexion axis offset, fit", MeanMax(mcp_flexion.fit_mm, "mm"), "<= 0.2");
+  Row("MCP centre, fit (eq. 13)", MeanMax(centre_fit, "mm"));
+  Row("MCP centre, SCoRE", MeanMax(centre_score, "mm"));
+  return 0;
+}
+
+}  // namespace
+}  // namespace handkin
+
+int main(int argc, char** argv) {
+  CLI::App app{"fitting benchmark"};
+  int postures = 50, seeds = 3, threads = 0;
+  double noise_deg = 1.5, noise_mm = 0.15;
+  app.add_option("--postures", postures);
+  app.add_option("--seeds", seeds);
+  app.add_option("--noise-deg", noise_deg);
+  app.add_option("--noise-mm", noise_mm);
+  app.add_option("--threads", threads);
+  CLI11_PARSE(app, argc, argv);
+  return handkin::Run(postures, seeds, noise_deg, noise_mm, threads);
+}
