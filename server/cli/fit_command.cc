@@ -135,9 +135,8 @@ void PrintAgainstTruth(const HandFit& fit, const PhantomTruth& truth) {
     for (const JointAxis& ta : t.axes.axes) {
       double best_deg = 180, best_mm = 0;
       for (const JointAxis& fa : m.selected().axes.axes) {
-        const double deg =
-            RadToDeg(std::atan2(fa.direction.cross(ta.direction).norm(),
-                                std::abs(fa.direction.dot(ta.direction))));
+        const double deg = RadToDeg(std::atan2(fa.direction.cross(ta.direction).norm(),
+                                               std::abs(fa.direction.dot(ta.direction))));
         if (deg >= best_deg) continue;
         best_deg = deg;
         const Eigen::Vector3d on_t = ta.point + ta.direction * ta.direction.dot(at - ta.point);

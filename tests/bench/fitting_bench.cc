@@ -59,9 +59,10 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
   options.postures.count = postures;
   options.model.sdf_spacing_mm = 1.0;
   const PhantomTruth truth = SimulateTruth(options, pool).value();
-  fmt::print("fitting: {} postures, error per pose {:.2f} deg / {:.2f} mm RMS, {} seeds, {} "
-             "threads\n",
-             postures, noise_deg, noise_mm, seeds, pool.concurrency());
+  fmt::print(
+      "fitting: {} postures, error per pose {:.2f} deg / {:.2f} mm RMS, {} seeds, {} "
+      "threads\n",
+      postures, noise_deg, noise_mm, seeds, pool.concurrency());
 
   std::vector<double> full_s, no_loocv_s, chain_s, loocv_ratio;
   Errors hinge, hinge_large, mcp_flexion;

@@ -16,8 +16,8 @@ class FitCommand : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
-    const auto r = testing::RunHandkin("phantom --truth-only --quiet --postures 20 --seed 3 --out " +
-                                       dir_->File("h"));
+    const auto r = testing::RunHandkin(
+        "phantom --truth-only --quiet --postures 20 --seed 3 --out " + dir_->File("h"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -27,8 +27,8 @@ class FitCommand : public ::testing::Test {
 testing::TempDir* FitCommand::dir_ = nullptr;
 
 TEST_F(FitCommand, PrintsTheModelJsonOfTheTruth) {
-  const auto r = testing::RunHandkin("fit --quiet --json --no-loocv --rot-limit 3 --trans-limit 1.5 " +
-                                     Truth());
+  const auto r = testing::RunHandkin(
+      "fit --quiet --json --no-loocv --rot-limit 3 --trans-limit 1.5 " + Truth());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto model = nlohmann::json::parse(r.out);
   const PhantomTruth truth = *ReadPhantomTruth(Truth());
@@ -60,8 +60,7 @@ TEST_F(FitCommand, PrintsTheModelJsonOfTheTruth) {
 
 TEST_F(FitCommand, ReadsPoseJsonAsRegistrationWritesIt) {
   // The truth with registration-like error, as pose JSON in two files (postures split).
-  const PoseSet noisy =
-      PoseSet::NoisyFromTruth(*ReadPhantomTruth(Truth()), DegToRad(1.5), 0.15, 5);
+  const PoseSet noisy = PoseSet::NoisyFromTruth(*ReadPhantomTruth(Truth()), DegToRad(1.5), 0.15, 5);
   const nlohmann::json all = noisy.ToJson();
   nlohmann::json first = {{"poses", nlohmann::json::array()}}, second = first;
   for (const auto& pose : all["poses"]) {
