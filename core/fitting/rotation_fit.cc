@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/QR>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <mutex>
@@ -70,15 +71,18 @@ struct UncoupledResidual {
   }
 };
 
+template <bool kFrame>
 struct CoupledResidual {
   double measured[9];
   double scale;
 
   template <typename T>
   bool operator()(const T* p, const T* coupling, const T* q, T* residual) const {
+    T axes[3][3];
+    AxesOf<kFrame>(p, 2, axes);
     T r1[9], r2[9], r[9];
-    Rot(p, q[0], r1);
-    Rot(p + 3, coupling[0] * q[0], r2);
+    Rot(axes[0], q[0], r1);
+    Rot(axes[1], coupling[0] * q[0], r2);
     Multiply(r1, r2, r);
     RotationResidual(r, measured, scale, residual);
     return true;
@@ -158,6 +162,20 @@ ceres::CostFunction* CombinedCost(const JointObservation& row,
   f->scale_r = std::sqrt(row.w_r);
   f->scale_t = std::sqrt(row.w_t);
   return new ceres::AutoDiffCostFunction<CombinedResidual, 6, 4, 9, 3>(f);
+}
+
+// A joint angle lies within half a turn of the reference posture. Without the bound,
+// near-parallel axes can cancel each other's turns (a 2cia fit with coupling -1 and angles of
+// 200 degrees): the same rotations, but angles that mean nothing.
+void BoundAngles(ceres::Problem& problem, std::vector<std::vector<double>>& q) {
+  for (std::vector<double>& angles : q) {
+    if (angles.empty() || !problem.HasParameterBlock(angles.data())) continue;
+    for (int k = 0; k < static_cast<int>(angles.size()); ++k) {
+      angles[k] = std::clamp(angles[k], -M_PI, M_PI);
+      problem.SetParameterLowerBound(angles.data(), k, -M_PI);
+      problem.SetParameterUpperBound(angles.data(), k, M_PI);
+    }
+  }
 }
 
 // The unit quaternion whose rotation has the given orthonormal axes as its first two columns.
@@ -255,9 +273,10 @@ RotationFit SolveFrom(std::span<const JointObservation> rows, JointType type, in
     const double scale = std::sqrt(rows[j].w_r);
     ceres::CostFunction* cost = nullptr;
     if (info.coupled) {
-      auto* f = new CoupledResidual{{}, scale};
+      // The longitudinal axis stays perpendicular to the hinge (an orthonormal frame).
+      auto* f = new CoupledResidual<true>{{}, scale};
       RowMajor(rows[j].rotation, f->measured);
-      cost = new ceres::AutoDiffCostFunction<CoupledResidual, 3, 6, 1, 1>(f);
+      cost = new ceres::AutoDiffCostFunction<CoupledResidual<true>, 3, 4, 1, 1>(f);
       problem.AddResidualBlock(cost, nullptr, p.data(), &coupling, fit.q[j].data());
       continue;
     }
@@ -281,6 +300,7 @@ RotationFit SolveFrom(std::span<const JointObservation> rows, JointType type, in
     }
   }
   if (problem.NumResidualBlocks() == 0) return fit;
+  BoundAngles(problem, fit.q);
   if (frame) {
     problem.SetManifold(p.data(), new ceres::QuaternionManifold);
   } else if (info.axes == 1) {
@@ -441,9 +461,9 @@ std::vector<double> FitAngles(const Eigen::Matrix3d& measured, JointType type,
   }
   double c = coupling;
   if (info.coupled) {
-    auto* f = new CoupledResidual{{}, 1.0};
+    auto* f = new CoupledResidual<false>{{}, 1.0};
     RowMajor(measured, f->measured);
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CoupledResidual, 3, 6, 1, 1>(f),
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CoupledResidual<false>, 3, 6, 1, 1>(f),
                              nullptr, a, &c, q.data());
     problem.SetParameterBlockConstant(&c);
   } else if (info.axes == 1) {

@@ -28,4 +28,14 @@ RigidTransform JointAxes::Motion(std::span<const double> coordinates) const {
   return m;
 }
 
+double AxisAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), std::abs(a.dot(b)));
+}
+
+double AxisOffsetNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& near) {
+  const Eigen::Vector3d on_b = b.point + b.direction * b.direction.dot(near - b.point);
+  const Eigen::Vector3d d = on_b - a.point;
+  return (d - a.direction * a.direction.dot(d)).norm();
+}
+
 }  // namespace handkin

@@ -35,4 +35,11 @@ struct JointAxes {
   RigidTransform Motion(std::span<const double> coordinates) const;
 };
 
+// Comparing axes (a fit with a truth, one estimate with another). Axes have no sign.
+// The angle between two axis directions (radians), accurate near zero.
+double AxisAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+// How far line `a` passes from line `b` at b's point nearest `near` (mm): for axes that are
+// nearly parallel, their offset where it matters - at the joint.
+double AxisOffsetNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& near);
+
 }  // namespace handkin

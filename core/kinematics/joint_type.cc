@@ -7,7 +7,7 @@ namespace {
 
 constexpr std::array<JointTypeInfo, kJointTypeCount> kTypes = {{
     {JointType::k1a, "1a", 1, 1, true, true, false},
-    {JointType::k2cia, "2cia", 2, 1, false, true, true},
+    {JointType::k2cia, "2cia", 2, 1, true, true, true},
     {JointType::k2oia, "2oia", 2, 2, true, true, false},
     {JointType::k2ia, "2ia", 2, 2, false, true, false},
     {JointType::k2ona, "2ona", 2, 2, true, false, false},

@@ -1,7 +1,8 @@
 // The eight joint types of the paper (Fig. 6), simplest first.
 //
 //   1a    hinge: one axis
-//   2cia  hinge with coupled longitudinal rotation: two intersecting axes, one coordinate q,
+//   2cia  hinge with coupled longitudinal rotation: two orthogonal intersecting axes (the
+//         hinge and the bone's long axis), one coordinate q,
 //         R = rot(a1, q) rot(a2, c q) with the coupling c fitted
 //   2oia  two orthogonal intersecting axes (condyloid)
 //   2ia   two oblique intersecting axes

@@ -29,16 +29,6 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-double AxisAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return RadToDeg(std::atan2(a.cross(b).norm(), std::abs(a.dot(b))));
-}
-
-double LineDistanceNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& at) {
-  const Eigen::Vector3d on_b = b.point + b.direction * b.direction.dot(at - b.point);
-  const Eigen::Vector3d d = on_b - a.point;
-  return (d - a.direction * a.direction.dot(d)).norm();
-}
-
 struct Errors {
   std::vector<double> fit_deg, sara_deg, fit_mm, sara_mm;
 };
@@ -101,10 +91,10 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
         hi = std::max(hi, RadToDeg(p.coordinates[Index(t.joint)][0]));
       }
       auto add = [&](Errors& e) {
-        e.fit_deg.push_back(AxisAngleDeg(a.direction, truth_axis.direction));
-        e.sara_deg.push_back(AxisAngleDeg(sara.direction, truth_axis.direction));
-        e.fit_mm.push_back(LineDistanceNear(a, truth_axis, at));
-        e.sara_mm.push_back(LineDistanceNear(sara, truth_axis, at));
+        e.fit_deg.push_back(RadToDeg(AxisAngle(a.direction, truth_axis.direction)));
+        e.sara_deg.push_back(RadToDeg(AxisAngle(sara.direction, truth_axis.direction)));
+        e.fit_mm.push_back(AxisOffsetNear(a, truth_axis, at));
+        e.sara_mm.push_back(AxisOffsetNear(sara, truth_axis, at));
       };
       if (t.axes.type == JointType::k1a) {
         add(hinge);

@@ -1,6 +1,9 @@
 // Joint type 2cia, hinge with coupled longitudinal rotation: two intersecting axes and one
 // coordinate q, R = rot(a1, q) rot(a2, c q), the coupling c fitted with the axes (it starts at 0).
-// The second axis starts along either of the two lesser helical directions.
+// The second axis is the bone's longitudinal one, perpendicular to the hinge (Fig. 6): the
+// axes are kept as an orthonormal frame. Free axes would let two near-parallel axes cancel
+// each other's turns (c near -1, angles of half a turn) - the same rotations with angles that
+// mean nothing. The second axis starts along either of the two lesser helical directions.
 #include "core/fitting/joint_types/joint_type_fit.h"
 
 namespace handkin {
@@ -12,6 +15,7 @@ std::vector<std::vector<Eigen::Vector3d>> Starts(const Eigen::Matrix3d& e) {
 
 }  // namespace
 
-const JointTypeFit kCoupledHinge2cia = {JointType::k2cia, AxisParametrisation::kFreeAxes, &Starts};
+const JointTypeFit kCoupledHinge2cia = {JointType::k2cia, AxisParametrisation::kOrthonormalFrame,
+                                        &Starts};
 
 }  // namespace handkin

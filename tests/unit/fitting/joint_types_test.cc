@@ -13,18 +13,6 @@ namespace {
 
 constexpr int kPostures = 40;
 
-// The angle between two axes (radians), robust near zero; axes have no sign.
-double AxisAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), std::abs(a.dot(b)));
-}
-
-// Distance between two lines, measured at the point of `b` nearest `at`.
-double LineDistanceNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& at) {
-  const Eigen::Vector3d on_b = b.point + b.direction * b.direction.dot(at - b.point);
-  const Eigen::Vector3d d = on_b - a.point;
-  return (d - a.direction * a.direction.dot(d)).norm();
-}
-
 // A joint of `type` in a random frame: orthogonal types get orthogonal axes, oblique ones
 // axes 37 degrees off orthogonal, non-intersecting ones axes a few millimetres apart.
 JointAxes TrueAxes(JointType type, Rng& rng) {
@@ -109,7 +97,7 @@ TEST_P(EveryJointType, RecoversExactMotionsToOneMillionth) {
   const Eigen::Vector3d at = JointReferencePoint(s.obs);
   for (size_t k = 0; k < s.truth.axes.size(); ++k) {
     EXPECT_LT(AxisAngle(fit.axes.axes[k].direction, s.truth.axes[k].direction), 1e-6) << k;
-    EXPECT_LT(LineDistanceNear(fit.axes.axes[k], s.truth.axes[k], at), 1e-6) << k;
+    EXPECT_LT(AxisOffsetNear(fit.axes.axes[k], s.truth.axes[k], at), 1e-6) << k;
   }
   if (InfoOf(type).coupled) {
     EXPECT_NEAR(std::abs(fit.axes.coupling), 0.4, 1e-6);

@@ -22,17 +22,6 @@ class NoProgress : public Progress {
   void Update(int64_t, int64_t, std::string_view) override {}
 };
 
-double AxisAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return RadToDeg(std::atan2(a.cross(b).norm(), std::abs(a.dot(b))));
-}
-
-// How far line `a` passes from line `b` at b's point nearest `at` (mm).
-double LineDistanceNear(const JointAxis& a, const JointAxis& b, const Eigen::Vector3d& at) {
-  const Eigen::Vector3d on_b = b.point + b.direction * b.direction.dot(at - b.point);
-  const Eigen::Vector3d d = on_b - a.point;
-  return (d - a.direction * a.direction.dot(d)).norm();
-}
-
 // The range a coordinate covers over the phantom's postures (the reference's 0 included).
 std::array<double, 2> CoveredRangeDeg(const PhantomTruth& truth, Joint joint, size_t coordinate) {
   std::array<double, 2> r = {0, 0};
@@ -135,10 +124,10 @@ TEST(PhantomFit, HingeAxesAreAtLeastAsCloseAsSara) {
     const JointAxis sara = SaraAxis(obs);
     const JointAxis& truth = t.axes.axes[0];
     // Both use the same rotations for the direction; a hundredth of a degree is rounding.
-    EXPECT_LE(AxisAngleDeg(fitted.direction, truth.direction),
-              AxisAngleDeg(sara.direction, truth.direction) + 0.01)
+    EXPECT_LE(RadToDeg(AxisAngle(fitted.direction, truth.direction)),
+              RadToDeg(AxisAngle(sara.direction, truth.direction)) + 0.01)
         << NameOf(t.joint);
-    EXPECT_LE(LineDistanceNear(fitted, truth, at), LineDistanceNear(sara, truth, at) + 0.02)
+    EXPECT_LE(AxisOffsetNear(fitted, truth, at), AxisOffsetNear(sara, truth, at) + 0.02)
         << NameOf(t.joint);
   }
 }
@@ -150,8 +139,8 @@ TEST(PhantomFit, TwoAxisJointsBeatSaraAndMatchScore) {
     if (InfoOf(t.axes.type).axes != 2) continue;
     const JointObservations obs = ObserveJoint(F().noisy, t.joint);
     const JointAxes& fitted = TrueTypeFit(F().noisy_fit, t).axes;
-    fitted_sum += AxisAngleDeg(fitted.axes[0].direction, t.axes.axes[0].direction);
-    sara_sum += AxisAngleDeg(SaraAxis(obs).direction, t.axes.axes[0].direction);
+    fitted_sum += RadToDeg(AxisAngle(fitted.axes[0].direction, t.axes.axes[0].direction));
+    sara_sum += RadToDeg(AxisAngle(SaraAxis(obs).direction, t.axes.axes[0].direction));
     ++n;
     if (!InfoOf(t.axes.type).intersecting) continue;
     // The centre of an intersecting joint: eq. 13 and SCoRE solve the same least-squares
@@ -173,8 +162,9 @@ TEST(PhantomFit, AxesOfJointsWithLargeRangesAreAccurate) {
       const std::array<double, 2> covered =
           CoveredRangeDeg(F().truth, t.joint, std::min(k, t.range.size() - 1));
       const double range = covered[1] - covered[0];
-      const double angle = AxisAngleDeg(fit.axes.axes[k].direction, t.axes.axes[k].direction);
-      const double offset = LineDistanceNear(fit.axes.axes[k], t.axes.axes[k], at);
+      const double angle =
+          RadToDeg(AxisAngle(fit.axes.axes[k].direction, t.axes.axes[k].direction));
+      const double offset = AxisOffsetNear(fit.axes.axes[k], t.axes.axes[k], at);
       if (t.axes.type == JointType::k1a && range > 60) {
         EXPECT_LT(angle, 0.5) << NameOf(t.joint);
         EXPECT_LT(offset, 0.2) << NameOf(t.joint);
