@@ -9,6 +9,15 @@ function(handkin_test name label)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120)
 endfunction()
 
+# A suite whose tests share one expensive fixture (a whole-hand fit): one ctest test, one
+# process, so the fixture is built once.
+function(handkin_test_suite name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE handkin_test_support handkin_warnings)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS ${label})
+endfunction()
+
 add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc)
 target_include_directories(handkin_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_test_support
