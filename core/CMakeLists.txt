@@ -68,6 +68,8 @@ add_library(handkin_core STATIC
   fitting/joint_types/ball_3oia.cc
   fitting/joint_types/saddle_pivot_3ona.cc
   fitting/rotation_fit.cc
+  fitting/joint_refinement.cc
+  fitting/solver_support.cc
   fitting/joint_fit.cc
   fitting/axis_conventions.cc
   fitting/hand_fit.cc

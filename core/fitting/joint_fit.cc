@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/fitting/joint_refinement.h"
 #include "core/geometry/rotation.h"
 
 namespace handkin {
@@ -43,43 +44,51 @@ struct FittedMotion {
 };
 
 FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
-                       const RotationFitOptions& o, const FittedMotion* warm) {
-  if (type != JointType::k3ona) {
-    FittedMotion m;
-    m.rotation = FitRotations(obs.rows, type, skip, o, warm ? &warm->rotation : nullptr);
-    m.points =
-        FitAxisPositions(obs, type, m.rotation.axes, m.rotation.coupling, m.rotation.q, skip);
-    return m;
-  }
-  // 3ona: rotations leave the frame free, translations decide it (RefineJointly).
+                       const RotationFitOptions& o, bool refine, const FittedMotion* warm) {
+  // 3ona: rotations leave the frame free and only the translations decide it, so it is always
+  // refined jointly, from each start.
+  refine = refine || type == JointType::k3ona;
   std::vector<FittedMotion> candidates;
-  if (warm) {
+  if (warm && refine) {
     candidates.push_back(*warm);
-  } else {
+  } else if (type == JointType::k3ona) {
     for (RotationFit& fit : FitRotationsFromEachStart(obs.rows, type, skip, o)) {
       FittedMotion m{std::move(fit), {}};
       m.points = FitAxisPositions(obs, type, m.rotation.axes, 0.0, m.rotation.q, skip);
       candidates.push_back(std::move(m));
     }
+  } else {
+    FittedMotion m;
+    m.rotation = FitRotations(obs.rows, type, skip, o, warm ? &warm->rotation : nullptr);
+    m.points =
+        FitAxisPositions(obs, type, m.rotation.axes, m.rotation.coupling, m.rotation.q, skip);
+    if (!refine) return m;
+    candidates.push_back(std::move(m));
   }
+  // Several starts: each refined roughly, the best one then to the full tolerance.
+  RotationFitOptions rough = o;
+  if (candidates.size() > 1) rough = {.max_iterations = 50, .tolerance = 1e-6};
   FittedMotion best;
   double best_cost = INFINITY;
   for (FittedMotion& m : candidates) {
     double cost = INFINITY;
     RotationFit refined = RefineJointly(obs.rows, obs.child_centroid, JointReferencePoint(obs),
-                                        skip, m.rotation, m.points, o, &cost);
+                                        type, skip, m.rotation, m.points, rough, &cost);
     if (cost < best_cost) {
       best_cost = cost;
       best = {std::move(refined), m.points};
     }
   }
-  // Report eq. 11's cost of the refined axes, as for every other type.
+  if (candidates.size() > 1) {
+    best.rotation = RefineJointly(obs.rows, obs.child_centroid, JointReferencePoint(obs), type,
+                                  skip, best.rotation, best.points, o, &best_cost);
+  }
+  // Report eq. 11's cost of the refined axes, as for the two-stage fit.
   best.rotation.cost = 0;
+  const JointAxes axes = AxesOf(type, best.rotation.axes, best.points, best.rotation.coupling);
   for (size_t j = 0; j < obs.rows.size(); ++j) {
     if (static_cast<int>(j) == skip || best.rotation.q[j].empty()) continue;
-    const double d =
-        AngDist(AxesOf(type, best.rotation.axes, best.points, 0).Rotation(best.rotation.q[j]),
-                obs.rows[j].rotation);
+    const double d = AngDist(axes.Rotation(best.rotation.q[j]), obs.rows[j].rotation);
     best.rotation.cost += obs.rows[j].w_r * d * d;
   }
   return best;
@@ -142,7 +151,7 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   for (const auto& row : obs.rows) r.postures.push_back(row.posture);
   if (obs.rows.empty()) return r;
 
-  const FittedMotion full = FitMotion(obs, type, -1, o.rotation, nullptr);
+  const FittedMotion full = FitMotion(obs, type, -1, o.rotation, o.refine_jointly, nullptr);
   const RotationFit& rot = full.rotation;
   r.cost = rot.cost;
   r.converged = rot.converged;
@@ -169,12 +178,13 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   // as the refitted joint allows to the left-out pose.
   Discrepancy cv;
   for (size_t j = 0; j < obs.rows.size(); ++j) {
-    const FittedMotion left = FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, &full);
+    const FittedMotion left =
+        FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, o.refine_jointly, &full);
     const JointAxes axes = AxesOf(type, left.rotation.axes, left.points, left.rotation.coupling);
     const std::vector<double> q =
-        type == JointType::k3ona
-            ? FitAnglesJointly(obs.rows[j], obs.child_centroid, left.rotation.axes, left.points,
-                               rot.q[j], o.loocv_rotation)
+        o.refine_jointly || type == JointType::k3ona
+            ? FitAnglesJointly(obs.rows[j], obs.child_centroid, type, left.rotation.axes,
+                               left.points, left.rotation.coupling, rot.q[j], o.loocv_rotation)
             : FitAngles(obs.rows[j].rotation, type, left.rotation.axes, left.rotation.coupling,
                         rot.q[j], o.loocv_rotation);
     const Errors e = ErrorsOf(axes, obs.rows[j], q, obs.child_centroid);

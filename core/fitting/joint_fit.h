@@ -1,5 +1,6 @@
 // One joint fitted with one joint type: axis orientations and angles (eq. 11, rotation_fit.h),
-// then axis positions (eq. 13), the discrepancies between measured and modelled motion, and
+// then axis positions (eq. 13), then both refined together on rotations and translations
+// (joint_refinement.h; optional), the discrepancies between measured and modelled motion, and
 // leave-one-out cross-validation (Section II-E).
 //
 // Positions: the modelled displacement of the distal centroid (eq. 14 for intersecting axes,
@@ -28,6 +29,13 @@ struct Discrepancy {
 
 struct JointFitOptions {
   RotationFitOptions rotation;
+  // After eq. 11 and eq. 13, refine axes, positions and angles on rotations and translations
+  // together (joint_refinement.h). Off, as the paper fits: on the phantom it turns hinge axes
+  // further from the truth (1.47 -> 1.70 degrees mean) while placing them better (0.84 ->
+  // 0.39 mm), because a relative displacement (eq. 8) inherits the proximal bone's rotational
+  // error over the distance between the centroids, which eq. 16's weights do not count; see
+  // the fitting benchmark. 3ona joints are always refined so (they need it).
+  bool refine_jointly = false;
   bool loocv = true;
   // The leave-one-out refits start from the full-data fit, a posture's worth away from their
   // optimum; a looser tolerance there changes the cross-validation figures by far less than

@@ -48,27 +48,6 @@ std::vector<double> FitAngles(const Eigen::Matrix3d& measured, JointType type,
                               const std::vector<Eigen::Vector3d>& axes, double coupling,
                               const std::vector<double>& start, const RotationFitOptions& options);
 
-// Three orthogonal axes can turn a bone into any orientation, so rotations alone do not fix
-// where a 3ona joint's frame lies (eq. 11 has a continuum of minima): for it the axes, their
-// positions and the angles are refined together, minimising
-//   sum_j w_rj angdist_j^2 + w_tj |t_mj - t_rj|^2
-// (both terms in units of their own variance), the points' unobservable places along their
-// axes pinned near `reference_point`. Returns the refined fit; `points` in and out.
-RotationFit RefineJointly(std::span<const JointObservation> rows,
-                          const Eigen::Vector3d& child_centroid,
-                          const Eigen::Vector3d& reference_point, int skip,
-                          const RotationFit& start, std::vector<Eigen::Vector3d>& points,
-                          const RotationFitOptions& options, double* combined_cost);
-
-// For 3ona, as FitAngles but with RefineJointly's objective: the angles that bring one
-// posture's rotation and centroid displacement closest, axes and points held.
-std::vector<double> FitAnglesJointly(const JointObservation& row,
-                                     const Eigen::Vector3d& child_centroid,
-                                     const std::vector<Eigen::Vector3d>& axes,
-                                     const std::vector<Eigen::Vector3d>& points,
-                                     const std::vector<double>& start,
-                                     const RotationFitOptions& options);
-
 // The principal directions of the measured rotation vectors (helical axes), weighted by w_r,
 // as the columns of an orthonormal matrix, the most spread first: the closed-form start.
 Eigen::Matrix3d HelicalDirections(std::span<const JointObservation> rows, int skip = -1);

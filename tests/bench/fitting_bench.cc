@@ -136,6 +136,27 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
   Row("MCP flexion axis offset, fit", MeanMax(mcp_flexion.fit_mm, "mm"), "<= 0.2");
   Row("MCP centre, fit (eq. 13)", MeanMax(centre_fit, "mm"));
   Row("MCP centre, SCoRE", MeanMax(centre_score, "mm"));
+
+  // The joint refinement on rotations and translations (off by default), seed 1.
+  const PoseSet poses = PoseSet::NoisyFromTruth(truth, DegToRad(noise_deg), noise_mm, 1);
+  HandFitOptions o;
+  o.limits = {3.0, 1.5};
+  o.joint.loocv = false;
+  o.joint.refine_jointly = true;
+  auto start = std::chrono::steady_clock::now();
+  const HandFit joint = FitHand(poses, o, pool, progress).value();
+  const double joint_s = Seconds(start);
+  std::vector<double> deg, mm;
+  for (const JointTruth& t : truth.joints) {
+    if (t.axes.type != JointType::k1a) continue;
+    const JointObservations obs = ObserveJoint(poses, t.joint);
+    const JointAxis& a = joint.joints[Index(t.joint)].candidates[0].axes.axes[0];
+    deg.push_back(RadToDeg(AxisAngle(a.direction, t.axes.axes[0].direction)));
+    mm.push_back(AxisOffsetNear(a, t.axes.axes[0], JointReferencePoint(obs)));
+  }
+  Row("joint refinement (seed 1): hinge direction", MeanMax(deg, "deg"), "two-stage: above");
+  Row("joint refinement (seed 1): hinge offset", MeanMax(mm, "mm"));
+  Row("joint refinement (seed 1): whole hand, no LOOCV", fmt::format("{:.2f} s", joint_s));
   return 0;
 }
 
