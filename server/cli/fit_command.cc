@@ -120,7 +120,7 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
 }
 
 // The fitted model against a phantom's truth: per joint the true and selected types, and the
-// selected axes' direction and line errors (each true axis against the nearest fitted one).
+// selected axes' worst direction and line errors.
 void PrintAgainstTruth(const HandFit& fit, const PhantomTruth& truth) {
   fmt::print("against the truth:\n{:<6} {:<5} {:<5} {:>10} {:>10}\n", "joint", "true", "fit",
              "axis_deg", "axis_mm");
@@ -131,17 +131,16 @@ void PrintAgainstTruth(const HandFit& fit, const PhantomTruth& truth) {
     same += m.type == t.axes.type;
     const Eigen::Vector3d at = 0.5 * (truth.centroids[Index(InfoOf(t.joint).parent)] +
                                       truth.centroids[Index(InfoOf(t.joint).child)]);
+    // Each fitted axis against the true axis nearest in direction (a simpler type has fewer
+    // axes; its type column already says so).
     double worst_deg = 0, worst_mm = 0;
-    for (const JointAxis& ta : t.axes.axes) {
+    for (const JointAxis& fa : m.selected().axes.axes) {
       double best_deg = 180, best_mm = 0;
-      for (const JointAxis& fa : m.selected().axes.axes) {
-        const double deg = RadToDeg(std::atan2(fa.direction.cross(ta.direction).norm(),
-                                               std::abs(fa.direction.dot(ta.direction))));
+      for (const JointAxis& ta : t.axes.axes) {
+        const double deg = RadToDeg(AxisAngle(fa.direction, ta.direction));
         if (deg >= best_deg) continue;
         best_deg = deg;
-        const Eigen::Vector3d on_t = ta.point + ta.direction * ta.direction.dot(at - ta.point);
-        const Eigen::Vector3d d = on_t - fa.point;
-        best_mm = (d - fa.direction * fa.direction.dot(d)).norm();
+        best_mm = AxisOffsetNear(fa, ta, at);
       }
       worst_deg = std::max(worst_deg, best_deg);
       worst_mm = std::max(worst_mm, best_mm);

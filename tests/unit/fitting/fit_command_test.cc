@@ -77,6 +77,16 @@ TEST_F(FitCommand, ReadsPoseJsonAsRegistrationWritesIt) {
   EXPECT_NE(r.err.find("[fit] 100%"), std::string::npos) << r.err;  // the progress line
 }
 
+TEST_F(FitCommand, ComparesWithThePhantomsTruthAndWritesTheModel) {
+  const auto r =
+      testing::RunHandkin("fit --quiet --no-loocv --rot-limit 3 --trans-limit 1.5 " + Truth() +
+                          " --truth " + Truth() + " --out " + dir_->File("model.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("18 of 18 joints have the true type"), std::string::npos) << r.out;
+  const auto model = nlohmann::json::parse(testing::ReadFile(dir_->File("model.json")));
+  EXPECT_EQ(model["joints"].size(), static_cast<size_t>(kJointCount));
+}
+
 TEST_F(FitCommand, BadInputGivesOneErrorLine) {
   testing::WriteFile(dir_->File("junk.json"), "{not json");
   testing::WriteFile(dir_->File("empty.json"), R"({"poses": []})");
@@ -89,7 +99,8 @@ TEST_F(FitCommand, BadInputGivesOneErrorLine) {
            "fit --preset huge " + Truth(), "fit --rot-limit 3 " + Truth(),
            "fit --preset simple --rot-limit 3 --trans-limit 2 " + Truth(),
            "fit --rot-limit -1 --trans-limit 2 " + Truth(), "fit --noise-deg -1 " + Truth(),
-           "fit " + Truth() + " " + Truth()}) {
+           "fit " + Truth() + " " + Truth(), "fit --json --truth " + Truth() + " " + Truth(),
+           "fit --truth " + dir_->File("missing.json") + " " + Truth()}) {
     const auto r = testing::RunHandkin(args + " --quiet");
     EXPECT_EQ(r.exit_code, 1) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
