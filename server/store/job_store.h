@@ -1,0 +1,104 @@
+// The durable job queue (DESIGN.md's Jobs): rows of the jobs table moving
+//   queued -> running -> succeeded | failed | cancelled
+// under leases. A worker claims a job and holds it by renewing its lease with every progress
+// report; a job whose worker died (its lease ran out) is claimed again by the next worker, up
+// to max_attempts. Every change is one BEGIN IMMEDIATE transaction, so any number of workers
+// and processes may share the database.
+//
+//   JobStore jobs(db);
+//   auto job = jobs.Claim("worker-1", /*lease_seconds=*/30);   // nullopt: nothing to do
+//   jobs.Heartbeat(id, "worker-1", done, total, "p03 MC2", 30);  // kCancelled: stop now
+//   jobs.Succeed(id, "worker-1", R"({"model": "..."})");
+//
+// Workers must make their work idempotent (results keyed by what they describe, replaced
+// rather than added), since a job whose lease ran out may run twice.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/util/status.h"
+#include "server/store/database.h"
+
+namespace handkin {
+
+enum class JobState { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
+std::string_view NameOf(JobState state);
+std::optional<JobState> JobStateFromName(std::string_view name);
+
+struct Job {
+  std::string id;
+  std::string kind;
+  std::optional<std::string> owner_id, hand_id;
+  std::string params = "{}";  // JSON
+  JobState state = JobState::kQueued;
+  bool cancel_requested = false;
+  int64_t progress_done = 0, progress_total = 0;
+  std::string message;
+  int attempts = 0, max_attempts = 3;
+  std::optional<std::string> lease_owner;
+  std::optional<double> lease_expires_at;
+  std::optional<std::string> error, result;  // JSON
+  double created_at = 0;
+  std::optional<double> started_at, finished_at;
+
+  bool finished() const {
+    return state == JobState::kSucceeded || state == JobState::kFailed ||
+           state == JobState::kCancelled;
+  }
+};
+
+struct NewJob {
+  std::string kind;
+  std::optional<std::string> owner_id, hand_id;
+  std::string params = "{}";
+  int max_attempts = 3;
+};
+
+class JobStore {
+ public:
+  using Clock = std::function<double()>;  // Unix seconds
+  static double WallClock();
+
+  explicit JobStore(Database& db, Clock clock = &WallClock) : db_(db), clock_(std::move(clock)) {}
+
+  StatusOr<Job> Enqueue(const NewJob& job);
+  StatusOr<Job> Get(const std::string& id);  // kNotFound "job-not-found"
+  // The newest first; `hand_id` filters when given.
+  StatusOr<std::vector<Job>> List(const std::optional<std::string>& hand_id, int limit, int offset);
+
+  // The oldest queued job, or a running one whose lease has run out, now leased to `worker`
+  // (attempts + 1). A job that has used up its attempts is failed instead
+  // ("job-attempts-exhausted") and the next one is tried. nullopt: nothing to do.
+  StatusOr<std::optional<Job>> Claim(const std::string& worker, double lease_seconds);
+
+  // Progress and a renewed lease. kFailedPrecondition "job-lease-lost" when the job is no
+  // longer this worker's (its lease ran out and another claimed it, or it finished); kCancelled
+  // when a cancel was requested: the worker stops and calls AcknowledgeCancel.
+  Status Heartbeat(const std::string& id, const std::string& worker, int64_t done, int64_t total,
+                   std::string_view message, double lease_seconds);
+  Status Succeed(const std::string& id, const std::string& worker, std::string_view result);
+  Status Fail(const std::string& id, const std::string& worker, std::string_view error);
+  Status AcknowledgeCancel(const std::string& id, const std::string& worker);
+  // A stopping server hands its unfinished job back (queued again, the attempt not counted).
+  Status Release(const std::string& id, const std::string& worker);
+
+  // Queued: cancelled at once. Running: cancel requested (its worker stops at its next
+  // heartbeat). Finished: kFailedPrecondition "job-finished".
+  StatusOr<Job> Cancel(const std::string& id);
+
+ private:
+  // Finishes a running job held by `worker` in `state`, setting one JSON column.
+  Status Finish(const std::string& id, const std::string& worker, JobState state,
+                const char* column, std::optional<std::string_view> json);
+  Database& db_;
+  Clock clock_;
+};
+
+// A fresh random identifier (128 bits, hex) for jobs, hands, models.
+std::string NewId();
+
+}  // namespace handkin
