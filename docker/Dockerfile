@@ -9,7 +9,7 @@ RUN rm -rf /src/build && /src/scripts/build.sh handkin
 
 FROM debian:12
 RUN apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      libceres3 libnifti2-2 libznz3 libteem2 libzip4 libspdlog1.10 libfmt9 libdeflate0 libsqlite3-0 \
+      libceres3 libnifti2-2 libznz3 libteem2 libzip4 libspdlog1.10 libfmt9 libdeflate0 libsqlite3-0 libssl3 \
     && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/server/handkin /usr/local/bin/handkin
 ENTRYPOINT ["handkin"]

@@ -9,7 +9,7 @@ PACKAGES=(
   # libraries (DESIGN.md's table)
   libeigen3-dev libceres-dev libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libnifti2-dev libniftiio-dev libznz-dev libteem-dev libzip-dev libnanoflann-dev
-  libcli11-dev libspdlog-dev libfmt-dev zlib1g-dev libdeflate-dev
+  libcli11-dev libspdlog-dev libfmt-dev zlib1g-dev libdeflate-dev libssl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3-nibabel
 )

@@ -13,6 +13,9 @@ add_library(handkin_server STATIC
   thread_pool.cc
   store/database.cc
   store/job_store.cc
+  store/sha256.cc
+  store/user_store.cc
+  service/sqlite_backend.cc
   "${HANDKIN_MIGRATIONS_CC}"
   cli/cli_util.cc
   cli/phantom_command.cc
@@ -24,7 +27,7 @@ add_library(handkin_server STATIC
 )
 target_include_directories(handkin_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_server
-  PUBLIC handkin_api handkin_core CLI11::CLI11 Threads::Threads SQLite::SQLite3
+  PUBLIC handkin_api handkin_core CLI11::CLI11 Threads::Threads SQLite::SQLite3 OpenSSL::Crypto
   PRIVATE handkin_warnings spdlog::spdlog)
 
 add_executable(handkin main.cc)

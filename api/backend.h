@@ -1,0 +1,68 @@
+// What the API's handlers need from the rest of the service: storage, jobs and files, behind
+// one interface that server/ implements (with SQLite, the data directory and the workers).
+// Every call is made on behalf of an authenticated principal; things that belong to another
+// user read as kNotFound, so nobody learns what others have.
+//
+// Results are the JSON documents of DESIGN.md (a hand, a posture, a job, a model, ...); errors
+// are Status values whose reason becomes the problem+json type.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "core/util/status.h"
+
+namespace handkin::api {
+
+struct Principal {
+  std::string id;
+  std::string name;
+  bool is_admin = false;
+};
+
+// A file the server has streamed to disk (not yet owned by the store).
+struct Upload {
+  std::string path;
+  int64_t size = 0;
+  std::string sha256;
+};
+
+struct Page {
+  int size = 50;
+  std::string token;  // opaque; empty for the first page
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+
+  virtual StatusOr<Principal> Authenticate(const std::string& token) = 0;
+
+  virtual StatusOr<nlohmann::json> CreateHand(const Principal& who, const nlohmann::json& body) = 0;
+  virtual StatusOr<nlohmann::json> ListHands(const Principal& who, const Page& page) = 0;
+  virtual StatusOr<nlohmann::json> GetHand(const Principal& who, const std::string& hand) = 0;
+  virtual Status DeleteHand(const Principal& who, const std::string& hand) = 0;
+
+  // `kind` is "labels" or "image"; `labels` an optional mapping ("MC1:1,PP1:2,...").
+  virtual StatusOr<nlohmann::json> PutPostureFile(const Principal& who, const std::string& hand,
+                                                  const std::string& posture,
+                                                  const std::string& kind, const Upload& upload,
+                                                  const std::optional<std::string>& labels) = 0;
+  virtual StatusOr<nlohmann::json> ListPostures(const Principal& who, const std::string& hand) = 0;
+  virtual StatusOr<nlohmann::json> GetPosture(const Principal& who, const std::string& hand,
+                                              const std::string& posture) = 0;
+
+  virtual StatusOr<nlohmann::json> StartRegistration(const Principal& who,
+                                                     const std::string& hand,
+                                                     const nlohmann::json& body) = 0;
+  virtual StatusOr<nlohmann::json> ListPoses(const Principal& who, const std::string& hand) = 0;
+  virtual StatusOr<nlohmann::json> StartFit(const Principal& who, const std::string& hand,
+                                            const nlohmann::json& body) = 0;
+  virtual StatusOr<nlohmann::json> GetModel(const Principal& who, const std::string& model) = 0;
+
+  virtual StatusOr<nlohmann::json> GetJob(const Principal& who, const std::string& job) = 0;
+  virtual StatusOr<nlohmann::json> CancelJob(const Principal& who, const std::string& job) = 0;
+};
+
+}  // namespace handkin::api

@@ -1,0 +1,199 @@
+#include "api/v1_routes.h"
+
+#include <fmt/format.h>
+
+namespace handkin::api {
+namespace {
+
+Status Unauthenticated(std::string reason, std::string message) {
+  return Status(StatusCode::kUnauthenticated, std::move(reason), std::move(message));
+}
+
+// The bearer token's principal, or the problem to answer with.
+StatusOr<Principal> Authenticate(const Request& r, Backend& backend) {
+  const auto header = r.Header("authorization");
+  if (!header) return Unauthenticated("token-missing", "Authorization: Bearer <token> required");
+  constexpr std::string_view kBearer = "Bearer ";
+  if (header->size() <= kBearer.size() || header->compare(0, kBearer.size(), kBearer) != 0)
+    return Unauthenticated("token-invalid", "the Authorization header must be 'Bearer <token>'");
+  return backend.Authenticate(header->substr(kBearer.size()));
+}
+
+StatusOr<nlohmann::json> JsonBody(const Request& r) {
+  if (r.body.empty()) return nlohmann::json::object();
+  nlohmann::json j = nlohmann::json::parse(r.body, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded())
+    return InvalidArgumentError("json-malformed", "the request body is not valid JSON");
+  if (!j.is_object())
+    return InvalidArgumentError("json-malformed", "the request body must be a JSON object");
+  return j;
+}
+
+StatusOr<Page> PageOf(const Request& r) {
+  Page p;
+  if (auto it = r.query.find("page_size"); it != r.query.end()) {
+    char* end = nullptr;
+    const long n = std::strtol(it->second.c_str(), &end, 10);
+    if (it->second.empty() || *end != '\0' || n < 1 || n > 500) {
+      return InvalidArgumentError("query-invalid",
+                                  fmt::format("page_size '{}' must be 1-500", it->second));
+    }
+    p.size = static_cast<int>(n);
+  }
+  if (auto it = r.query.find("page_token"); it != r.query.end()) p.token = it->second;
+  return p;
+}
+
+// A handler that needs a principal: authenticates, then maps the handler's Status to
+// problem+json.
+using Authed = std::function<StatusOr<Response>(const Request&, const PathParams&,
+                                                const Principal&)>;
+
+Handler WithAuth(Backend& backend, Authed f) {
+  return [&backend, f = std::move(f)](const Request& r, const PathParams& p) {
+    auto who = Authenticate(r, backend);
+    if (!who.ok()) {
+      Response res = Response::Problem(who.status(), r.path);
+      res.headers.emplace_back("WWW-Authenticate", "Bearer");
+      return res;
+    }
+    StatusOr<Response> res = f(r, p, *who);
+    if (!res.ok()) return Response::Problem(res.status(), r.path);
+    return *std::move(res);
+  };
+}
+
+Response Created(const nlohmann::json& body, const std::string& location) {
+  Response r = Response::Json(201, body);
+  r.headers.emplace_back("Location", location);
+  return r;
+}
+
+Response Accepted(const nlohmann::json& job) {
+  Response r = Response::Json(202, job);
+  r.headers.emplace_back("Location", "/v1/jobs/" + job.value("id", std::string()));
+  return r;
+}
+
+}  // namespace
+
+void AddV1Routes(Router& router, Backend& b) {
+  router.Add("GET", "/healthz", [](const Request&, const PathParams&) {
+    return Response::Json(200, {{"status", "ok"}});
+  });
+
+  router.Add("POST", "/v1/hands", WithAuth(b, [&b](const Request& r, const PathParams&,
+                                                   const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.CreateHand(who, body));
+               return Created(hand, "/v1/hands/" + hand["id"].get<std::string>());
+             }));
+  router.Add("GET", "/v1/hands",
+             WithAuth(b, [&b](const Request& r, const PathParams&,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(r));
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hands, b.ListHands(who, page));
+               return Response::Json(200, hands);
+             }));
+  router.Add("GET", "/v1/hands/{hand}",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.GetHand(who, p.at("hand")));
+               return Response::Json(200, hand);
+             }));
+  router.Add("DELETE", "/v1/hands/{hand}",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_RETURN_IF_ERROR(b.DeleteHand(who, p.at("hand")));
+               Response r;
+               r.status = 204;
+               return r;
+             }));
+
+  for (const char* kind : {"labels", "image"}) {
+    router.Add(
+        "PUT", fmt::format("/v1/hands/{{hand}}/postures/{{posture}}/{}", kind),
+        WithAuth(b,
+                 [&b, kind = std::string(kind)](const Request& r, const PathParams& p,
+                                                const Principal& who) -> StatusOr<Response> {
+                   std::optional<std::string> labels;
+                   if (auto it = r.query.find("labels"); it != r.query.end())
+                     labels = it->second;
+                   HANDKIN_ASSIGN_OR_RETURN(
+                       const nlohmann::json posture,
+                       b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
+                                        {r.body_file, r.body_size, r.body_sha256}, labels));
+                   return Response::Json(200, posture);
+                 }),
+        /*upload=*/true);
+  }
+  router.Add("GET", "/v1/hands/{hand}/postures",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json list,
+                                        b.ListPostures(who, p.at("hand")));
+               return Response::Json(200, list);
+             }));
+  router.Add("GET", "/v1/hands/{hand}/postures/{posture}",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json posture,
+                                        b.GetPosture(who, p.at("hand"), p.at("posture")));
+               return Response::Json(200, posture);
+             }));
+
+  router.Add("POST", "/v1/hands/{hand}/registrations",
+             WithAuth(b, [&b](const Request& r, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job,
+                                        b.StartRegistration(who, p.at("hand"), body));
+               return Accepted(job);
+             }));
+  router.Add("GET", "/v1/hands/{hand}/poses",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses,
+                                        b.ListPoses(who, p.at("hand")));
+               return Response::Json(200, poses);
+             }));
+  router.Add("POST", "/v1/hands/{hand}/models",
+             WithAuth(b, [&b](const Request& r, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job,
+                                        b.StartFit(who, p.at("hand"), body));
+               return Accepted(job);
+             }));
+  router.Add("GET", "/v1/models/{model}",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model,
+                                        b.GetModel(who, p.at("model")));
+               return Response::Json(200, model);
+             }));
+  for (const char* tail : {"osim", "report"}) {
+    router.Add("GET", fmt::format("/v1/models/{{model}}/{}", tail),
+               WithAuth(b, [tail](const Request&, const PathParams&,
+                                  const Principal&) -> StatusOr<Response> {
+                 return UnimplementedError(
+                     "not-implemented",
+                     fmt::format("/{} comes with the export issue (issue 6)", tail));
+               }));
+  }
+
+  router.Add("GET", "/v1/jobs/{job}",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.GetJob(who, p.at("job")));
+               return Response::Json(200, job);
+             }));
+  router.Add("DELETE", "/v1/jobs/{job}",
+             WithAuth(b, [&b](const Request&, const PathParams& p,
+                              const Principal& who) -> StatusOr<Response> {
+               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.CancelJob(who, p.at("job")));
+               return Response::Json(200, job);
+             }));
+}
+
+}  // namespace handkin::api

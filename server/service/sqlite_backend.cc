@@ -1,0 +1,500 @@
+#include "server/service/sqlite_backend.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <map>
+
+#include "core/fitting/hand_fit.h"
+#include "core/io/json_geometry.h"
+#include "core/volume/volume.h"
+#include "server/store/job_store.h"
+#include "server/store/user_store.h"
+
+namespace handkin {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json ParseOr(const std::optional<std::string>& text, nlohmann::json fallback) {
+  if (!text) return fallback;
+  nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
+  return j.is_discarded() ? fallback : j;
+}
+
+// Names of postures (and bones, joints) become parts of URLs and JSON, never paths.
+Status CheckName(const std::string& what, const std::string& name) {
+  const bool ok = !name.empty() && name.size() <= 64 &&
+                  std::all_of(name.begin(), name.end(), [](unsigned char c) {
+                    return std::isalnum(c) || c == '.' || c == '-' || c == '_';
+                  });
+  if (ok) return Status::Ok();
+  return InvalidArgumentError(what + "-name-invalid",
+                              fmt::format("{} name '{}': 1-64 letters, digits, '.', '-' or '_'",
+                                          what, name));
+}
+
+nlohmann::json JobJson(const Job& j) {
+  nlohmann::json out = {{"id", j.id},
+                        {"kind", j.kind},
+                        {"hand", j.hand_id ? nlohmann::json(*j.hand_id) : nullptr},
+                        {"state", NameOf(j.state)},
+                        {"progress",
+                         {{"done", j.progress_done},
+                          {"total", j.progress_total},
+                          {"message", j.message}}},
+                        {"attempts", j.attempts},
+                        {"cancel_requested", j.cancel_requested},
+                        {"params", ParseOr(j.params, nlohmann::json::object())},
+                        {"created_at", j.created_at},
+                        {"started_at", j.started_at ? nlohmann::json(*j.started_at) : nullptr},
+                        {"finished_at", j.finished_at ? nlohmann::json(*j.finished_at) : nullptr},
+                        {"error", ParseOr(j.error, nullptr)},
+                        {"result", ParseOr(j.result, nullptr)}};
+  return out;
+}
+
+// Makes an upload durable: its bytes on disk, then renamed to its content address, then the
+// directory entry on disk. Only then is it recorded and acknowledged.
+Status Persist(const std::string& from, const std::string& to) {
+  const int fd = ::open(from.c_str(), O_RDONLY);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    if (fd >= 0) ::close(fd);
+    return UnavailableError("upload-write-failed", fmt::format("cannot sync {}", from));
+  }
+  ::close(fd);
+  std::error_code ec;
+  if (fs::exists(to)) {
+    fs::remove(from, ec);  // the same content is stored already
+    return Status::Ok();
+  }
+  fs::rename(from, to, ec);
+  if (ec) return UnavailableError("upload-write-failed", ec.message());
+  const int dir = ::open(fs::path(to).parent_path().c_str(), O_RDONLY | O_DIRECTORY);
+  if (dir >= 0) {
+    ::fsync(dir);
+    ::close(dir);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<SqliteBackend>> SqliteBackend::Open(const std::string& data_dir) {
+  std::error_code ec;
+  for (const char* sub : {"files", "tmp"}) {
+    fs::create_directories(fs::path(data_dir) / sub, ec);
+    if (ec) {
+      return UnavailableError("data-dir-unusable",
+                              fmt::format("cannot create {}/{}: {}", data_dir, sub, ec.message()));
+    }
+  }
+  // Uploads a crash interrupted were never acknowledged: nothing of them is kept.
+  for (const auto& e : fs::directory_iterator(fs::path(data_dir) / "tmp", ec)) fs::remove(e, ec);
+  std::unique_ptr<SqliteBackend> b(new SqliteBackend(data_dir));
+  HANDKIN_RETURN_IF_ERROR(b->Db().status());
+  return b;
+}
+
+StatusOr<Database*> SqliteBackend::Db() {
+  thread_local std::map<std::string, std::unique_ptr<Database>> connections;
+  auto& db = connections[DatabasePath()];
+  if (!db) {
+    HANDKIN_ASSIGN_OR_RETURN(db, Database::Open(DatabasePath()));
+  }
+  return db.get();
+}
+
+StatusOr<api::Principal> SqliteBackend::Authenticate(const std::string& token) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_ASSIGN_OR_RETURN(const User u, UserStore(*db).Authenticate(token));
+  return api::Principal{u.id, u.name, u.is_admin};
+}
+
+namespace {
+
+constexpr const char* kHandColumns =
+    "id, owner_id, name, description, reference_posture, created_at";
+
+nlohmann::json HandFromRow(const Statement& s) {
+  return {{"id", s.Text(0)},
+          {"owner", s.Text(1)},
+          {"name", s.Text(2)},
+          {"description", s.Text(3)},
+          {"reference_posture", s.IsNull(4) ? nlohmann::json(nullptr) : nlohmann::json(s.Text(4))},
+          {"created_at", s.Real(5)}};
+}
+
+}  // namespace
+
+StatusOr<nlohmann::json> SqliteBackend::VisibleHand(Database& db, const api::Principal& who,
+                                                    const std::string& hand) {
+  Statement s = db.Prepare(fmt::format(
+      "SELECT {} FROM hands WHERE id = ? AND (owner_id = ? OR ?)", kHandColumns));
+  s.Bind(1, hand).Bind(2, who.id).Bind(3, who.is_admin ? 1 : 0);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row) return NotFoundError("hand-not-found", fmt::format("no hand {}", hand));
+  return HandFromRow(s);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::CreateHand(const api::Principal& who,
+                                                   const nlohmann::json& body) {
+  if (!body.contains("name") || !body["name"].is_string() ||
+      body["name"].get<std::string>().empty() || body["name"].get<std::string>().size() > 200) {
+    return InvalidArgumentError("hand-invalid", "a hand needs a name (a string of 1-200 chars)");
+  }
+  for (const char* optional : {"description", "reference_posture"}) {
+    if (body.contains(optional) && !body[optional].is_string() && !body[optional].is_null()) {
+      return InvalidArgumentError("hand-invalid", fmt::format("{} must be a string", optional));
+    }
+  }
+  std::optional<std::string> reference;
+  if (body.contains("reference_posture") && body["reference_posture"].is_string()) {
+    reference = body["reference_posture"].get<std::string>();
+    HANDKIN_RETURN_IF_ERROR(CheckName("posture", *reference));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  const std::string id = NewId();
+  Statement s = db->Prepare(
+      "INSERT INTO hands (id, owner_id, name, description, reference_posture, created_at) "
+      "VALUES (?, ?, ?, ?, ?, ?)");
+  s.Bind(1, id).Bind(2, who.id).Bind(3, body["name"].get<std::string>());
+  s.Bind(4, body.value("description", std::string()));
+  s.Bind(5, reference).Bind(6, JobStore::WallClock());
+  HANDKIN_RETURN_IF_ERROR(s.Run());
+  return VisibleHand(*db, who, id);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::ListHands(const api::Principal& who,
+                                                  const api::Page& page) {
+  int64_t offset = 0;
+  if (!page.token.empty()) {
+    char* end = nullptr;
+    offset = std::strtoll(page.token.c_str(), &end, 10);
+    if (*end != '\0' || offset < 0)
+      return InvalidArgumentError("query-invalid", "page_token is not one this server gave");
+  }
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  Statement s = db->Prepare(fmt::format(
+      "SELECT {} FROM hands WHERE owner_id = ? OR ? ORDER BY created_at, id LIMIT ? OFFSET ?",
+      kHandColumns));
+  s.Bind(1, who.id).Bind(2, who.is_admin ? 1 : 0).Bind(3, page.size + 1).Bind(4, offset);
+  nlohmann::json hands = nlohmann::json::array();
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    hands.push_back(HandFromRow(s));
+  }
+  nlohmann::json out = {{"hands", hands}, {"next_page_token", nullptr}};
+  if (static_cast<int>(hands.size()) > page.size) {
+    out["hands"].erase(out["hands"].end() - 1);
+    out["next_page_token"] = std::to_string(offset + page.size);
+  }
+  return out;
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetHand(const api::Principal& who,
+                                                const std::string& hand) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  return VisibleHand(*db, who, hand);
+}
+
+Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& hand) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  WriteTransaction tx(*db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  Statement s = db->Prepare("DELETE FROM hands WHERE id = ?");
+  s.Bind(1, hand);
+  HANDKIN_RETURN_IF_ERROR(s.Run());
+  return tx.Commit();
+}
+
+namespace {
+
+nlohmann::json PostureFromRow(const Statement& s) {
+  auto file = [&](int column) -> nlohmann::json {
+    if (s.IsNull(column)) return nullptr;
+    return {{"sha256", s.Text(column)}, {"size_bytes", s.Int(column + 1)}};
+  };
+  return {{"name", s.Text(0)},
+          {"labels", file(1)},
+          {"image", file(3)},
+          {"label_mapping", s.IsNull(5) ? nlohmann::json(nullptr) : nlohmann::json(s.Text(5))},
+          {"ingest", ParseOr(s.Text(6), nlohmann::json::object())},
+          {"registered_bones", s.Int(7)},
+          {"updated_at", s.Real(8)}};
+}
+
+constexpr const char* kPostureSelect =
+    "SELECT p.name, p.labels_sha256, lf.size_bytes, p.image_sha256, imf.size_bytes, "
+    "p.label_mapping, p.ingest, "
+    "(SELECT COUNT(*) FROM poses WHERE hand_id = p.hand_id AND posture = p.name), p.updated_at "
+    "FROM postures p LEFT JOIN files lf ON lf.sha256 = p.labels_sha256 "
+    "LEFT JOIN files imf ON imf.sha256 = p.image_sha256 WHERE p.hand_id = ?";
+
+}  // namespace
+
+StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(const api::Principal& who,
+                                                       const std::string& hand,
+                                                       const std::string& posture,
+                                                       const std::string& kind,
+                                                       const api::Upload& upload,
+                                                       const std::optional<std::string>& labels) {
+  // Whatever happens, the temporary file does not outlive the request.
+  struct Cleanup {
+    std::string path;
+    ~Cleanup() {
+      std::error_code ec;
+      if (!path.empty()) fs::remove(path, ec);
+    }
+  } cleanup{upload.path};
+  HANDKIN_RETURN_IF_ERROR(CheckName("posture", posture));
+  if (upload.path.empty() || upload.size == 0)
+    return InvalidArgumentError("upload-empty", "the request body is empty");
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+
+  // The posture's other file, for the grid check.
+  Statement existing = db->Prepare(
+      "SELECT labels_sha256, image_sha256 FROM postures WHERE hand_id = ? AND name = ?");
+  existing.Bind(1, hand).Bind(2, posture);
+  HANDKIN_ASSIGN_OR_RETURN(const bool has_row, existing.Step());
+  const std::optional<std::string> other =
+      has_row ? existing.OptionalText(kind == "labels" ? 1 : 0) : std::nullopt;
+
+  VolumeLimits limits;
+  limits.allow_detached_data = false;  // file names from clients never become paths
+  nlohmann::json ingest = nlohmann::json::object();
+  std::optional<std::string> mapping_text;
+  Grid grid;
+  if (kind == "labels") {
+    LabelReadOptions read;
+    read.require_all_bones = false;
+    read.limits = limits;
+    if (labels) {
+      HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*labels));
+      mapping_text = read.mapping->ToString();
+    }
+    HANDKIN_ASSIGN_OR_RETURN(const LabelVolume volume, ReadLabelVolume(upload.path, read));
+    grid = volume.grid;
+    nlohmann::json bones = nlohmann::json::object();
+    nlohmann::json problems = nlohmann::json::array();
+    for (const BoneInfo& b : AllBones()) {
+      const int64_t n = volume.voxel_counts[Index(b.bone)];
+      if (n > 0) {
+        bones[std::string(b.name)] = n;
+      } else {
+        problems.push_back(fmt::format("{} has no voxels", b.name));
+      }
+    }
+    ingest = {{"grid", ToJson(grid)}, {"bones", bones}, {"problems", problems}};
+  } else {
+    HANDKIN_ASSIGN_OR_RETURN(const GreyVolume volume, ReadGreyVolume(upload.path, limits));
+    grid = volume.grid;
+  }
+  if (other) {
+    HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader h, ReadVolumeHeader(FilePath(*other), limits));
+    HANDKIN_RETURN_IF_ERROR(kind == "labels" ? CheckSameGrid(grid, h.grid)
+                                             : CheckSameGrid(h.grid, grid));
+  }
+
+  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(upload.sha256)));
+  cleanup.path.clear();
+  WriteTransaction tx(*db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
+  f.Bind(1, upload.sha256).Bind(2, upload.size).Bind(3, JobStore::WallClock());
+  HANDKIN_RETURN_IF_ERROR(f.Run());
+  const double now = JobStore::WallClock();
+  Statement p = db->Prepare(
+      kind == "labels"
+          ? "INSERT INTO postures (hand_id, name, labels_sha256, label_mapping, ingest, "
+            "created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?6) "
+            "ON CONFLICT (hand_id, name) DO UPDATE SET labels_sha256 = ?3, label_mapping = ?4, "
+            "ingest = ?5, updated_at = ?6"
+          : "INSERT INTO postures (hand_id, name, image_sha256, created_at, updated_at) "
+            "VALUES (?1, ?2, ?3, ?6, ?6) "
+            "ON CONFLICT (hand_id, name) DO UPDATE SET image_sha256 = ?3, updated_at = ?6");
+  p.Bind(1, hand).Bind(2, posture).Bind(3, upload.sha256);
+  if (kind == "labels") p.Bind(4, mapping_text).Bind(5, ingest.dump());
+  p.Bind(6, now);
+  HANDKIN_RETURN_IF_ERROR(p.Run());
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  return GetPosture(who, hand, posture);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::ListPostures(const api::Principal& who,
+                                                     const std::string& hand) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  Statement s = db->Prepare(std::string(kPostureSelect) + " ORDER BY p.name");
+  s.Bind(1, hand);
+  nlohmann::json list = nlohmann::json::array();
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    list.push_back(PostureFromRow(s));
+  }
+  return nlohmann::json{{"postures", list}};
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetPosture(const api::Principal& who,
+                                                   const std::string& hand,
+                                                   const std::string& posture) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  Statement s = db->Prepare(std::string(kPostureSelect) + " AND p.name = ?");
+  s.Bind(1, hand).Bind(2, posture);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row) return NotFoundError("posture-not-found", fmt::format("no posture {}", posture));
+  return PostureFromRow(s);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& who,
+                                                          const std::string& hand,
+                                                          const nlohmann::json& body) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json h, VisibleHand(*db, who, hand));
+  std::string reference;
+  if (body.contains("reference_posture") && body["reference_posture"].is_string()) {
+    reference = body["reference_posture"].get<std::string>();
+  } else if (h["reference_posture"].is_string()) {
+    reference = h["reference_posture"].get<std::string>();
+  } else {
+    return InvalidArgumentError("reference-posture-missing",
+                                "name the reference posture (on the hand or in the request)");
+  }
+  nlohmann::json params = {{"reference_posture", reference}};
+  for (const char* key : {"repeats", "seed"}) {
+    if (!body.contains(key)) continue;
+    if (!body[key].is_number_integer() || body[key].get<int64_t>() < 1) {
+      return InvalidArgumentError("registration-invalid",
+                                  fmt::format("{} must be a positive integer", key));
+    }
+    params[key] = body[key];
+  }
+  Statement ref = db->Prepare(
+      "SELECT 1 FROM postures WHERE hand_id = ? AND name = ? AND labels_sha256 IS NOT NULL");
+  ref.Bind(1, hand).Bind(2, reference);
+  HANDKIN_ASSIGN_OR_RETURN(const bool found, ref.Step());
+  if (!found) {
+    return FailedPreconditionError(
+        "reference-posture-missing",
+        fmt::format("the reference posture {} has no label map yet", reference));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(
+      const Job job,
+      JobStore(*db).Enqueue({.kind = "registration", .owner_id = who.id, .hand_id = hand,
+                             .params = params.dump()}));
+  return JobJson(job);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::ListPoses(const api::Principal& who,
+                                                  const std::string& hand) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  Statement s = db->Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
+  s.Bind(1, hand);
+  nlohmann::json poses = nlohmann::json::array();
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    poses.push_back(ParseOr(s.Text(0), nlohmann::json::object()));
+  }
+  return nlohmann::json{{"poses", poses}};
+}
+
+StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who,
+                                                 const std::string& hand,
+                                                 const nlohmann::json& body) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  // Validated now, so a bad request is a 400 and not a failed job.
+  nlohmann::json params = nlohmann::json::object();
+  const bool limits = body.contains("rot_limit_deg") || body.contains("trans_limit_mm");
+  if (body.contains("preset") && limits) {
+    return InvalidArgumentError("fit-options-invalid",
+                                "give either preset or rot_limit_deg and trans_limit_mm");
+  }
+  HandFitOptions o;
+  if (body.contains("preset")) {
+    if (!body["preset"].is_string())
+      return InvalidArgumentError("fit-options-invalid", "preset must be a string");
+    HANDKIN_ASSIGN_OR_RETURN(o, HandFitOptions::Preset(body["preset"].get<std::string>()));
+    params["preset"] = body["preset"];
+  } else if (limits) {
+    if (!body.contains("rot_limit_deg") || !body["rot_limit_deg"].is_number() ||
+        !body.contains("trans_limit_mm") || !body["trans_limit_mm"].is_number()) {
+      return InvalidArgumentError("fit-options-invalid",
+                                  "rot_limit_deg and trans_limit_mm are numbers, given together");
+    }
+    o.limits = {body["rot_limit_deg"].get<double>(), body["trans_limit_mm"].get<double>()};
+    params["rot_limit_deg"] = o.limits.rot_deg;
+    params["trans_limit_mm"] = o.limits.trans_mm;
+  } else {
+    params["preset"] = "intermediate";
+  }
+  if (body.contains("joint_types")) {
+    if (!body["joint_types"].is_object())
+      return InvalidArgumentError("fit-options-invalid", "joint_types maps joints to types");
+    for (const auto& [joint, type] : body["joint_types"].items()) {
+      if (!JointFromName(joint) || !type.is_string() ||
+          !JointTypeFromName(type.get<std::string>())) {
+        return InvalidArgumentError(
+            "fit-options-invalid",
+            fmt::format("joint_types: '{}' must be a joint and '{}' a joint type", joint,
+                        type.dump()));
+      }
+    }
+    params["joint_types"] = body["joint_types"];
+  }
+  std::string why;
+  if (!o.IsValid(&why)) return InvalidArgumentError("fit-options-invalid", why);
+  Statement any = db->Prepare("SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1");
+  any.Bind(1, hand);
+  HANDKIN_ASSIGN_OR_RETURN(const bool has_poses, any.Step());
+  if (!has_poses) {
+    return FailedPreconditionError("poses-missing",
+                                   "the hand has no bone poses yet: register it first");
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const Job job,
+                           JobStore(*db).Enqueue({.kind = "fit", .owner_id = who.id,
+                                                  .hand_id = hand, .params = params.dump()}));
+  return JobJson(job);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
+                                                 const std::string& model) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  Statement s = db->Prepare("SELECT hand_id, model FROM models WHERE id = ?");
+  s.Bind(1, model);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  const Status missing = NotFoundError("model-not-found", fmt::format("no model {}", model));
+  if (!row) return missing;
+  if (!VisibleHand(*db, who, s.Text(0)).ok()) return missing;
+  return ParseOr(s.Text(1), nlohmann::json::object());
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetJob(const api::Principal& who, const std::string& id) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  const Status missing = NotFoundError("job-not-found", fmt::format("no job {}", id));
+  auto job = JobStore(*db).Get(id);
+  if (!job.ok()) return missing;
+  if (!who.is_admin && job->owner_id != who.id) return missing;
+  return JobJson(*job);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::CancelJob(const api::Principal& who,
+                                                  const std::string& id) {
+  HANDKIN_RETURN_IF_ERROR(GetJob(who, id).status());
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_ASSIGN_OR_RETURN(const Job job, JobStore(*db).Cancel(id));
+  return JobJson(job);
+}
+
+}  // namespace handkin

@@ -1,0 +1,65 @@
+// The service's Backend (api/backend.h): hands, postures and poses in SQLite, uploaded files
+// under the data directory by content hash, registration and fitting as jobs (JobStore) that
+// the workers (server/service/workers.h) run.
+//
+// Data directory layout:
+//   handkin.db            the SQLite database (WAL)
+//   files/<sha256>        every uploaded volume, once
+//   tmp/                  uploads being received (renamed into files/ when complete)
+//
+// Each thread that calls in gets its own SQLite connection.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "api/backend.h"
+#include "server/store/database.h"
+
+namespace handkin {
+
+
+class SqliteBackend : public api::Backend {
+ public:
+  // Creates the directory layout and the database (applying migrations).
+  static StatusOr<std::unique_ptr<SqliteBackend>> Open(const std::string& data_dir);
+
+  std::string TempDir() const { return data_dir_ + "/tmp"; }
+  std::string FilePath(const std::string& sha256) const { return data_dir_ + "/files/" + sha256; }
+  const std::string& data_dir() const { return data_dir_; }
+  std::string DatabasePath() const { return data_dir_ + "/handkin.db"; }
+  // This thread's connection.
+  StatusOr<Database*> Db();
+
+  StatusOr<api::Principal> Authenticate(const std::string& token) override;
+  StatusOr<nlohmann::json> CreateHand(const api::Principal& who,
+                                      const nlohmann::json& body) override;
+  StatusOr<nlohmann::json> ListHands(const api::Principal& who, const api::Page& page) override;
+  StatusOr<nlohmann::json> GetHand(const api::Principal& who, const std::string& hand) override;
+  Status DeleteHand(const api::Principal& who, const std::string& hand) override;
+  StatusOr<nlohmann::json> PutPostureFile(const api::Principal& who, const std::string& hand,
+                                          const std::string& posture, const std::string& kind,
+                                          const api::Upload& upload,
+                                          const std::optional<std::string>& labels) override;
+  StatusOr<nlohmann::json> ListPostures(const api::Principal& who,
+                                        const std::string& hand) override;
+  StatusOr<nlohmann::json> GetPosture(const api::Principal& who, const std::string& hand,
+                                      const std::string& posture) override;
+  StatusOr<nlohmann::json> StartRegistration(const api::Principal& who, const std::string& hand,
+                                             const nlohmann::json& body) override;
+  StatusOr<nlohmann::json> ListPoses(const api::Principal& who, const std::string& hand) override;
+  StatusOr<nlohmann::json> StartFit(const api::Principal& who, const std::string& hand,
+                                    const nlohmann::json& body) override;
+  StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;
+  StatusOr<nlohmann::json> GetJob(const api::Principal& who, const std::string& job) override;
+  StatusOr<nlohmann::json> CancelJob(const api::Principal& who, const std::string& job) override;
+
+ private:
+  explicit SqliteBackend(std::string data_dir) : data_dir_(std::move(data_dir)) {}
+  // The hand's row if `who` may see it (its owner, or an admin); kNotFound otherwise.
+  StatusOr<nlohmann::json> VisibleHand(Database& db, const api::Principal& who,
+                                       const std::string& hand);
+  std::string data_dir_;
+};
+
+}  // namespace handkin
