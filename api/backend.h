@@ -53,8 +53,7 @@ class Backend {
   virtual StatusOr<nlohmann::json> GetPosture(const Principal& who, const std::string& hand,
                                               const std::string& posture) = 0;
 
-  virtual StatusOr<nlohmann::json> StartRegistration(const Principal& who,
-                                                     const std::string& hand,
+  virtual StatusOr<nlohmann::json> StartRegistration(const Principal& who, const std::string& hand,
                                                      const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> ListPoses(const Principal& who, const std::string& hand) = 0;
   virtual StatusOr<nlohmann::json> StartFit(const Principal& who, const std::string& hand,

@@ -10,8 +10,8 @@ std::vector<std::string> Split(const std::string& path) {
   size_t start = 1;
   while (start <= path.size()) {
     const size_t slash = path.find('/', start);
-    out.push_back(path.substr(start, slash == std::string::npos ? std::string::npos
-                                                                : slash - start));
+    out.push_back(
+        path.substr(start, slash == std::string::npos ? std::string::npos : slash - start));
     if (slash == std::string::npos) break;
     start = slash + 1;
   }
@@ -63,18 +63,16 @@ Response Router::Route(const Request& request) const {
   if (!allowed.empty()) {
     std::string allow;
     for (const std::string& m : allowed) allow += (allow.empty() ? "" : ", ") + m;
-    Response res = Response::Problem(
-        405,
-        Status(StatusCode::kInvalidArgument, "method-not-allowed",
-               fmt::format("{} does not take {} (allowed: {})", request.path, request.method,
-                           allow)),
-        request.path);
+    Response res = Response::Problem(405,
+                                     Status(StatusCode::kInvalidArgument, "method-not-allowed",
+                                            fmt::format("{} does not take {} (allowed: {})",
+                                                        request.path, request.method, allow)),
+                                     request.path);
     res.headers.emplace_back("Allow", allow);
     return res;
   }
   return Response::Problem(
-      NotFoundError("route-not-found", fmt::format("no endpoint {}", request.path)),
-      request.path);
+      NotFoundError("route-not-found", fmt::format("no endpoint {}", request.path)), request.path);
 }
 
 bool Router::IsUpload(const std::string& method, const std::string& path) const {

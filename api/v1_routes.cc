@@ -46,8 +46,8 @@ StatusOr<Page> PageOf(const Request& r) {
 
 // A handler that needs a principal: authenticates, then maps the handler's Status to
 // problem+json.
-using Authed = std::function<StatusOr<Response>(const Request&, const PathParams&,
-                                                const Principal&)>;
+using Authed =
+    std::function<StatusOr<Response>(const Request&, const PathParams&, const Principal&)>;
 
 Handler WithAuth(Backend& backend, Authed f) {
   return [&backend, f = std::move(f)](const Request& r, const PathParams& p) {
@@ -82,118 +82,128 @@ void AddV1Routes(Router& router, Backend& b) {
     return Response::Json(200, {{"status", "ok"}});
   });
 
-  router.Add("POST", "/v1/hands", WithAuth(b, [&b](const Request& r, const PathParams&,
-                                                   const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.CreateHand(who, body));
-               return Created(hand, "/v1/hands/" + hand["id"].get<std::string>());
-             }));
-  router.Add("GET", "/v1/hands",
-             WithAuth(b, [&b](const Request& r, const PathParams&,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(r));
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hands, b.ListHands(who, page));
-               return Response::Json(200, hands);
-             }));
-  router.Add("GET", "/v1/hands/{hand}",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.GetHand(who, p.at("hand")));
-               return Response::Json(200, hand);
-             }));
-  router.Add("DELETE", "/v1/hands/{hand}",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_RETURN_IF_ERROR(b.DeleteHand(who, p.at("hand")));
-               Response r;
-               r.status = 204;
-               return r;
-             }));
+  router.Add(
+      "POST", "/v1/hands",
+      WithAuth(
+          b, [&b](const Request& r, const PathParams&, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.CreateHand(who, body));
+            return Created(hand, "/v1/hands/" + hand["id"].get<std::string>());
+          }));
+  router.Add(
+      "GET", "/v1/hands",
+      WithAuth(
+          b, [&b](const Request& r, const PathParams&, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(r));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hands, b.ListHands(who, page));
+            return Response::Json(200, hands);
+          }));
+  router.Add(
+      "GET", "/v1/hands/{hand}",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.GetHand(who, p.at("hand")));
+            return Response::Json(200, hand);
+          }));
+  router.Add(
+      "DELETE", "/v1/hands/{hand}",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_RETURN_IF_ERROR(b.DeleteHand(who, p.at("hand")));
+            Response r;
+            r.status = 204;
+            return r;
+          }));
 
   for (const char* kind : {"labels", "image"}) {
-    router.Add(
-        "PUT", fmt::format("/v1/hands/{{hand}}/postures/{{posture}}/{}", kind),
-        WithAuth(b,
-                 [&b, kind = std::string(kind)](const Request& r, const PathParams& p,
-                                                const Principal& who) -> StatusOr<Response> {
-                   std::optional<std::string> labels;
-                   if (auto it = r.query.find("labels"); it != r.query.end())
-                     labels = it->second;
-                   HANDKIN_ASSIGN_OR_RETURN(
-                       const nlohmann::json posture,
-                       b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
-                                        {r.body_file, r.body_size, r.body_sha256}, labels));
-                   return Response::Json(200, posture);
-                 }),
-        /*upload=*/true);
+    router.Add("PUT", fmt::format("/v1/hands/{{hand}}/postures/{{posture}}/{}", kind),
+               WithAuth(b,
+                        [&b, kind = std::string(kind)](const Request& r, const PathParams& p,
+                                                       const Principal& who) -> StatusOr<Response> {
+                          std::optional<std::string> labels;
+                          if (auto it = r.query.find("labels"); it != r.query.end())
+                            labels = it->second;
+                          HANDKIN_ASSIGN_OR_RETURN(
+                              const nlohmann::json posture,
+                              b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
+                                               {r.body_file, r.body_size, r.body_sha256}, labels));
+                          return Response::Json(200, posture);
+                        }),
+               /*upload=*/true);
   }
-  router.Add("GET", "/v1/hands/{hand}/postures",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json list,
-                                        b.ListPostures(who, p.at("hand")));
-               return Response::Json(200, list);
-             }));
-  router.Add("GET", "/v1/hands/{hand}/postures/{posture}",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json posture,
-                                        b.GetPosture(who, p.at("hand"), p.at("posture")));
-               return Response::Json(200, posture);
-             }));
+  router.Add(
+      "GET", "/v1/hands/{hand}/postures",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json list, b.ListPostures(who, p.at("hand")));
+            return Response::Json(200, list);
+          }));
+  router.Add(
+      "GET", "/v1/hands/{hand}/postures/{posture}",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json posture,
+                                     b.GetPosture(who, p.at("hand"), p.at("posture")));
+            return Response::Json(200, posture);
+          }));
 
   router.Add("POST", "/v1/hands/{hand}/registrations",
-             WithAuth(b, [&b](const Request& r, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job,
-                                        b.StartRegistration(who, p.at("hand"), body));
-               return Accepted(job);
-             }));
-  router.Add("GET", "/v1/hands/{hand}/poses",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses,
-                                        b.ListPoses(who, p.at("hand")));
-               return Response::Json(200, poses);
-             }));
-  router.Add("POST", "/v1/hands/{hand}/models",
-             WithAuth(b, [&b](const Request& r, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job,
-                                        b.StartFit(who, p.at("hand"), body));
-               return Accepted(job);
-             }));
-  router.Add("GET", "/v1/models/{model}",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model,
-                                        b.GetModel(who, p.at("model")));
-               return Response::Json(200, model);
-             }));
+             WithAuth(b,
+                      [&b](const Request& r, const PathParams& p,
+                           const Principal& who) -> StatusOr<Response> {
+                        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+                        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job,
+                                                 b.StartRegistration(who, p.at("hand"), body));
+                        return Accepted(job);
+                      }));
+  router.Add(
+      "GET", "/v1/hands/{hand}/poses",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses, b.ListPoses(who, p.at("hand")));
+            return Response::Json(200, poses);
+          }));
+  router.Add(
+      "POST", "/v1/hands/{hand}/models",
+      WithAuth(
+          b,
+          [&b](const Request& r, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.StartFit(who, p.at("hand"), body));
+            return Accepted(job);
+          }));
+  router.Add(
+      "GET", "/v1/models/{model}",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, b.GetModel(who, p.at("model")));
+            return Response::Json(200, model);
+          }));
   for (const char* tail : {"osim", "report"}) {
-    router.Add("GET", fmt::format("/v1/models/{{model}}/{}", tail),
-               WithAuth(b, [tail](const Request&, const PathParams&,
-                                  const Principal&) -> StatusOr<Response> {
-                 return UnimplementedError(
-                     "not-implemented",
-                     fmt::format("/{} comes with the export issue (issue 6)", tail));
-               }));
+    router.Add(
+        "GET", fmt::format("/v1/models/{{model}}/{}", tail),
+        WithAuth(b,
+                 [tail](const Request&, const PathParams&, const Principal&) -> StatusOr<Response> {
+                   return UnimplementedError(
+                       "not-implemented",
+                       fmt::format("/{} comes with the export issue (issue 6)", tail));
+                 }));
   }
 
-  router.Add("GET", "/v1/jobs/{job}",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.GetJob(who, p.at("job")));
-               return Response::Json(200, job);
-             }));
-  router.Add("DELETE", "/v1/jobs/{job}",
-             WithAuth(b, [&b](const Request&, const PathParams& p,
-                              const Principal& who) -> StatusOr<Response> {
-               HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.CancelJob(who, p.at("job")));
-               return Response::Json(200, job);
-             }));
+  router.Add(
+      "GET", "/v1/jobs/{job}",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.GetJob(who, p.at("job")));
+            return Response::Json(200, job);
+          }));
+  router.Add(
+      "DELETE", "/v1/jobs/{job}",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.CancelJob(who, p.at("job")));
+            return Response::Json(200, job);
+          }));
 }
 
 }  // namespace handkin::api

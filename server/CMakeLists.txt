@@ -16,6 +16,9 @@ add_library(handkin_server STATIC
   store/sha256.cc
   store/user_store.cc
   service/sqlite_backend.cc
+  service/workers.cc
+  http/http_server.cc
+  cli/serve_command.cc
   "${HANDKIN_MIGRATIONS_CC}"
   cli/cli_util.cc
   cli/phantom_command.cc
@@ -28,7 +31,7 @@ add_library(handkin_server STATIC
 target_include_directories(handkin_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_server
   PUBLIC handkin_api handkin_core CLI11::CLI11 Threads::Threads SQLite::SQLite3 OpenSSL::Crypto
-  PRIVATE handkin_warnings spdlog::spdlog)
+  PUBLIC spdlog::spdlog PRIVATE handkin_warnings)
 
 add_executable(handkin main.cc)
 target_link_libraries(handkin PRIVATE handkin_server handkin_warnings)

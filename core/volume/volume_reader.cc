@@ -1,10 +1,13 @@
 // Reading volumes: the format from the first bytes, then labels or grey values.
 #include <fmt/format.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <Eigen/LU>
+#include <atomic>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <string_view>
 #include <unordered_map>
 
@@ -107,6 +110,7 @@ namespace {
 struct Sniffed {
   VolumeFormat family;  // kNifti1 stands for either NIfTI version here
   bool detached_data = false;
+  bool gzipped = false;
 };
 
 StatusOr<Sniffed> SniffFormat(const std::string& path) {
@@ -153,7 +157,7 @@ StatusOr<Sniffed> SniffFormat(const std::string& path) {
     std::memcpy(&size, head.data(), 4);
     const int32_t swapped = static_cast<int32_t>(__builtin_bswap32(static_cast<uint32_t>(size)));
     if (size == 348 || size == 540 || swapped == 348 || swapped == 540) {
-      return Sniffed{VolumeFormat::kNifti1};
+      return Sniffed{VolumeFormat::kNifti1, false, gzipped};
     }
   }
   std::string hex;
@@ -168,6 +172,41 @@ StatusOr<Sniffed> SniffFormat(const std::string& path) {
                   path, hex));
 }
 
+// libnifti2 opens only files named .nii, .nii.gz (or .hdr): a file told NIfTI by its bytes but
+// named otherwise (an upload, a content-addressed store) is read through a symbolic link with
+// the right suffix, removed afterwards.
+struct NiftiName {
+  std::string path;
+  Status status;
+  bool linked = false;
+
+  NiftiName(const std::string& original, bool gzipped) : path(original) {
+    const auto ends = [&](std::string_view suffix) {
+      return original.size() >= suffix.size() &&
+             original.compare(original.size() - suffix.size(), suffix.size(), suffix) == 0;
+    };
+    if (ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz")) return;
+    std::error_code ec;
+    const std::filesystem::path target = std::filesystem::absolute(original, ec);
+    static std::atomic<uint64_t> counter{0};
+    path = (std::filesystem::temp_directory_path(ec) /
+            fmt::format("handkin-{}-{}{}", ::getpid(), counter++, gzipped ? ".nii.gz" : ".nii"))
+               .string();
+    std::filesystem::create_symlink(target, path, ec);
+    if (ec) {
+      status = UnavailableError("volume-unreadable", fmt::format("cannot link {} as {}: {}",
+                                                                 original, path, ec.message()));
+      path = original;
+      return;
+    }
+    linked = true;
+  }
+  ~NiftiName() {
+    std::error_code ec;
+    if (linked) std::filesystem::remove(path, ec);
+  }
+};
+
 StatusOr<RawVolume> LoadRaw(const std::string& path, const VolumeLimits& limits) {
   HANDKIN_ASSIGN_OR_RETURN(const Sniffed s, SniffFormat(path));
   if (s.family == VolumeFormat::kNrrd) {
@@ -180,7 +219,14 @@ StatusOr<RawVolume> LoadRaw(const std::string& path, const VolumeLimits& limits)
     }
     return volume_internal::LoadNrrd(path, limits);
   }
-  return volume_internal::LoadNifti(path, limits);
+  const NiftiName named(path, s.gzipped);
+  HANDKIN_RETURN_IF_ERROR(named.status);
+  auto raw = volume_internal::LoadNifti(named.path, limits);
+  if (!raw.ok() && named.path != path) {
+    return Status(raw.status().code(), raw.status().reason(), raw.status().message())
+        .WithContext(path);
+  }
+  return raw;
 }
 
 constexpr uint8_t kUnknownCode = 0xFF;
@@ -283,7 +329,9 @@ StatusOr<VolumeHeader> ReadVolumeHeader(const std::string& path, const VolumeLim
     }
     return volume_internal::ReadNrrdHeader(path, limits);
   }
-  return volume_internal::ReadNiftiHeader(path, limits);
+  const NiftiName named(path, s.gzipped);
+  HANDKIN_RETURN_IF_ERROR(named.status);
+  return volume_internal::ReadNiftiHeader(named.path, limits);
 }
 
 StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOptions& options) {

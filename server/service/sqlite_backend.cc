@@ -33,28 +33,27 @@ Status CheckName(const std::string& what, const std::string& name) {
                     return std::isalnum(c) || c == '.' || c == '-' || c == '_';
                   });
   if (ok) return Status::Ok();
-  return InvalidArgumentError(what + "-name-invalid",
-                              fmt::format("{} name '{}': 1-64 letters, digits, '.', '-' or '_'",
-                                          what, name));
+  return InvalidArgumentError(
+      what + "-name-invalid",
+      fmt::format("{} name '{}': 1-64 letters, digits, '.', '-' or '_'", what, name));
 }
 
 nlohmann::json JobJson(const Job& j) {
-  nlohmann::json out = {{"id", j.id},
-                        {"kind", j.kind},
-                        {"hand", j.hand_id ? nlohmann::json(*j.hand_id) : nullptr},
-                        {"state", NameOf(j.state)},
-                        {"progress",
-                         {{"done", j.progress_done},
-                          {"total", j.progress_total},
-                          {"message", j.message}}},
-                        {"attempts", j.attempts},
-                        {"cancel_requested", j.cancel_requested},
-                        {"params", ParseOr(j.params, nlohmann::json::object())},
-                        {"created_at", j.created_at},
-                        {"started_at", j.started_at ? nlohmann::json(*j.started_at) : nullptr},
-                        {"finished_at", j.finished_at ? nlohmann::json(*j.finished_at) : nullptr},
-                        {"error", ParseOr(j.error, nullptr)},
-                        {"result", ParseOr(j.result, nullptr)}};
+  nlohmann::json out = {
+      {"id", j.id},
+      {"kind", j.kind},
+      {"hand", j.hand_id ? nlohmann::json(*j.hand_id) : nullptr},
+      {"state", NameOf(j.state)},
+      {"progress",
+       {{"done", j.progress_done}, {"total", j.progress_total}, {"message", j.message}}},
+      {"attempts", j.attempts},
+      {"cancel_requested", j.cancel_requested},
+      {"params", ParseOr(j.params, nlohmann::json::object())},
+      {"created_at", j.created_at},
+      {"started_at", j.started_at ? nlohmann::json(*j.started_at) : nullptr},
+      {"finished_at", j.finished_at ? nlohmann::json(*j.finished_at) : nullptr},
+      {"error", ParseOr(j.error, nullptr)},
+      {"result", ParseOr(j.result, nullptr)}};
   return out;
 }
 
@@ -133,8 +132,8 @@ nlohmann::json HandFromRow(const Statement& s) {
 
 StatusOr<nlohmann::json> SqliteBackend::VisibleHand(Database& db, const api::Principal& who,
                                                     const std::string& hand) {
-  Statement s = db.Prepare(fmt::format(
-      "SELECT {} FROM hands WHERE id = ? AND (owner_id = ? OR ?)", kHandColumns));
+  Statement s = db.Prepare(
+      fmt::format("SELECT {} FROM hands WHERE id = ? AND (owner_id = ? OR ?)", kHandColumns));
   s.Bind(1, hand).Bind(2, who.id).Bind(3, who.is_admin ? 1 : 0);
   HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
   if (!row) return NotFoundError("hand-not-found", fmt::format("no hand {}", hand));
@@ -239,12 +238,9 @@ constexpr const char* kPostureSelect =
 
 }  // namespace
 
-StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(const api::Principal& who,
-                                                       const std::string& hand,
-                                                       const std::string& posture,
-                                                       const std::string& kind,
-                                                       const api::Upload& upload,
-                                                       const std::optional<std::string>& labels) {
+StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
+    const api::Principal& who, const std::string& hand, const std::string& posture,
+    const std::string& kind, const api::Upload& upload, const std::optional<std::string>& labels) {
   // Whatever happens, the temporary file does not outlive the request.
   struct Cleanup {
     std::string path;
@@ -389,8 +385,8 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
   }
   HANDKIN_ASSIGN_OR_RETURN(
       const Job job,
-      JobStore(*db).Enqueue({.kind = "registration", .owner_id = who.id, .hand_id = hand,
-                             .params = params.dump()}));
+      JobStore(*db).Enqueue(
+          {.kind = "registration", .owner_id = who.id, .hand_id = hand, .params = params.dump()}));
   return JobJson(job);
 }
 
@@ -409,8 +405,7 @@ StatusOr<nlohmann::json> SqliteBackend::ListPoses(const api::Principal& who,
   return nlohmann::json{{"poses", poses}};
 }
 
-StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who,
-                                                 const std::string& hand,
+StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, const std::string& hand,
                                                  const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
@@ -462,9 +457,10 @@ StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who,
     return FailedPreconditionError("poses-missing",
                                    "the hand has no bone poses yet: register it first");
   }
-  HANDKIN_ASSIGN_OR_RETURN(const Job job,
-                           JobStore(*db).Enqueue({.kind = "fit", .owner_id = who.id,
-                                                  .hand_id = hand, .params = params.dump()}));
+  HANDKIN_ASSIGN_OR_RETURN(
+      const Job job,
+      JobStore(*db).Enqueue(
+          {.kind = "fit", .owner_id = who.id, .hand_id = hand, .params = params.dump()}));
   return JobJson(job);
 }
 

@@ -18,7 +18,6 @@
 
 namespace handkin {
 
-
 class SqliteBackend : public api::Backend {
  public:
   // Creates the directory layout and the database (applying migrations).

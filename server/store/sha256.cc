@@ -38,7 +38,9 @@ void Sha256::Update(const void* data, size_t size) {
   EVP_DigestUpdate(state_->ctx, data, size);
 }
 
-void Sha256::Update(std::string_view bytes) { Update(bytes.data(), bytes.size()); }
+void Sha256::Update(std::string_view bytes) {
+  Update(bytes.data(), bytes.size());
+}
 
 std::string Sha256::HexDigest() {
   unsigned char digest[EVP_MAX_MD_SIZE];

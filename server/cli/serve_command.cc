@@ -1,0 +1,116 @@
+// `handkin serve`: the HTTP service - API, store, workers - until SIGTERM or SIGINT.
+// `handkin user add NAME [--admin]`: a new user and its bearer token.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdio>
+
+#include "api/v1_routes.h"
+#include "server/cli/cli_util.h"
+#include "server/cli/commands.h"
+#include "server/http/http_server.h"
+#include "server/service/sqlite_backend.h"
+#include "server/service/workers.h"
+#include "server/store/user_store.h"
+
+namespace handkin::cli {
+namespace {
+
+struct ServeArgs {
+  std::string listen = "127.0.0.1:8080";
+  std::string data = "handkin-data";
+  int workers = 1;
+  int io_threads = 2;
+  double upload_limit_mb = 4096;
+};
+
+int RunServe(const ServeArgs& a) {
+  const size_t colon = a.listen.rfind(':');
+  int port = -1;
+  if (colon != std::string::npos) port = std::atoi(a.listen.c_str() + colon + 1);
+  if (colon == std::string::npos || port < 0 || port > 65535) {
+    return ReportError(InvalidArgumentError(
+        "listen-invalid", fmt::format("--listen '{}' must be ADDRESS:PORT", a.listen)));
+  }
+  // The signals are taken by sigwait below, not by a handler at a random moment.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto backend = SqliteBackend::Open(a.data);
+  if (!backend.ok()) return ReportError(backend.status());
+  api::Router router;
+  api::AddV1Routes(router, **backend);
+  HttpServerOptions http;
+  http.address = a.listen.substr(0, colon);
+  http.port = static_cast<uint16_t>(port);
+  http.io_threads = a.io_threads;
+  http.upload_limit = static_cast<uint64_t>(a.upload_limit_mb * 1024 * 1024);
+  http.upload_dir = (*backend)->TempDir();
+  HttpServer server(router, http);
+  if (Status s = server.Start(); !s.ok()) return ReportError(s);
+  WorkerOptions w;
+  w.workers = a.workers;
+  WorkerPool workers(**backend, w);
+  workers.Start();
+  fmt::print("handkin: listening on http://{}:{} (data {})\n", http.address, server.port(), a.data);
+  std::fflush(stdout);
+
+  int signal = 0;
+  sigwait(&signals, &signal);
+  spdlog::info("signal {}: stopping", signal);
+  server.Stop();   // no new requests
+  workers.Stop();  // running jobs handed back to the queue
+  fmt::print("handkin: stopped\n");
+  return 0;
+}
+
+struct UserArgs {
+  std::string name;
+  std::string data = "handkin-data";
+  bool admin = false;
+};
+
+int RunUserAdd(const UserArgs& a) {
+  auto backend = SqliteBackend::Open(a.data);
+  if (!backend.ok()) return ReportError(backend.status());
+  auto db = (*backend)->Db();
+  if (!db.ok()) return ReportError(db.status());
+  auto user = UserStore(**db).Create(a.name, a.admin);
+  if (!user.ok()) return ReportError(user.status());
+  fmt::print("{}\n", user->token);
+  std::fprintf(stderr, "handkin: user %s%s created; the token above is shown only once\n",
+               a.name.c_str(), a.admin ? " (admin)" : "");
+  return 0;
+}
+
+}  // namespace
+
+void RegisterServeCommand(CLI::App& app) {
+  auto a = std::make_shared<ServeArgs>();
+  CLI::App* cmd = app.add_subcommand("serve", "Run the HTTP service until SIGTERM or SIGINT");
+  cmd->add_option("--listen", a->listen, "ADDRESS:PORT (port 0: any free port)")
+      ->capture_default_str();
+  cmd->add_option("--data", a->data, "data directory (database and uploaded files)")
+      ->capture_default_str();
+  cmd->add_option("--workers", a->workers, "jobs run at once (each gets cores / workers)")
+      ->capture_default_str();
+  cmd->add_option("--io-threads", a->io_threads, "HTTP threads")->capture_default_str();
+  cmd->add_option("--upload-limit-mb", a->upload_limit_mb, "largest upload (MiB)")
+      ->capture_default_str();
+  cmd->callback([a] { ExitCode() = RunServe(*a); });
+
+  auto u = std::make_shared<UserArgs>();
+  CLI::App* user = app.add_subcommand("user", "Manage the service's users");
+  user->require_subcommand(1);
+  CLI::App* add = user->add_subcommand("add", "Create a user and print its bearer token");
+  add->add_option("NAME", u->name, "user name")->required();
+  add->add_option("--data", u->data, "data directory")->capture_default_str();
+  add->add_flag("--admin", u->admin, "may see every user's hands");
+  add->callback([u] { ExitCode() = RunUserAdd(*u); });
+}
+
+}  // namespace handkin::cli

@@ -1,0 +1,44 @@
+// The HTTP listener: Boost.Beast, asynchronous, keep-alive, with limits on header and body
+// sizes and timeouts on every read. Requests go to an api::Router; uploads (routes the router
+// marks so) are streamed straight to a temporary file and hashed, never held in memory.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "api/router.h"
+#include "core/util/status.h"
+
+namespace handkin {
+
+struct HttpServerOptions {
+  std::string address = "127.0.0.1";
+  uint16_t port = 8080;  // 0: any free port (see HttpServer::port())
+  int io_threads = 2;
+  size_t header_limit = 16 * 1024;
+  uint64_t body_limit = 1 << 20;              // JSON bodies
+  uint64_t upload_limit = uint64_t{4} << 30;  // uploaded volumes
+  std::chrono::seconds read_timeout{30};      // headers and small bodies; idle keep-alive
+  std::chrono::seconds upload_timeout{3600};  // a whole upload body
+  std::string upload_dir;                     // where uploads are received
+};
+
+class HttpServer {
+ public:
+  HttpServer(const api::Router& router, HttpServerOptions options);
+  ~HttpServer();  // Stop()
+
+  // Binds, listens and starts the I/O threads.
+  Status Start();
+  uint16_t port() const;
+  // Stops accepting, closes every connection and joins the I/O threads.
+  void Stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace handkin

@@ -1,0 +1,275 @@
+#include "server/service/workers.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <mutex>
+
+#include "api/problem.h"
+#include "core/fitting/chain_fit.h"
+#include "core/fitting/hand_fit.h"
+#include "core/io/model_json.h"
+#include "core/io/pose_json.h"
+#include "core/registration/bone_points.h"
+#include "core/registration/registration.h"
+#include "core/volume/volume.h"
+#include "server/thread_pool.h"
+
+namespace handkin {
+namespace {
+
+// A job's Progress: reports to the queue at most every half second (which renews the lease)
+// and turns a cancel request, a lost lease or a stopping server into IsCancelled().
+class JobProgress : public Progress {
+ public:
+  JobProgress(JobStore& jobs, const Job& job, const std::string& worker, double lease,
+              const std::atomic<bool>& stopping)
+      : jobs_(jobs), job_(job), worker_(worker), lease_(lease), stopping_(stopping) {}
+
+  void Update(int64_t done, int64_t total, std::string_view message) override {
+    std::lock_guard lock(mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total && now - last_ < std::chrono::milliseconds(500)) return;
+    last_ = now;
+    Report(base_ + done, base_total_ > 0 ? base_total_ : total, message);
+  }
+  bool IsCancelled() const override { return stop_ || stopping_; }
+
+  // Work is counted across phases: `base` units are done before this phase's.
+  void SetPhase(int64_t base, int64_t total) {
+    std::lock_guard lock(mutex_);
+    base_ = base;
+    base_total_ = total;
+  }
+  void Report(int64_t done, int64_t total, std::string_view message) {
+    const Status s = jobs_.Heartbeat(job_.id, worker_, done, total, message, lease_);
+    if (!s.ok()) {
+      stop_ = true;
+      stop_status_ = s;
+    }
+  }
+  const Status& stop_status() const { return stop_status_; }
+
+ private:
+  JobStore& jobs_;
+  const Job& job_;
+  std::string worker_;
+  double lease_;
+  const std::atomic<bool>& stopping_;
+  std::mutex mutex_;
+  std::chrono::steady_clock::time_point last_{};
+  int64_t base_ = 0, base_total_ = 0;
+  std::atomic<bool> stop_{false};
+  Status stop_status_;
+};
+
+struct PostureFiles {
+  std::string name;
+  std::string labels, image;  // paths; image may be empty
+  std::optional<std::string> mapping;
+};
+
+StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database& db,
+                                               const std::string& hand) {
+  Statement s = db.Prepare(
+      "SELECT name, labels_sha256, image_sha256, label_mapping FROM postures "
+      "WHERE hand_id = ? AND labels_sha256 IS NOT NULL ORDER BY name");
+  s.Bind(1, hand);
+  std::vector<PostureFiles> out;
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    out.push_back({s.Text(0), backend.FilePath(s.Text(1)),
+                   s.IsNull(2) ? "" : backend.FilePath(s.Text(2)), s.OptionalText(3)});
+  }
+  return out;
+}
+
+StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, ParallelFor& pool) {
+  LabelReadOptions read;
+  read.require_all_bones = false;
+  if (p.mapping) {
+    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*p.mapping));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(p.labels, read));
+  std::optional<GreyVolume> image;
+  if (!p.image.empty()) {
+    HANDKIN_ASSIGN_OR_RETURN(image, ReadGreyVolume(p.image));
+  }
+  return ExtractBonePoints(labels, image ? &*image : nullptr, {}, {}, pool);
+}
+
+// Every posture without poses yet (or all, after an interruption: rows are replaced), against
+// the reference posture. Result: {"postures": n, "poses": m}.
+StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, const Job& job,
+                                         JobProgress& progress, ParallelFor& pool) {
+  const nlohmann::json params = nlohmann::json::parse(job.params);
+  const std::string reference_name = params.at("reference_posture").get<std::string>();
+  RegistrationOptions options;
+  options.repeats = params.value("repeats", options.repeats);
+  options.seed = params.value("seed", options.seed);
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
+                           PosturesOf(backend, db, *job.hand_id));
+  const PostureFiles* reference = nullptr;
+  std::vector<const PostureFiles*> todo;
+  for (const PostureFiles& p : postures) {
+    if (p.name == reference_name) {
+      reference = &p;
+      continue;
+    }
+    Statement done = db.Prepare("SELECT COUNT(*) FROM poses WHERE hand_id = ? AND posture = ?");
+    done.Bind(1, *job.hand_id).Bind(2, p.name);
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, done.Step());
+    if (row && done.Int(0) == 0) todo.push_back(&p);
+  }
+  if (!reference) {
+    return FailedPreconditionError("reference-posture-missing",
+                                   fmt::format("no label map for {}", reference_name));
+  }
+  const int64_t total = static_cast<int64_t>(todo.size()) + 1;
+  progress.Report(0, total, "reading the reference posture");
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> ref_points, PointsOf(*reference, pool));
+  std::vector<ReferenceBone> ref;
+  for (BonePoints& b : ref_points) ref.push_back(PrepareReferenceBone(std::move(b), options));
+
+  int64_t poses = 0;
+  for (size_t i = 0; i < todo.size(); ++i) {
+    if (progress.IsCancelled()) return CancelledError("registration stopped");
+    progress.Report(static_cast<int64_t>(i) + 1, total, todo[i]->name);
+    HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points, PointsOf(*todo[i], pool));
+    const std::vector<BonePoseEstimate> estimates =
+        RegisterPosture(ref, points, todo[i]->name, options, pool);
+    if (progress.IsCancelled()) return CancelledError("registration stopped");
+    WriteTransaction tx(db);
+    HANDKIN_RETURN_IF_ERROR(tx.status());
+    for (const BonePoseEstimate& e : estimates) {
+      Statement s = db.Prepare(
+          "INSERT INTO poses (hand_id, posture, bone, pose, job_id, updated_at) "
+          "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (hand_id, posture, bone) DO UPDATE SET "
+          "pose = excluded.pose, job_id = excluded.job_id, updated_at = excluded.updated_at");
+      s.Bind(1, *job.hand_id).Bind(2, todo[i]->name).Bind(3, std::string(NameOf(e.bone)));
+      s.Bind(4, PoseEstimateJson(e).dump()).Bind(5, job.id).Bind(6, JobStore::WallClock());
+      HANDKIN_RETURN_IF_ERROR(s.Run());
+      ++poses;
+    }
+    HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  }
+  return nlohmann::json{{"postures", todo.size()}, {"poses", poses}};
+}
+
+// The hand's poses fitted with the job's options; the model stored under the job's id.
+StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progress,
+                                ParallelFor& pool) {
+  const nlohmann::json params = nlohmann::json::parse(job.params);
+  HandFitOptions options;
+  if (params.contains("preset")) {
+    HANDKIN_ASSIGN_OR_RETURN(options, HandFitOptions::Preset(params["preset"].get<std::string>()));
+  } else {
+    options.limits = {params.at("rot_limit_deg").get<double>(),
+                      params.at("trans_limit_mm").get<double>()};
+  }
+  if (params.contains("joint_types")) {
+    for (const auto& [joint, type] : params["joint_types"].items()) {
+      options.pinned[Index(*JointFromName(joint))] = JointTypeFromName(type.get<std::string>());
+    }
+  }
+  Statement s = db.Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
+  s.Bind(1, *job.hand_id);
+  nlohmann::json doc = {{"poses", nlohmann::json::array()}};
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    doc["poses"].push_back(nlohmann::json::parse(s.Text(0)));
+  }
+  PoseSet poses;
+  HANDKIN_RETURN_IF_ERROR(poses.AddJson(doc));
+  HANDKIN_ASSIGN_OR_RETURN(const HandFit fit, FitHand(poses, options, pool, progress));
+  const std::vector<FingerChainFit> chains = FitFingerChains(fit, poses, {}, pool);
+  const std::string model_id = job.id;  // one model per job, however often it runs
+  const nlohmann::json model = ModelJson(fit, poses, {model_id, *job.hand_id, &chains});
+  Statement put = db.Prepare(
+      "INSERT INTO models (id, hand_id, job_id, request, model, created_at) "
+      "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (id) DO UPDATE SET model = excluded.model");
+  put.Bind(1, model_id).Bind(2, *job.hand_id).Bind(3, job.id).Bind(4, job.params);
+  put.Bind(5, model.dump()).Bind(6, JobStore::WallClock());
+  HANDKIN_RETURN_IF_ERROR(put.Run());
+  return nlohmann::json{{"model", model_id}, {"dof", fit.dof}};
+}
+
+}  // namespace
+
+void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
+            const WorkerOptions& options, const std::atomic<bool>& stopping) {
+  auto db = backend.Db();
+  if (!db.ok()) {
+    spdlog::error("worker {}: {}", worker, db.status().ToString());
+    return;  // the lease runs out and another worker takes the job
+  }
+  JobStore jobs(**db);
+  JobProgress progress(jobs, job, worker, options.lease_seconds, stopping);
+  ThreadPool pool(options.threads_per_worker);
+  StatusOr<nlohmann::json> result = InvalidArgumentError(
+      "job-kind-unknown", fmt::format("no worker runs jobs of kind '{}'", job.kind));
+  if (job.kind == "registration") {
+    result = RunRegistration(backend, **db, job, progress, pool);
+  } else if (job.kind == "fit") {
+    result = RunFit(**db, job, progress, pool);
+  }
+  Status recorded;
+  if (stopping && !result.ok()) {
+    recorded = jobs.Release(job.id, worker);
+  } else if (progress.stop_status().code() == StatusCode::kCancelled) {
+    recorded = jobs.AcknowledgeCancel(job.id, worker);
+  } else if (progress.stop_status().reason() == "job-lease-lost") {
+    return;  // another worker has it now
+  } else if (result.ok()) {
+    recorded = jobs.Succeed(job.id, worker, result->dump());
+  } else {
+    recorded = jobs.Fail(job.id, worker, api::ProblemJson(result.status()).dump());
+  }
+  if (!recorded.ok()) spdlog::warn("worker {}: job {}: {}", worker, job.id, recorded.ToString());
+}
+
+WorkerPool::WorkerPool(SqliteBackend& backend, WorkerOptions options)
+    : backend_(backend), options_(options) {
+  if (options_.workers < 1) options_.workers = 1;
+  if (options_.threads_per_worker <= 0) {
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    options_.threads_per_worker = std::max(1, cores / options_.workers);
+  }
+}
+
+WorkerPool::~WorkerPool() {
+  Stop();
+}
+
+void WorkerPool::Start() {
+  for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this, i] { Loop(i); });
+}
+
+void WorkerPool::Stop() {
+  stopping_ = true;
+  for (std::thread& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+  threads_.clear();
+}
+
+void WorkerPool::Loop(int index) {
+  const std::string worker = fmt::format("{}-w{}", NewId().substr(0, 8), index);
+  while (!stopping_) {
+    auto db = backend_.Db();
+    StatusOr<std::optional<Job>> job = db.ok()
+                                           ? JobStore(**db).Claim(worker, options_.lease_seconds)
+                                           : StatusOr<std::optional<Job>>(db.status());
+    if (!job.ok()) spdlog::warn("worker {}: {}", worker, job.status().ToString());
+    if (job.ok() && job->has_value()) {
+      RunJob(backend_, **job, worker, options_, stopping_);
+      continue;
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(options_.idle_poll_seconds));
+  }
+}
+
+}  // namespace handkin

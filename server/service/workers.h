@@ -1,0 +1,49 @@
+// The workers that run the service's jobs: each claims a job from the queue (JobStore), runs
+// it with a thread pool of its own, reports progress (which renews its lease) and records the
+// result. Registration writes one pose row per (posture, bone) and fitting one model row per
+// job, both replacing rather than adding, so a job that runs twice (its worker died after
+// finishing the work but before recording it) leaves one result.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/service/sqlite_backend.h"
+#include "server/store/job_store.h"
+
+namespace handkin {
+
+struct WorkerOptions {
+  int workers = 1;             // jobs at once
+  int threads_per_worker = 0;  // 0: all cores divided among the workers
+  double lease_seconds = 30;   // renewed with every progress report
+  double idle_poll_seconds = 0.2;
+};
+
+class WorkerPool {
+ public:
+  WorkerPool(SqliteBackend& backend, WorkerOptions options);
+  ~WorkerPool();  // Stop()
+
+  void Start();
+  // Stops claiming, tells running jobs to stop, hands them back to the queue (their attempt
+  // not counted) and waits for the threads.
+  void Stop();
+
+ private:
+  void Loop(int index);
+  SqliteBackend& backend_;
+  WorkerOptions options_;
+  std::atomic<bool> stopping_{false};
+  std::vector<std::thread> threads_;
+};
+
+// Runs one claimed job to its end (succeeded, failed or cancelled), or releases it when
+// `stopping` becomes true. Exposed for tests.
+void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
+            const WorkerOptions& options, const std::atomic<bool>& stopping);
+
+}  // namespace handkin
