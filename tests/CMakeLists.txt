@@ -18,7 +18,8 @@ function(handkin_test_suite name label)
   set_tests_properties(${name} PROPERTIES LABELS ${label})
 endfunction()
 
-add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc)
+add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc
+  support/server_process.cc)
 target_include_directories(handkin_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_test_support
   PUBLIC handkin_server GTest::gtest GTest::gtest_main GTest::gmock
@@ -28,6 +29,7 @@ target_compile_definitions(handkin_test_support PUBLIC
   HANDKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_subdirectory(unit)
+add_subdirectory(e2e)
 if(HANDKIN_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -23,6 +23,7 @@ struct ServeArgs {
   int workers = 1;
   int io_threads = 2;
   double upload_limit_mb = 4096;
+  double lease_seconds = 30;
 };
 
 int RunServe(const ServeArgs& a) {
@@ -54,6 +55,7 @@ int RunServe(const ServeArgs& a) {
   if (Status s = server.Start(); !s.ok()) return ReportError(s);
   WorkerOptions w;
   w.workers = a.workers;
+  w.lease_seconds = a.lease_seconds;
   WorkerPool workers(**backend, w);
   workers.Start();
   fmt::print("handkin: listening on http://{}:{} (data {})\n", http.address, server.port(), a.data);
@@ -100,6 +102,9 @@ void RegisterServeCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--io-threads", a->io_threads, "HTTP threads")->capture_default_str();
   cmd->add_option("--upload-limit-mb", a->upload_limit_mb, "largest upload (MiB)")
+      ->capture_default_str();
+  cmd->add_option("--lease-seconds", a->lease_seconds,
+                  "a job's lease: how long a dead worker's job waits before another takes it")
       ->capture_default_str();
   cmd->callback([a] { ExitCode() = RunServe(*a); });
 

@@ -1,0 +1,233 @@
+// The service as a client meets it: the real `handkin serve` on loopback, a real SQLite file,
+// the phantom's NIfTI files uploaded over HTTP.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "server/store/database.h"
+#include "tests/support/server_process.h"
+#include "tests/support/temp_dir.h"
+
+namespace handkin {
+namespace {
+
+using testing::HttpResult;
+using testing::ServerProcess;
+
+// A small phantom shared by the tests: 3 postures of the middle finger's bones.
+class Service : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    phantom_ = new testing::TempDir;
+    const auto r = testing::RunHandkin(
+        "phantom --quiet --postures 3 --voxel 0.5 --seed 2 "
+        "--bones MC3,PP3,PM3,PD3 --out " +
+        phantom_->File("h"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { delete phantom_; }
+  static std::string PhantomFile(const std::string& name) { return phantom_->File("h/" + name); }
+
+  void SetUp() override {
+    data_ = dir_.File("data");
+    alice_ = testing::AddUser(data_, "alice");
+    bob_ = testing::AddUser(data_, "bob");
+    server_ = std::make_unique<ServerProcess>(data_, "--lease-seconds 5");
+  }
+
+  std::string CreateHand(const std::string& token) {
+    const HttpResult r = server_->Request("POST", "/v1/hands", token,
+                                          R"({"name": "phantom", "reference_posture": "p00"})");
+    EXPECT_EQ(r.status, 201) << r.body;
+    return r.Json()["id"].get<std::string>();
+  }
+
+  void UploadAll(const std::string& hand) {
+    for (const char* p : {"p00", "p01", "p02", "p03"}) {
+      for (const char* kind : {"labels", "image"}) {
+        const HttpResult r =
+            server_->Upload("/v1/hands/" + hand + "/postures/" + p + "/" + kind, alice_,
+                            PhantomFile(std::string(p) + "_" + kind + ".nii.gz"));
+        ASSERT_EQ(r.status, 200) << p << " " << kind << ": " << r.body;
+      }
+    }
+  }
+
+  // Polls a job until it ends; its last state.
+  nlohmann::json Wait(const std::string& job, double seconds = 300) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    nlohmann::json j;
+    while (std::chrono::steady_clock::now() < until) {
+      j = server_->Request("GET", "/v1/jobs/" + job, alice_).Json();
+      const std::string state = j.value("state", "");
+      if (state == "succeeded" || state == "failed" || state == "cancelled") return j;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    ADD_FAILURE() << "job " << job << " still " << j.dump();
+    return j;
+  }
+
+  static testing::TempDir* phantom_;
+  testing::TempDir dir_;
+  std::string data_, alice_, bob_;
+  std::unique_ptr<ServerProcess> server_;
+};
+testing::TempDir* Service::phantom_ = nullptr;
+
+TEST_F(Service, UploadRegisterFitDownload) {
+  EXPECT_EQ(server_->Request("GET", "/healthz").status, 200);
+  const std::string hand = CreateHand(alice_);
+  UploadAll(hand);
+
+  const HttpResult posture = server_->Request("GET", "/v1/hands/" + hand + "/postures/p01", alice_);
+  ASSERT_EQ(posture.status, 200);
+  EXPECT_GT(posture.Json()["ingest"]["bones"]["PP3"].get<int>(), 1000);
+  EXPECT_EQ(posture.Json()["image"]["sha256"].get<std::string>().size(), 64u);
+
+  const HttpResult started = server_->Request("POST", "/v1/hands/" + hand + "/registrations",
+                                              alice_, R"({"repeats": 30})");
+  ASSERT_EQ(started.status, 202) << started.body;
+  const std::string job = started.Json()["id"];
+  EXPECT_EQ(started.headers.at("location"), "/v1/jobs/" + job);
+  const nlohmann::json done = Wait(job);
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  EXPECT_EQ(done["result"]["postures"], 3);
+  EXPECT_EQ(done["progress"]["done"], done["progress"]["total"]);
+
+  const nlohmann::json poses =
+      server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json();
+  ASSERT_EQ(poses["poses"].size(), 12u);  // 3 postures x 4 bones
+
+  const HttpResult fit =
+      server_->Request("POST", "/v1/hands/" + hand + "/models", alice_, R"({"preset": "complex"})");
+  ASSERT_EQ(fit.status, 202) << fit.body;
+  const nlohmann::json fitted = Wait(fit.Json()["id"]);
+  ASSERT_EQ(fitted["state"], "succeeded") << fitted.dump();
+  const std::string model_id = fitted["result"]["model"];
+  const HttpResult model = server_->Request("GET", "/v1/models/" + model_id, alice_);
+  ASSERT_EQ(model.status, 200);
+  const nlohmann::json m = model.Json();
+  EXPECT_EQ(m["hand"], hand);
+  int fitted_joints = 0;
+  for (const auto& j : m["joints"]) fitted_joints += j["fitted"].get<bool>();
+  EXPECT_EQ(fitted_joints, 2);  // MCP3 and PIP3: the bones uploaded (DIP3 too, with PD3)
+  // Bob sees none of it.
+  EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id, bob_).status, 404);
+  EXPECT_EQ(server_->Request("GET", "/v1/jobs/" + job, bob_).status, 404);
+}
+
+TEST_F(Service, AuthenticationAndOwnership) {
+  const std::string hand = CreateHand(alice_);
+  HttpResult r = server_->Request("GET", "/v1/hands");
+  EXPECT_EQ(r.status, 401);
+  EXPECT_EQ(r.headers["content-type"], "application/problem+json");
+  EXPECT_EQ(r.Json()["type"], "https://handkin.dev/problems/token-missing");
+  EXPECT_EQ(server_->Request("GET", "/v1/hands", "hk_wrong").status, 401);
+  EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, bob_).status, 404);
+  EXPECT_EQ(server_->Request("DELETE", "/v1/hands/" + hand, bob_).status, 404);
+  EXPECT_EQ(server_->Request("GET", "/v1/hands", bob_).Json()["hands"].size(), 0u);
+  EXPECT_EQ(server_->Request("GET", "/v1/hands", alice_).Json()["hands"].size(), 1u);
+  const std::string admin = testing::AddUser(data_, "root", true);
+  EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, admin).status, 200);
+}
+
+TEST_F(Service, BadInputGetsProblemsAndChangesNothing) {
+  const std::string hand = CreateHand(alice_);
+  const std::string postures = "/v1/hands/" + hand + "/postures";
+  testing::WriteFile(dir_.File("junk.nii"), std::string(400, 'x'));
+  testing::WriteFile(dir_.File("empty"), "");
+  struct Case {
+    std::string method, target, body;
+    int status;
+    std::string type;
+  };
+  const std::vector<Case> cases = {
+      {"POST", "/v1/hands", "{not json", 400, "json-malformed"},
+      {"POST", "/v1/hands", R"({"name": 5})", 400, "hand-invalid"},
+      {"POST", "/v1/hands", R"([1, 2])", 400, "json-malformed"},
+      {"GET", "/v1/hands?page_size=0", "", 400, "query-invalid"},
+      {"GET", "/v1/nowhere", "", 404, "route-not-found"},
+      {"PATCH", "/v1/hands", "", 405, "method-not-allowed"},
+      {"POST", "/v1/hands/" + hand + "/models", R"({"preset": "huge"})", 400, "preset-unknown"},
+      {"POST", "/v1/hands/" + hand + "/models", R"({"joint_types": {"XY1": "1a"}})", 400,
+       "fit-options-invalid"},
+      {"POST", "/v1/hands/" + hand + "/models", "{}", 409, "poses-missing"},
+      {"POST", "/v1/hands/" + hand + "/registrations", "{}", 409, "reference-posture-missing"},
+      {"GET", "/v1/jobs/nope", "", 404, "job-not-found"},
+  };
+  for (const Case& c : cases) {
+    const HttpResult r = server_->Request(c.method, c.target, alice_, c.body);
+    EXPECT_EQ(r.status, c.status) << c.method << " " << c.target << ": " << r.body;
+    EXPECT_EQ(r.Json()["type"], "https://handkin.dev/problems/" + c.type) << r.body;
+  }
+  // Uploads: wrong bytes, an empty body, a bad posture name, an image on the wrong grid.
+  EXPECT_EQ(server_->Upload(postures + "/p00/labels", alice_, dir_.File("junk.nii")).Json()["type"],
+            "https://handkin.dev/problems/volume-wrong-magic");
+  EXPECT_EQ(server_->Upload(postures + "/p00/labels", alice_, dir_.File("empty")).status, 400);
+  EXPECT_EQ(
+      server_->Upload(postures + "/p..0/labels", alice_, PhantomFile("p00_labels.nii.gz")).status,
+      200);  // dots are fine in names...
+  EXPECT_EQ(
+      server_->Upload(postures + "/p%2F0/labels", alice_, PhantomFile("p00_labels.nii.gz")).status,
+      400);  // ...slashes are not
+  ASSERT_EQ(
+      server_->Upload(postures + "/p01/labels", alice_, PhantomFile("p01_labels.nii.gz")).status,
+      200);
+  const HttpResult wrong_grid =
+      server_->Upload(postures + "/p01/image", alice_, PhantomFile("p02_image.nii.gz"));
+  EXPECT_EQ(wrong_grid.status, 400) << wrong_grid.body;
+  EXPECT_EQ(wrong_grid.Json()["type"], "https://handkin.dev/problems/image-grid-mismatch");
+
+  // Nothing of the refused uploads was kept.
+  const nlohmann::json list = server_->Request("GET", postures, alice_).Json();
+  ASSERT_EQ(list["postures"].size(), 2u);  // p..0 and p01
+  EXPECT_TRUE(list["postures"][1]["image"].is_null());
+  auto db = Database::Open(data_ + "/handkin.db").value();
+  EXPECT_EQ(db->IntegrityCheck().value(), "ok");
+}
+
+TEST_F(Service, JobsSurviveAKilledServer) {
+  const std::string hand = CreateHand(alice_);
+  UploadAll(hand);
+  const HttpResult started = server_->Request("POST", "/v1/hands/" + hand + "/registrations",
+                                              alice_, R"({"repeats": 100})");
+  ASSERT_EQ(started.status, 202);
+  const std::string job = started.Json()["id"];
+  // Kill it mid-registration: after the first posture's poses are stored, before the last.
+  nlohmann::json seen;
+  for (int i = 0; i < 400; ++i) {
+    seen = server_->Request("GET", "/v1/jobs/" + job, alice_).Json();
+    if (seen["state"] == "running" && seen["progress"]["done"].get<int>() >= 2) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  ASSERT_EQ(seen["state"], "running") << seen.dump();
+  server_->Kill();
+  // A new server takes the job over once its lease has run out, and finishes it once.
+  server_ = std::make_unique<ServerProcess>(data_, "--lease-seconds 5");
+  const nlohmann::json done = Wait(job);
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  EXPECT_EQ(done["attempts"].get<int>(), 2);
+  const nlohmann::json poses =
+      server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json();
+  EXPECT_EQ(poses["poses"].size(), 12u);  // none lost, none twice
+  server_->Terminate();
+  auto db = Database::Open(data_ + "/handkin.db").value();
+  EXPECT_EQ(db->IntegrityCheck().value(), "ok");
+}
+
+TEST_F(Service, CancellingAJob) {
+  const std::string hand = CreateHand(alice_);
+  UploadAll(hand);
+  const std::string job =
+      server_
+          ->Request("POST", "/v1/hands/" + hand + "/registrations", alice_, R"({"repeats": 100})")
+          .Json()["id"];
+  const HttpResult cancel = server_->Request("DELETE", "/v1/jobs/" + job, alice_);
+  ASSERT_EQ(cancel.status, 200) << cancel.body;
+  EXPECT_EQ(Wait(job)["state"], "cancelled");
+  EXPECT_EQ(server_->Request("DELETE", "/v1/jobs/" + job, alice_).status, 409);
+}
+
+}  // namespace
+}  // namespace handkin
