@@ -24,6 +24,7 @@ struct ServeArgs {
   int io_threads = 2;
   double upload_limit_mb = 4096;
   double lease_seconds = 30;
+  double full_validation_limit_mb = 2048;
 };
 
 int RunServe(const ServeArgs& a) {
@@ -41,7 +42,9 @@ int RunServe(const ServeArgs& a) {
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  auto backend = SqliteBackend::Open(a.data);
+  BackendOptions b;
+  b.full_validation_limit_bytes = static_cast<int64_t>(a.full_validation_limit_mb * 1024 * 1024);
+  auto backend = SqliteBackend::Open(a.data, b);
   if (!backend.ok()) return ReportError(backend.status());
   api::Router router;
   api::AddV1Routes(router, **backend);
@@ -105,6 +108,9 @@ void RegisterServeCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--lease-seconds", a->lease_seconds,
                   "a job's lease: how long a dead worker's job waits before another takes it")
+      ->capture_default_str();
+  cmd->add_option("--full-validation-limit-mb", a->full_validation_limit_mb,
+                  "uploads larger than this are checked by their header only (memory bound)")
       ->capture_default_str();
   cmd->callback([a] { ExitCode() = RunServe(*a); });
 

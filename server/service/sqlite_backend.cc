@@ -83,7 +83,8 @@ Status Persist(const std::string& from, const std::string& to) {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<SqliteBackend>> SqliteBackend::Open(const std::string& data_dir) {
+StatusOr<std::unique_ptr<SqliteBackend>> SqliteBackend::Open(const std::string& data_dir,
+                                                             BackendOptions options) {
   std::error_code ec;
   for (const char* sub : {"files", "tmp"}) {
     fs::create_directories(fs::path(data_dir) / sub, ec);
@@ -94,7 +95,7 @@ StatusOr<std::unique_ptr<SqliteBackend>> SqliteBackend::Open(const std::string& 
   }
   // Uploads a crash interrupted were never acknowledged: nothing of them is kept.
   for (const auto& e : fs::directory_iterator(fs::path(data_dir) / "tmp", ec)) fs::remove(e, ec);
-  std::unique_ptr<SqliteBackend> b(new SqliteBackend(data_dir));
+  std::unique_ptr<SqliteBackend> b(new SqliteBackend(data_dir, options));
   HANDKIN_RETURN_IF_ERROR(b->Db().status());
   return b;
 }
@@ -268,7 +269,19 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
   nlohmann::json ingest = nlohmann::json::object();
   std::optional<std::string> mapping_text;
   Grid grid;
-  if (kind == "labels") {
+  if (upload.size > options_.full_validation_limit_bytes) {
+    // Too large to read whole here: the header's checks now, the voxels' at registration.
+    HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader h, ReadVolumeHeader(upload.path, limits));
+    grid = h.grid;
+    if (kind == "labels") {
+      if (labels) {
+        HANDKIN_ASSIGN_OR_RETURN(const LabelMapping m, LabelMapping::Parse(*labels));
+        mapping_text = m.ToString();
+      }
+      ingest = {
+          {"grid", ToJson(grid)}, {"validated", "header"}, {"problems", nlohmann::json::array()}};
+    }
+  } else if (kind == "labels") {
     LabelReadOptions read;
     read.require_all_bones = false;
     read.limits = limits;

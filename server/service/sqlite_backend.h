@@ -18,10 +18,19 @@
 
 namespace handkin {
 
+struct BackendOptions {
+  // Uploads up to this size are read whole at once, so that every problem (truncation,
+  // fractional or unknown labels, missing bones) is a 4xx on the upload itself. Larger ones
+  // are checked by their header only (format, dimensions, orientation, grid), so memory stays
+  // bounded whatever their size; the rest shows when the registration reads them.
+  int64_t full_validation_limit_bytes = int64_t{2} << 30;
+};
+
 class SqliteBackend : public api::Backend {
  public:
   // Creates the directory layout and the database (applying migrations).
-  static StatusOr<std::unique_ptr<SqliteBackend>> Open(const std::string& data_dir);
+  static StatusOr<std::unique_ptr<SqliteBackend>> Open(const std::string& data_dir,
+                                                       BackendOptions options = {});
 
   std::string TempDir() const { return data_dir_ + "/tmp"; }
   std::string FilePath(const std::string& sha256) const { return data_dir_ + "/files/" + sha256; }
@@ -54,11 +63,13 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> CancelJob(const api::Principal& who, const std::string& job) override;
 
  private:
-  explicit SqliteBackend(std::string data_dir) : data_dir_(std::move(data_dir)) {}
+  SqliteBackend(std::string data_dir, BackendOptions options)
+      : data_dir_(std::move(data_dir)), options_(options) {}
   // The hand's row if `who` may see it (its owner, or an admin); kNotFound otherwise.
   StatusOr<nlohmann::json> VisibleHand(Database& db, const api::Principal& who,
                                        const std::string& hand);
   std::string data_dir_;
+  BackendOptions options_;
 };
 
 }  // namespace handkin

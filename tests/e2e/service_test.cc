@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
+#include "core/volume/volume.h"
 #include "server/store/database.h"
 #include "tests/support/server_process.h"
 #include "tests/support/temp_dir.h"
@@ -214,6 +217,71 @@ TEST_F(Service, JobsSurviveAKilledServer) {
   server_->Terminate();
   auto db = Database::Open(data_ + "/handkin.db").value();
   EXPECT_EQ(db->IntegrityCheck().value(), "ok");
+}
+
+TEST_F(Service, SigtermHandsRunningJobsBack) {
+  const std::string hand = CreateHand(alice_);
+  UploadAll(hand);
+  const std::string job =
+      server_
+          ->Request("POST", "/v1/hands/" + hand + "/registrations", alice_, R"({"repeats": 100})")
+          .Json()["id"];
+  for (int i = 0; i < 400; ++i) {
+    if (server_->Request("GET", "/v1/jobs/" + job, alice_).Json()["state"] == "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  EXPECT_EQ(server_->Terminate(), 0);  // a clean exit
+  auto db = Database::Open(data_ + "/handkin.db").value();
+  EXPECT_EQ(db->IntegrityCheck().value(), "ok");
+  Statement s = db->Prepare("SELECT state, attempts FROM jobs WHERE id = ?");
+  s.Bind(1, job);
+  ASSERT_TRUE(s.Step().value());
+  // Queued again without an attempt spent (or finished, had it been that quick).
+  if (s.Text(0) == "queued") {
+    EXPECT_EQ(s.Int(1), 0);
+  } else {
+    EXPECT_EQ(s.Text(0), "succeeded");
+  }
+  db.reset();
+  server_ = std::make_unique<ServerProcess>(data_, "--lease-seconds 5");
+  EXPECT_EQ(Wait(job)["state"], "succeeded");
+}
+
+// Peak resident memory of a process (kB), from /proc.
+int64_t PeakRssKb(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::atoll(line.c_str() + 6);
+  }
+  return -1;
+}
+
+TEST_F(Service, UploadsLargerThanTheMemoryLimitStreamToDisk) {
+  // A 288 MB label map (uncompressed NIfTI) against a server that reads whole only uploads
+  // under 16 MB: the body goes to disk as it arrives, and the server stays far below it.
+  server_ = std::make_unique<ServerProcess>(data_, "--full-validation-limit-mb 16");
+  const std::string hand = CreateHand(alice_);
+  Grid grid;
+  grid.dims = {800, 600, 600};
+  grid.index_to_scanner = Eigen::Matrix4d::Identity();
+  grid.index_to_scanner.topLeftCorner<3, 3>() *= 0.38;
+  {
+    std::vector<uint8_t> labels(static_cast<size_t>(grid.VoxelCount()), 0);
+    labels[12345] = 4;
+    ASSERT_TRUE(WriteNifti<uint8_t>(dir_.File("big.nii"), grid, labels).ok());
+  }
+  const int64_t before_kb = PeakRssKb(server_->pid());
+  const HttpResult r =
+      server_->Upload("/v1/hands/" + hand + "/postures/p00/labels", alice_, dir_.File("big.nii"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.Json()["ingest"]["validated"], "header");
+  EXPECT_EQ(r.Json()["labels"]["size_bytes"].get<int64_t>(),
+            static_cast<int64_t>(std::filesystem::file_size(dir_.File("big.nii"))));
+  const int64_t peak_kb = PeakRssKb(server_->pid());
+  RecordProperty("server_peak_rss_kb", std::to_string(peak_kb));
+  EXPECT_LT(peak_kb, 64 * 1024) << "before the upload: " << before_kb << " kB";
+  EXPECT_EQ(r.Json()["labels"]["sha256"].get<std::string>().size(), 64u);
 }
 
 TEST_F(Service, CancellingAJob) {
