@@ -6,6 +6,7 @@
 #include <csignal>
 #include <cstdio>
 
+#include "api/openapi.h"
 #include "api/v1_routes.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
@@ -48,6 +49,7 @@ int RunServe(const ServeArgs& a) {
   if (!backend.ok()) return ReportError(backend.status());
   api::Router router;
   api::AddV1Routes(router, **backend);
+  api::AddDocumentRoutes(router);
   HttpServerOptions http;
   http.address = a.listen.substr(0, colon);
   http.port = static_cast<uint16_t>(port);

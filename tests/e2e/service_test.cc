@@ -284,6 +284,24 @@ TEST_F(Service, UploadsLargerThanTheMemoryLimitStreamToDisk) {
   EXPECT_EQ(r.Json()["labels"]["sha256"].get<std::string>().size(), 64u);
 }
 
+TEST_F(Service, DescribesItselfAndServesTheWebForm) {
+  const HttpResult doc = server_->Request("GET", "/openapi.json");
+  ASSERT_EQ(doc.status, 200);
+  const nlohmann::json api = doc.Json();
+  EXPECT_EQ(api["openapi"], "3.0.3");
+  for (const char* path :
+       {"/v1/hands", "/v1/hands/{hand}/postures/{posture}/labels", "/v1/hands/{hand}/registrations",
+        "/v1/jobs/{job}", "/v1/hands/{hand}/models", "/v1/models/{model}"}) {
+    EXPECT_TRUE(api["paths"].contains(path)) << path;
+  }
+  EXPECT_TRUE(api["paths"]["/v1/jobs/{job}"].contains("delete"));
+  const HttpResult form = server_->Request("GET", "/");
+  ASSERT_EQ(form.status, 200);
+  EXPECT_EQ(form.headers.at("content-type"), "text/html; charset=utf-8");
+  EXPECT_NE(form.body.find("/v1/hands"), std::string::npos);
+  EXPECT_NE(form.body.find("type=\"file\""), std::string::npos);
+}
+
 TEST_F(Service, CancellingAJob) {
   const std::string hand = CreateHand(alice_);
   UploadAll(hand);

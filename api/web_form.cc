@@ -1,0 +1,118 @@
+// The web form at GET /: one page, no build step, no external assets. It talks to the same
+// API a script would, with the token the user pastes (kept in the browser's localStorage).
+#include <string_view>
+
+#include "api/openapi.h"
+
+namespace handkin::api {
+
+std::string_view WebFormHtml() {
+  static constexpr std::string_view kHtml = R"html(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>handkin</title>
+<style>
+ body{font-family:system-ui,sans-serif;max-width:52rem;margin:2rem auto;padding:0 1rem;color:#222}
+ section{border:1px solid #ccc;border-radius:6px;padding:1rem;margin:1rem 0}
+ h1{font-size:1.4rem} h2{font-size:1.1rem;margin-top:0}
+ input,select,button{font:inherit;margin:.2rem 0} progress{width:100%}
+ table{border-collapse:collapse;width:100%} td,th{border-bottom:1px solid #eee;text-align:left;padding:.2rem}
+ .err{color:#b00020;white-space:pre-wrap} code{background:#f4f4f4;padding:0 .2rem}
+</style></head><body>
+<h1>handkin: a skeletal hand model from MRI postures</h1>
+<section><h2>1. Token</h2>
+ <input id="token" size="70" placeholder="hk_... (handkin user add NAME)">
+ <button onclick="saveToken()">Use</button></section>
+<section><h2>2. Hand</h2>
+ <input id="handName" placeholder="name"> reference posture <input id="ref" value="p00" size="6">
+ <button onclick="createHand()">Create</button> or id <input id="hand" size="34">
+ <button onclick="loadHand()">Open</button><div id="handInfo"></div></section>
+<section><h2>3. Postures</h2>
+ <p>Files named <code>p03_labels.nii.gz</code> and <code>p03_image.nii.gz</code> (any of .nii, .nii.gz, .nrrd, .seg.nrrd) go to posture <code>p03</code>.</p>
+ <input type="file" id="files" multiple> <button onclick="uploadAll()">Upload</button>
+ <progress id="upProgress" value="0" max="1"></progress><div id="upStatus"></div>
+ <table id="postures"></table></section>
+<section><h2>4. Registration</h2>
+ <button onclick="startJob('registrations', {})">Register all new postures</button>
+ <progress id="regProgress" value="0" max="1"></progress><div id="regStatus"></div></section>
+<section><h2>5. Model</h2>
+ preset <select id="preset"><option>simple</option><option selected>intermediate</option><option>complex</option></select>
+ <button onclick="startFit()">Fit</button>
+ <progress id="fitProgress" value="0" max="1"></progress><div id="fitStatus"></div>
+ <div id="model"></div></section>
+<div id="error" class="err"></div>
+<script>
+const $ = id => document.getElementById(id);
+$('token').value = localStorage.getItem('handkin-token') || '';
+function saveToken() { localStorage.setItem('handkin-token', $('token').value.trim()); }
+function headers(extra) { return Object.assign({'Authorization': 'Bearer ' + $('token').value.trim()}, extra || {}); }
+async function call(method, path, body) {
+  const r = await fetch(path, {method, headers: headers({'Content-Type': 'application/json'}),
+                               body: body === undefined ? undefined : JSON.stringify(body)});
+  const j = r.status === 204 ? {} : await r.json();
+  if (!r.ok) { $('error').textContent = (j.title || r.status) + ': ' + (j.detail || ''); throw j; }
+  $('error').textContent = ''; return j;
+}
+async function createHand() {
+  const h = await call('POST', '/v1/hands', {name: $('handName').value || 'hand', reference_posture: $('ref').value});
+  $('hand').value = h.id; loadHand();
+}
+async function loadHand() {
+  const h = await call('GET', '/v1/hands/' + $('hand').value);
+  $('handInfo').textContent = h.name + ' (reference ' + h.reference_posture + ')';
+  const p = await call('GET', '/v1/hands/' + h.id + '/postures');
+  $('postures').innerHTML = '<tr><th>posture</th><th>labels</th><th>image</th><th>bones</th><th>poses</th><th>problems</th></tr>' +
+    p.postures.map(x => '<tr><td>' + x.name + '</td><td>' + (x.labels ? 'yes' : '-') + '</td><td>' + (x.image ? 'yes' : '-') +
+      '</td><td>' + Object.keys((x.ingest || {}).bones || {}).length + '</td><td>' + x.registered_bones +
+      '</td><td>' + ((x.ingest || {}).problems || []).join('; ') + '</td></tr>').join('');
+}
+function upload(file, path) {
+  return new Promise((resolve, reject) => {
+    const x = new XMLHttpRequest(); x.open('PUT', path);
+    x.setRequestHeader('Authorization', 'Bearer ' + $('token').value.trim());
+    x.upload.onprogress = e => { if (e.lengthComputable) { $('upProgress').max = e.total; $('upProgress').value = e.loaded; } };
+    x.onload = () => x.status < 300 ? resolve() : reject(JSON.parse(x.responseText));
+    x.onerror = () => reject({title: 'network error'}); x.send(file);
+  });
+}
+async function uploadAll() {
+  const files = [...$('files').files];
+  for (const [i, f] of files.entries()) {
+    const m = f.name.match(/^(.+?)[_-](labels|image)\.(nii|nii\.gz|nrrd|seg\.nrrd)$/);
+    if (!m) { $('error').textContent = f.name + ': name it POSTURE_labels.nii.gz or POSTURE_image.nii.gz'; continue; }
+    $('upStatus').textContent = 'uploading ' + f.name + ' (' + (i + 1) + '/' + files.length + ')';
+    try { await upload(f, '/v1/hands/' + $('hand').value + '/postures/' + m[1] + '/' + m[2]); }
+    catch (e) { $('error').textContent = f.name + ': ' + (e.detail || e.title); }
+  }
+  $('upStatus').textContent = 'done'; loadHand();
+}
+async function poll(job, bar, status) {
+  while (true) {
+    const j = await call('GET', '/v1/jobs/' + job);
+    $(bar).max = Math.max(1, j.progress.total); $(bar).value = j.progress.done;
+    $(status).textContent = j.state + ' ' + j.progress.done + '/' + j.progress.total + ' ' + j.progress.message;
+    if (['succeeded', 'failed', 'cancelled'].includes(j.state)) {
+      if (j.error) $(status).textContent += ': ' + j.error.detail;
+      return j;
+    }
+    await new Promise(r => setTimeout(r, 1000));
+  }
+}
+async function startJob(what, body) {
+  const j = await call('POST', '/v1/hands/' + $('hand').value + '/' + what, body);
+  await poll(j.id, 'regProgress', 'regStatus'); loadHand();
+}
+async function startFit() {
+  const j = await call('POST', '/v1/hands/' + $('hand').value + '/models', {preset: $('preset').value});
+  const done = await poll(j.id, 'fitProgress', 'fitStatus');
+  if (done.state !== 'succeeded') return;
+  const m = await call('GET', '/v1/models/' + done.result.model);
+  const url = URL.createObjectURL(new Blob([JSON.stringify(m, null, 1)], {type: 'application/json'}));
+  $('model').innerHTML = '<p>' + m.dof + ' DoF. <a download="model.json" href="' + url + '">Download the model JSON</a></p><table><tr><th>joint</th><th>type</th><th>rot. deg</th><th>trans. mm</th></tr>' +
+    m.joints.filter(x => x.fitted).map(x => '<tr><td>' + x.name + '</td><td>' + x.type + '</td><td>' +
+      x.discrepancy.rot_mean_deg.toFixed(2) + '</td><td>' + x.discrepancy.trans_mean_mm.toFixed(2) + '</td></tr>').join('') + '</table>';
+}
+</script></body></html>
+)html";
+  return kHtml;
+}
+
+}  // namespace handkin::api
