@@ -5,7 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   # toolchain
-  g++ cmake ninja-build ccache pkg-config
+  g++ cmake ninja-build ccache pkg-config curl
   # libraries (DESIGN.md's table)
   libeigen3-dev libceres-dev libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libnifti2-dev libniftiio-dev libznz-dev libteem-dev libzip-dev libnanoflann-dev

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/http/hashing_file_body.h"
 #include "server/store/job_store.h"
 #include "server/store/sha256.h"
 
@@ -22,23 +23,6 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = asio::ip::tcp;
-
-// Size and SHA-256 of a received upload, read back in 1 MiB chunks.
-void HashFile(const std::string& path, api::Request& r) {
-  Sha256 h;
-  std::ifstream f(path, std::ios::binary);
-  std::vector<char> buffer(1 << 20);
-  int64_t size = 0;
-  while (f) {
-    f.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    const auto n = f.gcount();
-    if (n <= 0) break;
-    h.Update(buffer.data(), static_cast<size_t>(n));
-    size += n;
-  }
-  r.body_size = size;
-  r.body_sha256 = h.HexDigest();
-}
 
 api::Response ProblemResponse(int http_status, const char* reason, std::string message) {
   return api::Response::Problem(
@@ -95,7 +79,7 @@ class Session : public std::enable_shared_from_this<Session> {
       upload_path_ = options_.upload_dir + "/" + NewId();
       upload_.emplace(std::move(*header_));
       upload_->body_limit(options_.upload_limit);
-      upload_->get().body().open(upload_path_.c_str(), beast::file_mode::write, ec);
+      upload_->get().body().open(upload_path_.c_str(), ec);
       if (ec) {
         return Reply(ProblemResponse(503, "upload-write-failed", ec.message()), false);
       }
@@ -132,6 +116,9 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void ReadUpload() {
+    // Large reads: the buffer's free capacity decides how much each read takes (with the few
+    // KiB left after the header, an upload crawled at 90 MB/s; with 1 MiB it runs at 500).
+    buffer_.reserve(1 << 20);
     stream_.expires_after(options_.upload_timeout);
     http::async_read(stream_, buffer_, *upload_,
                      beast::bind_front_handler(&Session::OnUploadBody, shared_from_this()));
@@ -148,7 +135,8 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void OnUploadBody(beast::error_code ec, size_t) {
-    upload_->get().body().close();
+    beast::error_code close_ec;
+    upload_->get().body().file.close(close_ec);
     if (ec) {
       std::error_code rm;
       std::filesystem::remove(upload_path_, rm);
@@ -160,9 +148,10 @@ class Session : public std::enable_shared_from_this<Session> {
       }
       return Close();
     }
-    upload_.reset();
     request_.body_file = upload_path_;
-    HashFile(upload_path_, request_);
+    request_.body_size = static_cast<int64_t>(upload_->get().body().size);
+    request_.body_sha256 = upload_->get().body().sha->HexDigest();
+    upload_.reset();
     Handle();
     // The handler took the file or removed it; never leave it behind.
     std::error_code rm;
@@ -207,7 +196,7 @@ class Session : public std::enable_shared_from_this<Session> {
   const HttpServerOptions& options_;
   std::optional<http::request_parser<http::empty_body>> header_;
   std::optional<http::request_parser<http::string_body>> small_;
-  std::optional<http::request_parser<http::file_body>> upload_;
+  std::optional<http::request_parser<HashingFileBody>> upload_;
   std::string upload_path_;
   api::Request request_;
   bool keep_alive_ = true;

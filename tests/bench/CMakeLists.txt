@@ -15,3 +15,6 @@ endif()
 
 add_executable(fitting_bench fitting_bench.cc)
 target_link_libraries(fitting_bench PRIVATE handkin_server handkin_warnings)
+
+add_executable(service_bench service_bench.cc)
+target_link_libraries(service_bench PRIVATE handkin_server handkin_warnings)

@@ -14,7 +14,7 @@ if ! dpkg-query -W -f='${Status}' libopen3d-dev 2>/dev/null | grep -q "install o
     cmake -S "$root" -B "${HANDKIN_BUILD_DIR:-$root/build}" >/dev/null
   fi
 fi
-"$root/scripts/build.sh" handkin registration_bench fitting_bench
+"$root/scripts/build.sh" handkin registration_bench fitting_bench service_bench
 build="${HANDKIN_BUILD_DIR:-$root/build}"
 handkin="$build/server/handkin"
 work="$(mktemp -d)"
@@ -51,4 +51,11 @@ if [ $quick -eq 1 ]; then
   "$build/tests/bench/fitting_bench" --seeds 1
 else
   "$build/tests/bench/fitting_bench" --seeds 3
+fi
+
+# The service: job polling at 64 connections and upload throughput, on loopback.
+if [ $quick -eq 1 ]; then
+  "$build/tests/bench/service_bench" --handkin "$handkin" --seconds 2 --upload-mb 128
+else
+  "$build/tests/bench/service_bench" --handkin "$handkin" --seconds 10 --upload-mb 1024
 fi

@@ -1,0 +1,207 @@
+// Service benchmark: a real `handkin serve` on loopback, measured from this process.
+//   - job-status polling: C keep-alive connections (default 64) each sending GET /v1/jobs/{id}
+//     back to back for a fixed time; requests/s and latency percentiles;
+//   - upload throughput: a large file PUT as a posture's label map, MB/s to "on disk and
+//     recorded" (the 200), and the server's peak memory.
+//
+//   service_bench --handkin build/server/handkin [--connections 64] [--seconds 5]
+//                 [--upload-mb 512]
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+#include <vector>
+
+#include "core/util/statistics.h"
+#include "core/volume/volume.h"
+
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using Clock = std::chrono::steady_clock;
+
+std::string Run(const std::string& command) {
+  std::string out;
+  FILE* p = popen(command.c_str(), "r");
+  char buffer[4096];
+  while (p && fgets(buffer, sizeof buffer, p)) out += buffer;
+  if (p) pclose(p);
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  return out;
+}
+
+int64_t PeakRssKb(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::atoll(line.c_str() + 6);
+  }
+  return -1;
+}
+
+struct Connection {
+  asio::io_context ioc;
+  beast::tcp_stream stream{ioc};
+  beast::flat_buffer buffer;
+  explicit Connection(int port) {
+    stream.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
+  }
+  template <class Body>
+  http::response<http::string_body> Send(http::request<Body>& req) {
+    req.set(http::field::host, "127.0.0.1");
+    req.keep_alive(true);
+    req.prepare_payload();
+    http::write(stream, req);
+    http::response_parser<http::string_body> parser;
+    parser.body_limit(uint64_t{1} << 30);
+    http::read(stream, buffer, parser);
+    return parser.release();
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"service benchmark"};
+  std::string handkin = "build/server/handkin";
+  int connections = 64;
+  double seconds = 5;
+  int upload_mb = 512;
+  app.add_option("--handkin", handkin);
+  app.add_option("--connections", connections);
+  app.add_option("--seconds", seconds);
+  app.add_option("--upload-mb", upload_mb);
+  CLI11_PARSE(app, argc, argv);
+
+  const std::string dir = Run("mktemp -d");
+  const std::string data = dir + "/data";
+  const std::string token = Run(handkin + " user add bench --data " + data + " 2>/dev/null");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string cmd = "exec " + handkin + " serve --listen 127.0.0.1:0 --data " + data +
+                            " --full-validation-limit-mb 64 > " + dir + "/out 2>" + dir + "/err";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int port = 0;
+  for (int i = 0; i < 200 && !port; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const std::string out = Run("cat " + dir + "/out");
+    const auto at = out.find("http://127.0.0.1:");
+    if (at != std::string::npos) port = std::atoi(out.c_str() + at + 17);
+  }
+  if (!port) {
+    fmt::print(stderr, "the server did not start\n");
+    return 1;
+  }
+  const std::string auth = "Bearer " + token;
+
+  // A hand and a job to poll (it stays queued: no reference posture uploaded... so make one
+  // that fails fast instead: a fit without poses is refused, so a registration with a
+  // reference is needed. Polling a job in any state costs the same.)
+  Connection setup(port);
+  http::request<http::string_body> create{http::verb::post, "/v1/hands", 11};
+  create.set(http::field::authorization, auth);
+  create.body() = R"({"name": "bench", "reference_posture": "p00"})";
+  const std::string hand = nlohmann::json::parse(setup.Send(create).body())["id"];
+
+  // Upload throughput: an uncompressed NIfTI label map of about upload_mb MB.
+  handkin::Grid grid;
+  const int64_t side = static_cast<int64_t>(std::cbrt(upload_mb * 1e6));
+  grid.dims = {side, side, side};
+  grid.index_to_scanner = Eigen::Matrix4d::Identity();
+  grid.index_to_scanner.topLeftCorner<3, 3>() *= 0.38;
+  const std::string big = dir + "/big.nii";
+  {
+    std::vector<uint8_t> labels(static_cast<size_t>(grid.VoxelCount()), 0);
+    labels[side * side * (side / 2) + side * (side / 2) + side / 2] = 4;
+    if (!handkin::WriteNifti<uint8_t>(big, grid, labels).ok()) return 1;
+  }
+  const double bytes = static_cast<double>(std::filesystem::file_size(big));
+  const int64_t rss_before = PeakRssKb(pid);
+  // curl as the client (as labs upload), timed to the server's 200: on disk and recorded.
+  auto start = Clock::now();
+  const std::string code =
+      Run(fmt::format("curl -s -o /dev/null -w '%{{http_code}}' -H 'Authorization: {}' -T {} "
+                      "http://127.0.0.1:{}/v1/hands/{}/postures/p00/labels",
+                      auth, big, port, hand));
+  const double upload_s = std::chrono::duration<double>(Clock::now() - start).count();
+  const int64_t rss_after = PeakRssKb(pid);
+  std::filesystem::remove(big);
+
+  http::request<http::string_body> reg{http::verb::post, "/v1/hands/" + hand + "/registrations",
+                                       11};
+  reg.set(http::field::authorization, auth);
+  const std::string job = nlohmann::json::parse(setup.Send(reg).body()).value("id", "");
+  if (job.empty()) {
+    fmt::print(stderr, "no job to poll\n");
+    return 1;
+  }
+
+  // Polling.
+  std::atomic<int64_t> requests{0}, errors{0};
+  std::mutex m;
+  std::vector<double> latencies_ms;
+  std::vector<std::thread> threads;
+  const auto until = Clock::now() + std::chrono::duration<double>(seconds);
+  for (int c = 0; c < connections; ++c) {
+    threads.emplace_back([&] {
+      Connection conn(port);
+      std::vector<double> mine;
+      http::request<http::empty_body> get{http::verb::get, "/v1/jobs/" + job, 11};
+      get.set(http::field::authorization, auth);
+      while (Clock::now() < until) {
+        const auto t0 = Clock::now();
+        try {
+          if (conn.Send(get).result_int() != 200) ++errors;
+        } catch (const std::exception&) {
+          ++errors;
+          return;
+        }
+        mine.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        ++requests;
+      }
+      std::lock_guard lock(m);
+      latencies_ms.insert(latencies_ms.end(), mine.begin(), mine.end());
+    });
+  }
+  start = Clock::now();
+  for (auto& t : threads) t.join();
+  const double poll_s = std::chrono::duration<double>(Clock::now() - start).count();
+
+  ::kill(pid, SIGTERM);
+  waitpid(pid, nullptr, 0);
+  std::filesystem::remove_all(dir);
+
+  const unsigned cores = std::thread::hardware_concurrency();
+  fmt::print("service: handkin serve on loopback, {} cores, client in the same machine\n", cores);
+  fmt::print("{:<52} {:>12}  {}\n", "figure", "value", "target");
+  fmt::print("{:<52} {:>10.0f}/s  >= 5000/s\n",
+             fmt::format("job polling, {} keep-alive connections", connections),
+             static_cast<double>(requests) / poll_s);
+  fmt::print("{:<52} {:>9.2f} ms\n", "  latency median", handkin::Percentile(latencies_ms, 0.5));
+  fmt::print("{:<52} {:>9.2f} ms\n", "  latency 99th percentile",
+             handkin::Percentile(latencies_ms, 0.99));
+  fmt::print("{:<52} {:>12}\n", "  errors", errors.load());
+  fmt::print(
+      "{:<52} {:>8.0f} MB/s  >= 100 MB/s\n",
+      fmt::format("upload {:.0f} MB to disk and recorded (curl, status {})", bytes / 1e6, code),
+      bytes / 1e6 / upload_s);
+  fmt::print("{:<52} {:>9.0f} MB\n", "  server peak memory during the upload",
+             static_cast<double>(std::max(rss_after, rss_before)) / 1024);
+  return 0;
+}
