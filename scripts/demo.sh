@@ -1,47 +1,89 @@
 #!/usr/bin/env bash
-# The main job, end to end on the built-in phantom hand: build, generate the phantom, read its
-# volumes back, register every bone of every posture against the reference posture, compare
-# the poses with the phantom's truth, fit every joint with every joint type, select the
-# intermediate model and compare it with the truth. About 1.5 minutes on 2 cores; --postures
-# 50 for the paper's number of postures (about 3 minutes).
-# Usage: scripts/demo.sh [--postures N] [--register K] [--voxel MM] [--out DIR]
+# The main job, end to end through the service, on the built-in phantom hand: build, start
+# `handkin serve` on a free loopback port with a fresh data directory, generate the phantom,
+# upload every posture over HTTP, register (polling the job's progress), fit the
+# intermediate model, download the model JSON and the poses, compare both with the
+# phantom's truth, stop the server. About 1.5 minutes on 2 cores with the default 20 postures;
+# --postures 50 for the paper's number (about 5 minutes).
+# Usage: scripts/demo.sh [--postures N] [--voxel MM] [--preset P] [--out DIR]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 postures=20
-register=""
 voxel=0.38
+preset=intermediate
 out="${TMPDIR:-/tmp}/handkin-demo"
 while [ $# -gt 0 ]; do
   case "$1" in
     --postures) postures="$2"; shift 2 ;;
-    --register) register="$2"; shift 2 ;;
     --voxel) voxel="$2"; shift 2 ;;
+    --preset) preset="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    *) echo "usage: $0 [--postures N] [--register K] [--voxel MM] [--out DIR]" >&2; exit 2 ;;
+    *) echo "usage: $0 [--postures N] [--voxel MM] [--preset P] [--out DIR]" >&2; exit 2 ;;
   esac
 done
-[ -z "$register" ] || [ "$register" -gt "$postures" ] && register="$postures"
 "$root/scripts/build.sh" handkin
 handkin="${HANDKIN_BUILD_DIR:-$root/build}/server/handkin"
-
-echo "== 1. phantom: $postures postures at ${voxel} mm into $out"
 rm -rf "$out"
-"$handkin" phantom --out "$out" --postures "$postures" --voxel "$voxel" --seed 1
+mkdir -p "$out"
 
-echo "== 2. the reference posture as handkin reads it"
-"$handkin" inspect "$out/p00_labels.nii.gz" --image "$out/p00_image.nii.gz" | head -3
+echo "== 1. phantom: $postures postures + reference at ${voxel} mm into $out/phantom"
+"$handkin" phantom --out "$out/phantom" --postures "$postures" --voxel "$voxel" --seed 1
 
-echo "== 3. registration: every bone of p01..p$(printf %02d "$register") against p00 (100 repeats each)"
-poses=()
-for i in $(seq 1 "$register"); do
-  p=$(printf "p%02d" "$i")
-  "$handkin" register --json "$out/p00_labels.nii.gz" "$out/${p}_labels.nii.gz" \
-    --ref-image "$out/p00_image.nii.gz" --image "$out/${p}_image.nii.gz" > "$out/${p}_poses.json"
-  poses+=("$out/${p}_poses.json")
+echo "== 2. the service: a user, then handkin serve on a free loopback port"
+token=$("$handkin" user add demo --data "$out/data")
+"$handkin" serve --listen 127.0.0.1:0 --data "$out/data" >"$out/serve.log" 2>"$out/serve.err" &
+server=$!
+trap 'kill -TERM $server 2>/dev/null; wait $server 2>/dev/null || true' EXIT
+for _ in $(seq 1 100); do
+  grep -q "listening on" "$out/serve.log" 2>/dev/null && break
+  sleep 0.1
 done
-echo "== 4. against the phantom's truth (the last posture bone by bone, then all)"
-"$handkin" compare --truth "$out/truth.json" --per-pose "${poses[-1]}" | head -20
-"$handkin" compare --truth "$out/truth.json" "${poses[@]}"
-echo "== 5. fit: 18 joints x 8 joint types with leave-one-out cross-validation, intermediate preset"
-"$handkin" fit "${poses[@]}" --preset intermediate --out "$out/model.json" --truth "$out/truth.json"
-echo "== done: volumes, truth.json, pose JSON and model.json in $out"
+url=$(grep -o 'http://[0-9.:]*' "$out/serve.log" | head -1)
+echo "   $url (web form at $url/, API description at $url/openapi.json)"
+auth="Authorization: Bearer $token"
+api() { # method path [json] -> body on stdout; fails on HTTP errors
+  local method=$1 path=$2 body=${3:-}
+  curl -sS --fail-with-body -X "$method" -H "$auth" ${body:+-H "Content-Type: application/json" -d "$body"} "$url$path"
+}
+field() { python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d' + sys.argv[1]))" "$1"; }
+poll() { # job id -> waits, printing a progress line; fails unless it succeeded
+  local job=$1 state=""
+  while true; do
+    local j; j=$(api GET "/v1/jobs/$job")
+    state=$(echo "$j" | field "['state']")
+    printf '\r   %-10s %s/%s %-30s' "$state" "$(echo "$j" | field "['progress']['done']")" \
+      "$(echo "$j" | field "['progress']['total']")" "$(echo "$j" | field "['progress']['message']")"
+    case "$state" in succeeded|failed|cancelled) break ;; esac
+    sleep 1
+  done
+  echo
+  [ "$state" = succeeded ] || { echo "$j" >&2; return 1; }
+}
+
+echo "== 3. a hand, and every posture's label map and image uploaded"
+hand=$(api POST /v1/hands '{"name": "phantom", "reference_posture": "p00"}' | field "['id']")
+for labels in "$out"/phantom/p*_labels.nii.gz; do
+  p=$(basename "$labels" _labels.nii.gz)
+  curl -sS --fail-with-body -H "$auth" -T "$labels" "$url/v1/hands/$hand/postures/$p/labels" >/dev/null
+  curl -sS --fail-with-body -H "$auth" -T "$out/phantom/${p}_image.nii.gz" \
+    "$url/v1/hands/$hand/postures/$p/image" >/dev/null
+  printf '.'
+done
+echo " $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures"
+
+echo "== 4. registration (100 repeats per bone)"
+poll "$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")"
+api GET "/v1/hands/$hand/poses" >"$out/poses.json"
+
+echo "== 5. fit: 18 joints x 8 types with leave-one-out cross-validation, preset $preset"
+job=$(api POST "/v1/hands/$hand/models" "{\"preset\": \"$preset\"}" | field "['id']")
+poll "$job"
+model=$(api GET "/v1/jobs/$job" | field "['result']['model']")
+api GET "/v1/models/$model" >"$out/model.json"
+echo "   model $model: $(field "['dof']" <"$out/model.json") DoF -> $out/model.json"
+echo "   (the .osim bundle arrives with the export issue)"
+
+echo "== 6. against the phantom's truth: the poses, then the model"
+"$handkin" compare --truth "$out/phantom/truth.json" "$out/poses.json"
+"$handkin" compare --truth "$out/phantom/truth.json" --model "$out/model.json"
+echo "== done: phantom, data directory, poses.json and model.json in $out"

@@ -9,6 +9,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
+#include "core/kinematics/joint_axes.h"
 #include "core/phantom/phantom.h"
 #include "core/util/statistics.h"
 #include "server/cli/cli_util.h"
@@ -20,13 +21,63 @@ namespace {
 struct CompareArgs {
   std::vector<std::string> poses;
   std::string truth;
+  std::string model;
   bool json = false;
   bool per_pose = false;
 };
 
+// A model JSON (handkin fit --out, GET /v1/models/{model}) against the truth: per joint the
+// true and the selected type, and each fitted axis's direction and offset from the true axis
+// nearest in direction.
+int CompareModel(const std::string& path, const PhantomTruth& truth) {
+  std::ifstream f(path);
+  const nlohmann::json m = nlohmann::json::parse(f, nullptr, false);
+  if (m.is_discarded() || !m.contains("joints") || !m["joints"].is_array()) {
+    return ReportError(InvalidArgumentError(
+        "model-invalid", fmt::format("{} is not a model JSON (no joints)", path)));
+  }
+  fmt::print("{:<6} {:<5} {:<5} {:>10} {:>10}\n", "joint", "true", "model", "axis_deg", "axis_mm");
+  int same = 0, fitted = 0;
+  for (const auto& j : m["joints"]) {
+    const auto joint = JointFromName(j.value("name", ""));
+    if (!joint || !j.value("fitted", false)) continue;
+    ++fitted;
+    const JointTruth& t = truth.joints[Index(*joint)];
+    const std::string type = j.value("type", "");
+    same += type == NameOf(t.axes.type);
+    const Eigen::Vector3d at = 0.5 * (truth.centroids[Index(InfoOf(*joint).parent)] +
+                                      truth.centroids[Index(InfoOf(*joint).child)]);
+    double worst_deg = 0, worst_mm = 0;
+    for (const auto& axis : j["axes"]) {
+      auto d = Vector3FromJson(axis["direction"]);
+      auto p = Vector3FromJson(axis["point_mm"]);
+      if (!d.ok() || !p.ok()) continue;
+      const JointAxis fa{d->normalized(), *p};
+      double best_deg = 180, best_mm = 0;
+      for (const JointAxis& ta : t.axes.axes) {
+        const double deg = RadToDeg(AxisAngle(fa.direction, ta.direction));
+        if (deg >= best_deg) continue;
+        best_deg = deg;
+        best_mm = AxisOffsetNear(fa, ta, at);
+      }
+      worst_deg = std::max(worst_deg, best_deg);
+      worst_mm = std::max(worst_mm, best_mm);
+    }
+    fmt::print("{:<6} {:<5} {:<5} {:>10.2f} {:>10.2f}\n", NameOf(*joint), NameOf(t.axes.type), type,
+               worst_deg, worst_mm);
+  }
+  fmt::print("{} of {} fitted joints have the true type; {} DoF\n", same, fitted,
+             m.value("dof", 0));
+  return 0;
+}
+
 int RunCompare(const CompareArgs& a) {
   auto truth = ReadPhantomTruth(a.truth);
   if (!truth.ok()) return ReportError(truth.status());
+  if (!a.model.empty()) return CompareModel(a.model, *truth);
+  if (a.poses.empty()) {
+    return ReportError(InvalidArgumentError("compare-invalid", "give POSES.json or --model"));
+  }
   std::map<std::string, const TruthPosture*> postures;
   for (const auto& p : truth->postures) postures[p.name] = &p;
 
@@ -108,8 +159,10 @@ void RegisterCompareCommand(CLI::App& app) {
   CLI::App* cmd =
       app.add_subcommand("compare", "Compare registered poses (pose JSON) with a phantom's truth");
   cmd->add_option("POSES", a->poses,
-                  "pose JSON files ({\"poses\": [...]}, as handkin register --json prints)")
-      ->required();
+                  "pose JSON files ({\"poses\": [...]}, as handkin register --json prints)");
+  cmd->add_option("--model", a->model,
+                  "a model JSON (handkin fit --out, GET /v1/models/ID): its joint types and "
+                  "axes against the truth");
   cmd->add_option("--truth", a->truth, "the phantom's truth.json")->required();
   cmd->add_flag("--json", a->json, "print JSON");
   cmd->add_flag("--per-pose", a->per_pose, "also print every pose's errors");
