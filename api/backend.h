@@ -56,6 +56,10 @@ class Backend {
   virtual StatusOr<nlohmann::json> StartRegistration(const Principal& who, const std::string& hand,
                                                      const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> ListPoses(const Principal& who, const std::string& hand) = 0;
+  // A person's choice for a flagged pose: {"cluster": k} or {"discard": true|false}.
+  virtual StatusOr<nlohmann::json> ReviewPose(const Principal& who, const std::string& hand,
+                                              const std::string& posture, const std::string& bone,
+                                              const nlohmann::json& review) = 0;
   virtual StatusOr<nlohmann::json> StartFit(const Principal& who, const std::string& hand,
                                             const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> GetModel(const Principal& who, const std::string& model) = 0;

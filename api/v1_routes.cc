@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "core/io/model_json.h"
+
 namespace handkin::api {
 namespace {
 
@@ -163,6 +165,16 @@ void AddV1Routes(Router& router, Backend& b) {
             HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses, b.ListPoses(who, p.at("hand")));
             return Response::Json(200, poses);
           }));
+  router.Add("PUT", "/v1/hands/{hand}/poses/{posture}/{bone}",
+             WithAuth(b,
+                      [&b](const Request& r, const PathParams& p,
+                           const Principal& who) -> StatusOr<Response> {
+                        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+                        HANDKIN_ASSIGN_OR_RETURN(
+                            const nlohmann::json pose,
+                            b.ReviewPose(who, p.at("hand"), p.at("posture"), p.at("bone"), body));
+                        return Response::Json(200, pose);
+                      }));
   router.Add(
       "POST", "/v1/hands/{hand}/models",
       WithAuth(
@@ -178,6 +190,17 @@ void AddV1Routes(Router& router, Backend& b) {
           b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
             HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, b.GetModel(who, p.at("model")));
             return Response::Json(200, model);
+          }));
+  router.Add(
+      "POST", "/v1/models/{model}/pose",
+      WithAuth(
+          b,
+          [&b](const Request& r, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(r));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, b.GetModel(who, p.at("model")));
+            HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, ModelKinematicsFromJson(model));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses, ModelPoseJson(k, body));
+            return Response::Json(200, poses);
           }));
   for (const char* tail : {"osim", "report"}) {
     router.Add(

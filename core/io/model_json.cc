@@ -1,5 +1,7 @@
 #include "core/io/model_json.h"
 
+#include <fmt/format.h>
+
 #include <nlohmann/json.hpp>
 
 #include "core/geometry/rotation.h"
@@ -132,12 +134,87 @@ nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJs
         {"palmar", ToJson(fit.frame.palmar)},
         {"radial", ToJson(fit.frame.radial)}}},
       {"joints", joints}};
+  nlohmann::json bones = nlohmann::json::array();
+  for (const BoneInfo& b : AllBones()) {
+    if (const auto c = poses.Centroid(b.bone))
+      bones.push_back({{"name", std::string(b.name)}, {"centroid_mm", ToJson(*c)}});
+  }
+  out["bones"] = bones;
   if (o.chains) {
     nlohmann::json chains = nlohmann::json::array();
     for (const FingerChainFit& c : *o.chains) chains.push_back(ChainJson(c));
     out["chains"] = chains;
   }
   return out;
+}
+
+StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model) {
+  const auto invalid = [](std::string why) {
+    return InvalidArgumentError("model-invalid", std::move(why));
+  };
+  if (!model.is_object() || !model.contains("joints") || !model["joints"].is_array())
+    return invalid("a model JSON has joints");
+  ModelKinematics k;
+  for (JointAxes& a : k.axes) a = {JointType::k1a, {JointAxis{}}, 0.0};
+  for (const auto& j : model["joints"]) {
+    const auto joint = JointFromName(j.value("name", ""));
+    if (!joint) return invalid(fmt::format("unknown joint {}", j.value("name", "")));
+    if (!j.value("fitted", false)) continue;
+    const auto type = JointTypeFromName(j.value("type", ""));
+    if (!type) return invalid(fmt::format("{}: unknown type", NameOf(*joint)));
+    JointAxes a;
+    a.type = *type;
+    a.coupling = j["coupling"].is_number() ? j["coupling"].get<double>() : 0.0;
+    for (const auto& axis : j["axes"]) {
+      HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d d, Vector3FromJson(axis["direction"]));
+      HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d p, Vector3FromJson(axis["point_mm"]));
+      a.axes.push_back({d.normalized(), p});
+    }
+    if (static_cast<int>(a.axes.size()) != InfoOf(*type).axes)
+      return invalid(
+          fmt::format("{}: {} axes for a {}", NameOf(*joint), a.axes.size(), NameOf(*type)));
+    k.axes[Index(*joint)] = a;
+    int index = 0;
+    for (const auto& c : j["coordinates"]) {
+      k.coordinates[c.value("name", "")] = {*joint, index++};
+    }
+  }
+  if (model.contains("bones")) {
+    for (const auto& b : model["bones"]) {
+      const auto bone = BoneFromName(b.value("name", ""));
+      if (!bone) continue;
+      HANDKIN_ASSIGN_OR_RETURN(k.centroids[Index(*bone)], Vector3FromJson(b["centroid_mm"]));
+    }
+  }
+  return k;
+}
+
+StatusOr<nlohmann::json> ModelPoseJson(const ModelKinematics& k, const nlohmann::json& request) {
+  JointCoordinates q;
+  for (int j = 0; j < kJointCount; ++j) q[j].assign(InfoOf(k.axes[j].type).dof, 0.0);
+  if (request.contains("coordinates")) {
+    if (!request["coordinates"].is_object()) {
+      return InvalidArgumentError("pose-request-invalid",
+                                  "coordinates maps names such as MCP2_flexion to degrees");
+    }
+    for (const auto& [name, value] : request["coordinates"].items()) {
+      const auto it = k.coordinates.find(name);
+      if (it == k.coordinates.end() || !value.is_number()) {
+        return InvalidArgumentError(
+            "pose-request-invalid",
+            fmt::format("'{}' is not a coordinate of this model, or its value not a number", name));
+      }
+      q[Index(it->second.first)][static_cast<size_t>(it->second.second)] =
+          DegToRad(value.get<double>());
+    }
+  }
+  const auto poses = ForwardKinematics(k.axes, RigidTransform::Identity(), q);
+  nlohmann::json out = nlohmann::json::array();
+  for (const BoneInfo& b : AllBones()) {
+    out.push_back(BonePoseJson("", b.bone, poses[Index(b.bone)], k.centroids[Index(b.bone)]));
+    out.back().erase("posture");
+  }
+  return nlohmann::json{{"poses", out}};
 }
 
 }  // namespace handkin

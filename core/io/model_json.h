@@ -5,12 +5,15 @@
 // a left one), from the hand frame the fit estimated ("frame").
 #pragma once
 
+#include <map>
 #include <nlohmann/json_fwd.hpp>
+#include <string>
 #include <string_view>
 #include <vector>
 
 #include "core/fitting/chain_fit.h"
 #include "core/fitting/hand_fit.h"
+#include "core/util/status.h"
 
 namespace handkin {
 
@@ -21,5 +24,18 @@ struct ModelJsonOptions {
 };
 
 nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJsonOptions& options);
+
+// A model JSON read back for forward kinematics: every joint's axes (unfitted joints: a
+// hinge that does not move), its coordinates by name, the bones' centroids.
+struct ModelKinematics {
+  std::array<JointAxes, kJointCount> axes;
+  std::map<std::string, std::pair<Joint, int>> coordinates;  // "MCP2_flexion" -> joint, index
+  std::array<Eigen::Vector3d, kBoneCount> centroids{};
+};
+StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model);
+
+// POST /v1/models/{model}/pose: {"coordinates": {"MCP2_flexion": 30, ...}} (degrees; missing
+// ones 0, MC2 fixed) -> {"poses": [every bone's pose, DESIGN.md's shape]}.
+StatusOr<nlohmann::json> ModelPoseJson(const ModelKinematics& model, const nlohmann::json& request);
 
 }  // namespace handkin

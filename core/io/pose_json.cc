@@ -1,5 +1,7 @@
 #include "core/io/pose_json.h"
 
+#include <fmt/format.h>
+
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
 
@@ -35,6 +37,52 @@ nlohmann::json PoseEstimateJson(const BonePoseEstimate& e) {
                                                       e.clustered_motion.rotation))}};
   }
   return j;
+}
+
+StatusOr<nlohmann::json> ReviewPose(const nlohmann::json& pose, const nlohmann::json& review) {
+  const auto invalid = [](std::string why) {
+    return InvalidArgumentError("review-invalid", std::move(why));
+  };
+  if (!review.is_object() || review.size() != 1) {
+    return invalid(R"(a review is {"cluster": k} or {"discard": true|false})");
+  }
+  nlohmann::json out = pose;
+  if (!out.contains("flags") || !out["flags"].is_array()) out["flags"] = nlohmann::json::array();
+  if (review.contains("discard")) {
+    if (!review["discard"].is_boolean()) return invalid("discard must be true or false");
+    out["status"] = review["discard"].get<bool>() ? "discarded" : "reviewed";
+    out["flags"].push_back(review["discard"].get<bool>() ? "discarded-by-review" : "reviewed");
+    return out;
+  }
+  if (!review.contains("cluster") || !review["cluster"].is_number_integer()) {
+    return invalid(R"(a review is {"cluster": k} or {"discard": true|false})");
+  }
+  const int64_t k = review["cluster"].get<int64_t>();
+  if (!pose.contains("clusters") || !pose["clusters"].is_array() || k < 0 ||
+      k >= static_cast<int64_t>(pose["clusters"].size())) {
+    return invalid(fmt::format("cluster {} does not exist for this pose", k));
+  }
+  const nlohmann::json& c = pose["clusters"][static_cast<size_t>(k)];
+  if (!c.contains("quaternion") || !c["quaternion"].is_array() || c["quaternion"].size() != 4) {
+    return invalid("the cluster has no quaternion");
+  }
+  const Eigen::Vector4d q(c["quaternion"][0].get<double>(), c["quaternion"][1].get<double>(),
+                          c["quaternion"][2].get<double>(), c["quaternion"][3].get<double>());
+  HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d displacement,
+                           Vector3FromJson(c["translation_mm"]));
+  HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d centroid, Vector3FromJson(pose["centroid_mm"]));
+  const RigidTransform motion = RigidTransform::FromCentroidDisplacement(
+      MatrixFromQuaternion(q.normalized()), displacement, centroid);
+  const nlohmann::json geometry = BonePoseJson(
+      pose.value("posture", ""), *BoneFromName(pose.value("bone", "MC2")), motion, centroid);
+  for (const char* key : {"rotation", "quaternion", "translation_mm"}) out[key] = geometry[key];
+  if (c.contains("sigma_r_deg")) out["sigma_r_deg"] = c["sigma_r_deg"];
+  if (c.contains("sigma_t_mm")) out["sigma_t_mm"] = c["sigma_t_mm"];
+  out["chosen_cluster"] = k;
+  out["status"] = "reviewed";
+  out["refined"] = false;  // the cluster's mean, as a person chose it
+  out["flags"].push_back("reviewed");
+  return out;
 }
 
 }  // namespace handkin

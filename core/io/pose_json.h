@@ -14,4 +14,10 @@ namespace handkin {
 
 nlohmann::json PoseEstimateJson(const BonePoseEstimate& estimate);
 
+// A person's review of a pose (PUT /v1/hands/{hand}/poses/{posture}/{bone}): `{"cluster": k}`
+// makes cluster k's mean the pose (status "reviewed"), `{"discard": true}` discards it (left
+// out of every fit), `{"discard": false}` takes a discarded pose back. Returns the new pose
+// JSON; kInvalidArgument "review-invalid" for anything else or a cluster that does not exist.
+StatusOr<nlohmann::json> ReviewPose(const nlohmann::json& pose, const nlohmann::json& review);
+
 }  // namespace handkin

@@ -11,6 +11,7 @@
 
 #include "core/fitting/hand_fit.h"
 #include "core/io/json_geometry.h"
+#include "core/io/pose_json.h"
 #include "core/volume/volume.h"
 #include "server/store/job_store.h"
 #include "server/store/user_store.h"
@@ -416,6 +417,34 @@ StatusOr<nlohmann::json> SqliteBackend::ListPoses(const api::Principal& who,
     poses.push_back(ParseOr(s.Text(0), nlohmann::json::object()));
   }
   return nlohmann::json{{"poses", poses}};
+}
+
+StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
+                                                   const std::string& hand,
+                                                   const std::string& posture,
+                                                   const std::string& bone,
+                                                   const nlohmann::json& review) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  WriteTransaction tx(*db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  Statement s =
+      db->Prepare("SELECT pose FROM poses WHERE hand_id = ? AND posture = ? AND bone = ?");
+  s.Bind(1, hand).Bind(2, posture).Bind(3, bone);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row) {
+    return NotFoundError("pose-not-found", fmt::format("no pose of {} in {}", bone, posture));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(
+      const nlohmann::json updated,
+      handkin::ReviewPose(ParseOr(s.Text(0), nlohmann::json::object()), review));
+  Statement put = db->Prepare(
+      "UPDATE poses SET pose = ?, updated_at = ? WHERE hand_id = ? AND posture = ? AND bone = ?");
+  put.Bind(1, updated.dump()).Bind(2, JobStore::WallClock()).Bind(3, hand).Bind(4, posture);
+  put.Bind(5, bone);
+  HANDKIN_RETURN_IF_ERROR(put.Run());
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  return updated;
 }
 
 StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, const std::string& hand,

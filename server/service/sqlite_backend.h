@@ -56,6 +56,9 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> StartRegistration(const api::Principal& who, const std::string& hand,
                                              const nlohmann::json& body) override;
   StatusOr<nlohmann::json> ListPoses(const api::Principal& who, const std::string& hand) override;
+  StatusOr<nlohmann::json> ReviewPose(const api::Principal& who, const std::string& hand,
+                                      const std::string& posture, const std::string& bone,
+                                      const nlohmann::json& review) override;
   StatusOr<nlohmann::json> StartFit(const api::Principal& who, const std::string& hand,
                                     const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;

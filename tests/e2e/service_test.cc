@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -115,7 +116,35 @@ TEST_F(Service, UploadRegisterFitDownload) {
   int fitted_joints = 0;
   for (const auto& j : m["joints"]) fitted_joints += j["fitted"].get<bool>();
   EXPECT_EQ(fitted_joints, 2);  // MCP3 and PIP3: the bones uploaded (DIP3 too, with PD3)
+  // Forward kinematics from the model: flexing PIP3 by 40 degrees turns PM3 by 40 degrees.
+  const HttpResult fk = server_->Request("POST", "/v1/models/" + model_id + "/pose", alice_,
+                                         R"({"coordinates": {"PIP3_flexion": 40}})");
+  ASSERT_EQ(fk.status, 200) << fk.body;
+  for (const auto& pose : fk.Json()["poses"]) {
+    if (pose["bone"] != "PM3") continue;
+    const double w = pose["quaternion"][0].get<double>();
+    EXPECT_NEAR(2 * std::acos(std::min(1.0, std::abs(w))) * 180 / M_PI, 40, 1e-6);
+  }
+  EXPECT_EQ(server_
+                ->Request("POST", "/v1/models/" + model_id + "/pose", alice_,
+                          R"({"coordinates": {"PIP9_flexion": 40}})")
+                .status,
+            400);
+  // Review: discard a pose, then take it back with its first cluster.
+  const std::string review = "/v1/hands/" + hand + "/poses/p02/PD3";
+  HttpResult reviewed = server_->Request("PUT", review, alice_, R"({"discard": true})");
+  ASSERT_EQ(reviewed.status, 200) << reviewed.body;
+  EXPECT_EQ(reviewed.Json()["status"], "discarded");
+  reviewed = server_->Request("PUT", review, alice_, R"({"cluster": 0})");
+  EXPECT_EQ(reviewed.Json()["status"], "reviewed");
+  EXPECT_EQ(server_->Request("PUT", review, alice_, R"({"cluster": 99})").status, 400);
+  EXPECT_EQ(
+      server_
+          ->Request("PUT", "/v1/hands/" + hand + "/poses/p02/PD9", alice_, R"({"discard": true})")
+          .status,
+      404);
   // Bob sees none of it.
+  EXPECT_EQ(server_->Request("PUT", review, bob_, R"({"discard": true})").status, 404);
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id, bob_).status, 404);
   EXPECT_EQ(server_->Request("GET", "/v1/jobs/" + job, bob_).status, 404);
 }

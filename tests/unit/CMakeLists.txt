@@ -45,3 +45,6 @@ handkin_test_suite(core_fitting_phantom_test unit
 
 handkin_test(server_store_test unit
   store/job_store_test.cc)
+
+handkin_test(core_io_test unit
+  io/model_io_test.cc)
