@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <filesystem>
+
+#include "api/multipart.h"
 #include "core/io/model_json.h"
 
 namespace handkin::api {
@@ -133,6 +136,52 @@ void AddV1Routes(Router& router, Backend& b) {
                         }),
                /*upload=*/true);
   }
+  // The web form's uploads: the same files as the PUTs, in one multipart/form-data body with
+  // a "posture" field and "labels" and/or "image" files (and "labels_mapping").
+  router.Add(
+      "POST", "/v1/hands/{hand}/postures",
+      WithAuth(
+          b,
+          [&b](const Request& r, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const std::string boundary,
+                                     MultipartBoundary(r.Header("content-type").value_or("")));
+            const std::string dir = std::filesystem::path(r.body_file).parent_path().string();
+            HANDKIN_ASSIGN_OR_RETURN(const std::vector<FormPart> parts,
+                                     SplitMultipart(r.body_file, boundary, dir));
+            struct Cleanup {
+              const std::vector<FormPart>& parts;
+              ~Cleanup() {
+                std::error_code ec;
+                for (const FormPart& f : parts)
+                  if (!f.path.empty()) std::filesystem::remove(f.path, ec);
+              }
+            } cleanup{parts};
+            std::string posture;
+            std::optional<std::string> mapping;
+            for (const FormPart& f : parts) {
+              if (f.name == "posture") posture = f.value;
+              if (f.name == "labels_mapping" && !f.value.empty()) mapping = f.value;
+            }
+            if (posture.empty()) {
+              return InvalidArgumentError("multipart-invalid", "the form needs a posture field");
+            }
+            nlohmann::json result;
+            bool any = false;
+            for (const char* kind : {"labels", "image"}) {  // labels first: the grid
+              for (const FormPart& f : parts) {
+                if (f.name != kind || f.path.empty()) continue;
+                HANDKIN_ASSIGN_OR_RETURN(result, b.PutPostureFile(who, p.at("hand"), posture, kind,
+                                                                  {f.path, f.size, ""}, mapping));
+                any = true;
+              }
+            }
+            if (!any) {
+              return InvalidArgumentError("multipart-invalid",
+                                          "the form needs a labels or an image file");
+            }
+            return Response::Json(200, result);
+          }),
+      /*upload=*/true);
   router.Add(
       "GET", "/v1/hands/{hand}/postures",
       WithAuth(

@@ -54,6 +54,12 @@ class Session : public std::enable_shared_from_this<Session> {
         ec == asio::error::operation_aborted || ec == asio::error::connection_reset) {
       return Close();
     }
+    if (ec == http::error::body_limit) {  // a Content-Length over every limit
+      return Reply(ProblemResponse(413, "body-too-large",
+                                   fmt::format("request bodies are limited to {} bytes",
+                                               options_.upload_limit)),
+                   false);
+    }
     if (ec == http::error::header_limit) {
       return Reply(ProblemResponse(431, "headers-too-large", "the request headers are too large"),
                    false);

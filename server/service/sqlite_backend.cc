@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "core/fitting/hand_fit.h"
@@ -14,6 +15,7 @@
 #include "core/io/pose_json.h"
 #include "core/volume/volume.h"
 #include "server/store/job_store.h"
+#include "server/store/sha256.h"
 #include "server/store/user_store.h"
 
 namespace handkin {
@@ -313,12 +315,22 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
                                              : CheckSameGrid(h.grid, grid));
   }
 
-  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(upload.sha256)));
+  // Form parts come unhashed (the HTTP layer hashed the whole multipart body).
+  std::string sha256 = upload.sha256;
+  if (sha256.empty()) {
+    Sha256 h;
+    std::ifstream f(upload.path, std::ios::binary);
+    std::vector<char> buffer(1 << 20);
+    while (f.read(buffer.data(), static_cast<std::streamsize>(buffer.size())) || f.gcount() > 0)
+      h.Update(buffer.data(), static_cast<size_t>(f.gcount()));
+    sha256 = h.HexDigest();
+  }
+  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(sha256)));
   cleanup.path.clear();
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
   Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
-  f.Bind(1, upload.sha256).Bind(2, upload.size).Bind(3, JobStore::WallClock());
+  f.Bind(1, sha256).Bind(2, upload.size).Bind(3, JobStore::WallClock());
   HANDKIN_RETURN_IF_ERROR(f.Run());
   const double now = JobStore::WallClock();
   Statement p = db->Prepare(
@@ -330,7 +342,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
           : "INSERT INTO postures (hand_id, name, image_sha256, created_at, updated_at) "
             "VALUES (?1, ?2, ?3, ?6, ?6) "
             "ON CONFLICT (hand_id, name) DO UPDATE SET image_sha256 = ?3, updated_at = ?6");
-  p.Bind(1, hand).Bind(2, posture).Bind(3, upload.sha256);
+  p.Bind(1, hand).Bind(2, posture).Bind(3, sha256);
   if (kind == "labels") p.Bind(4, mapping_text).Bind(5, ingest.dump());
   p.Bind(6, now);
   HANDKIN_RETURN_IF_ERROR(p.Run());

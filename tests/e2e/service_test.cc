@@ -1,5 +1,6 @@
 // The service as a client meets it: the real `handkin serve` on loopback, a real SQLite file,
 // the phantom's NIfTI files uploaded over HTTP.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -329,6 +330,60 @@ TEST_F(Service, DescribesItselfAndServesTheWebForm) {
   EXPECT_EQ(form.headers.at("content-type"), "text/html; charset=utf-8");
   EXPECT_NE(form.body.find("/v1/hands"), std::string::npos);
   EXPECT_NE(form.body.find("type=\"file\""), std::string::npos);
+}
+
+TEST_F(Service, TheWebFormsMultipartUpload) {
+  const std::string hand = CreateHand(alice_);
+  const std::string boundary = "----handkinTestBoundary7MA4YWxk";
+  auto part = [&](const std::string& name, const std::string& filename, const std::string& bytes) {
+    std::string p = "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + name + "\"";
+    if (!filename.empty()) p += "; filename=\"" + filename + "\"\r\nContent-Type: application/gzip";
+    return p + "\r\n\r\n" + bytes + "\r\n";
+  };
+  const std::string body =
+      part("posture", "", "p01") +
+      part("labels", "p01_labels.nii.gz", testing::ReadFile(PhantomFile("p01_labels.nii.gz"))) +
+      part("image", "p01_image.nii.gz", testing::ReadFile(PhantomFile("p01_image.nii.gz"))) + "--" +
+      boundary + "--\r\n";
+  const HttpResult r = server_->Request("POST", "/v1/hands/" + hand + "/postures", alice_, body,
+                                        "multipart/form-data; boundary=" + boundary);
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.Json()["name"], "p01");
+  EXPECT_FALSE(r.Json()["labels"].is_null());
+  EXPECT_FALSE(r.Json()["image"].is_null());
+  // The same bytes by PUT land on the same content address.
+  const HttpResult put = server_->Upload("/v1/hands/" + hand + "/postures/p02/labels", alice_,
+                                         PhantomFile("p01_labels.nii.gz"));
+  EXPECT_EQ(put.Json()["labels"]["sha256"], r.Json()["labels"]["sha256"]);
+  // Malformed forms.
+  EXPECT_EQ(server_->Request("POST", "/v1/hands/" + hand + "/postures", alice_, "x", "text/plain")
+                .Json()["type"],
+            "https://handkin.dev/problems/multipart-invalid");
+  EXPECT_EQ(server_
+                ->Request("POST", "/v1/hands/" + hand + "/postures", alice_,
+                          part("posture", "", "p03") + "--" + boundary + "--\r\n",
+                          "multipart/form-data; boundary=" + boundary)
+                .status,
+            400);
+}
+
+TEST_F(Service, OversizedBodiesAre413) {
+  server_ = std::make_unique<ServerProcess>(data_, "--upload-limit-mb 1");
+  const std::string hand = CreateHand(alice_);
+  EXPECT_EQ(server_->Request("POST", "/v1/hands", alice_, std::string(2 << 20, ' ')).status, 413);
+  // curl, as labs upload: it announces the size and waits for the go-ahead (100-continue).
+  const std::string out = dir_.File("curl.out");
+  const std::string command = fmt::format(
+      "curl -s -o {} -w '%{{http_code}}' -H 'Authorization: Bearer {}' -T {} "
+      "http://127.0.0.1:{}/v1/hands/{}/postures/p00/image > {}.code",
+      out, alice_, PhantomFile("p00_image.nii.gz"), server_->port(), hand, out);
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  EXPECT_EQ(testing::ReadFile(out + ".code"), "413");
+  EXPECT_NE(testing::ReadFile(out).find("too-large"), std::string::npos);
+  // Nothing was kept, and the server still answers.
+  EXPECT_EQ(
+      server_->Request("GET", "/v1/hands/" + hand + "/postures", alice_).Json()["postures"].size(),
+      0u);
 }
 
 TEST_F(Service, CancellingAJob) {
