@@ -370,16 +370,25 @@ TEST_F(Service, TheWebFormsMultipartUpload) {
 TEST_F(Service, OversizedBodiesAre413) {
   server_ = std::make_unique<ServerProcess>(data_, "--upload-limit-mb 1");
   const std::string hand = CreateHand(alice_);
-  EXPECT_EQ(server_->Request("POST", "/v1/hands", alice_, std::string(2 << 20, ' ')).status, 413);
-  // curl, as labs upload: it announces the size and waits for the go-ahead (100-continue).
-  const std::string out = dir_.File("curl.out");
-  const std::string command = fmt::format(
-      "curl -s -o {} -w '%{{http_code}}' -H 'Authorization: Bearer {}' -T {} "
-      "http://127.0.0.1:{}/v1/hands/{}/postures/p00/image > {}.code",
-      out, alice_, PhantomFile("p00_image.nii.gz"), server_->port(), hand, out);
-  ASSERT_EQ(std::system(command.c_str()), 0);
-  EXPECT_EQ(testing::ReadFile(out + ".code"), "413");
-  EXPECT_NE(testing::ReadFile(out).find("too-large"), std::string::npos);
+  // curl, as labs upload: it announces the size and waits for the go-ahead (100-continue),
+  // so it hears the 413 instead of writing into a closed connection.
+  testing::WriteFile(dir_.File("big.json"), std::string(2 << 20, ' '));
+  auto curl = [&](const std::string& args, const std::string& path) {
+    const std::string out = dir_.File("curl.out");
+    const std::string command = fmt::format(
+        "curl -s -o {} -w '%{{http_code}}' -H 'Authorization: Bearer {}' {} "
+        "http://127.0.0.1:{}{} > {}.code",
+        out, alice_, args, server_->port(), path, out);
+    EXPECT_EQ(std::system(command.c_str()), 0);
+    return std::make_pair(testing::ReadFile(out + ".code"), testing::ReadFile(out));
+  };
+  const auto json = curl(
+      "-H 'Content-Type: application/json' --data-binary @" + dir_.File("big.json"), "/v1/hands");
+  EXPECT_EQ(json.first, "413");
+  const auto upload =
+      curl("-T " + PhantomFile("p00_image.nii.gz"), "/v1/hands/" + hand + "/postures/p00/image");
+  EXPECT_EQ(upload.first, "413");
+  EXPECT_NE(upload.second.find("too-large"), std::string::npos) << upload.second;
   // Nothing was kept, and the server still answers.
   EXPECT_EQ(
       server_->Request("GET", "/v1/hands/" + hand + "/postures", alice_).Json()["postures"].size(),
