@@ -49,13 +49,15 @@ class Backend {
                                                   const std::string& posture,
                                                   const std::string& kind, const Upload& upload,
                                                   const std::optional<std::string>& labels) = 0;
-  virtual StatusOr<nlohmann::json> ListPostures(const Principal& who, const std::string& hand) = 0;
+  virtual StatusOr<nlohmann::json> ListPostures(const Principal& who, const std::string& hand,
+                                                const Page& page) = 0;
   virtual StatusOr<nlohmann::json> GetPosture(const Principal& who, const std::string& hand,
                                               const std::string& posture) = 0;
 
   virtual StatusOr<nlohmann::json> StartRegistration(const Principal& who, const std::string& hand,
                                                      const nlohmann::json& body) = 0;
-  virtual StatusOr<nlohmann::json> ListPoses(const Principal& who, const std::string& hand) = 0;
+  virtual StatusOr<nlohmann::json> ListPoses(const Principal& who, const std::string& hand,
+                                             const Page& page) = 0;
   // A person's choice for a flagged pose: {"cluster": k} or {"discard": true|false}.
   virtual StatusOr<nlohmann::json> ReviewPose(const Principal& who, const std::string& hand,
                                               const std::string& posture, const std::string& bone,

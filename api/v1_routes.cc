@@ -34,14 +34,16 @@ StatusOr<nlohmann::json> JsonBody(const Request& r) {
   return j;
 }
 
-StatusOr<Page> PageOf(const Request& r) {
+// page_size (default `fallback`, at most `max`) and page_token from the query.
+StatusOr<Page> PageOf(const Request& r, int fallback = 50, int max = 500) {
   Page p;
+  p.size = fallback;
   if (auto it = r.query.find("page_size"); it != r.query.end()) {
     char* end = nullptr;
     const long n = std::strtol(it->second.c_str(), &end, 10);
-    if (it->second.empty() || *end != '\0' || n < 1 || n > 500) {
+    if (it->second.empty() || *end != '\0' || n < 1 || n > max) {
       return InvalidArgumentError("query-invalid",
-                                  fmt::format("page_size '{}' must be 1-500", it->second));
+                                  fmt::format("page_size '{}' must be 1-{}", it->second, max));
     }
     p.size = static_cast<int>(n);
   }
@@ -182,13 +184,15 @@ void AddV1Routes(Router& router, Backend& b) {
             return Response::Json(200, result);
           }),
       /*upload=*/true);
-  router.Add(
-      "GET", "/v1/hands/{hand}/postures",
-      WithAuth(
-          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
-            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json list, b.ListPostures(who, p.at("hand")));
-            return Response::Json(200, list);
-          }));
+  router.Add("GET", "/v1/hands/{hand}/postures",
+             WithAuth(b,
+                      [&b](const Request& r, const PathParams& p,
+                           const Principal& who) -> StatusOr<Response> {
+                        HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(r, 200, 1000));
+                        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json list,
+                                                 b.ListPostures(who, p.at("hand"), page));
+                        return Response::Json(200, list);
+                      }));
   router.Add(
       "GET", "/v1/hands/{hand}/postures/{posture}",
       WithAuth(
@@ -207,13 +211,16 @@ void AddV1Routes(Router& router, Backend& b) {
                                                  b.StartRegistration(who, p.at("hand"), body));
                         return Accepted(job);
                       }));
-  router.Add(
-      "GET", "/v1/hands/{hand}/poses",
-      WithAuth(
-          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
-            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses, b.ListPoses(who, p.at("hand")));
-            return Response::Json(200, poses);
-          }));
+  router.Add("GET", "/v1/hands/{hand}/poses",
+             WithAuth(b,
+                      [&b](const Request& r, const PathParams& p,
+                           const Principal& who) -> StatusOr<Response> {
+                        // A hand's poses fit one page by default (60 postures x 19 bones).
+                        HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(r, 2000, 5000));
+                        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses,
+                                                 b.ListPoses(who, p.at("hand"), page));
+                        return Response::Json(200, poses);
+                      }));
   router.Add("PUT", "/v1/hands/{hand}/poses/{posture}/{bone}",
              WithAuth(b,
                       [&b](const Request& r, const PathParams& p,

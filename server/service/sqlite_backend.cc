@@ -84,6 +84,27 @@ Status Persist(const std::string& from, const std::string& to) {
   return Status::Ok();
 }
 
+// Page tokens are offsets into the list's order; opaque to clients.
+StatusOr<int64_t> OffsetOf(const api::Page& page) {
+  if (page.token.empty()) return int64_t{0};
+  char* end = nullptr;
+  const int64_t offset = std::strtoll(page.token.c_str(), &end, 10);
+  if (*end != '\0' || offset < 0)
+    return InvalidArgumentError("query-invalid", "page_token is not one this server gave");
+  return offset;
+}
+
+// {key: items, next_page_token}; `items` holds up to page.size + 1 rows (one more tells that
+// another page follows).
+nlohmann::json Paged(const char* key, nlohmann::json items, const api::Page& page, int64_t offset) {
+  nlohmann::json next = nullptr;
+  if (static_cast<int>(items.size()) > page.size) {
+    items.erase(items.end() - 1);
+    next = std::to_string(offset + page.size);
+  }
+  return {{key, std::move(items)}, {"next_page_token", next}};
+}
+
 }  // namespace
 
 StatusOr<std::unique_ptr<SqliteBackend>> SqliteBackend::Open(const std::string& data_dir,
@@ -174,13 +195,7 @@ StatusOr<nlohmann::json> SqliteBackend::CreateHand(const api::Principal& who,
 
 StatusOr<nlohmann::json> SqliteBackend::ListHands(const api::Principal& who,
                                                   const api::Page& page) {
-  int64_t offset = 0;
-  if (!page.token.empty()) {
-    char* end = nullptr;
-    offset = std::strtoll(page.token.c_str(), &end, 10);
-    if (*end != '\0' || offset < 0)
-      return InvalidArgumentError("query-invalid", "page_token is not one this server gave");
-  }
+  HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   Statement s = db->Prepare(fmt::format(
       "SELECT {} FROM hands WHERE owner_id = ? OR ? ORDER BY created_at, id LIMIT ? OFFSET ?",
@@ -192,12 +207,7 @@ StatusOr<nlohmann::json> SqliteBackend::ListHands(const api::Principal& who,
     if (!row) break;
     hands.push_back(HandFromRow(s));
   }
-  nlohmann::json out = {{"hands", hands}, {"next_page_token", nullptr}};
-  if (static_cast<int>(hands.size()) > page.size) {
-    out["hands"].erase(out["hands"].end() - 1);
-    out["next_page_token"] = std::to_string(offset + page.size);
-  }
-  return out;
+  return Paged("hands", std::move(hands), page, offset);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::GetHand(const api::Principal& who,
@@ -351,18 +361,20 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
 }
 
 StatusOr<nlohmann::json> SqliteBackend::ListPostures(const api::Principal& who,
-                                                     const std::string& hand) {
+                                                     const std::string& hand,
+                                                     const api::Page& page) {
+  HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s = db->Prepare(std::string(kPostureSelect) + " ORDER BY p.name");
-  s.Bind(1, hand);
+  Statement s = db->Prepare(std::string(kPostureSelect) + " ORDER BY p.name LIMIT ? OFFSET ?");
+  s.Bind(1, hand).Bind(2, page.size + 1).Bind(3, offset);
   nlohmann::json list = nlohmann::json::array();
   while (true) {
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
     if (!row) break;
     list.push_back(PostureFromRow(s));
   }
-  return nlohmann::json{{"postures", list}};
+  return Paged("postures", std::move(list), page, offset);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::GetPosture(const api::Principal& who,
@@ -417,18 +429,20 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
 }
 
 StatusOr<nlohmann::json> SqliteBackend::ListPoses(const api::Principal& who,
-                                                  const std::string& hand) {
+                                                  const std::string& hand, const api::Page& page) {
+  HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s = db->Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
-  s.Bind(1, hand);
+  Statement s = db->Prepare(
+      "SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone LIMIT ? OFFSET ?");
+  s.Bind(1, hand).Bind(2, page.size + 1).Bind(3, offset);
   nlohmann::json poses = nlohmann::json::array();
   while (true) {
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
     if (!row) break;
     poses.push_back(ParseOr(s.Text(0), nlohmann::json::object()));
   }
-  return nlohmann::json{{"poses", poses}};
+  return Paged("poses", std::move(poses), page, offset);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,

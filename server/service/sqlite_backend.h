@@ -49,13 +49,14 @@ class SqliteBackend : public api::Backend {
                                           const std::string& posture, const std::string& kind,
                                           const api::Upload& upload,
                                           const std::optional<std::string>& labels) override;
-  StatusOr<nlohmann::json> ListPostures(const api::Principal& who,
-                                        const std::string& hand) override;
+  StatusOr<nlohmann::json> ListPostures(const api::Principal& who, const std::string& hand,
+                                        const api::Page& page) override;
   StatusOr<nlohmann::json> GetPosture(const api::Principal& who, const std::string& hand,
                                       const std::string& posture) override;
   StatusOr<nlohmann::json> StartRegistration(const api::Principal& who, const std::string& hand,
                                              const nlohmann::json& body) override;
-  StatusOr<nlohmann::json> ListPoses(const api::Principal& who, const std::string& hand) override;
+  StatusOr<nlohmann::json> ListPoses(const api::Principal& who, const std::string& hand,
+                                     const api::Page& page) override;
   StatusOr<nlohmann::json> ReviewPose(const api::Principal& who, const std::string& hand,
                                       const std::string& posture, const std::string& bone,
                                       const nlohmann::json& review) override;

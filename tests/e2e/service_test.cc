@@ -7,12 +7,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include "core/volume/volume.h"
 #include "server/store/database.h"
 #include "tests/support/server_process.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/volumes.h"
 
 namespace handkin {
 namespace {
@@ -163,6 +165,27 @@ TEST_F(Service, AuthenticationAndOwnership) {
   EXPECT_EQ(server_->Request("GET", "/v1/hands", alice_).Json()["hands"].size(), 1u);
   const std::string admin = testing::AddUser(data_, "root", true);
   EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, admin).status, 200);
+}
+
+TEST_F(Service, ListsPaginate) {
+  std::set<std::string> created;
+  for (int i = 0; i < 3; ++i) created.insert(CreateHand(alice_));
+  const nlohmann::json first = server_->Request("GET", "/v1/hands?page_size=2", alice_).Json();
+  ASSERT_EQ(first["hands"].size(), 2u);
+  ASSERT_TRUE(first["next_page_token"].is_string());
+  const nlohmann::json second = server_
+                                    ->Request("GET",
+                                              "/v1/hands?page_size=2&page_token=" +
+                                                  first["next_page_token"].get<std::string>(),
+                                              alice_)
+                                    .Json();
+  ASSERT_EQ(second["hands"].size(), 1u);
+  EXPECT_TRUE(second["next_page_token"].is_null());
+  std::set<std::string> seen;
+  for (const auto* page : {&first, &second})
+    for (const auto& h : (*page)["hands"]) seen.insert(h["id"].get<std::string>());
+  EXPECT_EQ(seen, created);
+  EXPECT_EQ(server_->Request("GET", "/v1/hands?page_token=zz", alice_).status, 400);
 }
 
 TEST_F(Service, BadInputGetsProblemsAndChangesNothing) {
@@ -330,6 +353,58 @@ TEST_F(Service, DescribesItselfAndServesTheWebForm) {
   EXPECT_EQ(form.headers.at("content-type"), "text/html; charset=utf-8");
   EXPECT_NE(form.body.find("/v1/hands"), std::string::npos);
   EXPECT_NE(form.body.find("type=\"file\""), std::string::npos);
+}
+
+TEST_F(Service, EveryKindOfBadVolumeIsRefusedAndNothingKept) {
+  const std::string hand = CreateHand(alice_);
+  // Volumes made bad the ways DESIGN.md lists, each from a good uncompressed label map.
+  const Grid grid = testing::ObliqueGrid({24, 20, 16});
+  std::vector<uint8_t> labels(static_cast<size_t>(grid.VoxelCount()), 0);
+  labels[100] = 4;
+  const std::string good = dir_.File("good.nii");
+  ASSERT_TRUE(WriteNifti<uint8_t>(good, grid, labels).ok());
+  const std::string bytes = testing::ReadFile(good);
+  auto variant = [&](const std::string& name, auto patch) {
+    const std::string path = dir_.File(name);
+    testing::WriteFile(path, bytes);
+    patch(path);
+    return path;
+  };
+  std::vector<float> fractional(static_cast<size_t>(grid.VoxelCount()), 0.5f);
+  ASSERT_TRUE(WriteNifti<float>(dir_.File("fractional.nii"), grid, fractional).ok());
+  testing::WriteFile(dir_.File("truncated.nii"), bytes.substr(0, bytes.size() / 2));
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {dir_.File("truncated.nii"), "volume-truncated"},
+      {dir_.File("fractional.nii"), "labels-not-integer"},
+      {variant("4d.nii",
+               [](const std::string& p) {
+                 testing::Patch<int16_t>(p, 40, 4);
+                 testing::Patch<int16_t>(p, 48, 2);
+               }),
+       "volume-not-3d"},
+      {variant("huge.nii", [](const std::string& p) { testing::Patch<int16_t>(p, 42, 30000); }),
+       "volume-too-large"},
+      {variant("flat.nii",
+               [](const std::string& p) {
+                 testing::Patch<float>(p, 80, 0.0f);
+                 testing::Patch<int16_t>(p, 252, 0);  // no sform: the spacing decides
+                 testing::Patch<int16_t>(p, 254, 0);
+               }),
+       "volume-"},
+  };
+  for (const auto& [path, type] : cases) {
+    const HttpResult r =
+        server_->Upload("/v1/hands/" + hand + "/postures/p00/labels", alice_, path);
+    EXPECT_EQ(r.status, 400) << path << ": " << r.body;
+    EXPECT_NE(r.Json().value("type", "").find("https://handkin.dev/problems/" + type),
+              std::string::npos)
+        << path << ": " << r.body;
+  }
+  EXPECT_EQ(
+      server_->Request("GET", "/v1/hands/" + hand + "/postures", alice_).Json()["postures"].size(),
+      0u);
+  EXPECT_TRUE(std::filesystem::is_empty(data_ + "/files"));
+  EXPECT_TRUE(std::filesystem::is_empty(data_ + "/tmp"));
 }
 
 TEST_F(Service, TheWebFormsMultipartUpload) {
