@@ -15,6 +15,7 @@ add_library(handkin_server STATIC
   store/job_store.cc
   store/sha256.cc
   store/user_store.cc
+  store/point_store.cc
   service/sqlite_backend.cc
   service/workers.cc
   http/http_server.cc

@@ -276,6 +276,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
   HANDKIN_ASSIGN_OR_RETURN(const bool has_row, existing.Step());
   const std::optional<std::string> other =
       has_row ? existing.OptionalText(kind == "labels" ? 1 : 0) : std::nullopt;
+  existing.Reset();
 
   VolumeLimits limits;
   limits.allow_detached_data = false;  // file names from clients never become paths
@@ -356,6 +357,17 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
   if (kind == "labels") p.Bind(4, mapping_text).Bind(5, ingest.dump());
   p.Bind(6, now);
   HANDKIN_RETURN_IF_ERROR(p.Run());
+  // Ingest (point extraction) as soon as the posture has its label map; again when its image
+  // arrives, since the points come from the grey values.
+  const bool has_labels = kind == "labels" || (has_row && other.has_value());
+  if (has_labels) {
+    HANDKIN_RETURN_IF_ERROR(JobStore(*db)
+                                .Enqueue({.kind = "ingest",
+                                          .owner_id = who.id,
+                                          .hand_id = hand,
+                                          .params = nlohmann::json{{"posture", posture}}.dump()})
+                                .status());
+  }
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return GetPosture(who, hand, posture);
 }
@@ -416,6 +428,7 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
       "SELECT 1 FROM postures WHERE hand_id = ? AND name = ? AND labels_sha256 IS NOT NULL");
   ref.Bind(1, hand).Bind(2, reference);
   HANDKIN_ASSIGN_OR_RETURN(const bool found, ref.Step());
+  ref.Reset();
   if (!found) {
     return FailedPreconditionError(
         "reference-posture-missing",
@@ -521,6 +534,7 @@ StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, cons
   Statement any = db->Prepare("SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1");
   any.Bind(1, hand);
   HANDKIN_ASSIGN_OR_RETURN(const bool has_poses, any.Step());
+  any.Reset();
   if (!has_poses) {
     return FailedPreconditionError("poses-missing",
                                    "the hand has no bone poses yet: register it first");

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <mutex>
 
@@ -14,6 +15,8 @@
 #include "core/registration/bone_points.h"
 #include "core/registration/registration.h"
 #include "core/volume/volume.h"
+#include "server/store/point_store.h"
+#include "server/store/sha256.h"
 #include "server/thread_pool.h"
 
 namespace handkin {
@@ -68,6 +71,7 @@ struct PostureFiles {
   std::string name;
   std::string labels, image;  // paths; image may be empty
   std::optional<std::string> mapping;
+  std::string points;  // where its point sets are (or go)
 };
 
 StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database& db,
@@ -80,13 +84,20 @@ StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database&
   while (true) {
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
     if (!row) break;
+    const std::optional<std::string> mapping = s.OptionalText(3);
+    // The mapping decides which voxels are which bone: it is part of the points' name.
+    const std::string labels_key =
+        mapping ? s.Text(1) + "." + Sha256::Of(*mapping).substr(0, 12) : s.Text(1);
     out.push_back({s.Text(0), backend.FilePath(s.Text(1)),
-                   s.IsNull(2) ? "" : backend.FilePath(s.Text(2)), s.OptionalText(3)});
+                   s.IsNull(2) ? "" : backend.FilePath(s.Text(2)), mapping,
+                   PointSetPath(backend.data_dir(), labels_key, s.IsNull(2) ? "" : s.Text(2))});
   }
   return out;
 }
 
+// The posture's bone points: stored by its ingest, or extracted now (and stored).
 StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, ParallelFor& pool) {
+  if (auto stored = ReadPointSets(p.points); stored.ok()) return stored;
   LabelReadOptions read;
   read.require_all_bones = false;
   if (p.mapping) {
@@ -97,7 +108,36 @@ StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, ParallelFor& p
   if (!p.image.empty()) {
     HANDKIN_ASSIGN_OR_RETURN(image, ReadGreyVolume(p.image));
   }
-  return ExtractBonePoints(labels, image ? &*image : nullptr, {}, {}, pool);
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> points,
+                           ExtractBonePoints(labels, image ? &*image : nullptr, {}, {}, pool));
+  if (Status s = WritePointSets(p.points, points); !s.ok())
+    spdlog::warn("cannot store points: {}", s.ToString());
+  return points;
+}
+
+// A posture's ingest: its bone points extracted and stored, their counts shown on the
+// posture. Result: {"posture", "points": {bone: count}}.
+StatusOr<nlohmann::json> RunIngest(SqliteBackend& backend, Database& db, const Job& job,
+                                   JobProgress& progress, ParallelFor& pool) {
+  const std::string name = nlohmann::json::parse(job.params).at("posture").get<std::string>();
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
+                           PosturesOf(backend, db, *job.hand_id));
+  const auto it = std::find_if(postures.begin(), postures.end(),
+                               [&](const PostureFiles& p) { return p.name == name; });
+  if (it == postures.end()) {
+    return FailedPreconditionError("posture-not-found",
+                                   fmt::format("{} has no label map (any more)", name));
+  }
+  progress.Report(0, 1, "extracting points of " + name);
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points, PointsOf(*it, pool));
+  nlohmann::json counts = nlohmann::json::object();
+  for (const BonePoints& b : points) counts[std::string(NameOf(b.bone))] = b.points.size();
+  Statement s = db.Prepare(
+      "UPDATE postures SET ingest = json_set(ingest, '$.points', json(?), '$.ingested_at', ?) "
+      "WHERE hand_id = ? AND name = ?");
+  s.Bind(1, counts.dump()).Bind(2, JobStore::WallClock()).Bind(3, *job.hand_id).Bind(4, name);
+  HANDKIN_RETURN_IF_ERROR(s.Run());
+  return nlohmann::json{{"posture", name}, {"points", counts}};
 }
 
 // Every posture without poses yet (or all, after an interruption: rows are replaced), against
@@ -211,7 +251,9 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
   ThreadPool pool(options.threads_per_worker);
   StatusOr<nlohmann::json> result = InvalidArgumentError(
       "job-kind-unknown", fmt::format("no worker runs jobs of kind '{}'", job.kind));
-  if (job.kind == "registration") {
+  if (job.kind == "ingest") {
+    result = RunIngest(backend, **db, job, progress, pool);
+  } else if (job.kind == "registration") {
     result = RunRegistration(backend, **db, job, progress, pool);
   } else if (job.kind == "fit") {
     result = RunFit(**db, job, progress, pool);

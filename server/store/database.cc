@@ -79,6 +79,10 @@ Status Statement::Run() {
   }
 }
 
+void Statement::Reset() {
+  sqlite3_reset(stmt_);
+}
+
 std::string Statement::Text(int column) const {
   const unsigned char* t = sqlite3_column_text(stmt_, column);
   return t ? std::string(reinterpret_cast<const char*>(t),

@@ -56,6 +56,10 @@ class Statement {
   StatusOr<bool> Step();
   // Steps to the end, for statements that return no rows (or whose rows are not needed).
   Status Run();
+  // Ends the statement's read. A statement left on a row holds a read transaction (a WAL
+  // snapshot) open, and a later write on the connection then fails at once with "database is
+  // locked" instead of waiting: reset (or destroy) single-row reads before writing.
+  void Reset();
 
   std::string Text(int column) const;
   std::optional<std::string> OptionalText(int column) const;
