@@ -14,6 +14,7 @@
 #include "core/util/statistics.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
+#include "server/cli/truth_report.h"
 
 namespace handkin::cli {
 namespace {
@@ -26,9 +27,6 @@ struct CompareArgs {
   bool per_pose = false;
 };
 
-// A model JSON (handkin fit --out, GET /v1/models/{model}) against the truth: per joint the
-// true and the selected type, and each fitted axis's direction and offset from the true axis
-// nearest in direction.
 int CompareModel(const std::string& path, const PhantomTruth& truth) {
   std::ifstream f(path);
   const nlohmann::json m = nlohmann::json::parse(f, nullptr, false);
@@ -36,38 +34,7 @@ int CompareModel(const std::string& path, const PhantomTruth& truth) {
     return ReportError(InvalidArgumentError(
         "model-invalid", fmt::format("{} is not a model JSON (no joints)", path)));
   }
-  fmt::print("{:<6} {:<5} {:<5} {:>10} {:>10}\n", "joint", "true", "model", "axis_deg", "axis_mm");
-  int same = 0, fitted = 0;
-  for (const auto& j : m["joints"]) {
-    const auto joint = JointFromName(j.value("name", ""));
-    if (!joint || !j.value("fitted", false)) continue;
-    ++fitted;
-    const JointTruth& t = truth.joints[Index(*joint)];
-    const std::string type = j.value("type", "");
-    same += type == NameOf(t.axes.type);
-    const Eigen::Vector3d at = 0.5 * (truth.centroids[Index(InfoOf(*joint).parent)] +
-                                      truth.centroids[Index(InfoOf(*joint).child)]);
-    double worst_deg = 0, worst_mm = 0;
-    for (const auto& axis : j["axes"]) {
-      auto d = Vector3FromJson(axis["direction"]);
-      auto p = Vector3FromJson(axis["point_mm"]);
-      if (!d.ok() || !p.ok()) continue;
-      const JointAxis fa{d->normalized(), *p};
-      double best_deg = 180, best_mm = 0;
-      for (const JointAxis& ta : t.axes.axes) {
-        const double deg = RadToDeg(AxisAngle(fa.direction, ta.direction));
-        if (deg >= best_deg) continue;
-        best_deg = deg;
-        best_mm = AxisOffsetNear(fa, ta, at);
-      }
-      worst_deg = std::max(worst_deg, best_deg);
-      worst_mm = std::max(worst_mm, best_mm);
-    }
-    fmt::print("{:<6} {:<5} {:<5} {:>10.2f} {:>10.2f}\n", NameOf(*joint), NameOf(t.axes.type), type,
-               worst_deg, worst_mm);
-  }
-  fmt::print("{} of {} fitted joints have the true type; {} DoF\n", same, fitted,
-             m.value("dof", 0));
+  PrintModelAgainstTruth(m, truth);
   return 0;
 }
 

@@ -13,6 +13,7 @@
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/cli/console_progress.h"
+#include "server/cli/truth_report.h"
 #include "server/thread_pool.h"
 
 namespace handkin::cli {
@@ -119,38 +120,6 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
   }
 }
 
-// The fitted model against a phantom's truth: per joint the true and selected types, and the
-// selected axes' worst direction and line errors.
-void PrintAgainstTruth(const HandFit& fit, const PhantomTruth& truth) {
-  fmt::print("against the truth:\n{:<6} {:<5} {:<5} {:>10} {:>10}\n", "joint", "true", "fit",
-             "axis_deg", "axis_mm");
-  int same = 0;
-  for (const JointTruth& t : truth.joints) {
-    const JointModel& m = fit.joints[Index(t.joint)];
-    if (!m.fitted) continue;
-    same += m.type == t.axes.type;
-    const Eigen::Vector3d at = 0.5 * (truth.centroids[Index(InfoOf(t.joint).parent)] +
-                                      truth.centroids[Index(InfoOf(t.joint).child)]);
-    // Each fitted axis against the true axis nearest in direction (a simpler type has fewer
-    // axes; its type column already says so).
-    double worst_deg = 0, worst_mm = 0;
-    for (const JointAxis& fa : m.selected().axes.axes) {
-      double best_deg = 180, best_mm = 0;
-      for (const JointAxis& ta : t.axes.axes) {
-        const double deg = RadToDeg(AxisAngle(fa.direction, ta.direction));
-        if (deg >= best_deg) continue;
-        best_deg = deg;
-        best_mm = AxisOffsetNear(fa, ta, at);
-      }
-      worst_deg = std::max(worst_deg, best_deg);
-      worst_mm = std::max(worst_mm, best_mm);
-    }
-    fmt::print("{:<6} {:<5} {:<5} {:>10.2f} {:>10.2f}\n", NameOf(t.joint), NameOf(t.axes.type),
-               NameOf(m.type), worst_deg, worst_mm);
-  }
-  fmt::print("{} of {} joints have the true type\n", same, kJointCount);
-}
-
 int RunFit(const FitArgs& a) {
   auto options = OptionsOf(a);
   if (!options.ok()) return ReportError(options.status());
@@ -191,7 +160,10 @@ int RunFit(const FitArgs& a) {
   } else {
     PrintTable(*fit, chains);
   }
-  if (!a.truth.empty()) PrintAgainstTruth(*fit, *truth);
+  if (!a.truth.empty()) {
+    fmt::print("against the truth:\n");
+    PrintModelAgainstTruth(ModelJson(*fit, *poses, o), *truth);
+  }
   return 0;
 }
 

@@ -82,7 +82,7 @@ TEST_F(FitCommand, ComparesWithThePhantomsTruthAndWritesTheModel) {
       testing::RunHandkin("fit --quiet --no-loocv --rot-limit 3 --trans-limit 1.5 " + Truth() +
                           " --truth " + Truth() + " --out " + dir_->File("model.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("18 of 18 joints have the true type"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("18 of 18 fitted joints have the true type"), std::string::npos) << r.out;
   const auto model = nlohmann::json::parse(testing::ReadFile(dir_->File("model.json")));
   EXPECT_EQ(model["joints"].size(), static_cast<size_t>(kJointCount));
 }
