@@ -26,6 +26,7 @@ struct ServeArgs {
   double upload_limit_mb = 4096;
   double lease_seconds = 30;
   double full_validation_limit_mb = 2048;
+  int read_timeout_seconds = 30;
 };
 
 int RunServe(const ServeArgs& a) {
@@ -56,6 +57,7 @@ int RunServe(const ServeArgs& a) {
   http.io_threads = a.io_threads;
   http.upload_limit = static_cast<uint64_t>(a.upload_limit_mb * 1024 * 1024);
   http.upload_dir = (*backend)->TempDir();
+  http.read_timeout = std::chrono::seconds(a.read_timeout_seconds);
   HttpServer server(router, http);
   if (Status s = server.Start(); !s.ok()) return ReportError(s);
   WorkerOptions w;
@@ -110,6 +112,9 @@ void RegisterServeCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--lease-seconds", a->lease_seconds,
                   "a job's lease: how long a dead worker's job waits before another takes it")
+      ->capture_default_str();
+  cmd->add_option("--read-timeout-seconds", a->read_timeout_seconds,
+                  "close connections whose headers or small bodies do not arrive in time")
       ->capture_default_str();
   cmd->add_option("--full-validation-limit-mb", a->full_validation_limit_mb,
                   "uploads larger than this are checked by their header only (memory bound)")

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <boost/asio.hpp>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -468,6 +469,25 @@ TEST_F(Service, OversizedBodiesAre413) {
   EXPECT_EQ(
       server_->Request("GET", "/v1/hands/" + hand + "/postures", alice_).Json()["postures"].size(),
       0u);
+}
+
+TEST_F(Service, SlowClientsAreCutOff) {
+  server_ = std::make_unique<ServerProcess>(data_, "--read-timeout-seconds 1");
+  boost::asio::io_context ioc;
+  boost::asio::ip::tcp::socket socket(ioc);
+  socket.connect(
+      {boost::asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(server_->port())});
+  boost::asio::write(socket, boost::asio::buffer(std::string("GET /healthz HTTP/1.1\r\n")));
+  const auto start = std::chrono::steady_clock::now();
+  char byte;
+  boost::system::error_code ec;
+  socket.read_some(boost::asio::buffer(&byte, 1), ec);  // blocks until the server gives up
+  EXPECT_EQ(ec, boost::asio::error::eof);
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GT(waited, 0.8);
+  EXPECT_LT(waited, 5.0);
+  EXPECT_EQ(server_->Request("GET", "/healthz").status, 200);  // others are still served
 }
 
 TEST_F(Service, CancellingAJob) {
