@@ -123,20 +123,31 @@ void AddV1Routes(Router& router, Backend& b) {
           }));
 
   for (const char* kind : {"labels", "image"}) {
-    router.Add("PUT", fmt::format("/v1/hands/{{hand}}/postures/{{posture}}/{}", kind),
-               WithAuth(b,
-                        [&b, kind = std::string(kind)](const Request& r, const PathParams& p,
-                                                       const Principal& who) -> StatusOr<Response> {
-                          std::optional<std::string> labels;
-                          if (auto it = r.query.find("labels"); it != r.query.end())
-                            labels = it->second;
-                          HANDKIN_ASSIGN_OR_RETURN(
-                              const nlohmann::json posture,
-                              b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
-                                               {r.body_file, r.body_size, r.body_sha256}, labels));
-                          return Response::Json(200, posture);
-                        }),
-               /*upload=*/true);
+    router.Add(
+        "PUT", fmt::format("/v1/hands/{{hand}}/postures/{{posture}}/{}", kind),
+        WithAuth(b,
+                 [&b, kind = std::string(kind)](const Request& r, const PathParams& p,
+                                                const Principal& who) -> StatusOr<Response> {
+                   std::optional<std::string> labels;
+                   if (auto it = r.query.find("labels"); it != r.query.end()) labels = it->second;
+                   // A client may say what it sent (?sha256= or X-Content-SHA256):
+                   // a body damaged on the way is refused, not stored.
+                   std::optional<std::string> claimed = r.Header("x-content-sha256");
+                   if (auto it = r.query.find("sha256"); it != r.query.end()) claimed = it->second;
+                   if (claimed && *claimed != r.body_sha256) {
+                     std::error_code ec;
+                     std::filesystem::remove(r.body_file, ec);
+                     return InvalidArgumentError(
+                         "upload-checksum-mismatch",
+                         fmt::format("the body's SHA-256 is {}, not {}", r.body_sha256, *claimed));
+                   }
+                   HANDKIN_ASSIGN_OR_RETURN(
+                       const nlohmann::json posture,
+                       b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
+                                        {r.body_file, r.body_size, r.body_sha256}, labels));
+                   return Response::Json(200, posture);
+                 }),
+        /*upload=*/true);
   }
   // The web form's uploads: the same files as the PUTs, in one multipart/form-data body with
   // a "posture" field and "labels" and/or "image" files (and "labels_mapping").

@@ -236,6 +236,12 @@ TEST_F(Service, BadInputGetsProblemsAndChangesNothing) {
   EXPECT_EQ(wrong_grid.status, 400) << wrong_grid.body;
   EXPECT_EQ(wrong_grid.Json()["type"], "https://handkin.dev/problems/image-grid-mismatch");
 
+  // A checksum that does not match the body.
+  EXPECT_EQ(server_
+                ->Upload(postures + "/p05/labels?sha256=" + std::string(64, '0'), alice_,
+                         PhantomFile("p00_labels.nii.gz"))
+                .Json()["type"],
+            "https://handkin.dev/problems/upload-checksum-mismatch");
   // Nothing of the refused uploads was kept.
   const nlohmann::json list = server_->Request("GET", postures, alice_).Json();
   ASSERT_EQ(list["postures"].size(), 2u);  // p..0 and p01
@@ -428,8 +434,11 @@ TEST_F(Service, TheWebFormsMultipartUpload) {
   EXPECT_FALSE(r.Json()["labels"].is_null());
   EXPECT_FALSE(r.Json()["image"].is_null());
   // The same bytes by PUT land on the same content address.
-  const HttpResult put = server_->Upload("/v1/hands/" + hand + "/postures/p02/labels", alice_,
-                                         PhantomFile("p01_labels.nii.gz"));
+  // (with the checksum it should have, which is accepted)
+  const HttpResult put = server_->Upload("/v1/hands/" + hand + "/postures/p02/labels?sha256=" +
+                                             r.Json()["labels"]["sha256"].get<std::string>(),
+                                         alice_, PhantomFile("p01_labels.nii.gz"));
+  ASSERT_EQ(put.status, 200) << put.body;
   EXPECT_EQ(put.Json()["labels"]["sha256"], r.Json()["labels"]["sha256"]);
   // Malformed forms.
   EXPECT_EQ(server_->Request("POST", "/v1/hands/" + hand + "/postures", alice_, "x", "text/plain")
