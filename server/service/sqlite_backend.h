@@ -5,6 +5,7 @@
 // Data directory layout:
 //   handkin.db            the SQLite database (WAL)
 //   files/<sha256>        every uploaded volume, once
+//   points/<...>.pts      bone point sets extracted by ingest jobs (point_store.h)
 //   tmp/                  uploads being received (renamed into files/ when complete)
 //
 // Each thread that calls in gets its own SQLite connection.
