@@ -48,3 +48,6 @@ handkin_test(server_store_test unit
 
 handkin_test(core_io_test unit
   io/model_io_test.cc)
+
+handkin_test(core_export_test unit
+  export/mass_properties_test.cc)
