@@ -46,17 +46,20 @@ api() { # method path [json] -> body on stdout; fails on HTTP errors
   curl -sS --fail-with-body -X "$method" -H "$auth" ${body:+-H "Content-Type: application/json" -d "$body"} "$url$path"
 }
 field() { python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d' + sys.argv[1]))" "$1"; }
-poll() { # job id -> waits, printing a progress line; fails unless it succeeded
-  local job=$1 state=""
+poll() { # job id -> waits, printing its progress (one updating line on a terminal, a line
+         # per change otherwise); fails unless it succeeded
+  local job=$1 state="" line="" last=""
   while true; do
     local j; j=$(api GET "/v1/jobs/$job")
     state=$(echo "$j" | field "['state']")
-    printf '\r   %-10s %s/%s %-30s' "$state" "$(echo "$j" | field "['progress']['done']")" \
-      "$(echo "$j" | field "['progress']['total']")" "$(echo "$j" | field "['progress']['message']")"
+    line=$(printf '   %-10s %s/%s %s' "$state" "$(echo "$j" | field "['progress']['done']")" \
+      "$(echo "$j" | field "['progress']['total']")" "$(echo "$j" | field "['progress']['message']")")
+    if [ -t 1 ]; then printf '\r%-70s' "$line"; elif [ "$line" != "$last" ]; then echo "$line"; fi
+    last=$line
     case "$state" in succeeded|failed|cancelled) break ;; esac
     sleep 1
   done
-  echo
+  if [ -t 1 ]; then echo; fi
   [ "$state" = succeeded ] || { echo "$j" >&2; return 1; }
 }
 
