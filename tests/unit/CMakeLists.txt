@@ -51,3 +51,6 @@ handkin_test(core_io_test unit
 
 handkin_test(core_export_test unit
   export/mass_properties_test.cc)
+
+handkin_test(api_test unit
+  api/parsers_test.cc)
