@@ -21,7 +21,7 @@ namespace {
 struct ServeArgs {
   std::string listen = "127.0.0.1:8080";
   std::string data = "handkin-data";
-  int workers = 1;
+  int workers = 0;
   int io_threads = 2;
   double upload_limit_mb = 4096;
   double lease_seconds = 30;
@@ -105,7 +105,8 @@ void RegisterServeCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--data", a->data, "data directory (database and uploaded files)")
       ->capture_default_str();
-  cmd->add_option("--workers", a->workers, "jobs run at once (each gets cores / workers)")
+  cmd->add_option("--workers", a->workers,
+                  "jobs run at once (0: one per core); each job's parallel work uses all cores")
       ->capture_default_str();
   cmd->add_option("--io-threads", a->io_threads, "HTTP threads")->capture_default_str();
   cmd->add_option("--upload-limit-mb", a->upload_limit_mb, "largest upload (MiB)")

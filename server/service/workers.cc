@@ -275,11 +275,9 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
 
 WorkerPool::WorkerPool(SqliteBackend& backend, WorkerOptions options)
     : backend_(backend), options_(options) {
-  if (options_.workers < 1) options_.workers = 1;
-  if (options_.threads_per_worker <= 0) {
-    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    options_.threads_per_worker = std::max(1, cores / options_.workers);
-  }
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (options_.workers < 1) options_.workers = cores;
+  if (options_.threads_per_worker < 1) options_.threads_per_worker = cores;
 }
 
 WorkerPool::~WorkerPool() {

@@ -17,9 +17,11 @@
 namespace handkin {
 
 struct WorkerOptions {
-  int workers = 1;             // jobs at once
-  int threads_per_worker = 0;  // 0: all cores divided among the workers
-  double lease_seconds = 30;   // renewed with every progress report
+  // Jobs at once; 0: one per core. Each job's parallel work uses threads_per_worker threads
+  // (0: all cores), so a lone registration has the whole machine and several jobs share it.
+  int workers = 0;
+  int threads_per_worker = 0;
+  double lease_seconds = 30;  // renewed with every progress report
   double idle_poll_seconds = 0.2;
 };
 
