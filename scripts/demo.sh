@@ -3,7 +3,7 @@
 # `handkin serve` on a free loopback port with a fresh data directory, generate the phantom,
 # upload every posture over HTTP, register (polling the job's progress), fit the
 # intermediate model, download the model JSON and the poses, compare both with the
-# phantom's truth, stop the server. 57 s on 2 cores with the default 20 postures;
+# phantom's truth, stop the server. About 55 s on 2 cores with the default 20 postures;
 # --postures 50 for the paper's number (about 5 minutes).
 # Usage: scripts/demo.sh [--postures N] [--voxel MM] [--preset P] [--out DIR]
 set -euo pipefail
