@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "api/multipart.h"
+#include "core/export/report.h"
 #include "core/io/model_json.h"
 
 namespace handkin::api {
@@ -269,16 +270,37 @@ void AddV1Routes(Router& router, Backend& b) {
             HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses, ModelPoseJson(k, body));
             return Response::Json(200, poses);
           }));
-  for (const char* tail : {"osim", "report"}) {
-    router.Add(
-        "GET", fmt::format("/v1/models/{{model}}/{}", tail),
-        WithAuth(b,
-                 [tail](const Request&, const PathParams&, const Principal&) -> StatusOr<Response> {
-                   return UnimplementedError(
-                       "not-implemented",
-                       fmt::format("/{} comes with the export issue (issue 6)", tail));
-                 }));
-  }
+  router.Add(
+      "GET", "/v1/models/{model}/osim",
+      WithAuth(b, [](const Request&, const PathParams&, const Principal&) -> StatusOr<Response> {
+        return UnimplementedError("not-implemented",
+                                  "the .osim bundle comes with the export issue (issue 6)");
+      }));
+  router.Add(
+      "GET", "/v1/models/{model}/report",
+      WithAuth(
+          b,
+          [&b](const Request& r, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            const std::string format = r.query.count("format") ? r.query.at("format") : "json";
+            if (format != "json" && format != "csv" && format != "html") {
+              return InvalidArgumentError("query-invalid",
+                                          fmt::format("format '{}': json, csv or html", format));
+            }
+            if (format == "html") {
+              return UnimplementedError("not-implemented",
+                                        "the HTML report comes with the export issue (issue 6)");
+            }
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, b.GetModel(who, p.at("model")));
+            HANDKIN_ASSIGN_OR_RETURN(
+                const nlohmann::json poses,
+                b.ListPoses(who, model.value("hand", ""), Page{.size = 100000, .token = ""}));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json report, ReportJson(model, poses));
+            if (format == "json") return Response::Json(200, report);
+            Response csv;
+            csv.content_type = "text/csv; charset=utf-8";
+            csv.body = ReportCsv(report);
+            return csv;
+          }));
 
   router.Add(
       "GET", "/v1/jobs/{job}",

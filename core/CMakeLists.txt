@@ -76,6 +76,7 @@ add_library(handkin_core STATIC
   fitting/chain_fit.cc
   fitting/closed_form.cc
   export/mass_properties.cc
+  export/report.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -120,6 +120,17 @@ TEST_F(Service, UploadRegisterFitDownload) {
   int fitted_joints = 0;
   for (const auto& j : m["joints"]) fitted_joints += j["fitted"].get<bool>();
   EXPECT_EQ(fitted_joints, 2);  // MCP3 and PIP3: the bones uploaded (DIP3 too, with PD3)
+  // The report, as JSON and CSV (HTML comes with the export issue).
+  const HttpResult report =
+      server_->Request("GET", "/v1/models/" + model_id + "/report?format=json", alice_);
+  ASSERT_EQ(report.status, 200) << report.body;
+  EXPECT_EQ(report.Json()["postures"].size(), 12u);
+  const HttpResult csv =
+      server_->Request("GET", "/v1/models/" + model_id + "/report?format=csv", alice_);
+  EXPECT_EQ(csv.headers.at("content-type"), "text/csv; charset=utf-8");
+  EXPECT_EQ(csv.body.rfind("section,name,posture,field,value\n", 0), 0u);
+  EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/report?format=xml", alice_).status,
+            400);
   // Forward kinematics from the model: flexing PIP3 by 40 degrees turns PM3 by 40 degrees.
   const HttpResult fk = server_->Request("POST", "/v1/models/" + model_id + "/pose", alice_,
                                          R"({"coordinates": {"PIP3_flexion": 40}})");

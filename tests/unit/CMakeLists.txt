@@ -50,7 +50,8 @@ handkin_test(core_io_test unit
   io/model_io_test.cc)
 
 handkin_test(core_export_test unit
-  export/mass_properties_test.cc)
+  export/mass_properties_test.cc
+  export/report_test.cc)
 
 handkin_test(api_test unit
   api/parsers_test.cc)
