@@ -53,7 +53,8 @@ const std::vector<Operation>& Operations() {
       {"get", "/v1/models/{model}/osim", "The OpenSim bundle (issue 6: 501 until then)", 200,
        nullptr},
       {"get", "/v1/models/{model}/report",
-       "Discrepancy report, ?format=json|csv (html: issue 6, 501 until then)", 200, nullptr},
+       "Discrepancy report, ?format=json|csv|html (one self-contained page with SVG plots)", 200,
+       nullptr},
   };
   return ops;
 }

@@ -6,6 +6,7 @@
 
 #include "api/multipart.h"
 #include "core/export/report.h"
+#include "core/export/report_html.h"
 #include "core/io/model_json.h"
 
 namespace handkin::api {

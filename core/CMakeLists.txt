@@ -77,6 +77,7 @@ add_library(handkin_core STATIC
   fitting/closed_form.cc
   export/mass_properties.cc
   export/report.cc
+  export/report_html.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -7,6 +7,7 @@
 
 #include <sstream>
 
+#include "core/export/report_html.h"
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
 #include "core/io/model_json.h"
@@ -101,6 +102,30 @@ TEST(Report, CsvCarriesTheSameNumbers) {
   EXPECT_GT(rows, 1000);
   EXPECT_FALSE(ReportJson(nlohmann::json::array(), F().poses).ok());
   EXPECT_FALSE(ReportJson(F().model, nlohmann::json::object()).ok());
+}
+
+size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(Report, HtmlIsOneSelfContainedPageWithPlotsAndTables) {
+  const nlohmann::json report = ReportJson(F().model, F().poses).value();
+  const std::string html = ReportHtml(report);
+  EXPECT_EQ(html.rfind("<!doctype html>", 0), 0u);
+  EXPECT_EQ(Count(html, "<svg"), 4u);  // two bar charts, the scatter, the histogram
+  EXPECT_EQ(Count(html, "<svg"), Count(html, "</svg>"));
+  EXPECT_EQ(Count(html, "<table"), Count(html, "</table>"));
+  EXPECT_EQ(Count(html, "<tr>"), Count(html, "</tr>"));
+  // Nothing fetched from elsewhere (the SVG namespace is a name, not a download).
+  EXPECT_EQ(Count(html, "src="), 0u);
+  EXPECT_EQ(Count(html, "href="), 0u);
+  EXPECT_EQ(Count(html, "http"), Count(html, "http://www.w3.org/2000/svg"));
+  for (const JointInfo& j : AllJoints())
+    EXPECT_NE(html.find(std::string(j.name)), std::string::npos) << j.name;
+  // One scatter point per pose with a modelled discrepancy.
+  EXPECT_EQ(Count(html, "<circle"), 20u * 18u);
 }
 
 }  // namespace

@@ -1,0 +1,199 @@
+#include "core/export/report_html.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace handkin {
+namespace {
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string Num(const nlohmann::json& v, int digits = 2) {
+  return v.is_number() ? fmt::format("{:.{}f}", v.get<double>(), digits) : "-";
+}
+
+constexpr const char* kTypeColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
+                                        "#66a61e", "#e6ab02", "#a6761d", "#666666"};
+
+// Grouped bars: per joint, one bar per candidate type, for `field`.
+std::string CandidateBars(const nlohmann::json& joints, const char* field, const char* unit,
+                          double limit) {
+  const int w = 900, h = 260, left = 50, bottom = 40;
+  double max = limit;
+  for (const auto& j : joints)
+    for (const auto& c : j["candidates"]) max = std::max(max, c[field].get<double>());
+  max = std::min(max, limit * 4);
+  const double slot = static_cast<double>(w - left - 10) / std::max<size_t>(1, joints.size());
+  std::string svg = fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' role='img'>"
+      "<line x1='{}' y1='{}' x2='{}' y2='{}' stroke='#000'/>",
+      w, h, left, h - bottom, w - 10, h - bottom);
+  auto y = [&](double v) { return (h - bottom) - (std::min(v, max) / max) * (h - bottom - 10); };
+  svg += fmt::format(
+      "<line x1='{}' y1='{:.1f}' x2='{}' y2='{:.1f}' stroke='#b00' stroke-dasharray='4'/>"
+      "<text x='{}' y='{:.1f}' font-size='10' fill='#b00'>limit {} {}</text>",
+      left, y(limit), w - 10, y(limit), w - 90, y(limit) - 3, limit, unit);
+  for (size_t i = 0; i < joints.size(); ++i) {
+    const auto& cands = joints[i]["candidates"];
+    const double bw = slot / (cands.size() + 1);
+    for (size_t k = 0; k < cands.size(); ++k) {
+      const double v = cands[k][field].get<double>();
+      const double x = left + i * slot + k * bw;
+      svg += fmt::format(
+          "<rect x='{:.1f}' y='{:.1f}' width='{:.1f}' height='{:.1f}' fill='{}'>"
+          "<title>{} {}: {:.2f} {}</title></rect>",
+          x, y(v), bw * 0.9, (h - bottom) - y(v), kTypeColours[k % 8],
+          Escape(joints[i]["name"].get<std::string>()), Escape(cands[k]["type"].get<std::string>()),
+          v, unit);
+    }
+    svg += fmt::format(
+        "<text x='{:.1f}' y='{}' font-size='9' transform='rotate(45 {:.1f} {})'>"
+        "{}</text>",
+        left + i * slot, h - bottom + 12, left + i * slot, h - bottom + 12,
+        Escape(joints[i]["name"].get<std::string>()));
+  }
+  svg += fmt::format("<text x='4' y='12' font-size='11'>{} ({})</text></svg>", field, unit);
+  return svg;
+}
+
+// Each pose: the modelled discrepancy (x: rotation, y: translation), like Fig. 10.
+std::string PoseScatter(const nlohmann::json& postures) {
+  const int w = 420, h = 320, left = 50, bottom = 40;
+  double xmax = 1, ymax = 0.5;
+  for (const auto& p : postures) {
+    if (!p["model_rot_deg"].is_number()) continue;
+    xmax = std::max(xmax, p["model_rot_deg"].get<double>());
+    ymax = std::max(ymax, p["model_trans_mm"].get<double>());
+  }
+  std::string svg = fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' role='img'>"
+      "<line x1='{}' y1='{}' x2='{}' y2='{}' stroke='#000'/>"
+      "<line x1='{}' y1='10' x2='{}' y2='{}' stroke='#000'/>",
+      w, h, left, h - bottom, w - 10, h - bottom, left, left, h - bottom);
+  for (const auto& p : postures) {
+    if (!p["model_rot_deg"].is_number()) continue;
+    const double x = left + p["model_rot_deg"].get<double>() / xmax * (w - left - 20);
+    const double y = (h - bottom) - p["model_trans_mm"].get<double>() / ymax * (h - bottom - 20);
+    const bool flagged = p["status"] != "ok";
+    svg += fmt::format(
+        "<circle cx='{:.1f}' cy='{:.1f}' r='2.5' fill='{}'><title>{} {}</title>"
+        "</circle>",
+        x, y, flagged ? "#d95f02" : "#1b9e77", Escape(p["posture"].get<std::string>()),
+        Escape(p["bone"].get<std::string>()));
+  }
+  svg += fmt::format(
+      "<text x='{}' y='{}' font-size='11'>rotation (deg), max {:.1f}</text>"
+      "<text x='4' y='12' font-size='11'>translation (mm), max {:.2f}</text></svg>",
+      left + 80, h - 8, xmax, ymax);
+  return svg;
+}
+
+std::string SigmaHistogram(const nlohmann::json& postures) {
+  std::vector<double> v;
+  for (const auto& p : postures)
+    if (p["sigma_r_deg"].is_number()) v.push_back(p["sigma_r_deg"].get<double>());
+  const int bins = 20, w = 420, h = 220, bottom = 30;
+  const double max = v.empty() ? 1 : std::max(1e-9, *std::max_element(v.begin(), v.end()));
+  std::vector<int> count(bins, 0);
+  for (double x : v) ++count[std::min(bins - 1, static_cast<int>(x / max * bins))];
+  const int top = std::max(1, *std::max_element(count.begin(), count.end()));
+  std::string svg = fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' role='img'>", w, h);
+  for (int b = 0; b < bins; ++b) {
+    const double bh = static_cast<double>(count[b]) / top * (h - bottom - 10);
+    svg += fmt::format(
+        "<rect x='{:.1f}' y='{:.1f}' width='{:.1f}' height='{:.1f}' "
+        "fill='#7570b3'><title>{}</title></rect>",
+        10 + b * (w - 20.0) / bins, (h - bottom) - bh, (w - 20.0) / bins * 0.9, bh, count[b]);
+  }
+  svg += fmt::format(
+      "<text x='10' y='{}' font-size='11'>sigma_r per pose, 0 to {:.2f} deg"
+      "</text></svg>",
+      h - 8, max);
+  return svg;
+}
+
+}  // namespace
+
+std::string ReportHtml(const nlohmann::json& r) {
+  std::string html =
+      "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>handkin report</title>"
+      "<style>body{font-family:system-ui,sans-serif;margin:2rem;color:#222}"
+      "table{border-collapse:collapse;margin:1rem 0}td,th{border-bottom:1px solid #ddd;"
+      "padding:.15rem .5rem;text-align:right}th:first-child,td:first-child{text-align:left}"
+      "h2{margin-top:2rem}</style></head><body>";
+  html += fmt::format("<h1>Model {} of hand {}</h1><p>{} DoF at limits {} deg, {} mm.</p>",
+                      Escape(r["model"].is_string() ? r["model"].get<std::string>() : "-"),
+                      Escape(r["hand"].is_string() ? r["hand"].get<std::string>() : "-"),
+                      r["dof"].get<int>(), Num(r["limits"].value("rot_deg", nlohmann::json()), 1),
+                      Num(r["limits"].value("trans_mm", nlohmann::json()), 1));
+  html += "<h2>Discrepancy per joint and joint type</h2>";
+  html += CandidateBars(r["joints"], "rot_mean_deg", "deg", r["limits"].value("rot_deg", 6.0));
+  html += CandidateBars(r["joints"], "trans_mean_mm", "mm", r["limits"].value("trans_mm", 3.0));
+  html += "<p>";
+  const char* types[] = {"1a", "2cia", "2oia", "2ia", "2ona", "2na", "3oia", "3ona"};
+  for (int k = 0; k < 8; ++k)
+    html += fmt::format("<span style='color:{}'>&#9632;</span> {} ", kTypeColours[k], types[k]);
+  html +=
+      "</p><h2>Joints</h2><table><tr><th>joint</th><th>type</th><th>DoF</th>"
+      "<th>rot. mean</th><th>rot. max</th><th>trans. mean</th><th>trans. max</th>"
+      "<th>LOOCV rot.</th><th>LOOCV trans.</th></tr>";
+  for (const auto& j : r["joints"]) {
+    html += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+        "<td>{}</td><td>{}</td></tr>",
+        Escape(j["name"].get<std::string>()), Escape(j["type"].get<std::string>()),
+        j["dof"].get<int>(), Num(j["rot_mean_deg"]), Num(j["rot_max_deg"]), Num(j["trans_mean_mm"]),
+        Num(j["trans_max_mm"]), Num(j["loocv_rot_mean_deg"]), Num(j["loocv_trans_mean_mm"]));
+  }
+  html +=
+      "</table><h2>Ranges of motion</h2><table><tr><th>coordinate</th><th>min (deg)</th>"
+      "<th>max (deg)</th><th style='text-align:left'>literature (Kapandji)</th></tr>";
+  for (const auto& j : r["joints"])
+    for (const auto& g : j["ranges"])
+      html += fmt::format(
+          "<tr><td>{}</td><td>{}</td><td>{}</td><td style='text-align:left'>{}"
+          "</td></tr>",
+          Escape(g["coordinate"].get<std::string>()), Num(g["min_deg"], 0), Num(g["max_deg"], 0),
+          Escape(g["literature"].get<std::string>()));
+  html +=
+      "</table><h2>DoF per preset (Fig. 7)</h2><table><tr><th>preset</th><th>limits</th>"
+      "<th>DoF</th></tr>";
+  for (const auto& p : r["presets"])
+    html += fmt::format("<tr><td>{}</td><td>{} deg, {} mm</td><td>{}</td></tr>",
+                        Escape(p["preset"].get<std::string>()), Num(p["rot_limit_deg"], 0),
+                        Num(p["trans_limit_mm"], 0), p["dof"].get<int>());
+  html += "</table><h2>Poses: modelled discrepancy (like Fig. 10)</h2>";
+  html += PoseScatter(r["postures"]);
+  html += SigmaHistogram(r["postures"]);
+  html +=
+      "<h2>Repeatability (Table I)</h2><table><tr><th>bone</th><th>n</th>"
+      "<th>sigma_r min</th><th>max</th><th>mean (deg)</th><th>sigma_t min</th><th>max</th>"
+      "<th>mean (mm)</th></tr>";
+  for (const auto& t : r["repeatability"])
+    html += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+        "<td>{}</td><td>{}</td></tr>",
+        Escape(t["bone"].get<std::string>()), t["n"].get<int>(), Num(t["sigma_r_min_deg"]),
+        Num(t["sigma_r_max_deg"]), Num(t["sigma_r_mean_deg"]), Num(t["sigma_t_min_mm"], 3),
+        Num(t["sigma_t_max_mm"], 3), Num(t["sigma_t_mean_mm"], 3));
+  html += "</table></body></html>\n";
+  return html;
+}
+
+}  // namespace handkin
