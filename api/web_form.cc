@@ -106,7 +106,9 @@ async function startFit() {
   if (done.state !== 'succeeded') return;
   const m = await call('GET', '/v1/models/' + done.result.model);
   const url = URL.createObjectURL(new Blob([JSON.stringify(m, null, 1)], {type: 'application/json'}));
-  $('model').innerHTML = '<p>' + m.dof + ' DoF. <a download="model.json" href="' + url + '">Download the model JSON</a></p><table><tr><th>joint</th><th>type</th><th>rot. deg</th><th>trans. mm</th></tr>' +
+  const rep = await fetch('/v1/models/' + m.id + '/report?format=html', {headers: headers()});
+  const repUrl = URL.createObjectURL(new Blob([await rep.text()], {type: 'text/html'}));
+  $('model').innerHTML = '<p>' + m.dof + ' DoF. <a download="model.json" href="' + url + '">Download the model JSON</a> · <a target="_blank" href="' + repUrl + '">Open the report</a></p><table><tr><th>joint</th><th>type</th><th>rot. deg</th><th>trans. mm</th></tr>' +
     m.joints.filter(x => x.fitted).map(x => '<tr><td>' + x.name + '</td><td>' + x.type + '</td><td>' +
       x.discrepancy.rot_mean_deg.toFixed(2) + '</td><td>' + x.discrepancy.trans_mean_mm.toFixed(2) + '</td></tr>').join('') + '</table>';
 }
