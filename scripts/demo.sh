@@ -83,10 +83,11 @@ job=$(api POST "/v1/hands/$hand/models" "{\"preset\": \"$preset\"}" | field "['i
 poll "$job"
 model=$(api GET "/v1/jobs/$job" | field "['result']['model']")
 api GET "/v1/models/$model" >"$out/model.json"
-echo "   model $model: $(field "['dof']" <"$out/model.json") DoF -> $out/model.json"
+api GET "/v1/models/$model/report?format=html" >"$out/report.html"
+echo "   model $model: $(field "['dof']" <"$out/model.json") DoF -> $out/model.json, $out/report.html"
 echo "   (the .osim bundle arrives with the export issue)"
 
 echo "== 6. against the phantom's truth: the poses, then the model"
 "$handkin" compare --truth "$out/phantom/truth.json" "$out/poses.json"
 "$handkin" compare --truth "$out/phantom/truth.json" --model "$out/model.json"
-echo "== done: phantom, data directory, poses.json and model.json in $out"
+echo "== done: phantom, data directory, poses.json, model.json and report.html in $out"
