@@ -287,20 +287,17 @@ void AddV1Routes(Router& router, Backend& b) {
               return InvalidArgumentError("query-invalid",
                                           fmt::format("format '{}': json, csv or html", format));
             }
-            if (format == "html") {
-              return UnimplementedError("not-implemented",
-                                        "the HTML report comes with the export issue (issue 6)");
-            }
             HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, b.GetModel(who, p.at("model")));
             HANDKIN_ASSIGN_OR_RETURN(
                 const nlohmann::json poses,
                 b.ListPoses(who, model.value("hand", ""), Page{.size = 100000, .token = ""}));
             HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json report, ReportJson(model, poses));
             if (format == "json") return Response::Json(200, report);
-            Response csv;
-            csv.content_type = "text/csv; charset=utf-8";
-            csv.body = ReportCsv(report);
-            return csv;
+            Response out;
+            out.content_type =
+                format == "csv" ? "text/csv; charset=utf-8" : "text/html; charset=utf-8";
+            out.body = format == "csv" ? ReportCsv(report) : ReportHtml(report);
+            return out;
           }));
 
   router.Add(

@@ -129,6 +129,10 @@ TEST_F(Service, UploadRegisterFitDownload) {
       server_->Request("GET", "/v1/models/" + model_id + "/report?format=csv", alice_);
   EXPECT_EQ(csv.headers.at("content-type"), "text/csv; charset=utf-8");
   EXPECT_EQ(csv.body.rfind("section,name,posture,field,value\n", 0), 0u);
+  const HttpResult html =
+      server_->Request("GET", "/v1/models/" + model_id + "/report?format=html", alice_);
+  EXPECT_EQ(html.headers.at("content-type"), "text/html; charset=utf-8");
+  EXPECT_NE(html.body.find("<svg"), std::string::npos);
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/report?format=xml", alice_).status,
             400);
   // Forward kinematics from the model: flexing PIP3 by 40 degrees turns PM3 by 40 degrees.
