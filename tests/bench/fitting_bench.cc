@@ -20,11 +20,6 @@
 namespace handkin {
 namespace {
 
-class NoProgress : public Progress {
- public:
-  void Update(int64_t, int64_t, std::string_view) override {}
-};
-
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
@@ -44,7 +39,7 @@ std::string MeanMax(const std::vector<double>& v, const char* unit) {
 
 int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads) {
   ThreadPool pool(threads);
-  NoProgress progress;
+  Progress& progress = NoProgress();
   PhantomOptions options;
   options.postures.count = postures;
   options.model.sdf_spacing_mm = 1.0;

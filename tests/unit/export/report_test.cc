@@ -17,11 +17,6 @@
 namespace handkin {
 namespace {
 
-class NoProgress : public Progress {
- public:
-  void Update(int64_t, int64_t, std::string_view) override {}
-};
-
 struct Fitted {
   nlohmann::json model, poses;
   HandFit fit;
@@ -30,7 +25,7 @@ struct Fitted {
 const Fitted& F() {
   static const Fitted f = [] {
     ThreadPool pool;
-    NoProgress progress;
+    Progress& progress = NoProgress();
     PhantomOptions options;
     options.postures.count = 20;
     options.model.sdf_spacing_mm = 1.0;

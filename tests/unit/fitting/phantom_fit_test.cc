@@ -17,11 +17,6 @@
 namespace handkin {
 namespace {
 
-class NoProgress : public Progress {
- public:
-  void Update(int64_t, int64_t, std::string_view) override {}
-};
-
 // The range a coordinate covers over the phantom's postures (the reference's 0 included).
 std::array<double, 2> CoveredRangeDeg(const PhantomTruth& truth, Joint joint, size_t coordinate) {
   std::array<double, 2> r = {0, 0};
@@ -51,7 +46,7 @@ const Fixture& F() {
   static const std::unique_ptr<Fixture> f = [] {
     auto fx = std::make_unique<Fixture>();
     ThreadPool pool;
-    NoProgress progress;
+    Progress& progress = NoProgress();
     PhantomOptions options;
     options.model.sdf_spacing_mm = 1.0;  // the poses do not depend on it
     fx->truth = SimulateTruth(options, pool).value();
@@ -274,7 +269,7 @@ TEST(PhantomFit, JointsWithTooFewPosturesAreLeftOut) {
     for (Bone b : F().truth.bones) few.Add(posture, b, *F().exact.Find(posture, b));
   }
   ThreadPool pool;
-  NoProgress progress;
+  Progress& progress = NoProgress();
   HandFitOptions o;
   o.joint.loocv = false;
   const HandFit fit = FitHand(few, o, pool, progress).value();

@@ -12,14 +12,9 @@
 namespace handkin {
 namespace {
 
-class NoProgress : public Progress {
- public:
-  void Update(int64_t, int64_t, std::string_view) override {}
-};
-
 TEST(ModelJson, ForwardKinematicsFromTheJsonReproducesThePoses) {
   ThreadPool pool;
-  NoProgress progress;
+  Progress& progress = NoProgress();
   PhantomOptions options;
   options.postures.count = 12;
   options.model.sdf_spacing_mm = 1.0;
