@@ -148,6 +148,51 @@ nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJs
   return out;
 }
 
+StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
+                                            nlohmann::json* normalized) {
+  const auto invalid = [](std::string why) {
+    return InvalidArgumentError("fit-options-invalid", std::move(why));
+  };
+  if (!body.is_object()) return invalid("a fit request is a JSON object");
+  nlohmann::json params = nlohmann::json::object();
+  const bool limits = body.contains("rot_limit_deg") || body.contains("trans_limit_mm");
+  if (body.contains("preset") && limits)
+    return invalid("give either preset or rot_limit_deg and trans_limit_mm");
+  HandFitOptions o;
+  if (body.contains("preset")) {
+    if (!body["preset"].is_string()) return invalid("preset must be a string");
+    HANDKIN_ASSIGN_OR_RETURN(o, HandFitOptions::Preset(body["preset"].get<std::string>()));
+    params["preset"] = body["preset"];
+  } else if (limits) {
+    if (!body.contains("rot_limit_deg") || !body["rot_limit_deg"].is_number() ||
+        !body.contains("trans_limit_mm") || !body["trans_limit_mm"].is_number()) {
+      return invalid("rot_limit_deg and trans_limit_mm are numbers, given together");
+    }
+    o.limits = {body["rot_limit_deg"].get<double>(), body["trans_limit_mm"].get<double>()};
+    params["rot_limit_deg"] = o.limits.rot_deg;
+    params["trans_limit_mm"] = o.limits.trans_mm;
+  } else {
+    params["preset"] = "intermediate";
+  }
+  if (body.contains("joint_types")) {
+    if (!body["joint_types"].is_object()) return invalid("joint_types maps joints to types");
+    for (const auto& [name, type] : body["joint_types"].items()) {
+      const auto joint = JointFromName(name);
+      const auto t = type.is_string() ? JointTypeFromName(type.get<std::string>()) : std::nullopt;
+      if (!joint || !t) {
+        return invalid(fmt::format("joint_types: '{}' must be a joint and '{}' a joint type", name,
+                                   type.dump()));
+      }
+      o.pinned[Index(*joint)] = *t;
+    }
+    params["joint_types"] = body["joint_types"];
+  }
+  std::string why;
+  if (!o.IsValid(&why)) return invalid(why);
+  if (normalized) *normalized = std::move(params);
+  return o;
+}
+
 StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model) {
   const auto invalid = [](std::string why) {
     return InvalidArgumentError("model-invalid", std::move(why));

@@ -25,6 +25,14 @@ struct ModelJsonOptions {
 
 nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJsonOptions& options);
 
+// A fit request as the API takes it: {"preset": "simple"|"intermediate"|"complex"} or
+// {"rot_limit_deg", "trans_limit_mm"} (default: intermediate), and {"joint_types": {"MCP3":
+// "2oia"}} pins. kInvalidArgument ("fit-options-invalid", "preset-unknown") for anything
+// else. `normalized`, if given, receives the request as stored with its job (preset made
+// explicit), which this function reads back to the same options.
+StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& request,
+                                            nlohmann::json* normalized = nullptr);
+
 // A model JSON read back for forward kinematics: every joint's axes (unfitted joints: a
 // hinge that does not move), its coordinates by name, the bones' centroids.
 struct ModelKinematics {

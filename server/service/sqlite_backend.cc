@@ -10,8 +10,8 @@
 #include <fstream>
 #include <map>
 
-#include "core/fitting/hand_fit.h"
 #include "core/io/json_geometry.h"
+#include "core/io/model_json.h"
 #include "core/io/pose_json.h"
 #include "core/volume/volume.h"
 #include "server/store/job_store.h"
@@ -491,46 +491,8 @@ StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, cons
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   // Validated now, so a bad request is a 400 and not a failed job.
-  nlohmann::json params = nlohmann::json::object();
-  const bool limits = body.contains("rot_limit_deg") || body.contains("trans_limit_mm");
-  if (body.contains("preset") && limits) {
-    return InvalidArgumentError("fit-options-invalid",
-                                "give either preset or rot_limit_deg and trans_limit_mm");
-  }
-  HandFitOptions o;
-  if (body.contains("preset")) {
-    if (!body["preset"].is_string())
-      return InvalidArgumentError("fit-options-invalid", "preset must be a string");
-    HANDKIN_ASSIGN_OR_RETURN(o, HandFitOptions::Preset(body["preset"].get<std::string>()));
-    params["preset"] = body["preset"];
-  } else if (limits) {
-    if (!body.contains("rot_limit_deg") || !body["rot_limit_deg"].is_number() ||
-        !body.contains("trans_limit_mm") || !body["trans_limit_mm"].is_number()) {
-      return InvalidArgumentError("fit-options-invalid",
-                                  "rot_limit_deg and trans_limit_mm are numbers, given together");
-    }
-    o.limits = {body["rot_limit_deg"].get<double>(), body["trans_limit_mm"].get<double>()};
-    params["rot_limit_deg"] = o.limits.rot_deg;
-    params["trans_limit_mm"] = o.limits.trans_mm;
-  } else {
-    params["preset"] = "intermediate";
-  }
-  if (body.contains("joint_types")) {
-    if (!body["joint_types"].is_object())
-      return InvalidArgumentError("fit-options-invalid", "joint_types maps joints to types");
-    for (const auto& [joint, type] : body["joint_types"].items()) {
-      if (!JointFromName(joint) || !type.is_string() ||
-          !JointTypeFromName(type.get<std::string>())) {
-        return InvalidArgumentError(
-            "fit-options-invalid",
-            fmt::format("joint_types: '{}' must be a joint and '{}' a joint type", joint,
-                        type.dump()));
-      }
-    }
-    params["joint_types"] = body["joint_types"];
-  }
-  std::string why;
-  if (!o.IsValid(&why)) return InvalidArgumentError("fit-options-invalid", why);
+  nlohmann::json params;
+  HANDKIN_RETURN_IF_ERROR(FitOptionsFromJson(body, &params).status());
   Statement any = db->Prepare("SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1");
   any.Bind(1, hand);
   HANDKIN_ASSIGN_OR_RETURN(const bool has_poses, any.Step());

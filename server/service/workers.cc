@@ -201,19 +201,8 @@ StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, c
 // The hand's poses fitted with the job's options; the model stored under the job's id.
 StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progress,
                                 ParallelFor& pool) {
-  const nlohmann::json params = nlohmann::json::parse(job.params);
-  HandFitOptions options;
-  if (params.contains("preset")) {
-    HANDKIN_ASSIGN_OR_RETURN(options, HandFitOptions::Preset(params["preset"].get<std::string>()));
-  } else {
-    options.limits = {params.at("rot_limit_deg").get<double>(),
-                      params.at("trans_limit_mm").get<double>()};
-  }
-  if (params.contains("joint_types")) {
-    for (const auto& [joint, type] : params["joint_types"].items()) {
-      options.pinned[Index(*JointFromName(joint))] = JointTypeFromName(type.get<std::string>());
-    }
-  }
+  HANDKIN_ASSIGN_OR_RETURN(const HandFitOptions options,
+                           FitOptionsFromJson(nlohmann::json::parse(job.params)));
   Statement s = db.Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
   s.Bind(1, *job.hand_id);
   nlohmann::json doc = {{"poses", nlohmann::json::array()}};
