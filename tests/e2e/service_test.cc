@@ -13,6 +13,7 @@
 
 #include "core/volume/volume.h"
 #include "server/store/database.h"
+#include "server/store/point_store.h"
 #include "tests/support/server_process.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/volumes.h"
@@ -62,6 +63,14 @@ class Service : public ::testing::Test {
     }
   }
 
+  // POST .../registrations; the job's id (the test fails unless it was accepted).
+  std::string StartRegistration(const std::string& hand, const std::string& body) {
+    const HttpResult r =
+        server_->Request("POST", "/v1/hands/" + hand + "/registrations", alice_, body);
+    EXPECT_EQ(r.status, 202) << r.body;
+    return r.Json().value("id", "");
+  }
+
   // Polls a job until it ends; its last state.
   nlohmann::json Wait(const std::string& job, double seconds = 300) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
@@ -102,6 +111,23 @@ TEST_F(Service, UploadRegisterFitDownload) {
   ASSERT_EQ(done["state"], "succeeded") << done.dump();
   EXPECT_EQ(done["result"]["postures"], 3);
   EXPECT_EQ(done["progress"]["done"], done["progress"]["total"]);
+  // Every upload was ingested: point counts per bone on the posture, the points stored under
+  // the content hashes of the posture's label map and image.
+  for (int i = 0; i < 200; ++i) {
+    bool all = true;
+    for (const auto& p :
+         server_->Request("GET", "/v1/hands/" + hand + "/postures", alice_).Json()["postures"])
+      all = all && p["ingest"].contains("points") && !p["image"].is_null();
+    if (all) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  for (const auto& p :
+       server_->Request("GET", "/v1/hands/" + hand + "/postures", alice_).Json()["postures"]) {
+    EXPECT_GE(p["ingest"]["points"]["PP3"].get<int>(), 2000) << p.dump();
+    EXPECT_TRUE(
+        std::filesystem::exists(PointSetPath(data_, p["labels"]["sha256"], p["image"]["sha256"])))
+        << p["name"];
+  }
 
   const nlohmann::json poses =
       server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json();
@@ -268,10 +294,7 @@ TEST_F(Service, BadInputGetsProblemsAndChangesNothing) {
 TEST_F(Service, JobsSurviveAKilledServer) {
   const std::string hand = CreateHand(alice_);
   UploadAll(hand);
-  const HttpResult started = server_->Request("POST", "/v1/hands/" + hand + "/registrations",
-                                              alice_, R"({"repeats": 100})");
-  ASSERT_EQ(started.status, 202);
-  const std::string job = started.Json()["id"];
+  const std::string job = StartRegistration(hand, R"({"repeats": 100})");
   // Kill it mid-registration: after the first posture's poses are stored, before the last.
   nlohmann::json seen;
   for (int i = 0; i < 400; ++i) {
@@ -297,10 +320,7 @@ TEST_F(Service, JobsSurviveAKilledServer) {
 TEST_F(Service, SigtermHandsRunningJobsBack) {
   const std::string hand = CreateHand(alice_);
   UploadAll(hand);
-  const std::string job =
-      server_
-          ->Request("POST", "/v1/hands/" + hand + "/registrations", alice_, R"({"repeats": 100})")
-          .Json()["id"];
+  const std::string job = StartRegistration(hand, R"({"repeats": 100})");
   for (int i = 0; i < 400; ++i) {
     if (server_->Request("GET", "/v1/jobs/" + job, alice_).Json()["state"] == "running") break;
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
@@ -517,10 +537,7 @@ TEST_F(Service, SlowClientsAreCutOff) {
 TEST_F(Service, CancellingAJob) {
   const std::string hand = CreateHand(alice_);
   UploadAll(hand);
-  const std::string job =
-      server_
-          ->Request("POST", "/v1/hands/" + hand + "/registrations", alice_, R"({"repeats": 100})")
-          .Json()["id"];
+  const std::string job = StartRegistration(hand, R"({"repeats": 100})");
   const HttpResult cancel = server_->Request("DELETE", "/v1/jobs/" + job, alice_);
   ASSERT_EQ(cancel.status, 200) << cancel.body;
   EXPECT_EQ(Wait(job)["state"], "cancelled");
