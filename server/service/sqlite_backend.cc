@@ -359,8 +359,16 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
   HANDKIN_RETURN_IF_ERROR(p.Run());
   // Ingest (point extraction) as soon as the posture has its label map; again when its image
   // arrives, since the points come from the grey values.
+  // An ingest still queued for the posture will read its files as they are when it runs:
+  // a second one would only do the same work again.
   const bool has_labels = kind == "labels" || (has_row && other.has_value());
-  if (has_labels) {
+  Statement queued = db->Prepare(
+      "SELECT 1 FROM jobs WHERE kind = 'ingest' AND state = 'queued' AND hand_id = ? AND "
+      "json_extract(params, '$.posture') = ?");
+  queued.Bind(1, hand).Bind(2, posture);
+  HANDKIN_ASSIGN_OR_RETURN(const bool already_queued, queued.Step());
+  queued.Reset();
+  if (has_labels && !already_queued) {
     HANDKIN_RETURN_IF_ERROR(JobStore(*db)
                                 .Enqueue({.kind = "ingest",
                                           .owner_id = who.id,
