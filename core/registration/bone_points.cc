@@ -326,4 +326,18 @@ StatusOr<std::vector<BonePoints>> ExtractBonePoints(const LabelVolume& labels,
   return out;
 }
 
+StatusOr<std::vector<BonePoints>> ReadBonePoints(const std::string& labels_path,
+                                                 const std::string& image_path,
+                                                 const LabelReadOptions& read,
+                                                 std::span<const Bone> bones,
+                                                 ParallelFor& parallel) {
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(labels_path, read));
+  std::optional<GreyVolume> image;
+  if (!image_path.empty()) {
+    HANDKIN_ASSIGN_OR_RETURN(image, ReadGreyVolume(image_path, read.limits));
+    HANDKIN_RETURN_IF_ERROR(CheckSameGrid(labels.grid, image->grid).WithContext(image_path));
+  }
+  return ExtractBonePoints(labels, image ? &*image : nullptr, bones, {}, parallel);
+}
+
 }  // namespace handkin

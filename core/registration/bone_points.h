@@ -58,4 +58,12 @@ StatusOr<std::vector<BonePoints>> ExtractBonePoints(const LabelVolume& labels,
                                                     const PointExtractionOptions& options,
                                                     ParallelFor& parallel);
 
+// One posture's files read and turned into bone points: the label map, and the grey image on
+// its grid if `image_path` is not empty (kInvalidArgument "image-grid-mismatch" otherwise).
+StatusOr<std::vector<BonePoints>> ReadBonePoints(const std::string& labels_path,
+                                                 const std::string& image_path,
+                                                 const LabelReadOptions& read,
+                                                 std::span<const Bone> bones,
+                                                 ParallelFor& parallel);
+
 }  // namespace handkin

@@ -45,20 +45,6 @@ std::string PostureNameOf(const std::string& path) {
   return name;
 }
 
-// One posture's volumes, read and turned into bone points.
-StatusOr<std::vector<BonePoints>> LoadPoints(const std::string& labels_path,
-                                             const std::string& image_path,
-                                             const LabelReadOptions& read,
-                                             const std::vector<Bone>& bones, ParallelFor& pool) {
-  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(labels_path, read));
-  std::optional<GreyVolume> image;
-  if (!image_path.empty()) {
-    HANDKIN_ASSIGN_OR_RETURN(image, ReadGreyVolume(image_path, read.limits));
-    HANDKIN_RETURN_IF_ERROR(CheckSameGrid(labels.grid, image->grid).WithContext(image_path));
-  }
-  return ExtractBonePoints(labels, image ? &*image : nullptr, bones, {}, pool);
-}
-
 int RunRegister(const RegisterArgs& a) {
   RegistrationOptions options;
   options.repeats = a.repeats;
@@ -77,9 +63,9 @@ int RunRegister(const RegisterArgs& a) {
     read.mapping = *mapping;
   }
   ThreadPool pool(a.threads);
-  auto ref = LoadPoints(a.ref_labels, a.ref_image, read, *bones, pool);
+  auto ref = ReadBonePoints(a.ref_labels, a.ref_image, read, *bones, pool);
   if (!ref.ok()) return ReportError(ref.status());
-  auto posture = LoadPoints(a.posture_labels, a.image, read, *bones, pool);
+  auto posture = ReadBonePoints(a.posture_labels, a.image, read, *bones, pool);
   if (!posture.ok()) return ReportError(posture.status());
   std::vector<ReferenceBone> reference;
   for (BonePoints& b : *ref) reference.push_back(PrepareReferenceBone(std::move(b), options));

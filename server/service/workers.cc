@@ -103,13 +103,8 @@ StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, ParallelFor& p
   if (p.mapping) {
     HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*p.mapping));
   }
-  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(p.labels, read));
-  std::optional<GreyVolume> image;
-  if (!p.image.empty()) {
-    HANDKIN_ASSIGN_OR_RETURN(image, ReadGreyVolume(p.image));
-  }
   HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> points,
-                           ExtractBonePoints(labels, image ? &*image : nullptr, {}, {}, pool));
+                           ReadBonePoints(p.labels, p.image, read, {}, pool));
   if (Status s = WritePointSets(p.points, points); !s.ok())
     spdlog::warn("cannot store points: {}", s.ToString());
   return points;
