@@ -55,7 +55,7 @@ fi
 
 # The service: job polling at 64 connections and upload throughput, on loopback.
 if [ $quick -eq 1 ]; then
-  "$build/tests/bench/service_bench" --handkin "$handkin" --seconds 2 --upload-mb 128
+  "$build/tests/bench/service_bench" --seconds 2 --upload-mb 128
 else
-  "$build/tests/bench/service_bench" --handkin "$handkin" --seconds 10 --upload-mb 1024
+  "$build/tests/bench/service_bench" --seconds 10 --upload-mb 1024
 fi

@@ -4,11 +4,9 @@
 //   - upload throughput: a large file PUT as a posture's label map, MB/s to "on disk and
 //     recorded" (the 200), and the server's peak memory.
 //
-//   service_bench --handkin build/server/handkin [--connections 64] [--seconds 5]
+//   service_bench [--connections 64] [--seconds 5]
 //                 [--upload-mb 512]
 #include <fmt/format.h>
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -26,6 +24,8 @@
 
 #include "core/util/statistics.h"
 #include "core/volume/volume.h"
+#include "tests/support/server_process.h"
+#include "tests/support/temp_dir.h"
 
 namespace {
 
@@ -42,15 +42,6 @@ std::string Run(const std::string& command) {
   if (p) pclose(p);
   while (!out.empty() && out.back() == '\n') out.pop_back();
   return out;
-}
-
-int64_t PeakRssKb(pid_t pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(f, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::atoll(line.c_str() + 6);
-  }
-  return -1;
 }
 
 struct Connection {
@@ -77,37 +68,23 @@ struct Connection {
 
 int main(int argc, char** argv) {
   CLI::App app{"service benchmark"};
-  std::string handkin = "build/server/handkin";
   int connections = 64;
   double seconds = 5;
   int upload_mb = 512;
-  app.add_option("--handkin", handkin);
   app.add_option("--connections", connections);
   app.add_option("--seconds", seconds);
   app.add_option("--upload-mb", upload_mb);
   CLI11_PARSE(app, argc, argv);
 
-  const std::string dir = Run("mktemp -d");
+  // The real server, started as the end-to-end tests start it (tests/support).
+  handkin::testing::TempDir dir_holder;
+  const std::string dir = dir_holder.path().string();
   const std::string data = dir + "/data";
-  const std::string token = Run(handkin + " user add bench --data " + data + " 2>/dev/null");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const std::string cmd = "exec " + handkin + " serve --listen 127.0.0.1:0 --data " + data +
-                            " --full-validation-limit-mb 64 > " + dir + "/out 2>" + dir + "/err";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int port = 0;
-  for (int i = 0; i < 200 && !port; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    const std::string out = Run("cat " + dir + "/out");
-    const auto at = out.find("http://127.0.0.1:");
-    if (at != std::string::npos) port = std::atoi(out.c_str() + at + 17);
-  }
-  if (!port) {
-    fmt::print(stderr, "the server did not start\n");
-    return 1;
-  }
+  const std::string token = handkin::testing::AddUser(data, "bench");
+  auto server =
+      std::make_unique<handkin::testing::ServerProcess>(data, "--full-validation-limit-mb 64");
+  const int port = server->port();
+  const pid_t pid = server->pid();
   const std::string auth = "Bearer " + token;
 
   // A hand and a job to poll (it stays queued: no reference posture uploaded... so make one
@@ -132,7 +109,7 @@ int main(int argc, char** argv) {
     if (!handkin::WriteNifti<uint8_t>(big, grid, labels).ok()) return 1;
   }
   const double bytes = static_cast<double>(std::filesystem::file_size(big));
-  const int64_t rss_before = PeakRssKb(pid);
+  const int64_t rss_before = handkin::testing::PeakRssKb(pid);
   // curl as the client (as labs upload), timed to the server's 200: on disk and recorded.
   auto start = Clock::now();
   const std::string code =
@@ -140,7 +117,7 @@ int main(int argc, char** argv) {
                       "http://127.0.0.1:{}/v1/hands/{}/postures/p00/labels",
                       auth, big, port, hand));
   const double upload_s = std::chrono::duration<double>(Clock::now() - start).count();
-  const int64_t rss_after = PeakRssKb(pid);
+  const int64_t rss_after = handkin::testing::PeakRssKb(pid);
   std::filesystem::remove(big);
 
   http::request<http::string_body> reg{http::verb::post, "/v1/hands/" + hand + "/registrations",
@@ -183,9 +160,7 @@ int main(int argc, char** argv) {
   for (auto& t : threads) t.join();
   const double poll_s = std::chrono::duration<double>(Clock::now() - start).count();
 
-  ::kill(pid, SIGTERM);
-  waitpid(pid, nullptr, 0);
-  std::filesystem::remove_all(dir);
+  server.reset();  // SIGTERM and wait
 
   const unsigned cores = std::thread::hardware_concurrency();
   fmt::print("service: handkin serve on loopback, {} cores, client in the same machine\n", cores);

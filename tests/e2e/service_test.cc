@@ -342,16 +342,6 @@ TEST_F(Service, SigtermHandsRunningJobsBack) {
   EXPECT_EQ(Wait(job)["state"], "succeeded");
 }
 
-// Peak resident memory of a process (kB), from /proc.
-int64_t PeakRssKb(pid_t pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(f, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::atoll(line.c_str() + 6);
-  }
-  return -1;
-}
-
 TEST_F(Service, UploadsLargerThanTheMemoryLimitStreamToDisk) {
   // A 288 MB label map (uncompressed NIfTI) against a server that reads whole only uploads
   // under 16 MB: the body goes to disk as it arrives, and the server stays far below it.
@@ -366,14 +356,14 @@ TEST_F(Service, UploadsLargerThanTheMemoryLimitStreamToDisk) {
     labels[12345] = 4;
     ASSERT_TRUE(WriteNifti<uint8_t>(dir_.File("big.nii"), grid, labels).ok());
   }
-  const int64_t before_kb = PeakRssKb(server_->pid());
+  const int64_t before_kb = testing::PeakRssKb(server_->pid());
   const HttpResult r =
       server_->Upload("/v1/hands/" + hand + "/postures/p00/labels", alice_, dir_.File("big.nii"));
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(r.Json()["ingest"]["validated"], "header");
   EXPECT_EQ(r.Json()["labels"]["size_bytes"].get<int64_t>(),
             static_cast<int64_t>(std::filesystem::file_size(dir_.File("big.nii"))));
-  const int64_t peak_kb = PeakRssKb(server_->pid());
+  const int64_t peak_kb = testing::PeakRssKb(server_->pid());
   RecordProperty("server_peak_rss_kb", std::to_string(peak_kb));
   EXPECT_LT(peak_kb, 64 * 1024) << "before the upload: " << before_kb << " kB";
   EXPECT_EQ(r.Json()["labels"]["sha256"].get<std::string>().size(), 64u);

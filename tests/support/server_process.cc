@@ -116,6 +116,15 @@ HttpResult ServerProcess::Upload(const std::string& target, const std::string& t
   return Send(port_, req);
 }
 
+int64_t PeakRssKb(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::atoll(line.c_str() + 6);
+  }
+  return -1;
+}
+
 std::string AddUser(const std::string& data_dir, const std::string& name, bool admin) {
   const CommandResult r =
       RunHandkin("user add " + name + " --data " + data_dir + (admin ? " --admin" : ""));

@@ -4,6 +4,7 @@
 
 #include <sys/types.h>
 
+#include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -41,6 +42,9 @@ class ServerProcess {
   pid_t pid_ = -1;
   int port_ = 0;
 };
+
+// Peak resident memory of a process (kB, VmHWM from /proc); -1 when unknown.
+int64_t PeakRssKb(pid_t pid);
 
 // `handkin user add NAME --data DIR`: the token.
 std::string AddUser(const std::string& data_dir, const std::string& name, bool admin = false);
