@@ -16,6 +16,18 @@ find_package(OpenSSL REQUIRED)  # SHA-256 of tokens and uploads
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(nanoflann REQUIRED)
+find_package(pugixml REQUIRED)  # the .osim document, written and (in tests) read back
+
+# OpenVDB (bone meshes for the .osim bundle): its FindOpenVDB module wants Boost components
+# the library does not need here, so it is found by hand like nifti and teem below.
+find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+find_library(OPENVDB_LIBRARY NAMES openvdb REQUIRED)
+find_library(TBB_LIBRARY NAMES tbb REQUIRED)
+add_library(handkin_openvdb INTERFACE IMPORTED)
+target_include_directories(handkin_openvdb SYSTEM INTERFACE "${OPENVDB_INCLUDE_DIR}")
+find_library(IMATH_LIBRARY NAMES Imath-3_1 Imath REQUIRED)  # OpenVDB's half floats
+target_link_libraries(handkin_openvdb INTERFACE "${OPENVDB_LIBRARY}" "${TBB_LIBRARY}" "${IMATH_LIBRARY}")
+find_library(MESHOPTIMIZER_LIBRARY NAMES meshoptimizer REQUIRED)  # bone mesh decimation
 
 # libnifti2 (nifti_clib): the Debian package's CMake config points at /usr/lib instead of the
 # multiarch directory, so it is found by hand. The nifti2_io.h header ships in libniftiio-dev,

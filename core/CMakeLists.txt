@@ -78,10 +78,15 @@ add_library(handkin_core STATIC
   export/mass_properties.cc
   export/report.cc
   export/report_html.cc
+  export/osim_model.cc
+  export/vtp_writer.cc
+  export/bone_mesh.cc
+  export/osim_bundle.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_core
   PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
   PRIVATE nanoflann::nanoflann Ceres::ceres
-  PRIVATE handkin_warnings handkin_nifti handkin_teem handkin_libdeflate ZLIB::ZLIB)
+  PRIVATE handkin_warnings handkin_nifti handkin_teem handkin_libdeflate ZLIB::ZLIB
+          pugixml::pugixml handkin_openvdb ${MESHOPTIMIZER_LIBRARY} PkgConfig::LIBZIP)

@@ -10,6 +10,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libnifti2-dev libniftiio-dev libznz-dev libteem-dev libzip-dev libnanoflann-dev
   libcli11-dev libspdlog-dev libfmt-dev zlib1g-dev libdeflate-dev libssl-dev
+  libpugixml-dev libopenvdb-dev libmeshoptimizer-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3-nibabel
 )

@@ -19,11 +19,11 @@ function(handkin_test_suite name label)
 endfunction()
 
 add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc
-  support/server_process.cc)
+  support/server_process.cc support/osim_checks.cc)
 target_include_directories(handkin_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_test_support
   PUBLIC handkin_server GTest::gtest GTest::gtest_main GTest::gmock
-  PRIVATE handkin_warnings)
+  PRIVATE handkin_warnings pugixml::pugixml)
 target_compile_definitions(handkin_test_support PUBLIC
   HANDKIN_BINARY="$<TARGET_FILE:handkin>"
   HANDKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -118,6 +118,25 @@ nlohmann::json ChainJson(const FingerChainFit& c) {
           {"postures", postures}};
 }
 
+StatusOr<Coordinate> CoordinateFromJson(Joint joint, const nlohmann::json& c) {
+  const auto invalid = [joint](std::string_view why) {
+    return InvalidArgumentError("model-invalid",
+                                fmt::format("{}: a coordinate {}", NameOf(joint), why));
+  };
+  if (!c.is_object() || !c.contains("name") || !c["name"].is_string())
+    return invalid("needs a name");
+  Coordinate out{c["name"].get<std::string>(), MotionRole::kFlexion, {0.0, 0.0}};
+  if (const auto role = MotionRoleFromName(c.value("role", ""))) out.role = *role;
+  if (c.contains("range_deg")) {
+    const nlohmann::json& r = c["range_deg"];
+    if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number() ||
+        r[0].get<double>() > r[1].get<double>())
+      return invalid("range_deg is [min, max]");
+    out.range_deg = {r[0].get<double>(), r[1].get<double>()};
+  }
+  return out;
+}
+
 }  // namespace
 
 nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJsonOptions& o) {
@@ -219,16 +238,29 @@ StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model) {
       return invalid(
           fmt::format("{}: {} axes for a {}", NameOf(*joint), a.axes.size(), NameOf(*type)));
     k.axes[Index(*joint)] = a;
+    k.fitted[Index(*joint)] = true;
     int index = 0;
     for (const auto& c : j["coordinates"]) {
-      k.coordinates[c.value("name", "")] = {*joint, index++};
+      HANDKIN_ASSIGN_OR_RETURN(Coordinate coordinate, CoordinateFromJson(*joint, c));
+      k.coordinates[coordinate.name] = {*joint, index++};
+      k.joint_coordinates[Index(*joint)].push_back(std::move(coordinate));
     }
+    if (index != InfoOf(*type).dof)
+      return invalid(fmt::format("{}: {} coordinates for a {}", NameOf(*joint), index,
+                                 NameOf(*type)));
+  }
+  if (model.contains("frame") && model["frame"].is_object()) {
+    const nlohmann::json& f = model["frame"];
+    HANDKIN_ASSIGN_OR_RETURN(k.frame.distal, Vector3FromJson(f.value("distal", nlohmann::json())));
+    HANDKIN_ASSIGN_OR_RETURN(k.frame.palmar, Vector3FromJson(f.value("palmar", nlohmann::json())));
+    HANDKIN_ASSIGN_OR_RETURN(k.frame.radial, Vector3FromJson(f.value("radial", nlohmann::json())));
   }
   if (model.contains("bones")) {
     for (const auto& b : model["bones"]) {
       const auto bone = BoneFromName(b.value("name", ""));
       if (!bone) continue;
       HANDKIN_ASSIGN_OR_RETURN(k.centroids[Index(*bone)], Vector3FromJson(b["centroid_mm"]));
+      k.has_centroid[Index(*bone)] = true;
     }
   }
   return k;

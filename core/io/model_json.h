@@ -37,8 +37,13 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& request,
 // hinge that does not move), its coordinates by name, the bones' centroids.
 struct ModelKinematics {
   std::array<JointAxes, kJointCount> axes;
+  std::array<bool, kJointCount> fitted{};
   std::map<std::string, std::pair<Joint, int>> coordinates;  // "MCP2_flexion" -> joint, index
+  // Per joint, its coordinates in order, with their roles and ranges of motion.
+  std::array<std::vector<Coordinate>, kJointCount> joint_coordinates;
   std::array<Eigen::Vector3d, kBoneCount> centroids{};
+  std::array<bool, kBoneCount> has_centroid{};
+  HandFrame frame;  // the model's "frame" (default axes when absent)
 };
 StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model);
 

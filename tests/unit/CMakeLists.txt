@@ -51,7 +51,10 @@ handkin_test(core_io_test unit
 
 handkin_test(core_export_test unit
   export/mass_properties_test.cc
-  export/report_test.cc)
+  export/report_test.cc
+  export/osim_model_test.cc
+  export/osim_bundle_test.cc)
+target_link_libraries(core_export_test PRIVATE pugixml::pugixml PkgConfig::LIBZIP)
 
 handkin_test(api_test unit
   api/parsers_test.cc)

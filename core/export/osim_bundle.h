@@ -1,0 +1,48 @@
+// The .osim bundle (DESIGN.md's export step): a zip holding
+//
+//   <name>/<name>.osim          the OpenSim 4 model (osim_model.h)
+//   <name>/Geometry/<BONE>.vtp  each bone's surface from the reference segmentation, in the
+//                               bone's Body frame, metres (OpenSim looks meshes up in Geometry/)
+//
+// Masses and inertias come from the same segmentation (mass_properties.h).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <string_view>
+
+#include "core/export/bone_mesh.h"
+#include "core/export/mass_properties.h"
+#include "core/util/status.h"
+#include "core/volume/volume.h"
+
+namespace handkin {
+
+struct OsimBundleOptions {
+  std::string name = "handkin_hand";  // folder and model file name in the zip: [A-Za-z0-9_-]+
+  std::string credits;
+  BoneMeshOptions mesh;
+  double density_kg_per_mm3 = kBoneDensityKgPerMm3;
+  // Called as bones are meshed: (done, total, message).
+  std::function<void(int, int, std::string_view)> progress;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct OsimBundleSummary {
+  int bodies = 0;  // bone bodies in the model
+  int meshes = 0;
+  int64_t triangles = 0;
+  int64_t zip_bytes = 0;
+};
+
+// Writes the zip to `zip_path` (replacing it). kInvalidArgument for a bad model or options,
+// kInternal when libzip cannot write.
+StatusOr<OsimBundleSummary> WriteOsimBundle(const nlohmann::json& model,
+                                            const LabelVolume& reference_labels,
+                                            const std::string& zip_path,
+                                            const OsimBundleOptions& options = {});
+
+}  // namespace handkin
