@@ -65,6 +65,10 @@ class Backend {
   virtual StatusOr<nlohmann::json> StartFit(const Principal& who, const std::string& hand,
                                             const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> GetModel(const Principal& who, const std::string& model) = 0;
+  // The model's .osim bundle (a zip) as a file to send: built from the reference posture's
+  // segmentation on first request, then kept. kFailedPrecondition when the reference posture's
+  // label map is gone.
+  virtual StatusOr<std::string> OsimBundleFile(const Principal& who, const std::string& model) = 0;
 
   virtual StatusOr<nlohmann::json> GetJob(const Principal& who, const std::string& job) = 0;
   virtual StatusOr<nlohmann::json> CancelJob(const Principal& who, const std::string& job) = 0;

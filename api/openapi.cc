@@ -50,7 +50,7 @@ const std::vector<Operation>& Operations() {
       {"post", "/v1/models/{model}/pose",
        "Forward kinematics: {coordinates: {MCP2_flexion: 30, ...}} (deg) -> every bone's pose", 200,
        "json"},
-      {"get", "/v1/models/{model}/osim", "The OpenSim bundle (issue 6: 501 until then)", 200,
+      {"get", "/v1/models/{model}/osim", "The OpenSim bundle: a zip of <name>/<name>.osim and <name>/Geometry/<BONE>.vtp", 200,
        nullptr},
       {"get", "/v1/models/{model}/report",
        "Discrepancy report, ?format=json|csv|html (one self-contained page with SVG plots)", 200,

@@ -273,10 +273,17 @@ void AddV1Routes(Router& router, Backend& b) {
           }));
   router.Add(
       "GET", "/v1/models/{model}/osim",
-      WithAuth(b, [](const Request&, const PathParams&, const Principal&) -> StatusOr<Response> {
-        return UnimplementedError("not-implemented",
-                                  "the .osim bundle comes with the export issue (issue 6)");
-      }));
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const std::string file, b.OsimBundleFile(who, p.at("model")));
+            Response out;
+            out.content_type = "application/zip";
+            out.headers.push_back(
+                {"Content-Disposition",
+                 fmt::format("attachment; filename=\"handkin_{}.osim.zip\"", p.at("model"))});
+            out.body_file = file;
+            return out;
+          }));
   router.Add(
       "GET", "/v1/models/{model}/report",
       WithAuth(

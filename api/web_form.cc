@@ -108,9 +108,19 @@ async function startFit() {
   const url = URL.createObjectURL(new Blob([JSON.stringify(m, null, 1)], {type: 'application/json'}));
   const rep = await fetch('/v1/models/' + m.id + '/report?format=html', {headers: headers()});
   const repUrl = URL.createObjectURL(new Blob([await rep.text()], {type: 'text/html'}));
-  $('model').innerHTML = '<p>' + m.dof + ' DoF. <a download="model.json" href="' + url + '">Download the model JSON</a> · <a target="_blank" href="' + repUrl + '">Open the report</a></p><table><tr><th>joint</th><th>type</th><th>rot. deg</th><th>trans. mm</th></tr>' +
+  $('model').innerHTML = '<p>' + m.dof + ' DoF. <a download="model.json" href="' + url + '">Download the model JSON</a> · <a target="_blank" href="' + repUrl + '">Open the report</a> · <a href="#" id="osim">Download the OpenSim bundle</a></p><table><tr><th>joint</th><th>type</th><th>rot. deg</th><th>trans. mm</th></tr>' +
     m.joints.filter(x => x.fitted).map(x => '<tr><td>' + x.name + '</td><td>' + x.type + '</td><td>' +
       x.discrepancy.rot_mean_deg.toFixed(2) + '</td><td>' + x.discrepancy.trans_mean_mm.toFixed(2) + '</td></tr>').join('') + '</table>';
+  // The bundle needs the bearer token, so it is fetched, then handed to the browser.
+  $('osim').onclick = async (e) => {
+    e.preventDefault();
+    const r = await fetch('/v1/models/' + m.id + '/osim', {headers: headers()});
+    if (!r.ok) { alert((await r.json()).detail); return; }
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(await r.blob());
+    a.download = 'handkin_' + m.id + '.osim.zip';
+    a.click();
+  };
 }
 </script></body></html>
 )html";

@@ -2,7 +2,8 @@
 # The main job, end to end through the service, on the built-in phantom hand: build, start
 # `handkin serve` on a free loopback port with a fresh data directory, generate the phantom,
 # upload every posture over HTTP, register (polling the job's progress), fit the
-# intermediate model, download the model JSON and the poses, compare both with the
+# intermediate model, download the model JSON, the poses, the HTML report and the .osim
+# bundle, compare the poses and the model with the
 # phantom's truth, stop the server. About 55 s on 2 cores with the default 20 postures;
 # --postures 50 for the paper's number (about 5 minutes).
 # Usage: scripts/demo.sh [--postures N] [--voxel MM] [--preset P] [--out DIR]
@@ -85,9 +86,19 @@ model=$(api GET "/v1/jobs/$job" | field "['result']['model']")
 api GET "/v1/models/$model" >"$out/model.json"
 api GET "/v1/models/$model/report?format=html" >"$out/report.html"
 echo "   model $model: $(field "['dof']" <"$out/model.json") DoF -> $out/model.json, $out/report.html"
-echo "   (the .osim bundle arrives with the export issue)"
+curl -sS --fail-with-body -H "$auth" -o "$out/hand.osim.zip" "$url/v1/models/$model/osim"
+python3 - "$out/hand.osim.zip" <<'PY'
+import sys, zipfile
+z = zipfile.ZipFile(sys.argv[1])
+osim = next(n for n in z.namelist() if n.endswith(".osim"))
+xml = z.read(osim).decode()
+meshes = sum(n.endswith(".vtp") for n in z.namelist())
+print(f"   OpenSim bundle -> {sys.argv[1]}: {osim}, {meshes} bone meshes, "
+      f"{xml.count('<Coordinate ')} coordinates, {xml.count('<PinJoint ')} PinJoints, "
+      f"{xml.count('<CustomJoint ')} CustomJoints")
+PY
 
 echo "== 6. against the phantom's truth: the poses, then the model"
 "$handkin" compare --truth "$out/phantom/truth.json" "$out/poses.json"
 "$handkin" compare --truth "$out/phantom/truth.json" --model "$out/model.json"
-echo "== done: phantom, data directory, poses.json, model.json and report.html in $out"
+echo "== done: phantom, data directory, poses.json, model.json, report.html and hand.osim.zip in $out"

@@ -23,7 +23,7 @@ add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc
 target_include_directories(handkin_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_test_support
   PUBLIC handkin_server GTest::gtest GTest::gtest_main GTest::gmock
-  PRIVATE handkin_warnings pugixml::pugixml)
+  PRIVATE handkin_warnings pugixml::pugixml PkgConfig::LIBZIP)
 target_compile_definitions(handkin_test_support PUBLIC
   HANDKIN_BINARY="$<TARGET_FILE:handkin>"
   HANDKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
@@ -100,9 +101,18 @@ class OsimWriter {
     joints_ = joints_.append_child("objects");
 
     included_.fill(false);
-    AddBone(kRootBone);
-    AddWeld("MC2_ground", "/ground", RigidTransform::Identity(), BodyPath(kRootBone),
-            RigidTransform::Identity());
+    // Bones whose parent bone is not in the model (MC2 above all; the first bone of a finger
+    // scanned on its own) are welded to Ground where they are in the reference posture.
+    const RigidTransform ground = GroundFrame(model_);
+    for (const BoneInfo& b : AllBones()) {
+      const auto up = ParentJointOf(b.bone);
+      if (!model_.has_centroid[Index(b.bone)] ||
+          (up && model_.has_centroid[Index(InfoOf(*up).parent)]))
+        continue;
+      AddBone(b.bone);
+      AddWeld(fmt::format("{}_ground", b.name), "/ground", ground, BodyPath(b.bone),
+              BodyFrame(b.bone));
+    }
     for (Joint j : JointsInTreeOrder()) {
       const JointInfo& info = InfoOf(j);
       if (!included_[Index(info.parent)] || !model_.has_centroid[Index(info.child)]) continue;
@@ -331,10 +341,17 @@ RigidTransform OsimBodyFrame(const ModelKinematics& model, Bone bone) {
   return {HandAxes(model.frame), model.centroids[Index(bone)]};
 }
 
+RigidTransform GroundFrame(const ModelKinematics& model) {
+  if (model.has_centroid[Index(kRootBone)]) return OsimBodyFrame(model, kRootBone);
+  for (const BoneInfo& b : AllBones())
+    if (model.has_centroid[Index(b.bone)]) return OsimBodyFrame(model, b.bone);
+  return OsimBodyFrame(model, kRootBone);
+}
+
 StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options) {
   HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, ModelKinematicsFromJson(model));
-  if (!k.has_centroid[Index(kRootBone)]) {
-    return InvalidArgumentError("model-invalid", "the model has no centroid for MC2, its root");
+  if (std::none_of(k.has_centroid.begin(), k.has_centroid.end(), [](bool b) { return b; })) {
+    return InvalidArgumentError("model-invalid", "the model has no bones (no centroids)");
   }
   return OsimWriter(k, options).Write();
 }

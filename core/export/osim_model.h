@@ -3,8 +3,10 @@
 //
 // Frames. Every bone is a Body whose frame has its origin at the bone's centroid in the
 // reference posture and the model's hand-frame axes: x radial, y distal, z = x cross y (the
-// same orientation as the model JSON's "in_parent" figures). Ground is MC2's frame, and MC2 is
-// welded to it, so the reference posture is the model's default pose (all coordinates 0).
+// same orientation as the model JSON's "in_parent" figures). Ground is MC2's frame (or, for a
+// model without MC2, the first bone's), and MC2 is welded to it - as is any bone whose parent
+// bone is not in the model - so the reference posture is the model's default pose (all
+// coordinates 0).
 // Metres and radians throughout.
 //
 // Joints, one file's worth of rules:
@@ -51,8 +53,11 @@ struct OsimModelOptions {
 // The bone's Body frame in the scanner frame of the reference posture (mm), as above.
 RigidTransform OsimBodyFrame(const ModelKinematics& model, Bone bone);
 
-// The .osim document. Bones without a centroid in the model (and the bones beyond them) are
-// left out. kInvalidArgument "model-invalid" for a model JSON of another shape.
+// Ground's frame in the scanner frame (mm): MC2's body frame, else the first bone's.
+RigidTransform GroundFrame(const ModelKinematics& model);
+
+// The .osim document. Bones without a centroid in the model are left out. kInvalidArgument
+// "model-invalid" for a model JSON of another shape or without bones.
 StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options);
 
 }  // namespace handkin

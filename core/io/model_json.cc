@@ -159,6 +159,7 @@ nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJs
       bones.push_back({{"name", std::string(b.name)}, {"centroid_mm", ToJson(*c)}});
   }
   out["bones"] = bones;
+  if (!o.reference_posture.empty()) out["reference_posture"] = o.reference_posture;
   if (o.chains) {
     nlohmann::json chains = nlohmann::json::array();
     for (const FingerChainFit& c : *o.chains) chains.push_back(ChainJson(c));

@@ -21,6 +21,7 @@ struct ModelJsonOptions {
   std::string_view id;    // empty: null
   std::string_view hand;  // empty: null
   const std::vector<FingerChainFit>* chains = nullptr;
+  std::string_view reference_posture;  // the poses' reference (the .osim meshes'); empty: left out
 };
 
 nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJsonOptions& options);

@@ -14,6 +14,7 @@ void RegisterPhantomCommand(CLI::App& app);
 void RegisterRegisterCommand(CLI::App& app);
 void RegisterCompareCommand(CLI::App& app);
 void RegisterFitCommand(CLI::App& app);
+void RegisterExportCommand(CLI::App& app);
 void RegisterServeCommand(CLI::App& app);
 
 }  // namespace handkin::cli

@@ -176,6 +176,7 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void Reply(api::Response r, bool keep_alive) {
+    if (!r.body_file.empty()) return ReplyWithFile(std::move(r), keep_alive);
     auto res = std::make_shared<http::response<http::string_body>>(
         static_cast<http::status>(r.status), 11);
     res->set(http::field::server, "handkin");
@@ -187,6 +188,29 @@ class Session : public std::enable_shared_from_this<Session> {
     http::async_write(stream_, *res,
                       [self = shared_from_this(), res, keep_alive](beast::error_code ec, size_t) {
                         if (ec || !keep_alive) return self->Close();
+                        self->ReadHeader();
+                      });
+  }
+
+  // Downloads: the file streamed from disk by Beast's file_body, never read whole.
+  void ReplyWithFile(api::Response r, bool keep_alive) {
+    http::file_body::value_type file;
+    beast::error_code ec;
+    file.open(r.body_file.c_str(), beast::file_mode::scan, ec);
+    if (ec) {
+      return Reply(ProblemResponse(500, "download-unreadable", ec.message()), keep_alive);
+    }
+    auto res = std::make_shared<http::response<http::file_body>>(
+        std::piecewise_construct, std::make_tuple(std::move(file)),
+        std::make_tuple(static_cast<http::status>(r.status), 11));
+    res->set(http::field::server, "handkin");
+    res->set(http::field::content_type, r.content_type);
+    for (const auto& [name, value] : r.headers) res->set(name, value);
+    res->keep_alive(keep_alive);
+    res->prepare_payload();
+    http::async_write(stream_, *res,
+                      [self = shared_from_this(), res, keep_alive](beast::error_code e, size_t) {
+                        if (e || !keep_alive) return self->Close();
                         self->ReadHeader();
                       });
   }

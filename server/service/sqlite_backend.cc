@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 
+#include "core/export/osim_bundle.h"
 #include "core/io/json_geometry.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
@@ -526,6 +527,79 @@ StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
   if (!row) return missing;
   if (!VisibleHand(*db, who, s.Text(0)).ok()) return missing;
   return ParseOr(s.Text(1), nlohmann::json::object());
+}
+
+StatusOr<std::optional<std::string>> LatestReferencePosture(Database& db, const std::string& hand) {
+  Statement s = db.Prepare(
+      "SELECT json_extract(params, '$.reference_posture') FROM jobs WHERE hand_id = ? AND "
+      "kind = 'registration' AND state = 'succeeded' ORDER BY finished_at DESC LIMIT 1");
+  s.Bind(1, hand);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (row && !s.IsNull(0)) return std::optional<std::string>(s.Text(0));
+  return std::optional<std::string>();
+}
+
+namespace {
+
+// The posture the model's poses are relative to: recorded on the model by its fit, else
+// (models fitted before that) the latest successful registration's, else the hand's.
+StatusOr<std::string> ReferencePostureOf(Database& db, const nlohmann::json& model) {
+  if (model.contains("reference_posture") && model["reference_posture"].is_string())
+    return model["reference_posture"].get<std::string>();
+  const std::string hand = model.value("hand", "");
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> latest,
+                           LatestReferencePosture(db, hand));
+  if (latest) return *latest;
+  Statement h = db.Prepare("SELECT reference_posture FROM hands WHERE id = ?");
+  h.Bind(1, hand);
+  HANDKIN_ASSIGN_OR_RETURN(const bool found, h.Step());
+  if (found && !h.IsNull(0)) return h.Text(0);
+  return FailedPreconditionError("reference-posture-missing",
+                                 "the model's reference posture is not known");
+}
+
+}  // namespace
+
+StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
+                                                    const std::string& model_id) {
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, GetModel(who, model_id));
+  const std::string path = fmt::format("{}/exports/{}.osim.zip", data_dir_, model_id);
+  if (std::filesystem::exists(path)) return path;
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_ASSIGN_OR_RETURN(const std::string reference, ReferencePostureOf(*db, model));
+  Statement s = db->Prepare(
+      "SELECT labels_sha256, label_mapping FROM postures WHERE hand_id = ? AND name = ?");
+  s.Bind(1, model.value("hand", "")).Bind(2, reference);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row || s.IsNull(0)) {
+    return FailedPreconditionError(
+        "reference-posture-missing",
+        fmt::format("the reference posture {} has no label map any more", reference));
+  }
+  LabelReadOptions read;
+  read.require_all_bones = false;
+  if (const auto mapping = s.OptionalText(1)) {
+    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*mapping));
+  }
+  const std::string labels_path = FilePath(s.Text(0));
+  s.Reset();
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(labels_path, read));
+  OsimBundleOptions options;
+  options.name = "handkin_" + model_id;
+  options.credits = fmt::format("handkin model {} of hand {}, reference posture {}", model_id,
+                                model.value("hand", ""), reference);
+  // Written beside its final name and renamed: a reader never sees half a zip, and two
+  // requests racing each write their own.
+  std::error_code ec;
+  std::filesystem::create_directories(data_dir_ + "/exports", ec);
+  const std::string temp = fmt::format("{}.{}.tmp", path, NewId());
+  HANDKIN_RETURN_IF_ERROR(WriteOsimBundle(model, labels, temp, options).status());
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::filesystem::remove(temp, ec);
+    return InternalError(fmt::format("cannot store the bundle: {}", ec.message()));
+  }
+  return path;
 }
 
 StatusOr<nlohmann::json> SqliteBackend::GetJob(const api::Principal& who, const std::string& id) {

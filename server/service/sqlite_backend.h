@@ -27,6 +27,9 @@ struct BackendOptions {
   int64_t full_validation_limit_bytes = int64_t{2} << 30;
 };
 
+// The reference posture of the hand's latest successful registration, if any.
+StatusOr<std::optional<std::string>> LatestReferencePosture(Database& db, const std::string& hand);
+
 class SqliteBackend : public api::Backend {
  public:
   // Creates the directory layout and the database (applying migrations).
@@ -64,6 +67,8 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> StartFit(const api::Principal& who, const std::string& hand,
                                     const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;
+  StatusOr<std::string> OsimBundleFile(const api::Principal& who,
+                                       const std::string& model) override;
   StatusOr<nlohmann::json> GetJob(const api::Principal& who, const std::string& job) override;
   StatusOr<nlohmann::json> CancelJob(const api::Principal& who, const std::string& job) override;
 

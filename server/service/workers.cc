@@ -211,7 +211,12 @@ StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progr
   HANDKIN_ASSIGN_OR_RETURN(const HandFit fit, FitHand(poses, options, pool, progress));
   const std::vector<FingerChainFit> chains = FitFingerChains(fit, poses, {}, pool);
   const std::string model_id = job.id;  // one model per job, however often it runs
-  const nlohmann::json model = ModelJson(fit, poses, {model_id, *job.hand_id, &chains});
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> reference,
+                           LatestReferencePosture(db, *job.hand_id));
+  const nlohmann::json model = ModelJson(
+      fit, poses,
+      {.id = model_id, .hand = *job.hand_id, .chains = &chains,
+       .reference_posture = reference.value_or("")});
   Statement put = db.Prepare(
       "INSERT INTO models (id, hand_id, job_id, request, model, created_at) "
       "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (id) DO UPDATE SET model = excluded.model");

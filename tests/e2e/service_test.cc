@@ -14,6 +14,7 @@
 #include "core/volume/volume.h"
 #include "server/store/database.h"
 #include "server/store/point_store.h"
+#include "tests/support/osim_checks.h"
 #include "tests/support/server_process.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/volumes.h"
@@ -146,7 +147,7 @@ TEST_F(Service, UploadRegisterFitDownload) {
   int fitted_joints = 0;
   for (const auto& j : m["joints"]) fitted_joints += j["fitted"].get<bool>();
   EXPECT_EQ(fitted_joints, 2);  // MCP3 and PIP3: the bones uploaded (DIP3 too, with PD3)
-  // The report, as JSON and CSV (HTML comes with the export issue).
+  // The report, as JSON, CSV and HTML.
   const HttpResult report =
       server_->Request("GET", "/v1/models/" + model_id + "/report?format=json", alice_);
   ASSERT_EQ(report.status, 200) << report.body;
@@ -161,6 +162,28 @@ TEST_F(Service, UploadRegisterFitDownload) {
   EXPECT_NE(html.body.find("<svg"), std::string::npos);
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/report?format=xml", alice_).status,
             400);
+  // The .osim bundle: a zip with the model, which passes the structural checks, and a mesh
+  // for each of the four bones; built once, then served from the store.
+  const HttpResult osim = server_->Request("GET", "/v1/models/" + model_id + "/osim", alice_);
+  ASSERT_EQ(osim.status, 200) << osim.body;
+  EXPECT_EQ(osim.headers.at("content-type"), "application/zip");
+  EXPECT_NE(osim.headers.at("content-disposition").find(".osim.zip"), std::string::npos);
+  const std::string zip_path = dir_.File("bundle.zip");
+  testing::WriteFile(zip_path, osim.body);
+  ASSERT_EQ(osim.body.rfind("PK", 0), 0u) << osim.body.size() << " " << osim.body.substr(0, 200);
+  const auto entries = testing::ReadZip(zip_path);
+  const std::string folder = "handkin_" + model_id + "/";
+  ASSERT_TRUE(entries.count(folder + "handkin_" + model_id + ".osim")) << entries.size();
+  std::set<std::string> files;
+  for (const auto& [name, bytes] : entries)
+    if (name.rfind(folder, 0) == 0) files.insert(name.substr(folder.size()));
+  for (const char* bone : {"MC3", "PP3", "PM3", "PD3"})
+    EXPECT_TRUE(files.count(fmt::format("Geometry/{}.vtp", bone))) << bone;
+  const auto problems =
+      testing::ValidateOsim(entries.at(folder + "handkin_" + model_id + ".osim"), &files);
+  EXPECT_TRUE(problems.empty()) << ::testing::PrintToString(problems);
+  EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/osim", alice_).body, osim.body);
+  EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/osim", bob_).status, 404);
   // Forward kinematics from the model: flexing PIP3 by 40 degrees turns PM3 by 40 degrees.
   const HttpResult fk = server_->Request("POST", "/v1/models/" + model_id + "/pose", alice_,
                                          R"({"coordinates": {"PIP3_flexion": 40}})");

@@ -1,11 +1,13 @@
 #include "tests/support/osim_checks.h"
 
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
+#include <zip.h>
 #include <sstream>
 
 #include "core/geometry/rotation.h"
@@ -243,6 +245,27 @@ std::map<std::string, std::pair<double, double>> OsimCoordinates(const std::stri
     const std::vector<double> r = Numbers(c.node().child_value("range"));
     out[c.node().attribute("name").value()] = {r.at(0), r.at(1)};
   }
+  return out;
+}
+
+std::map<std::string, std::string> ReadZip(const std::string& path) {
+  int error = 0;
+  zip_t* z = zip_open(path.c_str(), ZIP_RDONLY, &error);
+  EXPECT_NE(z, nullptr);
+  std::map<std::string, std::string> out;
+  if (!z) return out;
+  for (zip_int64_t i = 0; i < zip_get_num_entries(z, 0); ++i) {
+    zip_stat_t st;
+    zip_stat_index(z, i, 0, &st);
+    std::string bytes(st.size, '\0');
+    zip_file_t* f = zip_fopen_index(z, i, 0);
+    if (st.size) {
+      EXPECT_EQ(zip_fread(f, bytes.data(), st.size), static_cast<zip_int64_t>(st.size));
+    }
+    zip_fclose(f);
+    out[st.name] = std::move(bytes);
+  }
+  zip_close(z);
   return out;
 }
 

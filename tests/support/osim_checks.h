@@ -28,6 +28,9 @@ std::map<std::string, RigidTransform> PoseOsim(const std::string& xml,
 // The coordinate names of the document and their ranges (radians).
 std::map<std::string, std::pair<double, double>> OsimCoordinates(const std::string& xml);
 
+// Every entry of a zip file: name -> bytes (test failures when unreadable).
+std::map<std::string, std::string> ReadZip(const std::string& path);
+
 // A model JSON (DESIGN.md's shape, the fields the exporter reads) of the phantom's truth:
 // its joint axes, coordinates named <JOINT>_<role>, ranges, centroids, the default frame.
 nlohmann::json TruthModelJson(const PhantomTruth& truth);

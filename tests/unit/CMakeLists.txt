@@ -54,7 +54,7 @@ handkin_test(core_export_test unit
   export/report_test.cc
   export/osim_model_test.cc
   export/osim_bundle_test.cc)
-target_link_libraries(core_export_test PRIVATE pugixml::pugixml PkgConfig::LIBZIP)
+target_link_libraries(core_export_test PRIVATE pugixml::pugixml)
 
 handkin_test(api_test unit
   api/parsers_test.cc)

@@ -4,7 +4,6 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <zip.h>
 
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
@@ -98,27 +97,6 @@ TEST(VtpWriter, WritesPolyDataVtkReads) {
   EXPECT_EQ(last, 3 * m.triangles.size());
 }
 
-std::map<std::string, std::string> ZipEntries(const std::string& path) {
-  int error = 0;
-  zip_t* z = zip_open(path.c_str(), ZIP_RDONLY, &error);
-  EXPECT_NE(z, nullptr);
-  std::map<std::string, std::string> out;
-  if (!z) return out;
-  for (zip_int64_t i = 0; i < zip_get_num_entries(z, 0); ++i) {
-    zip_stat_t st;
-    zip_stat_index(z, i, 0, &st);
-    std::string bytes(st.size, '\0');
-    zip_file_t* f = zip_fopen_index(z, i, 0);
-    if (st.size) {
-      EXPECT_EQ(zip_fread(f, bytes.data(), st.size), static_cast<zip_int64_t>(st.size));
-    }
-    zip_fclose(f);
-    out[st.name] = std::move(bytes);
-  }
-  zip_close(z);
-  return out;
-}
-
 TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
   TempDir dir;
   ThreadPool pool(2);
@@ -149,7 +127,7 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
   EXPECT_EQ(s.meshes, kBoneCount);
   EXPECT_GT(calls, 1);
 
-  const auto entries = ZipEntries(zip_path);
+  const auto entries = testing::ReadZip(zip_path);
   ASSERT_TRUE(entries.count("phantom_hand/phantom_hand.osim"));
   std::set<std::string> files;
   for (const auto& [name, bytes] : entries)

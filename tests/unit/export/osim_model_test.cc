@@ -207,10 +207,26 @@ TEST(OsimModel, MassPropertiesGoIntoTheBodyFrame) {
   EXPECT_TRUE(ValidateOsim(xml, nullptr).empty());
 }
 
+// A lab that scanned one finger: no MC2, so its metacarpal is welded to Ground.
+TEST(OsimModel, AFingerOnItsOwnHangsFromGround) {
+  nlohmann::json model = RandomModel(6);
+  nlohmann::json bones = nlohmann::json::array();
+  for (const auto& b : model["bones"])
+    if (b["name"].get<std::string>().back() == '3') bones.push_back(b);
+  model["bones"] = bones;
+  const std::string xml = Xml(model);
+  EXPECT_TRUE(ValidateOsim(xml, nullptr).empty()) << ::testing::PrintToString(ValidateOsim(xml, nullptr));
+  EXPECT_NE(xml.find("MC3_ground"), std::string::npos);
+  EXPECT_EQ(xml.find("<Body name=\"MC2\">"), std::string::npos);
+  const auto pose = PoseOsim(xml, {});
+  EXPECT_EQ(pose.size(), 5u);  // ground, MC3, PP3, PM3, PD3 (+ links, if any)
+  EXPECT_LT(pose.at("MC3").translation.norm(), 1e-12);  // Ground is MC3's frame
+}
+
 TEST(OsimModel, RefusesAModelOfAnotherShape) {
   EXPECT_FALSE(OsimModelXml(nlohmann::json::object(), {}).ok());
   nlohmann::json model = RandomModel(1);
-  model["bones"] = nlohmann::json::array();  // no MC2 centroid: no root
+  model["bones"] = nlohmann::json::array();
   EXPECT_EQ(OsimModelXml(model, {}).status().reason(), "model-invalid");
 }
 
