@@ -13,6 +13,8 @@ PACKAGES=(
   libpugixml-dev libopenvdb-dev libmeshoptimizer-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3-nibabel
+  # the HTML report rendered in a browser, its screenshot read back
+  chromium libpng-dev
 )
 
 missing=()

@@ -204,7 +204,10 @@ class OsimWriter {
     Text(f, "socket_parent", parent);
     Text(f, "translation", Vec(offset_mm.translation * kMetresPerMm));
     // X-Y-Z body-fixed Euler angles: R = Rx(a) Ry(b) Rz(c), Eigen's eulerAngles(0, 1, 2).
-    Text(f, "orientation", Vec(offset_mm.rotation.eulerAngles(0, 1, 2)));
+    // Round-off (1e-17 rad) written as 0, so frames without a turn read as "0 0 0".
+    Eigen::Vector3d euler = offset_mm.rotation.eulerAngles(0, 1, 2);
+    for (double& a : euler) a = std::abs(a) < 1e-14 ? 0.0 : a;
+    Text(f, "orientation", Vec(euler));
   }
 
   void AddCoordinate(pugi::xml_node coordinates, const Coordinate& c) {

@@ -54,7 +54,8 @@ handkin_test(core_export_test unit
   export/report_test.cc
   export/osim_model_test.cc
   export/osim_bundle_test.cc)
-target_link_libraries(core_export_test PRIVATE pugixml::pugixml)
+find_package(PNG REQUIRED)  # reading back the report's headless-Chromium screenshot
+target_link_libraries(core_export_test PRIVATE pugixml::pugixml PNG::PNG)
 
 handkin_test(api_test unit
   api/parsers_test.cc)

@@ -3,9 +3,15 @@
 // numbers.
 #include "core/export/report.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <png.h>
+
+#include <cstdlib>
+#include <map>
 #include <sstream>
+#include <vector>
 
 #include "core/export/report_html.h"
 #include "core/fitting/hand_fit.h"
@@ -13,6 +19,7 @@
 #include "core/io/model_json.h"
 #include "core/phantom/phantom.h"
 #include "server/thread_pool.h"
+#include "tests/support/temp_dir.h"
 
 namespace handkin {
 namespace {
@@ -121,6 +128,96 @@ TEST(Report, HtmlIsOneSelfContainedPageWithPlotsAndTables) {
     EXPECT_NE(html.find(std::string(j.name)), std::string::npos) << j.name;
   // One scatter point per pose with a modelled discrepancy.
   EXPECT_EQ(Count(html, "<circle"), 20u * 18u);
+}
+
+// Every number of the JSON report is in the CSV, in the same place and to the digit.
+TEST(Report, EveryJsonNumberIsInTheCsv) {
+  const nlohmann::json report = ReportJson(F().model, F().poses).value();
+  std::map<std::string, std::string> csv;  // "section|name|posture|field" -> value
+  std::istringstream in(ReportCsv(report));
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    // RFC 4180: quoted fields may hold commas, "" is a quote.
+    std::vector<std::string> cells(1);
+    bool quoted = false;
+    for (size_t i = 0; i < line.size(); ++i) {
+      const char c = line[i];
+      if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cells.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = !quoted;
+      } else if (c == ',' && !quoted) {
+        cells.emplace_back();
+      } else {
+        cells.back() += c;
+      }
+    }
+    ASSERT_EQ(cells.size(), 5u) << line;
+    csv[cells[0] + "|" + cells[1] + "|" + cells[2] + "|" + cells[3]] = cells[4];
+  }
+  size_t compared = 0;
+  const auto compare = [&](const std::string& key_prefix, const nlohmann::json& object) {
+    for (const auto& [field, value] : object.items()) {
+      if (!value.is_number()) continue;
+      const auto it = csv.find(key_prefix + field);
+      ASSERT_NE(it, csv.end()) << key_prefix + field;
+      EXPECT_EQ(nlohmann::json::parse(it->second), value) << key_prefix + field;
+      ++compared;
+    }
+  };
+  for (const auto& j : report["joints"]) {
+    const std::string name = j["name"];
+    compare("joint|" + name + "||", j);
+    for (const auto& c : j["candidates"])
+      compare("candidate|" + name + " " + c["type"].get<std::string>() + "||", c);
+  }
+  for (const auto& p : report["postures"])
+    compare("pose|" + p["bone"].get<std::string>() + "|" + p["posture"].get<std::string>() + "|", p);
+  for (const auto& r : report["repeatability"])
+    compare("repeatability|" + r["bone"].get<std::string>() + "||", r);
+  EXPECT_GT(compared, 2000u);
+}
+
+// The page as a person sees it: headless Chromium renders it to a PNG, which must show the
+// plots (their colours) on a page that is not blank.
+TEST(Report, HtmlRendersInHeadlessChromium) {
+  ASSERT_EQ(std::system("command -v chromium >/dev/null"), 0)
+      << "chromium is not installed (scripts/install-deps.sh installs it)";
+  const nlohmann::json report = ReportJson(F().model, F().poses).value();
+  testing::TempDir dir;
+  const std::string html = dir.File("report.html"), png = dir.File("report.png");
+  testing::WriteFile(html, ReportHtml(report));
+  const std::string command = fmt::format(
+      "timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+      "--no-first-run --user-data-dir={} --window-size=1280,2400 --screenshot={} file://{} "
+      ">{} 2>&1",
+      dir.File("profile"), png, html, dir.File("chromium.log"));
+  ASSERT_EQ(std::system(command.c_str()), 0) << testing::ReadFile(dir.File("chromium.log"));
+
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  ASSERT_TRUE(png_image_begin_read_from_file(&image, png.c_str())) << image.message;
+  image.format = PNG_FORMAT_RGB;
+  std::vector<uint8_t> rgb(PNG_IMAGE_SIZE(image));
+  ASSERT_TRUE(png_image_finish_read(&image, nullptr, rgb.data(), 0, nullptr)) << image.message;
+  EXPECT_EQ(image.width, 1280u);
+  EXPECT_EQ(image.height, 2400u);
+  size_t ink = 0, green = 0, purple = 0;
+  const auto near = [](const uint8_t* p, int r, int g, int b) {
+    return std::abs(p[0] - r) < 12 && std::abs(p[1] - g) < 12 && std::abs(p[2] - b) < 12;
+  };
+  for (size_t i = 0; i + 2 < rgb.size(); i += 3) {
+    const uint8_t* p = &rgb[i];
+    if (p[0] < 200 || p[1] < 200 || p[2] < 200) ++ink;
+    if (near(p, 0x1b, 0x9e, 0x77)) ++green;   // first type's bars, unflagged scatter points
+    if (near(p, 0x75, 0x70, 0xb3)) ++purple;  // the histogram's bars
+  }
+  const double pixels = static_cast<double>(image.width) * image.height;
+  EXPECT_GT(ink / pixels, 0.02) << "the page looks blank";
+  EXPECT_GT(green, 500u);
+  EXPECT_GT(purple, 500u);
 }
 
 }  // namespace
