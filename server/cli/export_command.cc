@@ -52,7 +52,10 @@ int RunExport(const ExportArgs& a) {
   };
   auto summary = WriteOsimBundle(model, *labels, a.out, options);
   progress.Finish();
-  if (!summary.ok()) return ReportError(summary.status());
+  if (!summary.ok()) {
+    const Status& e = summary.status();
+    return ReportError(e.reason() == "model-invalid" ? e.WithContext(a.model) : e);
+  }
   fmt::print("{}: {} bodies, {} meshes ({} triangles), {:.1f} kB\n", a.out, summary->bodies,
              summary->meshes, summary->triangles, summary->zip_bytes / 1e3);
   return 0;
