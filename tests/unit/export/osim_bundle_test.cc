@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
+#include <filesystem>
 #include <set>
 
 #include "core/export/bone_mesh.h"
@@ -161,6 +162,43 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
     const double voxels_m3 = voxels * labels.grid.VoxelVolume() * 1e-9;
     EXPECT_NEAR(m.SignedVolume() / voxels_m3, 1.0, voxels > 2000 ? 0.05 : 0.2) << b.name;
   }
+}
+
+// The command line: the same bundle from files; bad input is one error line and exit 1.
+TEST(OsimBundle, HandkinExportWritesItFromFiles) {
+  TempDir dir;
+  ThreadPool pool(2);
+  PhantomOptions o;
+  o.seed = 4;
+  o.postures.count = 1;
+  o.scan.voxel_mm = 0.8;
+  o.scan.acquisition_voxel_mm = 1.6;
+  o.scan.image = false;
+  o.bones = {Bone::kMC2, Bone::kPP2, Bone::kPM2, Bone::kPD2};
+  const PhantomTruth truth = WritePhantom(o, dir.path().string(), pool, NoProgress()).value();
+  testing::WriteFile(dir.File("model.json"), testing::TruthModelJson(truth).dump());
+  const std::string labels = (dir.path() / truth.postures[0].labels_file).string();
+  const auto ok = testing::RunHandkin(fmt::format("export {} --reference {} --out {} --quiet",
+                                                  dir.File("model.json"), labels,
+                                                  dir.File("out.zip")));
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("4 meshes"), std::string::npos) << ok.out;
+  const auto entries = testing::ReadZip(dir.File("out.zip"));
+  EXPECT_TRUE(entries.count("handkin_hand/handkin_hand.osim"));
+  EXPECT_TRUE(entries.count("handkin_hand/Geometry/PD2.vtp"));
+
+  testing::WriteFile(dir.File("bad.json"), "{\"joints\": 3}");
+  const auto bad = testing::RunHandkin(fmt::format("export {} --reference {} --out {}",
+                                                   dir.File("bad.json"), labels,
+                                                   dir.File("bad.zip")));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("model-invalid"), std::string::npos) << bad.err;
+  const auto missing = testing::RunHandkin(fmt::format(
+      "export {} --reference {} --out {}", dir.File("model.json"), dir.File("none.nii"),
+      dir.File("bad.zip")));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("volume-unreadable"), std::string::npos) << missing.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.File("bad.zip")));
 }
 
 TEST(OsimBundle, RefusesBadOptionsAndModels) {
