@@ -1,18 +1,18 @@
 #include "core/export/bone_mesh.h"
 
 #include <fmt/format.h>
-
-#include "core/geometry/distance_transform.h"
-
 #include <meshoptimizer.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
 #include <algorithm>
 #include <climits>
 #include <cmath>
 #include <mutex>
-#include <openvdb/openvdb.h>
-#include <openvdb/tools/VolumeToMesh.h>
 #include <string>
 #include <vector>
+
+#include "core/geometry/distance_transform.h"
 
 namespace handkin {
 namespace {
@@ -114,7 +114,8 @@ std::vector<float> SignedDistance(const LabelVolume& labels, uint8_t code, const
 // segmentation has restores it: midway between the field's count-th and next smallest values.
 // Unsmoothed, that is 0 - the voxel faces.
 double VolumePreservingIsovalue(std::vector<float> d, int64_t inside) {
-  const size_t k = static_cast<size_t>(std::clamp<int64_t>(inside, 1, static_cast<int64_t>(d.size()) - 1));
+  const size_t k =
+      static_cast<size_t>(std::clamp<int64_t>(inside, 1, static_cast<int64_t>(d.size()) - 1));
   std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   const float above = d[k];
   const float below = *std::max_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k));
@@ -148,7 +149,8 @@ TriangleMesh MeshOf(const LabelVolume& labels, Bone bone, const Box& box,
                                static_cast<double>(box.lo[1] - kBand),
                                static_cast<double>(box.lo[2] - kBand));
   for (const openvdb::Vec3s& p : points) {
-    mesh.vertices.push_back(labels.grid.IndexToScanner(origin + Eigen::Vector3d(p.x(), p.y(), p.z())));
+    mesh.vertices.push_back(
+        labels.grid.IndexToScanner(origin + Eigen::Vector3d(p.x(), p.y(), p.z())));
   }
   const auto index = [](unsigned v) { return static_cast<int32_t>(v); };
   for (const openvdb::Vec3I& t : triangles) {

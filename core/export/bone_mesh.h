@@ -3,12 +3,13 @@
 //
 // The surface is the zero set of a signed distance to the voxels' outer faces, from the exact
 // Euclidean distance transform (core/geometry/distance_transform.h) and lightly smoothed to
-// take the staircase off, at the isovalue that keeps the segmented volume; OpenVDB extracts it (tools::volumeToMesh) and meshoptimizer's
-// quadric edge collapse (meshopt_simplify) decimates it to a triangle budget without moving
-// the surface more than a bound. Meshing runs in voxel index space and the vertices are then
-// carried to the scanner frame by the grid's transform, so anisotropic and oblique grids come
-// out right. (OpenVDB's own topologyToLevelSet was tried first: its half-voxel offset comes
-// and goes with its smoothing, and thin bones lost or gained 10-17 % of their volume.)
+// take the staircase off, at the isovalue that keeps the segmented volume; OpenVDB extracts it
+// (tools::volumeToMesh) and meshoptimizer's quadric edge collapse (meshopt_simplify) decimates it
+// to a triangle budget without moving the surface more than a bound. Meshing runs in voxel index
+// space and the vertices are then carried to the scanner frame by the grid's transform, so
+// anisotropic and oblique grids come out right. (OpenVDB's own topologyToLevelSet was tried first:
+// its half-voxel offset comes and goes with its smoothing, and thin bones lost or gained 10-17 % of
+// their volume.)
 #pragma once
 
 #include <array>

@@ -5,8 +5,8 @@
 
 #include <filesystem>
 #include <list>
-#include <utility>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "core/export/osim_model.h"
 #include "core/export/vtp_writer.h"
@@ -30,7 +30,8 @@ class ZipWriter {
     }
     return ZipWriter(z);
   }
-  ZipWriter(ZipWriter&& o) noexcept : zip_(std::exchange(o.zip_, nullptr)), data_(std::move(o.data_)) {}
+  ZipWriter(ZipWriter&& o) noexcept
+      : zip_(std::exchange(o.zip_, nullptr)), data_(std::move(o.data_)) {}
   ZipWriter(const ZipWriter&) = delete;
   ~ZipWriter() {
     if (zip_) zip_discard(zip_);

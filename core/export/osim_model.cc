@@ -24,7 +24,9 @@ constexpr double kPlaceholderMassKg = 1e-3;
 constexpr double kPlaceholderInertiaKgM2 = 1e-8;
 constexpr double kMinRangeDeg = 2.0;
 
-std::string Num(double v) { return fmt::format("{:.17g}", v); }
+std::string Num(double v) {
+  return fmt::format("{:.17g}", v);
+}
 
 std::string Vec(const Eigen::Vector3d& v) {
   return fmt::format("{} {} {}", Num(v.x()), Num(v.y()), Num(v.z()));
@@ -157,9 +159,10 @@ class OsimWriter {
           frame.rotation.transpose() * in.mass->inertia_kg_mm2 * frame.rotation * 1e-6;
       Text(body, "mass", Num(in.mass->mass_kg));
       Text(body, "mass_center", Vec(com * kMetresPerMm));
-      Text(body, "inertia", fmt::format("{} {} {} {} {} {}", Num(inertia(0, 0)), Num(inertia(1, 1)),
-                                        Num(inertia(2, 2)), Num(inertia(0, 1)), Num(inertia(0, 2)),
-                                        Num(inertia(1, 2))));
+      Text(body, "inertia",
+           fmt::format("{} {} {} {} {} {}", Num(inertia(0, 0)), Num(inertia(1, 1)),
+                       Num(inertia(2, 2)), Num(inertia(0, 1)), Num(inertia(0, 2)),
+                       Num(inertia(1, 2))));
     } else {
       body.append_child(pugi::node_comment)
           .set_value(" no voxels of this bone in the reference segmentation: placeholder mass ");

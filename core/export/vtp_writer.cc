@@ -42,9 +42,10 @@ std::string VtpPolyData(const TriangleMesh& mesh) {
                  "format=\"ascii\">\n");
   for (const Eigen::Vector3d& n : VertexNormals(mesh))
     fmt::format_to(it, "{:.6f} {:.6f} {:.6f}\n", n.x(), n.y(), n.z());
-  fmt::format_to(it,
-                 "        </DataArray>\n      </PointData>\n      <Points>\n"
-                 "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+  fmt::format_to(
+      it,
+      "        </DataArray>\n      </PointData>\n      <Points>\n"
+      "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
   for (const Eigen::Vector3d& p : mesh.vertices)
     fmt::format_to(it, "{:.9g} {:.9g} {:.9g}\n", p.x(), p.y(), p.z());
   fmt::format_to(it,

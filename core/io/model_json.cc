@@ -247,8 +247,8 @@ StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model) {
       k.joint_coordinates[Index(*joint)].push_back(std::move(coordinate));
     }
     if (index != InfoOf(*type).dof)
-      return invalid(fmt::format("{}: {} coordinates for a {}", NameOf(*joint), index,
-                                 NameOf(*type)));
+      return invalid(
+          fmt::format("{}: {} coordinates for a {}", NameOf(*joint), index, NameOf(*type)));
   }
   if (model.contains("frame") && model["frame"].is_object()) {
     const nlohmann::json& f = model["frame"];

@@ -45,8 +45,9 @@ int RunExport(const ExportArgs& a) {
   OsimBundleOptions options;
   options.name = a.name;
   options.mesh.max_triangles = a.max_triangles;
-  options.credits = fmt::format("handkin model {} of hand {}", model.value("id", nlohmann::json()).dump(),
-                                model.value("hand", nlohmann::json()).dump());
+  options.credits =
+      fmt::format("handkin model {} of hand {}", model.value("id", nlohmann::json()).dump(),
+                  model.value("hand", nlohmann::json()).dump());
   options.progress = [&](int done, int total, std::string_view message) {
     progress.Update(done, total, message);
   };

@@ -213,10 +213,11 @@ StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progr
   const std::string model_id = job.id;  // one model per job, however often it runs
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> reference,
                            LatestReferencePosture(db, *job.hand_id));
-  const nlohmann::json model = ModelJson(
-      fit, poses,
-      {.id = model_id, .hand = *job.hand_id, .chains = &chains,
-       .reference_posture = reference.value_or("")});
+  const nlohmann::json model = ModelJson(fit, poses,
+                                         {.id = model_id,
+                                          .hand = *job.hand_id,
+                                          .chains = &chains,
+                                          .reference_posture = reference.value_or("")});
   Statement put = db.Prepare(
       "INSERT INTO models (id, hand_id, job_id, request, model, created_at) "
       "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (id) DO UPDATE SET model = excluded.model");

@@ -2,12 +2,12 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <zip.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
-#include <zip.h>
 #include <sstream>
 
 #include "core/geometry/rotation.h"
@@ -45,8 +45,7 @@ bool IsJoint(std::string_view tag) {
 }
 
 pugi::xml_node FrameNamed(pugi::xml_node joint, const std::string& name) {
-  return joint.child("frames").find_child_by_attribute("PhysicalOffsetFrame", "name",
-                                                       name.c_str());
+  return joint.child("frames").find_child_by_attribute("PhysicalOffsetFrame", "name", name.c_str());
 }
 
 // The function of a TransformAxis at the coordinate values.
@@ -141,7 +140,8 @@ std::vector<std::string> ValidateOsim(const std::string& xml, const std::set<std
       if (!frame_names.insert(f.attribute("name").value()).second) fail(name + ": duplicate frame");
       const std::string body = BodyOfPath(f.child_value("socket_parent"));
       if (body.empty() || (body != "ground" && !bodies.count(body)))
-        fail(fmt::format("{}: frame socket {} does not resolve", name, f.child_value("socket_parent")));
+        fail(fmt::format("{}: frame socket {} does not resolve", name,
+                         f.child_value("socket_parent")));
       if (!Vec(f.child_value("translation")).allFinite() ||
           !Vec(f.child_value("orientation")).allFinite())
         fail(name + ": frame numbers");
@@ -277,10 +277,9 @@ nlohmann::json TruthModelJson(const PhantomTruth& truth) {
     for (const JointAxis& a : t.axes.axes)
       axes.push_back({{"direction", ToJson(a.direction)}, {"point_mm", ToJson(a.point)}});
     for (size_t k = 0; k < t.roles.size(); ++k) {
-      coordinates.push_back(
-          {{"name", fmt::format("{}_{}", info.name, NameOf(t.roles[k]))},
-           {"role", std::string(NameOf(t.roles[k]))},
-           {"range_deg", {RadToDeg(t.range[k][0]), RadToDeg(t.range[k][1])}}});
+      coordinates.push_back({{"name", fmt::format("{}_{}", info.name, NameOf(t.roles[k]))},
+                             {"role", std::string(NameOf(t.roles[k]))},
+                             {"range_deg", {RadToDeg(t.range[k][0]), RadToDeg(t.range[k][1])}}});
     }
     joints.push_back({{"name", std::string(info.name)},
                       {"fitted", true},
@@ -291,7 +290,8 @@ nlohmann::json TruthModelJson(const PhantomTruth& truth) {
   }
   nlohmann::json bones = nlohmann::json::array();
   for (const BoneInfo& b : AllBones())
-    bones.push_back({{"name", std::string(b.name)}, {"centroid_mm", ToJson(truth.centroids[Index(b.bone)])}});
+    bones.push_back(
+        {{"name", std::string(b.name)}, {"centroid_mm", ToJson(truth.centroids[Index(b.bone)])}});
   return {{"joints", joints}, {"bones", bones}};
 }
 

@@ -5,9 +5,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
-#include <filesystem>
 #include <set>
 
 #include "core/export/bone_mesh.h"
@@ -150,11 +150,13 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
     TriangleMesh m;
     std::istringstream pts(piece.child("Points").child("DataArray").child_value());
     for (double x, y, z; pts >> x >> y >> z;) m.vertices.emplace_back(x, y, z);
-    std::istringstream con(
-        piece.child("Polys").find_child_by_attribute("DataArray", "Name", "connectivity").child_value());
+    std::istringstream con(piece.child("Polys")
+                               .find_child_by_attribute("DataArray", "Name", "connectivity")
+                               .child_value());
     for (int a, c, d; con >> a >> c >> d;) m.triangles.push_back({a, c, d});
     EXPECT_LE(m.triangles.size(), 6000u) << b.name;
-    const Eigen::Vector3d segmented = mass[Index(b.bone)]->centroid_mm - truth.centroids[Index(b.bone)];
+    const Eigen::Vector3d segmented =
+        mass[Index(b.bone)]->centroid_mm - truth.centroids[Index(b.bone)];
     // Marching cubes cuts the corners of parts a few voxels across (this phantom's distal
     // phalanges are 300-1,000 voxels of 0.6 mm): bigger bones come out within a few percent.
     const int64_t voxels = labels.voxel_counts[Index(b.bone)];
@@ -178,9 +180,9 @@ TEST(OsimBundle, HandkinExportWritesItFromFiles) {
   const PhantomTruth truth = WritePhantom(o, dir.path().string(), pool, NoProgress()).value();
   testing::WriteFile(dir.File("model.json"), testing::TruthModelJson(truth).dump());
   const std::string labels = (dir.path() / truth.postures[0].labels_file).string();
-  const auto ok = testing::RunHandkin(fmt::format("export {} --reference {} --out {} --quiet",
-                                                  dir.File("model.json"), labels,
-                                                  dir.File("out.zip")));
+  const auto ok =
+      testing::RunHandkin(fmt::format("export {} --reference {} --out {} --quiet",
+                                      dir.File("model.json"), labels, dir.File("out.zip")));
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
   EXPECT_NE(ok.out.find("4 meshes"), std::string::npos) << ok.out;
   const auto entries = testing::ReadZip(dir.File("out.zip"));
@@ -188,14 +190,13 @@ TEST(OsimBundle, HandkinExportWritesItFromFiles) {
   EXPECT_TRUE(entries.count("handkin_hand/Geometry/PD2.vtp"));
 
   testing::WriteFile(dir.File("bad.json"), "{\"joints\": 3}");
-  const auto bad = testing::RunHandkin(fmt::format("export {} --reference {} --out {}",
-                                                   dir.File("bad.json"), labels,
-                                                   dir.File("bad.zip")));
+  const auto bad = testing::RunHandkin(fmt::format(
+      "export {} --reference {} --out {}", dir.File("bad.json"), labels, dir.File("bad.zip")));
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("model-invalid"), std::string::npos) << bad.err;
-  const auto missing = testing::RunHandkin(fmt::format(
-      "export {} --reference {} --out {}", dir.File("model.json"), dir.File("none.nii"),
-      dir.File("bad.zip")));
+  const auto missing =
+      testing::RunHandkin(fmt::format("export {} --reference {} --out {}", dir.File("model.json"),
+                                      dir.File("none.nii"), dir.File("bad.zip")));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("volume-unreadable"), std::string::npos) << missing.err;
   EXPECT_FALSE(std::filesystem::exists(dir.File("bad.zip")));
@@ -206,12 +207,12 @@ TEST(OsimBundle, RefusesBadOptionsAndModels) {
   options.name = "../evil";
   const LabelVolume ball = Ball(5.0);
   TempDir dir;
-  EXPECT_EQ(WriteOsimBundle(nlohmann::json::object(), ball, dir.File("a.zip"), options)
-                .status()
-                .reason(),
-            "export-options-invalid");
-  EXPECT_EQ(WriteOsimBundle(nlohmann::json::object(), ball, dir.File("a.zip"), {}).status().reason(),
-            "model-invalid");
+  EXPECT_EQ(
+      WriteOsimBundle(nlohmann::json::object(), ball, dir.File("a.zip"), options).status().reason(),
+      "export-options-invalid");
+  EXPECT_EQ(
+      WriteOsimBundle(nlohmann::json::object(), ball, dir.File("a.zip"), {}).status().reason(),
+      "model-invalid");
 }
 
 }  // namespace

@@ -40,7 +40,8 @@ nlohmann::json RandomModel(uint32_t seed, std::optional<Joint> unfitted = Joint:
   const Eigen::Matrix3d frame = RandomRotation(rng);
   nlohmann::json joints = nlohmann::json::array(), bones = nlohmann::json::array();
   for (const BoneInfo& b : AllBones())
-    bones.push_back({{"name", std::string(b.name)}, {"centroid_mm", ToJson(RandomVector(rng, 60))}});
+    bones.push_back(
+        {{"name", std::string(b.name)}, {"centroid_mm", ToJson(RandomVector(rng, 60))}});
   for (int j = 0; j < kJointCount; ++j) {
     const Joint joint = static_cast<Joint>(j);
     const JointType type = static_cast<JointType>(j % kJointTypeCount);
@@ -52,7 +53,8 @@ nlohmann::json RandomModel(uint32_t seed, std::optional<Joint> unfitted = Joint:
     for (int k = 0; k < info.axes; ++k) {
       Eigen::Vector3d d = r.col(k);
       if (!info.orthogonal && k > 0) d = (d + 0.6 * r.col(0)).normalized();  // oblique
-      const Eigen::Vector3d point = info.intersecting ? p : Eigen::Vector3d(p + RandomVector(rng, 8));
+      const Eigen::Vector3d point =
+          info.intersecting ? p : Eigen::Vector3d(p + RandomVector(rng, 8));
       axes.push_back({{"direction", ToJson(d)}, {"point_mm", ToJson(point)}});
     }
     for (int k = 0; k < info.dof; ++k) {
@@ -101,7 +103,8 @@ TEST(OsimModel, TheValidatorCatchesBrokenDocuments) {
   EXPECT_FALSE(broken("<Body name=\"PM3\">", "<Body name=\"PP3\">").empty());  // duplicate
   EXPECT_FALSE(broken("<locked>false</locked>", "<locked>true</locked>").empty());
   EXPECT_FALSE(broken("</OpenSimDocument>", "").empty());  // not well-formed
-  EXPECT_FALSE(broken("<TransformAxis name=\"rotation3\">", "<TransformAxis name=\"rot3\">").empty());
+  EXPECT_FALSE(
+      broken("<TransformAxis name=\"rotation3\">", "<TransformAxis name=\"rot3\">").empty());
 }
 
 // Every bone, composed as OpenSim does, against ForwardKinematics: Ground is MC2's body frame
@@ -137,7 +140,8 @@ TEST(OsimModel, MovesLikeTheFittedModelForEveryJointType) {
         RigidTransform expected = ground.Inverse() * fk[Index(b.bone)] * body_frame(b.bone);
         expected.translation *= 1e-3;
         const RigidTransform& got = os.at(std::string(b.name));
-        worst_rad = std::max(worst_rad, RotationAngle(expected.rotation.transpose() * got.rotation));
+        worst_rad =
+            std::max(worst_rad, RotationAngle(expected.rotation.transpose() * got.rotation));
         worst_m = std::max(worst_m, (expected.translation - got.translation).norm());
       }
     }
@@ -215,7 +219,8 @@ TEST(OsimModel, AFingerOnItsOwnHangsFromGround) {
     if (b["name"].get<std::string>().back() == '3') bones.push_back(b);
   model["bones"] = bones;
   const std::string xml = Xml(model);
-  EXPECT_TRUE(ValidateOsim(xml, nullptr).empty()) << ::testing::PrintToString(ValidateOsim(xml, nullptr));
+  EXPECT_TRUE(ValidateOsim(xml, nullptr).empty())
+      << ::testing::PrintToString(ValidateOsim(xml, nullptr));
   EXPECT_NE(xml.find("MC3_ground"), std::string::npos);
   EXPECT_EQ(xml.find("<Body name=\"MC2\">"), std::string::npos);
   const auto pose = PoseOsim(xml, {});

@@ -5,7 +5,6 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-
 #include <png.h>
 
 #include <cstdlib>
@@ -174,7 +173,8 @@ TEST(Report, EveryJsonNumberIsInTheCsv) {
       compare("candidate|" + name + " " + c["type"].get<std::string>() + "||", c);
   }
   for (const auto& p : report["postures"])
-    compare("pose|" + p["bone"].get<std::string>() + "|" + p["posture"].get<std::string>() + "|", p);
+    compare("pose|" + p["bone"].get<std::string>() + "|" + p["posture"].get<std::string>() + "|",
+            p);
   for (const auto& r : report["repeatability"])
     compare("repeatability|" + r["bone"].get<std::string>() + "||", r);
   EXPECT_GT(compared, 2000u);
