@@ -82,6 +82,10 @@ add_library(handkin_core STATIC
   export/vtp_writer.cc
   export/bone_mesh.cc
   export/osim_bundle.cc
+  mocap/marker_trajectories.cc
+  mocap/segment_poses.cc
+  mocap/phantom_markers.cc
+  mocap/comparison.cc
   ${HANDKIN_BONE_ASM}
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})

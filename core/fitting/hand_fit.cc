@@ -52,10 +52,17 @@ StatusOr<HandFitOptions> HandFitOptions::Preset(std::string_view name) {
     o.limits = {6, 3};
   } else if (name == "complex") {
     o.limits = {3, 2};
+  } else if (name == "mocap") {
+    o.limits = {6, 3};
+    for (const JointInfo& j : AllJoints()) {
+      o.pinned[Index(j.joint)] = j.kind == JointKind::kMCP ? JointType::k2oia : JointType::k1a;
+    }
+    o.pinned[Index(Joint::kCMC1)] = JointType::k2na;
+    o.excluded[Index(Joint::kIMC3)] = o.excluded[Index(Joint::kIMC5)] = true;
   } else {
     return InvalidArgumentError(
         "preset-unknown",
-        fmt::format("unknown preset '{}': use simple, intermediate or complex", name));
+        fmt::format("unknown preset '{}': use simple, intermediate, complex or mocap", name));
   }
   return o;
 }
@@ -139,7 +146,8 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     observations[Index(j.joint)] = ObserveJoint(poses, j.joint, options.weights);
     JointModel& m = fit.joints[Index(j.joint)];
     m.joint = j.joint;
-    m.fitted = static_cast<int>(observations[Index(j.joint)].rows.size()) >= options.min_postures;
+    m.fitted = !options.excluded[Index(j.joint)] &&
+               static_cast<int>(observations[Index(j.joint)].rows.size()) >= options.min_postures;
     if (m.fitted) {
       m.candidates.resize(kJointTypeCount);
       m.roles.resize(kJointTypeCount);

@@ -42,8 +42,13 @@ struct HandFitOptions {
   WeightOptions weights;
   // Postures a joint needs to be fitted at all (fewer: the joint is left out of the model).
   int min_postures = 3;
+  // Joints left out of the model whatever the data (the MoCap set's IMC3 and IMC5).
+  std::array<bool, kJointCount> excluded{};
 
   // `simple` (9 deg, 6 mm), `intermediate` (6 deg, 3 mm), `complex` (3 deg, 2 mm): Fig. 7.
+  // `mocap`: Section II-F's joint set for motion capture at the intermediate limits - one joint
+  // for the palm (IMC4, a hinge, between MC2 and the palm segment; IMC3 and IMC5 excluded),
+  // CMC1 2na, the MCPs 2oia, every other joint 1a.
   static StatusOr<HandFitOptions> Preset(std::string_view name);
   bool IsValid(std::string* why) const;
 };
