@@ -59,3 +59,7 @@ target_link_libraries(core_export_test PRIVATE pugixml::pugixml PNG::PNG)
 
 handkin_test(api_test unit
   api/parsers_test.cc)
+
+handkin_test(core_mocap_test unit
+  mocap/marker_trajectories_test.cc
+  mocap/mocap_test.cc)
