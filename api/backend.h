@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "core/mocap/segment_poses.h"
 #include "core/util/status.h"
 
 namespace handkin::api {
@@ -62,6 +63,17 @@ class Backend {
   virtual StatusOr<nlohmann::json> ReviewPose(const Principal& who, const std::string& hand,
                                               const std::string& posture, const std::string& bone,
                                               const nlohmann::json& review) = 0;
+  // Motion capture (issue 7): a marker file (TRC or CSV) whose segment poses are computed at
+  // once; `options` says which frames are the reference and the postures and which markers
+  // sit on which segment, `params` is the request as it is stored. Replaces the hand's
+  // previous recording.
+  virtual StatusOr<nlohmann::json> PutMocap(const Principal& who, const std::string& hand,
+                                            const Upload& upload,
+                                            const SegmentPoseOptions& options,
+                                            const nlohmann::json& params) = 0;
+  virtual StatusOr<nlohmann::json> GetMocap(const Principal& who, const std::string& hand) = 0;
+  // {"source": "mri" (default) | "mocap", ...FitOptionsFromJson's fields}; a MoCap fit uses
+  // the preset "mocap" unless told otherwise.
   virtual StatusOr<nlohmann::json> StartFit(const Principal& who, const std::string& hand,
                                             const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> GetModel(const Principal& who, const std::string& model) = 0;

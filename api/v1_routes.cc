@@ -2,12 +2,16 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
+#include <type_traits>
+#include <vector>
 
 #include "api/multipart.h"
 #include "core/export/report.h"
 #include "core/export/report_html.h"
 #include "core/io/model_json.h"
+#include "core/mocap/comparison.h"
 
 namespace handkin::api {
 namespace {
@@ -51,6 +55,81 @@ StatusOr<Page> PageOf(const Request& r, int fallback = 50, int max = 500) {
   }
   if (auto it = r.query.find("page_token"); it != r.query.end()) p.token = it->second;
   return p;
+}
+
+// A client may say what it sent (?sha256= or X-Content-SHA256): a body damaged on the way is
+// refused, not stored.
+Status CheckClaimedChecksum(const Request& r) {
+  std::optional<std::string> claimed = r.Header("x-content-sha256");
+  if (auto it = r.query.find("sha256"); it != r.query.end()) claimed = it->second;
+  if (!claimed || *claimed == r.body_sha256) return Status::Ok();
+  std::error_code ec;
+  std::filesystem::remove(r.body_file, ec);
+  return InvalidArgumentError(
+      "upload-checksum-mismatch",
+      fmt::format("the body's SHA-256 is {}, not {}", r.body_sha256, *claimed));
+}
+
+// "2,3,7" or "0.5,1.25": a list of numbers from the query.
+template <typename T>
+StatusOr<std::vector<T>> NumberList(const std::string& key, const std::string& text) {
+  std::vector<T> out;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? comma : comma - start);
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || !std::isfinite(v) ||
+        (std::is_integral_v<T> && v != std::floor(v))) {
+      return InvalidArgumentError("query-invalid",
+                                  fmt::format("{}: '{}' is not a {}", key, item,
+                                              std::is_integral_v<T> ? "frame number" : "time"));
+    }
+    out.push_back(static_cast<T>(v));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+// PUT .../mocap's query: reference_frame | reference_time, frames | times, markers.
+StatusOr<SegmentPoseOptions> MocapOptions(const Request& r, nlohmann::json* params) {
+  SegmentPoseOptions o;
+  const auto get = [&](const char* key) -> const std::string* {
+    const auto it = r.query.find(key);
+    return it == r.query.end() ? nullptr : &it->second;
+  };
+  if (get("reference_frame") && get("reference_time"))
+    return InvalidArgumentError("query-invalid", "give reference_frame or reference_time");
+  if (get("frames") && get("times")) return InvalidArgumentError("query-invalid", "give frames or times");
+  if (const std::string* v = get("reference_frame")) {
+    HANDKIN_ASSIGN_OR_RETURN(const auto f, NumberList<int64_t>("reference_frame", *v));
+    if (f.size() != 1) return InvalidArgumentError("query-invalid", "one reference_frame");
+    o.reference.frame = f[0];
+    (*params)["reference_frame"] = f[0];
+  }
+  if (const std::string* v = get("reference_time")) {
+    HANDKIN_ASSIGN_OR_RETURN(const auto t, NumberList<double>("reference_time", *v));
+    if (t.size() != 1) return InvalidArgumentError("query-invalid", "one reference_time");
+    o.reference.time = t[0];
+    (*params)["reference_time"] = t[0];
+  }
+  if (const std::string* v = get("frames")) {
+    HANDKIN_ASSIGN_OR_RETURN(const auto frames, NumberList<int64_t>("frames", *v));
+    for (int64_t f : frames) o.postures.push_back({.frame = f, .time = std::nullopt});
+    (*params)["frames"] = frames;
+  }
+  if (const std::string* v = get("times")) {
+    HANDKIN_ASSIGN_OR_RETURN(const auto times, NumberList<double>("times", *v));
+    for (double t : times) o.postures.push_back({.frame = std::nullopt, .time = t});
+    (*params)["times"] = times;
+  }
+  if (const std::string* v = get("markers")) {
+    HANDKIN_ASSIGN_OR_RETURN(o.markers, MarkerSet::Parse(*v));
+    (*params)["markers"] = *v;
+  }
+  return o;
 }
 
 // A handler that needs a principal: authenticates, then maps the handler's Status to
@@ -132,17 +211,7 @@ void AddV1Routes(Router& router, Backend& b) {
                                                 const Principal& who) -> StatusOr<Response> {
                    std::optional<std::string> labels;
                    if (auto it = r.query.find("labels"); it != r.query.end()) labels = it->second;
-                   // A client may say what it sent (?sha256= or X-Content-SHA256):
-                   // a body damaged on the way is refused, not stored.
-                   std::optional<std::string> claimed = r.Header("x-content-sha256");
-                   if (auto it = r.query.find("sha256"); it != r.query.end()) claimed = it->second;
-                   if (claimed && *claimed != r.body_sha256) {
-                     std::error_code ec;
-                     std::filesystem::remove(r.body_file, ec);
-                     return InvalidArgumentError(
-                         "upload-checksum-mismatch",
-                         fmt::format("the body's SHA-256 is {}, not {}", r.body_sha256, *claimed));
-                   }
+                   HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
                    HANDKIN_ASSIGN_OR_RETURN(
                        const nlohmann::json posture,
                        b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
@@ -151,6 +220,37 @@ void AddV1Routes(Router& router, Backend& b) {
                  }),
         /*upload=*/true);
   }
+  router.Add(
+      "PUT", "/v1/hands/{hand}/mocap",
+      WithAuth(b,
+               [&b](const Request& r, const PathParams& p,
+                    const Principal& who) -> StatusOr<Response> {
+                 const auto remove_upload = [&r] {
+                   std::error_code ec;
+                   std::filesystem::remove(r.body_file, ec);
+                 };
+                 HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
+                 nlohmann::json params = nlohmann::json::object();
+                 auto options = MocapOptions(r, &params);
+                 if (!options.ok()) {
+                   remove_upload();
+                   return options.status();
+                 }
+                 HANDKIN_ASSIGN_OR_RETURN(
+                     const nlohmann::json mocap,
+                     b.PutMocap(who, p.at("hand"), {r.body_file, r.body_size, r.body_sha256},
+                                *options, params));
+                 return Response::Json(200, mocap);
+               }),
+      /*upload=*/true);
+  router.Add(
+      "GET", "/v1/hands/{hand}/mocap",
+      WithAuth(
+          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json mocap, b.GetMocap(who, p.at("hand")));
+            return Response::Json(200, mocap);
+          }));
+
   // The web form's uploads: the same files as the PUTs, in one multipart/form-data body with
   // a "posture" field and "labels" and/or "image" files (and "labels_mapping").
   router.Add(
@@ -298,12 +398,43 @@ void AddV1Routes(Router& router, Backend& b) {
             HANDKIN_ASSIGN_OR_RETURN(
                 const nlohmann::json poses,
                 b.ListPoses(who, model.value("hand", ""), Page{.size = 100000, .token = ""}));
-            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json report, ReportJson(model, poses));
+            HANDKIN_ASSIGN_OR_RETURN(nlohmann::json report, ReportJson(model, poses));
+            if (const auto it = r.query.find("mocap"); it != r.query.end()) {
+              HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, b.GetModel(who, it->second));
+              HANDKIN_ASSIGN_OR_RETURN(report["comparison"], CompareModels(model, other));
+            }
             if (format == "json") return Response::Json(200, report);
             Response out;
             out.content_type =
                 format == "csv" ? "text/csv; charset=utf-8" : "text/html; charset=utf-8";
             out.body = format == "csv" ? ReportCsv(report) : ReportHtml(report);
+            return out;
+          }));
+
+  router.Add(
+      "GET", "/v1/models/{model}/comparison",
+      WithAuth(
+          b,
+          [&b](const Request& r, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            const auto mocap = r.query.find("mocap");
+            if (mocap == r.query.end()) {
+              return InvalidArgumentError("query-invalid",
+                                          "?mocap=<model> names the model fitted to motion capture");
+            }
+            const std::string format = r.query.count("format") ? r.query.at("format") : "json";
+            if (format != "json" && format != "html") {
+              return InvalidArgumentError("query-invalid",
+                                          fmt::format("format '{}': json or html", format));
+            }
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json mri, b.GetModel(who, p.at("model")));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, b.GetModel(who, mocap->second));
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json c, CompareModels(mri, other));
+            if (format == "json") return Response::Json(200, c);
+            Response out;
+            out.content_type = "text/html; charset=utf-8";
+            out.body = "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus "
+                       "MoCap</title></head><body style='font-family:sans-serif'>" +
+                       ComparisonHtml(c) + "</body></html>";
             return out;
           }));
 

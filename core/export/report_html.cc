@@ -1,5 +1,7 @@
 #include "core/export/report_html.h"
 
+#include "core/mocap/comparison.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -192,7 +194,10 @@ std::string ReportHtml(const nlohmann::json& r) {
         Escape(t["bone"].get<std::string>()), t["n"].get<int>(), Num(t["sigma_r_min_deg"]),
         Num(t["sigma_r_max_deg"]), Num(t["sigma_r_mean_deg"]), Num(t["sigma_t_min_mm"], 3),
         Num(t["sigma_t_max_mm"], 3), Num(t["sigma_t_mean_mm"], 3));
-  html += "</table></body></html>\n";
+  html += "</table>";
+  // With ?mocap=: the comparison with the model fitted to motion capture (Fig. 10).
+  if (r.contains("comparison")) html += ComparisonHtml(r["comparison"]);
+  html += "</body></html>\n";
   return html;
 }
 

@@ -1,9 +1,12 @@
-// `handkin phantom`: writes the built-in phantom hand (label maps, images, truth).
+// `handkin phantom`: writes the built-in phantom hand (label maps, images, truth, and the
+// motion capture of the same postures).
 #include <fmt/format.h>
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 
+#include "core/mocap/phantom_markers.h"
 #include "core/phantom/phantom.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
@@ -26,7 +29,26 @@ struct PhantomArgs {
   int compression = 1;
   int threads = 0;
   bool quiet = false;
+  double skin_artefact_mm = PhantomMarkerOptions{}.skin_artefact_mm;
+  double marker_noise_mm = PhantomMarkerOptions{}.noise_mm;
+  bool no_mocap = false;
 };
+
+// The phantom's motion capture: mocap.trc beside the scans, frame 1 the reference posture and
+// frame k + 1 posture k, markers named as MarkerSet::Default() expects.
+Status WriteMocap(const PhantomTruth& truth, const PhantomArgs& a) {
+  if (a.no_mocap) return Status::Ok();
+  PhantomMarkerOptions o;
+  o.skin_artefact_mm = a.skin_artefact_mm;
+  o.noise_mm = a.marker_noise_mm;
+  o.seed = a.seed;
+  HANDKIN_ASSIGN_OR_RETURN(const MarkerTrajectories markers, SimulatePhantomMarkers(truth, o));
+  const std::string path = (std::filesystem::path(a.out) / "mocap.trc").string();
+  std::ofstream f(path);
+  f << WriteTrc(markers, "mocap.trc");
+  if (!f) return UnavailableError("phantom-write-failed", fmt::format("cannot write {}", path));
+  return Status::Ok();
+}
 
 StatusOr<PhantomOptions> OptionsFrom(const PhantomArgs& a) {
   PhantomOptions o;
@@ -70,6 +92,7 @@ int RunTruthOnly(const PhantomOptions& options, const PhantomArgs& args, ThreadP
   }
   const std::string path = (std::filesystem::path(args.out) / "truth.json").string();
   if (Status s = WritePhantomTruth(*truth, path); !s.ok()) return ReportError(s);
+  if (Status s = WriteMocap(*truth, args); !s.ok()) return ReportError(s);
   if (!args.quiet) {
     fmt::print("wrote the truth of {} postures of {} bones (no scans) to {}\n",
                truth->postures.size(), truth->bones.size(), path);
@@ -87,6 +110,7 @@ int RunPhantom(const PhantomArgs& args) {
   auto truth = WritePhantom(*options, args.out, pool, progress);
   progress.Finish();
   if (!truth.ok()) return ReportError(truth.status());
+  if (Status s = WriteMocap(*truth, args); !s.ok()) return ReportError(s);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const TruthPosture& ref = truth->postures.front();
@@ -97,6 +121,10 @@ int RunPhantom(const PhantomArgs& args) {
         pool.concurrency());
     fmt::print("  reference label map: {}\n  truth: {}/truth.json\n", ref.grid.Describe(),
                args.out);
+    if (!args.no_mocap) {
+      fmt::print("  motion capture: {}/mocap.trc (3 markers per segment, skin artefact {} mm)\n",
+                 args.out, args.skin_artefact_mm);
+    }
   }
   return 0;
 }
@@ -125,6 +153,12 @@ void RegisterPhantomCommand(CLI::App& app) {
   cmd->add_option("--compression", args->compression, "gzip level 1-9")->capture_default_str();
   cmd->add_option("--threads", args->threads, "worker threads (default: all cores)");
   cmd->add_flag("--quiet", args->quiet, "no progress or summary");
+  cmd->add_option("--skin-artefact-mm", args->skin_artefact_mm,
+                  "mocap.trc: how far markers slide over their bones at 90 deg of flexion")
+      ->capture_default_str();
+  cmd->add_option("--marker-noise-mm", args->marker_noise_mm, "mocap.trc: camera noise (RMS)")
+      ->capture_default_str();
+  cmd->add_flag("--no-mocap", args->no_mocap, "do not write mocap.trc");
   cmd->callback([args] { ExitCode() = RunPhantom(*args); });
 }
 

@@ -8,9 +8,11 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 
 #include "core/export/osim_bundle.h"
+#include "core/mocap/marker_trajectories.h"
 #include "core/io/json_geometry.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
@@ -495,20 +497,118 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
   return updated;
 }
 
+namespace {
+
+// A marker file is read whole to be parsed; beyond this it is surely not one.
+constexpr int64_t kMaxMocapBytes = int64_t{1} << 30;
+
+nlohmann::json MocapSummary(nlohmann::json result, const std::string& hand,
+                            const std::string& sha256, const std::string& format) {
+  result.erase("poses");
+  result["hand"] = hand;
+  result["sha256"] = sha256;
+  result["format"] = format;
+  return result;
+}
+
+}  // namespace
+
+StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who,
+                                                 const std::string& hand,
+                                                 const api::Upload& upload,
+                                                 const SegmentPoseOptions& options,
+                                                 const nlohmann::json& params) {
+  struct Cleanup {
+    std::string path;
+    ~Cleanup() {
+      std::error_code ec;
+      if (!path.empty()) fs::remove(path, ec);
+    }
+  } cleanup{upload.path};
+  if (upload.path.empty() || upload.size == 0)
+    return InvalidArgumentError("upload-empty", "the request body is empty");
+  if (upload.size > kMaxMocapBytes) {
+    return ResourceExhaustedError("upload-too-large",
+                                  fmt::format("marker files are limited to {} bytes", kMaxMocapBytes));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  std::string text;
+  {
+    std::ifstream f(upload.path, std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const MarkerTrajectories markers, ParseMarkerFile(text));
+  HANDKIN_ASSIGN_OR_RETURN(const SegmentPoses poses, ComputeSegmentPoses(markers, options));
+  HANDKIN_ASSIGN_OR_RETURN(const size_t ref, ResolveFrame(markers, options.reference));
+  const std::string format = text.rfind("PathFileType", 0) == 0 ? "trc" : "csv";
+  nlohmann::json result = poses.ToJson(markers.frames[ref]);
+  result["markers"] = markers.markers.size();
+  result["frames"] = markers.frames.size();
+
+  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(upload.sha256)));
+  cleanup.path.clear();
+  WriteTransaction tx(*db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
+  f.Bind(1, upload.sha256).Bind(2, upload.size).Bind(3, JobStore::WallClock());
+  HANDKIN_RETURN_IF_ERROR(f.Run());
+  Statement put = db->Prepare(
+      "INSERT INTO mocap (hand_id, sha256, format, params, result, created_at) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (hand_id) DO UPDATE SET sha256 = ?2, "
+      "format = ?3, params = ?4, result = ?5, created_at = ?6");
+  put.Bind(1, hand).Bind(2, upload.sha256).Bind(3, format).Bind(4, params.dump());
+  put.Bind(5, result.dump()).Bind(6, JobStore::WallClock());
+  HANDKIN_RETURN_IF_ERROR(put.Run());
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  return MocapSummary(std::move(result), hand, upload.sha256, format);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetMocap(const api::Principal& who,
+                                                 const std::string& hand) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  Statement s = db->Prepare("SELECT sha256, format, result FROM mocap WHERE hand_id = ?");
+  s.Bind(1, hand);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row) return NotFoundError("mocap-not-found", "the hand has no motion capture recording");
+  nlohmann::json result = ParseOr(s.Text(2), nlohmann::json::object());
+  nlohmann::json poses = result.value("poses", nlohmann::json::array());
+  nlohmann::json out = MocapSummary(std::move(result), hand, s.Text(0), s.Text(1));
+  out["poses"] = std::move(poses);
+  return out;
+}
+
 StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, const std::string& hand,
                                                  const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   // Validated now, so a bad request is a 400 and not a failed job.
+  nlohmann::json request = body.is_object() ? body : nlohmann::json::object();
+  std::string source = "mri";
+  if (request.contains("source")) {
+    if (!request["source"].is_string() ||
+        (request["source"] != "mri" && request["source"] != "mocap")) {
+      return InvalidArgumentError("fit-options-invalid", "source is \"mri\" or \"mocap\"");
+    }
+    source = request["source"].get<std::string>();
+    request.erase("source");
+  }
+  if (source == "mocap" && !request.contains("preset") && !request.contains("rot_limit_deg"))
+    request["preset"] = "mocap";
   nlohmann::json params;
-  HANDKIN_RETURN_IF_ERROR(FitOptionsFromJson(body, &params).status());
-  Statement any = db->Prepare("SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1");
+  HANDKIN_RETURN_IF_ERROR(FitOptionsFromJson(request, &params).status());
+  params["source"] = source;
+  Statement any = db->Prepare(source == "mri" ? "SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1"
+                                              : "SELECT 1 FROM mocap WHERE hand_id = ?");
   any.Bind(1, hand);
   HANDKIN_ASSIGN_OR_RETURN(const bool has_poses, any.Step());
   any.Reset();
   if (!has_poses) {
-    return FailedPreconditionError("poses-missing",
-                                   "the hand has no bone poses yet: register it first");
+    return FailedPreconditionError(
+        "poses-missing", source == "mri"
+                             ? "the hand has no bone poses yet: register it first"
+                             : "the hand has no motion capture yet: PUT /v1/hands/{hand}/mocap");
   }
   HANDKIN_ASSIGN_OR_RETURN(
       const Job job,

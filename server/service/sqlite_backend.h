@@ -67,6 +67,10 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> StartFit(const api::Principal& who, const std::string& hand,
                                     const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;
+  StatusOr<nlohmann::json> PutMocap(const api::Principal& who, const std::string& hand,
+                                    const api::Upload& upload, const SegmentPoseOptions& options,
+                                    const nlohmann::json& params) override;
+  StatusOr<nlohmann::json> GetMocap(const api::Principal& who, const std::string& hand) override;
   StatusOr<std::string> OsimBundleFile(const api::Principal& who,
                                        const std::string& model) override;
   StatusOr<nlohmann::json> GetJob(const api::Principal& who, const std::string& job) override;

@@ -196,28 +196,40 @@ StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, c
 // The hand's poses fitted with the job's options; the model stored under the job's id.
 StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progress,
                                 ParallelFor& pool) {
-  HANDKIN_ASSIGN_OR_RETURN(const HandFitOptions options,
-                           FitOptionsFromJson(nlohmann::json::parse(job.params)));
-  Statement s = db.Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
-  s.Bind(1, *job.hand_id);
+  nlohmann::json params = nlohmann::json::parse(job.params);
+  const std::string source = params.value("source", "mri");
+  params.erase("source");
+  HANDKIN_ASSIGN_OR_RETURN(const HandFitOptions options, FitOptionsFromJson(params));
   nlohmann::json doc = {{"poses", nlohmann::json::array()}};
-  while (true) {
+  if (source == "mocap") {
+    // The recording's segment poses, as computed when it was uploaded.
+    Statement s = db.Prepare("SELECT result FROM mocap WHERE hand_id = ?");
+    s.Bind(1, *job.hand_id);
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    doc["poses"].push_back(nlohmann::json::parse(s.Text(0)));
+    if (!row) return FailedPreconditionError("poses-missing", "the motion capture is gone");
+    doc["poses"] = nlohmann::json::parse(s.Text(0)).value("poses", nlohmann::json::array());
+  } else {
+    Statement s = db.Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
+    s.Bind(1, *job.hand_id);
+    while (true) {
+      HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+      if (!row) break;
+      doc["poses"].push_back(nlohmann::json::parse(s.Text(0)));
+    }
   }
   PoseSet poses;
   HANDKIN_RETURN_IF_ERROR(poses.AddJson(doc));
   HANDKIN_ASSIGN_OR_RETURN(const HandFit fit, FitHand(poses, options, pool, progress));
   const std::vector<FingerChainFit> chains = FitFingerChains(fit, poses, {}, pool);
   const std::string model_id = job.id;  // one model per job, however often it runs
-  HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> reference,
-                           LatestReferencePosture(db, *job.hand_id));
-  const nlohmann::json model = ModelJson(fit, poses,
-                                         {.id = model_id,
-                                          .hand = *job.hand_id,
-                                          .chains = &chains,
-                                          .reference_posture = reference.value_or("")});
+  std::optional<std::string> reference;
+  if (source == "mri") {
+    HANDKIN_ASSIGN_OR_RETURN(reference, LatestReferencePosture(db, *job.hand_id));
+  }
+  nlohmann::json model = ModelJson(fit, poses,
+                                   {.id = model_id, .hand = *job.hand_id, .chains = &chains,
+                                    .reference_posture = reference.value_or("")});
+  model["source"] = source;
   Statement put = db.Prepare(
       "INSERT INTO models (id, hand_id, job_id, request, model, created_at) "
       "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (id) DO UPDATE SET model = excluded.model");

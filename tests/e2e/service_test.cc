@@ -559,3 +559,89 @@ TEST_F(Service, CancellingAJob) {
 
 }  // namespace
 }  // namespace handkin
+
+namespace handkin {
+namespace {
+
+// Issue 7 through the API: marker files up, segment poses at once, a fit of Section II-F's
+// MoCap joint set as a job, and the comparison of two models' residuals - which grow when the
+// markers slide more over their bones.
+TEST_F(Service, MotionCaptureUploadFitAndComparison) {
+  testing::TempDir phantoms;
+  for (const char* artefact : {"0.3", "6"}) {
+    const auto r = testing::RunHandkin(fmt::format(
+        "phantom --quiet --truth-only --postures 19 --seed 3 --skin-artefact-mm {} --out {}",
+        artefact, phantoms.File(artefact)));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  std::map<std::string, std::string> models;
+  for (const char* artefact : {"0.3", "6"}) {
+    const std::string hand = CreateHand(alice_);
+    const std::string mocap = "/v1/hands/" + hand + "/mocap";
+    const HttpResult up =
+        server_->Upload(mocap + "?reference_frame=1", alice_, phantoms.File(std::string(artefact) + "/mocap.trc"));
+    ASSERT_EQ(up.status, 200) << up.body;
+    EXPECT_EQ(up.Json()["segments"].size(), 17u);  // the palm is one segment
+    EXPECT_EQ(up.Json()["postures"].size(), 19u);
+    EXPECT_EQ(up.Json()["markers"], 51);
+    // Bad files and bad frames are refused and the recording stays as it was.
+    const std::string junk = dir_.File("junk.trc");
+    testing::WriteFile(junk, "PathFileType\t4\t(X/Y/Z)\tjunk.trc\nnonsense\n");
+    HttpResult bad = server_->Upload(mocap, alice_, junk);
+    EXPECT_EQ(bad.status, 400);
+    EXPECT_NE(bad.Json()["type"].get<std::string>().find("mocap-invalid"), std::string::npos);
+    bad = server_->Upload(mocap + "?frames=2,999", alice_,
+                          phantoms.File(std::string(artefact) + "/mocap.trc"));
+    EXPECT_EQ(bad.status, 400) << bad.body;
+    EXPECT_EQ(server_->Upload(mocap + "?frames=2,x", alice_, junk).status, 400);
+    const HttpResult got = server_->Request("GET", mocap, alice_);
+    ASSERT_EQ(got.status, 200);
+    EXPECT_EQ(got.Json()["sha256"], up.Json()["sha256"]);
+    EXPECT_EQ(got.Json()["poses"].size(), 19u * 19u);
+    EXPECT_EQ(server_->Request("GET", mocap, bob_).status, 404);
+
+    const HttpResult fit = server_->Request("POST", "/v1/hands/" + hand + "/models", alice_,
+                                            R"({"source": "mocap"})");
+    ASSERT_EQ(fit.status, 202) << fit.body;
+    const nlohmann::json done = Wait(fit.Json()["id"]);
+    ASSERT_EQ(done["state"], "succeeded") << done.dump();
+    models[artefact] = done["result"]["model"];
+    const nlohmann::json m =
+        server_->Request("GET", "/v1/models/" + models[artefact], alice_).Json();
+    EXPECT_EQ(m["source"], "mocap");
+    for (const auto& j : m["joints"]) {
+      if (j["name"] == "CMC1") {
+        EXPECT_EQ(j["type"], "2na");
+      }
+      if (j["name"] == "IMC3") {
+        EXPECT_FALSE(j["fitted"].get<bool>());
+      }
+    }
+  }
+  EXPECT_EQ(server_
+                ->Request("POST", "/v1/hands/" + CreateHand(alice_) + "/models", alice_,
+                          R"({"source": "mocap"})")
+                .status,
+            409);  // no recording yet
+
+  const std::string url = "/v1/models/" + models["0.3"] + "/comparison?mocap=" + models["6"];
+  const HttpResult c = server_->Request("GET", url, alice_);
+  ASSERT_EQ(c.status, 200) << c.body;
+  const nlohmann::json comparison = c.Json();
+  ASSERT_EQ(comparison["comparisons"].size(), 4u);
+  const auto& joints_rot = comparison["comparisons"][0];
+  EXPECT_EQ(joints_rot["residuals"], "single joints");
+  EXPECT_GT(joints_rot["mocap"]["mean"].get<double>(), joints_rot["mri"]["mean"].get<double>());
+  EXPECT_LT(joints_rot["p"].get<double>(), 0.05);
+  EXPECT_TRUE(joints_rot["significant"].get<bool>());
+  EXPECT_EQ(comparison["joints"].size(), 15u);
+  const HttpResult html = server_->Request("GET", url + "&format=html", alice_);
+  EXPECT_EQ(html.headers.at("content-type"), "text/html; charset=utf-8");
+  EXPECT_NE(html.body.find("<svg"), std::string::npos);
+  EXPECT_EQ(server_->Request("GET", url, bob_).status, 404);
+  EXPECT_EQ(server_->Request("GET", "/v1/models/" + models["0.3"] + "/comparison", alice_).status,
+            400);
+}
+
+}  // namespace
+}  // namespace handkin
