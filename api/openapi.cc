@@ -34,6 +34,13 @@ const std::vector<Operation>& Operations() {
       {"post", "/v1/hands/{hand}/postures",
        "multipart/form-data: a posture field and labels and/or image files (the web form)", 200,
        "file"},
+      {"put", "/v1/hands/{hand}/mocap",
+       "Upload a motion capture recording (TRC, or CSV Frame,Time,M_X,M_Y,M_Z,...); query "
+       "reference_frame|reference_time, frames=2,3,...|times=..., markers=PP2=a,b,c;PALM=...; "
+       "answers with the segments and postures found",
+       200, "file"},
+      {"get", "/v1/hands/{hand}/mocap", "The recording's segments, postures and segment poses", 200,
+       nullptr},
       {"get", "/v1/hands/{hand}/postures", "Postures: files, bones found, problems", 200, nullptr},
       {"get", "/v1/hands/{hand}/postures/{posture}", "One posture", 200, nullptr},
       {"post", "/v1/hands/{hand}/registrations",
@@ -45,7 +52,9 @@ const std::vector<Operation>& Operations() {
       {"put", "/v1/hands/{hand}/poses/{posture}/{bone}",
        "Review a pose: {cluster: k} or {discard: true}", 200, "json"},
       {"post", "/v1/hands/{hand}/models",
-       "Fit a model {preset? | rot_limit_deg, trans_limit_mm; joint_types?}: a job", 202, "json"},
+       "Fit a model {source? (mri|mocap), preset? (simple|intermediate|complex|mocap) | "
+       "rot_limit_deg, trans_limit_mm; joint_types?}: a job",
+       202, "json"},
       {"get", "/v1/models/{model}", "A fitted model", 200, nullptr},
       {"post", "/v1/models/{model}/pose",
        "Forward kinematics: {coordinates: {MCP2_flexion: 30, ...}} (deg) -> every bone's pose", 200,
@@ -54,8 +63,13 @@ const std::vector<Operation>& Operations() {
        "The OpenSim bundle: a zip of <name>/<name>.osim and <name>/Geometry/<BONE>.vtp", 200,
        nullptr},
       {"get", "/v1/models/{model}/report",
-       "Discrepancy report, ?format=json|csv|html (one self-contained page with SVG plots)", 200,
-       nullptr},
+       "Discrepancy report, ?format=json|csv|html (one self-contained page with SVG plots); "
+       "?mocap=<model> adds the MRI-versus-MoCap comparison",
+       200, nullptr},
+      {"get", "/v1/models/{model}/comparison",
+       "MRI versus MoCap: ?mocap=<model fitted to motion capture>, ?format=json|html; mean "
+       "residuals of single joints and whole fingers per source, n, Student's t-test p-values",
+       200, nullptr},
   };
   return ops;
 }

@@ -38,6 +38,12 @@ std::string_view WebFormHtml() {
  <button onclick="startFit()">Fit</button>
  <progress id="fitProgress" value="0" max="1"></progress><div id="fitStatus"></div>
  <div id="model"></div></section>
+<section><h2>6. Motion capture (optional)</h2>
+ <p>A TRC or CSV file with three markers per segment (<code>PP2_1</code>..<code>PP2_3</code>, the palm <code>PALM_1</code>..<code>PALM_3</code>).
+ Reference frame <input id="mocapRef" value="1" size="5"> posture frames <input id="mocapFrames" placeholder="all others" size="20"></p>
+ <input type="file" id="mocapFile"> <button onclick="uploadMocap()">Upload and fit the MoCap model</button>
+ <progress id="mocapProgress" value="0" max="1"></progress><div id="mocapStatus"></div>
+ <div id="comparison"></div></section>
 <div id="error" class="err"></div>
 <script>
 const $ = id => document.getElementById(id);
@@ -100,11 +106,30 @@ async function startJob(what, body) {
   const j = await call('POST', '/v1/hands/' + $('hand').value + '/' + what, body);
   await poll(j.id, 'regProgress', 'regStatus'); loadHand();
 }
+let mriModel = null;
+async function uploadMocap() {
+  const f = $('mocapFile').files[0];
+  if (!f) { $('error').textContent = 'choose a TRC or CSV file'; return; }
+  let q = '?reference_frame=' + encodeURIComponent($('mocapRef').value.trim());
+  if ($('mocapFrames').value.trim()) q += '&frames=' + encodeURIComponent($('mocapFrames').value.trim());
+  const r = await fetch('/v1/hands/' + $('hand').value + '/mocap' + q, {method: 'PUT', headers: headers(), body: f});
+  const m = await r.json();
+  if (!r.ok) { $('error').textContent = (m.title || r.status) + ': ' + (m.detail || ''); return; }
+  $('mocapStatus').textContent = m.segments.length + ' segments, ' + m.postures.length + ' postures' +
+    (m.skipped.length ? '; skipped: ' + m.skipped.join('; ') : '');
+  const j = await call('POST', '/v1/hands/' + $('hand').value + '/models', {source: 'mocap'});
+  const done = await poll(j.id, 'mocapProgress', 'mocapStatus');
+  if (done.state !== 'succeeded') return;
+  if (!mriModel) { $('comparison').textContent = 'MoCap model ' + done.result.model + ' fitted; fit the MRI model (5.) to compare.'; return; }
+  const c = await fetch('/v1/models/' + mriModel + '/comparison?format=html&mocap=' + done.result.model, {headers: headers()});
+  $('comparison').innerHTML = await c.text();
+}
 async function startFit() {
   const j = await call('POST', '/v1/hands/' + $('hand').value + '/models', {preset: $('preset').value});
   const done = await poll(j.id, 'fitProgress', 'fitStatus');
   if (done.state !== 'succeeded') return;
   const m = await call('GET', '/v1/models/' + done.result.model);
+  mriModel = m.id;
   const url = URL.createObjectURL(new Blob([JSON.stringify(m, null, 1)], {type: 'application/json'}));
   const rep = await fetch('/v1/models/' + m.id + '/report?format=html', {headers: headers()});
   const repUrl = URL.createObjectURL(new Blob([await rep.text()], {type: 'text/html'}));

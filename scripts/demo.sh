@@ -98,7 +98,31 @@ print(f"   OpenSim bundle -> {sys.argv[1]}: {osim}, {meshes} bone meshes, "
       f"{xml.count('<CustomJoint ')} CustomJoints")
 PY
 
-echo "== 6. against the phantom's truth: the poses, then the model"
+echo "== 6. motion capture of the same postures (the phantom's mocap.trc: 3 markers per segment," \
+  "skin artefact 2 mm), Section II-F's MoCap model, and MRI versus MoCap"
+curl -sS --fail-with-body -H "$auth" -T "$out/phantom/mocap.trc" \
+  "$url/v1/hands/$hand/mocap?reference_frame=1" >"$out/mocap.json"
+echo "   $(field "['segments'].__len__()" <"$out/mocap.json") segments," \
+  "$(field "['postures'].__len__()" <"$out/mocap.json") postures"
+job=$(api POST "/v1/hands/$hand/models" '{"source": "mocap"}' | field "['id']")
+poll "$job"
+mocap_model=$(api GET "/v1/jobs/$job" | field "['result']['model']")
+# Like the paper, the same joint set (and DoF) on both sources: the MRI poses fitted with it.
+job=$(api POST "/v1/hands/$hand/models" '{"preset": "mocap"}' | field "['id']")
+poll "$job"
+mri_model=$(api GET "/v1/jobs/$job" | field "['result']['model']")
+api GET "/v1/models/$mri_model/comparison?mocap=$mocap_model" >"$out/comparison.json"
+api GET "/v1/models/$mri_model/comparison?mocap=$mocap_model&format=html" >"$out/comparison.html"
+python3 - "$out/comparison.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+for r in c["comparisons"]:
+    print(f"   {r['residuals']:>13} {r['quantity']:<11} MRI {r['mri']['mean']:.2f} {r['unit']} "
+          f"(n {r['mri']['n']})  MoCap {r['mocap']['mean']:.2f} {r['unit']} (n {r['mocap']['n']})"
+          f"  p = {r['p']:.3g}{'  significant' if r['significant'] else ''}")
+PY
+
+echo "== 7. against the phantom's truth: the poses, then the model"
 "$handkin" compare --truth "$out/phantom/truth.json" "$out/poses.json"
 "$handkin" compare --truth "$out/phantom/truth.json" --model "$out/model.json"
-echo "== done: phantom, data directory, poses.json, model.json, report.html and hand.osim.zip in $out"
+echo "== done: phantom, data directory, poses.json, model.json, report.html, hand.osim.zip and comparison.json/.html in $out"
