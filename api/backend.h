@@ -68,8 +68,7 @@ class Backend {
   // sit on which segment, `params` is the request as it is stored. Replaces the hand's
   // previous recording.
   virtual StatusOr<nlohmann::json> PutMocap(const Principal& who, const std::string& hand,
-                                            const Upload& upload,
-                                            const SegmentPoseOptions& options,
+                                            const Upload& upload, const SegmentPoseOptions& options,
                                             const nlohmann::json& params) = 0;
   virtual StatusOr<nlohmann::json> GetMocap(const Principal& who, const std::string& hand) = 0;
   // {"source": "mri" (default) | "mocap", ...FitOptionsFromJson's fields}; a MoCap fit uses

@@ -102,7 +102,8 @@ StatusOr<SegmentPoseOptions> MocapOptions(const Request& r, nlohmann::json* para
   };
   if (get("reference_frame") && get("reference_time"))
     return InvalidArgumentError("query-invalid", "give reference_frame or reference_time");
-  if (get("frames") && get("times")) return InvalidArgumentError("query-invalid", "give frames or times");
+  if (get("frames") && get("times"))
+    return InvalidArgumentError("query-invalid", "give frames or times");
   if (const std::string* v = get("reference_frame")) {
     HANDKIN_ASSIGN_OR_RETURN(const auto f, NumberList<int64_t>("reference_frame", *v));
     if (f.size() != 1) return InvalidArgumentError("query-invalid", "one reference_frame");
@@ -204,45 +205,44 @@ void AddV1Routes(Router& router, Backend& b) {
           }));
 
   for (const char* kind : {"labels", "image"}) {
-    router.Add(
-        "PUT", fmt::format("/v1/hands/{{hand}}/postures/{{posture}}/{}", kind),
-        WithAuth(b,
-                 [&b, kind = std::string(kind)](const Request& r, const PathParams& p,
-                                                const Principal& who) -> StatusOr<Response> {
-                   std::optional<std::string> labels;
-                   if (auto it = r.query.find("labels"); it != r.query.end()) labels = it->second;
-                   HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
-                   HANDKIN_ASSIGN_OR_RETURN(
-                       const nlohmann::json posture,
-                       b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
-                                        {r.body_file, r.body_size, r.body_sha256}, labels));
-                   return Response::Json(200, posture);
-                 }),
-        /*upload=*/true);
+    router.Add("PUT", fmt::format("/v1/hands/{{hand}}/postures/{{posture}}/{}", kind),
+               WithAuth(b,
+                        [&b, kind = std::string(kind)](const Request& r, const PathParams& p,
+                                                       const Principal& who) -> StatusOr<Response> {
+                          std::optional<std::string> labels;
+                          if (auto it = r.query.find("labels"); it != r.query.end())
+                            labels = it->second;
+                          HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
+                          HANDKIN_ASSIGN_OR_RETURN(
+                              const nlohmann::json posture,
+                              b.PutPostureFile(who, p.at("hand"), p.at("posture"), kind,
+                                               {r.body_file, r.body_size, r.body_sha256}, labels));
+                          return Response::Json(200, posture);
+                        }),
+               /*upload=*/true);
   }
-  router.Add(
-      "PUT", "/v1/hands/{hand}/mocap",
-      WithAuth(b,
-               [&b](const Request& r, const PathParams& p,
-                    const Principal& who) -> StatusOr<Response> {
-                 const auto remove_upload = [&r] {
-                   std::error_code ec;
-                   std::filesystem::remove(r.body_file, ec);
-                 };
-                 HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
-                 nlohmann::json params = nlohmann::json::object();
-                 auto options = MocapOptions(r, &params);
-                 if (!options.ok()) {
-                   remove_upload();
-                   return options.status();
-                 }
-                 HANDKIN_ASSIGN_OR_RETURN(
-                     const nlohmann::json mocap,
-                     b.PutMocap(who, p.at("hand"), {r.body_file, r.body_size, r.body_sha256},
-                                *options, params));
-                 return Response::Json(200, mocap);
-               }),
-      /*upload=*/true);
+  router.Add("PUT", "/v1/hands/{hand}/mocap",
+             WithAuth(b,
+                      [&b](const Request& r, const PathParams& p,
+                           const Principal& who) -> StatusOr<Response> {
+                        const auto remove_upload = [&r] {
+                          std::error_code ec;
+                          std::filesystem::remove(r.body_file, ec);
+                        };
+                        HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
+                        nlohmann::json params = nlohmann::json::object();
+                        auto options = MocapOptions(r, &params);
+                        if (!options.ok()) {
+                          remove_upload();
+                          return options.status();
+                        }
+                        HANDKIN_ASSIGN_OR_RETURN(
+                            const nlohmann::json mocap,
+                            b.PutMocap(who, p.at("hand"), {r.body_file, r.body_size, r.body_sha256},
+                                       *options, params));
+                        return Response::Json(200, mocap);
+                      }),
+             /*upload=*/true);
   router.Add(
       "GET", "/v1/hands/{hand}/mocap",
       WithAuth(
@@ -418,8 +418,8 @@ void AddV1Routes(Router& router, Backend& b) {
           [&b](const Request& r, const PathParams& p, const Principal& who) -> StatusOr<Response> {
             const auto mocap = r.query.find("mocap");
             if (mocap == r.query.end()) {
-              return InvalidArgumentError("query-invalid",
-                                          "?mocap=<model> names the model fitted to motion capture");
+              return InvalidArgumentError(
+                  "query-invalid", "?mocap=<model> names the model fitted to motion capture");
             }
             const std::string format = r.query.count("format") ? r.query.at("format") : "json";
             if (format != "json" && format != "html") {
@@ -432,9 +432,10 @@ void AddV1Routes(Router& router, Backend& b) {
             if (format == "json") return Response::Json(200, c);
             Response out;
             out.content_type = "text/html; charset=utf-8";
-            out.body = "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus "
-                       "MoCap</title></head><body style='font-family:sans-serif'>" +
-                       ComparisonHtml(c) + "</body></html>";
+            out.body =
+                "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus "
+                "MoCap</title></head><body style='font-family:sans-serif'>" +
+                ComparisonHtml(c) + "</body></html>";
             return out;
           }));
 

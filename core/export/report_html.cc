@@ -1,12 +1,12 @@
 #include "core/export/report_html.h"
 
-#include "core/mocap/comparison.h"
-
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
+
+#include "core/mocap/comparison.h"
 
 namespace handkin {
 namespace {

@@ -15,7 +15,9 @@
 namespace handkin {
 namespace {
 
-bool IsPalmJoint(const std::string& name) { return name.rfind("IMC", 0) == 0; }
+bool IsPalmJoint(const std::string& name) {
+  return name.rfind("IMC", 0) == 0;
+}
 
 struct Sample {
   std::vector<double> rot, trans;
@@ -72,9 +74,10 @@ nlohmann::json Summary(const std::vector<double>& v) {
 nlohmann::json Compare(const char* what, const char* quantity, const char* unit,
                        const std::vector<double>& mri, const std::vector<double>& mocap,
                        double alpha) {
-  nlohmann::json c = {{"residuals", what},   {"quantity", quantity},    {"unit", unit},
-                      {"mri", Summary(mri)}, {"mocap", Summary(mocap)}, {"t", nullptr},
-                      {"df", nullptr},       {"p", nullptr},            {"significant", nullptr}};
+  nlohmann::json c = {
+      {"residuals", what},       {"quantity", quantity}, {"unit", unit},  {"mri", Summary(mri)},
+      {"mocap", Summary(mocap)}, {"t", nullptr},         {"df", nullptr}, {"p", nullptr},
+      {"significant", nullptr}};
   if (const auto t = UnpairedTTest(mri, mocap); t.ok()) {
     c["t"] = t->t;
     c["df"] = t->df;
@@ -126,7 +129,8 @@ StatusOr<nlohmann::json> CompareModels(const nlohmann::json& mri_model,
                                 "the two models have no fitted finger or thumb joint in common");
   }
   nlohmann::json comparisons = nlohmann::json::array();
-  comparisons.push_back(Compare("single joints", "rotation", "deg", mri.joints.rot, mocap.joints.rot, alpha));
+  comparisons.push_back(
+      Compare("single joints", "rotation", "deg", mri.joints.rot, mocap.joints.rot, alpha));
   comparisons.push_back(
       Compare("single joints", "translation", "mm", mri.joints.trans, mocap.joints.trans, alpha));
   comparisons.push_back(
@@ -158,8 +162,9 @@ std::string MeansPlot(const nlohmann::json& comparisons) {
   for (const auto& c : comparisons)
     for (const char* s : {"mri", "mocap"})
       if (c[s]["mean"].is_number())
-        top_value = std::max(top_value, c[s]["mean"].get<double>() +
-                                            (c[s]["sd"].is_number() ? c[s]["sd"].get<double>() : 0));
+        top_value =
+            std::max(top_value, c[s]["mean"].get<double>() +
+                                    (c[s]["sd"].is_number() ? c[s]["sd"].get<double>() : 0));
   top_value = top_value > 0 ? top_value * 1.1 : 1;
   const auto y = [&](double v) { return h - bottom - v / top_value * (h - bottom - top); };
   std::string svg = fmt::format(
@@ -181,8 +186,9 @@ std::string MeansPlot(const nlohmann::json& comparisons) {
           x, y(mean), y(0) - y(mean), s == 0 ? kMriColour : kMocapColour, s == 0 ? "MRI" : "MoCap",
           c["residuals"].get<std::string>(), mean, c["unit"].get<std::string>(), sd,
           side["n"].get<int>());
-      svg += fmt::format("<line x1='{0:.1f}' x2='{0:.1f}' y1='{1:.1f}' y2='{2:.1f}' stroke='#333'/>",
-                         x + 17, y(mean + sd), y(std::max(0.0, mean - sd)));
+      svg +=
+          fmt::format("<line x1='{0:.1f}' x2='{0:.1f}' y1='{1:.1f}' y2='{2:.1f}' stroke='#333'/>",
+                      x + 17, y(mean + sd), y(std::max(0.0, mean - sd)));
     }
     svg += fmt::format(
         "<text x='{:.1f}' y='{:.1f}' text-anchor='middle'>{} ({})</text>"
@@ -219,8 +225,9 @@ std::string ComparisonHtml(const nlohmann::json& c) {
         r["mocap"]["n"].get<int>(), Fixed(r["t"], 2), Fixed(r["p"], 4),
         r["significant"].is_boolean() ? (r["significant"].get<bool>() ? "yes" : "no") : "-");
   }
-  html += "</table><table><tr><th>joint</th><th>MRI rot. deg</th><th>MRI trans. mm</th>"
-          "<th>MoCap rot. deg</th><th>MoCap trans. mm</th></tr>";
+  html +=
+      "</table><table><tr><th>joint</th><th>MRI rot. deg</th><th>MRI trans. mm</th>"
+      "<th>MoCap rot. deg</th><th>MoCap trans. mm</th></tr>";
   for (const auto& j : c["joints"]) {
     html += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                         j["joint"].get<std::string>(), Fixed(j["mri"]["rot_mean_deg"], 2),

@@ -162,7 +162,8 @@ StatusOr<MarkerTrajectories> ParseTrc(std::string_view text) {
       scale = *s;
     } else if (keys[i] == "DataRate" || keys[i] == "NumFrames" || keys[i] == "NumMarkers") {
       const auto v = Number(values[i]);
-      if (!v || std::isnan(*v) || *v < 0) return Invalid(3, fmt::format("{} is not a number", keys[i]));
+      if (!v || std::isnan(*v) || *v < 0)
+        return Invalid(3, fmt::format("{} is not a number", keys[i]));
       if (keys[i] == "DataRate") m.rate_hz = *v;
       if (keys[i] == "NumFrames") frames_said = static_cast<int64_t>(*v);
       if (keys[i] == "NumMarkers") markers_said = static_cast<int64_t>(*v);
@@ -176,8 +177,8 @@ StatusOr<MarkerTrajectories> ParseTrc(std::string_view text) {
     if (!names[i].empty()) m.markers.emplace_back(names[i]);
   HANDKIN_RETURN_IF_ERROR(CheckNames(m, 4));
   if (static_cast<int64_t>(m.markers.size()) != markers_said) {
-    return Invalid(4, fmt::format("{} marker names, NumMarkers says {}", m.markers.size(),
-                                  markers_said));
+    return Invalid(
+        4, fmt::format("{} marker names, NumMarkers says {}", m.markers.size(), markers_said));
   }
   for (size_t i = 5; i < lines.size(); ++i) {
     if (IsBlank(lines[i])) continue;  // the blank line after the header, a trailing newline

@@ -26,10 +26,10 @@
 namespace handkin {
 
 struct MarkerTrajectories {
-  double rate_hz = 0;              // 0 when the file does not say (CSV)
+  double rate_hz = 0;  // 0 when the file does not say (CSV)
   std::vector<std::string> markers;
-  std::vector<int64_t> frames;     // frame numbers as in the file
-  std::vector<double> times;       // seconds
+  std::vector<int64_t> frames;  // frame numbers as in the file
+  std::vector<double> times;    // seconds
   // positions[f][m]: marker m in frame f (mm); NaN components where it was not seen.
   std::vector<std::vector<Eigen::Vector3d>> positions;
 

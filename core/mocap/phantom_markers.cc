@@ -13,10 +13,10 @@ namespace handkin {
 namespace {
 
 struct Marker {
-  Bone bone;           // the bone it rides on
-  Joint joint;         // whose flexion moves the skin under it
+  Bone bone;    // the bone it rides on
+  Joint joint;  // whose flexion moves the skin under it
   bool has_joint;
-  Eigen::Vector3d at;  // reference posture, scanner frame (mm)
+  Eigen::Vector3d at;     // reference posture, scanner frame (mm)
   Eigen::Vector3d slide;  // unit direction of its skin artefact
   std::string name;
 };
@@ -26,9 +26,11 @@ Eigen::Vector3d LongAxis(const PhantomTruth& truth, Bone b) {
   const std::vector<Joint> children = ChildJointsOf(b);
   for (Joint j : children) {
     const Bone child = InfoOf(j).child;
-    if (InfoOf(child).finger == InfoOf(b).finger) return (truth.centroids[Index(child)] - c).normalized();
+    if (InfoOf(child).finger == InfoOf(b).finger)
+      return (truth.centroids[Index(child)] - c).normalized();
   }
-  if (const auto up = ParentJointOf(b)) return (c - truth.centroids[Index(InfoOf(*up).parent)]).normalized();
+  if (const auto up = ParentJointOf(b))
+    return (c - truth.centroids[Index(InfoOf(*up).parent)]).normalized();
   return Eigen::Vector3d::UnitY();
 }
 
@@ -98,8 +100,7 @@ StatusOr<MarkerTrajectories> SimulatePhantomMarkers(const PhantomTruth& truth,
       const double amount = std::min(1.0, std::sqrt(flexion) / (M_PI / 2));
       const Eigen::Vector3d on_bone = m.at + options.skin_artefact_mm * amount * m.slide;
       Eigen::Vector3d x = posture.poses[Index(m.bone)] * on_bone;
-      if (p > 0 || options.noise_mm > 0)
-        x += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      if (p > 0 || options.noise_mm > 0) x += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
       row.push_back(x);
     }
     out.positions.push_back(std::move(row));

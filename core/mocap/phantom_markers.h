@@ -18,9 +18,9 @@ namespace handkin {
 
 struct PhantomMarkerOptions {
   double skin_artefact_mm = 2.0;
-  double noise_mm = 0.1;          // per coordinate, RMS
-  double rate_hz = 100;           // frames are 1 / rate apart
-  double skin_height_mm = 6.0;    // markers sit this far dorsal of the bone's centroid axis
+  double noise_mm = 0.1;        // per coordinate, RMS
+  double rate_hz = 100;         // frames are 1 / rate apart
+  double skin_height_mm = 6.0;  // markers sit this far dorsal of the bone's centroid axis
   uint64_t seed = 1;
 
   bool IsValid(std::string* why) const;

@@ -14,11 +14,13 @@
 namespace handkin {
 namespace {
 
-bool IsPalm(Bone b) { return b == Bone::kMC3 || b == Bone::kMC4 || b == Bone::kMC5; }
+bool IsPalm(Bone b) {
+  return b == Bone::kMC3 || b == Bone::kMC4 || b == Bone::kMC5;
+}
 
 // Registration's sigmas have no counterpart here; the fit residual stands in, with floors so
 // that eq. 12's weights stay finite for noise-free markers.
-constexpr double kMinSigmaT = 0.01;            // mm
+constexpr double kMinSigmaT = 0.01;               // mm
 constexpr double kMinSigmaR = 0.01 * M_PI / 180;  // rad
 
 std::vector<std::string> SplitNames(std::string_view text) {
@@ -52,7 +54,8 @@ MarkerSet MarkerSet::Default() {
   MarkerSet m;
   for (const BoneInfo& b : AllBones()) {
     const std::string segment = IsPalm(b.bone) ? "PALM" : std::string(b.name);
-    for (int k = 1; k <= 3; ++k) m.markers[Index(b.bone)].push_back(fmt::format("{}_{}", segment, k));
+    for (int k = 1; k <= 3; ++k)
+      m.markers[Index(b.bone)].push_back(fmt::format("{}_{}", segment, k));
   }
   return m;
 }
@@ -186,9 +189,10 @@ nlohmann::json SegmentPoses::ToJson(int64_t reference_frame) const {
                     {"bones", palm ? nlohmann::json{"MC3", "MC4", "MC5"}
                                    : nlohmann::json{std::string(NameOf(s.bone))}},
                     {"origin_mm", handkin::ToJson(s.frame.translation)},
-                    {"axes", {{"x", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(0)))},
-                              {"y", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(1)))},
-                              {"z", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(2)))}}}});
+                    {"axes",
+                     {{"x", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(0)))},
+                      {"y", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(1)))},
+                      {"z", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(2)))}}}});
   }
   return {{"reference_frame", reference_frame},
           {"postures", poses.postures()},

@@ -12,10 +12,10 @@
 #include <map>
 
 #include "core/export/osim_bundle.h"
-#include "core/mocap/marker_trajectories.h"
 #include "core/io/json_geometry.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
+#include "core/mocap/marker_trajectories.h"
 #include "core/volume/volume.h"
 #include "server/store/job_store.h"
 #include "server/store/sha256.h"
@@ -513,8 +513,7 @@ nlohmann::json MocapSummary(nlohmann::json result, const std::string& hand,
 
 }  // namespace
 
-StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who,
-                                                 const std::string& hand,
+StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, const std::string& hand,
                                                  const api::Upload& upload,
                                                  const SegmentPoseOptions& options,
                                                  const nlohmann::json& params) {
@@ -528,8 +527,8 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who,
   if (upload.path.empty() || upload.size == 0)
     return InvalidArgumentError("upload-empty", "the request body is empty");
   if (upload.size > kMaxMocapBytes) {
-    return ResourceExhaustedError("upload-too-large",
-                                  fmt::format("marker files are limited to {} bytes", kMaxMocapBytes));
+    return ResourceExhaustedError(
+        "upload-too-large", fmt::format("marker files are limited to {} bytes", kMaxMocapBytes));
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());

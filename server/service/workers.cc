@@ -227,7 +227,9 @@ StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progr
     HANDKIN_ASSIGN_OR_RETURN(reference, LatestReferencePosture(db, *job.hand_id));
   }
   nlohmann::json model = ModelJson(fit, poses,
-                                   {.id = model_id, .hand = *job.hand_id, .chains = &chains,
+                                   {.id = model_id,
+                                    .hand = *job.hand_id,
+                                    .chains = &chains,
                                     .reference_posture = reference.value_or("")});
   model["source"] = source;
   Statement put = db.Prepare(

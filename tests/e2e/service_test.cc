@@ -578,8 +578,8 @@ TEST_F(Service, MotionCaptureUploadFitAndComparison) {
   for (const char* artefact : {"0.3", "6"}) {
     const std::string hand = CreateHand(alice_);
     const std::string mocap = "/v1/hands/" + hand + "/mocap";
-    const HttpResult up =
-        server_->Upload(mocap + "?reference_frame=1", alice_, phantoms.File(std::string(artefact) + "/mocap.trc"));
+    const HttpResult up = server_->Upload(mocap + "?reference_frame=1", alice_,
+                                          phantoms.File(std::string(artefact) + "/mocap.trc"));
     ASSERT_EQ(up.status, 200) << up.body;
     EXPECT_EQ(up.Json()["segments"].size(), 17u);  // the palm is one segment
     EXPECT_EQ(up.Json()["postures"].size(), 19u);
@@ -600,8 +600,8 @@ TEST_F(Service, MotionCaptureUploadFitAndComparison) {
     EXPECT_EQ(got.Json()["poses"].size(), 19u * 19u);
     EXPECT_EQ(server_->Request("GET", mocap, bob_).status, 404);
 
-    const HttpResult fit = server_->Request("POST", "/v1/hands/" + hand + "/models", alice_,
-                                            R"({"source": "mocap"})");
+    const HttpResult fit =
+        server_->Request("POST", "/v1/hands/" + hand + "/models", alice_, R"({"source": "mocap"})");
     ASSERT_EQ(fit.status, 202) << fit.body;
     const nlohmann::json done = Wait(fit.Json()["id"]);
     ASSERT_EQ(done["state"], "succeeded") << done.dump();

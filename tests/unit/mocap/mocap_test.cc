@@ -68,7 +68,8 @@ TEST(SegmentPoses, FramesByNumberOrTimeAndMarkerNamesOverridden) {
   EXPECT_EQ(s.poses.postures(), (std::vector<std::string>{"f3", "f6"}));
 
   // A lab's own names: rename PP2's markers in the file, then tell the set.
-  for (int k = 0; k < 3; ++k) m.markers[*m.MarkerIndex(fmt::format("PP2_{}", k + 1))] = fmt::format("idx_prox_{}", k);
+  for (int k = 0; k < 3; ++k)
+    m.markers[*m.MarkerIndex(fmt::format("PP2_{}", k + 1))] = fmt::format("idx_prox_{}", k);
   EXPECT_EQ(ComputeSegmentPoses(m, o).value().poses.Find("f3", Bone::kPP2), nullptr);
   o.markers = MarkerSet::Parse("PP2=idx_prox_0,idx_prox_1,idx_prox_2").value();
   EXPECT_NE(ComputeSegmentPoses(m, o).value().poses.Find("f3", Bone::kPP2), nullptr);
@@ -128,8 +129,7 @@ TEST(MocapModel, TheMocapSetFitsOnePalmJointAndThePaperTypes) {
       continue;
     }
     ASSERT_TRUE(j["fitted"].get<bool>()) << name;
-    const std::string expected =
-        name == "CMC1" ? "2na" : name.rfind("MCP", 0) == 0 ? "2oia" : "1a";
+    const std::string expected = name == "CMC1" ? "2na" : name.rfind("MCP", 0) == 0 ? "2oia" : "1a";
     EXPECT_EQ(j["type"], expected) << name;
   }
   EXPECT_EQ(model["dof"].get<int>(), 1 + 2 + 5 * 2 + 9);  // palm, CMC1, MCPs, the rest
