@@ -662,8 +662,12 @@ StatusOr<std::string> ReferencePostureOf(Database& db, const nlohmann::json& mod
 StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
                                                     const std::string& model_id) {
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, GetModel(who, model_id));
-  const std::string path = fmt::format("{}/exports/{}.osim.zip", data_dir_, model_id);
-  if (std::filesystem::exists(path)) return path;
+  if (model.value("source", "mri") == "mocap") {
+    return FailedPreconditionError(
+        "osim-needs-mri",
+        "a model fitted to motion capture has no segmentation for its bodies' meshes and "
+        "masses; export the hand's MRI model");
+  }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_ASSIGN_OR_RETURN(const std::string reference, ReferencePostureOf(*db, model));
   Statement s = db->Prepare(
@@ -680,9 +684,14 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   if (const auto mapping = s.OptionalText(1)) {
     HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*mapping));
   }
-  const std::string labels_path = FilePath(s.Text(0));
+  const std::string labels_sha256 = s.Text(0);
   s.Reset();
-  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(labels_path, read));
+  // Kept per model and reference label map: a label map uploaded again makes a new bundle.
+  const std::string path =
+      fmt::format("{}/exports/{}-{}.osim.zip", data_dir_, model_id, labels_sha256.substr(0, 16));
+  if (std::filesystem::exists(path)) return path;
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
+                           ReadLabelVolume(FilePath(labels_sha256), read));
   OsimBundleOptions options;
   options.name = "handkin_" + model_id;
   options.credits = fmt::format("handkin model {} of hand {}, reference posture {}", model_id,

@@ -638,6 +638,14 @@ TEST_F(Service, MotionCaptureUploadFitAndComparison) {
   const HttpResult html = server_->Request("GET", url + "&format=html", alice_);
   EXPECT_EQ(html.headers.at("content-type"), "text/html; charset=utf-8");
   EXPECT_NE(html.body.find("<svg"), std::string::npos);
+  const HttpResult report = server_->Request(
+      "GET", "/v1/models/" + models["0.3"] + "/report?format=html&mocap=" + models["6"], alice_);
+  ASSERT_EQ(report.status, 200) << report.body;
+  EXPECT_NE(report.body.find("MRI versus motion capture"), std::string::npos);
+  // A MoCap model has no segmentation to mesh: its bundle is refused with a reason.
+  const HttpResult osim = server_->Request("GET", "/v1/models/" + models["6"] + "/osim", alice_);
+  EXPECT_EQ(osim.status, 409);
+  EXPECT_NE(osim.Json()["type"].get<std::string>().find("osim-needs-mri"), std::string::npos);
   EXPECT_EQ(server_->Request("GET", url, bob_).status, 404);
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + models["0.3"] + "/comparison", alice_).status,
             400);
