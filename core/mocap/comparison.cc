@@ -151,6 +151,13 @@ std::string Fixed(const nlohmann::json& v, int digits) {
   return v.is_number() ? fmt::format("{:.{}f}", v.get<double>(), digits) : "-";
 }
 
+// p-values span many decades: 0.079, 0.0012, 3.4e-09.
+std::string PValue(const nlohmann::json& v) {
+  if (!v.is_number()) return "-";
+  const double p = v.get<double>();
+  return p >= 0.001 ? fmt::format("{:.3g}", p) : fmt::format("{:.1e}", p);
+}
+
 constexpr const char* kMriColour = "#1b9e77";
 constexpr const char* kMocapColour = "#d95f02";
 
@@ -171,6 +178,15 @@ std::string MeansPlot(const nlohmann::json& comparisons) {
       "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-size='11'>"
       "<line x1='{}' y1='{}' x2='{}' y2='{}' stroke='#333'/>",
       w, h, left, y(0), w - 10, y(0));
+  // A value axis (degrees for the rotation groups, millimetres for the translation ones).
+  for (int k = 0; k <= 4; ++k) {
+    const double v = top_value * k / 4;
+    svg += fmt::format(
+        "<line x1='{0}' x2='{1}' y1='{2:.1f}' y2='{2:.1f}' stroke='#ddd'/>"
+        "<text x='{3}' y='{4:.1f}' text-anchor='end'>{5:.2g}</text>",
+        left, w - 10, y(v), left - 4, y(v) + 4, v);
+  }
+  svg += fmt::format("<text x='4' y='{}'>deg / mm</text>", top - 6);
   const double group = (w - left - 20) / 4;
   for (size_t g = 0; g < comparisons.size(); ++g) {
     const auto& c = comparisons[g];
@@ -195,7 +211,7 @@ std::string MeansPlot(const nlohmann::json& comparisons) {
         "<text x='{:.1f}' y='{:.1f}' text-anchor='middle'>{}, p = {}</text>",
         left + g * group + 57, h - 24, c["residuals"].get<std::string>(),
         c["quantity"].get<std::string>() == "rotation" ? "deg" : "mm", left + g * group + 57,
-        h - 10, c["quantity"].get<std::string>(), Fixed(c["p"], 3));
+        h - 10, c["quantity"].get<std::string>(), PValue(c["p"]));
   }
   svg += fmt::format(
       "<rect x='{0}' y='4' width='10' height='10' fill='{1}'/><text x='{2}' y='13'>MRI</text>"
@@ -222,7 +238,7 @@ std::string ComparisonHtml(const nlohmann::json& c) {
         r["residuals"].get<std::string>(), r["quantity"].get<std::string>(),
         r["unit"].get<std::string>(), Fixed(r["mri"]["mean"], 2), Fixed(r["mri"]["sd"], 2),
         r["mri"]["n"].get<int>(), Fixed(r["mocap"]["mean"], 2), Fixed(r["mocap"]["sd"], 2),
-        r["mocap"]["n"].get<int>(), Fixed(r["t"], 2), Fixed(r["p"], 4),
+        r["mocap"]["n"].get<int>(), Fixed(r["t"], 2), PValue(r["p"]),
         r["significant"].is_boolean() ? (r["significant"].get<bool>() ? "yes" : "no") : "-");
   }
   html +=
