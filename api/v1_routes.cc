@@ -435,8 +435,8 @@ void AddV1Routes(Router& router, Backend& b) {
             out.body =
                 "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus "
                 "MoCap</title><style>body{font-family:sans-serif;margin:2rem}table{border-collapse:"
-                       "collapse;margin:1rem 0}td,th{border-bottom:1px solid #ddd;padding:.2rem "
-                       ".6rem;text-align:right}</style></head><body>" +
+                "collapse;margin:1rem 0}td,th{border-bottom:1px solid #ddd;padding:.2rem "
+                ".6rem;text-align:right}</style></head><body>" +
                 ComparisonHtml(c) + "</body></html>";
             return out;
           }));

@@ -27,6 +27,7 @@ add_library(handkin_server STATIC
   cli/compare_command.cc
   cli/fit_command.cc
   cli/export_command.cc
+  cli/mocap_command.cc
   cli/truth_report.cc
   cli/inspect_command.cc
   cli/console_progress.cc

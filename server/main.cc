@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   handkin::cli::RegisterCompareCommand(app);
   handkin::cli::RegisterFitCommand(app);
   handkin::cli::RegisterExportCommand(app);
+  handkin::cli::RegisterMocapCommands(app);
   handkin::cli::RegisterServeCommand(app);
   CLI11_PARSE(app, argc, argv);
   return handkin::cli::ExitCode();

@@ -15,6 +15,7 @@ void RegisterRegisterCommand(CLI::App& app);
 void RegisterCompareCommand(CLI::App& app);
 void RegisterFitCommand(CLI::App& app);
 void RegisterExportCommand(CLI::App& app);
+void RegisterMocapCommands(CLI::App& app);  // mocap, compare-sources
 void RegisterServeCommand(CLI::App& app);
 
 }  // namespace handkin::cli

@@ -179,7 +179,8 @@ void RegisterFitCommand(CLI::App& app) {
       ->required();
   cmd->add_option(
       "--preset", a->preset,
-      "simple (9 deg, 6 mm), intermediate (6 deg, 3 mm; default), complex (3 deg, 2 mm)");
+      "simple (9 deg, 6 mm), intermediate (6 deg, 3 mm; default), complex (3 deg, 2 mm), mocap "
+      "(Section II-F's joint set for motion capture)");
   cmd->add_option("--rot-limit", a->rot_limit,
                   "rotational limit on a joint's weighted-mean discrepancy (deg)");
   cmd->add_option("--trans-limit", a->trans_limit, "translational limit (mm)");

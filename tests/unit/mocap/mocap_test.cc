@@ -13,6 +13,7 @@
 #include "core/mocap/phantom_markers.h"
 #include "core/mocap/segment_poses.h"
 #include "server/thread_pool.h"
+#include "tests/support/temp_dir.h"
 
 namespace handkin {
 namespace {
@@ -162,6 +163,39 @@ TEST(MocapComparison, ResidualsGrowWithTheSkinArtefact) {
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("MoCap"), std::string::npos);
   EXPECT_EQ(CompareModels(nlohmann::json::object(), mri).status().reason(), "model-invalid");
+}
+
+// The offline path: handkin phantom writes mocap.trc, handkin mocap turns it into pose JSON,
+// handkin fit --preset mocap fits it, handkin compare-sources compares with an MRI-like fit.
+TEST(MocapCommands, TheOfflinePathFromMarkersToTheComparison) {
+  testing::TempDir dir;
+  const auto run = [](const std::string& args) {
+    const auto r = testing::RunHandkin(args);
+    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
+    return r;
+  };
+  const std::string ph = dir.File("ph");
+  run(fmt::format("phantom --truth-only --quiet --postures 10 --seed 5 --out {}", ph));
+  const auto poses =
+      run(fmt::format("mocap {}/mocap.trc --reference-frame 1 --out {}/poses.json", ph, ph));
+  EXPECT_NE(poses.err.find("17 segments, 10 postures"), std::string::npos) << poses.err;
+  run(fmt::format(
+      "fit {0}/poses.json --preset mocap --no-loocv --quiet --json --out {0}/mocap.json", ph));
+  run(
+      fmt::format("fit {0}/truth.json --noise-deg 0.5 --noise-mm 0.05 --preset mocap --no-loocv "
+                  "--quiet --json --out {0}/mri.json",
+                  ph));
+  const auto c =
+      run(fmt::format("compare-sources {0}/mri.json {0}/mocap.json --html {0}/c.html", ph));
+  const nlohmann::json comparison = nlohmann::json::parse(c.out);
+  EXPECT_EQ(comparison["comparisons"].size(), 4u);
+  EXPECT_NE(testing::ReadFile(ph + "/c.html").find("<svg"), std::string::npos);
+
+  const auto bad = testing::RunHandkin(fmt::format("mocap {}/mocap.trc --frames 2,99", ph));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("mocap-frames-invalid"), std::string::npos) << bad.err;
+  testing::WriteFile(dir.File("junk.trc"), "PathFileType 4\n");
+  EXPECT_EQ(testing::RunHandkin("mocap " + dir.File("junk.trc")).exit_code, 1);
 }
 
 }  // namespace
