@@ -359,6 +359,20 @@ StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelO
   if (std::none_of(k.has_centroid.begin(), k.has_centroid.end(), [](bool b) { return b; })) {
     return InvalidArgumentError("model-invalid", "the model has no bones (no centroids)");
   }
+  // OpenSim refuses a CustomJoint whose rotation axes are colinear (cross product <= 1e-5).
+  for (const JointInfo& j : AllJoints()) {
+    const JointAxes& a = k.axes[Index(j.joint)];
+    if (!k.fitted[Index(j.joint)] || !InfoOf(a.type).intersecting) continue;
+    for (size_t p = 0; p < a.axes.size(); ++p)
+      for (size_t q = p + 1; q < a.axes.size(); ++q)
+        if (a.axes[p].direction.cross(a.axes[q].direction).norm() <= 1e-5) {
+          return InvalidArgumentError(
+              "model-degenerate",
+              fmt::format("{}: axes {} and {} are parallel, which OpenSim cannot load; pin a "
+                          "simpler type for this joint and fit again",
+                          j.name, p + 1, q + 1));
+        }
+  }
   return OsimWriter(k, options).Write();
 }
 

@@ -57,7 +57,8 @@ RigidTransform OsimBodyFrame(const ModelKinematics& model, Bone bone);
 RigidTransform GroundFrame(const ModelKinematics& model);
 
 // The .osim document. Bones without a centroid in the model are left out. kInvalidArgument
-// "model-invalid" for a model JSON of another shape or without bones.
+// "model-invalid" for a model JSON of another shape or without bones, "model-degenerate" for
+// a joint whose axes are parallel (OpenSim cannot load it).
 StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options);
 
 }  // namespace handkin

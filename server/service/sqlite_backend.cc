@@ -701,7 +701,12 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   std::error_code ec;
   std::filesystem::create_directories(data_dir_ + "/exports", ec);
   const std::string temp = fmt::format("{}.{}.tmp", path, NewId());
-  HANDKIN_RETURN_IF_ERROR(WriteOsimBundle(model, labels, temp, options).status());
+  if (Status written = WriteOsimBundle(model, labels, temp, options).status(); !written.ok()) {
+    // The model is as it was fitted: not the request's fault, the model's state (409).
+    if (written.reason() == "model-degenerate")
+      return FailedPreconditionError(written.reason(), written.message());
+    return written;
+  }
   std::filesystem::rename(temp, path, ec);
   if (ec) {
     std::filesystem::remove(temp, ec);

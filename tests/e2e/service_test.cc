@@ -6,6 +6,7 @@
 #include <boost/asio.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -408,6 +409,25 @@ TEST_F(Service, DescribesItselfAndServesTheWebForm) {
   EXPECT_EQ(form.headers.at("content-type"), "text/html; charset=utf-8");
   EXPECT_NE(form.body.find("/v1/hands"), std::string::npos);
   EXPECT_NE(form.body.find("type=\"file\""), std::string::npos);
+  for (const char* path :
+       {"/v1/models/{model}/osim", "/v1/hands/{hand}/mocap", "/v1/models/{model}/comparison"}) {
+    EXPECT_TRUE(api["paths"].contains(path)) << path;
+  }
+  // The page as a browser runs it: headless Chromium loads it from the server, its script
+  // runs without a console error, and every section is there.
+  const std::string log = dir_.File("chromium.log"), dom = dir_.File("dom.html");
+  const std::string command = fmt::format(
+      "timeout 120 chromium --headless --no-sandbox --disable-gpu --no-first-run "
+      "--user-data-dir={} --enable-logging=stderr --v=0 --dump-dom http://127.0.0.1:{}/ >{} 2>{}",
+      dir_.File("profile"), server_->port(), dom, log);
+  ASSERT_EQ(std::system(command.c_str()), 0) << testing::ReadFile(log);
+  const std::string console = testing::ReadFile(log);
+  EXPECT_EQ(console.find("Uncaught"), std::string::npos) << console;
+  const std::string page = testing::ReadFile(dom);
+  for (const char* id : {"id=\"token\"", "id=\"files\"", "id=\"regProgress\"", "id=\"preset\"",
+                         "id=\"mocapFile\""}) {
+    EXPECT_NE(page.find(id), std::string::npos) << id;
+  }
 }
 
 TEST_F(Service, EveryKindOfBadVolumeIsRefusedAndNothingKept) {

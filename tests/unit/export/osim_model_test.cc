@@ -228,6 +228,18 @@ TEST(OsimModel, AFingerOnItsOwnHangsFromGround) {
   EXPECT_LT(pose.at("MC3").translation.norm(), 1e-12);  // Ground is MC3's frame
 }
 
+TEST(OsimModel, RefusesParallelAxesOpenSimCannotLoad) {
+  nlohmann::json model = RandomModel(1);
+  for (auto& j : model["joints"]) {
+    if (j["type"] != "2ia") continue;  // two oblique intersecting axes: make them parallel
+    j["axes"][1]["direction"] = j["axes"][0]["direction"];
+    break;
+  }
+  const auto xml = OsimModelXml(model, {});
+  EXPECT_EQ(xml.status().reason(), "model-degenerate");
+  EXPECT_NE(xml.status().message().find("parallel"), std::string::npos);
+}
+
 TEST(OsimModel, RefusesAModelOfAnotherShape) {
   EXPECT_FALSE(OsimModelXml(nlohmann::json::object(), {}).ok());
   nlohmann::json model = RandomModel(1);
