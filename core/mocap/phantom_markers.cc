@@ -70,8 +70,9 @@ StatusOr<MarkerTrajectories> SimulatePhantomMarkers(const PhantomTruth& truth,
     Eigen::Vector3d dorsal = -(hand.palmar - hand.palmar.dot(u) * u);
     dorsal.normalize();
     const Eigen::Vector3d lateral = u.cross(dorsal);
-    // Spread along the bone and across it, so the triple is far from collinear.
-    const double along = palm ? 15.0 : 5.0, across = palm ? 10.0 : 3.0;
+    // Spread along the bone and across it (7 and 5 mm on a phalanx, about what fits on a
+    // finger segment), so the triple is far from collinear.
+    const double along = palm ? 15.0 : 7.0, across = palm ? 10.0 : 5.0;
     const std::array<Eigen::Vector3d, 3> offsets = {-along * u, along * u, across * lateral};
     const auto up = ParentJointOf(b);
     for (int k = 0; k < 3; ++k) {
