@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <iostream>
 #include <random>
 
 #include "core/geometry/rotation.h"
@@ -145,6 +146,7 @@ TEST(OsimModel, MovesLikeTheFittedModelForEveryJointType) {
         worst_m = std::max(worst_m, (expected.translation - got.translation).norm());
       }
     }
+    std::cout << "seed " << seed << ": worst " << worst_rad << " rad, " << worst_m << " m\n";
     EXPECT_LT(worst_rad, 1e-6) << "seed " << seed;
     EXPECT_LT(worst_m, 1e-6) << "seed " << seed;
   }
