@@ -391,8 +391,10 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
     const IcpResult r = target.Refine(
         reference.points.points,
         RigidTransform::FromCentroidDisplacement(c.rotation, c.displacement, e.centroid), o.icp);
-    const bool same = AngDist(r.motion.rotation, e.motion.rotation) < DegToRad(2.0) &&
-                      (r.motion.CentroidDisplacement(e.centroid) - e.motion.CentroidDisplacement(e.centroid)).norm() < 1.0;
+    const bool same =
+        AngDist(r.motion.rotation, e.motion.rotation) < DegToRad(2.0) &&
+        (r.motion.CentroidDisplacement(e.centroid) - e.motion.CentroidDisplacement(e.centroid))
+                .norm() < 1.0;
     if (!same) {
       AddFlag(e, "ambiguous");
       break;
@@ -426,13 +428,16 @@ std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
   const int64_t total = static_cast<int64_t>(work.size());
   parallel.Run(total, [&](int64_t i) {
     const Item& w = work[static_cast<size_t>(i)];
-    estimates[static_cast<size_t>(i)] = RegisterBone(*w.reference, *w.points, postures[w.posture].name, o, Serial());
-    progress.Update(++done, total, fmt::format("{} {}", postures[w.posture].name, NameOf(w.points->bone)));
+    estimates[static_cast<size_t>(i)] =
+        RegisterBone(*w.reference, *w.points, postures[w.posture].name, o, Serial());
+    progress.Update(++done, total,
+                    fmt::format("{} {}", postures[w.posture].name, NameOf(w.points->bone)));
   });
   std::vector<std::vector<BonePoseEstimate>> out(postures.size());
   for (size_t i = 0; i < work.size(); ++i) out[work[i].posture].push_back(std::move(estimates[i]));
   parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
-    ResolveByAnatomy(reference, postures[static_cast<size_t>(p)].points, out[static_cast<size_t>(p)], o);
+    ResolveByAnatomy(reference, postures[static_cast<size_t>(p)].points,
+                     out[static_cast<size_t>(p)], o);
     FlagPoorFits(out[static_cast<size_t>(p)], o);
   });
   return out;

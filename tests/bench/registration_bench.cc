@@ -277,20 +277,20 @@ int Main(int argc, char** argv) {
       postures == 50 ? "<= 300 s" : "(50 postures: <= 300 s)");
   row("  extrapolated to 50 postures (s)", t_register * 50.0 / postures, NAN, "<= 300 s");
   row("point extraction, all postures (s)", t_points, NAN, "");
-  row("rotation error median (deg)", Percentile(ours.rot_deg, 0.5),
-      Percentile(peer.rot_deg, 0.5), "<= 0.3");
+  row("rotation error median (deg)", Percentile(ours.rot_deg, 0.5), Percentile(peer.rot_deg, 0.5),
+      "<= 0.3");
   row("rotation error 90th percentile (deg)", Percentile(ours.rot_deg, 0.9),
       Percentile(peer.rot_deg, 0.9), "<= 1.5");
-  row("centroid error median (mm)", Percentile(ours.trans_mm, 0.5),
-      Percentile(peer.trans_mm, 0.5), "<= 0.1");
+  row("centroid error median (mm)", Percentile(ours.trans_mm, 0.5), Percentile(peer.trans_mm, 0.5),
+      "<= 0.1");
   row("poses off by > 5 deg", ours.wrong, peer.rot_deg.empty() ? NAN : peer.wrong, "");
   row("  of which not flagged (Open3D flags nothing)", ours.wrong_unflagged,
       peer.rot_deg.empty() ? NAN : peer.wrong, "0");
   row("poses off by > 90 deg (flips)", ours.flips, peer.rot_deg.empty() ? NAN : peer.flips, "");
-  row("clusters only, before ICP: rotation median (deg)",
-      Percentile(ours_clustered.rot_deg, 0.5), NAN, "");
-  row("clusters only, before ICP: rotation p90 (deg)",
-      Percentile(ours_clustered.rot_deg, 0.9), NAN, "");
+  row("clusters only, before ICP: rotation median (deg)", Percentile(ours_clustered.rot_deg, 0.5),
+      NAN, "");
+  row("clusters only, before ICP: rotation p90 (deg)", Percentile(ours_clustered.rot_deg, 0.9), NAN,
+      "");
   std::string flags_text;
   for (const auto& [f, n] : flag_counts) flags_text += fmt::format(" {} {}", f, n);
   std::printf("flags:%s\n", flags_text.c_str());
