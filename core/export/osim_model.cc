@@ -172,7 +172,7 @@ class OsimWriter {
     }
   }
 
-  void AddLink(const std::string& name, const RigidTransform&) {
+  void AddLink(const std::string& name) {
     pugi::xml_node body = bodies_.append_child("Body");
     body.append_attribute("name") = name.c_str();
     body.append_child(pugi::node_comment)
@@ -323,7 +323,7 @@ class OsimWriter {
       const RigidTransform at{axes_, a.axes[k].point};
       const bool last = k + 1 == a.axes.size();
       const std::string link = fmt::format("{}_link{}", name, k + 1);
-      if (!last) AddLink(link, at);
+      if (!last) AddLink(link);
       const std::string to = last ? child : fmt::format("/bodyset/{}", link);
       const RigidTransform to_frame = last ? tc : at;
       AddCustom(fmt::format("{}_{}", name, k + 1), from, from_frame, to, to_frame, at,
