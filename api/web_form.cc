@@ -59,7 +59,7 @@ async function call(method, path, body) {
 }
 async function createHand() {
   const h = await call('POST', '/v1/hands', {name: $('handName').value || 'hand', reference_posture: $('ref').value});
-  $('hand').value = h.id; loadHand();
+  $('hand').value = h.id; await loadHand();
 }
 async function loadHand() {
   const h = await call('GET', '/v1/hands/' + $('hand').value);
@@ -88,7 +88,7 @@ async function uploadAll() {
     try { await upload(f, '/v1/hands/' + $('hand').value + '/postures/' + m[1] + '/' + m[2]); }
     catch (e) { $('error').textContent = f.name + ': ' + (e.detail || e.title); }
   }
-  $('upStatus').textContent = 'done'; loadHand();
+  $('upStatus').textContent = 'done'; await loadHand();
 }
 async function poll(job, bar, status) {
   while (true) {
@@ -104,7 +104,7 @@ async function poll(job, bar, status) {
 }
 async function startJob(what, body) {
   const j = await call('POST', '/v1/hands/' + $('hand').value + '/' + what, body);
-  await poll(j.id, 'regProgress', 'regStatus'); loadHand();
+  await poll(j.id, 'regProgress', 'regStatus'); await loadHand();
 }
 let mriModel = null;
 async function uploadMocap() {

@@ -19,7 +19,7 @@ function(handkin_test_suite name label)
 endfunction()
 
 add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc
-  support/server_process.cc support/osim_checks.cc)
+  support/server_process.cc support/osim_checks.cc support/headless_browser.cc)
 target_include_directories(handkin_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_test_support
   PUBLIC handkin_server GTest::gtest GTest::gtest_main GTest::gmock

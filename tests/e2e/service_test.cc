@@ -15,6 +15,7 @@
 #include "core/volume/volume.h"
 #include "server/store/database.h"
 #include "server/store/point_store.h"
+#include "tests/support/headless_browser.h"
 #include "tests/support/osim_checks.h"
 #include "tests/support/server_process.h"
 #include "tests/support/temp_dir.h"
@@ -669,6 +670,74 @@ TEST_F(Service, MotionCaptureUploadFitAndComparison) {
   EXPECT_EQ(server_->Request("GET", url, bob_).status, 404);
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + models["0.3"] + "/comparison", alice_).status,
             400);
+}
+
+}  // namespace
+}  // namespace handkin
+
+namespace handkin {
+namespace {
+
+// The web form as a person uses it, in a real browser (headless Chromium over the DevTools
+// Protocol): token, a new hand, the files chosen in the file input and uploaded, registration
+// and fitting with their progress bars run to the end, the model shown, the bundle fetched.
+TEST_F(Service, TheWebFormDrivenInABrowser) {
+  testing::HeadlessBrowser browser(dir_.File("chromium"));
+  browser.Open(fmt::format("http://127.0.0.1:{}/", server_->port()));
+  const auto field = [&](const char* id) {
+    return browser.Evaluate(fmt::format("document.getElementById('{}').textContent", id));
+  };
+  browser.Evaluate(
+      fmt::format("document.getElementById('token').value = '{}'; saveToken()", alice_));
+  browser.Evaluate("document.getElementById('handName').value = 'from the browser'");
+  const std::string hand =
+      browser.Evaluate("createHand().then(() => document.getElementById('hand').value)");
+  ASSERT_EQ(hand.size(), 32u) << field("error");
+  EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, alice_).Json()["name"],
+            "from the browser");
+
+  std::vector<std::string> files;
+  for (const char* p : {"p00", "p01", "p02", "p03"})
+    for (const char* kind : {"labels", "image"})
+      files.push_back(PhantomFile(std::string(p) + "_" + kind + ".nii.gz"));
+  browser.SetFiles("#files", files);
+  browser.Evaluate("uploadAll()");
+  EXPECT_EQ(field("error"), "");
+  EXPECT_EQ(field("upStatus"), "done");
+  EXPECT_EQ(browser.Evaluate("document.getElementById('postures').rows.length"), 5);  // + header
+  for (const auto& p :
+       server_->Request("GET", "/v1/hands/" + hand + "/postures", alice_).Json()["postures"]) {
+    EXPECT_FALSE(p["labels"].is_null()) << p["name"];
+    EXPECT_FALSE(p["image"].is_null()) << p["name"];
+  }
+
+  browser.Evaluate("startJob('registrations', {})");
+  EXPECT_EQ(field("regStatus").get<std::string>().rfind("succeeded", 0), 0u) << field("regStatus");
+  EXPECT_EQ(browser.Evaluate(
+                "(b => b.value > 0 && b.value === b.max)(document.getElementById('regProgress'))"),
+            true);
+  EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json()["poses"].size(),
+            12u);
+
+  browser.Evaluate("document.getElementById('preset').value = 'complex'; startFit()");
+  EXPECT_EQ(field("fitStatus").get<std::string>().rfind("succeeded", 0), 0u) << field("fitStatus");
+  const std::string model = browser.Evaluate("document.getElementById('model').innerHTML");
+  EXPECT_NE(model.find("DoF"), std::string::npos) << model;
+  EXPECT_NE(model.find("<td>PIP3</td>"), std::string::npos) << model;
+  EXPECT_NE(model.find("Download the OpenSim bundle"), std::string::npos);
+  EXPECT_EQ(browser.Evaluate("fetch('/v1/models/' + mriModel + '/osim', {headers: headers()})"
+                             ".then(r => r.status + ' ' + r.headers.get('content-type'))"),
+            "200 application/zip");
+  // Motion capture of the same postures (the phantom's mocap.trc), fitted and compared.
+  browser.SetFiles("#mocapFile", {PhantomFile("mocap.trc")});
+  browser.Evaluate("uploadMocap()");
+  EXPECT_EQ(field("mocapStatus").get<std::string>().rfind("succeeded", 0), 0u)
+      << field("mocapStatus") << field("error");
+  const std::string comparison =
+      browser.Evaluate("document.getElementById('comparison').innerHTML");
+  EXPECT_NE(comparison.find("MRI versus motion capture"), std::string::npos) << comparison;
+  EXPECT_NE(comparison.find("<svg"), std::string::npos);
+  EXPECT_EQ(field("error"), "");
 }
 
 }  // namespace
