@@ -67,7 +67,7 @@ int RunExport(const ExportArgs& a) {
 void RegisterExportCommand(CLI::App& app) {
   auto a = std::make_shared<ExportArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "export", "write the OpenSim bundle (.osim + Geometry/*.vtp, zipped) of a fitted model");
+      "export", "Write the OpenSim bundle (.osim + Geometry/*.vtp, zipped) of a fitted model");
   cmd->add_option("MODEL", a->model, "model JSON (handkin fit --json --out, or the API's)")
       ->required();
   cmd->add_option("--reference", a->reference,

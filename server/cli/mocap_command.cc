@@ -104,7 +104,7 @@ int RunCompareSources(const CompareSourcesArgs& a) {
 void RegisterMocapCommands(CLI::App& app) {
   auto a = std::make_shared<MocapArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "mocap", "segment poses from a marker file (TRC or CSV), as pose JSON for handkin fit");
+      "mocap", "Segment poses from a marker file (TRC or CSV), as pose JSON for handkin fit");
   cmd->add_option("MARKERS", a->file, "TRC or CSV marker trajectories")->required();
   cmd->add_option("--reference-frame", a->reference_frame, "frame number of the reference");
   cmd->add_option("--reference-time", a->reference_time, "or its time (s); default: first frame");
