@@ -134,7 +134,8 @@ int RunPhantom(const PhantomArgs& args) {
 void RegisterPhantomCommand(CLI::App& app) {
   auto args = std::make_shared<PhantomArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "phantom", "Write the built-in phantom hand: label maps, MRI-like images, the truth, motion capture");
+      "phantom",
+      "Write the built-in phantom hand: label maps, MRI-like images, the truth, motion capture");
   cmd->add_option("--out", args->out, "output directory")->required();
   cmd->add_option("--postures", args->postures, "postures besides the reference posture")
       ->capture_default_str();
