@@ -432,12 +432,7 @@ void AddV1Routes(Router& router, Backend& b) {
             if (format == "json") return Response::Json(200, c);
             Response out;
             out.content_type = "text/html; charset=utf-8";
-            out.body =
-                "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus "
-                "MoCap</title><style>body{font-family:sans-serif;margin:2rem}table{border-collapse:"
-                "collapse;margin:1rem 0}td,th{border-bottom:1px solid #ddd;padding:.2rem "
-                ".6rem;text-align:right}</style></head><body>" +
-                ComparisonHtml(c) + "</body></html>";
+            out.body = ComparisonPage(c);
             return out;
           }));
 

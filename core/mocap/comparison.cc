@@ -253,4 +253,12 @@ std::string ComparisonHtml(const nlohmann::json& c) {
   return html + "</table>";
 }
 
+std::string ComparisonPage(const nlohmann::json& c) {
+  return "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus MoCap</title>"
+         "<style>body{font-family:sans-serif;margin:2rem}table{border-collapse:collapse;"
+         "margin:1rem 0}td,th{border-bottom:1px solid #ddd;padding:.2rem .6rem;"
+         "text-align:right}</style></head><body>" +
+         ComparisonHtml(c) + "</body></html>\n";
+}
+
 }  // namespace handkin

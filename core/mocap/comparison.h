@@ -37,5 +37,8 @@ StatusOr<nlohmann::json> CompareModels(const nlohmann::json& mri_model,
 // The comparison as an HTML section (inline SVG: a Fig. 10-like plot of the four mean
 // residuals per source with their standard deviations, and per joint), for the report page.
 std::string ComparisonHtml(const nlohmann::json& comparison);
+// The same section as a page of its own (GET .../comparison?format=html, handkin
+// compare-sources --html).
+std::string ComparisonPage(const nlohmann::json& comparison);
 
 }  // namespace handkin

@@ -21,6 +21,15 @@ int ReportError(const Status& status) {
   return 1;
 }
 
+StatusOr<LabelReadOptions> LabelReadOptionsFrom(const std::string& labels) {
+  LabelReadOptions read;
+  read.require_all_bones = false;
+  if (!labels.empty()) {
+    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(labels));
+  }
+  return read;
+}
+
 StatusOr<std::vector<Bone>> ParseBoneList(const std::string& text) {
   std::vector<Bone> bones;
   std::stringstream in(text);

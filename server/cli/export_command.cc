@@ -31,14 +31,9 @@ int RunExport(const ExportArgs& a) {
     return ReportError(InvalidArgumentError(
         "model-invalid", fmt::format("{} is not a model JSON document", a.model)));
   }
-  LabelReadOptions read;
-  read.require_all_bones = false;
-  if (!a.labels.empty()) {
-    auto mapping = LabelMapping::Parse(a.labels);
-    if (!mapping.ok()) return ReportError(mapping.status());
-    read.mapping = *mapping;
-  }
-  auto labels = ReadLabelVolume(a.reference, read);
+  const auto read = LabelReadOptionsFrom(a.labels);
+  if (!read.ok()) return ReportError(read.status());
+  auto labels = ReadLabelVolume(a.reference, *read);
   if (!labels.ok()) return ReportError(labels.status().WithContext(a.reference));
 
   ConsoleProgress progress("export", a.quiet);

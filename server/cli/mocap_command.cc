@@ -90,9 +90,7 @@ int RunCompareSources(const CompareSourcesArgs& a) {
   if (!c.ok()) return ReportError(c.status());
   if (!a.html.empty()) {
     std::ofstream f(a.html);
-    f << "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus MoCap</title>"
-         "</head><body style='font-family:sans-serif'>"
-      << ComparisonHtml(*c) << "</body></html>\n";
+    f << ComparisonPage(*c);
     if (!f) return ReportError(UnavailableError("write-failed", "cannot write " + a.html));
   }
   fmt::print("{}\n", c->dump(1));

@@ -55,17 +55,12 @@ int RunRegister(const RegisterArgs& a) {
     return ReportError(InvalidArgumentError("registration-options-invalid", why));
   auto bones = ParseBoneList(a.bones);
   if (!bones.ok()) return ReportError(bones.status());
-  LabelReadOptions read;
-  read.require_all_bones = false;
-  if (!a.labels.empty()) {
-    auto mapping = LabelMapping::Parse(a.labels);
-    if (!mapping.ok()) return ReportError(mapping.status());
-    read.mapping = *mapping;
-  }
+  const auto read = LabelReadOptionsFrom(a.labels);
+  if (!read.ok()) return ReportError(read.status());
   ThreadPool pool(a.threads);
-  auto ref = ReadBonePoints(a.ref_labels, a.ref_image, read, *bones, pool);
+  auto ref = ReadBonePoints(a.ref_labels, a.ref_image, *read, *bones, pool);
   if (!ref.ok()) return ReportError(ref.status());
-  auto posture = ReadBonePoints(a.posture_labels, a.image, read, *bones, pool);
+  auto posture = ReadBonePoints(a.posture_labels, a.image, *read, *bones, pool);
   if (!posture.ok()) return ReportError(posture.status());
   std::vector<ReferenceBone> reference;
   for (BonePoints& b : *ref) reference.push_back(PrepareReferenceBone(std::move(b), options));
