@@ -221,28 +221,22 @@ void AddV1Routes(Router& router, Backend& b) {
                         }),
                /*upload=*/true);
   }
-  router.Add("PUT", "/v1/hands/{hand}/mocap",
-             WithAuth(b,
-                      [&b](const Request& r, const PathParams& p,
-                           const Principal& who) -> StatusOr<Response> {
-                        const auto remove_upload = [&r] {
-                          std::error_code ec;
-                          std::filesystem::remove(r.body_file, ec);
-                        };
-                        HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
-                        nlohmann::json params = nlohmann::json::object();
-                        auto options = MocapOptions(r, &params);
-                        if (!options.ok()) {
-                          remove_upload();
-                          return options.status();
-                        }
-                        HANDKIN_ASSIGN_OR_RETURN(
-                            const nlohmann::json mocap,
-                            b.PutMocap(who, p.at("hand"), {r.body_file, r.body_size, r.body_sha256},
-                                       *options, params));
-                        return Response::Json(200, mocap);
-                      }),
-             /*upload=*/true);
+  router.Add(
+      "PUT", "/v1/hands/{hand}/mocap",
+      WithAuth(
+          b,
+          [&b](const Request& r, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+            HANDKIN_RETURN_IF_ERROR(CheckClaimedChecksum(r));
+            // A refused upload's file is removed by the HTTP layer.
+            nlohmann::json params = nlohmann::json::object();
+            HANDKIN_ASSIGN_OR_RETURN(const SegmentPoseOptions options, MocapOptions(r, &params));
+            HANDKIN_ASSIGN_OR_RETURN(
+                const nlohmann::json mocap,
+                b.PutMocap(who, p.at("hand"), {r.body_file, r.body_size, r.body_sha256}, options,
+                           params));
+            return Response::Json(200, mocap);
+          }),
+      /*upload=*/true);
   router.Add(
       "GET", "/v1/hands/{hand}/mocap",
       WithAuth(

@@ -233,9 +233,12 @@ StatusOr<MarkerTrajectories> ParseMarkerCsv(std::string_view text) {
   return m;
 }
 
+std::string_view MarkerFileFormat(std::string_view text) {
+  return text.rfind("PathFileType", 0) == 0 ? "trc" : "csv";
+}
+
 StatusOr<MarkerTrajectories> ParseMarkerFile(std::string_view text) {
-  if (text.rfind("PathFileType", 0) == 0) return ParseTrc(text);
-  return ParseMarkerCsv(text);
+  return MarkerFileFormat(text) == "trc" ? ParseTrc(text) : ParseMarkerCsv(text);
 }
 
 std::string WriteTrc(const MarkerTrajectories& m, std::string_view file_name) {

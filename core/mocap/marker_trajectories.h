@@ -41,7 +41,9 @@ struct MarkerTrajectories {
 
 StatusOr<MarkerTrajectories> ParseTrc(std::string_view text);
 StatusOr<MarkerTrajectories> ParseMarkerCsv(std::string_view text);
-// TRC when the text starts with "PathFileType", CSV otherwise.
+// "trc" when the text starts with "PathFileType", "csv" otherwise.
+std::string_view MarkerFileFormat(std::string_view text);
+// ParseTrc or ParseMarkerCsv, as MarkerFileFormat tells.
 StatusOr<MarkerTrajectories> ParseMarkerFile(std::string_view text);
 
 // OpenSim's TRC, tab-separated, in mm (missing markers as empty fields).

@@ -48,6 +48,22 @@ RigidTransform TripleFrame(const std::vector<Eigen::Vector3d>& x) {
   return {r, c};
 }
 
+// The index of the frame a choice names, or kInvalidArgument "mocap-frames-invalid".
+StatusOr<size_t> ResolveFrame(const MarkerTrajectories& m, const FrameChoice& choice) {
+  if (choice.frame) {
+    if (const auto i = m.FrameIndex(*choice.frame)) return *i;
+    return InvalidArgumentError("mocap-frames-invalid",
+                                fmt::format("no frame {} in the recording ({}..{})", *choice.frame,
+                                            m.frames.front(), m.frames.back()));
+  }
+  if (choice.time) {
+    if (const auto i = m.FrameAtTime(*choice.time)) return *i;
+    return InvalidArgumentError("mocap-frames-invalid",
+                                fmt::format("no frame at {} s in the recording", *choice.time));
+  }
+  return size_t{0};
+}
+
 }  // namespace
 
 MarkerSet MarkerSet::Default() {
@@ -88,21 +104,6 @@ StatusOr<MarkerSet> MarkerSet::Parse(std::string_view text, MarkerSet base) {
   return base;
 }
 
-StatusOr<size_t> ResolveFrame(const MarkerTrajectories& m, const FrameChoice& choice) {
-  if (choice.frame) {
-    if (const auto i = m.FrameIndex(*choice.frame)) return *i;
-    return InvalidArgumentError("mocap-frames-invalid",
-                                fmt::format("no frame {} in the recording ({}..{})", *choice.frame,
-                                            m.frames.front(), m.frames.back()));
-  }
-  if (choice.time) {
-    if (const auto i = m.FrameAtTime(*choice.time)) return *i;
-    return InvalidArgumentError("mocap-frames-invalid",
-                                fmt::format("no frame at {} s in the recording", *choice.time));
-  }
-  return size_t{0};
-}
-
 StatusOr<SegmentPoses> ComputeSegmentPoses(const MarkerTrajectories& m,
                                            const SegmentPoseOptions& options) {
   HANDKIN_ASSIGN_OR_RETURN(const size_t ref, ResolveFrame(m, options.reference));
@@ -125,6 +126,7 @@ StatusOr<SegmentPoses> ComputeSegmentPoses(const MarkerTrajectories& m,
 
   SegmentPoses out;
   out.postures = static_cast<int>(targets.size());
+  out.reference_frame = m.frames[ref];
   const auto markers_at = [&](size_t frame, const std::vector<size_t>& idx,
                               std::vector<Eigen::Vector3d>& x) {
     x.clear();
@@ -181,7 +183,7 @@ StatusOr<SegmentPoses> ComputeSegmentPoses(const MarkerTrajectories& m,
   return out;
 }
 
-nlohmann::json SegmentPoses::ToJson(int64_t reference_frame) const {
+nlohmann::json SegmentPoses::ToJson() const {
   nlohmann::json segs = nlohmann::json::array();
   for (const SegmentFrame& s : segments) {
     const bool palm = s.bone == Bone::kMC4;

@@ -61,18 +61,16 @@ struct SegmentPoses {
   std::vector<SegmentFrame> segments;  // the segments found in the file
   std::vector<std::string> skipped;    // poses left out, and why
   int postures = 0;
+  int64_t reference_frame = 0;  // its number in the recording
 
   // {"reference_frame", "postures": [names], "segments": [{bone, markers, origin_mm, axes}],
   //  "skipped": [...], "poses": DESIGN.md's pose JSON}
-  nlohmann::json ToJson(int64_t reference_frame) const;
+  nlohmann::json ToJson() const;
 };
 
 // kInvalidArgument "mocap-frames-invalid" for frames not in the recording, "markers-missing"
 // when no segment has its markers in the file (or in the reference frame).
 StatusOr<SegmentPoses> ComputeSegmentPoses(const MarkerTrajectories& markers,
                                            const SegmentPoseOptions& options);
-
-// The frame number a choice names, or kInvalidArgument "mocap-frames-invalid".
-StatusOr<size_t> ResolveFrame(const MarkerTrajectories& markers, const FrameChoice& choice);
 
 }  // namespace handkin

@@ -60,8 +60,7 @@ int RunMocap(const MocapArgs& a) {
   }
   auto poses = ComputeSegmentPoses(*markers, o);
   if (!poses.ok()) return ReportError(poses.status());
-  const size_t ref = *ResolveFrame(*markers, o.reference);
-  const nlohmann::json doc = poses->ToJson(markers->frames[ref]);
+  const nlohmann::json doc = poses->ToJson();
   const std::string text_out = doc.dump(1) + "\n";
   if (a.out.empty()) {
     fmt::print("{}", text_out);

@@ -539,9 +539,8 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
   }
   HANDKIN_ASSIGN_OR_RETURN(const MarkerTrajectories markers, ParseMarkerFile(text));
   HANDKIN_ASSIGN_OR_RETURN(const SegmentPoses poses, ComputeSegmentPoses(markers, options));
-  HANDKIN_ASSIGN_OR_RETURN(const size_t ref, ResolveFrame(markers, options.reference));
-  const std::string format = text.rfind("PathFileType", 0) == 0 ? "trc" : "csv";
-  nlohmann::json result = poses.ToJson(markers.frames[ref]);
+  const std::string format(MarkerFileFormat(text));
+  nlohmann::json result = poses.ToJson();
   result["markers"] = markers.markers.size();
   result["frames"] = markers.frames.size();
 
