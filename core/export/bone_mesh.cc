@@ -210,11 +210,11 @@ StatusOr<TriangleMesh> BoneSurfaceMesh(const LabelVolume& labels, Bone bone,
                                        const BoneMeshOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) return InvalidArgumentError("mesh-options-invalid", why);
-  auto meshes = BoneSurfaceMeshes(labels, options);
-  if (!meshes[Index(bone)]) {
+  InitializeOpenVdb();
+  const Box box = BoneBoxes(labels)[Index(bone)];
+  if (box.empty())
     return NotFoundError("bone-missing", fmt::format("no voxels of {}", NameOf(bone)));
-  }
-  return std::move(*meshes[Index(bone)]);
+  return MeshOf(labels, bone, box, options);
 }
 
 std::array<std::optional<TriangleMesh>, kBoneCount> BoneSurfaceMeshes(

@@ -99,6 +99,7 @@ StatusOr<OsimBundleSummary> WriteOsimBundle(const nlohmann::json& model,
   std::string why;
   if (!options.IsValid(&why)) return InvalidArgumentError("export-options-invalid", why);
   HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics kinematics, ModelKinematicsFromJson(model));
+  HANDKIN_RETURN_IF_ERROR(CheckExportable(kinematics));  // before a second of meshing
   const auto report = [&](int done, int total, std::string_view message) {
     if (options.progress) options.progress(done, total, message);
   };
@@ -125,7 +126,7 @@ StatusOr<OsimBundleSummary> WriteOsimBundle(const nlohmann::json& model,
     ++summary.meshes;
     summary.triangles += static_cast<int64_t>(local.triangles.size());
   }
-  HANDKIN_ASSIGN_OR_RETURN(std::string xml, OsimModelXml(model, osim));
+  HANDKIN_ASSIGN_OR_RETURN(std::string xml, OsimModelXml(kinematics, osim));
   HANDKIN_RETURN_IF_ERROR(zip.Add(folder + options.name + ".osim", std::move(xml)));
   HANDKIN_RETURN_IF_ERROR(zip.Close());
   for (bool c : kinematics.has_centroid) summary.bodies += c ? 1 : 0;

@@ -354,8 +354,7 @@ RigidTransform GroundFrame(const ModelKinematics& model) {
   return OsimBodyFrame(model, kRootBone);
 }
 
-StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options) {
-  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, ModelKinematicsFromJson(model));
+Status CheckExportable(const ModelKinematics& k) {
   if (std::none_of(k.has_centroid.begin(), k.has_centroid.end(), [](bool b) { return b; })) {
     return InvalidArgumentError("model-invalid", "the model has no bones (no centroids)");
   }
@@ -373,7 +372,17 @@ StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelO
                           j.name, p + 1, q + 1));
         }
   }
-  return OsimWriter(k, options).Write();
+  return Status::Ok();
+}
+
+StatusOr<std::string> OsimModelXml(const ModelKinematics& model, const OsimModelOptions& options) {
+  HANDKIN_RETURN_IF_ERROR(CheckExportable(model));
+  return OsimWriter(model, options).Write();
+}
+
+StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options) {
+  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, ModelKinematicsFromJson(model));
+  return OsimModelXml(k, options);
 }
 
 }  // namespace handkin

@@ -60,5 +60,10 @@ RigidTransform GroundFrame(const ModelKinematics& model);
 // "model-invalid" for a model JSON of another shape or without bones, "model-degenerate" for
 // a joint whose axes are parallel (OpenSim cannot load it).
 StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options);
+// The same from a model already read.
+StatusOr<std::string> OsimModelXml(const ModelKinematics& model, const OsimModelOptions& options);
+// The checks OsimModelXml makes before writing ("model-invalid", "model-degenerate"), for a
+// caller with expensive work to do first (the bundle's meshes).
+Status CheckExportable(const ModelKinematics& model);
 
 }  // namespace handkin
