@@ -63,6 +63,16 @@ nlohmann::json JobJson(const Job& j) {
   return out;
 }
 
+// An upload's temporary file, removed when the request is done with it unless `path` was
+// cleared (the file was persisted under its content address).
+struct RemoveOnExit {
+  std::string path;
+  ~RemoveOnExit() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove(path, ec);
+  }
+};
+
 // Makes an upload durable: its bytes on disk, then renamed to its content address, then the
 // directory entry on disk. Only then is it recorded and acknowledged.
 Status Persist(const std::string& from, const std::string& to) {
@@ -258,14 +268,7 @@ constexpr const char* kPostureSelect =
 StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
     const api::Principal& who, const std::string& hand, const std::string& posture,
     const std::string& kind, const api::Upload& upload, const std::optional<std::string>& labels) {
-  // Whatever happens, the temporary file does not outlive the request.
-  struct Cleanup {
-    std::string path;
-    ~Cleanup() {
-      std::error_code ec;
-      if (!path.empty()) fs::remove(path, ec);
-    }
-  } cleanup{upload.path};
+  RemoveOnExit cleanup{upload.path};  // the temporary file does not outlive the request
   HANDKIN_RETURN_IF_ERROR(CheckName("posture", posture));
   if (upload.path.empty() || upload.size == 0)
     return InvalidArgumentError("upload-empty", "the request body is empty");
@@ -517,13 +520,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
                                                  const api::Upload& upload,
                                                  const SegmentPoseOptions& options,
                                                  const nlohmann::json& params) {
-  struct Cleanup {
-    std::string path;
-    ~Cleanup() {
-      std::error_code ec;
-      if (!path.empty()) fs::remove(path, ec);
-    }
-  } cleanup{upload.path};
+  RemoveOnExit cleanup{upload.path};
   if (upload.path.empty() || upload.size == 0)
     return InvalidArgumentError("upload-empty", "the request body is empty");
   if (upload.size > kMaxMocapBytes) {
