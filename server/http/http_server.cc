@@ -179,17 +179,8 @@ class Session : public std::enable_shared_from_this<Session> {
     if (!r.body_file.empty()) return ReplyWithFile(std::move(r), keep_alive);
     auto res = std::make_shared<http::response<http::string_body>>(
         static_cast<http::status>(r.status), 11);
-    res->set(http::field::server, "handkin");
-    if (r.status != 204) res->set(http::field::content_type, r.content_type);
-    for (const auto& [name, value] : r.headers) res->set(name, value);
     res->body() = std::move(r.body);
-    res->keep_alive(keep_alive);
-    res->prepare_payload();
-    http::async_write(stream_, *res,
-                      [self = shared_from_this(), res, keep_alive](beast::error_code ec, size_t) {
-                        if (ec || !keep_alive) return self->Close();
-                        self->ReadHeader();
-                      });
+    Send(std::move(res), r, keep_alive);
   }
 
   // Downloads: the file streamed from disk by Beast's file_body, never read whole.
@@ -203,14 +194,20 @@ class Session : public std::enable_shared_from_this<Session> {
     auto res = std::make_shared<http::response<http::file_body>>(
         std::piecewise_construct, std::make_tuple(std::move(file)),
         std::make_tuple(static_cast<http::status>(r.status), 11));
+    Send(std::move(res), r, keep_alive);
+  }
+
+  // Headers from `r`, then the write; the next request is read when it is done.
+  template <class Body>
+  void Send(std::shared_ptr<http::response<Body>> res, const api::Response& r, bool keep_alive) {
     res->set(http::field::server, "handkin");
-    res->set(http::field::content_type, r.content_type);
+    if (r.status != 204) res->set(http::field::content_type, r.content_type);
     for (const auto& [name, value] : r.headers) res->set(name, value);
     res->keep_alive(keep_alive);
     res->prepare_payload();
     http::async_write(stream_, *res,
-                      [self = shared_from_this(), res, keep_alive](beast::error_code e, size_t) {
-                        if (e || !keep_alive) return self->Close();
+                      [self = shared_from_this(), res, keep_alive](beast::error_code ec, size_t) {
+                        if (ec || !keep_alive) return self->Close();
                         self->ReadHeader();
                       });
   }
