@@ -7,35 +7,19 @@
 
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <fstream>
 #include <stdexcept>
 #include <thread>
 
+#include "tests/support/server_process.h"
+
 namespace handkin::testing {
-namespace {
 
 namespace asio = boost::asio;
 namespace beast = boost::beast;
-namespace http = beast::http;
 namespace websocket = beast::websocket;
-
-std::string HttpGet(int port, const std::string& target) {
-  asio::io_context ioc;
-  beast::tcp_stream stream(ioc);
-  stream.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
-  http::request<http::empty_body> req(http::verb::get, target, 11);
-  req.set(http::field::host, "127.0.0.1");
-  http::write(stream, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(stream, buffer, res);
-  return res.body();
-}
-
-}  // namespace
 
 struct HeadlessBrowser::Connection {
   asio::io_context ioc;
@@ -64,7 +48,8 @@ HeadlessBrowser::HeadlessBrowser(const std::string& profile_dir) {
   if (port == 0) throw std::runtime_error("chromium did not open its DevTools port");
   nlohmann::json page;
   for (int i = 0; i < 100 && page.is_null(); ++i) {
-    for (const auto& t : nlohmann::json::parse(HttpGet(port, "/json/list"), nullptr, false))
+    for (const auto& t :
+         nlohmann::json::parse(HttpRequest(port, "GET", "/json/list").body, nullptr, false))
       if (t.value("type", "") == "page") page = t;
     if (page.is_null()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }

@@ -96,14 +96,20 @@ int ServerProcess::Terminate() {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-HttpResult ServerProcess::Request(const std::string& method, const std::string& target,
-                                  const std::string& token, const std::string& body,
-                                  const std::string& content_type) const {
+HttpResult HttpRequest(int port, const std::string& method, const std::string& target,
+                       const std::string& token, const std::string& body,
+                       const std::string& content_type) {
   http::request<http::string_body> req{http::string_to_verb(method), target, 11};
   if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
   if (!body.empty()) req.set(http::field::content_type, content_type);
   req.body() = body;
-  return Send(port_, req);
+  return Send(port, req);
+}
+
+HttpResult ServerProcess::Request(const std::string& method, const std::string& target,
+                                  const std::string& token, const std::string& body,
+                                  const std::string& content_type) const {
+  return HttpRequest(port_, method, target, token, body, content_type);
 }
 
 HttpResult ServerProcess::Upload(const std::string& target, const std::string& token,

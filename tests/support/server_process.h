@@ -18,6 +18,11 @@ struct HttpResult {
   nlohmann::json Json() const;  // the body parsed (discarded value when not JSON)
 };
 
+// One request to any HTTP server on loopback (the service, a browser's DevTools endpoint).
+HttpResult HttpRequest(int port, const std::string& method, const std::string& target,
+                       const std::string& token = "", const std::string& body = "",
+                       const std::string& content_type = "application/json");
+
 class ServerProcess {
  public:
   // Starts `handkin serve --listen 127.0.0.1:0 --data DATA_DIR [extra]` and waits until it
