@@ -73,6 +73,14 @@ Eigen::Matrix3d FrameWithZ(const Eigen::Vector3d& z, const Eigen::Vector3d& x_hi
   return r;
 }
 
+// Ground's frame in the scanner frame (mm): MC2's body frame, else the first bone's.
+RigidTransform GroundFrame(const ModelKinematics& model) {
+  if (model.has_centroid[Index(kRootBone)]) return OsimBodyFrame(model, kRootBone);
+  for (const BoneInfo& b : AllBones())
+    if (model.has_centroid[Index(b.bone)]) return OsimBodyFrame(model, b.bone);
+  return OsimBodyFrame(model, kRootBone);
+}
+
 class OsimWriter {
  public:
   OsimWriter(const ModelKinematics& model, const OsimModelOptions& options)
@@ -345,13 +353,6 @@ class OsimWriter {
 
 RigidTransform OsimBodyFrame(const ModelKinematics& model, Bone bone) {
   return {HandAxes(model.frame), model.centroids[Index(bone)]};
-}
-
-RigidTransform GroundFrame(const ModelKinematics& model) {
-  if (model.has_centroid[Index(kRootBone)]) return OsimBodyFrame(model, kRootBone);
-  for (const BoneInfo& b : AllBones())
-    if (model.has_centroid[Index(b.bone)]) return OsimBodyFrame(model, b.bone);
-  return OsimBodyFrame(model, kRootBone);
 }
 
 Status CheckExportable(const ModelKinematics& k) {

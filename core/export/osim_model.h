@@ -53,9 +53,6 @@ struct OsimModelOptions {
 // The bone's Body frame in the scanner frame of the reference posture (mm), as above.
 RigidTransform OsimBodyFrame(const ModelKinematics& model, Bone bone);
 
-// Ground's frame in the scanner frame (mm): MC2's body frame, else the first bone's.
-RigidTransform GroundFrame(const ModelKinematics& model);
-
 // The .osim document. Bones without a centroid in the model are left out. kInvalidArgument
 // "model-invalid" for a model JSON of another shape or without bones, "model-degenerate" for
 // a joint whose axes are parallel (OpenSim cannot load it).

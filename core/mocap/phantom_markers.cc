@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "core/fitting/axis_conventions.h"
@@ -13,11 +14,10 @@ namespace handkin {
 namespace {
 
 struct Marker {
-  Bone bone;    // the bone it rides on
-  Joint joint;  // whose flexion moves the skin under it
-  bool has_joint;
-  Eigen::Vector3d at;     // reference posture, scanner frame (mm)
-  Eigen::Vector3d slide;  // unit direction of its skin artefact
+  Bone bone;                   // the bone it rides on
+  std::optional<Joint> joint;  // whose flexion moves the skin under it (none for MC2)
+  Eigen::Vector3d at;          // reference posture, scanner frame (mm)
+  Eigen::Vector3d slide;       // unit direction of its skin artefact
   std::string name;
 };
 
@@ -78,8 +78,7 @@ StatusOr<MarkerTrajectories> SimulatePhantomMarkers(const PhantomTruth& truth,
     for (int k = 0; k < 3; ++k) {
       Marker m;
       m.bone = b;
-      m.has_joint = up.has_value();
-      m.joint = up.value_or(Joint::kMCP2);
+      m.joint = up;
       m.at = truth.centroids[Index(b)] + options.skin_height_mm * dorsal + offsets[k];
       m.slide = (u * (unit(rng) < 0 ? -1.0 : 1.0) + 0.3 * unit(rng) * lateral).normalized();
       m.name = fmt::format("{}_{}", palm ? "PALM" : std::string(NameOf(b)), k + 1);
@@ -96,8 +95,8 @@ StatusOr<MarkerTrajectories> SimulatePhantomMarkers(const PhantomTruth& truth,
     std::vector<Eigen::Vector3d> row;
     for (const Marker& m : markers) {
       double flexion = 0;
-      if (m.has_joint)
-        for (double q : posture.coordinates[Index(m.joint)]) flexion += q * q;
+      if (m.joint)
+        for (double q : posture.coordinates[Index(*m.joint)]) flexion += q * q;
       const double amount = std::min(1.0, std::sqrt(flexion) / (M_PI / 2));
       const Eigen::Vector3d on_bone = m.at + options.skin_artefact_mm * amount * m.slide;
       Eigen::Vector3d x = posture.poses[Index(m.bone)] * on_bone;
