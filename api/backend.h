@@ -10,23 +10,25 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "api/http.h"
 #include "core/mocap/segment_poses.h"
 #include "core/util/status.h"
 
 namespace handkin::api {
-
-struct Principal {
-  std::string id;
-  std::string name;
-  bool is_admin = false;
-};
 
 // A file the server has streamed to disk (not yet owned by the store).
 struct Upload {
   std::string path;
   int64_t size = 0;
   std::string sha256;
+};
+
+// One file of a posture: "labels" or "image".
+struct PostureUpload {
+  std::string kind;
+  Upload upload;
 };
 
 struct Page {
@@ -50,6 +52,12 @@ class Backend {
                                                   const std::string& posture,
                                                   const std::string& kind, const Upload& upload,
                                                   const std::optional<std::string>& labels) = 0;
+  // Several files of one posture (the web form's labels and image), all stored or none:
+  // each is checked, and the pair against each other, before anything is kept.
+  virtual StatusOr<nlohmann::json> PutPostureFiles(const Principal& who, const std::string& hand,
+                                                   const std::string& posture,
+                                                   const std::vector<PostureUpload>& files,
+                                                   const std::optional<std::string>& labels) = 0;
   virtual StatusOr<nlohmann::json> ListPostures(const Principal& who, const std::string& hand,
                                                 const Page& page) = 0;
   virtual StatusOr<nlohmann::json> GetPosture(const Principal& who, const std::string& hand,

@@ -1,6 +1,7 @@
 #include "api/http.h"
 
 #include "api/problem.h"
+#include "core/io/json_parse.h"
 
 namespace handkin::api {
 
@@ -13,7 +14,7 @@ std::optional<std::string> Request::Header(const std::string& lower_case_name) c
 Response Response::Json(int status, const nlohmann::json& body) {
   Response r;
   r.status = status;
-  r.body = body.dump();
+  r.body = DumpJson(body);
   return r;
 }
 
@@ -23,7 +24,7 @@ Response Response::Problem(int http_status, const Status& status, const std::str
   r.content_type = "application/problem+json";
   nlohmann::json j = ProblemJson(status, instance);
   j["status"] = http_status;
-  r.body = j.dump();
+  r.body = DumpJson(j);
   return r;
 }
 
@@ -31,21 +32,41 @@ Response Response::Problem(const Status& status, const std::string& instance) {
   return Problem(HttpStatusOf(status.code()), status, instance);
 }
 
-std::string PercentDecode(std::string_view s) {
+namespace {
+
+int HexValue(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+std::string Decode(std::string_view s, bool plus_is_space) {
   std::string out;
   out.reserve(s.size());
   for (size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '+') {
-      out += ' ';
-    } else if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(s[i + 1]) &&
-               std::isxdigit(s[i + 2])) {
-      out += static_cast<char>(std::stoi(std::string(s.substr(i + 1, 2)), nullptr, 16));
+    const int hi = s[i] == '%' && i + 2 < s.size() ? HexValue(s[i + 1]) : -1;
+    const int lo = hi >= 0 ? HexValue(s[i + 2]) : -1;
+    if (lo >= 0) {
+      out += static_cast<char>(hi * 16 + lo);
       i += 2;
+    } else if (plus_is_space && s[i] == '+') {
+      out += ' ';
     } else {
       out += s[i];
     }
   }
   return out;
+}
+
+}  // namespace
+
+std::string PercentDecode(std::string_view s) {
+  return Decode(s, /*plus_is_space=*/true);
+}
+
+std::string PercentDecodePath(std::string_view s) {
+  return Decode(s, /*plus_is_space=*/false);
 }
 
 std::map<std::string, std::string> ParseQuery(std::string_view query) {

@@ -15,6 +15,13 @@
 
 namespace handkin::api {
 
+// Who a request is made by, once its bearer token is checked.
+struct Principal {
+  std::string id;
+  std::string name;
+  bool is_admin = false;
+};
+
 struct Request {
   std::string method;  // "GET"
   std::string path;    // "/v1/hands/h1", without the query
@@ -25,6 +32,9 @@ struct Request {
   std::string body_file;
   int64_t body_size = 0;
   std::string body_sha256;
+  // Set by the server when the router authenticated the request from its headers, before
+  // reading its body (Router::Check); handlers then use it instead of checking again.
+  std::optional<Principal> principal;
 
   std::optional<std::string> Header(const std::string& lower_case_name) const;
 };
@@ -41,8 +51,12 @@ struct Response {
   static Response Problem(int http_status, const Status& status, const std::string& instance);
 };
 
-// Splits "a=1&b=x%20y" into a map (percent-decoded; the last of repeated keys wins).
+// Splits "a=1&b=x%20y" into a map (percent-decoded, '+' a space as in form encoding; the last
+// of repeated keys wins). Keys and values are bytes: callers check what they accept.
 std::map<std::string, std::string> ParseQuery(std::string_view query);
+// A query component: %XX decoded and '+' read as a space (application/x-www-form-urlencoded).
 std::string PercentDecode(std::string_view s);
+// A path segment (RFC 3986): %XX decoded; '+' is a plus.
+std::string PercentDecodePath(std::string_view s);
 
 }  // namespace handkin::api

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string_view>
@@ -86,8 +87,22 @@ StatusOr<std::vector<FormPart>> SplitMultipart(const std::string& body_file,
   const std::string delimiter = "--" + boundary;
   size_t at = body.find(delimiter);
   if (at == std::string_view::npos) return Invalid("the body has no part");
-  std::vector<FormPart> parts;
+  // The files of the parts split so far, removed if a later part is broken: the caller gets
+  // all the parts or none of their files.
+  struct Parts {
+    std::vector<FormPart> list;
+    bool released = false;
+    ~Parts() {
+      std::error_code ec;
+      if (released) return;
+      for (const FormPart& p : list)
+        if (!p.path.empty()) std::filesystem::remove(p.path, ec);
+    }
+  } split;
+  std::vector<FormPart>& parts = split.list;
+  constexpr size_t kMaxParts = 16;  // the web form sends four
   while (true) {
+    if (parts.size() >= kMaxParts) return Invalid(fmt::format("more than {} parts", kMaxParts));
     at += delimiter.size();
     if (body.substr(at, 2) == "--") break;  // the closing delimiter
     if (body.substr(at, 2) != "\r\n") return Invalid("a delimiter is not followed by CRLF");
@@ -116,16 +131,21 @@ StatusOr<std::vector<FormPart>> SplitMultipart(const std::string& body_file,
       if (bytes.size() > 65536) return Invalid(fmt::format("field {} is too long", part.name));
       part.value = std::string(bytes);
     } else {
-      part.path = out_dir + "/" + RandomName();
-      std::ofstream out(part.path, std::ios::binary);
+      const std::string path = out_dir + "/" + RandomName();
+      std::ofstream out(path, std::ios::binary);
       out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-      if (!out) return UnavailableError("upload-write-failed", "cannot write a form part");
       part.size = static_cast<int64_t>(bytes.size());
+      part.path = path;
+      if (!out) {
+        parts.push_back(std::move(part));  // removed with the others
+        return UnavailableError("upload-write-failed", "cannot write a form part");
+      }
     }
     parts.push_back(std::move(part));
     at = next + 2;
   }
-  return parts;
+  split.released = true;
+  return std::move(parts);
 }
 
 }  // namespace handkin::api

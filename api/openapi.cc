@@ -137,15 +137,20 @@ nlohmann::json OpenApiDocument() {
 }
 
 void AddDocumentRoutes(Router& router) {
-  router.Add("GET", "/openapi.json", [](const Request&, const PathParams&) {
-    return Response::Json(200, OpenApiDocument());
-  });
-  router.Add("GET", "/", [](const Request&, const PathParams&) {
-    Response r;
-    r.content_type = "text/html; charset=utf-8";
-    r.body = std::string(WebFormHtml());
-    return r;
-  });
+  constexpr RouteOptions kPublic{.authenticated = false};
+  router.Add(
+      "GET", "/openapi.json",
+      [](const Request&, const PathParams&) { return Response::Json(200, OpenApiDocument()); },
+      kPublic);
+  router.Add(
+      "GET", "/",
+      [](const Request&, const PathParams&) {
+        Response r;
+        r.content_type = "text/html; charset=utf-8";
+        r.body = std::string(WebFormHtml());
+        return r;
+      },
+      kPublic);
 }
 
 }  // namespace handkin::api

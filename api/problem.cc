@@ -1,6 +1,11 @@
 #include "api/problem.h"
 
+#include <spdlog/spdlog.h>
+
 #include <nlohmann/json.hpp>
+#include <random>
+
+#include "core/util/utf8.h"
 
 namespace handkin::api {
 
@@ -26,17 +31,33 @@ int HttpStatusOf(StatusCode code) {
   return 500;
 }
 
+namespace {
+
+// A server-side failure's detail names files, SQL or library internals: it goes to the log
+// under an incident number, and the client gets the number.
+std::string Withheld(const Status& status) {
+  thread_local std::mt19937_64 random{std::random_device{}()};
+  const std::string incident = fmt::format("{:08x}", static_cast<uint32_t>(random()));
+  spdlog::error("incident {}: {}", incident, status.ToString());
+  return fmt::format(
+      "the server could not complete the request; the details are in its log as incident {}",
+      incident);
+}
+
+}  // namespace
+
 nlohmann::json ProblemJson(const Status& status, const std::string& instance) {
   const std::string reason =
       status.reason().empty() ? std::string(StatusCodeName(status.code())) : status.reason();
+  const int http_status = HttpStatusOf(status.code());
   nlohmann::json j = {
-      {"type", kProblemTypeBase + reason},
+      {"type", kProblemTypeBase + ValidUtf8(reason)},
       {"title", std::string(StatusCodeName(status.code()))},
-      {"status", HttpStatusOf(status.code())},
-      {"detail", status.message()},
-      {"reason", reason},
+      {"status", http_status},
+      {"detail", http_status >= 500 ? Withheld(status) : ValidUtf8(status.message())},
+      {"reason", ValidUtf8(reason)},
   };
-  if (!instance.empty()) j["instance"] = instance;
+  if (!instance.empty()) j["instance"] = ValidUtf8(instance);
   return j;
 }
 

@@ -26,7 +26,7 @@ bool Match(const std::vector<std::string>& pattern, const std::vector<std::strin
     const std::string& p = pattern[i];
     if (p.size() > 2 && p.front() == '{' && p.back() == '}') {
       if (path[i].empty()) return false;
-      found[p.substr(1, p.size() - 2)] = PercentDecode(path[i]);
+      found[p.substr(1, p.size() - 2)] = PercentDecodePath(path[i]);
     } else if (p != path[i]) {
       return false;
     }
@@ -37,8 +37,12 @@ bool Match(const std::vector<std::string>& pattern, const std::vector<std::strin
 
 }  // namespace
 
-void Router::Add(std::string method, std::string pattern, Handler handler, bool upload) {
-  routes_.push_back({std::move(method), Split(pattern), std::move(handler), upload});
+void Router::Add(std::string method, std::string pattern, Handler handler, RouteOptions options) {
+  routes_.push_back({std::move(method), Split(pattern), std::move(handler), options});
+}
+
+void Router::SetAuthenticator(Authenticator authenticator) {
+  authenticator_ = std::move(authenticator);
 }
 
 const Router::Route_* Router::Find(const std::string& method, const std::string& path,
@@ -55,11 +59,7 @@ const Router::Route_* Router::Find(const std::string& method, const std::string&
   return nullptr;
 }
 
-Response Router::Route(const Request& request) const {
-  PathParams params;
-  std::vector<std::string> allowed;
-  if (const Route_* r = Find(request.method, request.path, &params, &allowed))
-    return r->handler(request, params);
+Response Router::NotRouted(const Request& request, const std::vector<std::string>& allowed) const {
   if (!allowed.empty()) {
     std::string allow;
     for (const std::string& m : allowed) allow += (allow.empty() ? "" : ", ") + m;
@@ -75,9 +75,41 @@ Response Router::Route(const Request& request) const {
       NotFoundError("route-not-found", fmt::format("no endpoint {}", request.path)), request.path);
 }
 
+RouteCheck Router::Check(const Request& head) const {
+  RouteCheck check;
+  std::vector<std::string> allowed;
+  const Route_* r = Find(head.method, head.path, nullptr, &allowed);
+  if (!r) {
+    check.refusal = NotRouted(head, allowed);
+    return check;
+  }
+  check.options = r->options;
+  if (!r->options.authenticated) return check;
+  StatusOr<Principal> who = authenticator_
+                                ? authenticator_(head)
+                                : StatusOr<Principal>(Status(StatusCode::kUnauthenticated,
+                                                             "token-invalid", "no authenticator"));
+  if (!who.ok()) {
+    Response res = Response::Problem(who.status(), head.path);
+    res.headers.emplace_back("WWW-Authenticate", "Bearer");
+    check.refusal = std::move(res);
+    return check;
+  }
+  check.principal = *std::move(who);
+  return check;
+}
+
+Response Router::Route(const Request& request) const {
+  PathParams params;
+  std::vector<std::string> allowed;
+  if (const Route_* r = Find(request.method, request.path, &params, &allowed))
+    return r->handler(request, params);
+  return NotRouted(request, allowed);
+}
+
 bool Router::IsUpload(const std::string& method, const std::string& path) const {
   const Route_* r = Find(method, path, nullptr, nullptr);
-  return r && r->upload;
+  return r && r->options.upload;
 }
 
 }  // namespace handkin::api

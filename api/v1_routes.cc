@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "api/multipart.h"
+#include "api/requests.h"
 #include "core/export/report.h"
 #include "core/export/report_html.h"
 #include "core/io/model_json.h"
@@ -20,37 +21,33 @@ Status Unauthenticated(std::string reason, std::string message) {
   return Status(StatusCode::kUnauthenticated, std::move(reason), std::move(message));
 }
 
-// The bearer token's principal, or the problem to answer with.
+// The bearer token's principal, or the problem to answer with. The scheme is matched without
+// regard to case (RFC 9110, 11.1), the token after one or more spaces.
 StatusOr<Principal> Authenticate(const Request& r, Backend& backend) {
   const auto header = r.Header("authorization");
   if (!header) return Unauthenticated("token-missing", "Authorization: Bearer <token> required");
-  constexpr std::string_view kBearer = "Bearer ";
-  if (header->size() <= kBearer.size() || header->compare(0, kBearer.size(), kBearer) != 0)
+  constexpr std::string_view kBearer = "bearer";
+  const std::string_view h = *header;
+  const bool bearer = h.size() > kBearer.size() + 1 && (h[kBearer.size()] == ' ') &&
+                      std::equal(kBearer.begin(), kBearer.end(), h.begin(), [](char a, char b) {
+                        return a == std::tolower(static_cast<unsigned char>(b));
+                      });
+  const size_t token_at = bearer ? h.find_first_not_of(' ', kBearer.size()) : std::string::npos;
+  if (token_at == std::string::npos)
     return Unauthenticated("token-invalid", "the Authorization header must be 'Bearer <token>'");
-  return backend.Authenticate(header->substr(kBearer.size()));
+  return backend.Authenticate(std::string(h.substr(token_at)));
 }
 
 StatusOr<nlohmann::json> JsonBody(const Request& r) {
-  if (r.body.empty()) return nlohmann::json::object();
-  nlohmann::json j = nlohmann::json::parse(r.body, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded())
-    return InvalidArgumentError("json-malformed", "the request body is not valid JSON");
-  if (!j.is_object())
-    return InvalidArgumentError("json-malformed", "the request body must be a JSON object");
-  return j;
+  return ParseJsonBody(r.body);
 }
 
-// page_size (default `fallback`, at most `max`) and page_token from the query.
+// page_size (default `fallback`, 1 to `max`) and page_token from the query.
 StatusOr<Page> PageOf(const Request& r, int fallback = 50, int max = 500) {
   Page p;
   p.size = fallback;
   if (auto it = r.query.find("page_size"); it != r.query.end()) {
-    char* end = nullptr;
-    const long n = std::strtol(it->second.c_str(), &end, 10);
-    if (it->second.empty() || *end != '\0' || n < 1 || n > max) {
-      return InvalidArgumentError("query-invalid",
-                                  fmt::format("page_size '{}' must be 1-{}", it->second, max));
-    }
+    HANDKIN_ASSIGN_OR_RETURN(const int64_t n, IntegerParam("page_size", it->second, 1, max));
     p.size = static_cast<int>(n);
   }
   if (auto it = r.query.find("page_token"); it != r.query.end()) p.token = it->second;
@@ -70,6 +67,9 @@ Status CheckClaimedChecksum(const Request& r) {
       fmt::format("the body's SHA-256 is {}, not {}", r.body_sha256, *claimed));
 }
 
+// Frame numbers and times (s) in a recording's query: |value| at most this.
+constexpr double kMaxFrameOrTime = 1e9;
+
 // "2,3,7" or "0.5,1.25": a list of numbers from the query.
 template <typename T>
 StatusOr<std::vector<T>> NumberList(const std::string& key, const std::string& text) {
@@ -80,11 +80,13 @@ StatusOr<std::vector<T>> NumberList(const std::string& key, const std::string& t
     const std::string item = text.substr(start, comma == std::string::npos ? comma : comma - start);
     char* end = nullptr;
     const double v = std::strtod(item.c_str(), &end);
-    if (item.empty() || *end != '\0' || !std::isfinite(v) ||
+    // Frame numbers and times are bounded so that the conversion below is defined.
+    if (item.empty() || *end != '\0' || !std::isfinite(v) || std::abs(v) > kMaxFrameOrTime ||
         (std::is_integral_v<T> && v != std::floor(v))) {
-      return InvalidArgumentError("query-invalid",
-                                  fmt::format("{}: '{}' is not a {}", key, item,
-                                              std::is_integral_v<T> ? "frame number" : "time"));
+      return InvalidArgumentError(
+          "query-invalid",
+          fmt::format("{}: '{}' is not a {} (at most 1e9)", key, item.substr(0, 64),
+                      std::is_integral_v<T> ? "frame number" : "time"));
     }
     out.push_back(static_cast<T>(v));
     if (comma == std::string::npos) break;
@@ -140,7 +142,8 @@ using Authed =
 
 Handler WithAuth(Backend& backend, Authed f) {
   return [&backend, f = std::move(f)](const Request& r, const PathParams& p) {
-    auto who = Authenticate(r, backend);
+    // The server authenticated the headers before reading the body (Router::Check).
+    auto who = r.principal ? StatusOr<Principal>(*r.principal) : Authenticate(r, backend);
     if (!who.ok()) {
       Response res = Response::Problem(who.status(), r.path);
       res.headers.emplace_back("WWW-Authenticate", "Bearer");
@@ -167,9 +170,15 @@ Response Accepted(const nlohmann::json& job) {
 }  // namespace
 
 void AddV1Routes(Router& router, Backend& b) {
-  router.Add("GET", "/healthz", [](const Request&, const PathParams&) {
-    return Response::Json(200, {{"status", "ok"}});
-  });
+  router.SetAuthenticator([&b](const Request& r) { return Authenticate(r, b); });
+  // Slow handlers run off the I/O threads; uploads are also streamed to disk first.
+  constexpr RouteOptions kUpload{.upload = true, .offload = true};
+  constexpr RouteOptions kSlow{.offload = true};
+  router.Add("GET", "/healthz",
+             [](const Request&, const PathParams&) {
+               return Response::Json(200, {{"status", "ok"}});
+             },
+             {.authenticated = false});
 
   router.Add(
       "POST", "/v1/hands",
@@ -219,7 +228,7 @@ void AddV1Routes(Router& router, Backend& b) {
                                                {r.body_file, r.body_size, r.body_sha256}, labels));
                           return Response::Json(200, posture);
                         }),
-               /*upload=*/true);
+               kUpload);
   }
   router.Add(
       "PUT", "/v1/hands/{hand}/mocap",
@@ -236,7 +245,7 @@ void AddV1Routes(Router& router, Backend& b) {
                            params));
             return Response::Json(200, mocap);
           }),
-      /*upload=*/true);
+      kUpload);
   router.Add(
       "GET", "/v1/hands/{hand}/mocap",
       WithAuth(
@@ -274,23 +283,21 @@ void AddV1Routes(Router& router, Backend& b) {
             if (posture.empty()) {
               return InvalidArgumentError("multipart-invalid", "the form needs a posture field");
             }
-            nlohmann::json result;
-            bool any = false;
-            for (const char* kind : {"labels", "image"}) {  // labels first: the grid
-              for (const FormPart& f : parts) {
-                if (f.name != kind || f.path.empty()) continue;
-                HANDKIN_ASSIGN_OR_RETURN(result, b.PutPostureFile(who, p.at("hand"), posture, kind,
-                                                                  {f.path, f.size, ""}, mapping));
-                any = true;
-              }
+            std::vector<PostureUpload> files;
+            for (const FormPart& f : parts) {
+              if ((f.name == "labels" || f.name == "image") && !f.path.empty())
+                files.push_back({f.name, {f.path, f.size, ""}});
             }
-            if (!any) {
+            if (files.empty()) {
               return InvalidArgumentError("multipart-invalid",
                                           "the form needs a labels or an image file");
             }
+            // Labels and image stored together or not at all.
+            HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json result,
+                                     b.PutPostureFiles(who, p.at("hand"), posture, files, mapping));
             return Response::Json(200, result);
           }),
-      /*upload=*/true);
+      kUpload);
   router.Add("GET", "/v1/hands/{hand}/postures",
              WithAuth(b,
                       [&b](const Request& r, const PathParams& p,
@@ -368,7 +375,8 @@ void AddV1Routes(Router& router, Backend& b) {
   router.Add(
       "GET", "/v1/models/{model}/osim",
       WithAuth(
-          b, [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
+          b,
+          [&b](const Request&, const PathParams& p, const Principal& who) -> StatusOr<Response> {
             HANDKIN_ASSIGN_OR_RETURN(const std::string file, b.OsimBundleFile(who, p.at("model")));
             Response out;
             out.content_type = "application/zip";
@@ -377,7 +385,8 @@ void AddV1Routes(Router& router, Backend& b) {
                  fmt::format("attachment; filename=\"handkin_{}.osim.zip\"", p.at("model"))});
             out.body_file = file;
             return out;
-          }));
+          }),
+      kSlow);
   router.Add(
       "GET", "/v1/models/{model}/report",
       WithAuth(
@@ -403,7 +412,8 @@ void AddV1Routes(Router& router, Backend& b) {
                 format == "csv" ? "text/csv; charset=utf-8" : "text/html; charset=utf-8";
             out.body = format == "csv" ? ReportCsv(report) : ReportHtml(report);
             return out;
-          }));
+          }),
+      kSlow);
 
   router.Add(
       "GET", "/v1/models/{model}/comparison",
@@ -428,7 +438,8 @@ void AddV1Routes(Router& router, Backend& b) {
             out.content_type = "text/html; charset=utf-8";
             out.body = ComparisonPage(c);
             return out;
-          }));
+          }),
+      kSlow);
 
   router.Add(
       "GET", "/v1/jobs/{job}",

@@ -22,6 +22,8 @@ add_library(handkin_core STATIC
   util/parallel.cc
   util/random.cc
   util/statistics.cc
+  util/utf8.cc
+  util/ids.cc
   geometry/rotation.cc
   geometry/rotation_mean.cc
   geometry/rigid_transform.cc
@@ -41,6 +43,7 @@ add_library(handkin_core STATIC
   kinematics/motion_role.cc
   kinematics/forward_kinematics.cc
   io/json_geometry.cc
+  io/json_parse.cc
   io/pose_json.cc
   io/model_json.cc
   phantom/bone_meshes.cc

@@ -6,6 +6,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
+#include "core/util/utf8.h"
 
 namespace handkin {
 namespace {
@@ -200,8 +201,11 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
       const auto joint = JointFromName(name);
       const auto t = type.is_string() ? JointTypeFromName(type.get<std::string>()) : std::nullopt;
       if (!joint || !t) {
-        return invalid(fmt::format("joint_types: '{}' must be a joint and '{}' a joint type", name,
-                                   type.dump()));
+        // Echoed bounded and as valid UTF-8: the request is a client's.
+        const std::string what =
+            type.is_string() ? ValidUtf8(type.get<std::string>().substr(0, 64)) : type.type_name();
+        return invalid(fmt::format("joint_types: '{}' must be a joint and '{}' a joint type",
+                                   ValidUtf8(name.substr(0, 64)), what));
       }
       o.pinned[Index(*joint)] = *t;
     }

@@ -1,10 +1,17 @@
-// NIfTI-1 and NIfTI-2 through libnifti2 (nifti_clib).
+// NIfTI-1 and NIfTI-2: the header checked here on its raw bytes, then interpreted by
+// libnifti2 (nifti_clib) from memory; the voxel data read by handkin itself, decompressed with
+// libdeflate into a buffer of exactly the size the header promises.
 //
-// The header is checked here before the library sees it, so that every problem gets a
-// precise message (the library only prints to stderr and returns NULL) and absurd sizes are
-// refused before anything is allocated.
+// Reading the bytes here rather than through nifti_image_read means that nothing but the
+// named file is ever opened (a NIfTI pair's .img is opened only where detached data is
+// allowed), that absurd sizes are refused before anything is allocated, that a gzip stream
+// which decompresses to more than promised is stopped there, and that a gzipped volume is
+// decompressed about three times faster than zlib would.
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <libdeflate.h>
 #include <nifti2_io.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -29,36 +36,12 @@ struct NiftiFree {
     if (p) nifti_image_free(p);
   }
 };
-
-// The first bytes of the file, decompressed if it is gzipped.
-struct Head {
-  std::vector<uint8_t> bytes;
-  bool gzipped = false;
-  int64_t file_size = 0;
-};
-
-StatusOr<Head> ReadHead(const std::string& path, size_t n) {
-  std::error_code ec;
-  Head head;
-  head.file_size = static_cast<int64_t>(std::filesystem::file_size(path, ec));
-  if (ec) {
-    return InvalidArgumentError("volume-unreadable",
-                                fmt::format("cannot read {}: {}", path, ec.message()));
-  }
-  gzFile f = gzopen(path.c_str(), "rb");
-  if (!f) return InvalidArgumentError("volume-unreadable", fmt::format("cannot open {}", path));
-  head.bytes.resize(n);
-  const int got = gzread(f, head.bytes.data(), static_cast<unsigned>(n));
-  head.gzipped = gzdirect(f) == 0;
-  gzclose(f);
-  head.bytes.resize(got > 0 ? static_cast<size_t>(got) : 0);
-  return head;
-}
+using NiftiPtr = std::unique_ptr<nifti_image, NiftiFree>;
 
 template <typename T>
-T Load(const Head& h, size_t offset, bool swap) {
+T Load(std::string_view h, size_t offset, bool swap) {
   T v;
-  std::memcpy(&v, h.bytes.data() + offset, sizeof(T));
+  std::memcpy(&v, h.data() + offset, sizeof(T));
   if (swap) {
     auto* b = reinterpret_cast<uint8_t*>(&v);
     std::reverse(b, b + sizeof(T));
@@ -87,53 +70,63 @@ StatusOr<ScalarType> ScalarTypeOfDatatype(int datatype) {
                   name ? name : "unknown"));
 }
 
-// What the raw header bytes say, checked before libnifti2 parses them.
+// What the raw header bytes say, checked before libnifti2 interprets them.
 struct RawHeaderFacts {
   int version = 0;
+  bool swapped = false;
+  bool pair = false;  // "ni1"/"ni2": the voxels are in a separate .img file
   std::array<int64_t, 8> dim{};
   int datatype = 0;
   std::array<double, 4> pixdim{};
   int64_t bytes_per_voxel = 0;
-  double vox_offset = 0;
+  int swap_size = 0;
+  int64_t vox_offset = 0;
 };
 
-StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, const Head& head) {
+StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, std::string_view head) {
   RawHeaderFacts f;
-  if (head.bytes.size() < 348) {
+  if (head.size() < 348) {
     return InvalidArgumentError(
         "volume-truncated",
-        fmt::format("{} ends after {} bytes, inside its NIfTI header", path, head.bytes.size()));
+        fmt::format("{} ends after {} bytes, inside its NIfTI header", path, head.size()));
   }
   const int32_t size_le = Load<int32_t>(head, 0, false);
   const int32_t size_be = Load<int32_t>(head, 0, true);
-  bool swap = false;
+  double vox_offset = 0;
   if (size_le == 348 || size_be == 348) {
-    swap = size_le != 348;
+    f.swapped = size_le != 348;
     f.version = 1;
-    if (std::memcmp(head.bytes.data() + 344, "n+1", 4) != 0 &&
-        std::memcmp(head.bytes.data() + 344, "ni1", 4) != 0) {
+    const bool single = std::memcmp(head.data() + 344, "n+1", 4) == 0;
+    f.pair = std::memcmp(head.data() + 344, "ni1", 4) == 0;
+    if (!single && !f.pair) {
       return InvalidArgumentError(
           "volume-wrong-magic",
           fmt::format("{} has an Analyze 7.5 header without NIfTI magic: it carries no "
                       "orientation; convert it to NIfTI with its scanner orientation",
                       path));
     }
-    for (int i = 0; i < 8; ++i) f.dim[i] = Load<int16_t>(head, 40 + 2 * i, swap);
-    f.datatype = Load<int16_t>(head, 70, swap);
-    for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<float>(head, 76 + 4 * i, swap);
-    f.vox_offset = Load<float>(head, 108, swap);
+    for (int i = 0; i < 8; ++i) f.dim[i] = Load<int16_t>(head, 40 + 2 * i, f.swapped);
+    f.datatype = Load<int16_t>(head, 70, f.swapped);
+    for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<float>(head, 76 + 4 * i, f.swapped);
+    vox_offset = Load<float>(head, 108, f.swapped);
   } else if (size_le == 540 || size_be == 540) {
-    swap = size_le != 540;
+    f.swapped = size_le != 540;
     f.version = 2;
-    if (head.bytes.size() < 540) {
+    if (head.size() < 540) {
       return InvalidArgumentError(
-          "volume-truncated", fmt::format("{} ends after {} bytes, inside its NIfTI-2 header", path,
-                                          head.bytes.size()));
+          "volume-truncated",
+          fmt::format("{} ends after {} bytes, inside its NIfTI-2 header", path, head.size()));
     }
-    for (int i = 0; i < 8; ++i) f.dim[i] = Load<int64_t>(head, 16 + 8 * i, swap);
-    f.datatype = Load<int16_t>(head, 12, swap);
-    for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<double>(head, 104 + 8 * i, swap);
-    f.vox_offset = static_cast<double>(Load<int64_t>(head, 168, swap));
+    const bool single = std::memcmp(head.data() + 4, "n+2\0", 4) == 0;
+    f.pair = std::memcmp(head.data() + 4, "ni2\0", 4) == 0;
+    if (!single && !f.pair) {
+      return InvalidArgumentError("volume-wrong-magic",
+                                  fmt::format("{} has a NIfTI-2 header size but no magic", path));
+    }
+    for (int i = 0; i < 8; ++i) f.dim[i] = Load<int64_t>(head, 16 + 8 * i, f.swapped);
+    f.datatype = Load<int16_t>(head, 12, f.swapped);
+    for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<double>(head, 104 + 8 * i, f.swapped);
+    vox_offset = static_cast<double>(Load<int64_t>(head, 168, f.swapped));
   } else {
     return InvalidArgumentError(
         "volume-wrong-magic",
@@ -169,9 +162,19 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, const Head& hea
                       f.pixdim[i]));
     }
   }
+  // A single file's data starts after its header (and the 4 extension bytes); a pair's .img
+  // at any offset. Beyond 2^40 it is no offset a real file has.
+  const double min_offset = f.pair ? 0.0 : (f.version == 2 ? 544.0 : 352.0);
+  if (!std::isfinite(vox_offset) || vox_offset < min_offset || vox_offset > 1099511627776.0 ||
+      vox_offset != std::floor(vox_offset)) {
+    return InvalidArgumentError(
+        "volume-header-invalid",
+        fmt::format("{}: vox_offset {} must be a whole number of bytes from {} (past the header)",
+                    path, vox_offset, min_offset));
+  }
+  f.vox_offset = static_cast<int64_t>(vox_offset);
   int nbyper = 0;
-  int swapsize = 0;
-  nifti_datatype_sizes(f.datatype, &nbyper, &swapsize);
+  nifti_datatype_sizes(f.datatype, &nbyper, &f.swap_size);
   f.bytes_per_voxel = nbyper;
   return f;
 }
@@ -192,13 +195,15 @@ Eigen::Matrix4d ToEigen(const nifti_dmat44& m) {
   return e;
 }
 
-StatusOr<VolumeHeader> HeaderFromImage(const std::string& path, const nifti_image& nim, int version,
-                                       const VolumeLimits& limits) {
+StatusOr<VolumeHeader> HeaderFromImage(const std::string& path, const nifti_image& nim,
+                                       const RawHeaderFacts& facts, const VolumeLimits& limits) {
   VolumeHeader h;
-  h.format = version == 2 ? VolumeFormat::kNifti2 : VolumeFormat::kNifti1;
+  h.format = facts.version == 2 ? VolumeFormat::kNifti2 : VolumeFormat::kNifti1;
   HANDKIN_ASSIGN_OR_RETURN(h.scalar_type, ScalarTypeOfDatatype(nim.datatype));
   h.grid.dims = {nim.nx, nim.ny, nim.nz};
   HANDKIN_RETURN_IF_ERROR(CheckDimensions(h.grid.dims, limits).WithContext(path));
+  HANDKIN_RETURN_IF_ERROR(
+      CheckMemory(h.grid.VoxelCount(), 1, facts.bytes_per_voxel, limits).WithContext(path));
   if (nim.sform_code > 0) {
     h.grid.index_to_scanner = ToEigen(nim.sto_xyz);
     h.orientation_source = "sform";
@@ -213,68 +218,220 @@ StatusOr<VolumeHeader> HeaderFromImage(const std::string& path, const nifti_imag
                     path));
   }
   const double to_mm = UnitsToMillimetres(nim.xyz_units);
+  // pixdim must agree with a sane grid even where the sform decides the transform: a header
+  // that says 1e-30 mm is broken, whatever else it says.
+  for (const double d : {nim.dx, nim.dy, nim.dz}) {
+    if (!(std::abs(d) * to_mm >= 1e-3 && std::abs(d) * to_mm <= 1e4)) {
+      return InvalidArgumentError(
+          "volume-spacing-invalid",
+          fmt::format("{}: voxel spacing pixdim {} mm must lie between 0.001 and 10000 mm", path,
+                      d * to_mm));
+    }
+  }
   h.grid.index_to_scanner.topRows<3>() *= to_mm;
   HANDKIN_RETURN_IF_ERROR(CheckTransform(h.grid.index_to_scanner).WithContext(path));
   return h;
 }
 
-struct OpenedNifti {
-  std::unique_ptr<nifti_image, NiftiFree> image;
-  RawHeaderFacts facts;
-  Head head;
-};
-
-StatusOr<OpenedNifti> OpenNifti(const std::string& path) {
+// libnifti2's interpretation of header bytes (it swaps them itself where needed).
+StatusOr<NiftiPtr> ImageFromHeader(const std::string& path, std::string_view head,
+                                   const RawHeaderFacts& facts) {
   QuietLibrary();
-  OpenedNifti opened;
-  HANDKIN_ASSIGN_OR_RETURN(opened.head, ReadHead(path, 540));
-  HANDKIN_ASSIGN_OR_RETURN(opened.facts, CheckRawHeader(path, opened.head));
-  opened.image.reset(nifti_image_read(path.c_str(), 0));
-  if (!opened.image) {
-    return InvalidArgumentError(
-        "volume-header-invalid",
-        fmt::format("{}: libnifti2 could not parse the header (a NIfTI file must be named "
-                    ".nii or .nii.gz)",
-                    path));
+  // The name only tells libnifti2 what kind of file it is; it opens nothing here.
+  const char* name = facts.pair ? "volume.hdr" : "volume.nii";
+  NiftiPtr image;
+  if (facts.version == 1) {
+    nifti_1_header h;
+    std::memcpy(&h, head.data(), sizeof(h));
+    image.reset(nifti_convert_n1hdr2nim(h, name));
+  } else {
+    nifti_2_header h;
+    std::memcpy(&h, head.data(), sizeof(h));
+    image.reset(nifti_convert_n2hdr2nim(h, name));
   }
-  return opened;
+  if (!image) {
+    return InvalidArgumentError("volume-header-invalid",
+                                fmt::format("{}: libnifti2 could not interpret the header", path));
+  }
+  return image;
 }
+
+bool IsGzip(std::string_view bytes) {
+  return bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
+         static_cast<unsigned char>(bytes[1]) == 0x8b;
+}
+
+// A whole file's bytes; refused beyond `max` (before reading).
+StatusOr<std::shared_ptr<std::string>> ReadAll(const std::string& path, int64_t max) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    return InvalidArgumentError("volume-unreadable",
+                                fmt::format("cannot open {}: {}", path, std::strerror(errno)));
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  const off_t size = ::lseek(fd, 0, SEEK_END);
+  if (size < 0) return InvalidArgumentError("volume-unreadable", "cannot seek " + path);
+  if (size > max) {
+    return InvalidArgumentError(
+        "volume-too-large",
+        fmt::format("{} has {} bytes; at most {} are read", path, static_cast<int64_t>(size), max));
+  }
+  auto bytes = std::make_shared<std::string>();
+  bytes->resize(static_cast<size_t>(size));
+  size_t done = 0;
+  while (done < bytes->size()) {
+    const ssize_t n =
+        ::pread(fd, bytes->data() + done, bytes->size() - done, static_cast<off_t>(done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return InvalidArgumentError("volume-unreadable", "cannot read " + path);
+    done += static_cast<size_t>(n);
+  }
+  return bytes;
+}
+
+// Every gzip member of `in`, decompressed into `out` (sized to what the header promises):
+// a stream that would give more is stopped where the buffer ends.
+Status Gunzip(const std::string& path, std::string_view in, std::string& out) {
+  struct Freer {
+    void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+  };
+  std::unique_ptr<libdeflate_decompressor, Freer> d(libdeflate_alloc_decompressor());
+  if (!d) return InvalidArgumentError("volume-too-large", "no memory to decompress");
+  size_t in_pos = 0, out_pos = 0;
+  while (in_pos < in.size() && IsGzip(in.substr(in_pos)) && out_pos < out.size()) {
+    size_t in_used = 0, out_used = 0;
+    const libdeflate_result r = libdeflate_gzip_decompress_ex(
+        d.get(), in.data() + in_pos, in.size() - in_pos, out.data() + out_pos, out.size() - out_pos,
+        &in_used, &out_used);
+    if (r == LIBDEFLATE_INSUFFICIENT_SPACE) {
+      return InvalidArgumentError(
+          "volume-header-invalid",
+          fmt::format("{} decompresses to more than the {} bytes its header promises", path,
+                      out.size()));
+    }
+    if (r != LIBDEFLATE_SUCCESS) {
+      return InvalidArgumentError(
+          "volume-truncated",
+          fmt::format("{}: the gzip data is truncated or corrupt after {} bytes", path, out_pos));
+    }
+    in_pos += in_used;
+    out_pos += out_used;
+  }
+  if (out_pos < out.size()) {
+    return InvalidArgumentError(
+        "volume-truncated",
+        fmt::format("{} holds {} bytes of header and voxel data; its header promises {}", path,
+                    out_pos, out.size()));
+  }
+  return Status::Ok();
+}
+
+// The most a deflate stream expands: 258 bytes from 2 bits.
+constexpr int64_t kMaxDeflateRatio = 1032;
 
 }  // namespace
 
-StatusOr<VolumeHeader> ReadNiftiHeader(const std::string& path, const VolumeLimits& limits) {
-  HANDKIN_ASSIGN_OR_RETURN(OpenedNifti opened, OpenNifti(path));
-  return HeaderFromImage(path, *opened.image, opened.facts.version, limits);
+StatusOr<NiftiHead> ParseNiftiHeader(const std::string& path, std::string_view head,
+                                     const VolumeLimits& limits) {
+  NiftiHead out;
+  HANDKIN_ASSIGN_OR_RETURN(const RawHeaderFacts facts, CheckRawHeader(path, head));
+  if (facts.pair && !limits.allow_detached_data) {
+    return InvalidArgumentError(
+        "volume-detached-data",
+        fmt::format("{} is the header of a NIfTI pair (.hdr/.img) whose voxels are in another "
+                    "file; send a single .nii or .nii.gz file",
+                    path));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const NiftiPtr image, ImageFromHeader(path, head, facts));
+  HANDKIN_ASSIGN_OR_RETURN(out.header, HeaderFromImage(path, *image, facts, limits));
+  out.data_offset = facts.vox_offset;
+  out.data_bytes = out.header.grid.VoxelCount() * facts.bytes_per_voxel;
+  out.pair = facts.pair;
+  out.swap_size = facts.swapped ? facts.swap_size : 0;
+  out.slope = image->scl_slope;
+  out.intercept = image->scl_inter;
+  return out;
+}
+
+Status CheckNiftiDataFits(const std::string& path, const NiftiHead& h, int64_t file_size,
+                          bool gzipped) {
+  const int64_t needed = h.data_offset + h.data_bytes;
+  const int64_t most = gzipped ? file_size * kMaxDeflateRatio : file_size;
+  if (most < needed) {
+    return InvalidArgumentError(
+        "volume-truncated",
+        fmt::format("{} holds {} bytes{}; its header promises {} bytes of header and voxel data",
+                    path, file_size, gzipped ? " of gzip data (at most 1032 times as many)" : "",
+                    needed));
+  }
+  return Status::Ok();
 }
 
 StatusOr<RawVolume> LoadNifti(const std::string& path, const VolumeLimits& limits) {
-  HANDKIN_ASSIGN_OR_RETURN(OpenedNifti opened, OpenNifti(path));
-  RawVolume raw;
-  HANDKIN_ASSIGN_OR_RETURN(raw.header,
-                           HeaderFromImage(path, *opened.image, opened.facts.version, limits));
-  const int64_t data_bytes = raw.header.grid.VoxelCount() * opened.facts.bytes_per_voxel;
-  const bool single_file = opened.image->nifti_type == NIFTI_FTYPE_NIFTI1_1 ||
-                           opened.image->nifti_type == NIFTI_FTYPE_NIFTI2_1;
-  if (single_file && !opened.head.gzipped &&
-      opened.head.file_size < static_cast<int64_t>(opened.facts.vox_offset) + data_bytes) {
-    return InvalidArgumentError(
-        "volume-truncated",
-        fmt::format("{} holds {} bytes of voxel data; its header promises {}", path,
-                    std::max<int64_t>(
-                        0, opened.head.file_size - static_cast<int64_t>(opened.facts.vox_offset)),
-                    data_bytes));
+  std::string head_bytes;
+  {
+    // The header first (decompressed if need be), so that nothing large is read for a bad one.
+    gzFile f = gzopen(path.c_str(), "rb");
+    if (!f) return InvalidArgumentError("volume-unreadable", fmt::format("cannot open {}", path));
+    head_bytes.resize(544);
+    const int got = gzread(f, head_bytes.data(), static_cast<unsigned>(head_bytes.size()));
+    gzclose(f);
+    head_bytes.resize(got > 0 ? static_cast<size_t>(got) : 0);
   }
-  if (nifti_image_load(opened.image.get()) != 0 || opened.image->data == nullptr) {
+  HANDKIN_ASSIGN_OR_RETURN(const NiftiHead h, ParseNiftiHeader(path, head_bytes, limits));
+  if (h.pair) return LoadNiftiPair(path, h, limits);
+  std::error_code ec;
+  const int64_t file_size = static_cast<int64_t>(std::filesystem::file_size(path, ec));
+  if (ec) return InvalidArgumentError("volume-unreadable", fmt::format("cannot read {}", path));
+  HANDKIN_ASSIGN_OR_RETURN(std::shared_ptr<std::string> bytes,
+                           ReadAll(path, std::max<int64_t>(limits.max_bytes, 1 << 20)));
+  const bool gzipped = IsGzip(*bytes);
+  HANDKIN_RETURN_IF_ERROR(CheckNiftiDataFits(path, h, file_size, gzipped));
+  if (gzipped) {
+    auto plain = std::make_shared<std::string>();
+    plain->resize(static_cast<size_t>(h.data_offset + h.data_bytes));
+    HANDKIN_RETURN_IF_ERROR(Gunzip(path, *bytes, *plain));
+    bytes = std::move(plain);
+  }
+  RawVolume raw;
+  raw.header = h.header;
+  char* data = bytes->data() + h.data_offset;
+  if (h.swap_size > 1) {
+    nifti_swap_Nbytes(h.data_bytes / h.swap_size, h.swap_size, data);
+  }
+  raw.slope = h.slope;
+  raw.intercept = h.intercept;
+  raw.data = data;
+  raw.owner = std::move(bytes);
+  return raw;
+}
+
+// A .hdr/.img pair from the command line (never from an upload): libnifti2 finds the .img.
+StatusOr<RawVolume> LoadNiftiPair(const std::string& path, const NiftiHead& h,
+                                  const VolumeLimits&) {
+  QuietLibrary();
+  NiftiPtr image(nifti_image_read(path.c_str(), 0));
+  if (!image) {
+    return InvalidArgumentError(
+        "volume-header-invalid",
+        fmt::format("{}: libnifti2 could not open the pair (a header must be named .hdr)", path));
+  }
+  if (nifti_image_load(image.get()) != 0 || image->data == nullptr) {
     return InvalidArgumentError(
         "volume-truncated",
         fmt::format("{}: the voxel data could not be read in full ({} bytes expected); the file "
                     "is truncated or corrupt",
-                    path, data_bytes));
+                    path, h.data_bytes));
   }
-  raw.slope = opened.image->scl_slope;
-  raw.intercept = opened.image->scl_inter;
-  raw.data = opened.image->data;
-  raw.owner = std::shared_ptr<nifti_image>(opened.image.release(), NiftiFree());
+  RawVolume raw;
+  raw.header = h.header;
+  raw.slope = image->scl_slope;
+  raw.intercept = image->scl_inter;
+  raw.data = image->data;
+  raw.owner = std::shared_ptr<nifti_image>(image.release(), NiftiFree());
   return raw;
 }
 

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <string_view>
 
+#include "core/util/utf8.h"
 #include "core/volume/raw_volume.h"
 
 namespace handkin::volume_internal {
@@ -117,7 +118,7 @@ StatusOr<std::vector<SegmentInfo>> SlicerSegments(const std::string& path, const
     auto name = KeyValue(n, prefix + "Name");
     if (!name) break;
     SegmentInfo s;
-    s.name = *name;
+    s.name = ValidUtf8(*name);  // header bytes are no text until checked
     s.label_value = 1;
     s.layer = layers > 1 && !KeyValue(n, prefix + "Layer") ? i : 0;
     for (auto [field, target] : {std::pair{"LabelValue", &s.label_value}, {"Layer", &s.layer}}) {
@@ -170,6 +171,9 @@ StatusOr<VolumeHeader> HeaderFromNrrd(const std::string& path, const Nrrd& n,
   for (int a = 0; a < 3; ++a)
     h.grid.dims[a] = static_cast<int64_t>(n.axis[first_space_axis + a].size);
   HANDKIN_RETURN_IF_ERROR(CheckDimensions(h.grid.dims, limits).WithContext(path));
+  HANDKIN_RETURN_IF_ERROR(
+      CheckMemory(h.grid.VoxelCount(), h.layers, static_cast<int64_t>(nrrdTypeSize[n.type]), limits)
+          .WithContext(path));
 
   if (n.spaceDim != 3) {
     return InvalidArgumentError(
@@ -236,7 +240,129 @@ StatusOr<NrrdPtr> LoadLocked(const std::string& path, bool header_only) {
   return n;
 }
 
+int EncodingType(const NrrdEncoding* e) {
+  if (e == nrrdEncodingRaw) return nrrdEncodingTypeRaw;
+  if (e == nrrdEncodingAscii) return nrrdEncodingTypeAscii;
+  if (e == nrrdEncodingHex) return nrrdEncodingTypeHex;
+  if (e == nrrdEncodingGzip) return nrrdEncodingTypeGzip;
+  if (e == nrrdEncodingBzip2) return nrrdEncodingTypeBzip2;
+  if (e == nrrdEncodingZRL) return nrrdEncodingTypeZRL;
+  return nrrdEncodingTypeUnknown;
+}
+
+bool IsUnboundedEncoding(const NrrdEncoding* e) {
+  return EncodingType(e) == nrrdEncodingTypeBzip2 || EncodingType(e) == nrrdEncodingTypeZRL;
+}
+
+// The header's text parsed by teem from memory (caller holds the mutex). The text was
+// scanned first: it names no data file, so teem opens nothing.
+StatusOr<NrrdHead> ParseHeaderTextLocked(const std::string& path, const std::string& text,
+                                         const VolumeLimits& limits) {
+  NrrdPtr n(nrrdNew());
+  NrrdIoState* nio = nrrdIoStateNew();
+  nrrdIoStateSet(nio, nrrdIoStateSkipData, AIR_TRUE);
+  const int failed = nrrdStringRead(n.get(), text.c_str(), nio);
+  const NrrdEncoding* encoding = nio->encoding;
+  const unsigned data_files = nio->dataFNArr ? nio->dataFNArr->len : 0;
+  nrrdIoStateNix(nio);
+  if (failed) {
+    return InvalidArgumentError("volume-header-invalid",
+                                fmt::format("{}: bad NRRD header ({})", path, TakeTeemError()));
+  }
+  if (data_files > 0) {  // the scan should have caught it; never read further
+    return InvalidArgumentError("volume-detached-data",
+                                fmt::format("{} names a separate data file", path));
+  }
+  if (IsUnboundedEncoding(encoding) && !limits.allow_unbounded_encodings) {
+    return InvalidArgumentError(
+        "volume-encoding-unsupported",
+        fmt::format("{}: NRRD encoding '{}' is not accepted here (its decoded size is not bounded "
+                    "by the file's); use raw or gzip",
+                    path, encoding->name));
+  }
+  NrrdHead head;
+  HANDKIN_ASSIGN_OR_RETURN(head.header, HeaderFromNrrd(path, *n, limits));
+  head.encoding = EncodingType(encoding);
+  head.value_bytes = head.header.grid.VoxelCount() * head.header.layers *
+                     static_cast<int64_t>(nrrdTypeSize[n->type]);
+  head.values = head.header.grid.VoxelCount() * head.header.layers;
+  return head;
+}
+
 }  // namespace
+
+StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
+  NrrdHeaderText out;
+  size_t pos = 0;
+  while (true) {
+    if (pos >= bytes.size()) {
+      if (!complete) {
+        return InvalidArgumentError(
+            "volume-header-invalid",
+            fmt::format("the NRRD header does not end (no empty line) within {} bytes",
+                        bytes.size()));
+      }
+      out.length = bytes.size();
+      break;
+    }
+    size_t eol = bytes.find('\n', pos);
+    const bool last = eol == std::string_view::npos;
+    if (last) eol = bytes.size();
+    std::string_view line = bytes.substr(pos, eol - pos);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos = last ? eol : eol + 1;
+    if (line.empty()) {
+      out.length = pos;
+      break;
+    }
+    if (line.front() == '#') continue;  // a comment, as teem reads it
+    // teem knows a field by the text before ": " (any case; "data file" or "datafile"). The
+    // test here is looser on purpose: whatever stands before the first ':' once spaces are
+    // gone and letters lowered.
+    std::string field;
+    for (char c : line.substr(0, line.find(':'))) {
+      if (c != ' ' && c != '\t')
+        field += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    }
+    if (field == "datafile") out.detached = true;
+  }
+  out.text = std::string(bytes.substr(0, out.length));
+  return out;
+}
+
+StatusOr<NrrdHead> ParseNrrdHeader(const std::string& path, const NrrdHeaderText& text,
+                                   const VolumeLimits& limits) {
+  if (text.detached) {
+    return InvalidArgumentError(
+        "volume-detached-data",
+        fmt::format("{} is an NRRD header that names a separate data file; send a single "
+                    ".nrrd file with its data attached",
+                    path));
+  }
+  std::lock_guard lock(TeemMutex());
+  return ParseHeaderTextLocked(path, text.text, limits);
+}
+
+Status CheckNrrdDataFits(const std::string& path, const NrrdHead& head, int64_t available) {
+  // The fewest bytes that can hold the data in each encoding: raw as is, hex two characters
+  // a byte, ascii at least one character a value, gzip at most 1032 bytes from one.
+  int64_t needed = head.value_bytes;
+  switch (head.encoding) {
+    case nrrdEncodingTypeHex: needed = 2 * head.value_bytes; break;
+    case nrrdEncodingTypeAscii: needed = head.values; break;
+    case nrrdEncodingTypeGzip: needed = (head.value_bytes + 1031) / 1032; break;
+    case nrrdEncodingTypeRaw: break;
+    default: return Status::Ok();  // bzip2, zrl: allowed only where unbounded input is
+  }
+  if (available < needed) {
+    return InvalidArgumentError(
+        "volume-truncated",
+        fmt::format("{} holds {} bytes of voxel data; its header promises {} values ({} bytes), "
+                    "which cannot fit",
+                    path, available, head.values, head.value_bytes));
+  }
+  return Status::Ok();
+}
 
 StatusOr<VolumeHeader> ReadNrrdHeader(const std::string& path, const VolumeLimits& limits) {
   std::lock_guard lock(TeemMutex());

@@ -7,15 +7,16 @@
 // sform (else qform) of a NIfTI file, from the space directions and origin of an NRRD file;
 // everything is converted to millimetres in a right-handed RAS frame.
 //
-// Every problem with a file is a Status with code kInvalidArgument (kResourceExhausted for
-// sizes over the limits) and a stable reason:
+// Every problem with a file is a Status with code kInvalidArgument and a stable reason:
 //   volume-unreadable          the file cannot be opened or read
 //   volume-wrong-magic         not a NIfTI-1/2 or NRRD file
 //   volume-detached-data       an NRRD header naming a separate data file, where not allowed
 //   volume-header-invalid      the header is malformed or inconsistent
 //   volume-truncated           fewer data bytes than the header promises
 //   volume-not-3d              fewer or more than 3 dimensions (beyond Slicer's layer axis)
-//   volume-too-large           dimensions over VolumeLimits (checked before allocating)
+//   volume-too-large           dimensions or bytes over VolumeLimits (checked before allocating)
+//   volume-encoding-unsupported an NRRD encoding whose output cannot be bounded by its input
+//                              (bzip2, zrl), where not allowed
 //   volume-spacing-invalid     zero, negative or non-finite voxel spacing
 //   volume-orientation-missing no usable orientation (NIfTI sform and qform codes both 0,
 //                              NRRD without space directions), or a singular transform
@@ -63,9 +64,26 @@ bool IsIntegerType(ScalarType type);
 struct VolumeLimits {
   int64_t max_dim = 4096;                 // voxels along any axis
   int64_t max_voxels = int64_t{1} << 31;  // voxels in all (about 2.1e9)
-  // NRRD detached headers name their data files ("data file: x.raw"). Uploads turn this off:
-  // file names that come from clients never become paths.
+  // The memory one volume may take while it is read: its voxel data as stored plus the
+  // decoded copy the pipeline keeps (4 bytes a voxel: float grey values, or a byte of bone
+  // code with room to spare). Checked on the header, before anything is allocated.
+  int64_t max_bytes = int64_t{4096} << 20;
+  // NRRD detached headers name their data files ("data file: x.raw"), NIfTI pairs (.hdr/.img)
+  // theirs by convention. Uploads turn this off: file names that come from clients never
+  // become paths, and a header that names one is refused before any library parses it.
   bool allow_detached_data = true;
+  // NRRD encodings whose decoded size is not bounded by the file's size (bzip2: up to ~10^7:1,
+  // zrl: unbounded). Uploads turn this off; raw, ascii, hex and gzip (at most 1032:1) stay.
+  bool allow_unbounded_encodings = true;
+
+  // What the service applies to every uploaded file.
+  static VolumeLimits ForUploads(int64_t max_bytes = int64_t{4096} << 20) {
+    VolumeLimits l;
+    l.max_bytes = max_bytes;
+    l.allow_detached_data = false;
+    l.allow_unbounded_encodings = false;
+    return l;
+  }
 };
 
 // A segment of a 3D Slicer .seg.nrrd ("Segment0_Name:=MC1", "_LabelValue", "_Layer").
@@ -125,6 +143,11 @@ struct LabelReadOptions {
 };
 
 StatusOr<VolumeHeader> ReadVolumeHeader(const std::string& path, const VolumeLimits& limits = {});
+// The same checks on a file's bytes in memory (all of them, or at least its header; a
+// gzipped NIfTI file's header is decompressed from them). Opens no file, whatever the bytes
+// say: a header naming a separate data file is refused ("volume-detached-data"). For the
+// fuzzers and for callers that hold the bytes already.
+StatusOr<VolumeHeader> ParseVolumeHeader(std::string_view bytes, const VolumeLimits& limits = {});
 StatusOr<LabelVolume> ReadLabelVolume(const std::string& path,
                                       const LabelReadOptions& options = {});
 StatusOr<GreyVolume> ReadGreyVolume(const std::string& path, const VolumeLimits& limits = {});

@@ -4,7 +4,6 @@
 #include <zlib.h>
 
 #include <Eigen/LU>
-#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -81,6 +80,20 @@ Status CheckDimensions(const std::array<int64_t, 3>& dims, const VolumeLimits& l
   return Status::Ok();
 }
 
+Status CheckMemory(int64_t voxels, int64_t layers, int64_t bytes_per_value,
+                   const VolumeLimits& limits) {
+  // Each factor is bounded by CheckDimensions (voxels < 2^36, layers <= 64, bytes <= 8).
+  const int64_t needed = voxels * layers * bytes_per_value + voxels * 4;
+  if (needed > limits.max_bytes) {
+    return InvalidArgumentError(
+        "volume-too-large",
+        fmt::format("{} voxels of {} byte(s){} need {} MiB to read; the limit is {} MiB", voxels,
+                    bytes_per_value, layers > 1 ? fmt::format(" in {} layers", layers) : "",
+                    (needed + (1 << 20) - 1) >> 20, limits.max_bytes >> 20));
+  }
+  return Status::Ok();
+}
+
 Status CheckTransform(const Eigen::Matrix4d& m) {
   if (!m.allFinite()) {
     return InvalidArgumentError("volume-orientation-missing",
@@ -88,12 +101,15 @@ Status CheckTransform(const Eigen::Matrix4d& m) {
   }
   const Eigen::Matrix3d d = m.topLeftCorner<3, 3>();
   const Eigen::Vector3d lengths = d.colwise().norm();
+  // Spacings beyond these are no scan's: a header that says so is broken, and the
+  // pipeline's tolerances (fractions of a voxel) would be meaningless.
+  constexpr double kMinSpacingMm = 1e-3, kMaxSpacingMm = 1e4;
   for (int a = 0; a < 3; ++a) {
-    if (!(lengths[a] > 0)) {
+    if (!(lengths[a] >= kMinSpacingMm && lengths[a] <= kMaxSpacingMm)) {
       return InvalidArgumentError(
           "volume-spacing-invalid",
-          fmt::format("the voxel spacing along axis {} is {}; it must be non-zero", a + 1,
-                      lengths[a]));
+          fmt::format("the voxel spacing along axis {} is {} mm; it must lie between {} and {} mm",
+                      a + 1, lengths[a], kMinSpacingMm, kMaxSpacingMm));
     }
   }
   if (std::abs(d.determinant()) < 1e-6 * lengths.prod()) {
@@ -107,64 +123,79 @@ Status CheckTransform(const Eigen::Matrix4d& m) {
 
 namespace {
 
-struct Sniffed {
-  VolumeFormat family;  // kNifti1 stands for either NIfTI version here
-  bool detached_data = false;
+// A file's first bytes (decompressed when it is gzipped): enough for any header handkin
+// accepts (NRRD headers up to 1 MiB).
+constexpr size_t kHeadBytes = 1 << 20;
+
+struct Head {
+  std::string bytes;
   bool gzipped = false;
+  bool complete = false;  // `bytes` hold the whole (decompressed) file
+  int64_t file_size = 0;  // as stored
 };
 
-StatusOr<Sniffed> SniffFormat(const std::string& path) {
+StatusOr<Head> HeadOfFile(const std::string& path) {
+  std::error_code ec;
+  Head head;
+  head.file_size = static_cast<int64_t>(std::filesystem::file_size(path, ec));
+  if (ec) {
+    return InvalidArgumentError("volume-unreadable",
+                                fmt::format("cannot read {}: {}", path, ec.message()));
+  }
   gzFile f = gzopen(path.c_str(), "rb");
   if (!f) {
     return InvalidArgumentError("volume-unreadable",
                                 fmt::format("cannot open {}: {}", path, std::strerror(errno)));
   }
-  std::string head(8192, '\0');
-  const int got = gzread(f, head.data(), static_cast<unsigned>(head.size()));
-  const bool gzipped = gzdirect(f) == 0;
+  head.bytes.resize(kHeadBytes);
+  const int got = gzread(f, head.bytes.data(), static_cast<unsigned>(head.bytes.size()));
+  head.gzipped = gzdirect(f) == 0;
   gzclose(f);
-  if (got <= 0) {
-    return InvalidArgumentError("volume-truncated", fmt::format("{} is empty", path));
-  }
-  head.resize(static_cast<size_t>(got));
+  head.bytes.resize(got > 0 ? static_cast<size_t>(got) : 0);
+  head.complete = head.bytes.size() < kHeadBytes;
+  return head;
+}
 
-  if (head.rfind("NRRD000", 0) == 0) {
-    if (gzipped) {
-      return InvalidArgumentError(
-          "volume-wrong-magic",
-          fmt::format("{} is a gzipped NRRD file; compress its data with 'encoding: gzip' "
-                      "instead of the whole file",
-                      path));
-    }
-    Sniffed s{VolumeFormat::kNrrd};
-    // Header lines end at the first empty line.
-    size_t pos = 0;
-    while (pos < head.size()) {
-      size_t eol = head.find('\n', pos);
-      if (eol == std::string::npos) eol = head.size();
-      std::string_view line(head.data() + pos, eol - pos);
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      if (line.empty()) break;
-      if (line.rfind("data file:", 0) == 0 || line.rfind("datafile:", 0) == 0) {
-        s.detached_data = true;
-      }
-      pos = eol + 1;
-    }
-    return s;
+Head HeadOfBytes(std::string_view bytes) {
+  Head head;
+  head.file_size = static_cast<int64_t>(bytes.size());
+  head.gzipped = bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
+                 static_cast<unsigned char>(bytes[1]) == 0x8b;
+  if (!head.gzipped) {
+    head.bytes = std::string(bytes.substr(0, kHeadBytes));
+    head.complete = bytes.size() <= kHeadBytes;
+    return head;
   }
-  if (head.size() >= 4) {
-    int32_t size;
-    std::memcpy(&size, head.data(), 4);
-    const int32_t swapped = static_cast<int32_t>(__builtin_bswap32(static_cast<uint32_t>(size)));
-    if (size == 348 || size == 540 || swapped == 348 || swapped == 540) {
-      return Sniffed{VolumeFormat::kNifti1, false, gzipped};
-    }
-  }
+  z_stream z{};
+  if (inflateInit2(&z, 15 + 16) != Z_OK) return head;
+  head.bytes.resize(kHeadBytes);
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
+  z.avail_in = static_cast<uInt>(std::min<size_t>(bytes.size(), UINT32_MAX));
+  z.next_out = reinterpret_cast<Bytef*>(head.bytes.data());
+  z.avail_out = static_cast<uInt>(head.bytes.size());
+  const int rc = inflate(&z, Z_FINISH);
+  head.bytes.resize(head.bytes.size() - z.avail_out);
+  head.complete = rc == Z_STREAM_END;
+  inflateEnd(&z);
+  return head;
+}
+
+bool IsNiftiSize(std::string_view head) {
+  if (head.size() < 4) return false;
+  int32_t size;
+  std::memcpy(&size, head.data(), 4);
+  const int32_t swapped = static_cast<int32_t>(__builtin_bswap32(static_cast<uint32_t>(size)));
+  return size == 348 || size == 540 || swapped == 348 || swapped == 540;
+}
+
+Status WrongMagic(const std::string& path, std::string_view head) {
   std::string hex;
   for (size_t i = 0; i < std::min<size_t>(8, head.size()); ++i) {
     hex += fmt::format("{:02x} ", static_cast<unsigned char>(head[i]));
   }
   if (!hex.empty()) hex.pop_back();
+  if (head.empty())
+    return InvalidArgumentError("volume-truncated", fmt::format("{} is empty", path));
   return InvalidArgumentError(
       "volume-wrong-magic",
       fmt::format("{} is neither NIfTI-1/2 (.nii, .nii.gz) nor NRRD (.nrrd, .seg.nrrd): its "
@@ -172,61 +203,49 @@ StatusOr<Sniffed> SniffFormat(const std::string& path) {
                   path, hex));
 }
 
-// libnifti2 opens only files named .nii, .nii.gz (or .hdr): a file told NIfTI by its bytes but
-// named otherwise (an upload, a content-addressed store) is read through a symbolic link with
-// the right suffix, removed afterwards.
-struct NiftiName {
-  std::string path;
-  Status status;
-  bool linked = false;
-
-  NiftiName(const std::string& original, bool gzipped) : path(original) {
-    const auto ends = [&](std::string_view suffix) {
-      return original.size() >= suffix.size() &&
-             original.compare(original.size() - suffix.size(), suffix.size(), suffix) == 0;
-    };
-    if (ends(".nii") || ends(".nii.gz") || ends(".hdr") || ends(".hdr.gz")) return;
-    std::error_code ec;
-    const std::filesystem::path target = std::filesystem::absolute(original, ec);
-    static std::atomic<uint64_t> counter{0};
-    path = (std::filesystem::temp_directory_path(ec) /
-            fmt::format("handkin-{}-{}{}", ::getpid(), counter++, gzipped ? ".nii.gz" : ".nii"))
-               .string();
-    std::filesystem::create_symlink(target, path, ec);
-    if (ec) {
-      status = UnavailableError("volume-unreadable", fmt::format("cannot link {} as {}: {}",
-                                                                 original, path, ec.message()));
-      path = original;
-      return;
-    }
-    linked = true;
-  }
-  ~NiftiName() {
-    std::error_code ec;
-    if (linked) std::filesystem::remove(path, ec);
-  }
-};
-
-StatusOr<RawVolume> LoadRaw(const std::string& path, const VolumeLimits& limits) {
-  HANDKIN_ASSIGN_OR_RETURN(const Sniffed s, SniffFormat(path));
-  if (s.family == VolumeFormat::kNrrd) {
-    if (s.detached_data && !limits.allow_detached_data) {
+// What a file's header says, every check made that the header allows: format, dimensions,
+// memory, orientation, whether the file can hold the data it promises. `from_file`: the head
+// was read from `path`, so that teem may resolve a detached header's data file where that is
+// allowed.
+StatusOr<VolumeHeader> HeaderOfHead(const std::string& path, const Head& head,
+                                    const VolumeLimits& limits, bool from_file) {
+  if (head.bytes.rfind("NRRD000", 0) == 0) {
+    if (head.gzipped) {
       return InvalidArgumentError(
-          "volume-detached-data",
-          fmt::format("{} is an NRRD header that names a separate data file; send a single "
-                      ".nrrd file with its data attached",
+          "volume-wrong-magic",
+          fmt::format("{} is a gzipped NRRD file; compress its data with 'encoding: gzip' "
+                      "instead of the whole file",
                       path));
     }
-    return volume_internal::LoadNrrd(path, limits);
+    HANDKIN_ASSIGN_OR_RETURN(const volume_internal::NrrdHeaderText text,
+                             volume_internal::ScanNrrdHeader(head.bytes, head.complete));
+    if (text.detached && limits.allow_detached_data && from_file) {
+      return volume_internal::ReadNrrdHeader(path, limits);
+    }
+    HANDKIN_ASSIGN_OR_RETURN(const volume_internal::NrrdHead h,
+                             volume_internal::ParseNrrdHeader(path, text, limits));
+    HANDKIN_RETURN_IF_ERROR(volume_internal::CheckNrrdDataFits(
+        path, h, head.file_size - static_cast<int64_t>(text.length)));
+    return h.header;
   }
-  const NiftiName named(path, s.gzipped);
-  HANDKIN_RETURN_IF_ERROR(named.status);
-  auto raw = volume_internal::LoadNifti(named.path, limits);
-  if (!raw.ok() && named.path != path) {
-    return Status(raw.status().code(), raw.status().reason(), raw.status().message())
-        .WithContext(path);
+  if (IsNiftiSize(head.bytes)) {
+    HANDKIN_ASSIGN_OR_RETURN(const volume_internal::NiftiHead h,
+                             volume_internal::ParseNiftiHeader(path, head.bytes, limits));
+    if (!h.pair) {
+      HANDKIN_RETURN_IF_ERROR(
+          volume_internal::CheckNiftiDataFits(path, h, head.file_size, head.gzipped));
+    }
+    return h.header;
   }
-  return raw;
+  return WrongMagic(path, head.bytes);
+}
+
+StatusOr<RawVolume> LoadRaw(const std::string& path, const VolumeLimits& limits) {
+  HANDKIN_ASSIGN_OR_RETURN(const Head head, HeadOfFile(path));
+  // Every header check before any voxel is read or allocated.
+  HANDKIN_RETURN_IF_ERROR(HeaderOfHead(path, head, limits, /*from_file=*/true).status());
+  if (head.bytes.rfind("NRRD000", 0) == 0) return volume_internal::LoadNrrd(path, limits);
+  return volume_internal::LoadNifti(path, limits);
 }
 
 constexpr uint8_t kUnknownCode = 0xFF;
@@ -321,17 +340,12 @@ std::string DescribeUnknown(const std::vector<std::pair<int64_t, int64_t>>& unkn
 }  // namespace
 
 StatusOr<VolumeHeader> ReadVolumeHeader(const std::string& path, const VolumeLimits& limits) {
-  HANDKIN_ASSIGN_OR_RETURN(const Sniffed s, SniffFormat(path));
-  if (s.family == VolumeFormat::kNrrd) {
-    if (s.detached_data && !limits.allow_detached_data) {
-      return InvalidArgumentError("volume-detached-data",
-                                  fmt::format("{} names a separate data file", path));
-    }
-    return volume_internal::ReadNrrdHeader(path, limits);
-  }
-  const NiftiName named(path, s.gzipped);
-  HANDKIN_RETURN_IF_ERROR(named.status);
-  return volume_internal::ReadNiftiHeader(named.path, limits);
+  HANDKIN_ASSIGN_OR_RETURN(const Head head, HeadOfFile(path));
+  return HeaderOfHead(path, head, limits, /*from_file=*/true);
+}
+
+StatusOr<VolumeHeader> ParseVolumeHeader(std::string_view bytes, const VolumeLimits& limits) {
+  return HeaderOfHead("the volume", HeadOfBytes(bytes), limits, /*from_file=*/false);
 }
 
 StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOptions& options) {

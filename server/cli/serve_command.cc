@@ -27,6 +27,11 @@ struct ServeArgs {
   double lease_seconds = 30;
   double full_validation_limit_mb = 2048;
   int read_timeout_seconds = 30;
+  int handler_threads = 4;
+  int max_connections = 512;
+  double min_upload_rate_kbps = 64;
+  int upload_rate_window_seconds = 30;
+  double max_volume_mb = 4096;
 };
 
 int RunServe(const ServeArgs& a) {
@@ -46,6 +51,7 @@ int RunServe(const ServeArgs& a) {
 
   BackendOptions b;
   b.full_validation_limit_bytes = static_cast<int64_t>(a.full_validation_limit_mb * 1024 * 1024);
+  b.max_volume_bytes = static_cast<int64_t>(a.max_volume_mb * 1024 * 1024);
   auto backend = SqliteBackend::Open(a.data, b);
   if (!backend.ok()) return ReportError(backend.status());
   api::Router router;
@@ -58,6 +64,10 @@ int RunServe(const ServeArgs& a) {
   http.upload_limit = static_cast<uint64_t>(a.upload_limit_mb * 1024 * 1024);
   http.upload_dir = (*backend)->TempDir();
   http.read_timeout = std::chrono::seconds(a.read_timeout_seconds);
+  http.handler_threads = a.handler_threads;
+  http.max_connections = a.max_connections;
+  http.min_upload_bytes_per_second = static_cast<uint64_t>(a.min_upload_rate_kbps * 1024);
+  http.upload_rate_window = std::chrono::seconds(a.upload_rate_window_seconds);
   HttpServer server(router, http);
   if (Status s = server.Start(); !s.ok()) return ReportError(s);
   WorkerOptions w;
@@ -120,6 +130,27 @@ void RegisterServeCommand(CLI::App& app) {
   cmd->add_option("--full-validation-limit-mb", a->full_validation_limit_mb,
                   "uploads larger than this are checked by their header only (memory bound)")
       ->capture_default_str();
+  cmd->add_option("--handler-threads", a->handler_threads,
+                  "threads for slow requests (validating uploads, building bundles)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  cmd->add_option("--max-connections", a->max_connections,
+                  "connections at once; beyond it new ones get 503")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--min-upload-rate-kbps", a->min_upload_rate_kbps,
+                  "uploads slower than this (KiB/s, averaged over --upload-rate-window) are cut")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e7));
+  cmd->add_option("--upload-rate-window", a->upload_rate_window_seconds,
+                  "seconds over which an upload's rate is measured (and longest pause)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 3600));
+  cmd->add_option("--max-volume-mb", a->max_volume_mb,
+                  "memory one uploaded volume may need (voxel data + decoded copy, MiB); "
+                  "larger headers are refused before anything is allocated")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e7));
   cmd->callback([a] { ExitCode() = RunServe(*a); });
 
   auto u = std::make_shared<UserArgs>();

@@ -11,8 +11,10 @@
 #include <iterator>
 #include <map>
 
+#include "api/requests.h"
 #include "core/export/osim_bundle.h"
 #include "core/io/json_geometry.h"
+#include "core/io/json_parse.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
 #include "core/mocap/marker_trajectories.h"
@@ -28,20 +30,24 @@ namespace fs = std::filesystem;
 
 nlohmann::json ParseOr(const std::optional<std::string>& text, nlohmann::json fallback) {
   if (!text) return fallback;
-  nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
-  return j.is_discarded() ? fallback : j;
+  auto j = ParseJson(*text);
+  return j.ok() ? *std::move(j) : fallback;
 }
 
 // Names of postures (and bones, joints) become parts of URLs and JSON, never paths.
 Status CheckName(const std::string& what, const std::string& name) {
+  // Names of dots alone ("." "..") read as paths to anybody who joins them onto one.
   const bool ok = !name.empty() && name.size() <= 64 &&
-                  std::all_of(name.begin(), name.end(), [](unsigned char c) {
-                    return std::isalnum(c) || c == '.' || c == '-' || c == '_';
-                  });
+                  std::all_of(name.begin(), name.end(),
+                              [](unsigned char c) {
+                                return std::isalnum(c) || c == '.' || c == '-' || c == '_';
+                              }) &&
+                  name.find_first_not_of('.') != std::string::npos;
   if (ok) return Status::Ok();
   return InvalidArgumentError(
       what + "-name-invalid",
-      fmt::format("{} name '{}': 1-64 letters, digits, '.', '-' or '_'", what, name));
+      fmt::format("{} name '{}': 1-64 letters, digits, '.', '-' or '_', not only dots", what,
+                  name.substr(0, 64)));
 }
 
 nlohmann::json JobJson(const Job& j) {
@@ -63,13 +69,19 @@ nlohmann::json JobJson(const Job& j) {
   return out;
 }
 
-// An upload's temporary file, removed when the request is done with it unless `path` was
-// cleared (the file was persisted under its content address).
+// An upload's temporary files, removed when the request is done with them unless `paths`
+// was cleared (the files were persisted under their content address). Not copyable: a copy
+// would remove them twice, the first time too early.
 struct RemoveOnExit {
-  std::string path;
+  std::vector<std::string> paths;
+  RemoveOnExit() = default;
+  explicit RemoveOnExit(std::string path) : paths{std::move(path)} {}
+  RemoveOnExit(const RemoveOnExit&) = delete;
+  RemoveOnExit& operator=(const RemoveOnExit&) = delete;
   ~RemoveOnExit() {
     std::error_code ec;
-    if (!path.empty()) fs::remove(path, ec);
+    for (const std::string& p : paths)
+      if (!p.empty()) fs::remove(p, ec);
   }
 };
 
@@ -100,9 +112,8 @@ Status Persist(const std::string& from, const std::string& to) {
 // Page tokens are offsets into the list's order; opaque to clients.
 StatusOr<int64_t> OffsetOf(const api::Page& page) {
   if (page.token.empty()) return int64_t{0};
-  char* end = nullptr;
-  const int64_t offset = std::strtoll(page.token.c_str(), &end, 10);
-  if (*end != '\0' || offset < 0)
+  auto offset = api::IntegerParam("page_token", page.token, 0, int64_t{1} << 40);
+  if (!offset.ok())
     return InvalidArgumentError("query-invalid", "page_token is not one this server gave");
   return offset;
 }
@@ -134,7 +145,21 @@ StatusOr<std::unique_ptr<SqliteBackend>> SqliteBackend::Open(const std::string& 
   for (const auto& e : fs::directory_iterator(fs::path(data_dir) / "tmp", ec)) fs::remove(e, ec);
   std::unique_ptr<SqliteBackend> b(new SqliteBackend(data_dir, options));
   HANDKIN_RETURN_IF_ERROR(b->Db().status());
+  HANDKIN_RETURN_IF_ERROR(b->RemoveUnrecordedFiles());
   return b;
+}
+
+Status SqliteBackend::RemoveUnrecordedFiles() {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  std::lock_guard files_lock(files_mutex_);
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fs::path(data_dir_) / "files", ec)) {
+    Statement s = db->Prepare("SELECT 1 FROM files WHERE sha256 = ?");
+    s.Bind(1, e.path().filename().string());
+    HANDKIN_ASSIGN_OR_RETURN(const bool recorded, s.Step());
+    if (!recorded) fs::remove(e.path(), ec);
+  }
+  return Status::Ok();
 }
 
 StatusOr<Database*> SqliteBackend::Db() {
@@ -234,10 +259,28 @@ Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& h
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  std::lock_guard files_lock(files_mutex_);
   Statement s = db->Prepare("DELETE FROM hands WHERE id = ?");
   s.Bind(1, hand);
   HANDKIN_RETURN_IF_ERROR(s.Run());
-  return tx.Commit();
+  // Its files, unless another hand holds the same bytes (files are shared by content).
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  RemoveStoredFiles(orphans);
+  RemoveStaleExports(*db);
+  return Status::Ok();
+}
+
+void SqliteBackend::RemoveStaleExports(Database& db) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fs::path(data_dir_) / "exports", ec)) {
+    // <model>-<labels sha>.osim.zip: kept while its model is.
+    const std::string name = e.path().filename().string();
+    Statement m = db.Prepare("SELECT 1 FROM models WHERE id = ?");
+    m.Bind(1, name.substr(0, name.find('-')));
+    auto row = m.Step();
+    if (row.ok() && !*row) fs::remove(e.path(), ec);
+  }
 }
 
 namespace {
@@ -265,109 +308,196 @@ constexpr const char* kPostureSelect =
 
 }  // namespace
 
-StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
-    const api::Principal& who, const std::string& hand, const std::string& posture,
-    const std::string& kind, const api::Upload& upload, const std::optional<std::string>& labels) {
-  RemoveOnExit cleanup{upload.path};  // the temporary file does not outlive the request
-  HANDKIN_RETURN_IF_ERROR(CheckName("posture", posture));
+namespace {
+
+// A problem about an upload names it by what it is, never by where the server keeps it.
+Status HidePath(const Status& s, const std::string& path, const std::string& name) {
+  if (s.ok() || path.empty()) return s;
+  std::string message = s.message();
+  for (size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
+    message.replace(at, path.size(), name);
+    at += name.size();
+  }
+  return Status(s.code(), s.reason(), std::move(message));
+}
+
+std::string HashFile(const std::string& path) {
+  Sha256 h;
+  std::ifstream f(path, std::ios::binary);
+  std::vector<char> buffer(1 << 20);
+  while (f.read(buffer.data(), static_cast<std::streamsize>(buffer.size())) || f.gcount() > 0)
+    h.Update(buffer.data(), static_cast<size_t>(f.gcount()));
+  return h.HexDigest();
+}
+
+}  // namespace
+
+StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
+    const api::PostureUpload& file, const std::optional<std::string>& labels) {
+  const std::string& kind = file.kind;
+  const api::Upload& upload = file.upload;
+  if (kind != "labels" && kind != "image") {
+    return InvalidArgumentError("upload-kind-invalid",
+                                fmt::format("a posture has labels and an image, not '{}'", kind));
+  }
   if (upload.path.empty() || upload.size == 0)
     return InvalidArgumentError("upload-empty", "the request body is empty");
-  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-
-  // The posture's other file, for the grid check.
-  Statement existing = db->Prepare(
-      "SELECT labels_sha256, image_sha256 FROM postures WHERE hand_id = ? AND name = ?");
-  existing.Bind(1, hand).Bind(2, posture);
-  HANDKIN_ASSIGN_OR_RETURN(const bool has_row, existing.Step());
-  const std::optional<std::string> other =
-      has_row ? existing.OptionalText(kind == "labels" ? 1 : 0) : std::nullopt;
-  existing.Reset();
-
-  VolumeLimits limits;
-  limits.allow_detached_data = false;  // file names from clients never become paths
-  nlohmann::json ingest = nlohmann::json::object();
-  std::optional<std::string> mapping_text;
-  Grid grid;
+  CheckedVolume out;
+  out.kind = kind;
+  out.path = upload.path;
+  out.size = upload.size;
+  const VolumeLimits limits = UploadLimits();
+  const std::string name = "the uploaded " + kind;
+  const auto hide = [&](const Status& st) { return HidePath(st, upload.path, name); };
+  if (kind == "labels" && labels) {
+    auto m = LabelMapping::Parse(*labels);
+    if (!m.ok()) return m.status();
+    out.mapping_text = m->ToString();
+  }
   if (upload.size > options_.full_validation_limit_bytes) {
     // Too large to read whole here: the header's checks now, the voxels' at registration.
-    HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader h, ReadVolumeHeader(upload.path, limits));
-    grid = h.grid;
+    auto h = ReadVolumeHeader(upload.path, limits);
+    if (!h.ok()) return hide(h.status());
+    out.grid = h->grid;
     if (kind == "labels") {
-      if (labels) {
-        HANDKIN_ASSIGN_OR_RETURN(const LabelMapping m, LabelMapping::Parse(*labels));
-        mapping_text = m.ToString();
-      }
-      ingest = {
-          {"grid", ToJson(grid)}, {"validated", "header"}, {"problems", nlohmann::json::array()}};
+      out.ingest = {{"grid", ToJson(out.grid)},
+                    {"validated", "header"},
+                    {"problems", nlohmann::json::array()}};
     }
   } else if (kind == "labels") {
     LabelReadOptions read;
     read.require_all_bones = false;
     read.limits = limits;
-    if (labels) {
-      HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*labels));
-      mapping_text = read.mapping->ToString();
-    }
-    HANDKIN_ASSIGN_OR_RETURN(const LabelVolume volume, ReadLabelVolume(upload.path, read));
-    grid = volume.grid;
+    if (labels) read.mapping = LabelMapping::Parse(*labels).value();
+    auto volume = ReadLabelVolume(upload.path, read);
+    if (!volume.ok()) return hide(volume.status());
+    out.grid = volume->grid;
     nlohmann::json bones = nlohmann::json::object();
     nlohmann::json problems = nlohmann::json::array();
     for (const BoneInfo& b : AllBones()) {
-      const int64_t n = volume.voxel_counts[Index(b.bone)];
+      const int64_t n = volume->voxel_counts[Index(b.bone)];
       if (n > 0) {
         bones[std::string(b.name)] = n;
       } else {
         problems.push_back(fmt::format("{} has no voxels", b.name));
       }
     }
-    ingest = {{"grid", ToJson(grid)}, {"bones", bones}, {"problems", problems}};
+    out.ingest = {{"grid", ToJson(out.grid)}, {"bones", bones}, {"problems", problems}};
   } else {
-    HANDKIN_ASSIGN_OR_RETURN(const GreyVolume volume, ReadGreyVolume(upload.path, limits));
-    grid = volume.grid;
+    auto volume = ReadGreyVolume(upload.path, limits);
+    if (!volume.ok()) return hide(volume.status());
+    out.grid = volume->grid;
   }
-  if (other) {
-    HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader h, ReadVolumeHeader(FilePath(*other), limits));
-    HANDKIN_RETURN_IF_ERROR(kind == "labels" ? CheckSameGrid(grid, h.grid)
-                                             : CheckSameGrid(h.grid, grid));
-  }
-
   // Form parts come unhashed (the HTTP layer hashed the whole multipart body).
-  std::string sha256 = upload.sha256;
-  if (sha256.empty()) {
-    Sha256 h;
-    std::ifstream f(upload.path, std::ios::binary);
-    std::vector<char> buffer(1 << 20);
-    while (f.read(buffer.data(), static_cast<std::streamsize>(buffer.size())) || f.gcount() > 0)
-      h.Update(buffer.data(), static_cast<size_t>(f.gcount()));
-    sha256 = h.HexDigest();
+  out.sha256 = upload.sha256.empty() ? HashFile(upload.path) : upload.sha256;
+  return out;
+}
+
+StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
+    const api::Principal& who, const std::string& hand, const std::string& posture,
+    const std::string& kind, const api::Upload& upload, const std::optional<std::string>& labels) {
+  return PutPostureFiles(who, hand, posture, {{kind, upload}}, labels);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::PutPostureFiles(
+    const api::Principal& who, const std::string& hand, const std::string& posture,
+    const std::vector<api::PostureUpload>& files, const std::optional<std::string>& labels) {
+  // The temporary files do not outlive the request, whatever its outcome.
+  RemoveOnExit cleanup;
+  for (const api::PostureUpload& f : files) cleanup.paths.push_back(f.upload.path);
+  HANDKIN_RETURN_IF_ERROR(CheckName("posture", posture));
+  if (files.empty()) return InvalidArgumentError("upload-empty", "no labels or image given");
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  // Every file checked (the slow part) before anything is stored: all or nothing.
+  std::vector<CheckedVolume> checked;
+  for (const api::PostureUpload& f : files) {
+    HANDKIN_ASSIGN_OR_RETURN(CheckedVolume c, CheckPostureFile(f, labels));
+    for (const CheckedVolume& other : checked) {
+      if (other.kind == c.kind) {
+        return InvalidArgumentError("multipart-invalid",
+                                    fmt::format("the form has two {} files", c.kind));
+      }
+    }
+    checked.push_back(std::move(c));
   }
-  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(sha256)));
-  cleanup.path.clear();
+  HANDKIN_RETURN_IF_ERROR(StoreCheckedVolumes(who, hand, posture, checked));
+  cleanup.paths.clear();  // persisted by the store
+  return GetPosture(who, hand, posture);
+}
+
+Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::string& hand,
+                                          const std::string& posture,
+                                          const std::vector<CheckedVolume>& files) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  // Files are renamed into files/ and recorded under one lock, so that the collection of
+  // unreferenced files never sees a file between its rename and its row.
+  std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
-  f.Bind(1, sha256).Bind(2, upload.size).Bind(3, JobStore::WallClock());
-  HANDKIN_RETURN_IF_ERROR(f.Run());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+
+  // The posture's files as stored, read inside the transaction that replaces them: a
+  // concurrent upload of its other file is checked against this one or sees it.
+  Statement existing = db->Prepare(
+      "SELECT labels_sha256, image_sha256 FROM postures WHERE hand_id = ? AND name = ?");
+  existing.Bind(1, hand).Bind(2, posture);
+  HANDKIN_ASSIGN_OR_RETURN(const bool has_row, existing.Step());
+  std::optional<std::string> stored_labels, stored_image;
+  if (has_row) {
+    stored_labels = existing.OptionalText(0);
+    stored_image = existing.OptionalText(1);
+  }
+  existing.Reset();
+  const auto find = [&](const char* kind) -> const CheckedVolume* {
+    for (const CheckedVolume& c : files)
+      if (c.kind == kind) return &c;
+    return nullptr;
+  };
+  const CheckedVolume* new_labels = find("labels");
+  const CheckedVolume* new_image = find("image");
+  // The grid check: each new file against its new or stored partner.
+  std::optional<Grid> labels_grid, image_grid;
+  if (new_labels) labels_grid = new_labels->grid;
+  if (new_image) image_grid = new_image->grid;
+  const VolumeLimits limits = UploadLimits();
+  if (!labels_grid && stored_labels && new_image) {
+    auto h = ReadVolumeHeader(FilePath(*stored_labels), limits);
+    if (!h.ok()) return HidePath(h.status(), FilePath(*stored_labels), "the posture's labels");
+    labels_grid = h->grid;
+  }
+  if (!image_grid && stored_image && new_labels) {
+    auto h = ReadVolumeHeader(FilePath(*stored_image), limits);
+    if (!h.ok()) return HidePath(h.status(), FilePath(*stored_image), "the posture's image");
+    image_grid = h->grid;
+  }
+  if (labels_grid && image_grid) HANDKIN_RETURN_IF_ERROR(CheckSameGrid(*labels_grid, *image_grid));
+
   const double now = JobStore::WallClock();
-  Statement p = db->Prepare(
-      kind == "labels"
-          ? "INSERT INTO postures (hand_id, name, labels_sha256, label_mapping, ingest, "
-            "created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?6) "
-            "ON CONFLICT (hand_id, name) DO UPDATE SET labels_sha256 = ?3, label_mapping = ?4, "
-            "ingest = ?5, updated_at = ?6"
-          : "INSERT INTO postures (hand_id, name, image_sha256, created_at, updated_at) "
-            "VALUES (?1, ?2, ?3, ?6, ?6) "
-            "ON CONFLICT (hand_id, name) DO UPDATE SET image_sha256 = ?3, updated_at = ?6");
-  p.Bind(1, hand).Bind(2, posture).Bind(3, sha256);
-  if (kind == "labels") p.Bind(4, mapping_text).Bind(5, ingest.dump());
-  p.Bind(6, now);
-  HANDKIN_RETURN_IF_ERROR(p.Run());
+  for (const CheckedVolume& c : files) {
+    HANDKIN_RETURN_IF_ERROR(Persist(c.path, FilePath(c.sha256)));
+    Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
+    f.Bind(1, c.sha256).Bind(2, c.size).Bind(3, now);
+    HANDKIN_RETURN_IF_ERROR(f.Run());
+    Statement p = db->Prepare(
+        c.kind == "labels"
+            ? "INSERT INTO postures (hand_id, name, labels_sha256, label_mapping, ingest, "
+              "created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?6) "
+              "ON CONFLICT (hand_id, name) DO UPDATE SET labels_sha256 = ?3, label_mapping = ?4, "
+              "ingest = ?5, updated_at = ?6"
+            : "INSERT INTO postures (hand_id, name, image_sha256, created_at, updated_at) "
+              "VALUES (?1, ?2, ?3, ?6, ?6) "
+              "ON CONFLICT (hand_id, name) DO UPDATE SET image_sha256 = ?3, updated_at = ?6");
+    p.Bind(1, hand).Bind(2, posture).Bind(3, c.sha256);
+    if (c.kind == "labels") p.Bind(4, c.mapping_text).Bind(5, DumpJson(c.ingest));
+    p.Bind(6, now);
+    HANDKIN_RETURN_IF_ERROR(p.Run());
+  }
   // Ingest (point extraction) as soon as the posture has its label map; again when its image
   // arrives, since the points come from the grey values.
   // An ingest still queued for the posture will read its files as they are when it runs:
   // a second one would only do the same work again.
-  const bool has_labels = kind == "labels" || (has_row && other.has_value());
+  const bool has_labels = new_labels || stored_labels;
   Statement queued = db->Prepare(
       "SELECT 1 FROM jobs WHERE kind = 'ingest' AND state = 'queued' AND hand_id = ? AND "
       "json_extract(params, '$.posture') = ?");
@@ -382,8 +512,42 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
                                           .params = nlohmann::json{{"posture", posture}}.dump()})
                                 .status());
   }
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  return GetPosture(who, hand, posture);
+  RemoveStoredFiles(orphans);
+  return Status::Ok();
+}
+
+StatusOr<std::vector<std::string>> SqliteBackend::UnreferencedFiles(Database& db) {
+  const char* kUnreferenced =
+      "SELECT sha256 FROM files WHERE sha256 NOT IN (SELECT labels_sha256 FROM postures WHERE "
+      "labels_sha256 IS NOT NULL UNION SELECT image_sha256 FROM postures WHERE image_sha256 IS "
+      "NOT NULL UNION SELECT sha256 FROM mocap)";
+  Statement s = db.Prepare(kUnreferenced);
+  std::vector<std::string> out;
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    out.push_back(s.Text(0));
+  }
+  s.Reset();
+  for (const std::string& sha : out) {
+    Statement d = db.Prepare("DELETE FROM files WHERE sha256 = ?");
+    d.Bind(1, sha);
+    HANDKIN_RETURN_IF_ERROR(d.Run());
+  }
+  return out;
+}
+
+void SqliteBackend::RemoveStoredFiles(const std::vector<std::string>& sha256s) {
+  std::error_code ec;
+  for (const std::string& sha : sha256s) {
+    fs::remove(FilePath(sha), ec);
+    // The point sets extracted from it are named by it.
+    for (const auto& e : fs::directory_iterator(fs::path(data_dir_) / "points", ec)) {
+      if (e.path().filename().string().find(sha) != std::string::npos) fs::remove(e.path(), ec);
+    }
+  }
 }
 
 StatusOr<nlohmann::json> SqliteBackend::ListPostures(const api::Principal& who,
@@ -429,15 +593,25 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
     return InvalidArgumentError("reference-posture-missing",
                                 "name the reference posture (on the hand or in the request)");
   }
-  nlohmann::json params = {{"reference_posture", reference}};
-  for (const char* key : {"repeats", "seed"}) {
-    if (!body.contains(key)) continue;
-    if (!body[key].is_number_integer() || body[key].get<int64_t>() < 1) {
-      return InvalidArgumentError("registration-invalid",
-                                  fmt::format("{} must be a positive integer", key));
-    }
-    params[key] = body[key];
+  HANDKIN_ASSIGN_OR_RETURN(nlohmann::json params, api::RegistrationParams(body));
+  params["reference_posture"] = reference;
+  HANDKIN_RETURN_IF_ERROR(CheckName("posture", reference));
+  // One registration of a hand at a time: a second request while one is queued or running
+  // is answered with that job (checked and enqueued in one transaction).
+  WriteTransaction tx(*db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  Statement pending = db->Prepare(
+      "SELECT id FROM jobs WHERE kind = 'registration' AND hand_id = ? AND state IN ('queued', "
+      "'running') ORDER BY created_at LIMIT 1");
+  pending.Bind(1, hand);
+  HANDKIN_ASSIGN_OR_RETURN(const bool busy, pending.Step());
+  if (busy) {
+    const std::string id = pending.Text(0);
+    pending.Reset();
+    HANDKIN_ASSIGN_OR_RETURN(const Job running, JobStore(*db).Get(id));
+    return JobJson(running);
   }
+  pending.Reset();
   Statement ref = db->Prepare(
       "SELECT 1 FROM postures WHERE hand_id = ? AND name = ? AND labels_sha256 IS NOT NULL");
   ref.Bind(1, hand).Bind(2, reference);
@@ -452,6 +626,7 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
       const Job job,
       JobStore(*db).Enqueue(
           {.kind = "registration", .owner_id = who.id, .hand_id = hand, .params = params.dump()}));
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return JobJson(job);
 }
 
@@ -520,7 +695,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
                                                  const api::Upload& upload,
                                                  const SegmentPoseOptions& options,
                                                  const nlohmann::json& params) {
-  RemoveOnExit cleanup{upload.path};
+  RemoveOnExit cleanup(upload.path);
   if (upload.path.empty() || upload.size == 0)
     return InvalidArgumentError("upload-empty", "the request body is empty");
   if (upload.size > kMaxMocapBytes) {
@@ -541,10 +716,11 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
   result["markers"] = markers.markers.size();
   result["frames"] = markers.frames.size();
 
-  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(upload.sha256)));
-  cleanup.path.clear();
+  std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
+  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(upload.sha256)));
+  cleanup.paths.clear();
   Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
   f.Bind(1, upload.sha256).Bind(2, upload.size).Bind(3, JobStore::WallClock());
   HANDKIN_RETURN_IF_ERROR(f.Run());
@@ -553,9 +729,11 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (hand_id) DO UPDATE SET sha256 = ?2, "
       "format = ?3, params = ?4, result = ?5, created_at = ?6");
   put.Bind(1, hand).Bind(2, upload.sha256).Bind(3, format).Bind(4, params.dump());
-  put.Bind(5, result.dump()).Bind(6, JobStore::WallClock());
+  put.Bind(5, DumpJson(result)).Bind(6, JobStore::WallClock());
   HANDKIN_RETURN_IF_ERROR(put.Run());
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  RemoveStoredFiles(orphans);
   return MocapSummary(std::move(result), hand, upload.sha256, format);
 }
 

@@ -12,9 +12,12 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "api/backend.h"
+#include "core/volume/volume.h"
 #include "server/store/database.h"
 
 namespace handkin {
@@ -25,6 +28,8 @@ struct BackendOptions {
   // are checked by their header only (format, dimensions, orientation, grid), so memory stays
   // bounded whatever their size; the rest shows when the registration reads them.
   int64_t full_validation_limit_bytes = int64_t{2} << 30;
+  // The memory budget of one uploaded volume (VolumeLimits::max_bytes), checked on its header.
+  int64_t max_volume_bytes = int64_t{4096} << 20;
 };
 
 // The reference posture of the hand's latest successful registration, if any.
@@ -42,6 +47,8 @@ class SqliteBackend : public api::Backend {
   std::string DatabasePath() const { return data_dir_ + "/handkin.db"; }
   // This thread's connection.
   StatusOr<Database*> Db();
+  // How every stored volume is read: it came from a client.
+  VolumeLimits UploadLimits() const { return VolumeLimits::ForUploads(options_.max_volume_bytes); }
 
   StatusOr<api::Principal> Authenticate(const std::string& token) override;
   StatusOr<nlohmann::json> CreateHand(const api::Principal& who,
@@ -53,6 +60,10 @@ class SqliteBackend : public api::Backend {
                                           const std::string& posture, const std::string& kind,
                                           const api::Upload& upload,
                                           const std::optional<std::string>& labels) override;
+  StatusOr<nlohmann::json> PutPostureFiles(const api::Principal& who, const std::string& hand,
+                                           const std::string& posture,
+                                           const std::vector<api::PostureUpload>& files,
+                                           const std::optional<std::string>& labels) override;
   StatusOr<nlohmann::json> ListPostures(const api::Principal& who, const std::string& hand,
                                         const api::Page& page) override;
   StatusOr<nlohmann::json> GetPosture(const api::Principal& who, const std::string& hand,
@@ -79,11 +90,38 @@ class SqliteBackend : public api::Backend {
  private:
   SqliteBackend(std::string data_dir, BackendOptions options)
       : data_dir_(std::move(data_dir)), options_(options) {}
+  // An uploaded volume, read and checked as the pipeline will read it; not yet stored.
+  struct CheckedVolume {
+    std::string kind;  // "labels" or "image"
+    std::string path;  // the temporary file
+    int64_t size = 0;
+    std::string sha256;
+    Grid grid;
+    std::optional<std::string> mapping_text;
+    nlohmann::json ingest = nlohmann::json::object();
+  };
+  StatusOr<CheckedVolume> CheckPostureFile(const api::PostureUpload& file,
+                                           const std::optional<std::string>& labels);
+  // Persists and records the files in one transaction, the grids of labels and image
+  // checked against each other inside it.
+  Status StoreCheckedVolumes(const api::Principal& who, const std::string& hand,
+                             const std::string& posture, const std::vector<CheckedVolume>& files);
+  // The files no posture or recording refers to any more, their rows deleted (inside the
+  // caller's transaction); RemoveStoredFiles unlinks them after the commit.
+  static StatusOr<std::vector<std::string>> UnreferencedFiles(Database& db);
+  void RemoveStoredFiles(const std::vector<std::string>& sha256s);
+  // Bundles of models that are gone.
+  void RemoveStaleExports(Database& db);
+  // At start: files a crash left renamed into files/ without their row.
+  Status RemoveUnrecordedFiles();
   // The hand's row if `who` may see it (its owner, or an admin); kNotFound otherwise.
   StatusOr<nlohmann::json> VisibleHand(Database& db, const api::Principal& who,
                                        const std::string& hand);
   std::string data_dir_;
   BackendOptions options_;
+  // Held from a file's rename into files/ to its row's commit, and from the collection of
+  // unreferenced files to their removal.
+  std::mutex files_mutex_;
 };
 
 }  // namespace handkin

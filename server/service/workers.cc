@@ -8,8 +8,10 @@
 #include <mutex>
 
 #include "api/problem.h"
+#include "api/requests.h"
 #include "core/fitting/chain_fit.h"
 #include "core/fitting/hand_fit.h"
+#include "core/io/json_parse.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
 #include "core/registration/bone_points.h"
@@ -96,10 +98,12 @@ StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database&
 }
 
 // The posture's bone points: stored by its ingest, or extracted now (and stored).
-StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, ParallelFor& pool) {
+StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLimits& limits,
+                                           ParallelFor& pool) {
   if (auto stored = ReadPointSets(p.points); stored.ok()) return stored;
   LabelReadOptions read;
   read.require_all_bones = false;
+  read.limits = limits;
   if (p.mapping) {
     HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*p.mapping));
   }
@@ -114,7 +118,10 @@ StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, ParallelFor& p
 // posture. Result: {"posture", "points": {bone: count}}.
 StatusOr<nlohmann::json> RunIngest(SqliteBackend& backend, Database& db, const Job& job,
                                    JobProgress& progress, ParallelFor& pool) {
-  const std::string name = nlohmann::json::parse(job.params).at("posture").get<std::string>();
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json params, ParseJson(job.params));
+  if (!params.contains("posture") || !params["posture"].is_string())
+    return InvalidArgumentError("job-params-invalid", "an ingest names its posture");
+  const std::string name = params["posture"].get<std::string>();
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
                            PosturesOf(backend, db, *job.hand_id));
   const auto it = std::find_if(postures.begin(), postures.end(),
@@ -124,13 +131,14 @@ StatusOr<nlohmann::json> RunIngest(SqliteBackend& backend, Database& db, const J
                                    fmt::format("{} has no label map (any more)", name));
   }
   progress.Report(0, 1, "extracting points of " + name);
-  HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points, PointsOf(*it, pool));
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points,
+                           PointsOf(*it, backend.UploadLimits(), pool));
   nlohmann::json counts = nlohmann::json::object();
   for (const BonePoints& b : points) counts[std::string(NameOf(b.bone))] = b.points.size();
   Statement s = db.Prepare(
       "UPDATE postures SET ingest = json_set(ingest, '$.points', json(?), '$.ingested_at', ?) "
       "WHERE hand_id = ? AND name = ?");
-  s.Bind(1, counts.dump()).Bind(2, JobStore::WallClock()).Bind(3, *job.hand_id).Bind(4, name);
+  s.Bind(1, DumpJson(counts)).Bind(2, JobStore::WallClock()).Bind(3, *job.hand_id).Bind(4, name);
   HANDKIN_RETURN_IF_ERROR(s.Run());
   return nlohmann::json{{"posture", name}, {"points", counts}};
 }
@@ -139,11 +147,15 @@ StatusOr<nlohmann::json> RunIngest(SqliteBackend& backend, Database& db, const J
 // the reference posture. Result: {"postures": n, "poses": m}.
 StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, const Job& job,
                                          JobProgress& progress, ParallelFor& pool) {
-  const nlohmann::json params = nlohmann::json::parse(job.params);
-  const std::string reference_name = params.at("reference_posture").get<std::string>();
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json params, ParseJson(job.params));
+  // Checked again here: a job queued by an older server (or written by hand) is data too.
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json checked, api::RegistrationParams(params));
+  if (!params.contains("reference_posture") || !params["reference_posture"].is_string())
+    return InvalidArgumentError("job-params-invalid", "a registration names its reference");
+  const std::string reference_name = params["reference_posture"].get<std::string>();
   RegistrationOptions options;
-  options.repeats = params.value("repeats", options.repeats);
-  options.seed = params.value("seed", options.seed);
+  options.repeats = static_cast<int>(checked.value("repeats", int64_t{options.repeats}));
+  options.seed = static_cast<uint64_t>(checked.value("seed", static_cast<int64_t>(options.seed)));
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
                            PosturesOf(backend, db, *job.hand_id));
   const PostureFiles* reference = nullptr;
@@ -164,7 +176,8 @@ StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, c
   }
   const int64_t total = static_cast<int64_t>(todo.size()) + 1;
   progress.Report(0, total, "reading the reference posture");
-  HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> ref_points, PointsOf(*reference, pool));
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> ref_points,
+                           PointsOf(*reference, backend.UploadLimits(), pool));
   std::vector<ReferenceBone> ref;
   for (BonePoints& b : ref_points) ref.push_back(PrepareReferenceBone(std::move(b), options));
 
@@ -172,7 +185,8 @@ StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, c
   for (size_t i = 0; i < todo.size(); ++i) {
     if (progress.IsCancelled()) return CancelledError("registration stopped");
     progress.Report(static_cast<int64_t>(i) + 1, total, todo[i]->name);
-    HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points, PointsOf(*todo[i], pool));
+    HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points,
+                             PointsOf(*todo[i], backend.UploadLimits(), pool));
     const std::vector<BonePoseEstimate> estimates =
         RegisterPosture(ref, points, todo[i]->name, options, pool);
     if (progress.IsCancelled()) return CancelledError("registration stopped");
@@ -184,7 +198,7 @@ StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, c
           "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (hand_id, posture, bone) DO UPDATE SET "
           "pose = excluded.pose, job_id = excluded.job_id, updated_at = excluded.updated_at");
       s.Bind(1, *job.hand_id).Bind(2, todo[i]->name).Bind(3, std::string(NameOf(e.bone)));
-      s.Bind(4, PoseEstimateJson(e).dump()).Bind(5, job.id).Bind(6, JobStore::WallClock());
+      s.Bind(4, DumpJson(PoseEstimateJson(e))).Bind(5, job.id).Bind(6, JobStore::WallClock());
       HANDKIN_RETURN_IF_ERROR(s.Run());
       ++poses;
     }
@@ -196,7 +210,7 @@ StatusOr<nlohmann::json> RunRegistration(SqliteBackend& backend, Database& db, c
 // The hand's poses fitted with the job's options; the model stored under the job's id.
 StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progress,
                                 ParallelFor& pool) {
-  nlohmann::json params = nlohmann::json::parse(job.params);
+  HANDKIN_ASSIGN_OR_RETURN(nlohmann::json params, ParseJson(job.params));
   const std::string source = params.value("source", "mri");
   params.erase("source");
   HANDKIN_ASSIGN_OR_RETURN(const HandFitOptions options, FitOptionsFromJson(params));
@@ -207,14 +221,16 @@ StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progr
     s.Bind(1, *job.hand_id);
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
     if (!row) return FailedPreconditionError("poses-missing", "the motion capture is gone");
-    doc["poses"] = nlohmann::json::parse(s.Text(0)).value("poses", nlohmann::json::array());
+    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json recording, ParseJson(s.Text(0)));
+    doc["poses"] = recording.value("poses", nlohmann::json::array());
   } else {
     Statement s = db.Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
     s.Bind(1, *job.hand_id);
     while (true) {
       HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
       if (!row) break;
-      doc["poses"].push_back(nlohmann::json::parse(s.Text(0)));
+      HANDKIN_ASSIGN_OR_RETURN(nlohmann::json pose, ParseJson(s.Text(0)));
+      doc["poses"].push_back(std::move(pose));
     }
   }
   PoseSet poses;
@@ -236,7 +252,7 @@ StatusOr<nlohmann::json> RunFit(Database& db, const Job& job, JobProgress& progr
       "INSERT INTO models (id, hand_id, job_id, request, model, created_at) "
       "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (id) DO UPDATE SET model = excluded.model");
   put.Bind(1, model_id).Bind(2, *job.hand_id).Bind(3, job.id).Bind(4, job.params);
-  put.Bind(5, model.dump()).Bind(6, JobStore::WallClock());
+  put.Bind(5, DumpJson(model)).Bind(6, JobStore::WallClock());
   HANDKIN_RETURN_IF_ERROR(put.Run());
   return nlohmann::json{{"model", model_id}, {"dof", fit.dof}};
 }
@@ -253,14 +269,25 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
   JobStore jobs(**db);
   JobProgress progress(jobs, job, worker, options.lease_seconds, stopping);
   ThreadPool pool(options.threads_per_worker);
-  StatusOr<nlohmann::json> result = InvalidArgumentError(
-      "job-kind-unknown", fmt::format("no worker runs jobs of kind '{}'", job.kind));
-  if (job.kind == "ingest") {
-    result = RunIngest(backend, **db, job, progress, pool);
-  } else if (job.kind == "registration") {
-    result = RunRegistration(backend, **db, job, progress, pool);
-  } else if (job.kind == "fit") {
-    result = RunFit(**db, job, progress, pool);
+  // A job's failure is the job's: an exception or a refused allocation fails it with a
+  // problem, and the worker goes on to the next.
+  StatusOr<nlohmann::json> result = InternalError("the job did not run");
+  try {
+    result = InvalidArgumentError("job-kind-unknown",
+                                  fmt::format("no worker runs jobs of kind '{}'", job.kind));
+    if (job.kind == "ingest") {
+      result = RunIngest(backend, **db, job, progress, pool);
+    } else if (job.kind == "registration") {
+      result = RunRegistration(backend, **db, job, progress, pool);
+    } else if (job.kind == "fit") {
+      result = RunFit(**db, job, progress, pool);
+    }
+  } catch (const std::bad_alloc&) {
+    result = ResourceExhaustedError("job-out-of-memory",
+                                    "the job needed more memory than the server could give");
+  } catch (const std::exception& e) {
+    spdlog::error("worker {}: job {}: {}", worker, job.id, e.what());
+    result = InternalError(fmt::format("the job stopped on an unexpected error: {}", e.what()));
   }
   Status recorded;
   if (stopping && !result.ok()) {
@@ -270,9 +297,9 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
   } else if (progress.stop_status().reason() == "job-lease-lost") {
     return;  // another worker has it now
   } else if (result.ok()) {
-    recorded = jobs.Succeed(job.id, worker, result->dump());
+    recorded = jobs.Succeed(job.id, worker, DumpJson(*result));
   } else {
-    recorded = jobs.Fail(job.id, worker, api::ProblemJson(result.status()).dump());
+    recorded = jobs.Fail(job.id, worker, DumpJson(api::ProblemJson(result.status())));
   }
   if (!recorded.ok()) spdlog::warn("worker {}: job {}: {}", worker, job.id, recorded.ToString());
 }
@@ -309,7 +336,11 @@ void WorkerPool::Loop(int index) {
                                            : StatusOr<std::optional<Job>>(db.status());
     if (!job.ok()) spdlog::warn("worker {}: {}", worker, job.status().ToString());
     if (job.ok() && job->has_value()) {
-      RunJob(backend_, **job, worker, options_, stopping_);
+      try {
+        RunJob(backend_, **job, worker, options_, stopping_);
+      } catch (const std::exception& e) {  // recording the outcome failed: the lease runs out
+        spdlog::error("worker {}: {}", worker, e.what());
+      }
       continue;
     }
     std::this_thread::sleep_for(std::chrono::duration<double>(options_.idle_poll_seconds));

@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/util/ids.h"
 #include "core/util/status.h"
 #include "server/store/database.h"
 
@@ -97,8 +98,5 @@ class JobStore {
   Database& db_;
   Clock clock_;
 };
-
-// A fresh random identifier (128 bits, hex) for jobs, hands, models.
-std::string NewId();
 
 }  // namespace handkin

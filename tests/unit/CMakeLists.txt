@@ -17,6 +17,7 @@ handkin_test(core_util_test unit
 handkin_test(core_volume_test unit
   volume/volume_read_write_test.cc
   volume/volume_validation_test.cc
+  volume/hostile_volume_test.cc
   volume/seg_nrrd_test.cc
   volume/inspect_command_test.cc)
 
@@ -58,7 +59,8 @@ find_package(PNG REQUIRED)  # reading back the report's headless-Chromium screen
 target_link_libraries(core_export_test PRIVATE pugixml::pugixml PNG::PNG)
 
 handkin_test(api_test unit
-  api/parsers_test.cc)
+  api/parsers_test.cc
+  api/requests_test.cc)
 
 handkin_test(core_mocap_test unit
   mocap/marker_trajectories_test.cc

@@ -32,7 +32,7 @@ TEST(Router, MatchesParametersAndExplainsMisses) {
   router.Add(
       "PUT", "/v1/hands/{hand}/postures/{posture}/labels",
       [](const api::Request&, const api::PathParams&) { return api::Response::Json(200, {}); },
-      /*upload=*/true);
+      {.upload = true});
   api::Request r;
   r.method = "GET";
   r.path = "/v1/hands/h%201/postures/p01";

@@ -1,0 +1,63 @@
+#include "core/io/json_parse.h"
+
+#include <fmt/format.h>
+
+namespace handkin {
+
+int JsonNestingDepth(std::string_view text, int stop_at) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;  // the escaped character cannot end the string
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    switch (c) {
+      case '"': in_string = true; break;
+      case '[':
+      case '{':
+        if (++depth > deepest) {
+          deepest = depth;
+          if (deepest > stop_at) return deepest;
+        }
+        break;
+      case ']':
+      case '}':
+        if (depth > 0) --depth;
+        break;
+      default: break;
+    }
+  }
+  return deepest;
+}
+
+StatusOr<nlohmann::json> ParseJson(std::string_view text, int max_depth) {
+  if (JsonNestingDepth(text, max_depth) > max_depth) {
+    return InvalidArgumentError(
+        "json-too-deep",
+        fmt::format("the JSON document nests arrays and objects more than {} deep", max_depth));
+  }
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) {
+    // Parsed again with exceptions only to say where: the text is known to be shallow now.
+    std::string where;
+    try {
+      [[maybe_unused]] const nlohmann::json again = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      where = fmt::format(" (at byte {})", e.byte);
+    }
+    return InvalidArgumentError("json-malformed", "the text is not valid JSON" + where);
+  }
+  return j;
+}
+
+std::string DumpJson(const nlohmann::json& j, int indent) {
+  return j.dump(indent, ' ', /*ensure_ascii=*/false, nlohmann::json::error_handler_t::replace);
+}
+
+}  // namespace handkin
