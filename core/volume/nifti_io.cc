@@ -155,10 +155,10 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, std::string_vie
   HANDKIN_RETURN_IF_ERROR(ScalarTypeOfDatatype(f.datatype).status().WithContext(path));
   // libnifti2 quietly replaces a zero spacing by 1, so it is checked on the raw bytes.
   for (int i = 1; i <= 3; ++i) {
-    if (!std::isfinite(f.pixdim[i]) || f.pixdim[i] == 0.0) {
+    if (!std::isfinite(f.pixdim[i]) || f.pixdim[i] <= 0.0) {
       return InvalidArgumentError(
           "volume-spacing-invalid",
-          fmt::format("{}: voxel spacing pixdim[{}] = {} must be finite and non-zero", path, i,
+          fmt::format("{}: voxel spacing pixdim[{}] = {} must be finite and positive", path, i,
                       f.pixdim[i]));
     }
   }
