@@ -45,7 +45,8 @@ handkin_test_suite(core_fitting_phantom_test unit
   fitting/phantom_fit_test.cc)
 
 handkin_test(server_store_test unit
-  store/job_store_test.cc)
+  store/job_store_test.cc
+  store/worker_test.cc)
 
 handkin_test(core_io_test unit
   io/model_io_test.cc)

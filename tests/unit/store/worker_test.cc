@@ -1,0 +1,66 @@
+// Workers survive their jobs: a job whose parameters would crash the process (queued by an
+// older server, or written into the database by hand) fails with a problem, and the next job
+// runs.
+#include "server/service/workers.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+
+#include "server/service/sqlite_backend.h"
+#include "server/store/job_store.h"
+#include "tests/support/temp_dir.h"
+
+namespace handkin {
+namespace {
+
+class Workers : public ::testing::Test {
+ protected:
+  void SetUp() override { backend_ = SqliteBackend::Open(dir_.File("data")).value(); }
+  Job Enqueue(const std::string& kind, const std::string& params) {
+    Database& db = *backend_->Db().value();
+    return JobStore(db).Enqueue({.kind = kind, .hand_id = "h", .params = params}).value();
+  }
+  // Claims the next job and runs it to its end; its final row.
+  Job RunNext() {
+    Database& db = *backend_->Db().value();
+    const std::optional<Job> job = JobStore(db).Claim("w1", 30).value();
+    EXPECT_TRUE(job.has_value());
+    const std::atomic<bool> stopping{false};
+    RunJob(*backend_, *job, "w1", WorkerOptions{.workers = 1, .threads_per_worker = 1}, stopping);
+    return JobStore(db).Get(job->id).value();
+  }
+
+  testing::TempDir dir_;
+  std::unique_ptr<SqliteBackend> backend_;
+};
+
+TEST_F(Workers, PoisonedParametersFailTheJobNotTheProcess) {
+  struct Case {
+    const char* kind;
+    const char* params;
+    const char* reason;
+  };
+  for (const Case& c : {
+           Case{"registration", R"({"reference_posture": "p00", "repeats": 2147483648})",
+                "registration-invalid"},
+           Case{"registration", R"({"reference_posture": "p00", "repeats": 1000000000})",
+                "registration-invalid"},
+           Case{"registration", R"({"repeats": 5})", "job-params-invalid"},
+           Case{"ingest", R"({"posture": 7})", "job-params-invalid"},
+           Case{"ingest", "not json", "json-malformed"},
+           Case{"fit", "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[",
+                "json-too-deep"},
+           Case{"no-such-kind", "{}", "job-kind-unknown"},
+       }) {
+    SCOPED_TRACE(c.params);
+    Enqueue(c.kind, c.params);
+    const Job done = RunNext();
+    EXPECT_EQ(done.state, JobState::kFailed);
+    ASSERT_TRUE(done.error);
+    EXPECT_NE(done.error->find(c.reason), std::string::npos) << *done.error;
+  }
+}
+
+}  // namespace
+}  // namespace handkin
