@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <libdeflate.h>
 #include <nifti2_io.h>
+#include <sys/mman.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -261,40 +262,63 @@ bool IsGzip(std::string_view bytes) {
          static_cast<unsigned char>(bytes[1]) == 0x8b;
 }
 
-// A whole file's bytes; refused beyond `max` (before reading).
-StatusOr<std::shared_ptr<std::string>> ReadAll(const std::string& path, int64_t max) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    return InvalidArgumentError("volume-unreadable",
-                                fmt::format("cannot open {}: {}", path, std::strerror(errno)));
+// Bytes that hold a volume: a file mapped copy-on-write (so that swapping bytes in place
+// touches only the pages it changes), or a buffer that is not zero-filled first (it is
+// overwritten whole). Zero-filling and copying a 60 MB image was half of its upload time.
+class Bytes {
+ public:
+  static StatusOr<std::shared_ptr<Bytes>> Map(const std::string& path, int64_t max) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+      return InvalidArgumentError("volume-unreadable",
+                                  fmt::format("cannot open {}: {}", path, std::strerror(errno)));
+    }
+    const off_t size = ::lseek(fd, 0, SEEK_END);
+    if (size <= 0 || size > max) {
+      ::close(fd);
+      if (size <= 0) return InvalidArgumentError("volume-truncated", path + " is empty");
+      return InvalidArgumentError("volume-too-large",
+                                  fmt::format("{} has {} bytes; at most {} are read", path,
+                                              static_cast<int64_t>(size), max));
+    }
+    void* p =
+        ::mmap(nullptr, static_cast<size_t>(size), PROT_READ | PROT_WRITE, MAP_PRIVATE, fd, 0);
+    ::close(fd);
+    if (p == MAP_FAILED) return InvalidArgumentError("volume-unreadable", "cannot map " + path);
+    ::madvise(p, static_cast<size_t>(size), MADV_SEQUENTIAL);
+    auto b = std::make_shared<Bytes>();
+    b->data_ = static_cast<char*>(p);
+    b->size_ = static_cast<size_t>(size);
+    b->mapped_ = true;
+    return b;
   }
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
-  const off_t size = ::lseek(fd, 0, SEEK_END);
-  if (size < 0) return InvalidArgumentError("volume-unreadable", "cannot seek " + path);
-  if (size > max) {
-    return InvalidArgumentError(
-        "volume-too-large",
-        fmt::format("{} has {} bytes; at most {} are read", path, static_cast<int64_t>(size), max));
+  static std::shared_ptr<Bytes> Allocate(size_t size) {
+    auto b = std::make_shared<Bytes>();
+    b->owned_.reset(new char[size]);
+    b->data_ = b->owned_.get();
+    b->size_ = size;
+    return b;
   }
-  auto bytes = std::make_shared<std::string>();
-  bytes->resize(static_cast<size_t>(size));
-  size_t done = 0;
-  while (done < bytes->size()) {
-    const ssize_t n =
-        ::pread(fd, bytes->data() + done, bytes->size() - done, static_cast<off_t>(done));
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return InvalidArgumentError("volume-unreadable", "cannot read " + path);
-    done += static_cast<size_t>(n);
+  Bytes() = default;
+  Bytes(const Bytes&) = delete;
+  Bytes& operator=(const Bytes&) = delete;
+  ~Bytes() {
+    if (mapped_) ::munmap(data_, size_);
   }
-  return bytes;
-}
+  char* data() { return data_; }
+  size_t size() const { return size_; }
+  std::string_view view() const { return {data_, size_}; }
+
+ private:
+  std::unique_ptr<char[]> owned_;
+  char* data_ = nullptr;
+  size_t size_ = 0;
+  bool mapped_ = false;
+};
 
 // Every gzip member of `in`, decompressed into `out` (sized to what the header promises):
 // a stream that would give more is stopped where the buffer ends.
-Status Gunzip(const std::string& path, std::string_view in, std::string& out) {
+Status Gunzip(const std::string& path, std::string_view in, Bytes& out) {
   struct Freer {
     void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
   };
@@ -386,14 +410,13 @@ StatusOr<RawVolume> LoadNifti(const std::string& path, const VolumeLimits& limit
   std::error_code ec;
   const int64_t file_size = static_cast<int64_t>(std::filesystem::file_size(path, ec));
   if (ec) return InvalidArgumentError("volume-unreadable", fmt::format("cannot read {}", path));
-  HANDKIN_ASSIGN_OR_RETURN(std::shared_ptr<std::string> bytes,
-                           ReadAll(path, std::max<int64_t>(limits.max_bytes, 1 << 20)));
-  const bool gzipped = IsGzip(*bytes);
+  HANDKIN_ASSIGN_OR_RETURN(std::shared_ptr<Bytes> bytes,
+                           Bytes::Map(path, std::max<int64_t>(limits.max_bytes, 1 << 20)));
+  const bool gzipped = IsGzip(bytes->view());
   HANDKIN_RETURN_IF_ERROR(CheckNiftiDataFits(path, h, file_size, gzipped));
   if (gzipped) {
-    auto plain = std::make_shared<std::string>();
-    plain->resize(static_cast<size_t>(h.data_offset + h.data_bytes));
-    HANDKIN_RETURN_IF_ERROR(Gunzip(path, *bytes, *plain));
+    auto plain = Bytes::Allocate(static_cast<size_t>(h.data_offset + h.data_bytes));
+    HANDKIN_RETURN_IF_ERROR(Gunzip(path, bytes->view(), *plain));
     bytes = std::move(plain);
   }
   RawVolume raw;

@@ -139,6 +139,8 @@ struct LabelReadOptions {
   bool allow_unknown_labels = false;
   // Fail unless every bone of the mapping has at least one voxel.
   bool require_all_bones = true;
+  // False: every check and the voxel counts, but no bone_codes (validating an upload).
+  bool keep_codes = true;
   VolumeLimits limits;
 };
 
@@ -151,6 +153,8 @@ StatusOr<VolumeHeader> ParseVolumeHeader(std::string_view bytes, const VolumeLim
 StatusOr<LabelVolume> ReadLabelVolume(const std::string& path,
                                       const LabelReadOptions& options = {});
 StatusOr<GreyVolume> ReadGreyVolume(const std::string& path, const VolumeLimits& limits = {});
+// Every check ReadGreyVolume makes, without converting the values: the grid.
+StatusOr<Grid> CheckGreyVolume(const std::string& path, const VolumeLimits& limits = {});
 
 // OK if the image lies on the label map's grid: same dimensions and every corner within
 // 1 % of the smallest voxel spacing. Otherwise "image-grid-mismatch".

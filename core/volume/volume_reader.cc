@@ -358,7 +358,7 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
   const bool scaled = raw.slope != 0.0 && (raw.slope != 1.0 || raw.intercept != 0.0);
   const int64_t voxels = raw.header.grid.VoxelCount();
   const int64_t layers = raw.header.layers;
-  out.bone_codes.assign(static_cast<size_t>(voxels), 0);
+  if (options.keep_codes) out.bone_codes.assign(static_cast<size_t>(voxels), 0);
   std::unordered_map<int64_t, int64_t> unknown;
   int64_t fractional_at = -1;
   double fractional_value = 0;
@@ -366,6 +366,7 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
   VisitTyped(raw.header.scalar_type, raw.data, [&](const auto* values) {
     using T = std::remove_cv_t<std::remove_pointer_t<decltype(values)>>;
     for (int64_t p = 0; p < voxels; ++p) {
+      uint8_t first = 0;
       for (int64_t l = 0; l < layers; ++l) {
         const T raw_value = values[p * layers + l];
         int64_t value;
@@ -399,8 +400,12 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
           if (unknown.size() < 100000 || unknown.count(value)) ++unknown[value];
           continue;
         }
-        uint8_t& slot = out.bone_codes[static_cast<size_t>(p)];
-        if (slot == 0) slot = code;  // overlapping layers: the first layer's segment wins
+        // Overlapping layers: the first layer's segment wins.
+        if (first == 0) first = code;
+      }
+      if (first != 0) {
+        ++out.voxel_counts[first - 1];
+        if (options.keep_codes) out.bone_codes[static_cast<size_t>(p)] = first;
       }
     }
   });
@@ -428,9 +433,6 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
   }
   out.unknown_labels = std::move(unknown_sorted);
 
-  for (uint8_t code : out.bone_codes) {
-    if (code != 0) ++out.voxel_counts[code - 1];
-  }
   if (options.require_all_bones) {
     std::string missing;
     for (const auto& b : AllBones()) {
@@ -450,17 +452,16 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
   return out;
 }
 
-StatusOr<GreyVolume> ReadGreyVolume(const std::string& path, const VolumeLimits& limits) {
-  HANDKIN_ASSIGN_OR_RETURN(RawVolume raw, LoadRaw(path, limits));
+namespace {
+
+// The grey values after scaling, into `out` when given; the first non-finite one refused.
+Status ScanGrey(const std::string& path, const RawVolume& raw, float* out) {
   if (raw.header.layers != 1) {
     return InvalidArgumentError(
         "volume-not-3d",
         fmt::format("{} has {} layers; a grey-value image must be 3-D", path, raw.header.layers));
   }
-  GreyVolume out;
-  out.grid = raw.header.grid;
-  const int64_t n = out.grid.VoxelCount();
-  out.values.resize(static_cast<size_t>(n));
+  const int64_t n = raw.header.grid.VoxelCount();
   const bool scaled = raw.slope != 0.0 && (raw.slope != 1.0 || raw.intercept != 0.0);
   int64_t bad_at = -1;
   VisitTyped(raw.header.scalar_type, raw.data, [&](const auto* values) {
@@ -471,7 +472,7 @@ StatusOr<GreyVolume> ReadGreyVolume(const std::string& path, const VolumeLimits&
         bad_at = p;
         return;
       }
-      out.values[static_cast<size_t>(p)] = static_cast<float>(v);
+      if (out) out[p] = static_cast<float>(v);
     }
   });
   if (bad_at >= 0) {
@@ -479,7 +480,24 @@ StatusOr<GreyVolume> ReadGreyVolume(const std::string& path, const VolumeLimits&
         "image-values-invalid",
         fmt::format("{}: voxel {} holds a non-finite value (NaN or infinity)", path, bad_at));
   }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<GreyVolume> ReadGreyVolume(const std::string& path, const VolumeLimits& limits) {
+  HANDKIN_ASSIGN_OR_RETURN(RawVolume raw, LoadRaw(path, limits));
+  GreyVolume out;
+  out.grid = raw.header.grid;
+  if (raw.header.layers == 1) out.values.resize(static_cast<size_t>(out.grid.VoxelCount()));
+  HANDKIN_RETURN_IF_ERROR(ScanGrey(path, raw, out.values.data()));
   return out;
+}
+
+StatusOr<Grid> CheckGreyVolume(const std::string& path, const VolumeLimits& limits) {
+  HANDKIN_ASSIGN_OR_RETURN(RawVolume raw, LoadRaw(path, limits));
+  HANDKIN_RETURN_IF_ERROR(ScanGrey(path, raw, nullptr));
+  return raw.header.grid;
 }
 
 Status CheckSameGrid(const Grid& labels, const Grid& image) {

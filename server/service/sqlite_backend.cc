@@ -367,6 +367,7 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
   } else if (kind == "labels") {
     LabelReadOptions read;
     read.require_all_bones = false;
+    read.keep_codes = false;  // the counts are what the posture shows
     read.limits = limits;
     if (labels) read.mapping = LabelMapping::Parse(*labels).value();
     auto volume = ReadLabelVolume(upload.path, read);
@@ -384,9 +385,9 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
     }
     out.ingest = {{"grid", ToJson(out.grid)}, {"bones", bones}, {"problems", problems}};
   } else {
-    auto volume = ReadGreyVolume(upload.path, limits);
-    if (!volume.ok()) return hide(volume.status());
-    out.grid = volume->grid;
+    auto grid = CheckGreyVolume(upload.path, limits);
+    if (!grid.ok()) return hide(grid.status());
+    out.grid = *grid;
   }
   // Form parts come unhashed (the HTTP layer hashed the whole multipart body).
   out.sha256 = upload.sha256.empty() ? HashFile(upload.path) : upload.sha256;

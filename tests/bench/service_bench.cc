@@ -2,7 +2,10 @@
 //   - job-status polling: C keep-alive connections (default 64) each sending GET /v1/jobs/{id}
 //     back to back for a fixed time; requests/s and latency percentiles;
 //   - upload throughput: a large file PUT as a posture's label map, MB/s to "on disk and
-//     recorded" (the 200), and the server's peak memory.
+//     recorded" (the 200), and the server's peak memory;
+//   - uploads of real volumes, validation included (the phantom's 0.38 mm label map and image,
+//     gzipped and not), against a plain `gunzip -c` of the same file: each the median of 3,
+//     with the server's workers idle in between.
 //
 //   service_bench [--connections 64] [--seconds 5]
 //                 [--upload-mb 512]
@@ -10,6 +13,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
@@ -17,6 +21,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -160,6 +165,52 @@ int main(int argc, char** argv) {
   for (auto& t : threads) t.join();
   const double poll_s = std::chrono::duration<double>(Clock::now() - start).count();
 
+  // Real volumes: the phantom's reference posture at the paper's 0.38 mm grid.
+  Run(
+      fmt::format("{} phantom --out {}/ph --postures 1 --no-mocap >/dev/null 2>&1 && gunzip -k "
+                  "{}/ph/p00_image.nii.gz",
+                  HANDKIN_BINARY, dir, dir));
+  struct RealUpload {
+    std::string label, file, kind;
+    double median_s = 0, megabytes = 0, gunzip_s = 0;
+  };
+  std::vector<RealUpload> real = {
+      {"label map .nii.gz", dir + "/ph/p00_labels.nii.gz", "labels"},
+      {"image .nii.gz", dir + "/ph/p00_image.nii.gz", "image"},
+      {"image .nii (uncompressed)", dir + "/ph/p00_image.nii", "image"}};
+  const auto median_of = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  for (int round = 0; round < 3; ++round) {
+    for (RealUpload& u : real) {
+      // The ingest job the previous upload queued has the cores: wait for it.
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+      const auto t0 = Clock::now();
+      const std::string status =
+          Run(fmt::format("curl -s -o /dev/null -w '%{{http_code}}' -H 'Authorization: {}' -T {} "
+                          "http://127.0.0.1:{}/v1/hands/{}/postures/r{}/{}",
+                          auth, u.file, port, hand, round, u.kind));
+      const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (status != "200") fmt::print(stderr, "{}: status {}\n", u.label, status);
+      u.megabytes = static_cast<double>(std::filesystem::file_size(u.file)) / 1e6;
+      u.median_s += t / 3;  // replaced by the median below
+      static std::map<std::string, std::vector<double>> times;
+      times[u.label].push_back(t);
+      if (round == 2) u.median_s = median_of(times[u.label]);
+    }
+  }
+  for (RealUpload& u : real) {
+    if (u.file.size() < 3 || u.file.substr(u.file.size() - 3) != ".gz") continue;
+    std::vector<double> t;
+    for (int i = 0; i < 3; ++i) {
+      const auto t0 = Clock::now();
+      Run("gunzip -c " + u.file + " >/dev/null");
+      t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    u.gunzip_s = median_of(t);
+  }
+
   server.reset();  // SIGTERM and wait
 
   const unsigned cores = std::thread::hardware_concurrency();
@@ -178,5 +229,13 @@ int main(int argc, char** argv) {
       bytes / 1e6 / upload_s);
   fmt::print("{:<52} {:>9.0f} MB\n", "  server peak memory during the upload",
              static_cast<double>(std::max(rss_after, rss_before)) / 1024);
+  for (const RealUpload& u : real) {
+    fmt::print("{:<52} {:>8.3f} s   {:.0f} MB/s{}\n",
+               fmt::format("upload {} ({:.1f} MB), validated", u.label, u.megabytes), u.median_s,
+               u.megabytes / u.median_s,
+               u.gunzip_s > 0 ? fmt::format(", {:.2f} x gunzip -c ({:.3f} s; target <= 1.5)",
+                                            u.median_s / u.gunzip_s, u.gunzip_s)
+                              : std::string(", target >= 200 MB/s"));
+  }
   return 0;
 }
