@@ -21,7 +21,8 @@ const std::vector<Operation>& Operations() {
       {"get", "/openapi.json", "This document", 200, nullptr},
       {"get", "/", "The web form", 200, nullptr},
       {"post", "/v1/hands", "Create a hand {name, reference_posture?, description?}", 201, "json"},
-      {"get", "/v1/hands", "List your hands (page_size, page_token)", 200, nullptr},
+      {"get", "/v1/hands", "List your hands (page_size 1-500, default 50; page_token)", 200,
+       nullptr},
       {"get", "/v1/hands/{hand}", "Read a hand", 200, nullptr},
       {"delete", "/v1/hands/{hand}", "Delete a hand with its postures, poses and models", 204,
        nullptr},
@@ -36,19 +37,23 @@ const std::vector<Operation>& Operations() {
        "file"},
       {"put", "/v1/hands/{hand}/mocap",
        "Upload a motion capture recording (TRC, or CSV Frame,Time,M_X,M_Y,M_Z,...); query "
-       "reference_frame|reference_time, frames=2,3,...|times=..., markers=PP2=a,b,c;PALM=...; "
+       "reference_frame|reference_time, frames=2,3,...|times=... (each within 1e9), "
+       "markers=PP2=a,b,c;PALM=...; "
        "answers with the segments and postures found",
        200, "file"},
       {"get", "/v1/hands/{hand}/mocap", "The recording's segments, postures and segment poses", 200,
        nullptr},
-      {"get", "/v1/hands/{hand}/postures", "Postures: files, bones found, problems", 200, nullptr},
+      {"get", "/v1/hands/{hand}/postures",
+       "Postures: files, bones found, problems (page_size 1-1000, default 200)", 200, nullptr},
       {"get", "/v1/hands/{hand}/postures/{posture}", "One posture", 200, nullptr},
       {"post", "/v1/hands/{hand}/registrations",
-       "Register every posture not yet registered {reference_posture?, repeats?, seed?}: a job",
+       "Register every posture not yet registered {reference_posture?, repeats? (1-10000), "
+       "seed? (0-2147483647)}: a job; while one is queued or running, that job",
        202, "json"},
       {"get", "/v1/jobs/{job}", "A job: state, progress, result or error", 200, nullptr},
       {"delete", "/v1/jobs/{job}", "Cancel a job", 200, nullptr},
-      {"get", "/v1/hands/{hand}/poses", "Every bone pose of the hand", 200, nullptr},
+      {"get", "/v1/hands/{hand}/poses",
+       "Every bone pose of the hand (page_size 1-5000, default 2000)", 200, nullptr},
       {"put", "/v1/hands/{hand}/poses/{posture}/{bone}",
        "Review a pose: {cluster: k} or {discard: true}", 200, "json"},
       {"post", "/v1/hands/{hand}/models",
