@@ -404,6 +404,113 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
   return e;
 }
 
+namespace {
+
+// Principal axes (columns, largest first) of points about their centroid.
+Eigen::Matrix3d PrincipalAxes(std::span<const Eigen::Vector3d> points,
+                              const Eigen::Vector3d& centroid) {
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p - centroid) * (p - centroid).transpose();
+  const Eigen::Matrix3d v = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
+  Eigen::Matrix3d out;
+  out << v.col(2), v.col(1), v.col(0);
+  if (out.determinant() < 0) out.col(2) *= -1;
+  return out;
+}
+
+Eigen::Vector3d CentroidOf(std::span<const Eigen::Vector3d> points) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : points) c += p;
+  return points.empty() ? c : Eigen::Vector3d(c / static_cast<double>(points.size()));
+}
+
+}  // namespace
+
+void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
+                                   const std::vector<BonePoints>& posture_points,
+                                   std::vector<BonePoseEstimate>& estimates,
+                                   const RegistrationOptions& o) {
+  const auto find = [&](Bone b) -> BonePoseEstimate* {
+    for (BonePoseEstimate& e : estimates)
+      if (e.bone == b) return &e;
+    return nullptr;
+  };
+  // Parents first, so that a phalanx may start from a parent that fell back itself.
+  std::vector<Bone> order = {kRootBone};
+  for (Joint j : JointsInTreeOrder()) order.push_back(InfoOf(j).child);
+  for (Bone b : order) {
+    BonePoseEstimate* e = find(b);
+    if (!e || e->repeats > 0) continue;
+    const ReferenceBone* ref = nullptr;
+    for (const ReferenceBone& r : reference)
+      if (r.points.bone == b) ref = &r;
+    const BonePoints* y = nullptr;
+    for (const BonePoints& p : posture_points)
+      if (p.bone == b) y = &p;
+    if (!ref || !y || y->points.size() < 3 || ref->points.points.size() < 3) continue;
+
+    // Starts: the parent's motion (the joint between them moved least), and the four
+    // proper alignments of the principal axes (the sign of each axis is unknown).
+    std::vector<std::pair<std::string, RigidTransform>> starts;
+    if (const auto pj = ParentJointOf(b)) {
+      const BonePoseEstimate* parent = find(InfoOf(*pj).parent);
+      if (parent && parent->status != PoseStatus::kDiscarded)
+        starts.push_back({"parent", parent->motion});
+    }
+    const Eigen::Vector3d y_centroid = CentroidOf(y->points);
+    const Eigen::Matrix3d ref_axes = PrincipalAxes(ref->points.points, ref->points.centroid);
+    const Eigen::Matrix3d y_axes = PrincipalAxes(y->points, y_centroid);
+    for (const Eigen::Vector3d& flip : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(-1, -1, 1),
+                                        Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(1, -1, -1)}) {
+      const Eigen::Matrix3d r = y_axes * flip.asDiagonal() * ref_axes.transpose();
+      starts.push_back(
+          {"principal-axes", RigidTransform::FromCentroidDisplacement(
+                                 r, y_centroid - ref->points.centroid, ref->points.centroid)});
+    }
+    const IcpTarget target(y->points, o.icp.normal_neighbours);
+    std::optional<IcpResult> best;
+    std::string best_source;
+    std::vector<IcpResult> results;
+    for (const auto& [source, start] : starts) {
+      IcpResult r = target.Refine(ref->points.points, start, o.icp);
+      if (r.pairs < 3) continue;
+      results.push_back(r);
+      if (!best || r.rms_mm < best->rms_mm) {
+        best = r;
+        best_source = source;
+      }
+    }
+    if (!best) continue;  // stays discarded with its no-estimate flag
+    // σ as for clustered poses, over the starts that reached the same pose (eqs. 5-6 with
+    // the starts as repeats): a fallback found from one start only is marked so.
+    int agreeing = 0;
+    double sum_r2 = 0, sum_t2 = 0;
+    for (const IcpResult& r : results) {
+      const double dr = AngDist(r.motion.rotation, best->motion.rotation);
+      const double dt = (r.motion.CentroidDisplacement(e->centroid) -
+                         best->motion.CentroidDisplacement(e->centroid))
+                            .norm();
+      if (dr > DegToRad(5.0) || dt > 1.0) continue;
+      ++agreeing;
+      sum_r2 += dr * dr;
+      sum_t2 += dt * dt;
+    }
+    e->motion = best->motion;
+    e->clustered_motion = best->motion;
+    e->refinement = *best;
+    e->refined = true;
+    // One start alone tells nothing of the spread: its σ is taken large (5°, 1 mm), so that a
+    // fit weights it little (eq. 16).
+    e->sigma_r = agreeing < 2 ? DegToRad(5.0) : std::sqrt(sum_r2 / agreeing);
+    e->sigma_t = agreeing < 2 ? 1.0 : std::sqrt(sum_t2 / agreeing);
+    e->flags.erase(std::remove(e->flags.begin(), e->flags.end(), "no-estimate"), e->flags.end());
+    AddFlag(*e, "fallback");
+    AddFlag(*e, "fallback-from-" + best_source);
+    if (agreeing < 2) AddFlag(*e, "fallback-one-start");
+    e->status = PoseStatus::kFlagged;
+  }
+}
+
 std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
     const std::vector<ReferenceBone>& reference, const std::vector<PosturePoints>& postures,
     const RegistrationOptions& o, ParallelFor& parallel, Progress& progress) {
@@ -417,9 +524,7 @@ std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
   for (size_t p = 0; p < postures.size(); ++p) {
     for (const ReferenceBone& r : reference) {
       for (const BonePoints& b : postures[p].points) {
-        if (b.bone == r.points.bone && !b.points.empty() && !r.points.points.empty()) {
-          work.push_back({p, &r, &b});
-        }
+        if (b.bone == r.points.bone) work.push_back({p, &r, &b});
       }
     }
   }
@@ -428,14 +533,26 @@ std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
   const int64_t total = static_cast<int64_t>(work.size());
   parallel.Run(total, [&](int64_t i) {
     const Item& w = work[static_cast<size_t>(i)];
-    estimates[static_cast<size_t>(i)] =
-        RegisterBone(*w.reference, *w.points, postures[w.posture].name, o, Serial());
+    if (w.points->points.size() < 3 || w.reference->points.points.size() < 3) {
+      // A bone segmented in both label maps is always answered, with what happened.
+      BonePoseEstimate& e = estimates[static_cast<size_t>(i)];
+      e.bone = w.points->bone;
+      e.posture = postures[w.posture].name;
+      e.centroid = w.reference->points.centroid;
+      e.status = PoseStatus::kDiscarded;
+      AddFlag(e, "no-points");
+    } else {
+      estimates[static_cast<size_t>(i)] =
+          RegisterBone(*w.reference, *w.points, postures[w.posture].name, o, Serial());
+    }
     progress.Update(++done, total,
                     fmt::format("{} {}", postures[w.posture].name, NameOf(w.points->bone)));
   });
   std::vector<std::vector<BonePoseEstimate>> out(postures.size());
   for (size_t i = 0; i < work.size(); ++i) out[work[i].posture].push_back(std::move(estimates[i]));
   parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
+    FallBackWhereClusteringFailed(reference, postures[static_cast<size_t>(p)].points,
+                                  out[static_cast<size_t>(p)], o);
     ResolveByAnatomy(reference, postures[static_cast<size_t>(p)].points,
                      out[static_cast<size_t>(p)], o);
     FlagPoorFits(out[static_cast<size_t>(p)], o);

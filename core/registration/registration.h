@@ -103,6 +103,16 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
                       const std::vector<BonePoints>& posture_points,
                       std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
 
+// Where clustering found no mode for a bone ("no-estimate": a small bone, a coarse grid),
+// ICP is started from its parent bone's motion and from the four alignments of the principal
+// axes, and the best fit taken: flagged "fallback" and "fallback-from-parent" or
+// "-principal-axes", its σ taken over the starts that reached the same pose ("fallback-one-
+// start" when only one did). Parents first. A bone without points stays discarded.
+void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
+                                   const std::vector<BonePoints>& posture_points,
+                                   std::vector<BonePoseEstimate>& estimates,
+                                   const RegistrationOptions& options);
+
 // Flags "poor-fit" every refined bone whose ICP residual exceeds poor_fit_factor times the
 // median over the posture's bones (needs three or more bones).
 void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
@@ -114,7 +124,9 @@ struct PosturePoints {
 };
 
 // Every bone of every posture that both point sets have, all (posture, bone) pairs in
-// parallel; then, per posture, ResolveByAnatomy and FlagPoorFits. Progress counts bone pairs.
+// parallel; then, per posture, FallBackWhereClusteringFailed, ResolveByAnatomy and
+// FlagPoorFits. A bone both have is always answered: one with too few points is discarded
+// and flagged "no-points". Progress counts bone pairs.
 std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
     const std::vector<ReferenceBone>& reference, const std::vector<PosturePoints>& postures,
     const RegistrationOptions& options, ParallelFor& parallel, Progress& progress = NoProgress());

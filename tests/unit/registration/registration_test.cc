@@ -164,5 +164,60 @@ TEST(Icp, RefinesAFewDegreesOffToTheTruth) {
   EXPECT_LT(r.rms_mm, 0.05);
 }
 
+// Where clustering found no mode, the bone still gets a pose: ICP from its parent's motion
+// (a phalanx moves with the bone it hinges on) or from its principal axes, flagged as such.
+TEST(FallBack, ABoneClusteringFailedOnIsFoundFromItsParentsMotion) {
+  RegistrationOptions o;
+  const TriangleMesh pp = *LoadBoneMesh(Bone::kPP3), pm = *LoadBoneMesh(Bone::kPM3);
+  const RigidTransform truth{Rot(Eigen::Vector3d(1, 0.2, 0).normalized(), 0.5),
+                             Eigen::Vector3d(3, -2, 1)};
+  // The middle phalanx flexes 8 degrees further than its parent about a hinge near its base.
+  const BonePoints pm_ref = SampleSurface(pm, Bone::kPM3, 4000, 3);
+  const RigidTransform flex{Rot(Eigen::Vector3d(1, 0, 0), DegToRad(8)), Eigen::Vector3d::Zero()};
+  const RigidTransform pm_truth =
+      truth * RigidTransform::FromCentroidDisplacement(flex.rotation, Eigen::Vector3d::Zero(),
+                                                       pm_ref.centroid);
+  std::vector<ReferenceBone> reference = {
+      PrepareReferenceBone(SampleSurface(pp, Bone::kPP3, 4000, 1), o),
+      PrepareReferenceBone(pm_ref, o)};
+  const std::vector<BonePoints> posture = {Moved(SampleSurface(pp, Bone::kPP3, 4000, 2), truth),
+                                           Moved(SampleSurface(pm, Bone::kPM3, 4000, 4), pm_truth)};
+  std::vector<BonePoseEstimate> estimates(2);
+  estimates[0].bone = Bone::kPP3;
+  estimates[0].motion = truth;
+  estimates[0].repeats = 100;
+  estimates[1].bone = Bone::kPM3;
+  estimates[1].centroid = pm_ref.centroid;
+  estimates[1].status = PoseStatus::kDiscarded;
+  estimates[1].flags = {"no-estimate"};
+  FallBackWhereClusteringFailed(reference, posture, estimates, o);
+  const BonePoseEstimate& e = estimates[1];
+  EXPECT_EQ(e.status, PoseStatus::kFlagged);
+  EXPECT_NE(std::find(e.flags.begin(), e.flags.end(), "fallback"), e.flags.end());
+  EXPECT_EQ(std::find(e.flags.begin(), e.flags.end(), "no-estimate"), e.flags.end());
+  EXPECT_LT(RadToDeg(AngDist(e.motion.rotation, pm_truth.rotation)), 0.5);
+  EXPECT_LT((e.motion.CentroidDisplacement(pm_ref.centroid) -
+             pm_truth.CentroidDisplacement(pm_ref.centroid))
+                .norm(),
+            0.1);
+  EXPECT_GT(e.sigma_r, 0.0);
+}
+
+TEST(FallBack, ABoneWithoutPointsIsAnsweredAsDiscarded) {
+  RegistrationOptions o;
+  o.repeats = 10;
+  const TriangleMesh pd = *LoadBoneMesh(Bone::kPD5);
+  std::vector<ReferenceBone> reference = {
+      PrepareReferenceBone(SampleSurface(pd, Bone::kPD5, 2000, 1), o)};
+  PosturePoints posture{"p01", {BonePoints{}}};
+  posture.points[0].bone = Bone::kPD5;  // segmented, but no point came out of it
+  ThreadPool pool(2);
+  const auto out = RegisterPostures(reference, {posture}, o, pool);
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_EQ(out[0].size(), 1u) << "the bone is missing from the answer";
+  EXPECT_EQ(out[0][0].status, PoseStatus::kDiscarded);
+  EXPECT_EQ(out[0][0].flags, std::vector<std::string>{"no-points"});
+}
+
 }  // namespace
 }  // namespace handkin
