@@ -38,7 +38,7 @@ namespace {
 std::string Withheld(const Status& status) {
   thread_local std::mt19937_64 random{std::random_device{}()};
   const std::string incident = fmt::format("{:08x}", static_cast<uint32_t>(random()));
-  spdlog::error("incident {}: {}", incident, status.ToString());
+  spdlog::error("incident {}: {}", incident, ValidUtf8(status.ToString().substr(0, 2000)));
   return fmt::format(
       "the server could not complete the request; the details are in its log as incident {}",
       incident);

@@ -13,11 +13,7 @@ namespace handkin::api {
 StatusOr<nlohmann::json> ParseJsonBody(std::string_view body) {
   if (body.empty()) return nlohmann::json::object();
   auto parsed = ParseJson(body);
-  if (!parsed.ok()) {
-    if (parsed.status().reason() == "json-too-deep") return parsed.status();
-    return InvalidArgumentError("json-malformed",
-                                "the request body is not valid JSON: " + parsed.status().message());
-  }
+  if (!parsed.ok()) return parsed.status();
   if (!parsed->is_object())
     return InvalidArgumentError("json-malformed", "the request body must be a JSON object");
   return parsed;

@@ -62,7 +62,8 @@ StatusOr<HandFitOptions> HandFitOptions::Preset(std::string_view name) {
   } else {
     return InvalidArgumentError(
         "preset-unknown",
-        fmt::format("unknown preset '{}': use simple, intermediate, complex or mocap", name));
+        fmt::format("unknown preset '{}': use simple, intermediate, complex or mocap",
+                    name.substr(0, 64)));
   }
   return o;
 }

@@ -42,18 +42,21 @@ StatusOr<nlohmann::json> ParseJson(std::string_view text, int max_depth) {
         "json-too-deep",
         fmt::format("the JSON document nests arrays and objects more than {} deep", max_depth));
   }
-  nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) {
+  // nlohmann reports a syntax error by a discarded value but a number beyond double (1e400)
+  // by an exception, even without allow_exceptions: both are the document's fault.
+  try {
+    nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (!j.is_discarded()) return j;
     // Parsed again with exceptions only to say where: the text is known to be shallow now.
-    std::string where;
-    try {
-      [[maybe_unused]] const nlohmann::json again = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      where = fmt::format(" (at byte {})", e.byte);
-    }
-    return InvalidArgumentError("json-malformed", "the text is not valid JSON" + where);
+    [[maybe_unused]] const nlohmann::json again = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    return InvalidArgumentError("json-malformed",
+                                fmt::format("the document is not valid JSON (at byte {})", e.byte));
+  } catch (const nlohmann::json::exception& e) {
+    return InvalidArgumentError("json-malformed",
+                                fmt::format("the document is not usable JSON (error {})", e.id));
   }
-  return j;
+  return InvalidArgumentError("json-malformed", "the document is not valid JSON");
 }
 
 std::string DumpJson(const nlohmann::json& j, int indent) {

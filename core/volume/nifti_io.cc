@@ -82,6 +82,7 @@ struct RawHeaderFacts {
   int64_t bytes_per_voxel = 0;
   int swap_size = 0;
   int64_t vox_offset = 0;
+  double scl_slope = 0, scl_inter = 0;
 };
 
 StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, std::string_view head) {
@@ -110,6 +111,8 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, std::string_vie
     f.datatype = Load<int16_t>(head, 70, f.swapped);
     for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<float>(head, 76 + 4 * i, f.swapped);
     vox_offset = Load<float>(head, 108, f.swapped);
+    f.scl_slope = Load<float>(head, 112, f.swapped);
+    f.scl_inter = Load<float>(head, 116, f.swapped);
   } else if (size_le == 540 || size_be == 540) {
     f.swapped = size_le != 540;
     f.version = 2;
@@ -128,6 +131,8 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, std::string_vie
     f.datatype = Load<int16_t>(head, 12, f.swapped);
     for (int i = 0; i < 4; ++i) f.pixdim[i] = Load<double>(head, 104 + 8 * i, f.swapped);
     vox_offset = static_cast<double>(Load<int64_t>(head, 168, f.swapped));
+    f.scl_slope = Load<double>(head, 176, f.swapped);
+    f.scl_inter = Load<double>(head, 184, f.swapped);
   } else {
     return InvalidArgumentError(
         "volume-wrong-magic",
@@ -174,6 +179,12 @@ StatusOr<RawHeaderFacts> CheckRawHeader(const std::string& path, std::string_vie
                     path, vox_offset, min_offset));
   }
   f.vox_offset = static_cast<int64_t>(vox_offset);
+  // libnifti2 reads a non-finite scaling as "none"; such a header is broken, not unscaled.
+  if (!std::isfinite(f.scl_slope) || !std::isfinite(f.scl_inter)) {
+    return InvalidArgumentError("volume-header-invalid",
+                                fmt::format("{}: scl_slope {} / scl_inter {} must be finite", path,
+                                            f.scl_slope, f.scl_inter));
+  }
   int nbyper = 0;
   nifti_datatype_sizes(f.datatype, &nbyper, &f.swap_size);
   f.bytes_per_voxel = nbyper;

@@ -293,7 +293,7 @@ StatusOr<NrrdHead> ParseHeaderTextLocked(const std::string& path, const std::str
 
 StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
   NrrdHeaderText out;
-  size_t pos = 0;
+  size_t pos = 0, lines = 0;
   while (true) {
     if (pos >= bytes.size()) {
       if (!complete) {
@@ -315,13 +315,29 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
       out.length = pos;
       break;
     }
-    if (line.front() == '#') continue;  // a comment, as teem reads it
-    // teem knows a field by the text before ": " (any case; "data file" or "datafile"). The
-    // test here is looser on purpose: whatever stands before the first ':' once spaces are
-    // gone and letters lowered.
+    // teem parses key/value lines in quadratic time: a header of many is an attack.
+    if (++lines > kMaxNrrdHeaderLines) {
+      return InvalidArgumentError(
+          "volume-header-invalid",
+          fmt::format("the NRRD header has more than {} lines", kMaxNrrdHeaderLines));
+    }
+    // What teem and this scan call a line must be the same: no NUL (a C string ends there),
+    // no carriage return but before a newline (teem ends lines there too), no other
+    // control character.
+    for (const char c : line) {
+      const auto u = static_cast<unsigned char>(c);
+      if (u < 0x20 && c != '\t') {
+        return InvalidArgumentError(
+            "volume-header-invalid",
+            fmt::format("the NRRD header holds control character 0x{:02x} in line {}", u, lines));
+      }
+    }
+    // teem knows a field by the text before ": " (any case; "data file" or "datafile"), and a
+    // comment by a '#' first. The test here is looser on purpose, comments included: whatever
+    // stands before the first ':' once blanks and '#' are gone and letters lowered.
     std::string field;
     for (char c : line.substr(0, line.find(':'))) {
-      if (c != ' ' && c != '\t')
+      if (c != ' ' && c != '\t' && c != '#')
         field += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     }
     if (field == "datafile") out.detached = true;

@@ -56,8 +56,10 @@ struct NrrdHeaderText {
   size_t length = 0;      // bytes, where attached data starts
   bool detached = false;  // a "data file" field (any case, spacing)
 };
+inline constexpr size_t kMaxNrrdHeaderLines = 4096;
 // `bytes` begin with "NRRD000"; `complete`: they are the whole file (a detached header may
-// end at the end of the file).
+// end at the end of the file). Refuses control characters (NUL, a lone CR: where teem's
+// idea of a line would differ from this scan's) and more than kMaxNrrdHeaderLines lines.
 StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete);
 
 struct NrrdHead {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <string_view>
 #include <unordered_map>
 
@@ -381,7 +382,7 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
         } else {
           if (scaled) {
             const double v = raw.slope * static_cast<double>(raw_value) + raw.intercept;
-            if (v != std::floor(v)) {
+            if (!std::isfinite(v) || v != std::floor(v) || std::abs(v) > 9.0e15) {
               fractional_at = p;
               fractional_value = v;
               return;
@@ -468,7 +469,8 @@ Status ScanGrey(const std::string& path, const RawVolume& raw, float* out) {
     for (int64_t p = 0; p < n; ++p) {
       const double v = scaled ? raw.slope * static_cast<double>(values[p]) + raw.intercept
                               : static_cast<double>(values[p]);
-      if (!std::isfinite(v)) {
+      // Finite as the float it is kept as: a scaling can carry a finite value beyond it.
+      if (!std::isfinite(v) || std::abs(v) > std::numeric_limits<float>::max()) {
         bad_at = p;
         return;
       }
@@ -478,7 +480,9 @@ Status ScanGrey(const std::string& path, const RawVolume& raw, float* out) {
   if (bad_at >= 0) {
     return InvalidArgumentError(
         "image-values-invalid",
-        fmt::format("{}: voxel {} holds a non-finite value (NaN or infinity)", path, bad_at));
+        fmt::format("{}: voxel {} holds a value that is not a finite float (NaN, infinity, or "
+                    "beyond 3.4e38 after scaling)",
+                    path, bad_at));
   }
   return Status::Ok();
 }

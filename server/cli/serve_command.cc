@@ -29,6 +29,7 @@ struct ServeArgs {
   int read_timeout_seconds = 30;
   int handler_threads = 4;
   int max_connections = 512;
+  int max_connections_per_client = 128;
   double min_upload_rate_kbps = 64;
   int upload_rate_window_seconds = 30;
   double max_volume_mb = 4096;
@@ -66,6 +67,7 @@ int RunServe(const ServeArgs& a) {
   http.read_timeout = std::chrono::seconds(a.read_timeout_seconds);
   http.handler_threads = a.handler_threads;
   http.max_connections = a.max_connections;
+  http.max_connections_per_client = a.max_connections_per_client;
   http.min_upload_bytes_per_second = static_cast<uint64_t>(a.min_upload_rate_kbps * 1024);
   http.upload_rate_window = std::chrono::seconds(a.upload_rate_window_seconds);
   HttpServer server(router, http);
@@ -136,6 +138,10 @@ void RegisterServeCommand(CLI::App& app) {
       ->check(CLI::Range(1, 64));
   cmd->add_option("--max-connections", a->max_connections,
                   "connections at once; beyond it new ones get 503")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--max-connections-per-client", a->max_connections_per_client,
+                  "connections at once from one address; beyond it new ones get 503")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--min-upload-rate-kbps", a->min_upload_rate_kbps,

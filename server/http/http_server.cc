@@ -10,6 +10,8 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <filesystem>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <vector>
@@ -52,15 +54,34 @@ struct Shared {
   const HttpServerOptions& options;
   asio::io_context& handlers;
   std::atomic<int> connections{0};
+  std::mutex clients_mutex;
+  std::map<std::string, int> per_client;  // open connections by remote address
+
+  // Counts a connection in; false when it is over a cap (it is counted all the same, and
+  // counted out when its session ends).
+  bool Admit(const std::string& client) {
+    const int total = ++connections;
+    std::lock_guard lock(clients_mutex);
+    const int mine = ++per_client[client];
+    return total <= options.max_connections && mine <= options.max_connections_per_client;
+  }
+  void Leave(const std::string& client) {
+    --connections;
+    std::lock_guard lock(clients_mutex);
+    if (--per_client[client] <= 0) per_client.erase(client);
+  }
 };
 
 class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(tcp::socket socket, Shared& shared)
       : stream_(std::move(socket)), shared_(shared), options_(shared.options) {
-    ++shared_.connections;
+    beast::error_code ec;
+    client_ = stream_.socket().remote_endpoint(ec).address().to_string();
+    admitted_ = shared_.Admit(client_);
   }
-  ~Session() { --shared_.connections; }
+  ~Session() { shared_.Leave(client_); }
+  bool admitted() const { return admitted_; }
 
   void Start() {
     asio::dispatch(stream_.get_executor(),
@@ -72,7 +93,8 @@ class Session : public std::enable_shared_from_this<Session> {
     asio::dispatch(stream_.get_executor(), [self = shared_from_this()] {
       api::Response r = ProblemResponse(
           503, "server-busy",
-          fmt::format("the server has {} connections open; retry", self->options_.max_connections));
+          fmt::format("too many connections are open (at most {}, {} from one address); retry",
+                      self->options_.max_connections, self->options_.max_connections_per_client));
       r.headers.emplace_back("Retry-After", "1");
       self->Reply(std::move(r), false);
     });
@@ -173,21 +195,21 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   // A malformed body (bad chunk sizes, ...) is answered; a vanished peer is not.
-  void OnBodyError(beast::error_code ec) {
+  void OnBodyError(beast::error_code ec, bool upload) {
     if (IsNetworkEnd(ec)) return Close();
     if (ec == http::error::body_limit) {
       return Reply(
           ProblemResponse(
-              413, upload_ ? "upload-too-large" : "body-too-large",
-              fmt::format("{} are limited to {} bytes", upload_ ? "uploads" : "request bodies",
-                          upload_ ? options_.upload_limit : options_.body_limit)),
+              413, upload ? "upload-too-large" : "body-too-large",
+              fmt::format("{} are limited to {} bytes", upload ? "uploads" : "request bodies",
+                          upload ? options_.upload_limit : options_.body_limit)),
           false);
     }
     Reply(ProblemResponse(400, "http-malformed", ec.message()), false);
   }
 
   void OnSmallBody(beast::error_code ec, size_t) {
-    if (ec) return OnBodyError(ec);
+    if (ec) return OnBodyError(ec, /*upload=*/false);
     request_.body = std::move(small_->get().body());
     small_.reset();
     Handle();
@@ -216,7 +238,7 @@ class Session : public std::enable_shared_from_this<Session> {
     if (ec == beast::error::timeout) return UploadTooSlow();
     if (ec) {
       DiscardUpload();
-      return OnBodyError(ec);
+      return OnBodyError(ec, /*upload=*/true);
     }
     window_bytes_ += bytes;
     if (now - window_started_ >= options_.upload_rate_window) {
@@ -356,6 +378,8 @@ class Session : public std::enable_shared_from_this<Session> {
   bool offload_ = false;
   std::chrono::steady_clock::time_point upload_started_, window_started_;
   uint64_t window_bytes_ = 0;
+  std::string client_;
+  bool admitted_ = false;
 };
 
 }  // namespace
@@ -384,10 +408,10 @@ struct HttpServer::Impl {
       }
       if (!ec) {
         auto session = std::make_shared<Session>(std::move(s), shared);
-        if (shared.connections > options.max_connections) {
-          session->Refuse();
-        } else {
+        if (session->admitted()) {
           session->Start();
+        } else {
+          session->Refuse();
         }
       }
       Accept();

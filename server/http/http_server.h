@@ -37,6 +37,8 @@ struct HttpServerOptions {
   std::chrono::seconds upload_rate_window{30};
   // Connections at once; beyond it a new connection is answered 503 "server-busy" and closed.
   int max_connections = 512;
+  // Connections at once from one address, so that one client cannot hold all of them.
+  int max_connections_per_client = 128;
   std::string upload_dir;  // where uploads are received
 };
 

@@ -214,6 +214,12 @@ StatusOr<nlohmann::json> SqliteBackend::CreateHand(const api::Principal& who,
       return InvalidArgumentError("hand-invalid", fmt::format("{} must be a string", optional));
     }
   }
+  constexpr size_t kMaxDescription = 10000;
+  if (body.contains("description") && body["description"].is_string() &&
+      body["description"].get<std::string>().size() > kMaxDescription) {
+    return InvalidArgumentError("hand-invalid",
+                                fmt::format("a description has at most {} bytes", kMaxDescription));
+  }
   std::optional<std::string> reference;
   if (body.contains("reference_posture") && body["reference_posture"].is_string()) {
     reference = body["reference_posture"].get<std::string>();
@@ -256,10 +262,11 @@ StatusOr<nlohmann::json> SqliteBackend::GetHand(const api::Principal& who,
 
 Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& hand) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  // The files lock before the transaction, in the order every writer of files takes them.
+  std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  std::lock_guard files_lock(files_mutex_);
   Statement s = db->Prepare("DELETE FROM hands WHERE id = ?");
   s.Bind(1, hand);
   HANDKIN_RETURN_IF_ERROR(s.Run());
@@ -382,6 +389,11 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
       } else {
         problems.push_back(fmt::format("{} has no voxels", b.name));
       }
+    }
+    if (bones.empty()) {
+      return InvalidArgumentError(
+          "labels-missing",
+          "the label map holds no voxel of any bone; is it the right file and mapping?");
     }
     out.ingest = {{"grid", ToJson(out.grid)}, {"bones", bones}, {"problems", problems}};
   } else {

@@ -1000,6 +1000,15 @@ std::vector<Row> BadInputTable::BadRows() const {
        .body = "[1, 2]", .status = 400, .reason = "json-malformed"},
       {.name = "a JSON string for an object", .method = "POST", .target = "/v1/hands",
        .body = R"("a hand")", .status = 400, .reason = "json-malformed"},
+      // Found by an attacker after the first fixes: a number beyond double was a 500.
+      {.name = "a number beyond double (1e400)", .method = "POST", .target = "/v1/hands",
+       .body = R"({"name": "x", "n": 1e400})", .status = 400, .reason = "json-malformed"},
+      {.name = "a description of 100 kB", .method = "POST", .target = "/v1/hands",
+       .body = R"({"name": "x", "description": ")" + std::string(100000, 'd') + "\"}",
+       .status = 400, .reason = "hand-invalid"},
+      {.name = "an unknown preset of 500 kB (echoed bounded)", .method = "POST", .target = models,
+       .body = R"({"preset": ")" + std::string(500000, 'p') + "\"}", .status = 400,
+       .reason = "preset-unknown"},
       {.name = "JSON with trailing bytes", .method = "POST", .target = "/v1/hands",
        .body = R"({"name": "x"} {"name": "y"})", .status = 400, .reason = "json-malformed"},
       {.name = "JSON with invalid UTF-8", .method = "POST", .target = "/v1/hands",
@@ -1179,6 +1188,23 @@ std::vector<Row> BadInputTable::BadRows() const {
       {.name = "image: data file: after 9 KiB of comments", .method = "PUT", .target = image07,
        .body = DetachedNrrd("data file: /etc/passwd", comments_9k), .status = 400,
        .reason = "volume-detached-data"},
+      // Found by an attacker after the first fixes: teem ends a line at a lone CR and a C
+      // string at a NUL, where a scan by '\n' saw a comment.
+      {.name = "labels: data file after NUL and CR in a comment", .method = "PUT",
+       .target = labels00,
+       .body = DetachedNrrd(std::string("#x\0\rdata file: /etc/passwd", 27)), .status = 400,
+       .reason = "volume-header-invalid"},
+      {.name = "image: data file after a lone CR", .method = "PUT", .target = image07,
+       .body = DetachedNrrd("#x\rdata file: /etc/passwd"), .status = 400,
+       .reason = "volume-header-invalid"},
+      {.name = "labels: 20,000 key/value lines (quadratic in teem)", .method = "PUT",
+       .target = labels00,
+       .body = [] {
+         std::string keys;
+         for (int i = 0; i < 20000; ++i) keys += fmt::format("k{:x}:=\n", i);
+         return Nrrd(NrrdFields("uint8", "4 4 4", "raw") + keys, std::string(64, '\1'));
+       }(),
+       .status = 400, .reason = "volume-header-invalid"},
       {.name = "a NIfTI pair header (ni1)", .method = "PUT", .target = labels08,
        .body = bent(good_labels.substr(0, kNiftiData),
                     [](std::string& b) {

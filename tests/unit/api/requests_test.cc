@@ -42,6 +42,10 @@ TEST(JsonBody, OnlyObjectsAreRequestBodies) {
   EXPECT_NE(api::ParseJsonBody("{\"a\":").status().message().find("at byte"), std::string::npos);
   EXPECT_EQ(api::ParseJsonBody("[1, 2]").status().reason(), "json-malformed");
   EXPECT_EQ(api::ParseJsonBody("").value(), nlohmann::json::object());
+  // A number beyond double threw out of nlohmann even without exceptions.
+  EXPECT_EQ(api::ParseJsonBody(R"({"x": 1e400})").status().reason(), "json-malformed");
+  EXPECT_EQ(api::ParseJsonBody("{\"x\": " + std::string(100000, '9') + "}").status().reason(),
+            "json-malformed");
 }
 
 TEST(RegistrationParams, RepeatsAndSeedStayInTheirRanges) {

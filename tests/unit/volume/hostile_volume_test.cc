@@ -1,6 +1,7 @@
 // Volumes from clients that nobody trusts: a header may lie about its size, name another
 // file, or promise more than memory holds. Each is refused from its header, before any data
 // file is opened or any voxel allocated, with a reason of its own.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -248,6 +249,45 @@ TEST_F(HostileVolumes, ParsingBytesInMemoryOpensNothingAndAgreesWithTheFile) {
   // Cut short in memory: the data cannot fit.
   const std::string bytes = testing::ReadFile(nii);
   EXPECT_EQ(ParseVolumeHeader(bytes.substr(0, 400)).status().reason(), "volume-truncated");
+}
+
+TEST_F(HostileVolumes, ControlCharactersThatSplitLinesDifferentlyAreRefused) {
+  // teem ends a line at a lone CR and reads a C string up to a NUL: a scan by '\n' alone saw
+  // a comment where teem saw a data file (found by an attacker after the first fixes).
+  for (const std::string& comment :
+       {std::string("#x\0\rdata file: /etc/passwd", 27), std::string("#x\rdata file: /etc/passwd"),
+        std::string("# data file: /etc/passwd")}) {
+    const std::string path =
+        Write("cr.nhdr", std::string("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 1\n") +
+                             kNrrdSpace + "encoding: raw\nbyte skip: 3\n" + comment + "\n\n\x05");
+    auto labels = ReadLabelVolume(path, Uploads());
+    ASSERT_FALSE(labels.ok());
+    EXPECT_TRUE(labels.status().reason() == "volume-header-invalid" ||
+                labels.status().reason() == "volume-detached-data")
+        << labels.status().ToString();
+    EXPECT_FALSE(ReadGreyVolume(path, VolumeLimits::ForUploads()).ok());
+  }
+}
+
+TEST_F(HostileVolumes, AHeaderOfManyKeyValueLinesIsRefusedBeforeTeemParsesIt) {
+  std::string keys;
+  for (int i = 0; i < 5000; ++i) keys += fmt::format("k{:x}:=\n", i);
+  const std::string path =
+      Write("keys.nrrd", std::string("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\n") +
+                             kNrrdSpace + "encoding: raw\n" + keys + "\n" + std::string(8, '\1'));
+  ExpectRefused(path, "volume-header-invalid");
+}
+
+TEST_F(HostileVolumes, ScalingThatOverflowsIsRefused) {
+  const Grid grid = ObliqueGrid({6, 5, 4});
+  std::vector<uint8_t> v(static_cast<size_t>(grid.VoxelCount()), 200);
+  ASSERT_TRUE(WriteNifti<uint8_t>(dir_.File("slope.nii"), grid, v).ok());
+  Patch<float>(dir_.File("slope.nii"), 112, 3e38f);  // scl_slope: 200 x 3e38 is no float
+  EXPECT_EQ(ReadGreyVolume(dir_.File("slope.nii")).status().reason(), "image-values-invalid");
+  EXPECT_EQ(ReadLabelVolume(dir_.File("slope.nii"), Uploads()).status().reason(),
+            "labels-not-integer");
+  Patch<float>(dir_.File("slope.nii"), 116, INFINITY);  // scl_inter
+  EXPECT_EQ(ReadGreyVolume(dir_.File("slope.nii")).status().reason(), "volume-header-invalid");
 }
 
 }  // namespace
