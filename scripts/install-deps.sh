@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages handkin builds, tests and runs with. Does nothing when they
 # are all present already; otherwise runs apt-get update first, as a fresh machine needs.
+# Usage: scripts/install-deps.sh [--fuzz]   (--fuzz: also FUZZ_PACKAGES, for scripts/fuzz.sh)
 set -euo pipefail
 
 PACKAGES=(
@@ -16,6 +17,16 @@ PACKAGES=(
   # the HTML report rendered in a browser, its screenshot read back
   chromium libpng-dev
 )
+
+# The libFuzzer build of tests/fuzz (scripts/fuzz.sh) only: the normal build needs no clang.
+FUZZ_PACKAGES=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
+
+if [ "${1:-}" = "--fuzz" ]; then
+  PACKAGES+=("${FUZZ_PACKAGES[@]}")
+elif [ $# -gt 0 ]; then
+  echo "usage: $0 [--fuzz]" >&2
+  exit 2
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

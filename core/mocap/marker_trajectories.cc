@@ -93,14 +93,18 @@ Status AddRow(MarkerTrajectories& m, const std::vector<std::string_view>& f, siz
   const auto time = Number(f.size() > 1 ? f[1] : std::string_view());
   if (!frame || std::isnan(*frame) || *frame != std::floor(*frame))
     return Invalid(line, "the frame number is not a whole number");
+  // Bounded so that it converts to an integer (found by the fuzzer: 3e91).
+  if (std::abs(*frame) > 1e15) return Invalid(line, "the frame number is beyond 1e15");
   if (!time || std::isnan(*time)) return Invalid(line, "the time is not a number");
   std::vector<Eigen::Vector3d> row(m.markers.size(), Eigen::Vector3d::Constant(NAN));
   for (size_t k = 0; k < m.markers.size(); ++k) {
     for (int c = 0; c < 3; ++c) {
       const size_t i = 2 + 3 * k + static_cast<size_t>(c);
-      const auto v = Number(i < f.size() ? f[i] : std::string_view());
+      const std::string_view field = i < f.size() ? f[i] : std::string_view();
+      const auto v = Number(field);
       if (!v) {
-        return Invalid(line, fmt::format("marker {}: '{}' is not a number", m.markers[k], f[i]));
+        return Invalid(line, fmt::format("marker {}: '{}' is not a number", m.markers[k],
+                                         field.substr(0, 64)));
       }
       row[k][c] = *v * scale;
     }

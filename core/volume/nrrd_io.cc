@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
+#include <set>
 #include <string_view>
 
 #include "core/util/utf8.h"
@@ -294,6 +295,7 @@ StatusOr<NrrdHead> ParseHeaderTextLocked(const std::string& path, const std::str
 StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
   NrrdHeaderText out;
   size_t pos = 0, lines = 0;
+  bool seen_dimension = false, seen_space = false;
   while (true) {
     if (pos >= bytes.size()) {
       if (!complete) {
@@ -341,6 +343,32 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
         field += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     }
     if (field == "datafile") out.detached = true;
+    // The format wants the dimension before per-axis fields and the space before the space
+    // fields; teem refuses a header out of order but leaks on the way (found by the fuzzer),
+    // so such a header is refused here, before teem sees it.
+    if (line.front() == '#' || line.find(":=") != std::string_view::npos) continue;
+    // teem reads some field values (kinds, units, centers) into fixed buffers without a
+    // bound: a field line of a few kB smashed its stack (found by the fuzzer). Real fields
+    // (space directions at full precision included) are far shorter.
+    if (line.size() > kMaxNrrdFieldLine) {
+      return InvalidArgumentError(
+          "volume-header-invalid",
+          fmt::format("NRRD field line {} is {} bytes long; at most {} are accepted", lines,
+                      line.size(), kMaxNrrdFieldLine));
+    }
+    static const std::set<std::string, std::less<>> kPerAxis = {
+        "sizes",      "spacings", "thicknesses", "axismins", "axismaxs",       "centers",
+        "centerings", "labels",   "units",       "kinds",    "spacedirections"};
+    static const std::set<std::string, std::less<>> kOfSpace = {"spacedirections", "spaceorigin",
+                                                                "spaceunits", "measurementframe"};
+    if (field == "dimension") seen_dimension = true;
+    if (field == "space" || field == "spacedimension") seen_space = true;
+    if ((kPerAxis.count(field) && !seen_dimension) || (kOfSpace.count(field) && !seen_space)) {
+      return InvalidArgumentError(
+          "volume-header-invalid",
+          fmt::format("NRRD field '{}' comes before the {} it depends on", field,
+                      kOfSpace.count(field) && !seen_space ? "space" : "dimension"));
+    }
   }
   out.text = std::string(bytes.substr(0, out.length));
   return out;

@@ -290,5 +290,19 @@ TEST_F(HostileVolumes, ScalingThatOverflowsIsRefused) {
   EXPECT_EQ(ReadGreyVolume(dir_.File("slope.nii")).status().reason(), "volume-header-invalid");
 }
 
+TEST_F(HostileVolumes, HeadersTeemWouldMishandleAreRefusedBeforeItSeesThem) {
+  const std::string fields =
+      std::string("type: uint8\ndimension: 3\nsizes: 2 2 2\n") + kNrrdSpace + "encoding: raw\n";
+  // A long per-axis value smashed teem's stack; fields out of order made it leak (fuzzer).
+  for (const std::string& header :
+       {"NRRD0004\n" + fields + "kinds: " + std::string(5000, 'x') + " domain domain\n",
+        "NRRD0004\n" + fields + "units: \"" + std::string(1000, 'u') + "\" \"mm\" \"mm\"\n",
+        std::string("NRRD0004\nspace directions: (1,0,0) (0,1,0) (0,0,1)\n") + fields,
+        std::string("NRRD0004\nkinds: domain domain domain\n") + fields}) {
+    const std::string path = Write("teem.nrrd", header + "\n" + std::string(8, '\1'));
+    ExpectRefused(path, "volume-header-invalid");
+  }
+}
+
 }  // namespace
 }  // namespace handkin
