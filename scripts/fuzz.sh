@@ -43,6 +43,8 @@ trap 'rm -rf "$scratch"' EXIT
 
 export HANDKIN_FUZZ_TMP="$scratch"
 export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=1:allocator_may_return_null=0"
+# teem's own leaks on its header-parse error paths (bounded per header): see the file.
+export LSAN_OPTIONS="${LSAN_OPTIONS:+$LSAN_OPTIONS:}suppressions=$root/tests/fuzz/lsan.supp"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:+$UBSAN_OPTIONS:}print_stacktrace=1:halt_on_error=1"
 
 failed=0

@@ -162,12 +162,13 @@ StatusOr<MarkerTrajectories> ParseTrc(std::string_view text) {
   for (size_t i = 0; i < keys.size() && i < values.size(); ++i) {
     if (keys[i] == "Units") {
       const auto s = MillimetresPer(values[i]);
-      if (!s) return Invalid(3, fmt::format("units '{}': mm, cm or m", values[i]));
+      if (!s) return Invalid(3, fmt::format("units '{}': mm, cm or m", values[i].substr(0, 64)));
       scale = *s;
     } else if (keys[i] == "DataRate" || keys[i] == "NumFrames" || keys[i] == "NumMarkers") {
       const auto v = Number(values[i]);
-      if (!v || std::isnan(*v) || *v < 0)
-        return Invalid(3, fmt::format("{} is not a number", keys[i]));
+      // Bounded so that the counts convert to integers (found by the fuzzer: 5e110).
+      if (!v || std::isnan(*v) || *v < 0 || *v > 1e15)
+        return Invalid(3, fmt::format("{} is not a number from 0 to 1e15", keys[i]));
       if (keys[i] == "DataRate") m.rate_hz = *v;
       if (keys[i] == "NumFrames") frames_said = static_cast<int64_t>(*v);
       if (keys[i] == "NumMarkers") markers_said = static_cast<int64_t>(*v);

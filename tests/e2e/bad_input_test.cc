@@ -1197,6 +1197,11 @@ std::vector<Row> BadInputTable::BadRows() const {
       {.name = "image: data file after a lone CR", .method = "PUT", .target = image07,
        .body = DetachedNrrd("#x\rdata file: /etc/passwd"), .status = 400,
        .reason = "volume-header-invalid"},
+      // Found by the fuzzer: a long per-axis value smashed teem's stack (the server died).
+      {.name = "labels: a 5 kB kinds field", .method = "PUT", .target = labels00,
+       .body = "NRRD0004\n" + NrrdFields("uint8", "4 4 4", "raw") + "kinds: " +
+               std::string(5000, 'x') + " domain domain\n\n" + std::string(64, '\1'),
+       .status = 400, .reason = "volume-header-invalid"},
       {.name = "labels: 20,000 key/value lines (quadratic in teem)", .method = "PUT",
        .target = labels00,
        .body = [] {
