@@ -399,7 +399,11 @@ struct HttpServer::Impl {
       if (ec == asio::error::no_descriptors || ec.value() == ENFILE || ec.value() == ENOMEM ||
           ec.value() == ENOBUFS) {
         // Out of file descriptors: accepting again at once would spin. Wait, then retry.
-        spdlog::warn("http: accept: {}; retrying in 100 ms", ec.message());
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last_backoff_log > std::chrono::seconds(1)) {  // once a second, not 10 times
+          spdlog::warn("http: accept: {}; retrying every 100 ms", ec.message());
+          last_backoff_log = now;
+        }
         backoff.expires_after(std::chrono::milliseconds(100));
         backoff.async_wait([this](beast::error_code wait_ec) {
           if (!wait_ec) Accept();
@@ -424,6 +428,7 @@ struct HttpServer::Impl {
   std::optional<asio::executor_work_guard<asio::io_context::executor_type>> handlers_work;
   tcp::acceptor acceptor;
   asio::steady_timer backoff;
+  std::chrono::steady_clock::time_point last_backoff_log{};
   Shared shared;
   std::vector<std::thread> threads;
 };
