@@ -3,6 +3,9 @@
 # Usage: scripts/build.sh [ninja targets...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# ccache hits across checkouts (CI clones elsewhere): paths relative to the checkout's parent,
+# the build directory not hashed.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$root")}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-true}"
 "$root/scripts/install-deps.sh"
 build="${HANDKIN_BUILD_DIR:-$root/build}"
 if [ ! -f "$build/CMakeCache.txt" ]; then

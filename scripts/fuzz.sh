@@ -9,6 +9,9 @@
 #   FUZZ_SECONDS=30 per target; FUZZ_BUILD_JOBS=2; HANDKIN_FUZZ_BUILD_DIR=build-fuzz
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# ccache hits across checkouts (CI clones elsewhere): paths relative to the checkout's parent,
+# the build directory not hashed.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$root")}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-true}"
 "$root/scripts/install-deps.sh" --fuzz
 build="${HANDKIN_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 seconds="${FUZZ_SECONDS:-30}"

@@ -11,6 +11,9 @@
 #   SANITIZE_BUILD_JOBS=2; HANDKIN_ASAN_BUILD_DIR=build-asan
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# ccache hits across checkouts (CI clones elsewhere): paths relative to the checkout's parent,
+# the build directory not hashed.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$root")}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-true}"
 "$root/scripts/install-deps.sh"
 build="${HANDKIN_ASAN_BUILD_DIR:-$root/build-asan}"
 read -r -a targets <<<"${SANITIZE_TARGETS:-core_volume_test api_test core_mocap_test \
