@@ -2,13 +2,13 @@
 """Writes the fuzzers' seed corpora into tests/fuzz/corpus/<target>/ (committed; rerun after
 changing this script). Standard library only; the same bytes on every run (gzip without a
 timestamp). Seeds are small and valid, or exactly one step from valid where that step is a
-known attack (issue 12): libFuzzer mutates from there.
+known attack (issue 12): libFuzzer mutates from there. Other files in those directories
+(regression-*: inputs the fuzzers found, committed with their fix) are left alone.
 
 Usage: tests/fuzz/make_corpus.py [OUT_DIR]   (default: corpus/ beside this script)
 """
 import gzip
 import os
-import shutil
 import struct
 import sys
 
@@ -325,8 +325,7 @@ def main():
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(HERE, "corpus")
     for target, make in CORPORA.items():
         d = os.path.join(out, target)
-        shutil.rmtree(d, ignore_errors=True)
-        os.makedirs(d)
+        os.makedirs(d, exist_ok=True)
         for name, data in make().items():
             assert len(data) <= 12 * 1024, (target, name, len(data))
             with open(os.path.join(d, name), "wb") as f:
