@@ -499,10 +499,10 @@ void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
     e->clustered_motion = best->motion;
     e->refinement = *best;
     e->refined = true;
-    // One start alone tells nothing of the spread: its σ is taken large (5°, 1 mm), so that a
-    // fit weights it little (eq. 16).
-    e->sigma_r = agreeing < 2 ? DegToRad(5.0) : std::sqrt(sum_r2 / agreeing);
-    e->sigma_t = agreeing < 2 ? 1.0 : std::sqrt(sum_t2 / agreeing);
+    // Starts that agree converge to one minimum, so their spread says little of the error:
+    // a fallback's σ is at least 5° and 1 mm, so that a fit weights it little (eq. 16).
+    e->sigma_r = std::max(DegToRad(5.0), std::sqrt(sum_r2 / std::max(1, agreeing)));
+    e->sigma_t = std::max(1.0, std::sqrt(sum_t2 / std::max(1, agreeing)));
     e->flags.erase(std::remove(e->flags.begin(), e->flags.end(), "no-estimate"), e->flags.end());
     AddFlag(*e, "fallback");
     AddFlag(*e, "fallback-from-" + best_source);

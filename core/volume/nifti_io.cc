@@ -384,6 +384,22 @@ StatusOr<NiftiHead> ParseNiftiHeader(const std::string& path, std::string_view h
   HANDKIN_ASSIGN_OR_RETURN(out.header, HeaderFromImage(path, *image, facts, limits));
   out.data_offset = facts.vox_offset;
   out.data_bytes = out.header.grid.VoxelCount() * facts.bytes_per_voxel;
+  // A gzipped file is decompressed from its first byte: the bytes before the voxels count
+  // against the budget too (a 20 GB vox_offset of zeros compresses to 20 MB).
+  if (!facts.pair &&
+      out.data_offset + out.data_bytes + 4 * out.header.grid.VoxelCount() > limits.max_bytes) {
+    return InvalidArgumentError(
+        "volume-too-large",
+        fmt::format("{}: vox_offset {} and {} bytes of voxels need more than the limit of {} MiB",
+                    path, out.data_offset, out.data_bytes, limits.max_bytes >> 20));
+  }
+  // Typed reads of the voxels need them aligned to their size.
+  if (!facts.pair && facts.bytes_per_voxel > 0 && out.data_offset % facts.bytes_per_voxel != 0) {
+    return InvalidArgumentError(
+        "volume-header-invalid",
+        fmt::format("{}: vox_offset {} is not a multiple of the voxel size ({} bytes)", path,
+                    out.data_offset, facts.bytes_per_voxel));
+  }
   out.pair = facts.pair;
   out.swap_size = facts.swapped ? facts.swap_size : 0;
   out.slope = image->scl_slope;

@@ -265,6 +265,8 @@ StatusOr<NrrdHead> ParseHeaderTextLocked(const std::string& path, const std::str
   const int failed = nrrdStringRead(n.get(), text.c_str(), nio);
   const NrrdEncoding* encoding = nio->encoding;
   const unsigned data_files = nio->dataFNArr ? nio->dataFNArr->len : 0;
+  const long byte_skip = nio->byteSkip;
+  const unsigned line_skip = nio->lineSkip;
   nrrdIoStateNix(nio);
   if (failed) {
     return InvalidArgumentError("volume-header-invalid",
@@ -273,6 +275,13 @@ StatusOr<NrrdHead> ParseHeaderTextLocked(const std::string& path, const std::str
   if (data_files > 0) {  // the scan should have caught it; never read further
     return InvalidArgumentError("volume-detached-data",
                                 fmt::format("{} names a separate data file", path));
+  }
+  // Skips are for detached data (a raw file with a header of its own); in an attached one a
+  // "byte skip: -1" makes teem decompress the whole stream unbounded.
+  if ((byte_skip != 0 || line_skip != 0) && !limits.allow_detached_data) {
+    return InvalidArgumentError(
+        "volume-header-invalid",
+        fmt::format("{}: 'byte skip' and 'line skip' are for detached data files", path));
   }
   if (IsUnboundedEncoding(encoding) && !limits.allow_unbounded_encodings) {
     return InvalidArgumentError(
@@ -346,7 +355,22 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
     // The format wants the dimension before per-axis fields and the space before the space
     // fields; teem refuses a header out of order but leaks on the way (found by the fuzzer),
     // so such a header is refused here, before teem sees it.
-    if (line.front() == '#' || line.find(":=") != std::string_view::npos) continue;
+    if (line.front() == '#') continue;
+    // As teem tells them: a field when the text before the first ": " names one, else a
+    // key/value when it holds ":=" (a ":=" later in a field line does not make it one).
+    const size_t colon = line.find(": ");
+    const bool is_field =
+        colon != std::string_view::npos &&
+        airEnumVal(nrrdField, std::string(line.substr(0, colon)).c_str()) != nrrdField_unknown;
+    if (!is_field) {
+      if (line.size() > kMaxNrrdKeyValueLine) {
+        return InvalidArgumentError(
+            "volume-header-invalid",
+            fmt::format("NRRD header line {} is {} bytes long; at most {} are accepted", lines,
+                        line.size(), kMaxNrrdKeyValueLine));
+      }
+      continue;
+    }
     // teem reads some field values (kinds, units, centers) into fixed buffers without a
     // bound: a field line of a few kB smashed its stack (found by the fuzzer). Real fields
     // (space directions at full precision included) are far shorter.

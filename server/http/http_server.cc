@@ -80,7 +80,10 @@ class Session : public std::enable_shared_from_this<Session> {
     client_ = stream_.socket().remote_endpoint(ec).address().to_string();
     admitted_ = shared_.Admit(client_);
   }
-  ~Session() { shared_.Leave(client_); }
+  ~Session() {
+    RemoveUploadFile();  // a peer gone mid-upload, a server stopping: never left in tmp/
+    shared_.Leave(client_);
+  }
   bool admitted() const { return admitted_; }
 
   void Start() {
@@ -235,7 +238,10 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void OnUploadSome(beast::error_code ec, size_t bytes) {
     const auto now = std::chrono::steady_clock::now();
-    if (ec == beast::error::timeout) return UploadTooSlow();
+    if (ec == beast::error::timeout) {  // the stream closed the socket: nobody to tell
+      DiscardUpload();
+      return Close();
+    }
     if (ec) {
       DiscardUpload();
       return OnBodyError(ec, /*upload=*/true);
@@ -387,11 +393,11 @@ class Session : public std::enable_shared_from_this<Session> {
 struct HttpServer::Impl {
   Impl(const api::Router& r, HttpServerOptions o)
       : options(std::move(o)),
+        shared{r, options, handlers},
         ioc(std::max(1, options.io_threads)),
         handlers(std::max(1, options.handler_threads)),
         acceptor(ioc),
-        backoff(ioc),
-        shared{r, options, handlers} {}
+        backoff(ioc) {}
 
   void Accept() {
     acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket s) {
@@ -423,13 +429,15 @@ struct HttpServer::Impl {
   }
 
   HttpServerOptions options;
+  // Before the io_contexts: destroying them destroys the sessions their pending handlers
+  // hold, and a session counts itself out of `shared` as it goes.
+  Shared shared;
   asio::io_context ioc;
   asio::io_context handlers;
   std::optional<asio::executor_work_guard<asio::io_context::executor_type>> handlers_work;
   tcp::acceptor acceptor;
   asio::steady_timer backoff;
   std::chrono::steady_clock::time_point last_backoff_log{};
-  Shared shared;
   std::vector<std::thread> threads;
 };
 

@@ -87,13 +87,19 @@ struct RemoveOnExit {
 
 // Makes an upload durable: its bytes on disk, then renamed to its content address, then the
 // directory entry on disk. Only then is it recorded and acknowledged.
-Status Persist(const std::string& from, const std::string& to) {
-  const int fd = ::open(from.c_str(), O_RDONLY);
+Status SyncFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0 || ::fsync(fd) != 0) {
     if (fd >= 0) ::close(fd);
-    return UnavailableError("upload-write-failed", fmt::format("cannot sync {}", from));
+    return UnavailableError("upload-write-failed", fmt::format("cannot sync {}", path));
   }
   ::close(fd);
+  return Status::Ok();
+}
+
+// The rename and the directory entry; the file's bytes were synced before (SyncFile), outside
+// the database's write lock.
+Status Persist(const std::string& from, const std::string& to) {
   std::error_code ec;
   if (fs::exists(to)) {
     fs::remove(from, ec);  // the same content is stored already
@@ -149,9 +155,22 @@ StatusOr<std::unique_ptr<SqliteBackend>> SqliteBackend::Open(const std::string& 
   return b;
 }
 
-Status SqliteBackend::RemoveUnrecordedFiles() {
+Status SqliteBackend::CollectGarbage() {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   std::lock_guard files_lock(files_mutex_);
+  WriteTransaction tx(*db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  RemoveStoredFiles(orphans);
+  return Status::Ok();
+}
+
+Status SqliteBackend::RemoveUnrecordedFiles() {
+  HANDKIN_RETURN_IF_ERROR(CollectGarbage());
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  std::lock_guard files_lock(files_mutex_);
+
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(fs::path(data_dir_) / "files", ec)) {
     Statement s = db->Prepare("SELECT 1 FROM files WHERE sha256 = ?");
@@ -432,6 +451,8 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFiles(
                                     fmt::format("the form has two {} files", c.kind));
       }
     }
+    // The bytes on disk now, before any lock: only the rename and the rows need one.
+    HANDKIN_RETURN_IF_ERROR(SyncFile(c.path));
     checked.push_back(std::move(c));
   }
   HANDKIN_RETURN_IF_ERROR(StoreCheckedVolumes(who, hand, posture, checked));
@@ -532,6 +553,15 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
 }
 
 StatusOr<std::vector<std::string>> SqliteBackend::UnreferencedFiles(Database& db) {
+  // Ingests and registrations resolve their files when they start and read them later: while
+  // one is queued or running nothing is collected (the next store or delete, or the next
+  // start, collects it).
+  Statement busy = db.Prepare(
+      "SELECT 1 FROM jobs WHERE kind IN ('ingest', 'registration') AND state IN ('queued', "
+      "'running') LIMIT 1");
+  HANDKIN_ASSIGN_OR_RETURN(const bool jobs_reading, busy.Step());
+  busy.Reset();
+  if (jobs_reading) return std::vector<std::string>();
   const char* kUnreferenced =
       "SELECT sha256 FROM files WHERE sha256 NOT IN (SELECT labels_sha256 FROM postures WHERE "
       "labels_sha256 IS NOT NULL UNION SELECT image_sha256 FROM postures WHERE image_sha256 IS "
@@ -729,6 +759,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
   result["markers"] = markers.markers.size();
   result["frames"] = markers.frames.size();
 
+  HANDKIN_RETURN_IF_ERROR(SyncFile(upload.path));
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
@@ -868,6 +899,7 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   }
   LabelReadOptions read;
   read.require_all_bones = false;
+  read.limits = UploadLimits();  // a stored file came from a client
   if (const auto mapping = s.OptionalText(1)) {
     HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*mapping));
   }

@@ -47,6 +47,10 @@ class SqliteBackend : public api::Backend {
   std::string DatabasePath() const { return data_dir_ + "/handkin.db"; }
   // This thread's connection.
   StatusOr<Database*> Db();
+  // Deletes the files no posture or recording refers to any more (with their point sets),
+  // unless an ingest or registration is queued or running (they read files they resolved
+  // when they started): the workers call it when idle.
+  Status CollectGarbage();
   // How every stored volume is read: it came from a client.
   VolumeLimits UploadLimits() const { return VolumeLimits::ForUploads(options_.max_volume_bytes); }
 

@@ -329,6 +329,7 @@ void WorkerPool::Stop() {
 
 void WorkerPool::Loop(int index) {
   const std::string worker = fmt::format("{}-w{}", NewId().substr(0, 8), index);
+  std::chrono::steady_clock::time_point last_collection{};
   while (!stopping_) {
     auto db = backend_.Db();
     StatusOr<std::optional<Job>> job = db.ok()
@@ -342,6 +343,13 @@ void WorkerPool::Loop(int index) {
         spdlog::error("worker {}: {}", worker, e.what());
       }
       continue;
+    }
+    // Idle: files replaced or deleted while jobs ran are collected now (at most every 2 s).
+    const auto now = std::chrono::steady_clock::now();
+    if (index == 0 && now - last_collection > std::chrono::seconds(2)) {
+      last_collection = now;
+      if (Status s = backend_.CollectGarbage(); !s.ok())
+        spdlog::warn("worker {}: collecting files: {}", worker, s.ToString());
     }
     std::this_thread::sleep_for(std::chrono::duration<double>(options_.idle_poll_seconds));
   }

@@ -304,5 +304,34 @@ TEST_F(HostileVolumes, HeadersTeemWouldMishandleAreRefusedBeforeItSeesThem) {
   }
 }
 
+TEST_F(HostileVolumes, WhatAReviewFoundAfterTheFuzzers) {
+  const std::string fields =
+      std::string("type: uint8\ndimension: 3\nsizes: 16 16 16\n") + kNrrdSpace;
+  // A ':=' late in a field line does not make it a key/value for teem: still a field.
+  ExpectRefused(Write("kv.nrrd", "NRRD0004\n" + fields + "encoding: raw\nkinds: domain domain " +
+                                     std::string(5000, 'x') + ":=x\n\n" + std::string(4096, '\1')),
+                "volume-header-invalid");
+  // 'byte skip: -1' with gzip made teem decompress the whole stream, unbounded.
+  ExpectRefused(Write("skip.nrrd", "NRRD0004\n" + fields + "encoding: gzip\nbyte skip: -1\n\n" +
+                                       Gzip(std::string(1 << 20, '\0'))),
+                "volume-header-invalid");
+  // The bytes before a gzipped NIfTI's voxels are decompressed too: they count.
+  const std::string small = [&] {
+    std::vector<uint8_t> v(16 * 16 * 16, 1);
+    EXPECT_TRUE(WriteNifti<uint8_t>(dir_.File("o.nii"), ObliqueGrid({16, 16, 16}), v).ok());
+    return testing::ReadFile(dir_.File("o.nii"));
+  }();
+  std::string header = small.substr(0, 352);
+  const float far = 2e9f;
+  std::memcpy(header.data() + kVoxOffset, &far, 4);
+  ExpectRefused(Write("far.nii.gz", Gzip(header + std::string(1 << 20, '\0'))), "volume-too-large",
+                Uploads(64));
+  // A float32 volume whose voxels start at an odd offset cannot be read as floats.
+  std::vector<float> f(6 * 5 * 4, 1.0f);
+  ASSERT_TRUE(WriteNifti<float>(dir_.File("odd.nii"), ObliqueGrid({6, 5, 4}), f).ok());
+  Patch<float>(dir_.File("odd.nii"), kVoxOffset, 353.0f);
+  ExpectRefused(dir_.File("odd.nii"), "volume-header-invalid");
+}
+
 }  // namespace
 }  // namespace handkin
