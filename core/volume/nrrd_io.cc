@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string_view>
 
@@ -305,6 +306,12 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
   NrrdHeaderText out;
   size_t pos = 0, lines = 0;
   bool seen_dimension = false, seen_space = false;
+  // The first line teem would stumble on; reported unless the header names a data file
+  // (then that is the reason: a LIST's file names are no fields either).
+  std::optional<Status> problem;
+  const auto note = [&](Status s) {
+    if (!problem) problem = std::move(s);
+  };
   while (true) {
     if (pos >= bytes.size()) {
       if (!complete) {
@@ -352,6 +359,7 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
         field += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     }
     if (field == "datafile") out.detached = true;
+    if (lines == 1) continue;  // the magic, checked by the caller
     // The format wants the dimension before per-axis fields and the space before the space
     // fields; teem refuses a header out of order but leaks on the way (found by the fuzzer),
     // so such a header is refused here, before teem sees it.
@@ -363,11 +371,18 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
         colon != std::string_view::npos &&
         airEnumVal(nrrdField, std::string(line.substr(0, colon)).c_str()) != nrrdField_unknown;
     if (!is_field) {
-      if (line.size() > kMaxNrrdKeyValueLine) {
-        return InvalidArgumentError(
+      // teem copies a line it cannot use into its error message through a fixed stack buffer
+      // (about 1 kB: the fuzzer smashed it), so such a line is refused here, and key/values,
+      // which teem stores, are bounded below that.
+      if (line.find(":=") == std::string_view::npos) {
+        note(InvalidArgumentError(
             "volume-header-invalid",
-            fmt::format("NRRD header line {} is {} bytes long; at most {} are accepted", lines,
-                        line.size(), kMaxNrrdKeyValueLine));
+            fmt::format("NRRD header line {} is neither a field nor a key:=value", lines)));
+      } else if (line.size() > kMaxNrrdKeyValueLine) {
+        note(InvalidArgumentError(
+            "volume-header-invalid",
+            fmt::format("NRRD key/value line {} is {} bytes long; at most {} are accepted", lines,
+                        line.size(), kMaxNrrdKeyValueLine)));
       }
       continue;
     }
@@ -375,10 +390,10 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
     // bound: a field line of a few kB smashed its stack (found by the fuzzer). Real fields
     // (space directions at full precision included) are far shorter.
     if (line.size() > kMaxNrrdFieldLine) {
-      return InvalidArgumentError(
+      note(InvalidArgumentError(
           "volume-header-invalid",
           fmt::format("NRRD field line {} is {} bytes long; at most {} are accepted", lines,
-                      line.size(), kMaxNrrdFieldLine));
+                      line.size(), kMaxNrrdFieldLine)));
     }
     static const std::set<std::string, std::less<>> kPerAxis = {
         "sizes",      "spacings", "thicknesses", "axismins", "axismaxs",       "centers",
@@ -388,12 +403,13 @@ StatusOr<NrrdHeaderText> ScanNrrdHeader(std::string_view bytes, bool complete) {
     if (field == "dimension") seen_dimension = true;
     if (field == "space" || field == "spacedimension") seen_space = true;
     if ((kPerAxis.count(field) && !seen_dimension) || (kOfSpace.count(field) && !seen_space)) {
-      return InvalidArgumentError(
+      note(InvalidArgumentError(
           "volume-header-invalid",
           fmt::format("NRRD field '{}' comes before the {} it depends on", field,
-                      kOfSpace.count(field) && !seen_space ? "space" : "dimension"));
+                      kOfSpace.count(field) && !seen_space ? "space" : "dimension")));
     }
   }
+  if (problem && !out.detached) return *problem;
   out.text = std::string(bytes.substr(0, out.length));
   return out;
 }

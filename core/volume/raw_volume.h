@@ -57,8 +57,8 @@ struct NrrdHeaderText {
   bool detached = false;  // a "data file" field (any case, spacing)
 };
 inline constexpr size_t kMaxNrrdHeaderLines = 4096;
-inline constexpr size_t kMaxNrrdFieldLine = 400;       // bytes of a field line
-inline constexpr size_t kMaxNrrdKeyValueLine = 65536;  // bytes of any other line
+inline constexpr size_t kMaxNrrdFieldLine = 400;     // bytes of a field line
+inline constexpr size_t kMaxNrrdKeyValueLine = 900;  // bytes of a key:=value line
 // `bytes` begin with "NRRD000"; `complete`: they are the whole file (a detached header may
 // end at the end of the file). Refuses control characters (NUL, a lone CR: where teem's
 // idea of a line would differ from this scan's), more than kMaxNrrdHeaderLines lines, field
