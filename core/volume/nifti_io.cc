@@ -268,11 +268,6 @@ StatusOr<NiftiPtr> ImageFromHeader(const std::string& path, std::string_view hea
   return image;
 }
 
-bool IsGzip(std::string_view bytes) {
-  return bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
-         static_cast<unsigned char>(bytes[1]) == 0x8b;
-}
-
 // Bytes that hold a volume: a file mapped copy-on-write (so that swapping bytes in place
 // touches only the pages it changes), or a buffer that is not zero-filled first (it is
 // overwritten whole). Zero-filling and copying a 60 MB image was half of its upload time.

@@ -456,11 +456,6 @@ StatusOr<VolumeHeader> ReadNrrdHeader(const std::string& path, const VolumeLimit
 
 StatusOr<RawVolume> LoadNrrd(const std::string& path, const VolumeLimits& limits) {
   std::lock_guard lock(TeemMutex());
-  {
-    // Refuse bad or huge headers before teem allocates the data.
-    HANDKIN_ASSIGN_OR_RETURN(NrrdPtr header, LoadLocked(path, /*header_only=*/true));
-    HANDKIN_RETURN_IF_ERROR(HeaderFromNrrd(path, *header, limits).status());
-  }
   HANDKIN_ASSIGN_OR_RETURN(NrrdPtr n, LoadLocked(path, /*header_only=*/false));
   RawVolume raw;
   HANDKIN_ASSIGN_OR_RETURN(raw.header, HeaderFromNrrd(path, *n, limits));

@@ -77,9 +77,17 @@ StatusOr<NrrdHead> ParseNrrdHeader(const std::string& path, const NrrdHeaderText
 Status CheckNrrdDataFits(const std::string& path, const NrrdHead& head, int64_t available);
 // Through teem from the file (detached data resolved by teem where that is allowed).
 StatusOr<VolumeHeader> ReadNrrdHeader(const std::string& path, const VolumeLimits& limits);
+// The data too. The caller has checked the header first (ReadNrrdHeader, or ScanNrrdHeader,
+// ParseNrrdHeader and CheckNrrdDataFits): teem allocates what it says.
 StatusOr<RawVolume> LoadNrrd(const std::string& path, const VolumeLimits& limits);
 
 // ---- Checks shared by both formats ---------------------------------------------------------
+
+// The gzip magic (RFC 1952) at the start of `bytes`.
+inline bool IsGzip(std::string_view bytes) {
+  return bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
+         static_cast<unsigned char>(bytes[1]) == 0x8b;
+}
 
 Status CheckDimensions(const std::array<int64_t, 3>& dims, const VolumeLimits& limits);
 // `voxels` x `layers` values of `bytes_per_value`, plus the decoded copy, within max_bytes.

@@ -1,6 +1,5 @@
 // Reading volumes: the format from the first bytes, then labels or grey values.
 #include <fmt/format.h>
-#include <unistd.h>
 #include <zlib.h>
 
 #include <Eigen/LU>
@@ -160,8 +159,7 @@ StatusOr<Head> HeadOfFile(const std::string& path) {
 Head HeadOfBytes(std::string_view bytes) {
   Head head;
   head.file_size = static_cast<int64_t>(bytes.size());
-  head.gzipped = bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f &&
-                 static_cast<unsigned char>(bytes[1]) == 0x8b;
+  head.gzipped = volume_internal::IsGzip(bytes);
   if (!head.gzipped) {
     head.bytes = std::string(bytes.substr(0, kHeadBytes));
     head.complete = bytes.size() <= kHeadBytes;
