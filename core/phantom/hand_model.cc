@@ -185,6 +185,48 @@ JointTruth AxesOfType(Joint joint, JointType type, const JointAnatomy& a) {
   return t;
 }
 
+// The bones beyond `b`'s head: its finger's more distal bones (metacarpals that hang off
+// another in the tree, through CMC or IMC joints, sit beside it and are not beyond).
+void CollectDistal(Bone b, std::vector<Bone>& out) {
+  for (Joint j : ChildJointsOf(b)) {
+    const JointKind kind = InfoOf(j).kind;
+    if (kind == JointKind::kCMC || kind == JointKind::kIMC) continue;
+    out.push_back(InfoOf(j).child);
+    CollectDistal(InfoOf(j).child, out);
+  }
+}
+
+// Applies options.bone_scale: each scaled bone about its base (its proximal end), the bones
+// beyond its head shifted with it, then the changed bones' fields and measures rebuilt.
+void ScaleBones(const HandModelOptions& options, std::array<BoneShape, kBoneCount>& bones,
+                ParallelFor& parallel) {
+  std::array<bool, kBoneCount> changed{};
+  for (int i = 0; i < kBoneCount; ++i) {
+    const double s = options.bone_scale[i];
+    if (s == 1.0) continue;
+    BoneShape& shape = bones[i];
+    const Eigen::Vector3d base = shape.proximal_end;
+    const Eigen::Vector3d head_shift = (s - 1.0) * (shape.distal_end - shape.proximal_end);
+    shape.mesh.Transform(s * Eigen::Matrix3d::Identity(), (1.0 - s) * base);
+    changed[i] = true;
+    std::vector<Bone> beyond;
+    CollectDistal(static_cast<Bone>(i), beyond);
+    for (Bone d : beyond) {
+      bones[Index(d)].mesh.Transform(Eigen::Matrix3d::Identity(), head_shift);
+      changed[Index(d)] = true;
+    }
+  }
+  parallel.Run(kBoneCount, [&](int64_t i) {
+    if (!changed[i]) return;
+    BoneShape& s = bones[i];
+    s.sdf = SignedDistanceField::FromMesh(s.mesh, options.sdf_spacing_mm, 3.0);
+    s.volume_mm3 = s.sdf.InsideVolume();
+    s.centroid = s.sdf.InsideCentroid();
+    const Eigen::Vector3d distal = s.long_axis;  // already oriented; scaling keeps it
+    MeasureShape(s, distal);
+  });
+}
+
 }  // namespace
 
 std::array<JointType, kJointCount> HandModelOptions::IntermediateStructure() {
@@ -197,7 +239,20 @@ std::array<JointType, kJointCount> HandModelOptions::IntermediateStructure() {
   return types;
 }
 
+std::array<double, kBoneCount> HandModelOptions::Ones() {
+  std::array<double, kBoneCount> ones;
+  ones.fill(1.0);
+  return ones;
+}
+
 bool HandModelOptions::IsValid(std::string* why) const {
+  for (const auto& b : AllBones()) {
+    const double s = bone_scale[Index(b.bone)];
+    if (!(s >= 0.3 && s <= 3.0)) {
+      *why = fmt::format("the scale {} of {} must lie in [0.3, 3]", s, b.name);
+      return false;
+    }
+  }
   if (!(sdf_spacing_mm >= 0.05 && sdf_spacing_mm <= 2.0)) {
     *why = fmt::format("sdf_spacing_mm = {} must lie in [0.05, 2]", sdf_spacing_mm);
     return false;
@@ -252,6 +307,8 @@ StatusOr<HandModel> HandModel::Build(const HandModelOptions& options, ParallelFo
                model.bone(Bone::kPP3).centroid - model.bone(Bone::kMC3).centroid);
   MeasureShape(model.bones_[Index(Bone::kMC4)],
                model.bone(Bone::kPP4).centroid - model.bone(Bone::kMC4).centroid);
+
+  ScaleBones(options, model.bones_, parallel);
 
   // The hand's own frame, from the four finger metacarpals and the thumb.
   HandFrame& fr = model.frame_;

@@ -57,6 +57,12 @@ struct HandModelOptions {
   double sdf_spacing_mm = 0.25;
   // Distance between the axes of non-intersecting types (mm); CMC1 uses its own 9 mm.
   double axis_offset_mm = 6.0;
+  // Size of each bone relative to its mesh, in Bone order (a small hand's little finger:
+  // PD5 at 0.7). A bone is scaled about its base, and the bones beyond it move with its head,
+  // so that the joints stay closed.
+  std::array<double, kBoneCount> bone_scale = Ones();
+
+  static std::array<double, kBoneCount> Ones();
 
   static std::array<JointType, kJointCount> IntermediateStructure();
   bool IsValid(std::string* why) const;

@@ -87,8 +87,8 @@ nlohmann::json PhantomTruth::ToJson() const {
   j["format"] = "handkin-phantom-truth";
   j["version"] = 1;
   j["seed"] = seed;
-  j["voxel_mm"] = voxel_mm;
-  j["acquisition_voxel_mm"] = acquisition_voxel_mm;
+  j["voxel_mm"] = handkin::ToJson(voxel_mm);
+  j["acquisition_voxel_mm"] = handkin::ToJson(acquisition_voxel_mm);
   j["reference_posture"] = postures.empty() ? "" : postures[0].name;
   nlohmann::json bones_json = nlohmann::json::array();
   for (Bone b : bones) {
@@ -131,6 +131,14 @@ nlohmann::json PhantomTruth::ToJson() const {
   return j;
 }
 
+namespace {
+// A voxel size: [x, y, z], or one number for an isotropic grid (truth files before 2026-12).
+StatusOr<Eigen::Vector3d> SpacingFromJson(const nlohmann::json& j) {
+  if (j.is_number()) return Eigen::Vector3d(Eigen::Vector3d::Constant(j.get<double>()));
+  return Vector3FromJson(j);
+}
+}  // namespace
+
 StatusOr<PhantomTruth> PhantomTruth::FromJson(const nlohmann::json& j) {
   try {
     if (j.value("format", "") != "handkin-phantom-truth") {
@@ -138,8 +146,8 @@ StatusOr<PhantomTruth> PhantomTruth::FromJson(const nlohmann::json& j) {
     }
     PhantomTruth t;
     t.seed = j.at("seed").get<uint64_t>();
-    t.voxel_mm = j.at("voxel_mm").get<double>();
-    t.acquisition_voxel_mm = j.at("acquisition_voxel_mm").get<double>();
+    HANDKIN_ASSIGN_OR_RETURN(t.voxel_mm, SpacingFromJson(j.at("voxel_mm")));
+    HANDKIN_ASSIGN_OR_RETURN(t.acquisition_voxel_mm, SpacingFromJson(j.at("acquisition_voxel_mm")));
     t.centroids.fill(Eigen::Vector3d::Zero());
     for (const auto& b : j.at("bones")) {
       const auto bone = BoneFromName(b.at("name").get<std::string>());

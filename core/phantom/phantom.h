@@ -49,8 +49,8 @@ struct TruthPosture {
 // What truth.json holds.
 struct PhantomTruth {
   uint64_t seed = 0;
-  double voxel_mm = 0;
-  double acquisition_voxel_mm = 0;
+  Eigen::Vector3d voxel_mm = Eigen::Vector3d::Zero();  // segmentation grid, per slab axis
+  Eigen::Vector3d acquisition_voxel_mm = Eigen::Vector3d::Zero();
   std::vector<Bone> bones;
   std::array<Eigen::Vector3d, kBoneCount> centroids;  // solid centroids, reference posture
   std::array<double, kBoneCount> volumes_mm3{};

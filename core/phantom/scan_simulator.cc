@@ -45,12 +45,12 @@ struct Slab {
   Eigen::Matrix3d tilt;
   Eigen::Vector3d lo, hi;
 
-  Grid GridWith(double h, std::array<int64_t, 3> dims) const {
+  Grid GridWith(const Eigen::Vector3d& h, std::array<int64_t, 3> dims) const {
     Grid g;
     g.dims = dims;
     g.index_to_scanner.setIdentity();
-    g.index_to_scanner.topLeftCorner<3, 3>() = tilt * h;
-    g.index_to_scanner.topRightCorner<3, 1>() = tilt * (lo + Eigen::Vector3d::Constant(0.5 * h));
+    g.index_to_scanner.topLeftCorner<3, 3>() = tilt * h.asDiagonal();
+    g.index_to_scanner.topRightCorner<3, 1>() = tilt * (lo + 0.5 * h);
     return g;
   }
 };
@@ -72,18 +72,20 @@ struct PlacedBone {
 // Calls f(i, j, k, y) for the voxels of a grid (spacing h, box origin slab.lo) whose centres
 // lie in [lo, hi] of the slab frame; y is the centre in the slab frame.
 template <typename F>
-void ForVoxelsInBox(const Slab& slab, double h, const std::array<int64_t, 3>& dims,
+void ForVoxelsInBox(const Slab& slab, const Eigen::Vector3d& h, const std::array<int64_t, 3>& dims,
                     const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) {
   std::array<int64_t, 3> a, b;
   for (int d = 0; d < 3; ++d) {
-    a[d] = std::max<int64_t>(0, static_cast<int64_t>(std::floor((lo[d] - slab.lo[d]) / h - 0.5)));
+    a[d] =
+        std::max<int64_t>(0, static_cast<int64_t>(std::floor((lo[d] - slab.lo[d]) / h[d] - 0.5)));
     b[d] = std::min<int64_t>(dims[d] - 1,
-                             static_cast<int64_t>(std::ceil((hi[d] - slab.lo[d]) / h - 0.5)));
+                             static_cast<int64_t>(std::ceil((hi[d] - slab.lo[d]) / h[d] - 0.5)));
   }
   for (int64_t k = a[2]; k <= b[2]; ++k) {
     for (int64_t j = a[1]; j <= b[1]; ++j) {
       for (int64_t i = a[0]; i <= b[0]; ++i) {
-        const Eigen::Vector3d y = slab.lo + h * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+        const Eigen::Vector3d y =
+            slab.lo + h.cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
         f(i, j, k, y);
       }
     }
@@ -183,7 +185,8 @@ class Banding {
 };
 
 // The grey-value image at the acquisition resolution.
-std::vector<float> AcquireImage(const Slab& slab, double h, const std::array<int64_t, 3>& dims,
+std::vector<float> AcquireImage(const Slab& slab, const Eigen::Vector3d& h,
+                                const std::array<int64_t, 3>& dims,
                                 const std::vector<PlacedBone>& placed, const ScanOptions& options,
                                 Rng& rng) {
   const int64_t n = dims[0] * dims[1] * dims[2];
@@ -225,16 +228,18 @@ std::vector<float> AcquireImage(const Slab& slab, double h, const std::array<int
   Eigen::Vector3d centre = slab.tilt * (0.5 * (slab.lo + slab.hi));
   const Banding banding(rng, centre, options.banding_depth);
   const double sigma = options.noise_sigma * kSignalScale;
-  const double psf = options.psf_sigma_factor * h;
+  // One width for every boundary: on anisotropic grids the voxels' geometric mean (the
+  // interpolation to the segmentation grid adds the rest of the anisotropy).
+  const double psf = options.psf_sigma_factor * std::cbrt(h.prod());
   std::vector<RigidTransform> to_ref(placed.size());
   for (size_t bi = 0; bi < placed.size(); ++bi) to_ref[bi] = placed[bi].pose.Inverse();
 
   std::vector<float> image(n);
-  const Eigen::Vector3d x_step = slab.tilt.col(0) * h;
+  const Eigen::Vector3d x_step = slab.tilt.col(0) * h.x();
   for (int64_t k = 0; k < dims[2]; ++k) {
     for (int64_t j = 0; j < dims[1]; ++j) {
       const Eigen::Vector3d x_row =
-          slab.tilt * (slab.lo + h * Eigen::Vector3d(0.5, j + 0.5, k + 0.5));
+          slab.tilt * (slab.lo + h.cwiseProduct(Eigen::Vector3d(0.5, j + 0.5, k + 0.5)));
       for (int64_t i = 0; i < dims[0]; ++i) {
         const int64_t v = linear(i, j, k);
         const Eigen::Vector3d x = x_row + static_cast<double>(i) * x_step;
@@ -290,10 +295,11 @@ std::vector<CubicTaps> TapsFor(int64_t n_out, double h_out, int64_t n_in, double
 }
 
 std::vector<int16_t> Interpolate(const std::vector<float>& acq, const std::array<int64_t, 3>& na,
-                                 double ha, const std::array<int64_t, 3>& ns, double hs) {
+                                 const Eigen::Vector3d& ha, const std::array<int64_t, 3>& ns,
+                                 const Eigen::Vector3d& hs) {
   // Along x, then y, then z; each pass keeps the other axes' sizes.
-  const auto tx = TapsFor(ns[0], hs, na[0], ha), ty = TapsFor(ns[1], hs, na[1], ha),
-             tz = TapsFor(ns[2], hs, na[2], ha);
+  const auto tx = TapsFor(ns[0], hs[0], na[0], ha[0]), ty = TapsFor(ns[1], hs[1], na[1], ha[1]),
+             tz = TapsFor(ns[2], hs[2], na[2], ha[2]);
   std::vector<float> a(static_cast<size_t>(ns[0] * na[1] * na[2]));
   for (int64_t k = 0; k < na[2]; ++k) {
     for (int64_t j = 0; j < na[1]; ++j) {
@@ -338,13 +344,19 @@ std::vector<int16_t> Interpolate(const std::vector<float>& acq, const std::array
 }  // namespace
 
 bool ScanOptions::IsValid(std::string* why) const {
-  if (!(voxel_mm >= 0.1 && voxel_mm <= 5.0)) {
-    *why = fmt::format("voxel size {} mm must lie in [0.1, 5]", voxel_mm);
-    return false;
+  for (int d = 0; d < 3; ++d) {
+    if (!(voxel_mm[d] >= 0.1 && voxel_mm[d] <= 5.0)) {
+      *why = fmt::format("voxel size {} mm must lie in [0.1, 5]", voxel_mm[d]);
+      return false;
+    }
+    if (!(acquisition_voxel_mm[d] >= voxel_mm[d] && acquisition_voxel_mm[d] <= 10.0)) {
+      *why = fmt::format("acquisition voxel {} mm must lie between the voxel size {} mm and 10 mm",
+                         acquisition_voxel_mm[d], voxel_mm[d]);
+      return false;
+    }
   }
-  if (!(acquisition_voxel_mm >= voxel_mm && acquisition_voxel_mm <= 10.0)) {
-    *why = fmt::format("acquisition voxel {} mm must lie between the voxel size {} mm and 10 mm",
-                       acquisition_voxel_mm, voxel_mm);
+  if (!(std::abs(segmentation_offset_mm) <= 2.0)) {
+    *why = fmt::format("segmentation offset {} mm must lie in [-2, 2]", segmentation_offset_mm);
     return false;
   }
   if (!(psf_sigma_factor > 0 && psf_sigma_factor <= 2)) {
@@ -369,14 +381,15 @@ Scan SimulateScan(const HandModel& model, const std::array<RigidTransform, kBone
   Rng rng(seed);
   Scan scan;
   const Slab slab0 = ChooseSlab(model, poses, bones, options, rng);
-  const double ha = options.acquisition_voxel_mm;
-  const double hs = options.voxel_mm;
+  const Eigen::Vector3d ha = options.acquisition_voxel_mm;
+  const Eigen::Vector3d hs = options.voxel_mm;
   std::array<int64_t, 3> na, ns;
   Slab slab = slab0;
   for (int d = 0; d < 3; ++d) {
-    na[d] = std::max<int64_t>(1, static_cast<int64_t>(std::ceil((slab0.hi[d] - slab0.lo[d]) / ha)));
-    slab.hi[d] = slab.lo[d] + na[d] * ha;
-    ns[d] = std::max<int64_t>(1, std::llround(na[d] * ha / hs));
+    na[d] =
+        std::max<int64_t>(1, static_cast<int64_t>(std::ceil((slab0.hi[d] - slab0.lo[d]) / ha[d])));
+    slab.hi[d] = slab.lo[d] + na[d] * ha[d];
+    ns[d] = std::max<int64_t>(1, std::llround(na[d] * ha[d] / hs[d]));
   }
   scan.grid = slab.GridWith(hs, ns);
   std::vector<PlacedBone> placed = PlaceBones(model, poses, bones, slab.tilt, options, rng);
@@ -387,8 +400,9 @@ Scan SimulateScan(const HandModel& model, const std::array<RigidTransform, kBone
   const NoiseField jitter(rng.NextU64(), 2.0);
   for (PlacedBone& p : placed) {
     if (!rng.Bernoulli(options.missing_slab_probability)) continue;
-    const double k_lo = (p.box_lo.z() - slab.lo.z()) / hs, k_hi = (p.box_hi.z() - slab.lo.z()) / hs;
-    const double thickness = rng.Uniform(0.8, 2.5) / hs;
+    const double k_lo = (p.box_lo.z() - slab.lo.z()) / hs.z(),
+                 k_hi = (p.box_hi.z() - slab.lo.z()) / hs.z();
+    const double thickness = rng.Uniform(0.8, 2.5) / hs.z();
     const double start = k_lo + (k_hi - k_lo) * rng.Uniform(0.15, 0.85) - 0.5 * thickness;
     p.slab_k0 = static_cast<int64_t>(std::floor(start));
     p.slab_k1 = static_cast<int64_t>(std::ceil(start + thickness));
@@ -405,7 +419,8 @@ Scan SimulateScan(const HandModel& model, const std::array<RigidTransform, kBone
   auto margin_of = [&](size_t bi, const Eigen::Vector3d& y, int64_t k) {
     const PlacedBone& p = placed[bi];
     const double offset = options.boundary_jitter_mm * jitter(slab.tilt * y) +
-                          slice_offset[static_cast<size_t>(k)] + p.threshold_offset;
+                          slice_offset[static_cast<size_t>(k)] + p.threshold_offset -
+                          options.segmentation_offset_mm;
     return p.shape->sdf.Sample(to_ref[bi] * y) + p.shape->cortex_mm + offset;
   };
   std::vector<int> owner_of_label(256, -1);
@@ -414,8 +429,10 @@ Scan SimulateScan(const HandModel& model, const std::array<RigidTransform, kBone
   for (size_t bi = 0; bi < placed.size(); ++bi) {
     const PlacedBone& p = placed[bi];
     const uint8_t label = static_cast<uint8_t>(Index(p.bone) + 1);
+    // A generous segmentation may reach past the bone's surface.
+    const double grow = std::max(0.0, options.segmentation_offset_mm) + 1.0;
     ForVoxelsInBox(
-        slab, hs, ns, p.box_lo, p.box_hi,
+        slab, hs, ns, p.box_lo.array() - grow, p.box_hi.array() + grow,
         [&](int64_t i, int64_t j, int64_t k, const Eigen::Vector3d& y) {
           if (k >= p.slab_k0 && k < p.slab_k1) return;
           const double m = margin_of(bi, y, k);

@@ -26,8 +26,10 @@
 namespace handkin {
 
 struct ScanOptions {
-  double voxel_mm = 0.38;                  // segmentation grid
-  double acquisition_voxel_mm = 0.76;      // where the image is formed, before interpolation
+  // Voxel sizes along the slab's three axes (mm): anisotropic grids (0.4 x 0.4 x 0.8) are
+  // what many labs segment on.
+  Eigen::Vector3d voxel_mm = Eigen::Vector3d::Constant(0.38);              // segmentation grid
+  Eigen::Vector3d acquisition_voxel_mm = Eigen::Vector3d::Constant(0.76);  // image formed here
   double psf_sigma_factor = 0.5;           // Gaussian point-spread width, in acquisition voxels
   double margin_mm = 8.0;                  // field of view beyond the outermost bone
   double max_tilt_deg = 4.0;               // slab orientation against the scanner axes
@@ -38,6 +40,9 @@ struct ScanOptions {
   double threshold_spread_mm = 0.15;       // per bone and posture
   double missing_slab_probability = 0.08;  // per bone and posture
   double banding_depth = 0.7;              // 0: no banding stripes
+  // The segmenter's bias: positive grows every label (a generous, "thick" segmentation),
+  // negative shrinks it (mm, along the boundary's normal).
+  double segmentation_offset_mm = 0.0;
   bool IsValid(std::string* why) const;
 };
 

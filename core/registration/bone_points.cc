@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
@@ -40,33 +41,43 @@ std::array<Box, kBoneCount> BoneBoxes(const LabelVolume& labels) {
   return boxes;
 }
 
-// Trilinear interpolation of the image at continuous voxel coordinates (clamped to the grid).
-double SampleImage(const GreyVolume& image, const Eigen::Vector3d& ijk) {
+// Tricubic (Catmull-Rom) interpolation of the image at continuous voxel coordinates, clamped
+// at the grid's faces. On coarse grids trilinear interpolation bends an edge toward the voxel
+// lattice, which lies differently against the bone in every scan; the cubic keeps it where it
+// is (the reason the phantom's scanner interpolates so, too).
+double SampleImageCubic(const GreyVolume& image, const Eigen::Vector3d& ijk) {
   const auto& d = image.grid.dims;
-  double f[3];
-  int64_t i0[3];
+  std::array<std::array<int64_t, 4>, 3> idx;
+  std::array<std::array<double, 4>, 3> w;
   for (int a = 0; a < 3; ++a) {
     const double u = std::clamp(ijk[a], 0.0, static_cast<double>(d[a] - 1));
-    i0[a] = std::min<int64_t>(static_cast<int64_t>(u), std::max<int64_t>(0, d[a] - 2));
-    f[a] = d[a] > 1 ? u - static_cast<double>(i0[a]) : 0.0;
+    const double f = std::floor(u);
+    const double t = u - f;
+    const int64_t i0 = static_cast<int64_t>(f);
+    w[a] = {((-0.5 * t + 1.0) * t - 0.5) * t, (1.5 * t - 2.5) * t * t + 1.0,
+            ((-1.5 * t + 2.0) * t + 0.5) * t, (0.5 * t - 0.5) * t * t};
+    for (int k = 0; k < 4; ++k) idx[a][k] = std::clamp<int64_t>(i0 - 1 + k, 0, d[a] - 1);
   }
-  const int64_t sx = d[0] > 1 ? 1 : 0, sy = d[1] > 1 ? d[0] : 0, sz = d[2] > 1 ? d[0] * d[1] : 0;
-  const float* c = &image.values[static_cast<size_t>(image.grid.Linear(i0[0], i0[1], i0[2]))];
-  const double c00 = c[0] + f[0] * (c[sx] - c[0]);
-  const double c10 = c[sy] + f[0] * (c[sy + sx] - c[sy]);
-  const double c01 = c[sz] + f[0] * (c[sz + sx] - c[sz]);
-  const double c11 = c[sz + sy] + f[0] * (c[sz + sy + sx] - c[sz + sy]);
-  const double c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
-  return c0 + f[2] * (c1 - c0);
+  double sum = 0;
+  for (int z = 0; z < 4; ++z) {
+    for (int y = 0; y < 4; ++y) {
+      const float* row =
+          &image.values[static_cast<size_t>(image.grid.Linear(0, idx[1][y], idx[2][z]))];
+      const double r = w[0][0] * row[idx[0][0]] + w[0][1] * row[idx[0][1]] +
+                       w[0][2] * row[idx[0][2]] + w[0][3] * row[idx[0][3]];
+      sum += w[2][z] * w[1][y] * r;
+    }
+  }
+  return sum;
 }
 
 // Where the image itself has its edge near a point: along the dipole's direction within
 // `reach` mm, the steepest rise locates the edge, and the point goes to where the intensity
-// crosses half the bright level inside it (robust to blur, where the steepest point of a ramp
-// is not; and blind to how dark the thin cortex outside happens to look, which depends on the
-// partial volume with whatever lies beyond it). The mask only guides where to look, so a
-// segmenter's boundary offsets do not move the point: the paper's "double strategy" and its
-// use of the interpolated image to refine the points.
+// crosses `level_at` (default: half the bright level inside it) - robust to blur, where the
+// steepest point of a ramp is not, and blind to how dark the thin cortex outside happens to
+// look, which depends on the partial volume with whatever lies beyond it. The mask only guides
+// where to look, so a segmenter's boundary offsets do not move the point: the paper's "double
+// strategy" and its use of the interpolated image to refine the points.
 struct ImageEdge {
   Eigen::Vector3d position;
   double bright;  // the bright level the edge rises to
@@ -74,7 +85,7 @@ struct ImageEdge {
 
 std::optional<ImageEdge> ImageEdgeNear(const GreyVolume& image, const Eigen::Matrix3d& to_index,
                                        const Eigen::Vector3d& x, const Eigen::Vector3d& normal,
-                                       double reach, double min_contrast) {
+                                       double reach, double min_contrast, double level_at = 0) {
   constexpr double kStep = 0.1;
   constexpr int kSide = 8;  // levels are taken within 0.8 mm on either side of the edge
   const int n = static_cast<int>(std::round(reach / kStep));
@@ -82,7 +93,9 @@ std::optional<ImageEdge> ImageEdgeNear(const GreyVolume& image, const Eigen::Mat
   std::vector<double> v(2 * m + 1);
   const Eigen::Vector3d origin_index = image.grid.ScannerToIndex(x);
   const Eigen::Vector3d step_index = to_index * (normal * kStep);
-  for (int s = -m; s <= m; ++s) v[s + m] = SampleImage(image, origin_index + s * step_index);
+  for (int s = -m; s <= m; ++s) {
+    v[s + m] = SampleImageCubic(image, origin_index + s * step_index);
+  }
   auto at = [&](int s) { return v[s + m]; };
   int edge = 0;
   double best = 0;
@@ -100,7 +113,7 @@ std::optional<ImageEdge> ImageEdgeNear(const GreyVolume& image, const Eigen::Mat
   // A weak "edge" is noise or texture: where the mask boundary has no image edge behind it
   // (a slab the segmenter left out, a cut through marrow), the point is dropped.
   if (hi - lo < min_contrast * hi) return std::nullopt;
-  const double level = 0.5 * hi;
+  const double level = level_at > 0 ? level_at : 0.5 * hi;
   // The crossing nearest the steepest point.
   for (int d = 0; d <= kSide; ++d) {
     for (int s : {edge + d, edge - d - 1}) {
@@ -113,11 +126,12 @@ std::optional<ImageEdge> ImageEdgeNear(const GreyVolume& image, const Eigen::Mat
   return std::nullopt;
 }
 
-// Edges whose bright side is much darker than that of the edges around them (within a few
-// millimetres) lie in a banding stripe, whose own edges distort the profile: they are
-// dropped. Comparing with the neighbourhood, not the whole bone, keeps the thin parts of small
-// bones, whose marrow is dimmed by partial volume.
-void DropBandedEdges(BonePoints& out, const std::vector<double>& bright, double min_share) {
+// The mean bright level of the edges around each point (within a few millimetres). Edges whose
+// bright side is much darker than that lie in a banding stripe, whose own edges distort the
+// profile: they are dropped. Comparing with the neighbourhood, not the whole bone, keeps the
+// thin parts of small bones, whose marrow is dimmed by partial volume.
+std::vector<double> NeighbourhoodMeans(const std::vector<Eigen::Vector3d>& points,
+                                       const std::vector<double>& bright) {
   constexpr double kCell = 3.0;
   struct Cell {
     double sum = 0;
@@ -129,14 +143,14 @@ void DropBandedEdges(BonePoints& out, const std::vector<double>& bright, double 
                                   static_cast<int64_t>(c.z())};
   };
   std::map<std::array<int64_t, 3>, Cell> cells;
-  for (size_t q = 0; q < out.points.size(); ++q) {
-    Cell& c = cells[key(out.points[q])];
+  for (size_t q = 0; q < points.size(); ++q) {
+    Cell& c = cells[key(points[q])];
     c.sum += bright[q];
     ++c.count;
   }
-  size_t kept = 0;
-  for (size_t q = 0; q < out.points.size(); ++q) {
-    const auto k = key(out.points[q]);
+  std::vector<double> means(points.size());
+  for (size_t q = 0; q < points.size(); ++q) {
+    const auto k = key(points[q]);
     double sum = 0;
     int count = 0;
     for (int64_t dz = -1; dz <= 1; ++dz) {
@@ -149,13 +163,9 @@ void DropBandedEdges(BonePoints& out, const std::vector<double>& bright, double 
         }
       }
     }
-    if (bright[q] < min_share * sum / count) continue;
-    out.points[kept] = out.points[q];
-    out.normals[kept] = out.normals[q];
-    ++kept;
+    means[q] = sum / count;
   }
-  out.points.resize(kept);
-  out.normals.resize(kept);
+  return means;
 }
 
 BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone bone, const Box& box,
@@ -256,11 +266,24 @@ BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone b
   out.quantile_percent = 100.0 * static_cast<double>(keep) / static_cast<double>(count);
 
   const Eigen::Matrix3d to_index = labels.grid.Directions().inverse();
+  // On a grid coarser than the image's edge needs, one voxel's share of the boundary is
+  // sampled at several places: the image carries sub-voxel edge information that one point
+  // per voxel would waste (a distal phalanx has ~150 voxels at 0.76 mm). The count stays
+  // within max_points.
+  const double lateral = labels.grid.Spacing().maxCoeff();
+  int per_axis = 1;
+  if (image && options.edge_sample_spacing_mm > 0) {
+    per_axis =
+        std::clamp(static_cast<int>(std::ceil(lateral / options.edge_sample_spacing_mm)), 1, 4);
+    while (per_axis > 1 && static_cast<int64_t>(keep) * per_axis * per_axis > options.max_points)
+      --per_axis;
+  }
   // Sub-voxel refinement: the parabola through the score at -1, 0, +1 along each axis.
   const std::array<int64_t, 3> step = {1, sy, sz};
   out.points.reserve(keep);
   out.normals.reserve(keep);
   std::vector<double> bright;
+  std::vector<Eigen::Vector3d> starts;
   for (uint32_t p : candidates) {
     const int64_t i = p % sy, j = (p / sy) % n[1], k = p / sz;
     Eigen::Vector3d ijk(static_cast<double>(origin[0] + i), static_cast<double>(origin[1] + j),
@@ -272,21 +295,51 @@ BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone b
       const double curvature = s0 - 2 * s1 + s2;
       if (curvature < 0) ijk[a] += std::clamp(0.5 * (s0 - s2) / curvature, -0.5, 0.5);
     }
-    Eigen::Vector3d x = labels.grid.IndexToScanner(ijk);
+    const Eigen::Vector3d x = labels.grid.IndexToScanner(ijk);
     const Eigen::Vector3f d = dipole[p];
     const Eigen::Vector3d normal =
         d.norm() > 0 ? d.cast<double>().normalized() : Eigen::Vector3d::UnitZ();
-    if (image && options.image_edge_reach_mm > 0) {
-      const auto edge = ImageEdgeNear(*image, to_index, x, normal, options.image_edge_reach_mm,
-                                      options.min_edge_contrast);
-      if (!edge) continue;
-      x = edge->position;
-      bright.push_back(edge->bright);
+    if (!image || options.image_edge_reach_mm <= 0) {
+      out.points.push_back(x);
+      out.normals.push_back(normal);
+      continue;
     }
-    out.points.push_back(x);
-    out.normals.push_back(normal);
+    // The image edge is looked for along the normal from `per_axis` x `per_axis` places
+    // spread over the voxel's share of the boundary.
+    const Eigen::Vector3d t1 = normal.unitOrthogonal(), t2 = normal.cross(t1);
+    for (int a = 0; a < per_axis; ++a) {
+      for (int b = 0; b < per_axis; ++b) {
+        const Eigen::Vector3d start =
+            x + lateral * (((a + 0.5) / per_axis - 0.5) * t1 + ((b + 0.5) / per_axis - 0.5) * t2);
+        const auto edge = ImageEdgeNear(*image, to_index, start, normal,
+                                        options.image_edge_reach_mm, options.min_edge_contrast);
+        if (!edge) continue;
+        out.points.push_back(edge->position);
+        out.normals.push_back(normal);
+        bright.push_back(edge->bright);
+        starts.push_back(start);
+      }
+    }
   }
-  if (!bright.empty()) DropBandedEdges(out, bright, options.min_bright_share);
+  if (!bright.empty()) {
+    // Banded edges go; the others move to where the image crosses half of the bright level
+    // around them rather than half of their own: an iso-surface of the blurred image, which
+    // moves with the bone, where a profile's own maximum depends on the direction it was
+    // taken in - on the voxel grid, which lies differently in every scan.
+    const std::vector<double> means = NeighbourhoodMeans(out.points, bright);
+    size_t kept = 0;
+    for (size_t q = 0; q < out.points.size(); ++q) {
+      if (bright[q] < options.min_bright_share * means[q]) continue;
+      const auto edge =
+          ImageEdgeNear(*image, to_index, starts[q], out.normals[q], options.image_edge_reach_mm,
+                        options.min_edge_contrast, 0.5 * means[q]);
+      out.points[kept] = edge ? edge->position : out.points[q];
+      out.normals[kept] = out.normals[q];
+      ++kept;
+    }
+    out.points.resize(kept);
+    out.normals.resize(kept);
+  }
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const auto& x : out.points) sum += x;
   if (!out.points.empty()) out.centroid = sum / static_cast<double>(out.points.size());

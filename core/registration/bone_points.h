@@ -9,10 +9,17 @@
 // two points per boundary voxel of its mask (both sides of the edge), clamped to
 // [min_points, max_points] (2,000 to 20,000 for the paper's bones at (0.38 mm)^3), and each is
 // refined to the sub-voxel peak of the score along the three grid axes. With an image, the point
-// then moves to the steepest rise of the (interpolated, unpadded) image along the dipole within
-// image_edge_reach_mm: where the image has a marked edge it wins over the segmenter's boundary,
-// which only told where to look. The dipole's direction (toward brighter voxels, so into the bone
-// at its boundary) is kept as the point's normal.
+// then moves to the image's own edge along the dipole within image_edge_reach_mm: where the
+// image has a marked edge it wins over the segmenter's boundary, which only told where to look.
+// The edge is where the (tricubically interpolated, unpadded) image crosses half the bright
+// level of the edges around it - an iso-surface of the blurred image, which moves with the bone
+// whatever the voxel grid; a profile's own maximum would depend on its direction, i.e. on the
+// grid. On grids coarser than edge_sample_spacing_mm the edge is sampled several times per
+// voxel. Measured on the phantom (tests/bench/registration_bench, 20 postures), image points
+// beat mask points on every bone class and grid (at 0.76 mm: metacarpals 0.10 vs 0.82 deg
+// median, distal phalanges 0.95 vs 6.5 deg), so with an image the image decides everywhere.
+// The dipole's direction (toward brighter voxels, so into the bone at its boundary) is kept as
+// the point's normal.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,6 +45,9 @@ struct PointExtractionOptions {
   // ... and if its bright side reaches this share of the mean bright level of the edges
   // around it (darker ones lie in a banding stripe, which distorts them).
   double min_bright_share = 0.75;
+  // With an image, the edge is sampled about this far apart (mm) across the boundary, several
+  // times per voxel on coarse grids; 0: once per voxel.
+  double edge_sample_spacing_mm = 0.4;
   bool IsValid(std::string* why) const;
 };
 

@@ -19,8 +19,10 @@ namespace {
 struct PhantomArgs {
   std::string out;
   int postures = 50;
-  double voxel = 0.38;
-  double acq_voxel = 0;  // 0: twice the voxel
+  std::string voxel = "0.38";
+  std::string acq_voxel;  // empty: twice the voxel
+  std::vector<std::string> bone_scales;
+  double segmentation_offset_mm = 0;
   uint64_t seed = 1;
   std::string bones;
   std::vector<std::string> joint_types;
@@ -50,16 +52,62 @@ Status WriteMocap(const PhantomTruth& truth, const PhantomArgs& a) {
   return Status::Ok();
 }
 
+// "0.76" (isotropic) or "0.4,0.4,0.8" (along the slab's x, y, z).
+StatusOr<Eigen::Vector3d> ParseVoxel(const std::string& text, const char* option) {
+  std::vector<double> v;
+  size_t pos = 0;
+  while (pos <= text.size() && v.size() < 4) {
+    const size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string item = text.substr(pos, comma - pos);
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size()) break;
+    v.push_back(x);
+    pos = comma + 1;
+  }
+  if (pos <= text.size() || (v.size() != 1 && v.size() != 3)) {
+    return InvalidArgumentError(
+        "phantom-options-invalid",
+        fmt::format("{} '{}' must be one size or three, e.g. 0.76 or 0.4,0.4,0.8", option, text));
+  }
+  if (v.size() == 1) return Eigen::Vector3d(Eigen::Vector3d::Constant(v[0]));
+  return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+// "BONE=SCALE" items, e.g. PD5=0.7.
+Status ParseBoneScales(const std::vector<std::string>& items, HandModelOptions& model) {
+  for (const std::string& item : items) {
+    const size_t eq = item.find('=');
+    const auto bone = BoneFromName(item.substr(0, eq));
+    char* end = nullptr;
+    const std::string value = eq == std::string::npos ? "" : item.substr(eq + 1);
+    const double scale = std::strtod(value.c_str(), &end);
+    if (!bone || value.empty() || end != value.c_str() + value.size()) {
+      return InvalidArgumentError(
+          "phantom-options-invalid",
+          fmt::format("--bone-scale '{}' must be BONE=SCALE, e.g. PD5=0.7", item));
+    }
+    model.bone_scale[Index(*bone)] = scale;
+  }
+  return Status::Ok();
+}
+
 StatusOr<PhantomOptions> OptionsFrom(const PhantomArgs& a) {
   PhantomOptions o;
   o.seed = a.seed;
   o.postures.count = a.postures;
-  o.scan.voxel_mm = a.voxel;
-  o.scan.acquisition_voxel_mm = a.acq_voxel > 0 ? a.acq_voxel : 2 * a.voxel;
+  HANDKIN_ASSIGN_OR_RETURN(o.scan.voxel_mm, ParseVoxel(a.voxel, "--voxel"));
+  if (a.acq_voxel.empty()) {
+    o.scan.acquisition_voxel_mm = 2 * o.scan.voxel_mm;
+  } else {
+    HANDKIN_ASSIGN_OR_RETURN(o.scan.acquisition_voxel_mm, ParseVoxel(a.acq_voxel, "--acq-voxel"));
+  }
+  o.scan.segmentation_offset_mm = a.segmentation_offset_mm;
   o.scan.image = !a.no_image;
   o.compression_level = a.compression;
   // Distance fields finer than the voxels are wasted, coarser ones show.
-  o.model.sdf_spacing_mm = std::clamp(a.voxel * 0.66, 0.15, 1.0);
+  o.model.sdf_spacing_mm = std::clamp(o.scan.voxel_mm.minCoeff() * 0.66, 0.15, 1.0);
+  HANDKIN_RETURN_IF_ERROR(ParseBoneScales(a.bone_scales, o.model));
   HANDKIN_ASSIGN_OR_RETURN(o.bones, ParseBoneList(a.bones));
   for (const std::string& item : a.joint_types) {
     const size_t eq = item.find('=');
@@ -139,9 +187,18 @@ void RegisterPhantomCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "output directory")->required();
   cmd->add_option("--postures", args->postures, "postures besides the reference posture")
       ->capture_default_str();
-  cmd->add_option("--voxel", args->voxel, "segmentation voxel size (mm)")->capture_default_str();
+  cmd->add_option("--voxel", args->voxel,
+                  "segmentation voxel size (mm): one size or three, e.g. 0.4,0.4,0.8")
+      ->capture_default_str();
   cmd->add_option("--acq-voxel", args->acq_voxel,
-                  "acquisition voxel size (mm) the image is formed at (default: twice --voxel)");
+                  "acquisition voxel size (mm) the image is formed at, one or three sizes "
+                  "(default: twice --voxel)");
+  cmd->add_option("--bone-scale", args->bone_scales,
+                  "make a bone smaller or larger, e.g. --bone-scale PD5=0.7 (repeatable)")
+      ->allow_extra_args(false);
+  cmd->add_option("--segmentation-offset-mm", args->segmentation_offset_mm,
+                  "grow (positive) or shrink (negative) every label: a thick or thin segmenter")
+      ->capture_default_str();
   cmd->add_option("--seed", args->seed, "random seed; the same seed gives the same files")
       ->capture_default_str();
   cmd->add_option("--bones", args->bones, "only these bones, e.g. MC2,PP2,PM2 (default: all 19)");

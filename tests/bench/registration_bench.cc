@@ -127,6 +127,29 @@ int Main(int argc, char** argv) {
     dir = tmp.string();
     PhantomOptions p;
     p.postures.count = postures;
+    // Experiments: HANDKIN_BENCH_PHANTOM="jitter=0,slice=0,threshold=0,slab=0,banding=0,
+    // noise=0,voxel=0.76,acq=0.76,seed=3" changes the generated phantom.
+    if (const char* set = std::getenv("HANDKIN_BENCH_PHANTOM")) {
+      std::string text = set;
+      for (size_t pos = 0; pos < text.size();) {
+        const size_t comma = std::min(text.find(',', pos), text.size());
+        const std::string item = text.substr(pos, comma - pos);
+        const size_t eq = item.find('=');
+        const std::string k = item.substr(0, eq);
+        const double v = std::atof(item.substr(eq + 1).c_str());
+        if (k == "jitter") p.scan.boundary_jitter_mm = v;
+        if (k == "slice") p.scan.slice_jitter_mm = v;
+        if (k == "threshold") p.scan.threshold_spread_mm = v;
+        if (k == "slab") p.scan.missing_slab_probability = v;
+        if (k == "banding") p.scan.banding_depth = v;
+        if (k == "noise") p.scan.noise_sigma = v;
+        if (k == "tilt") p.scan.max_tilt_deg = v;
+        if (k == "voxel") p.scan.voxel_mm.setConstant(v);
+        if (k == "acq") p.scan.acquisition_voxel_mm.setConstant(v);
+        if (k == "seed") p.seed = static_cast<uint64_t>(v);
+        pos = comma + 1;
+      }
+    }
     std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
     auto t = WritePhantom(p, dir, pool, NoProgress());
     if (!t.ok()) {
@@ -155,6 +178,9 @@ int Main(int argc, char** argv) {
       if (k == "table_shapes") options.clustering.table_shapes = static_cast<int>(v);
       if (k == "shapes") options.clustering.shapes = static_cast<int>(v);
       if (k == "matches") options.clustering.max_matches_per_lookup = static_cast<int>(v);
+      if (k == "keep") options.icp.keep_fraction = v;
+      if (k == "pair") options.icp.max_pair_distance_mm = v;
+      if (k == "neighbours") options.icp.normal_neighbours = static_cast<int>(v);
       pos = comma + 1;
     }
   }
@@ -163,7 +189,16 @@ int Main(int argc, char** argv) {
     const double t0 = Now();
     const LabelVolume labels = *ReadLabelVolume(dir + "/" + tp.labels_file);
     const GreyVolume image = *ReadGreyVolume(dir + "/" + tp.image_file);
-    auto p = *ExtractBonePoints(labels, &image, {}, {}, pool);
+    // HANDKIN_BENCH_POINTS=mask: the label map's boundary alone, without the image.
+    const char* source = std::getenv("HANDKIN_BENCH_POINTS");
+    const bool mask_only = source && std::string(source) == "mask";
+    PointExtractionOptions po;
+    if (const char* v = std::getenv("HANDKIN_BENCH_BRIGHT")) po.min_bright_share = std::atof(v);
+    if (const char* v = std::getenv("HANDKIN_BENCH_CONTRAST")) po.min_edge_contrast = std::atof(v);
+    if (const char* v = std::getenv("HANDKIN_BENCH_REACH")) po.image_edge_reach_mm = std::atof(v);
+    if (const char* v = std::getenv("HANDKIN_BENCH_MINPTS")) po.min_points = std::atoi(v);
+    if (const char* v = std::getenv("HANDKIN_BENCH_EDGE")) po.edge_sample_spacing_mm = std::atof(v);
+    auto p = *ExtractBonePoints(labels, mask_only ? nullptr : &image, {}, po, pool);
     t_points += Now() - t0;
     return p;
   };
@@ -212,14 +247,38 @@ int Main(int argc, char** argv) {
                        e.clusters.size() > 1 ? e.clusters[1].size : 0, RadToDeg(e.sigma_r));
         }
         if (std::getenv("HANDKIN_BENCH_DUMP")) {
+          // The error's twist about the bone's long axis, and what is left of it.
+          Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+          for (const ReferenceBone& r : reference)
+            if (r.points.bone == e.bone) axis = r.long_axis;
+          const Eigen::Quaterniond q(t.rotation.transpose() * e.motion.rotation);
+          const double twist = RadToDeg(2.0 * std::atan2(q.vec().dot(axis), q.w()));
+          std::string flags;
+          for (const auto& f : e.flags) flags += f + " ";
+          // The floor: the same refinement started at the true motion.
+          double floor_err = NAN;
+          size_t n_ref = 0, n_post = 0;
+          for (size_t k = 0; k < reference.size(); ++k) {
+            if (reference[k].points.bone != e.bone) continue;
+            for (const BonePoints& y : pts) {
+              if (y.bone != e.bone) continue;
+              n_ref = reference[k].points.points.size();
+              n_post = y.points.size();
+              const IcpTarget target(y.points, options.icp.normal_neighbours);
+              const IcpResult f = target.Refine(reference[k].points.points, t, options.icp);
+              floor_err = RadToDeg(AngDist(f.motion.rotation, t.rotation));
+            }
+          }
           std::fprintf(
-              stderr, "DUMP,%s,%s,%.3f,%d,%.3f,%.3f,%.3f,%s\n", e.posture.c_str(),
-              std::string(NameOf(e.bone)).c_str(), err, e.clusters[e.chosen_cluster].size,
+              stderr, "DUMP,%s,%s,%.3f,twist %.3f,floor %.3f,pts %zu %zu,%d,%.3f,%.3f,%.3f,%s,%s\n",
+              e.posture.c_str(), std::string(NameOf(e.bone)).c_str(), err, twist, floor_err, n_ref,
+              n_post, e.chosen_cluster >= 0 ? e.clusters[e.chosen_cluster].size : 0,
               RadToDeg(e.sigma_r),
               e.refinement
                   ? RadToDeg(AngDist(e.refinement->motion.rotation, e.clustered_motion.rotation))
                   : 0.0,
-              e.refinement ? e.refinement->rms_mm : 0.0, std::string(NameOf(e.status)).c_str());
+              e.refinement ? e.refinement->rms_mm : 0.0, std::string(NameOf(e.status)).c_str(),
+              flags.c_str());
         }
         ours.Add(err, c, e.status != PoseStatus::kOk);
         ours_clustered.Add(RadToDeg(AngDist(e.clustered_motion.rotation, t.rotation)),
@@ -231,6 +290,55 @@ int Main(int argc, char** argv) {
       all.push_back(std::move(e));
     }
     if (i <= open3d_postures) kept_points.push_back(std::move(pts));
+  }
+  // Per bone class, and how well each flag predicts an error over 2 degrees.
+  struct ClassFigures {
+    std::vector<double> rot_deg;
+    int no_estimate = 0, flagged = 0, wrong_unflagged = 0;
+  };
+  std::map<std::string, ClassFigures> classes;
+  struct FlagFigures {
+    int count = 0, over2 = 0;
+  };
+  std::map<std::string, FlagFigures> flag_precision;
+  int flagged_over2 = 0, ok_over2 = 0, ok_count = 0;
+  auto class_of = [](Bone b) -> std::string {
+    switch (InfoOf(b).kind) {
+      case BoneKind::kMetacarpal: return "metacarpals";
+      case BoneKind::kProximalPhalanx: return "proximal";
+      case BoneKind::kMiddlePhalanx: return "middle";
+      case BoneKind::kDistalPhalanx: return "distal";
+    }
+    return "other";
+  };
+  {
+    size_t i = 0;
+    for (int p = 1; p <= postures; ++p) {
+      const TruthPosture& tp = truth.postures[p];
+      for (; i < all.size() && all[i].posture == tp.name; ++i) {
+        const BonePoseEstimate& e = all[i];
+        ClassFigures& c = classes[class_of(e.bone)];
+        if (e.status == PoseStatus::kDiscarded) {
+          ++c.no_estimate;
+          continue;
+        }
+        const double err = RadToDeg(AngDist(e.motion.rotation, tp.poses[Index(e.bone)].rotation));
+        c.rot_deg.push_back(err);
+        const bool flagged = e.status != PoseStatus::kOk;
+        c.flagged += flagged;
+        c.wrong_unflagged += err > 5 && !flagged;
+        for (const auto& f : e.flags) {
+          ++flag_precision[f].count;
+          flag_precision[f].over2 += err > 2;
+        }
+        if (flagged) {
+          flagged_over2 += err > 2;
+        } else {
+          ++ok_count;
+          ok_over2 += err > 2;
+        }
+      }
+    }
   }
   const int pairs = static_cast<int>(all.size());
   int flagged = 0, discarded = 0;
@@ -299,6 +407,27 @@ int Main(int argc, char** argv) {
       "%.2f mm\n",
       pairs, flagged, discarded, peer.rot_deg.size(), kept_points.size(), open3d_voxel);
 
+  std::printf("\nper bone class (%s grid)\n",
+              truth.voxel_mm.isApprox(Eigen::Vector3d::Constant(truth.voxel_mm.x()))
+                  ? fmt::format("{:.2f} mm", truth.voxel_mm.x()).c_str()
+                  : fmt::format("{:.2f} x {:.2f} x {:.2f} mm", truth.voxel_mm.x(),
+                                truth.voxel_mm.y(), truth.voxel_mm.z())
+                        .c_str());
+  std::printf("%-12s %6s %8s %8s %8s %10s %14s\n", "class", "poses", "median", "p90", "flagged",
+              "no pose", "> 5 deg, ok");
+  for (const auto& [name, c] : classes) {
+    std::printf("%-12s %6zu %8.3f %8.3f %8d %10d %14d\n", name.c_str(), c.rot_deg.size(),
+                Percentile(c.rot_deg, 0.5), Percentile(c.rot_deg, 0.9), c.flagged, c.no_estimate,
+                c.wrong_unflagged);
+  }
+  std::printf("\nflag precision: share of flagged poses off by more than 2 deg\n");
+  for (const auto& [f, n] : flag_precision) {
+    std::printf("  %-28s %4d poses, %4d over 2 deg (%.0f %%)\n", f.c_str(), n.count, n.over2,
+                100.0 * n.over2 / std::max(1, n.count));
+  }
+  std::printf(
+      "  any flag: %d of %d over 2 deg; unflagged: %d of %d over 2 deg; flagged %.1f %% of poses\n",
+      flagged_over2, flagged, ok_over2, ok_count, 100.0 * flagged / std::max(1, pairs));
   std::printf(
       "\nrepeatability (Table I): sigma_r (deg) and sigma_t (mm), min / max / mean over "
       "postures\n");

@@ -104,8 +104,8 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
   PhantomOptions o;
   o.seed = 3;
   o.postures.count = 1;
-  o.scan.voxel_mm = 0.6;
-  o.scan.acquisition_voxel_mm = 1.2;
+  o.scan.voxel_mm = Eigen::Vector3d::Constant(0.6);
+  o.scan.acquisition_voxel_mm = Eigen::Vector3d::Constant(1.2);
   o.scan.image = false;
   o.model.sdf_spacing_mm = 0.5;
   o.scan.missing_slab_probability = 0;  // whole bones, so volumes compare
@@ -173,8 +173,8 @@ TEST(OsimBundle, HandkinExportWritesItFromFiles) {
   PhantomOptions o;
   o.seed = 4;
   o.postures.count = 1;
-  o.scan.voxel_mm = 0.8;
-  o.scan.acquisition_voxel_mm = 1.6;
+  o.scan.voxel_mm = Eigen::Vector3d::Constant(0.8);
+  o.scan.acquisition_voxel_mm = Eigen::Vector3d::Constant(1.6);
   o.scan.image = false;
   o.bones = {Bone::kMC2, Bone::kPP2, Bone::kPM2, Bone::kPD2};
   const PhantomTruth truth = WritePhantom(o, dir.path().string(), pool, NoProgress()).value();

@@ -22,8 +22,8 @@ PhantomOptions SmallPhantom(int postures, double voxel) {
   PhantomOptions o;
   o.seed = 5;
   o.postures.count = postures;
-  o.scan.voxel_mm = voxel;
-  o.scan.acquisition_voxel_mm = 2 * voxel;
+  o.scan.voxel_mm = Eigen::Vector3d::Constant(voxel);
+  o.scan.acquisition_voxel_mm = Eigen::Vector3d::Constant(2 * voxel);
   o.model.sdf_spacing_mm = 0.66 * voxel;
   return o;
 }
