@@ -133,6 +133,9 @@ StatusOr<nlohmann::json> ReportJson(const nlohmann::json& model, const nlohmann:
                           {"sigma_t_mm", st},
                           {"status", p.value("status", "ok")},
                           {"flags", p.contains("flags") ? p["flags"] : nlohmann::json::array()},
+                          {"notes", p.contains("notes") ? p["notes"] : nlohmann::json::array()},
+                          {"review_priority", p.value("review_priority", 0)},
+                          {"path", p.value("path", "clusters")},
                           {"joint", nullptr},
                           {"model_rot_deg", nullptr},
                           {"model_trans_mm", nullptr}};

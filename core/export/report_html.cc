@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <vector>
 
 #include "core/mocap/comparison.h"
@@ -105,6 +106,39 @@ std::string PoseScatter(const nlohmann::json& postures) {
   return svg;
 }
 
+// The poses a person should look at, most urgent first, with the path that produced each
+// and its confidence; then how many poses each path produced.
+std::string ReviewTable(const nlohmann::json& postures) {
+  std::vector<const nlohmann::json*> review;
+  std::map<std::string, int> paths;
+  for (const auto& p : postures) {
+    ++paths[p.value("path", "clusters")];
+    if (p.value("review_priority", 0) > 0) review.push_back(&p);
+  }
+  std::stable_sort(review.begin(), review.end(), [](const auto* a, const auto* b) {
+    return a->value("review_priority", 0) < b->value("review_priority", 0);
+  });
+  std::string html =
+      fmt::format("<h2>Poses to review ({} of {})</h2>", review.size(), postures.size());
+  html += "<p>Paths:";
+  for (const auto& [path, n] : paths) html += fmt::format(" {} {};", Escape(path), n);
+  html +=
+      "</p><table><tr><th>priority</th><th>posture</th><th>bone</th><th>reasons</th>"
+      "<th>path</th><th>sigma_r (deg)</th><th>sigma_t (mm)</th></tr>";
+  for (const auto* p : review) {
+    std::string reasons;
+    for (const auto& f : (*p)["flags"])
+      reasons += (reasons.empty() ? "" : ", ") + f.get<std::string>();
+    html += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td style='text-align:left'>{}</td><td>{}</td>"
+        "<td>{}</td><td>{}</td></tr>",
+        (*p).value("review_priority", 0), Escape((*p).value("posture", "")),
+        Escape((*p).value("bone", "")), Escape(reasons), Escape((*p).value("path", "")),
+        Num((*p)["sigma_r_deg"]), Num((*p)["sigma_t_mm"], 3));
+  }
+  return html + "</table>";
+}
+
 std::string SigmaHistogram(const nlohmann::json& postures) {
   std::vector<double> v;
   for (const auto& p : postures)
@@ -183,6 +217,7 @@ std::string ReportHtml(const nlohmann::json& r) {
   html += "</table><h2>Poses: modelled discrepancy (like Fig. 10)</h2>";
   html += PoseScatter(r["postures"]);
   html += SigmaHistogram(r["postures"]);
+  html += ReviewTable(r["postures"]);
   html +=
       "<h2>Repeatability (Table I)</h2><table><tr><th>bone</th><th>n</th>"
       "<th>sigma_r min</th><th>max</th><th>mean (deg)</th><th>sigma_t min</th><th>max</th>"

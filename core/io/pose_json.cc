@@ -26,6 +26,9 @@ nlohmann::json PoseEstimateJson(const BonePoseEstimate& e) {
   j["chosen_cluster"] = e.chosen_cluster;
   j["status"] = std::string(NameOf(e.status));
   j["flags"] = e.flags;
+  j["notes"] = e.notes;
+  j["review_priority"] = e.review_priority;
+  j["path"] = e.path;
   j["refined"] = e.refined;
   if (e.refinement) {
     j["refinement"] = {{"iterations", e.refinement->iterations},

@@ -241,7 +241,10 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
       }
       if (!ambiguous) break;
     }
-    if (best == current) continue;
+    if (best == current) {
+      if (ambiguous) AddFlag(*e, "anatomy-agrees");
+      continue;
+    }
     const BonePoints* y = nullptr;
     for (const auto& pp : posture_points) {
       if (pp.bone == b) y = &pp;
@@ -299,6 +302,82 @@ void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOp
       AddFlag(e, "poor-fit");
       UpdateStatus(e);
     }
+  }
+}
+
+namespace {
+
+// What each flag tells a person. Measured on the phantom at 0.38, 0.76 and 0.4 x 0.4 x 0.8 mm
+// (tests/bench/registration_bench, share of poses off by more than 2 degrees): fallback
+// 100 %, poor-fit 54-68 %, but refinement-moved-far 9-45 %, chosen-by-anatomy 0-75 % and an
+// ambiguity that anatomy settled 27-65 %: those are notes on how the pose was found, not
+// reasons to review it. Priority 1 is looked at first; 0 is a note only.
+struct FlagRule {
+  std::string_view flag;
+  int priority;
+};
+constexpr FlagRule kFlagRules[] = {
+    {"no-points", 1},
+    {"no-estimate", 1},
+    {"cluster-too-small", 1},
+    {"implausible", 1},
+    {"fallback", 1},
+    {"poor-fit", 2},
+    {"few-repeats", 2},
+    {"ambiguous", 2},
+    {"fallback-from-parent", 0},
+    {"fallback-from-principal-axes", 0},
+    {"fallback-one-start", 0},
+    {"chosen-by-anatomy", 0},
+    {"anatomy-agrees", 0},
+    {"symmetric-twin", 0},
+    {"refinement-moved-far", 0},
+    {"refinement-rejected", 0},
+};
+
+int PriorityOf(std::string_view flag, const BonePoseEstimate& e) {
+  const auto has = [&](std::string_view f) {
+    return std::find(e.flags.begin(), e.flags.end(), f) != e.flags.end();
+  };
+  // An ambiguity the neighbouring bone settled is a note; one nothing settled is a reason.
+  if (flag == "ambiguous" && (has("anatomy-agrees") || has("chosen-by-anatomy"))) return 0;
+  for (const FlagRule& r : kFlagRules) {
+    if (r.flag == flag) return r.priority;
+  }
+  return 2;  // a flag without a rule is a reason to look
+}
+
+std::string PathOf(const BonePoseEstimate& e) {
+  const auto has = [&](std::string_view f) {
+    return std::find(e.flags.begin(), e.flags.end(), f) != e.flags.end() ||
+           std::find(e.notes.begin(), e.notes.end(), f) != e.notes.end();
+  };
+  if (e.status == PoseStatus::kDiscarded) return "none";
+  if (has("fallback-from-parent")) return "fallback-from-parent";
+  if (has("fallback-from-principal-axes")) return "fallback-from-principal-axes";
+  if (has("chosen-by-anatomy")) return "clusters-chosen-by-anatomy";
+  return "clusters";
+}
+
+}  // namespace
+
+void ClassifyFlags(std::vector<BonePoseEstimate>& estimates) {
+  for (BonePoseEstimate& e : estimates) {
+    std::vector<std::string> reasons;
+    e.review_priority = 0;
+    for (std::string& f : e.flags) {
+      const int p = PriorityOf(f, e);
+      if (p == 0) {
+        if (std::find(e.notes.begin(), e.notes.end(), f) == e.notes.end()) e.notes.push_back(f);
+        continue;
+      }
+      e.review_priority = e.review_priority == 0 ? p : std::min(e.review_priority, p);
+      reasons.push_back(f);
+    }
+    e.flags = std::move(reasons);
+    e.path = PathOf(e);
+    if (e.status != PoseStatus::kDiscarded)
+      e.status = e.flags.empty() ? PoseStatus::kOk : PoseStatus::kFlagged;
   }
 }
 
@@ -556,6 +635,7 @@ std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
     ResolveByAnatomy(reference, postures[static_cast<size_t>(p)].points,
                      out[static_cast<size_t>(p)], o);
     FlagPoorFits(out[static_cast<size_t>(p)], o);
+    ClassifyFlags(out[static_cast<size_t>(p)]);
   });
   return out;
 }

@@ -73,7 +73,14 @@ struct BonePoseEstimate {
   std::vector<PoseCluster> clusters;                   // largest first
   int chosen_cluster = -1;
   PoseStatus status = PoseStatus::kOk;
+  // Reasons to review the pose (after ClassifyFlags: only flags that predict an error), and
+  // notes on how it was found that do not.
   std::vector<std::string> flags;
+  std::vector<std::string> notes;
+  int review_priority = 0;  // 1: look first (fallback, implausible); 2: then (poor-fit); 0: none
+  // Which path produced the pose: "clusters", "clusters-chosen-by-anatomy",
+  // "fallback-from-parent", "fallback-from-principal-axes", or "none" (discarded).
+  std::string path = "clusters";
   RigidTransform clustered_motion;      // before refinement
   std::optional<IcpResult> refinement;  // set if refinement ran
   bool refined = false;                 // the refinement was taken
@@ -117,6 +124,10 @@ void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
 // median over the posture's bones (needs three or more bones).
 void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
 
+// Splits every estimate's flags into reasons to review (flags, with a review_priority) and
+// notes, by a table of what each flag has been measured to predict, and sets status and path.
+void ClassifyFlags(std::vector<BonePoseEstimate>& estimates);
+
 // A posture's bone points, for registering many postures at once.
 struct PosturePoints {
   std::string name;
@@ -124,8 +135,8 @@ struct PosturePoints {
 };
 
 // Every bone of every posture that both point sets have, all (posture, bone) pairs in
-// parallel; then, per posture, FallBackWhereClusteringFailed, ResolveByAnatomy and
-// FlagPoorFits. A bone both have is always answered: one with too few points is discarded
+// parallel; then, per posture, FallBackWhereClusteringFailed, ResolveByAnatomy, FlagPoorFits
+// and ClassifyFlags. A bone both have is always answered: one with too few points is discarded
 // and flagged "no-points". Progress counts bone pairs.
 std::vector<std::vector<BonePoseEstimate>> RegisterPostures(
     const std::vector<ReferenceBone>& reference, const std::vector<PosturePoints>& postures,

@@ -24,7 +24,8 @@ handkin_test(core_volume_test unit
 handkin_test(core_phantom_test unit
   phantom/hand_model_test.cc
   phantom/posture_sampler_test.cc
-  phantom/phantom_files_test.cc)
+  phantom/phantom_files_test.cc
+  phantom/phantom_options_test.cc)
 
 handkin_test(core_kinematics_test unit
   kinematics/joint_axes_test.cc)
@@ -34,6 +35,7 @@ handkin_test(core_registration_test unit
   registration/bone_points_test.cc
   registration/registration_test.cc
   registration/phantom_registration_test.cc
+  registration/coarse_grid_registration_test.cc
   registration/register_command_test.cc)
 
 handkin_test(core_fitting_test unit

@@ -219,5 +219,30 @@ TEST(FallBack, ABoneWithoutPointsIsAnsweredAsDiscarded) {
   EXPECT_EQ(out[0][0].flags, std::vector<std::string>{"no-points"});
 }
 
+// Flags say "look at this"; how a pose was found is a note. Measured precision decides which
+// is which (registration.cc's table); the most urgent come first.
+TEST(ClassifyFlags, KeepsReasonsToReviewAndMovesTheRestToNotes) {
+  std::vector<BonePoseEstimate> e(4);
+  e[0].flags = {"ambiguous", "anatomy-agrees", "refinement-moved-far"};  // settled by anatomy
+  e[1].flags = {"ambiguous"};                                            // nothing settled it
+  e[2].flags = {"fallback", "fallback-from-parent", "poor-fit"};
+  e[3].flags = {"chosen-by-anatomy", "symmetric-twin"};
+  for (auto& x : e) x.status = PoseStatus::kFlagged;
+  ClassifyFlags(e);
+  EXPECT_TRUE(e[0].flags.empty());
+  EXPECT_EQ(e[0].status, PoseStatus::kOk);
+  EXPECT_EQ(e[0].review_priority, 0);
+  EXPECT_EQ(e[0].notes.size(), 3u);
+  EXPECT_EQ(e[0].path, "clusters");
+  EXPECT_EQ(e[1].flags, std::vector<std::string>{"ambiguous"});
+  EXPECT_EQ(e[1].status, PoseStatus::kFlagged);
+  EXPECT_EQ(e[1].review_priority, 2);
+  EXPECT_EQ(e[2].flags, (std::vector<std::string>{"fallback", "poor-fit"}));
+  EXPECT_EQ(e[2].review_priority, 1);
+  EXPECT_EQ(e[2].path, "fallback-from-parent");
+  EXPECT_EQ(e[3].status, PoseStatus::kOk);
+  EXPECT_EQ(e[3].path, "clusters-chosen-by-anatomy");
+}
+
 }  // namespace
 }  // namespace handkin

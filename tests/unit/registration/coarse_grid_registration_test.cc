@@ -1,0 +1,142 @@
+// Registration where real data is hardest (issue 13): label maps at the acquisition grid
+// (0.76 mm), anisotropic voxels (0.4 x 0.4 x 0.8 mm), a small little finger and a thin
+// segmentation. On each, every segmented bone gets an answer, no pose off by more than 5
+// degrees goes unflagged, and the accuracy holds to a looser version of the benchmark's
+// targets (tests/bench/registration_bench prints the figures per bone class and grid).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "core/geometry/rotation.h"
+#include "core/phantom/phantom.h"
+#include "core/registration/registration.h"
+#include "core/util/statistics.h"
+#include "core/volume/volume.h"
+#include "server/thread_pool.h"
+#include "tests/support/temp_dir.h"
+
+namespace handkin {
+namespace {
+
+constexpr int kPostures = 4;
+
+struct Outcome {
+  PhantomTruth truth;
+  std::vector<BonePoseEstimate> poses;
+  std::vector<double> rot_deg;  // of the poses that have one
+  int flagged = 0;
+};
+
+Outcome RegisterPhantom(PhantomOptions p) {
+  testing::TempDir dir;
+  ThreadPool pool(2);
+  p.postures.count = kPostures;
+  p.model.sdf_spacing_mm = std::clamp(0.66 * p.scan.voxel_mm.minCoeff(), 0.15, 1.0);
+  auto truth = WritePhantom(p, dir.path().string(), pool, NoProgress());
+  if (!truth.ok()) throw std::runtime_error(truth.status().ToString());
+  Outcome out{std::move(*truth), {}, {}, 0};
+  RegistrationOptions o;
+  auto points = [&](const TruthPosture& tp) {
+    auto read = ReadLabelVolume((dir.path() / tp.labels_file).string());
+    if (!read.ok()) throw std::runtime_error(read.status().ToString());
+    const LabelVolume labels = std::move(*read);
+    const GreyVolume image = *ReadGreyVolume((dir.path() / tp.image_file).string());
+    return *ExtractBonePoints(labels, &image, {}, {}, pool);
+  };
+  std::vector<ReferenceBone> reference;
+  for (BonePoints& b : points(out.truth.postures[0]))
+    reference.push_back(PrepareReferenceBone(std::move(b), o));
+  for (int i = 1; i <= kPostures; ++i) {
+    const TruthPosture& tp = out.truth.postures[i];
+    for (auto& e : RegisterPosture(reference, points(tp), tp.name, o, pool)) {
+      if (e.status != PoseStatus::kDiscarded) {
+        out.rot_deg.push_back(
+            RadToDeg(AngDist(e.motion.rotation, tp.poses[Index(e.bone)].rotation)));
+      }
+      out.flagged += e.status == PoseStatus::kFlagged;
+      out.poses.push_back(std::move(e));
+    }
+  }
+  return out;
+}
+
+const TruthPosture& PostureOf(const Outcome& o, const std::string& name) {
+  for (const auto& p : o.truth.postures)
+    if (p.name == name) return p;
+  throw std::logic_error("no such posture");
+}
+
+// Every bone of every posture is answered; one of 300 voxels or more has a pose; a pose off by
+// more than 5 degrees says so; every pose says which path produced it.
+void CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(const Outcome& o) {
+  EXPECT_EQ(o.poses.size(), static_cast<size_t>(kBoneCount * kPostures));
+  for (const auto& e : o.poses) {
+    const TruthPosture& tp = PostureOf(o, e.posture);
+    const int64_t voxels =
+        std::min(tp.voxel_counts[Index(e.bone)], o.truth.postures[0].voxel_counts[Index(e.bone)]);
+    if (voxels >= 300) {
+      EXPECT_NE(e.status, PoseStatus::kDiscarded) << e.posture << " " << NameOf(e.bone);
+    }
+    EXPECT_NE(e.path, e.status == PoseStatus::kDiscarded ? "clusters" : "none");
+    if (e.status == PoseStatus::kDiscarded) continue;
+    const double err = RadToDeg(AngDist(e.motion.rotation, tp.poses[Index(e.bone)].rotation));
+    if (err > 5.0) {
+      EXPECT_EQ(e.status, PoseStatus::kFlagged)
+          << e.posture << " " << NameOf(e.bone) << " off by " << err << " deg";
+      EXPECT_GT(e.review_priority, 0);
+    }
+  }
+}
+
+TEST(CoarseGridRegistration, AtTheAcquisitionGrid) {
+  PhantomOptions p;
+  p.seed = 31;
+  p.scan.voxel_mm.setConstant(0.76);
+  p.scan.acquisition_voxel_mm.setConstant(0.76);
+  const Outcome o = RegisterPhantom(p);
+  CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
+  std::printf("0.76 mm: median %.3f deg, p90 %.3f deg, %d of %zu flagged\n",
+              Percentile(o.rot_deg, 0.5), Percentile(o.rot_deg, 0.9), o.flagged, o.poses.size());
+  // The benchmark's targets are 0.5 / 2.5 deg; four postures are a small sample.
+  EXPECT_LE(Percentile(o.rot_deg, 0.5), 0.5);
+  EXPECT_LE(Percentile(o.rot_deg, 0.9), 3.5);
+  EXPECT_LE(o.flagged, static_cast<int>(0.25 * o.poses.size()));
+}
+
+TEST(CoarseGridRegistration, OnAnisotropicVoxels) {
+  PhantomOptions p;
+  p.seed = 32;
+  p.scan.voxel_mm = Eigen::Vector3d(0.4, 0.4, 0.8);
+  p.scan.acquisition_voxel_mm.setConstant(0.8);
+  const Outcome o = RegisterPhantom(p);
+  EXPECT_TRUE(o.truth.postures[1].grid.Spacing().isApprox(Eigen::Vector3d(0.4, 0.4, 0.8), 1e-9));
+  CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
+  std::printf("0.4 x 0.4 x 0.8 mm: median %.3f deg, p90 %.3f deg, %d of %zu flagged\n",
+              Percentile(o.rot_deg, 0.5), Percentile(o.rot_deg, 0.9), o.flagged, o.poses.size());
+  EXPECT_LE(Percentile(o.rot_deg, 0.5), 0.5);
+  EXPECT_LE(Percentile(o.rot_deg, 0.9), 3.5);
+  EXPECT_LE(o.flagged, static_cast<int>(0.3 * o.poses.size()));
+}
+
+// A little finger whose last two phalanges are 0.8 times the size (the distal one 10-50 voxels
+// at 0.76 mm) and a segmenter who draws 0.1 mm inside the bone: the small bones still get an
+// answer, and a wrong one says so.
+TEST(CoarseGridRegistration, WithASmallLittleFingerAndAThinSegmentation) {
+  PhantomOptions p;
+  p.seed = 33;
+  p.scan.voxel_mm.setConstant(0.76);
+  p.scan.acquisition_voxel_mm.setConstant(0.76);
+  p.scan.segmentation_offset_mm = -0.1;
+  for (Bone b : {Bone::kPM5, Bone::kPD5}) p.model.bone_scale[Index(b)] = 0.8;
+  const Outcome o = RegisterPhantom(p);
+  CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
+  std::printf("0.76 mm, PM5 and PD5 x 0.8, thin: median %.3f deg, p90 %.3f deg, %d flagged\n",
+              Percentile(o.rot_deg, 0.5), Percentile(o.rot_deg, 0.9), o.flagged);
+  EXPECT_LE(Percentile(o.rot_deg, 0.5), 0.6);
+  int pd5 = 0;
+  for (const auto& e : o.poses) pd5 += e.bone == Bone::kPD5 && e.status != PoseStatus::kDiscarded;
+  EXPECT_EQ(pd5, kPostures) << "PD5 has a pose in every posture";
+}
+
+}  // namespace
+}  // namespace handkin
