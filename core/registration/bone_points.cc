@@ -73,58 +73,76 @@ double SampleImageCubic(const GreyVolume& image, const Eigen::Vector3d& ijk) {
 
 // Where the image itself has its edge near a point: along the dipole's direction within
 // `reach` mm, the steepest rise locates the edge, and the point goes to where the intensity
-// crosses `level_at` (default: half the bright level inside it) - robust to blur, where the
-// steepest point of a ramp is not, and blind to how dark the thin cortex outside happens to
-// look, which depends on the partial volume with whatever lies beyond it. The mask only guides
-// where to look, so a segmenter's boundary offsets do not move the point: the paper's "double
-// strategy" and its use of the interpolated image to refine the points.
-struct ImageEdge {
-  Eigen::Vector3d position;
-  double bright;  // the bright level the edge rises to
-};
+// crosses a level (first half the bright level inside the edge, then half that of the edges
+// around it) - robust to blur, where the steepest point of a ramp is not, and blind to how dark
+// the thin cortex outside happens to look, which depends on the partial volume with whatever
+// lies beyond it. The mask only guides where to look, so a segmenter's boundary offsets do not
+// move the point: the paper's "double strategy" and its use of the interpolated image to refine
+// the points. The profile is sampled once and kept for the second level.
+class EdgeProfile {
+ public:
+  // nullopt where there is no marked edge within reach, or the profile does not cross half
+  // its bright level near it.
+  static std::optional<EdgeProfile> Find(const GreyVolume& image, const Eigen::Matrix3d& to_index,
+                                         const Eigen::Vector3d& x, const Eigen::Vector3d& normal,
+                                         double reach, double min_contrast) {
+    EdgeProfile e;
+    e.x_ = x;
+    e.normal_ = normal;
+    const int n = static_cast<int>(std::round(reach / kStep));
+    e.m_ = n + kSide + 1;
+    e.v_.resize(static_cast<size_t>(2 * e.m_ + 1));
+    const Eigen::Vector3d origin_index = image.grid.ScannerToIndex(x);
+    const Eigen::Vector3d step_index = to_index * (normal * kStep);
+    for (int s = -e.m_; s <= e.m_; ++s)
+      e.v_[static_cast<size_t>(s + e.m_)] = SampleImageCubic(image, origin_index + s * step_index);
+    double best = 0;
+    for (int s = -n; s <= n; ++s) {
+      const double g = e.at(s + 1) - e.at(s - 1);  // positive: brighter along the normal
+      if (g > best) {
+        best = g;
+        e.edge_ = s;
+      }
+    }
+    if (best <= 0 || e.edge_ == -n || e.edge_ == n) return std::nullopt;  // none in the window
+    double lo = e.at(e.edge_);
+    e.bright_ = e.at(e.edge_);
+    for (int s = e.edge_ - kSide; s <= e.edge_; ++s) lo = std::min(lo, e.at(s));
+    for (int s = e.edge_; s <= e.edge_ + kSide; ++s) e.bright_ = std::max(e.bright_, e.at(s));
+    // A weak "edge" is noise or texture: where the mask boundary has no image edge behind it
+    // (a slab the segmenter left out, a cut through marrow), the point is dropped.
+    if (e.bright_ - lo < min_contrast * e.bright_) return std::nullopt;
+    const auto own = e.Crossing(0.5 * e.bright_);
+    if (!own) return std::nullopt;
+    e.position_ = *own;
+    return e;
+  }
 
-std::optional<ImageEdge> ImageEdgeNear(const GreyVolume& image, const Eigen::Matrix3d& to_index,
-                                       const Eigen::Vector3d& x, const Eigen::Vector3d& normal,
-                                       double reach, double min_contrast, double level_at = 0) {
-  constexpr double kStep = 0.1;
-  constexpr int kSide = 8;  // levels are taken within 0.8 mm on either side of the edge
-  const int n = static_cast<int>(std::round(reach / kStep));
-  const int m = n + kSide + 1;
-  std::vector<double> v(2 * m + 1);
-  const Eigen::Vector3d origin_index = image.grid.ScannerToIndex(x);
-  const Eigen::Vector3d step_index = to_index * (normal * kStep);
-  for (int s = -m; s <= m; ++s) {
-    v[s + m] = SampleImageCubic(image, origin_index + s * step_index);
-  }
-  auto at = [&](int s) { return v[s + m]; };
-  int edge = 0;
-  double best = 0;
-  for (int s = -n; s <= n; ++s) {
-    const double g = at(s + 1) - at(s - 1);  // positive: brighter along the normal
-    if (g > best) {
-      best = g;
-      edge = s;
+  double bright() const { return bright_; }  // the bright level the edge rises to
+  const Eigen::Vector3d& position() const { return position_; }  // at half of bright()
+
+  // Where the profile crosses `level`, nearest its steepest point.
+  std::optional<Eigen::Vector3d> Crossing(double level) const {
+    for (int d = 0; d <= kSide; ++d) {
+      for (int s : {edge_ + d, edge_ - d - 1}) {
+        if (s < -m_ || s + 1 > m_) continue;
+        const double a = at(s), b = at(s + 1);
+        if (a <= level && b > level) return x_ + (s + (level - a) / (b - a)) * kStep * normal_;
+      }
     }
+    return std::nullopt;
   }
-  if (best <= 0 || edge == -n || edge == n) return std::nullopt;  // no edge inside the window
-  double lo = at(edge), hi = at(edge);
-  for (int s = edge - kSide; s <= edge; ++s) lo = std::min(lo, at(s));
-  for (int s = edge; s <= edge + kSide; ++s) hi = std::max(hi, at(s));
-  // A weak "edge" is noise or texture: where the mask boundary has no image edge behind it
-  // (a slab the segmenter left out, a cut through marrow), the point is dropped.
-  if (hi - lo < min_contrast * hi) return std::nullopt;
-  const double level = level_at > 0 ? level_at : 0.5 * hi;
-  // The crossing nearest the steepest point.
-  for (int d = 0; d <= kSide; ++d) {
-    for (int s : {edge + d, edge - d - 1}) {
-      if (s < -m || s + 1 > m) continue;
-      const double a = at(s), b = at(s + 1);
-      if (a <= level && b > level)
-        return ImageEdge{x + (s + (level - a) / (b - a)) * kStep * normal, hi};
-    }
-  }
-  return std::nullopt;
-}
+
+ private:
+  static constexpr double kStep = 0.1;
+  static constexpr int kSide = 8;  // levels are taken within 0.8 mm on either side of the edge
+  double at(int s) const { return v_[static_cast<size_t>(s + m_)]; }
+
+  Eigen::Vector3d x_, normal_, position_;
+  std::vector<double> v_;
+  int m_ = 0, edge_ = 0;
+  double bright_ = 0;
+};
 
 // The mean bright level of the edges around each point (within a few millimetres). Edges whose
 // bright side is much darker than that lie in a banding stripe, whose own edges distort the
@@ -282,8 +300,7 @@ BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone b
   const std::array<int64_t, 3> step = {1, sy, sz};
   out.points.reserve(keep);
   out.normals.reserve(keep);
-  std::vector<double> bright;
-  std::vector<Eigen::Vector3d> starts;
+  std::vector<EdgeProfile> edges;  // one per point, with an image
   for (uint32_t p : candidates) {
     const int64_t i = p % sy, j = (p / sy) % n[1], k = p / sz;
     Eigen::Vector3d ijk(static_cast<double>(origin[0] + i), static_cast<double>(origin[1] + j),
@@ -311,29 +328,27 @@ BonePoints ExtractOne(const LabelVolume& labels, const GreyVolume* image, Bone b
       for (int b = 0; b < per_axis; ++b) {
         const Eigen::Vector3d start =
             x + lateral * (((a + 0.5) / per_axis - 0.5) * t1 + ((b + 0.5) / per_axis - 0.5) * t2);
-        const auto edge = ImageEdgeNear(*image, to_index, start, normal,
-                                        options.image_edge_reach_mm, options.min_edge_contrast);
+        auto edge = EdgeProfile::Find(*image, to_index, start, normal, options.image_edge_reach_mm,
+                                      options.min_edge_contrast);
         if (!edge) continue;
-        out.points.push_back(edge->position);
+        out.points.push_back(edge->position());
         out.normals.push_back(normal);
-        bright.push_back(edge->bright);
-        starts.push_back(start);
+        edges.push_back(std::move(*edge));
       }
     }
   }
-  if (!bright.empty()) {
+  if (!edges.empty()) {
     // Banded edges go; the others move to where the image crosses half of the bright level
     // around them rather than half of their own: an iso-surface of the blurred image, which
     // moves with the bone, where a profile's own maximum depends on the direction it was
     // taken in - on the voxel grid, which lies differently in every scan.
+    std::vector<double> bright(edges.size());
+    for (size_t q = 0; q < edges.size(); ++q) bright[q] = edges[q].bright();
     const std::vector<double> means = NeighbourhoodMeans(out.points, bright);
     size_t kept = 0;
     for (size_t q = 0; q < out.points.size(); ++q) {
       if (bright[q] < options.min_bright_share * means[q]) continue;
-      const auto edge =
-          ImageEdgeNear(*image, to_index, starts[q], out.normals[q], options.image_edge_reach_mm,
-                        options.min_edge_contrast, 0.5 * means[q]);
-      out.points[kept] = edge ? edge->position : out.points[q];
+      out.points[kept] = edges[q].Crossing(0.5 * means[q]).value_or(out.points[q]);
       out.normals[kept] = out.normals[q];
       ++kept;
     }
