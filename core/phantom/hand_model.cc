@@ -32,18 +32,23 @@ Eigen::Vector3d Perpendicular(const Eigen::Vector3d& v, const Eigen::Vector3d& a
   return (v - v.dot(axis) * axis).normalized();
 }
 
-StatusOr<BoneShape> LoadShape(Bone b, const Eigen::Vector3d& shift, double sdf_spacing) {
-  BoneShape s;
-  s.bone = b;
-  HANDKIN_ASSIGN_OR_RETURN(s.mesh, LoadBoneMesh(b));
-  s.mesh.Transform(Eigen::Matrix3d::Identity(), shift);
-  s.cortex_mm = CortexOf(InfoOf(b).kind);
+// The bone's distance field and the solid's volume and centroid, from its mesh.
+void BuildField(BoneShape& s, double sdf_spacing) {
   // The margin covers the widest band the phantom samples (tendons, soft tissue edges).
   s.sdf = SignedDistanceField::FromMesh(s.mesh, sdf_spacing, 3.0);
   // The phantom's bone is the field's inside; the divergence theorem on the mesh would be
   // misled by PD5's inward-facing patch.
   s.volume_mm3 = s.sdf.InsideVolume();
   s.centroid = s.sdf.InsideCentroid();
+}
+
+StatusOr<BoneShape> LoadShape(Bone b, const Eigen::Vector3d& shift, double sdf_spacing) {
+  BoneShape s;
+  s.bone = b;
+  HANDKIN_ASSIGN_OR_RETURN(s.mesh, LoadBoneMesh(b));
+  s.mesh.Transform(Eigen::Matrix3d::Identity(), shift);
+  s.cortex_mm = CortexOf(InfoOf(b).kind);
+  BuildField(s, sdf_spacing);
   return s;
 }
 
@@ -219,9 +224,7 @@ void ScaleBones(const HandModelOptions& options, std::array<BoneShape, kBoneCoun
   parallel.Run(kBoneCount, [&](int64_t i) {
     if (!changed[i]) return;
     BoneShape& s = bones[i];
-    s.sdf = SignedDistanceField::FromMesh(s.mesh, options.sdf_spacing_mm, 3.0);
-    s.volume_mm3 = s.sdf.InsideVolume();
-    s.centroid = s.sdf.InsideCentroid();
+    BuildField(s, options.sdf_spacing_mm);
     const Eigen::Vector3d distal = s.long_axis;  // already oriented; scaling keeps it
     MeasureShape(s, distal);
   });

@@ -88,9 +88,12 @@ PoseCluster Summarise(const std::vector<Repeat>& repeats, const std::vector<int>
   return c;
 }
 
+bool Contains(const std::vector<std::string>& list, std::string_view item) {
+  return std::find(list.begin(), list.end(), item) != list.end();
+}
+
 void AddFlag(BonePoseEstimate& e, std::string flag) {
-  if (std::find(e.flags.begin(), e.flags.end(), flag) == e.flags.end())
-    e.flags.push_back(std::move(flag));
+  if (!Contains(e.flags, flag)) e.flags.push_back(std::move(flag));
 }
 
 void UpdateStatus(BonePoseEstimate& e) {
@@ -222,8 +225,7 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
       return p;
     };
 
-    const bool ambiguous =
-        std::find(e->flags.begin(), e->flags.end(), "ambiguous") != e->flags.end();
+    const bool ambiguous = Contains(e->flags, "ambiguous");
     const int current = e->chosen_cluster;
     int best = -1;
     double best_score = 1e18;
@@ -336,26 +338,22 @@ constexpr FlagRule kFlagRules[] = {
 };
 
 int PriorityOf(std::string_view flag, const BonePoseEstimate& e) {
-  const auto has = [&](std::string_view f) {
-    return std::find(e.flags.begin(), e.flags.end(), f) != e.flags.end();
-  };
   // An ambiguity the neighbouring bone settled is a note; one nothing settled is a reason.
-  if (flag == "ambiguous" && (has("anatomy-agrees") || has("chosen-by-anatomy"))) return 0;
+  if (flag == "ambiguous" &&
+      (Contains(e.flags, "anatomy-agrees") || Contains(e.flags, "chosen-by-anatomy")))
+    return 0;
   for (const FlagRule& r : kFlagRules) {
     if (r.flag == flag) return r.priority;
   }
   return 2;  // a flag without a rule is a reason to look
 }
 
+// Read from the flags before ClassifyFlags splits them.
 std::string PathOf(const BonePoseEstimate& e) {
-  const auto has = [&](std::string_view f) {
-    return std::find(e.flags.begin(), e.flags.end(), f) != e.flags.end() ||
-           std::find(e.notes.begin(), e.notes.end(), f) != e.notes.end();
-  };
   if (e.status == PoseStatus::kDiscarded) return "none";
-  if (has("fallback-from-parent")) return "fallback-from-parent";
-  if (has("fallback-from-principal-axes")) return "fallback-from-principal-axes";
-  if (has("chosen-by-anatomy")) return "clusters-chosen-by-anatomy";
+  if (Contains(e.flags, "fallback-from-parent")) return "fallback-from-parent";
+  if (Contains(e.flags, "fallback-from-principal-axes")) return "fallback-from-principal-axes";
+  if (Contains(e.flags, "chosen-by-anatomy")) return "clusters-chosen-by-anatomy";
   return "clusters";
 }
 
@@ -365,17 +363,17 @@ void ClassifyFlags(std::vector<BonePoseEstimate>& estimates) {
   for (BonePoseEstimate& e : estimates) {
     std::vector<std::string> reasons;
     e.review_priority = 0;
+    e.path = PathOf(e);
     for (std::string& f : e.flags) {
       const int p = PriorityOf(f, e);
       if (p == 0) {
-        if (std::find(e.notes.begin(), e.notes.end(), f) == e.notes.end()) e.notes.push_back(f);
+        if (!Contains(e.notes, f)) e.notes.push_back(f);
         continue;
       }
       e.review_priority = e.review_priority == 0 ? p : std::min(e.review_priority, p);
       reasons.push_back(f);
     }
     e.flags = std::move(reasons);
-    e.path = PathOf(e);
     if (e.status != PoseStatus::kDiscarded)
       e.status = e.flags.empty() ? PoseStatus::kOk : PoseStatus::kFlagged;
   }

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <thread>
@@ -72,6 +73,22 @@ std::string Machine() {
   return fmt::format("{} cores, {}", cores, model);
 }
 
+// Calls f(key, value) for each "key=value" of the comma-separated list in the environment
+// variable, if it is set: the benchmark's experiment switches.
+void ForEachSetting(const char* variable,
+                    const std::function<void(const std::string&, double)>& f) {
+  const char* set = std::getenv(variable);
+  if (!set) return;
+  const std::string text = set;
+  for (size_t pos = 0; pos < text.size();) {
+    const size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string item = text.substr(pos, comma - pos);
+    const size_t eq = item.find('=');
+    f(item.substr(0, eq), std::atof(item.substr(eq + 1).c_str()));
+    pos = comma + 1;
+  }
+}
+
 #ifdef HANDKIN_HAVE_OPEN3D
 // Open3D's global registration tutorial pipeline at a voxel size suited to bones.
 RigidTransform Open3dRegister(const BonePoints& x, const BonePoints& y, double voxel) {
@@ -129,27 +146,18 @@ int Main(int argc, char** argv) {
     p.postures.count = postures;
     // Experiments: HANDKIN_BENCH_PHANTOM="jitter=0,slice=0,threshold=0,slab=0,banding=0,
     // noise=0,voxel=0.76,acq=0.76,seed=3" changes the generated phantom.
-    if (const char* set = std::getenv("HANDKIN_BENCH_PHANTOM")) {
-      std::string text = set;
-      for (size_t pos = 0; pos < text.size();) {
-        const size_t comma = std::min(text.find(',', pos), text.size());
-        const std::string item = text.substr(pos, comma - pos);
-        const size_t eq = item.find('=');
-        const std::string k = item.substr(0, eq);
-        const double v = std::atof(item.substr(eq + 1).c_str());
-        if (k == "jitter") p.scan.boundary_jitter_mm = v;
-        if (k == "slice") p.scan.slice_jitter_mm = v;
-        if (k == "threshold") p.scan.threshold_spread_mm = v;
-        if (k == "slab") p.scan.missing_slab_probability = v;
-        if (k == "banding") p.scan.banding_depth = v;
-        if (k == "noise") p.scan.noise_sigma = v;
-        if (k == "tilt") p.scan.max_tilt_deg = v;
-        if (k == "voxel") p.scan.voxel_mm.setConstant(v);
-        if (k == "acq") p.scan.acquisition_voxel_mm.setConstant(v);
-        if (k == "seed") p.seed = static_cast<uint64_t>(v);
-        pos = comma + 1;
-      }
-    }
+    ForEachSetting("HANDKIN_BENCH_PHANTOM", [&](const std::string& k, double v) {
+      if (k == "jitter") p.scan.boundary_jitter_mm = v;
+      if (k == "slice") p.scan.slice_jitter_mm = v;
+      if (k == "threshold") p.scan.threshold_spread_mm = v;
+      if (k == "slab") p.scan.missing_slab_probability = v;
+      if (k == "banding") p.scan.banding_depth = v;
+      if (k == "noise") p.scan.noise_sigma = v;
+      if (k == "tilt") p.scan.max_tilt_deg = v;
+      if (k == "voxel") p.scan.voxel_mm.setConstant(v);
+      if (k == "acq") p.scan.acquisition_voxel_mm.setConstant(v);
+      if (k == "seed") p.seed = static_cast<uint64_t>(v);
+    });
     std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
     auto t = WritePhantom(p, dir, pool, NoProgress());
     if (!t.ok()) {
@@ -162,28 +170,19 @@ int Main(int argc, char** argv) {
 
   RegistrationOptions options;
   // Experiments: HANDKIN_BENCH_SET="stop=10,max_x=400,icp_points=2500" overrides options.
-  if (const char* set = std::getenv("HANDKIN_BENCH_SET")) {
-    std::string text = set;
-    for (size_t pos = 0; pos < text.size();) {
-      const size_t comma = std::min(text.find(',', pos), text.size());
-      const std::string item = text.substr(pos, comma - pos);
-      const size_t eq = item.find('=');
-      const std::string k = item.substr(0, eq);
-      const double v = std::atof(item.substr(eq + 1).c_str());
-      if (k == "stop") options.clustering.stop_count = static_cast<int>(v);
-      if (k == "max_x") options.clustering.max_x_triples = static_cast<int>(v);
-      if (k == "icp_points") options.icp.max_source_points = static_cast<int>(v);
-      if (k == "icp_iter") options.icp.max_iterations = static_cast<int>(v);
-      if (k == "subsample") options.subsample = static_cast<int>(v);
-      if (k == "table_shapes") options.clustering.table_shapes = static_cast<int>(v);
-      if (k == "shapes") options.clustering.shapes = static_cast<int>(v);
-      if (k == "matches") options.clustering.max_matches_per_lookup = static_cast<int>(v);
-      if (k == "keep") options.icp.keep_fraction = v;
-      if (k == "pair") options.icp.max_pair_distance_mm = v;
-      if (k == "neighbours") options.icp.normal_neighbours = static_cast<int>(v);
-      pos = comma + 1;
-    }
-  }
+  ForEachSetting("HANDKIN_BENCH_SET", [&](const std::string& k, double v) {
+    if (k == "stop") options.clustering.stop_count = static_cast<int>(v);
+    if (k == "max_x") options.clustering.max_x_triples = static_cast<int>(v);
+    if (k == "icp_points") options.icp.max_source_points = static_cast<int>(v);
+    if (k == "icp_iter") options.icp.max_iterations = static_cast<int>(v);
+    if (k == "subsample") options.subsample = static_cast<int>(v);
+    if (k == "table_shapes") options.clustering.table_shapes = static_cast<int>(v);
+    if (k == "shapes") options.clustering.shapes = static_cast<int>(v);
+    if (k == "matches") options.clustering.max_matches_per_lookup = static_cast<int>(v);
+    if (k == "keep") options.icp.keep_fraction = v;
+    if (k == "pair") options.icp.max_pair_distance_mm = v;
+    if (k == "neighbours") options.icp.normal_neighbours = static_cast<int>(v);
+  });
   double t_points = 0;
   auto points_of = [&](const TruthPosture& tp) {
     const double t0 = Now();

@@ -25,6 +25,13 @@ struct Outcome {
   std::vector<BonePoseEstimate> poses;
   std::vector<double> rot_deg;  // of the poses that have one
   int flagged = 0;
+
+  double Median() const { return Percentile(rot_deg, 0.5); }
+  double P90() const { return Percentile(rot_deg, 0.9); }
+  void Print(const char* grid) const {
+    std::printf("%s: median %.3f deg, p90 %.3f deg, %d of %zu flagged\n", grid, Median(), P90(),
+                flagged, poses.size());
+  }
 };
 
 Outcome RegisterPhantom(PhantomOptions p) {
@@ -95,11 +102,10 @@ TEST(CoarseGridRegistration, AtTheAcquisitionGrid) {
   p.scan.acquisition_voxel_mm.setConstant(0.76);
   const Outcome o = RegisterPhantom(p);
   CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
-  std::printf("0.76 mm: median %.3f deg, p90 %.3f deg, %d of %zu flagged\n",
-              Percentile(o.rot_deg, 0.5), Percentile(o.rot_deg, 0.9), o.flagged, o.poses.size());
+  o.Print("0.76 mm");
   // The benchmark's targets are 0.5 / 2.5 deg; four postures are a small sample.
-  EXPECT_LE(Percentile(o.rot_deg, 0.5), 0.5);
-  EXPECT_LE(Percentile(o.rot_deg, 0.9), 3.5);
+  EXPECT_LE(o.Median(), 0.5);
+  EXPECT_LE(o.P90(), 3.5);
   EXPECT_LE(o.flagged, static_cast<int>(0.25 * o.poses.size()));
 }
 
@@ -111,10 +117,9 @@ TEST(CoarseGridRegistration, OnAnisotropicVoxels) {
   const Outcome o = RegisterPhantom(p);
   EXPECT_TRUE(o.truth.postures[1].grid.Spacing().isApprox(Eigen::Vector3d(0.4, 0.4, 0.8), 1e-9));
   CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
-  std::printf("0.4 x 0.4 x 0.8 mm: median %.3f deg, p90 %.3f deg, %d of %zu flagged\n",
-              Percentile(o.rot_deg, 0.5), Percentile(o.rot_deg, 0.9), o.flagged, o.poses.size());
-  EXPECT_LE(Percentile(o.rot_deg, 0.5), 0.5);
-  EXPECT_LE(Percentile(o.rot_deg, 0.9), 3.5);
+  o.Print("0.4 x 0.4 x 0.8 mm");
+  EXPECT_LE(o.Median(), 0.5);
+  EXPECT_LE(o.P90(), 3.5);
   EXPECT_LE(o.flagged, static_cast<int>(0.3 * o.poses.size()));
 }
 
@@ -130,9 +135,8 @@ TEST(CoarseGridRegistration, WithASmallLittleFingerAndAThinSegmentation) {
   for (Bone b : {Bone::kPM5, Bone::kPD5}) p.model.bone_scale[Index(b)] = 0.8;
   const Outcome o = RegisterPhantom(p);
   CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
-  std::printf("0.76 mm, PM5 and PD5 x 0.8, thin: median %.3f deg, p90 %.3f deg, %d flagged\n",
-              Percentile(o.rot_deg, 0.5), Percentile(o.rot_deg, 0.9), o.flagged);
-  EXPECT_LE(Percentile(o.rot_deg, 0.5), 0.6);
+  o.Print("0.76 mm, PM5 and PD5 x 0.8, thin");
+  EXPECT_LE(o.Median(), 0.6);
   int pd5 = 0;
   for (const auto& e : o.poses) pd5 += e.bone == Bone::kPD5 && e.status != PoseStatus::kDiscarded;
   EXPECT_EQ(pd5, kPostures) << "PD5 has a pose in every posture";
