@@ -84,6 +84,17 @@ class Backend {
   virtual StatusOr<nlohmann::json> StartFit(const Principal& who, const std::string& hand,
                                             const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> GetModel(const Principal& who, const std::string& model) = 0;
+  // Forward kinematics of a model: {"coordinates": {"MCP2_flexion": 30, ...}} (degrees;
+  // missing ones 0, MC2 fixed) -> {"poses": [every bone's pose]}.
+  virtual StatusOr<nlohmann::json> PoseModel(const Principal& who, const std::string& model,
+                                             const nlohmann::json& request) = 0;
+  // The model's discrepancy report (core/export/report.h) from its hand's poses; with
+  // `mocap_model`, the MRI-versus-MoCap comparison under "comparison".
+  virtual StatusOr<nlohmann::json> GetReport(const Principal& who, const std::string& model,
+                                             const std::optional<std::string>& mocap_model) = 0;
+  // The MRI-versus-MoCap comparison of two of the principal's models (core/mocap/comparison.h).
+  virtual StatusOr<nlohmann::json> GetComparison(const Principal& who, const std::string& model,
+                                                 const std::string& mocap_model) = 0;
   // The model's .osim bundle (a zip) as a file to send: built from the reference posture's
   // segmentation on first request, then kept. kFailedPrecondition when the reference posture's
   // label map is gone.

@@ -1,17 +1,13 @@
-// GET /openapi.json: the API described in OpenAPI 3.0, and GET /: the web form.
+// GET /openapi.json: the API described in OpenAPI 3.0, built from the route table that also
+// builds the router (api/routes/route_table.h), so the two cannot drift apart.
 #pragma once
 
 #include <nlohmann/json.hpp>
-#include <string_view>
 
-#include "api/router.h"
+#include "api/routes/route_table.h"
 
 namespace handkin::api {
 
-nlohmann::json OpenApiDocument();
-std::string_view WebFormHtml();
-
-// Adds GET /openapi.json and GET / (neither needs a token: the form asks for one).
-void AddDocumentRoutes(Router& router);
+nlohmann::json OpenApiDocument(const RouteTable& table);
 
 }  // namespace handkin::api

@@ -1,8 +1,8 @@
 // The web form at GET /: one page, no build step, no external assets. It talks to the same
 // API a script would, with the token the user pastes (kept in the browser's localStorage).
-#include <string_view>
+#include "api/web_form.h"
 
-#include "api/openapi.h"
+#include <string_view>
 
 namespace handkin::api {
 

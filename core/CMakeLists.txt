@@ -1,4 +1,4 @@
-# handkin_core: the method. No HTTP, no SQL, no threads of its own.
+# handkin_core: the method. No HTTP, no SQL; threads only in the ThreadPool a caller may hand in.
 
 # The phantom's bone meshes are assembled into the library with .incbin, so the binary needs
 # no data files at run time and nothing is converted to a C array at build time.
@@ -24,6 +24,8 @@ add_library(handkin_core STATIC
   util/statistics.cc
   util/utf8.cc
   util/ids.cc
+  util/clock.cc
+  util/thread_pool.cc
   geometry/rotation.cc
   geometry/rotation_mean.cc
   geometry/rigid_transform.cc
@@ -46,12 +48,14 @@ add_library(handkin_core STATIC
   io/json_parse.cc
   io/pose_json.cc
   io/model_json.cc
+  io/pose_set_json.cc
   phantom/bone_meshes.cc
   phantom/signed_distance.cc
   phantom/hand_model.cc
   phantom/posture_sampler.cc
   phantom/scan_simulator.cc
   phantom/phantom.cc
+  phantom/truth_poses.cc
   registration/bone_points.cc
   registration/triple_point_set.cc
   registration/pose_clustering.cc
@@ -93,7 +97,7 @@ add_library(handkin_core STATIC
 )
 target_include_directories(handkin_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_core
-  PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
+  PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE nanoflann::nanoflann Ceres::ceres
   PRIVATE handkin_warnings handkin_nifti handkin_teem handkin_libdeflate ZLIB::ZLIB
           pugixml::pugixml handkin_openvdb ${MESHOPTIMIZER_LIBRARY} PkgConfig::LIBZIP)

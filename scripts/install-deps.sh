@@ -7,13 +7,13 @@ set -euo pipefail
 PACKAGES=(
   # toolchain
   g++ cmake ninja-build ccache pkg-config curl
-  # libraries (DESIGN.md's table)
+  # libraries (docs/design.md, "Libraries")
   libeigen3-dev libceres-dev libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libnifti2-dev libniftiio-dev libznz-dev libteem-dev libzip-dev libnanoflann-dev
   libcli11-dev libspdlog-dev libfmt-dev zlib1g-dev libdeflate-dev libssl-dev
   libpugixml-dev libopenvdb-dev libmeshoptimizer-dev
   # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev python3-nibabel
+  libgtest-dev libgmock-dev libbenchmark-dev python3-nibabel python3-jsonschema
   # the HTML report rendered in a browser, its screenshot read back
   chromium libpng-dev
 )

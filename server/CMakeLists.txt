@@ -1,4 +1,5 @@
-# The process: the handkin command line, (later) the HTTP listener, the store and the workers.
+# The process: the store, the workers and the HTTP listener (handkin_server), the command line
+# (handkin_cli) and the handkin binary.
 # The migrations, compiled in (server/store/embed_migrations.cmake).
 file(GLOB HANDKIN_MIGRATIONS CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/migrations/*.sql")
 set(HANDKIN_MIGRATIONS_CC "${CMAKE_CURRENT_BINARY_DIR}/store/migrations.cc")
@@ -9,8 +10,9 @@ add_custom_command(
   DEPENDS ${HANDKIN_MIGRATIONS} store/embed_migrations.cmake
   COMMENT "Embedding the SQL migrations")
 
+# handkin_server: the service behind the API - the store (SQLite), the workers, the HTTP
+# listener. No command-line code: that is handkin_cli, on top.
 add_library(handkin_server STATIC
-  thread_pool.cc
   store/database.cc
   store/job_store.cc
   store/sha256.cc
@@ -18,9 +20,22 @@ add_library(handkin_server STATIC
   store/point_store.cc
   service/sqlite_backend.cc
   service/workers.cc
+  service/jobs/job_kinds.cc
+  service/jobs/posture_points.cc
+  service/jobs/ingest_job.cc
+  service/jobs/registration_job.cc
+  service/jobs/fit_job.cc
   http/http_server.cc
-  cli/serve_command.cc
   "${HANDKIN_MIGRATIONS_CC}"
+)
+target_include_directories(handkin_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(handkin_server
+  PUBLIC handkin_api handkin_core Threads::Threads SQLite::SQLite3 OpenSSL::Crypto spdlog::spdlog
+  PRIVATE handkin_warnings)
+
+# handkin_cli: the subcommands of the handkin binary (serve runs handkin_server).
+add_library(handkin_cli STATIC
+  cli/serve_command.cc
   cli/cli_util.cc
   cli/phantom_command.cc
   cli/register_command.cc
@@ -32,10 +47,9 @@ add_library(handkin_server STATIC
   cli/inspect_command.cc
   cli/console_progress.cc
 )
-target_include_directories(handkin_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(handkin_server
-  PUBLIC handkin_api handkin_core CLI11::CLI11 Threads::Threads SQLite::SQLite3 OpenSSL::Crypto
-  PUBLIC spdlog::spdlog PRIVATE handkin_warnings)
+target_include_directories(handkin_cli PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(handkin_cli PUBLIC handkin_server handkin_core CLI11::CLI11 spdlog::spdlog
+  PRIVATE handkin_warnings)
 
 add_executable(handkin main.cc)
-target_link_libraries(handkin PRIVATE handkin_server handkin_warnings)
+target_link_libraries(handkin PRIVATE handkin_cli handkin_warnings)

@@ -1,10 +1,10 @@
 // Bone poses of one hand, per posture and bone: what joint fitting starts from - the output
-// of registration (pose JSON), the phantom's truth, or the store.
+// of registration, the phantom's truth, or the store. Its JSON codec is core/io/pose_set_json.h,
+// the phantom's true poses core/phantom/truth_poses.h.
 #pragma once
 
 #include <cstdint>
 #include <map>
-#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,8 +14,6 @@
 #include "core/util/status.h"
 
 namespace handkin {
-
-struct PhantomTruth;
 
 struct BonePose {
   RigidTransform motion;                               // reference posture -> this posture
@@ -36,23 +34,6 @@ class PoseSet {
   // The bone's centroid, from any of its poses.
   std::optional<Eigen::Vector3d> Centroid(Bone bone) const;
   size_t size() const { return poses_.size(); }
-
-  // DESIGN.md's pose JSON: {"poses": [...]} (several documents may be merged by calling this
-  // repeatedly). Poses with status "discarded" are kept as discarded.
-  Status AddJson(const nlohmann::json& document);
-
-  // The same document back: every pose with its rotation, centroid displacement, centroid,
-  // sigmas and status.
-  nlohmann::json ToJson() const;
-
-  // The phantom's true poses (every posture but the reference), with the given confidences.
-  static PoseSet FromTruth(const PhantomTruth& truth, double sigma_r = 0, double sigma_t = 0);
-  // The true poses as a registration would measure them: every pose turned about its
-  // centroid by an isotropic random rotation with RMS angle sigma_r (radians) and its centroid
-  // moved by an isotropic random displacement with RMS length sigma_t (mm); those sigmas are
-  // recorded as the poses' confidences. Deterministic for a seed.
-  static PoseSet NoisyFromTruth(const PhantomTruth& truth, double sigma_r, double sigma_t,
-                                uint64_t seed);
 
  private:
   std::vector<std::string> postures_;

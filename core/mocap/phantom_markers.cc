@@ -9,6 +9,7 @@
 
 #include "core/fitting/axis_conventions.h"
 #include "core/fitting/pose_set.h"
+#include "core/phantom/truth_poses.h"
 
 namespace handkin {
 namespace {
@@ -57,7 +58,7 @@ StatusOr<MarkerTrajectories> SimulatePhantomMarkers(const PhantomTruth& truth,
   std::string why;
   if (!options.IsValid(&why)) return InvalidArgumentError("markers-options-invalid", why);
   if (truth.postures.empty()) return InvalidArgumentError("truth-invalid", "no postures");
-  const HandFrame hand = EstimateHandFrame(PoseSet::FromTruth(truth));
+  const HandFrame hand = EstimateHandFrame(TruthPoses(truth));
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> unit(-1, 1);
   std::normal_distribution<double> noise(0, options.noise_mm);

@@ -10,6 +10,7 @@
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
 #include "core/io/pose_json.h"
+#include "core/io/pose_set_json.h"
 
 namespace handkin {
 namespace {
@@ -200,7 +201,7 @@ nlohmann::json SegmentPoses::ToJson() const {
           {"postures", poses.postures()},
           {"segments", segs},
           {"skipped", skipped},
-          {"poses", poses.ToJson()["poses"]}};
+          {"poses", PoseSetJson(poses)["poses"]}};
 }
 
 }  // namespace handkin

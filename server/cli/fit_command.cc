@@ -9,12 +9,14 @@
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
 #include "core/io/model_json.h"
+#include "core/io/pose_set_json.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_poses.h"
+#include "core/util/thread_pool.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/cli/console_progress.h"
 #include "server/cli/truth_report.h"
-#include "server/thread_pool.h"
 
 namespace handkin::cli {
 namespace {
@@ -84,9 +86,9 @@ StatusOr<PoseSet> ReadPoses(const FitArgs& a) {
       }
       auto truth = PhantomTruth::FromJson(j);
       if (!truth.ok()) return truth.status().WithContext(path);
-      return PoseSet::NoisyFromTruth(*truth, DegToRad(a.noise_deg), a.noise_mm, a.noise_seed);
+      return NoisyTruthPoses(*truth, DegToRad(a.noise_deg), a.noise_mm, a.noise_seed);
     }
-    HANDKIN_RETURN_IF_ERROR(poses.AddJson(j).WithContext(path));
+    HANDKIN_RETURN_IF_ERROR(AddPoseSetJson(j, &poses).WithContext(path));
   }
   return poses;
 }

@@ -8,10 +8,10 @@
 
 #include "core/mocap/phantom_markers.h"
 #include "core/phantom/phantom.h"
+#include "core/util/thread_pool.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/cli/console_progress.h"
-#include "server/thread_pool.h"
 
 namespace handkin::cli {
 namespace {

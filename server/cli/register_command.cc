@@ -8,11 +8,11 @@
 #include "core/geometry/rotation.h"
 #include "core/io/pose_json.h"
 #include "core/registration/registration.h"
+#include "core/util/thread_pool.h"
 #include "core/volume/volume.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/cli/console_progress.h"
-#include "server/thread_pool.h"
 
 namespace handkin::cli {
 namespace {

@@ -6,8 +6,7 @@
 #include <csignal>
 #include <cstdio>
 
-#include "api/openapi.h"
-#include "api/v1_routes.h"
+#include "api/routes/route_table.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/http/http_server.h"
@@ -55,9 +54,9 @@ int RunServe(const ServeArgs& a) {
   b.max_volume_bytes = static_cast<int64_t>(a.max_volume_mb * 1024 * 1024);
   auto backend = SqliteBackend::Open(a.data, b);
   if (!backend.ok()) return ReportError(backend.status());
+  const api::RouteTable routes = api::V1RouteTable(**backend);
   api::Router router;
-  api::AddV1Routes(router, **backend);
-  api::AddDocumentRoutes(router);
+  api::AddRoutes(routes, **backend, router);
   HttpServerOptions http;
   http.address = a.listen.substr(0, colon);
   http.port = static_cast<uint16_t>(port);

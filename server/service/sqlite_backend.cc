@@ -13,10 +13,13 @@
 
 #include "api/requests.h"
 #include "core/export/osim_bundle.h"
+#include "core/export/report.h"
 #include "core/io/json_geometry.h"
 #include "core/io/json_parse.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
+#include "core/io/pose_set_json.h"
+#include "core/mocap/comparison.h"
 #include "core/mocap/marker_trajectories.h"
 #include "core/volume/volume.h"
 #include "server/store/job_store.h"
@@ -251,7 +254,7 @@ StatusOr<nlohmann::json> SqliteBackend::CreateHand(const api::Principal& who,
       "VALUES (?, ?, ?, ?, ?, ?)");
   s.Bind(1, id).Bind(2, who.id).Bind(3, body["name"].get<std::string>());
   s.Bind(4, body.value("description", std::string()));
-  s.Bind(5, reference).Bind(6, JobStore::WallClock());
+  s.Bind(5, reference).Bind(6, WallClock());
   HANDKIN_RETURN_IF_ERROR(s.Run());
   return VisibleHand(*db, who, id);
 }
@@ -507,7 +510,7 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   }
   if (labels_grid && image_grid) HANDKIN_RETURN_IF_ERROR(CheckSameGrid(*labels_grid, *image_grid));
 
-  const double now = JobStore::WallClock();
+  const double now = WallClock();
   for (const CheckedVolume& c : files) {
     HANDKIN_RETURN_IF_ERROR(Persist(c.path, FilePath(c.sha256)));
     Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
@@ -540,7 +543,7 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   queued.Reset();
   if (has_labels && !already_queued) {
     HANDKIN_RETURN_IF_ERROR(JobStore(*db)
-                                .Enqueue({.kind = "ingest",
+                                .Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
                                           .owner_id = who.id,
                                           .hand_id = hand,
                                           .params = nlohmann::json{{"posture", posture}}.dump()})
@@ -666,9 +669,10 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
         fmt::format("the reference posture {} has no label map yet", reference));
   }
   HANDKIN_ASSIGN_OR_RETURN(
-      const Job job,
-      JobStore(*db).Enqueue(
-          {.kind = "registration", .owner_id = who.id, .hand_id = hand, .params = params.dump()}));
+      const Job job, JobStore(*db).Enqueue({.kind = std::string(NameOf(JobKind::kRegistration)),
+                                            .owner_id = who.id,
+                                            .hand_id = hand,
+                                            .params = params.dump()}));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return JobJson(job);
 }
@@ -711,7 +715,7 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
       handkin::ReviewPose(ParseOr(s.Text(0), nlohmann::json::object()), review));
   Statement put = db->Prepare(
       "UPDATE poses SET pose = ?, updated_at = ? WHERE hand_id = ? AND posture = ? AND bone = ?");
-  put.Bind(1, updated.dump()).Bind(2, JobStore::WallClock()).Bind(3, hand).Bind(4, posture);
+  put.Bind(1, updated.dump()).Bind(2, WallClock()).Bind(3, hand).Bind(4, posture);
   put.Bind(5, bone);
   HANDKIN_RETURN_IF_ERROR(put.Run());
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
@@ -766,14 +770,14 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
   HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(upload.sha256)));
   cleanup.paths.clear();
   Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
-  f.Bind(1, upload.sha256).Bind(2, upload.size).Bind(3, JobStore::WallClock());
+  f.Bind(1, upload.sha256).Bind(2, upload.size).Bind(3, WallClock());
   HANDKIN_RETURN_IF_ERROR(f.Run());
   Statement put = db->Prepare(
       "INSERT INTO mocap (hand_id, sha256, format, params, result, created_at) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (hand_id) DO UPDATE SET sha256 = ?2, "
       "format = ?3, params = ?4, result = ?5, created_at = ?6");
   put.Bind(1, hand).Bind(2, upload.sha256).Bind(3, format).Bind(4, params.dump());
-  put.Bind(5, DumpJson(result)).Bind(6, JobStore::WallClock());
+  put.Bind(5, DumpJson(result)).Bind(6, WallClock());
   HANDKIN_RETURN_IF_ERROR(put.Run());
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
@@ -827,10 +831,11 @@ StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, cons
                              ? "the hand has no bone poses yet: register it first"
                              : "the hand has no motion capture yet: PUT /v1/hands/{hand}/mocap");
   }
-  HANDKIN_ASSIGN_OR_RETURN(
-      const Job job,
-      JobStore(*db).Enqueue(
-          {.kind = "fit", .owner_id = who.id, .hand_id = hand, .params = params.dump()}));
+  HANDKIN_ASSIGN_OR_RETURN(const Job job,
+                           JobStore(*db).Enqueue({.kind = std::string(NameOf(JobKind::kFit)),
+                                                  .owner_id = who.id,
+                                                  .hand_id = hand,
+                                                  .params = params.dump()}));
   return JobJson(job);
 }
 
@@ -844,6 +849,44 @@ StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
   if (!row) return missing;
   if (!VisibleHand(*db, who, s.Text(0)).ok()) return missing;
   return ParseOr(s.Text(1), nlohmann::json::object());
+}
+
+StatusOr<nlohmann::json> SqliteBackend::PoseModel(const api::Principal& who,
+                                                  const std::string& model,
+                                                  const nlohmann::json& request) {
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json m, GetModel(who, model));
+  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, ModelKinematicsFromJson(m));
+  return ModelPoseJson(k, request);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetReport(const api::Principal& who,
+                                                  const std::string& model,
+                                                  const std::optional<std::string>& mocap_model) {
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json m, GetModel(who, model));
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  // Every pose of the model's hand (the model is visible, so its hand is).
+  Statement s = db->Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
+  s.Bind(1, m.value("hand", ""));
+  nlohmann::json poses = nlohmann::json::array();
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    poses.push_back(ParseOr(s.Text(0), nlohmann::json::object()));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(nlohmann::json report, ReportJson(m, {{"poses", std::move(poses)}}));
+  if (mocap_model) {
+    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, GetModel(who, *mocap_model));
+    HANDKIN_ASSIGN_OR_RETURN(report["comparison"], CompareModels(m, other));
+  }
+  return report;
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetComparison(const api::Principal& who,
+                                                      const std::string& model,
+                                                      const std::string& mocap_model) {
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json mri, GetModel(who, model));
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, GetModel(who, mocap_model));
+  return CompareModels(mri, other);
 }
 
 StatusOr<std::optional<std::string>> LatestReferencePosture(Database& db, const std::string& hand) {

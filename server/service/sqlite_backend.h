@@ -82,6 +82,12 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> StartFit(const api::Principal& who, const std::string& hand,
                                     const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;
+  StatusOr<nlohmann::json> PoseModel(const api::Principal& who, const std::string& model,
+                                     const nlohmann::json& request) override;
+  StatusOr<nlohmann::json> GetReport(const api::Principal& who, const std::string& model,
+                                     const std::optional<std::string>& mocap_model) override;
+  StatusOr<nlohmann::json> GetComparison(const api::Principal& who, const std::string& model,
+                                         const std::string& mocap_model) override;
   StatusOr<nlohmann::json> PutMocap(const api::Principal& who, const std::string& hand,
                                     const api::Upload& upload, const SegmentPoseOptions& options,
                                     const nlohmann::json& params) override;

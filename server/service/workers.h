@@ -1,8 +1,7 @@
-// The workers that run the service's jobs: each claims a job from the queue (JobStore), runs
-// it with a thread pool of its own, reports progress (which renews its lease) and records the
-// result. Registration writes one pose row per (posture, bone) and fitting one model row per
-// job, both replacing rather than adding, so a job that runs twice (its worker died after
-// finishing the work but before recording it) leaves one result.
+// The workers that run the service's jobs: each claims a job from the queue (JobStore), finds
+// its kind's runner (server/service/jobs/job_kind.h), runs it with a thread pool of its own,
+// reports progress (which renews its lease) and records the result. The loop knows no kind:
+// the runners own what a job does, and make it idempotent.
 #pragma once
 
 #include <atomic>

@@ -53,6 +53,18 @@ Status LeaseLost(const std::string& id, const std::string& worker) {
 
 }  // namespace
 
+std::string_view NameOf(JobKind kind) {
+  static constexpr std::array<std::string_view, 3> kNames = {"ingest", "registration", "fit"};
+  return kNames[static_cast<size_t>(kind)];
+}
+
+std::optional<JobKind> JobKindFromName(std::string_view name) {
+  for (JobKind k : {JobKind::kIngest, JobKind::kRegistration, JobKind::kFit}) {
+    if (NameOf(k) == name) return k;
+  }
+  return std::nullopt;
+}
+
 std::string_view NameOf(JobState state) {
   return kStateNames[static_cast<size_t>(state)];
 }
@@ -62,10 +74,6 @@ std::optional<JobState> JobStateFromName(std::string_view name) {
     if (kStateNames[i] == name) return static_cast<JobState>(i);
   }
   return std::nullopt;
-}
-
-double JobStore::WallClock() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 StatusOr<Job> JobStore::Enqueue(const NewJob& job) {

@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/util/clock.h"
 #include "core/util/ids.h"
 #include "core/util/status.h"
 #include "server/store/database.h"
@@ -30,9 +31,15 @@ enum class JobState { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
 std::string_view NameOf(JobState state);
 std::optional<JobState> JobStateFromName(std::string_view name);
 
+// What a job does; each kind's runner is in server/service/jobs/. The store keeps the kind as
+// its name (a row may name a kind this server does not know: it fails as "job-kind-unknown").
+enum class JobKind { kIngest, kRegistration, kFit };
+std::string_view NameOf(JobKind kind);  // "ingest", "registration", "fit"
+std::optional<JobKind> JobKindFromName(std::string_view name);
+
 struct Job {
   std::string id;
-  std::string kind;
+  std::string kind;  // NameOf(JobKind) for the kinds this server knows
   std::optional<std::string> owner_id, hand_id;
   std::string params = "{}";  // JSON
   JobState state = JobState::kQueued;
@@ -61,9 +68,6 @@ struct NewJob {
 
 class JobStore {
  public:
-  using Clock = std::function<double()>;  // Unix seconds
-  static double WallClock();
-
   explicit JobStore(Database& db, Clock clock = &WallClock) : db_(db), clock_(std::move(clock)) {}
 
   StatusOr<Job> Enqueue(const NewJob& job);

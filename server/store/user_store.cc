@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 
+#include "core/util/clock.h"
 #include "server/store/job_store.h"
 #include "server/store/sha256.h"
 
@@ -26,7 +27,7 @@ StatusOr<NewUser> UserStore::Create(const std::string& name, bool is_admin) {
   Statement s = db_.Prepare(
       "INSERT INTO users (id, name, token_hash, is_admin, created_at) VALUES (?, ?, ?, ?, ?)");
   s.Bind(1, out.user.id).Bind(2, name).Bind(3, Sha256::Of(out.token));
-  s.Bind(4, is_admin ? 1 : 0).Bind(5, JobStore::WallClock());
+  s.Bind(4, is_admin ? 1 : 0).Bind(5, WallClock());
   if (Status st = s.Run(); !st.ok()) {
     if (st.reason() == "database-constraint") {
       return Status(StatusCode::kAlreadyExists, "user-exists",

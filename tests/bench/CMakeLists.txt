@@ -1,6 +1,6 @@
 # Benchmarks: programs that print their figures (tests/bench/run.sh runs them). Not tests.
 add_executable(registration_bench registration_bench.cc)
-target_link_libraries(registration_bench PRIVATE handkin_server handkin_warnings)
+target_link_libraries(registration_bench PRIVATE handkin_core handkin_warnings)
 
 # The peer baseline is built only where Open3D 0.16 is installed (tests/bench/run.sh installs
 # libopen3d-dev).
@@ -14,7 +14,7 @@ else()
 endif()
 
 add_executable(fitting_bench fitting_bench.cc)
-target_link_libraries(fitting_bench PRIVATE handkin_server handkin_warnings)
+target_link_libraries(fitting_bench PRIVATE handkin_core handkin_warnings)
 
 add_executable(service_bench service_bench.cc)
 target_link_libraries(service_bench PRIVATE handkin_test_support handkin_warnings)

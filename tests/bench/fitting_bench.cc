@@ -14,8 +14,9 @@
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_poses.h"
 #include "core/util/statistics.h"
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {
@@ -55,7 +56,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
   std::array<std::vector<double>, 3> preset_dof;
   for (int seed = 1; seed <= seeds; ++seed) {
     const PoseSet poses =
-        PoseSet::NoisyFromTruth(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(seed));
+        NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(seed));
     HandFitOptions o;
     o.limits = {3.0, 1.5};
     auto start = std::chrono::steady_clock::now();
@@ -133,7 +134,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
   Row("MCP centre, SCoRE", MeanMax(centre_score, "mm"));
 
   // The joint refinement on rotations and translations (off by default), seed 1.
-  const PoseSet poses = PoseSet::NoisyFromTruth(truth, DegToRad(noise_deg), noise_mm, 1);
+  const PoseSet poses = NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, 1);
   HandFitOptions o;
   o.limits = {3.0, 1.5};
   o.joint.loocv = false;

@@ -23,8 +23,8 @@
 #include "core/phantom/phantom.h"
 #include "core/registration/repeatability.h"
 #include "core/util/statistics.h"
+#include "core/util/thread_pool.h"
 #include "core/volume/volume.h"
-#include "server/thread_pool.h"
 
 #ifdef HANDKIN_HAVE_OPEN3D
 #include <open3d/geometry/PointCloud.h>

@@ -914,7 +914,7 @@ std::vector<Row> BadInputTable::BadRows() const {
       {.name = "an unknown token", .method = "GET", .target = h,
        .headers = {{"Authorization", "Bearer hk_" + std::string(64, '0')}}, .status = 401,
        .reason = "token-invalid", .as = As::kNobody},
-      // reason from api/v1_routes.cc (Authenticate)
+      // reason from api/routes/route_table.cc (Authenticate)
       {.name = "another authentication scheme", .method = "GET", .target = h,
        .headers = {{"Authorization", "Basic YWxpY2U6c2VjcmV0"}}, .status = 401,
        .reason = "token-invalid", .as = As::kNobody},
@@ -1357,7 +1357,7 @@ std::vector<Row> BadInputTable::BadRows() const {
       {.name = "an image on another grid than the stored labels", .method = "PUT",
        .target = image00, .body_file = PhantomFile("p01_image.nii.gz"), .status = 400,
        .reason = "image-grid-mismatch"},
-      // reason from api/v1_routes.cc (CheckClaimedChecksum)
+      // reason from api/routes/route_helpers.cc (CheckedUpload)
       {.name = "a wrong ?sha256=", .method = "PUT",
        .target = labels08 + "?sha256=" + std::string(64, '0'), .body_file = p00_labels,
        .status = 400, .reason = "upload-checksum-mismatch"},
@@ -1415,7 +1415,7 @@ std::vector<Row> BadInputTable::BadRows() const {
        .status = 400, .reason = "posture-name-invalid"},
 
       // ---- Motion capture (reasons from core/mocap/marker_trajectories.cc, segment_poses.cc,
-      //      api/v1_routes.cc MocapOptions, server/service/sqlite_backend.cc PutMocap) ---------
+      //      api/routes/mocap_routes.cc MocapOptions, server/service/sqlite_backend.cc PutMocap) ---------
       {.name = "mocap: an empty file", .method = "PUT", .target = mocap, .status = 400,
        .reason = "upload-empty"},
       {.name = "mocap: a TRC with a bad header", .method = "PUT", .target = mocap,
@@ -1486,7 +1486,7 @@ std::vector<Row> BadInputTable::BadRows() const {
        .status = 404, .reason = "model-not-found"},
       {.name = "the report of an unknown model", .method = "GET",
        .target = "/v1/models/nope/report", .status = 404, .reason = "model-not-found"},
-      // reason from api/v1_routes.cc (comparison)
+      // reason from api/routes/report_routes.cc (comparison)
       {.name = "a comparison without mocap=", .method = "GET",
        .target = "/v1/models/nope/comparison", .status = 400, .reason = "query-invalid"},
       {.name = "a comparison as XML", .method = "GET",

@@ -88,6 +88,18 @@ class Service : public ::testing::Test {
     return j;
   }
 
+  // The document as the server sent it, checked against its JSON Schema in docs/schemas/
+  // (scripts/check-schema.py): what docs/design.md promises is what a client gets.
+  void ExpectFollowsSchema(const nlohmann::json& document, const std::string& schema) {
+    const std::string file = dir_.File(schema + ".document.json");
+    testing::WriteFile(file, document.dump());
+    const std::string out = dir_.File(schema + ".check.log");
+    const std::string command = fmt::format(
+        "python3 {0}/scripts/check-schema.py {0}/docs/schemas/{1}.schema.json {2} >{3} 2>&1",
+        HANDKIN_SOURCE_DIR, schema, file, out);
+    EXPECT_EQ(std::system(command.c_str()), 0) << schema << ":\n" << testing::ReadFile(out);
+  }
+
   static testing::TempDir* phantom_;
   testing::TempDir dir_;
   std::string data_, alice_, bob_;
@@ -135,6 +147,8 @@ TEST_F(Service, UploadRegisterFitDownload) {
   const nlohmann::json poses =
       server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json();
   ASSERT_EQ(poses["poses"].size(), 12u);  // 3 postures x 4 bones
+  ExpectFollowsSchema(done, "job");
+  ExpectFollowsSchema(poses, "pose");
 
   const HttpResult fit =
       server_->Request("POST", "/v1/hands/" + hand + "/models", alice_, R"({"preset": "complex"})");
@@ -146,6 +160,8 @@ TEST_F(Service, UploadRegisterFitDownload) {
   ASSERT_EQ(model.status, 200);
   const nlohmann::json m = model.Json();
   EXPECT_EQ(m["hand"], hand);
+  ExpectFollowsSchema(fitted, "job");
+  ExpectFollowsSchema(m, "model");
   int fitted_joints = 0;
   for (const auto& j : m["joints"]) fitted_joints += j["fitted"].get<bool>();
   EXPECT_EQ(fitted_joints, 2);  // MCP3 and PIP3: the bones uploaded (DIP3 too, with PD3)

@@ -49,6 +49,7 @@ handkin_test_suite(core_fitting_phantom_test unit
 handkin_test(server_store_test unit
   store/job_store_test.cc
   store/worker_test.cc)
+target_link_libraries(server_store_test PRIVATE handkin_server)
 
 handkin_test(core_io_test unit
   io/model_io_test.cc)
@@ -63,7 +64,10 @@ target_link_libraries(core_export_test PRIVATE pugixml::pugixml PNG::PNG)
 
 handkin_test(api_test unit
   api/parsers_test.cc
+  api/problem_test.cc
+  api/route_table_test.cc
   api/requests_test.cc)
+target_link_libraries(api_test PRIVATE handkin_api)
 
 handkin_test(core_mocap_test unit
   mocap/marker_trajectories_test.cc

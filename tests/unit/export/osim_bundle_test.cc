@@ -13,7 +13,7 @@
 #include "core/export/bone_mesh.h"
 #include "core/export/vtp_writer.h"
 #include "core/phantom/phantom.h"
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 #include "tests/support/osim_checks.h"
 #include "tests/support/temp_dir.h"
 

@@ -16,8 +16,10 @@
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
 #include "core/io/model_json.h"
+#include "core/io/pose_set_json.h"
 #include "core/phantom/phantom.h"
-#include "server/thread_pool.h"
+#include "core/phantom/truth_poses.h"
+#include "core/util/thread_pool.h"
 #include "tests/support/temp_dir.h"
 
 namespace handkin {
@@ -36,13 +38,13 @@ const Fitted& F() {
     options.postures.count = 20;
     options.model.sdf_spacing_mm = 1.0;
     const PhantomTruth truth = SimulateTruth(options, pool).value();
-    const PoseSet poses = PoseSet::NoisyFromTruth(truth, DegToRad(1.0), 0.1, 4);
+    const PoseSet poses = NoisyTruthPoses(truth, DegToRad(1.0), 0.1, 4);
     HandFitOptions o;
     o.joint.loocv = false;
     Fitted out;
     out.fit = FitHand(poses, o, pool, progress).value();
     out.model = ModelJson(out.fit, poses, {"m", "h", nullptr});
-    out.poses = poses.ToJson();
+    out.poses = PoseSetJson(poses);
     return out;
   }();
   return f;

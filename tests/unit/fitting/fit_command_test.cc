@@ -6,7 +6,9 @@
 
 #include "core/fitting/pose_set.h"
 #include "core/geometry/rotation.h"
+#include "core/io/pose_set_json.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_poses.h"
 #include "tests/support/temp_dir.h"
 
 namespace handkin {
@@ -60,8 +62,8 @@ TEST_F(FitCommand, PrintsTheModelJsonOfTheTruth) {
 
 TEST_F(FitCommand, ReadsPoseJsonAsRegistrationWritesIt) {
   // The truth with registration-like error, as pose JSON in two files (postures split).
-  const PoseSet noisy = PoseSet::NoisyFromTruth(*ReadPhantomTruth(Truth()), DegToRad(1.5), 0.15, 5);
-  const nlohmann::json all = noisy.ToJson();
+  const PoseSet noisy = NoisyTruthPoses(*ReadPhantomTruth(Truth()), DegToRad(1.5), 0.15, 5);
+  const nlohmann::json all = PoseSetJson(noisy);
   nlohmann::json first = {{"poses", nlohmann::json::array()}}, second = first;
   for (const auto& pose : all["poses"]) {
     (pose["posture"] < "p11" ? first : second)["poses"].push_back(pose);

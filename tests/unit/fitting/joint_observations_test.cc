@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/geometry/rotation.h"
+#include "core/io/pose_set_json.h"
 
 namespace handkin {
 namespace {
@@ -56,7 +57,7 @@ TEST(PoseSet, JsonRoundTripKeepsPosesSigmasAndStatus) {
   poses.Add("p01", Bone::kMC3, Pose(m, {4, 5, 6}, DegToRad(1.5), 0.2));
   poses.Add("p01", Bone::kPP3, Pose(m, {7, 8, 9}, DegToRad(0.5), 0.1, true));
   PoseSet back;
-  ASSERT_TRUE(back.AddJson(poses.ToJson()).ok());
+  ASSERT_TRUE(AddPoseSetJson(PoseSetJson(poses), &back).ok());
   for (Bone b : {Bone::kMC3, Bone::kPP3}) {
     const BonePose* a = poses.Find("p01", b);
     const BonePose* r = back.Find("p01", b);

@@ -12,7 +12,8 @@
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
 #include "core/phantom/phantom.h"
-#include "server/thread_pool.h"
+#include "core/phantom/truth_poses.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {
@@ -50,8 +51,8 @@ const Fixture& F() {
     PhantomOptions options;
     options.model.sdf_spacing_mm = 1.0;  // the poses do not depend on it
     fx->truth = SimulateTruth(options, pool).value();
-    fx->noisy = PoseSet::NoisyFromTruth(fx->truth, DegToRad(kNoiseDeg), kNoiseMm, 11);
-    fx->exact = PoseSet::FromTruth(fx->truth);
+    fx->noisy = NoisyTruthPoses(fx->truth, DegToRad(kNoiseDeg), kNoiseMm, 11);
+    fx->exact = TruthPoses(fx->truth);
     HandFitOptions o;
     o.limits = kNearNoise;
     fx->noisy_fit = FitHand(fx->noisy, o, pool, progress).value();

@@ -6,8 +6,10 @@
 #include "core/io/json_geometry.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
+#include "core/io/pose_set_json.h"
 #include "core/phantom/phantom.h"
-#include "server/thread_pool.h"
+#include "core/phantom/truth_poses.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {
@@ -19,7 +21,7 @@ TEST(ModelJson, ForwardKinematicsFromTheJsonReproducesThePoses) {
   options.postures.count = 12;
   options.model.sdf_spacing_mm = 1.0;
   const PhantomTruth truth = SimulateTruth(options, pool).value();
-  const PoseSet poses = PoseSet::FromTruth(truth);
+  const PoseSet poses = TruthPoses(truth);
   HandFitOptions o;
   o.limits = {3.0, 1.5};
   o.joint.loocv = false;
@@ -85,7 +87,7 @@ TEST(PoseReview, DiscardingAndBadReviews) {
   EXPECT_EQ(discarded["status"], "discarded");
   EXPECT_EQ(discarded["rotation"], FlaggedPose()["rotation"]);  // the numbers stay as they were
   PoseSet set;
-  ASSERT_TRUE(set.AddJson({{"poses", {discarded}}}).ok());
+  ASSERT_TRUE(AddPoseSetJson({{"poses", {discarded}}}, &set).ok());
   EXPECT_TRUE(set.Find("p01", Bone::kPD5)->discarded);
   for (const nlohmann::json& bad : {nlohmann::json{{"cluster", 2}}, nlohmann::json{{"cluster", -1}},
                                     nlohmann::json{{"discard", "yes"}}, nlohmann::json::object(),

@@ -12,7 +12,8 @@
 #include "core/mocap/comparison.h"
 #include "core/mocap/phantom_markers.h"
 #include "core/mocap/segment_poses.h"
-#include "server/thread_pool.h"
+#include "core/phantom/truth_poses.h"
+#include "core/util/thread_pool.h"
 #include "tests/support/temp_dir.h"
 
 namespace handkin {
@@ -139,8 +140,7 @@ TEST(MocapModel, TheMocapSetFitsOnePalmJointAndThePaperTypes) {
 // Raising the skin artefact raises the MoCap model's residuals; against MRI-like poses of the
 // same hand the comparison's t-test reports it.
 TEST(MocapComparison, ResidualsGrowWithTheSkinArtefact) {
-  const nlohmann::json mri =
-      FitModel(PoseSet::NoisyFromTruth(Truth(), DegToRad(0.5), 0.05, 3), "mocap");
+  const nlohmann::json mri = FitModel(NoisyTruthPoses(Truth(), DegToRad(0.5), 0.05, 3), "mocap");
   std::vector<double> rot, trans;
   nlohmann::json last;
   for (double artefact : {0.0, 3.0, 8.0}) {

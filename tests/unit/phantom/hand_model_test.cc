@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "core/geometry/rotation.h"
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {

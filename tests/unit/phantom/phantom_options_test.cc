@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "core/phantom/phantom.h"
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {

@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/geometry/rotation.h"
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {

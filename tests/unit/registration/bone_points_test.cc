@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {

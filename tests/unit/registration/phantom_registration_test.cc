@@ -9,8 +9,8 @@
 #include "core/phantom/phantom.h"
 #include "core/registration/repeatability.h"
 #include "core/util/statistics.h"
+#include "core/util/thread_pool.h"
 #include "core/volume/volume.h"
-#include "server/thread_pool.h"
 #include "tests/support/temp_dir.h"
 
 namespace handkin {

@@ -10,7 +10,7 @@
 #include "core/geometry/rotation.h"
 #include "core/phantom/bone_meshes.h"
 #include "core/util/random.h"
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 
 namespace handkin {
 namespace {

@@ -17,7 +17,7 @@ namespace {
 class FakeClock {
  public:
   double now = 1000;
-  JobStore::Clock Get() {
+  Clock Get() {
     return [this] { return now; };
   }
 };

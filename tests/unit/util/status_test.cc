@@ -2,10 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
-#include "api/problem.h"
-
 namespace handkin {
 namespace {
 
@@ -33,16 +29,6 @@ TEST(StatusOr, PropagatesErrorsThroughTheMacros) {
   EXPECT_EQ(*Quarter(8), 2);
   EXPECT_EQ(Quarter(6).status().reason(), "odd");
   EXPECT_EQ(Quarter(5).status().reason(), "odd");
-}
-
-TEST(Problem, MapsStatusToProblemJsonWithAStableType) {
-  const auto j = api::ProblemJson(InvalidArgumentError("labels-missing", "no PD5"), "/v1/x");
-  EXPECT_EQ(j["type"], "https://handkin.dev/problems/labels-missing");
-  EXPECT_EQ(j["status"], 400);
-  EXPECT_EQ(j["detail"], "no PD5");
-  EXPECT_EQ(j["instance"], "/v1/x");
-  EXPECT_EQ(api::HttpStatusOf(StatusCode::kNotFound), 404);
-  EXPECT_EQ(api::HttpStatusOf(StatusCode::kResourceExhausted), 413);
 }
 
 }  // namespace

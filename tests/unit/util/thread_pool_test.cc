@@ -1,4 +1,4 @@
-#include "server/thread_pool.h"
+#include "core/util/thread_pool.h"
 
 #include <gtest/gtest.h>
 

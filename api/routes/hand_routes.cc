@@ -1,0 +1,53 @@
+// /v1/hands: create, list, read and delete a hand.
+#include "api/routes/route_helpers.h"
+#include "api/routes/route_table.h"
+
+namespace handkin::api {
+
+void AppendHandRoutes(Backend& b, RouteTable* table) {
+  table->push_back({
+      .method = "POST",
+      .path = "/v1/hands",
+      .summary = "Create a hand {name, reference_posture?, description?}",
+      .success = 201,
+      .body = BodyKind::kJson,
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.CreateHand(c.who(), body));
+        return Created(hand, "/v1/hands/" + hand["id"].get<std::string>());
+      },
+  });
+  table->push_back({
+      .method = "GET",
+      .path = "/v1/hands",
+      .summary = "List your hands (page_size 1-500, default 50; page_token)",
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(c.request));
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hands, b.ListHands(c.who(), page));
+        return Response::Json(200, hands);
+      },
+  });
+  table->push_back({
+      .method = "GET",
+      .path = "/v1/hands/{hand}",
+      .summary = "Read a hand",
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.GetHand(c.who(), c.Param("hand")));
+        return Response::Json(200, hand);
+      },
+  });
+  table->push_back({
+      .method = "DELETE",
+      .path = "/v1/hands/{hand}",
+      .summary = "Delete a hand with its postures, poses and models",
+      .success = 204,
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_RETURN_IF_ERROR(b.DeleteHand(c.who(), c.Param("hand")));
+        Response r;
+        r.status = 204;
+        return r;
+      },
+  });
+}
+
+}  // namespace handkin::api

@@ -1,0 +1,27 @@
+// /v1/jobs/{job}: what a script polls (state, progress, result or error) and cancels.
+#include "api/routes/route_table.h"
+
+namespace handkin::api {
+
+void AppendJobRoutes(Backend& b, RouteTable* table) {
+  table->push_back({
+      .method = "GET",
+      .path = "/v1/jobs/{job}",
+      .summary = "A job: state, progress, result or error",
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.GetJob(c.who(), c.Param("job")));
+        return Response::Json(200, job);
+      },
+  });
+  table->push_back({
+      .method = "DELETE",
+      .path = "/v1/jobs/{job}",
+      .summary = "Cancel a job",
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.CancelJob(c.who(), c.Param("job")));
+        return Response::Json(200, job);
+      },
+  });
+}
+
+}  // namespace handkin::api

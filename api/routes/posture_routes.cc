@@ -1,0 +1,111 @@
+// /v1/hands/{hand}/postures: a posture's label map and image, uploaded as raw bodies (PUT) or
+// together from the web form (POST multipart/form-data); listing and reading postures.
+#include <filesystem>
+
+#include "api/multipart.h"
+#include "api/routes/route_helpers.h"
+#include "api/routes/route_table.h"
+
+namespace handkin::api {
+namespace {
+
+// The web form's body: a "posture" field, "labels" and/or "image" files, "labels_mapping".
+// The parts' files are removed when the call ends, stored or not (the store keeps copies).
+StatusOr<Response> PostForm(Backend& b, const Call& c) {
+  const Request& r = c.request;
+  HANDKIN_ASSIGN_OR_RETURN(const std::string boundary,
+                           MultipartBoundary(r.Header("content-type").value_or("")));
+  const std::string dir = std::filesystem::path(r.body_file).parent_path().string();
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<FormPart> parts,
+                           SplitMultipart(r.body_file, boundary, dir));
+  struct Cleanup {
+    const std::vector<FormPart>& parts;
+    ~Cleanup() {
+      std::error_code ec;
+      for (const FormPart& f : parts)
+        if (!f.path.empty()) std::filesystem::remove(f.path, ec);
+    }
+  } cleanup{parts};
+  std::string posture;
+  std::optional<std::string> mapping;
+  for (const FormPart& f : parts) {
+    if (f.name == "posture") posture = f.value;
+    if (f.name == "labels_mapping" && !f.value.empty()) mapping = f.value;
+  }
+  if (posture.empty()) {
+    return InvalidArgumentError("multipart-invalid", "the form needs a posture field");
+  }
+  std::vector<PostureUpload> files;
+  for (const FormPart& f : parts) {
+    if ((f.name == "labels" || f.name == "image") && !f.path.empty())
+      files.push_back({f.name, {f.path, f.size, ""}});
+  }
+  if (files.empty()) {
+    return InvalidArgumentError("multipart-invalid", "the form needs a labels or an image file");
+  }
+  // Labels and image stored together or not at all.
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json result,
+                           b.PutPostureFiles(c.who(), c.Param("hand"), posture, files, mapping));
+  return Response::Json(200, result);
+}
+
+RouteHandler PutFile(Backend& b, std::string kind) {
+  return [&b, kind = std::move(kind)](const Call& c) -> StatusOr<Response> {
+    HANDKIN_ASSIGN_OR_RETURN(const Upload upload, CheckedUpload(c.request));
+    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json posture,
+                             b.PutPostureFile(c.who(), c.Param("hand"), c.Param("posture"), kind,
+                                              upload, QueryParam(c.request, "labels")));
+    return Response::Json(200, posture);
+  };
+}
+
+}  // namespace
+
+void AppendPostureRoutes(Backend& b, RouteTable* table) {
+  table->push_back({
+      .method = "PUT",
+      .path = "/v1/hands/{hand}/postures/{posture}/labels",
+      .summary = "Upload a posture's label map (.nii, .nii.gz, .nrrd, .seg.nrrd) as the raw "
+                 "body; query labels=MC1:1,PP1:2,... overrides the mapping",
+      .body = BodyKind::kFile,
+      .handler = PutFile(b, "labels"),
+  });
+  table->push_back({
+      .method = "PUT",
+      .path = "/v1/hands/{hand}/postures/{posture}/image",
+      .summary = "Upload a posture's grey-value image on the label map's grid",
+      .body = BodyKind::kFile,
+      .handler = PutFile(b, "image"),
+  });
+  table->push_back({
+      .method = "POST",
+      .path = "/v1/hands/{hand}/postures",
+      .summary =
+          "multipart/form-data: a posture field and labels and/or image files (the web form)",
+      .body = BodyKind::kMultipart,
+      .handler = [&b](const Call& c) { return PostForm(b, c); },
+  });
+  table->push_back({
+      .method = "GET",
+      .path = "/v1/hands/{hand}/postures",
+      .summary = "Postures: files, bones found, problems (page_size 1-1000, default 200)",
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(c.request, 200, 1000));
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json list,
+                                 b.ListPostures(c.who(), c.Param("hand"), page));
+        return Response::Json(200, list);
+      },
+  });
+  table->push_back({
+      .method = "GET",
+      .path = "/v1/hands/{hand}/postures/{posture}",
+      .summary = "One posture",
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json posture,
+                                 b.GetPosture(c.who(), c.Param("hand"), c.Param("posture")));
+        return Response::Json(200, posture);
+      },
+  });
+}
+
+}  // namespace handkin::api

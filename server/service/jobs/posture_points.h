@@ -1,0 +1,33 @@
+// What ingest and registration share: a hand's postures with their stored files, and a
+// posture's bone points (read from the point store, or extracted and stored).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/registration/bone_points.h"
+#include "core/util/parallel.h"
+#include "core/util/status.h"
+#include "core/volume/volume.h"
+#include "server/service/sqlite_backend.h"
+
+namespace handkin {
+
+// A posture with a label map: its name, the stored files' paths and where its points go.
+struct PostureFiles {
+  std::string name;
+  std::string labels, image;  // paths; image may be empty
+  std::optional<std::string> mapping;
+  std::string points;  // where its point sets are (or go)
+};
+
+// The hand's postures that have a label map, by name.
+StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database& db,
+                                               const std::string& hand);
+
+// The posture's bone points: stored by its ingest, or extracted now (and stored).
+StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLimits& limits,
+                                           ParallelFor& pool);
+
+}  // namespace handkin

@@ -1,0 +1,82 @@
+// Registration (eqs. 1-6): every posture's bones against the reference posture's; one pose
+// row per (posture, bone), replaced when the job runs again.
+#include <fmt/format.h>
+
+#include "api/requests.h"
+#include "core/io/json_parse.h"
+#include "core/io/pose_json.h"
+#include "core/registration/registration.h"
+#include "server/service/jobs/job_kind.h"
+#include "server/service/jobs/posture_points.h"
+
+namespace handkin {
+
+// Every posture without poses yet (or all, after an interruption: rows are replaced), against
+// the reference posture. Result: {"postures": n, "poses": m}.
+StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
+  SqliteBackend& backend = c.backend;
+  Database& db = c.db;
+  const Job& job = c.job;
+  JobProgress& progress = c.progress;
+  ParallelFor& pool = c.pool;
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json params, ParseJson(job.params));
+  // Checked again here: a job queued by an older server (or written by hand) is data too.
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json checked, api::RegistrationParams(params));
+  if (!params.contains("reference_posture") || !params["reference_posture"].is_string())
+    return InvalidArgumentError("job-params-invalid", "a registration names its reference");
+  const std::string reference_name = params["reference_posture"].get<std::string>();
+  RegistrationOptions options;
+  options.repeats = static_cast<int>(checked.value("repeats", int64_t{options.repeats}));
+  options.seed = static_cast<uint64_t>(checked.value("seed", static_cast<int64_t>(options.seed)));
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
+                           PosturesOf(backend, db, *job.hand_id));
+  const PostureFiles* reference = nullptr;
+  std::vector<const PostureFiles*> todo;
+  for (const PostureFiles& p : postures) {
+    if (p.name == reference_name) {
+      reference = &p;
+      continue;
+    }
+    Statement done = db.Prepare("SELECT COUNT(*) FROM poses WHERE hand_id = ? AND posture = ?");
+    done.Bind(1, *job.hand_id).Bind(2, p.name);
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, done.Step());
+    if (row && done.Int(0) == 0) todo.push_back(&p);
+  }
+  if (!reference) {
+    return FailedPreconditionError("reference-posture-missing",
+                                   fmt::format("no label map for {}", reference_name));
+  }
+  const int64_t total = static_cast<int64_t>(todo.size()) + 1;
+  progress.Report(0, total, "reading the reference posture");
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> ref_points,
+                           PointsOf(*reference, backend.UploadLimits(), pool));
+  std::vector<ReferenceBone> ref;
+  for (BonePoints& b : ref_points) ref.push_back(PrepareReferenceBone(std::move(b), options));
+
+  int64_t poses = 0;
+  for (size_t i = 0; i < todo.size(); ++i) {
+    if (progress.IsCancelled()) return CancelledError("registration stopped");
+    progress.Report(static_cast<int64_t>(i) + 1, total, todo[i]->name);
+    HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points,
+                             PointsOf(*todo[i], backend.UploadLimits(), pool));
+    const std::vector<BonePoseEstimate> estimates =
+        RegisterPosture(ref, points, todo[i]->name, options, pool);
+    if (progress.IsCancelled()) return CancelledError("registration stopped");
+    WriteTransaction tx(db);
+    HANDKIN_RETURN_IF_ERROR(tx.status());
+    for (const BonePoseEstimate& e : estimates) {
+      Statement s = db.Prepare(
+          "INSERT INTO poses (hand_id, posture, bone, pose, job_id, updated_at) "
+          "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (hand_id, posture, bone) DO UPDATE SET "
+          "pose = excluded.pose, job_id = excluded.job_id, updated_at = excluded.updated_at");
+      s.Bind(1, *job.hand_id).Bind(2, todo[i]->name).Bind(3, std::string(NameOf(e.bone)));
+      s.Bind(4, DumpJson(PoseEstimateJson(e))).Bind(5, job.id).Bind(6, WallClock());
+      HANDKIN_RETURN_IF_ERROR(s.Run());
+      ++poses;
+    }
+    HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  }
+  return nlohmann::json{{"postures", todo.size()}, {"poses", poses}};
+}
+
+}  // namespace handkin
