@@ -41,6 +41,15 @@ add_library(handkin_core STATIC
   volume/volume_reader.cc
   volume/volume_writer.cc
   kinematics/joint_type.cc
+  kinematics/joint_types/shared_starts.cc
+  kinematics/joint_types/hinge_1a.cc
+  kinematics/joint_types/coupled_hinge_2cia.cc
+  kinematics/joint_types/condyloid_2oia.cc
+  kinematics/joint_types/oblique_condyloid_2ia.cc
+  kinematics/joint_types/saddle_2ona.cc
+  kinematics/joint_types/oblique_saddle_2na.cc
+  kinematics/joint_types/ball_3oia.cc
+  kinematics/joint_types/saddle_pivot_3ona.cc
   kinematics/joint_axes.cc
   kinematics/motion_role.cc
   kinematics/forward_kinematics.cc
@@ -65,15 +74,6 @@ add_library(handkin_core STATIC
   registration/repeatability.cc
   fitting/pose_set.cc
   fitting/joint_observations.cc
-  fitting/joint_types/joint_type_fit.cc
-  fitting/joint_types/hinge_1a.cc
-  fitting/joint_types/coupled_hinge_2cia.cc
-  fitting/joint_types/condyloid_2oia.cc
-  fitting/joint_types/oblique_condyloid_2ia.cc
-  fitting/joint_types/saddle_2ona.cc
-  fitting/joint_types/oblique_saddle_2na.cc
-  fitting/joint_types/ball_3oia.cc
-  fitting/joint_types/saddle_pivot_3ona.cc
   fitting/rotation_fit.cc
   fitting/joint_refinement.cc
   fitting/solver_support.cc

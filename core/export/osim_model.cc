@@ -302,29 +302,37 @@ class OsimWriter {
     const JointAxes& a = model_.axes[Index(j)];
     const JointTypeInfo& type = InfoOf(a.type);
     const std::vector<Coordinate>& coords = model_.joint_coordinates[Index(j)];
-    if (a.type == JointType::k1a) {
-      const RigidTransform at{FrameWithZ(a.axes[0].direction, axes_.col(0)), a.axes[0].point};
-      pugi::xml_node p = joints_.append_child("PinJoint");
-      p.append_attribute("name") = name.c_str();
-      AddFrames(p, parent, tp, child, tc, at);
-      AddCoordinate(p.append_child("coordinates"), coords.at(0));
-      return;
-    }
-    if (type.intersecting) {
-      const RigidTransform at{axes_, a.axes[0].point};
-      std::vector<Eigen::Vector3d> dirs;
-      for (const JointAxis& x : a.axes) dirs.push_back(x.direction);
-      std::vector<std::pair<int, double>> drive;
-      if (type.coupled) {
-        drive = {{0, 1.0}, {0, a.coupling}};
-      } else {
-        for (int k = 0; k < type.dof; ++k) drive.push_back({k, 1.0});
+    switch (type.osim) {
+      case OsimJoint::kPinJoint: {
+        const RigidTransform at{FrameWithZ(a.axes[0].direction, axes_.col(0)), a.axes[0].point};
+        pugi::xml_node p = joints_.append_child("PinJoint");
+        p.append_attribute("name") = name.c_str();
+        AddFrames(p, parent, tp, child, tc, at);
+        AddCoordinate(p.append_child("coordinates"), coords.at(0));
+        return;
       }
-      AddCustom(name, parent, tp, child, tc, at, dirs, coords, drive);
-      return;
+      case OsimJoint::kCustomJoint: {
+        const RigidTransform at{axes_, a.axes[0].point};
+        std::vector<Eigen::Vector3d> dirs;
+        for (const JointAxis& x : a.axes) dirs.push_back(x.direction);
+        std::vector<std::pair<int, double>> drive;
+        if (type.coupled) {
+          drive = {{0, 1.0}, {0, a.coupling}};
+        } else {
+          for (int k = 0; k < type.dof; ++k) drive.push_back({k, 1.0});
+        }
+        AddCustom(name, parent, tp, child, tc, at, dirs, coords, drive);
+        return;
+      }
+      case OsimJoint::kJointChain: AddJointChain(name, parent, tp, child, tc, a, coords); return;
     }
-    // Axes that do not meet: a joint per axis, link bodies in between, each link's frame the
-    // joint frame of its axis.
+  }
+
+  // Axes that do not meet: a joint per axis, link bodies in between, each link's frame the
+  // joint frame of its axis.
+  void AddJointChain(const std::string& name, const std::string& parent, const RigidTransform& tp,
+                     const std::string& child, const RigidTransform& tc, const JointAxes& a,
+                     const std::vector<Coordinate>& coords) {
     std::string from = parent;
     RigidTransform from_frame = tp;
     for (size_t k = 0; k < a.axes.size(); ++k) {

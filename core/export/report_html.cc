@@ -7,10 +7,17 @@
 #include <map>
 #include <vector>
 
+#include "core/kinematics/joint_type.h"
 #include "core/mocap/comparison.h"
 
 namespace handkin {
 namespace {
+
+// "condyloid" for "2oia" (the joint type's entry), empty for a name this build does not know.
+std::string DisplayNameOf(const std::string& type) {
+  const std::optional<JointType> t = JointTypeFromName(type);
+  return t ? std::string(InfoOf(*t).display_name) : std::string();
+}
 
 std::string Escape(const std::string& s) {
   std::string out;
@@ -191,11 +198,12 @@ std::string ReportHtml(const nlohmann::json& r) {
       "<th>LOOCV rot.</th><th>LOOCV trans.</th></tr>";
   for (const auto& j : r["joints"]) {
     html += fmt::format(
-        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-        "<td>{}</td><td>{}</td></tr>",
-        Escape(j["name"].get<std::string>()), Escape(j["type"].get<std::string>()),
-        j["dof"].get<int>(), Num(j["rot_mean_deg"]), Num(j["rot_max_deg"]), Num(j["trans_mean_mm"]),
-        Num(j["trans_max_mm"]), Num(j["loocv_rot_mean_deg"]), Num(j["loocv_trans_mean_mm"]));
+        "<tr><td>{}</td><td title=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+        "<td>{}</td><td>{}</td><td>{}</td></tr>",
+        Escape(j["name"].get<std::string>()), DisplayNameOf(j["type"].get<std::string>()),
+        Escape(j["type"].get<std::string>()), j["dof"].get<int>(), Num(j["rot_mean_deg"]),
+        Num(j["rot_max_deg"]), Num(j["trans_mean_mm"]), Num(j["trans_max_mm"]),
+        Num(j["loocv_rot_mean_deg"]), Num(j["loocv_trans_mean_mm"]));
   }
   html +=
       "</table><h2>Ranges of motion</h2><table><tr><th>coordinate</th><th>min (deg)</th>"

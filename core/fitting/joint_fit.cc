@@ -45,13 +45,14 @@ struct FittedMotion {
 
 FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
                        const RotationFitOptions& o, bool refine, const FittedMotion* warm) {
-  // 3ona: rotations leave the frame free and only the translations decide it, so it is always
-  // refined jointly, from each start.
-  refine = refine || type == JointType::k3ona;
+  // A frame the rotations leave free (3ona) only the translations decide: such a type is
+  // always refined jointly, from each start.
+  const bool frame_from_translations = InfoOf(type).frame_from_translations;
+  refine = refine || frame_from_translations;
   std::vector<FittedMotion> candidates;
   if (warm && refine) {
     candidates.push_back(*warm);
-  } else if (type == JointType::k3ona) {
+  } else if (frame_from_translations) {
     for (RotationFit& fit : FitRotationsFromEachStart(obs.rows, type, skip, o)) {
       FittedMotion m{std::move(fit), {}};
       m.points = FitAxisPositions(obs, type, m.rotation.axes, 0.0, m.rotation.q, skip);
@@ -182,7 +183,7 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
         FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, o.refine_jointly, &full);
     const JointAxes axes = AxesOf(type, left.rotation.axes, left.points, left.rotation.coupling);
     const std::vector<double> q =
-        o.refine_jointly || type == JointType::k3ona
+        o.refine_jointly || InfoOf(type).frame_from_translations
             ? FitAnglesJointly(obs.rows[j], obs.child_centroid, type, left.rotation.axes,
                                left.points, left.rotation.coupling, rot.q[j], o.loocv_rotation)
             : FitAngles(obs.rows[j].rotation, type, left.rotation.axes, left.rotation.coupling,

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <memory>
 
-#include "core/fitting/joint_types/joint_type_fit.h"
 #include "core/fitting/rotation_jet.h"
 #include "core/fitting/solver_support.h"
 
@@ -80,19 +79,25 @@ ceres::CostFunction* MakeCost(const JointObservation& row, const Eigen::Vector3d
   return new ceres::AutoDiffCostFunction<F, 6, kAxesBlock, kPointsBlock, 1, kDof>(f);
 }
 
+// The cost of one joint type, chosen by the type's properties (its entry in
+// core/kinematics/joint_types/): its axes, whether they form a frame, meet, are coupled.
 ceres::CostFunction* JointCost(JointType type, const JointObservation& row,
                                const Eigen::Vector3d& centroid) {
-  switch (type) {
-    case JointType::k1a: return MakeCost<1, false, true, false>(row, centroid);
-    case JointType::k2cia: return MakeCost<2, true, true, true>(row, centroid);
-    case JointType::k2oia: return MakeCost<2, true, true, false>(row, centroid);
-    case JointType::k2ia: return MakeCost<2, false, true, false>(row, centroid);
-    case JointType::k2ona: return MakeCost<2, true, false, false>(row, centroid);
-    case JointType::k2na: return MakeCost<2, false, false, false>(row, centroid);
-    case JointType::k3oia: return MakeCost<3, true, true, false>(row, centroid);
-    case JointType::k3ona: return MakeCost<3, true, false, false>(row, centroid);
+  const JointTypeInfo& t = InfoOf(type);
+  const bool frame = t.parametrisation == AxisParametrisation::kOrthonormalFrame;
+  if (t.axes == 1) return MakeCost<1, false, true, false>(row, centroid);
+  if (t.coupled) return MakeCost<2, true, true, true>(row, centroid);
+  if (t.axes == 2 && frame) {
+    return t.intersecting ? MakeCost<2, true, true, false>(row, centroid)
+                          : MakeCost<2, true, false, false>(row, centroid);
   }
-  return nullptr;
+  if (t.axes == 2) {
+    return t.intersecting ? MakeCost<2, false, true, false>(row, centroid)
+                          : MakeCost<2, false, false, false>(row, centroid);
+  }
+  // Three axes come as orthonormal frames only.
+  return t.intersecting ? MakeCost<3, true, true, false>(row, centroid)
+                        : MakeCost<3, true, false, false>(row, centroid);
 }
 
 // The parameter blocks of one joint: axes (a frame's quaternion, or unit vectors), points
@@ -106,7 +111,7 @@ struct Blocks {
   Blocks(JointType t, const std::vector<Eigen::Vector3d>& directions,
          const std::vector<Eigen::Vector3d>& pts, double c)
       : type(t),
-        frame(FitOf(t).parametrisation == AxisParametrisation::kOrthonormalFrame),
+        frame(InfoOf(t).parametrisation == AxisParametrisation::kOrthonormalFrame),
         coupling(c) {
     if (frame) {
       const std::array<double, 4> quaternion = FrameQuaternion(directions);

@@ -10,7 +10,6 @@
 #include <array>
 #include <cmath>
 
-#include "core/fitting/joint_types/joint_type_fit.h"
 #include "core/fitting/rotation_jet.h"
 #include "core/fitting/solver_support.h"
 #include "core/geometry/rotation.h"
@@ -83,7 +82,7 @@ RotationFit SolveFrom(std::span<const JointObservation> rows, JointType type, in
                       const std::vector<std::vector<double>>* start_q,
                       const RotationFitOptions& o) {
   const JointTypeInfo& info = InfoOf(type);
-  const bool frame = FitOf(type).parametrisation == AxisParametrisation::kOrthonormalFrame;
+  const bool frame = InfoOf(type).parametrisation == AxisParametrisation::kOrthonormalFrame;
   const std::vector<Eigen::Vector3d> axes = Normalised(start_axes, frame, info.axes);
 
   std::vector<double> p;
@@ -207,7 +206,7 @@ std::vector<RotationFit> FitRotationsFromEachStart(std::span<const JointObservat
                                                    const RotationFitOptions& options) {
   std::vector<RotationFit> fits;
   const Eigen::Matrix3d e = HelicalDirections(rows, skip);
-  for (const auto& start : FitOf(type).starts(e)) {
+  for (const auto& start : InfoOf(type).starts(e)) {
     fits.push_back(SolveFrom(rows, type, skip, start, 0.0, nullptr, options));
   }
   return fits;

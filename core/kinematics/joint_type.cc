@@ -2,35 +2,34 @@
 
 #include <array>
 
+#include "core/kinematics/joint_types/joint_type_entries.h"
+
 namespace handkin {
 namespace {
 
-constexpr std::array<JointTypeInfo, kJointTypeCount> kTypes = {{
-    {JointType::k1a, "1a", 1, 1, true, true, false},
-    {JointType::k2cia, "2cia", 2, 1, true, true, true},
-    {JointType::k2oia, "2oia", 2, 2, true, true, false},
-    {JointType::k2ia, "2ia", 2, 2, false, true, false},
-    {JointType::k2ona, "2ona", 2, 2, true, false, false},
-    {JointType::k2na, "2na", 2, 2, false, false, false},
-    {JointType::k3oia, "3oia", 3, 3, true, true, false},
-    {JointType::k3ona, "3ona", 3, 3, true, false, false},
-}};
+// In JointType's order (checked by tests/unit/kinematics/joint_type_table_test.cc).
+const std::array<const JointTypeInfo*, kJointTypeCount> kTypes = {
+    &kHinge1a,    &kCoupledHinge2cia, &kCondyloid2oia, &kObliqueCondyloid2ia,
+    &kSaddle2ona, &kObliqueSaddle2na, &kBall3oia,      &kSaddlePivot3ona,
+};
 
 }  // namespace
 
-std::span<const JointTypeInfo, kJointTypeCount> AllJointTypes() {
+std::span<const JointTypeInfo* const, kJointTypeCount> AllJointTypes() {
   return kTypes;
 }
+
 const JointTypeInfo& InfoOf(JointType type) {
-  return kTypes[static_cast<int>(type)];
+  return *kTypes[static_cast<int>(type)];
 }
+
 std::string_view NameOf(JointType type) {
   return InfoOf(type).name;
 }
 
 std::optional<JointType> JointTypeFromName(std::string_view name) {
-  for (const auto& t : kTypes) {
-    if (t.name == name) return t.type;
+  for (const JointTypeInfo* t : kTypes) {
+    if (t->name == name) return t->type;
   }
   return std::nullopt;
 }

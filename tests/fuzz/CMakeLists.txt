@@ -72,6 +72,15 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/geometry/rotation.cc
   ${HANDKIN_ROOT}/core/geometry/rigid_transform.cc
   ${HANDKIN_ROOT}/core/kinematics/joint_type.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/shared_starts.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/hinge_1a.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/coupled_hinge_2cia.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/condyloid_2oia.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/oblique_condyloid_2ia.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/saddle_2ona.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/oblique_saddle_2na.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/ball_3oia.cc
+  ${HANDKIN_ROOT}/core/kinematics/joint_types/saddle_pivot_3ona.cc
   ${HANDKIN_ROOT}/core/kinematics/joint_axes.cc
   ${HANDKIN_ROOT}/core/kinematics/motion_role.cc
   ${HANDKIN_ROOT}/core/kinematics/forward_kinematics.cc
@@ -83,15 +92,6 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/fitting/joint_refinement.cc
   ${HANDKIN_ROOT}/core/fitting/rotation_fit.cc
   ${HANDKIN_ROOT}/core/fitting/solver_support.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/joint_type_fit.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/hinge_1a.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/coupled_hinge_2cia.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/condyloid_2oia.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/oblique_condyloid_2ia.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/saddle_2ona.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/oblique_saddle_2na.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/ball_3oia.cc
-  ${HANDKIN_ROOT}/core/fitting/joint_types/saddle_pivot_3ona.cc
 )
 target_include_directories(handkin_fuzz_sources PUBLIC "${HANDKIN_ROOT}")
 target_link_libraries(handkin_fuzz_sources

@@ -14,11 +14,48 @@ TEST(JointTypes, EightTypesSimplestFirst) {
   const char* names[] = {"1a", "2cia", "2oia", "2ia", "2ona", "2na", "3oia", "3ona"};
   const int dofs[] = {1, 1, 2, 2, 2, 2, 3, 3};
   for (int i = 0; i < 8; ++i) {
-    EXPECT_EQ(AllJointTypes()[i].name, names[i]);
-    EXPECT_EQ(AllJointTypes()[i].dof, dofs[i]);
-    EXPECT_EQ(JointTypeFromName(names[i]), AllJointTypes()[i].type);
+    EXPECT_EQ(AllJointTypes()[i]->name, names[i]);
+    EXPECT_EQ(AllJointTypes()[i]->dof, dofs[i]);
+    EXPECT_EQ(JointTypeFromName(names[i]), AllJointTypes()[i]->type);
   }
   EXPECT_FALSE(JointTypeFromName("2x").has_value());
+}
+
+// Each type's entry (core/kinematics/joint_types/) is consistent with itself: the rules the
+// fit and the exporter read from it agree with its geometry.
+TEST(JointTypes, EachEntryOwnsConsistentRules) {
+  const Eigen::Matrix3d principal = Eigen::Matrix3d::Identity();
+  for (int i = 0; i < kJointTypeCount; ++i) {
+    const JointTypeInfo& t = *AllJointTypes()[i];
+    SCOPED_TRACE(std::string(t.name));
+    EXPECT_EQ(static_cast<int>(t.type), i) << "the table is in JointType's order";
+    EXPECT_EQ(&InfoOf(t.type), &t);
+    EXPECT_FALSE(t.display_name.empty());
+    EXPECT_LE(t.dof, t.axes);
+    EXPECT_EQ(t.dof < t.axes, t.coupled) << "only a coupled type has fewer coordinates than axes";
+    // A frame of axes must be orthogonal; a free, oblique type must not claim to be.
+    if (t.parametrisation == AxisParametrisation::kOrthonormalFrame) {
+      EXPECT_TRUE(t.orthogonal);
+    }
+    if (!t.orthogonal) {
+      EXPECT_EQ(t.parametrisation, AxisParametrisation::kFreeAxes);
+    }
+    // OpenSim: one axis a pin, axes through one point one custom joint, others a chain.
+    const OsimJoint expected = t.axes == 1      ? OsimJoint::kPinJoint
+                               : t.intersecting ? OsimJoint::kCustomJoint
+                                                : OsimJoint::kJointChain;
+    EXPECT_EQ(t.osim, expected);
+    // Only axes that need not meet can leave the rotations' frame undecided.
+    if (t.frame_from_translations) {
+      EXPECT_FALSE(t.intersecting);
+    }
+    const auto starts = t.starts(principal);
+    ASSERT_FALSE(starts.empty());
+    for (const auto& start : starts) {
+      ASSERT_EQ(static_cast<int>(start.size()), t.axes);
+      for (const Eigen::Vector3d& axis : start) EXPECT_NEAR(axis.norm(), 1.0, 1e-12);
+    }
+  }
 }
 
 TEST(JointAxes, RotationIsEquation9) {

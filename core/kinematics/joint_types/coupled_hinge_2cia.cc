@@ -4,7 +4,7 @@
 // axes are kept as an orthonormal frame. Free axes would let two near-parallel axes cancel
 // each other's turns (c near -1, angles of half a turn) - the same rotations with angles that
 // mean nothing. The second axis starts along either of the two lesser helical directions.
-#include "core/fitting/joint_types/joint_type_fit.h"
+#include "core/kinematics/joint_types/joint_type_entries.h"
 
 namespace handkin {
 namespace {
@@ -15,7 +15,19 @@ std::vector<std::vector<Eigen::Vector3d>> Starts(const Eigen::Matrix3d& e) {
 
 }  // namespace
 
-const JointTypeFit kCoupledHinge2cia = {JointType::k2cia, AxisParametrisation::kOrthonormalFrame,
-                                        &Starts};
+const JointTypeInfo kCoupledHinge2cia = {
+    .type = JointType::k2cia,
+    .name = "2cia",
+    .display_name = "hinge with coupled rotation",
+    .axes = 2,
+    .dof = 1,
+    .orthogonal = true,
+    .intersecting = true,
+    .coupled = true,
+    .parametrisation = AxisParametrisation::kOrthonormalFrame,
+    .frame_from_translations = false,
+    .osim = OsimJoint::kCustomJoint,
+    .starts = &Starts,
+};
 
 }  // namespace handkin
