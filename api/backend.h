@@ -3,7 +3,7 @@
 // Every call is made on behalf of an authenticated principal; things that belong to another
 // user read as kNotFound, so nobody learns what others have.
 //
-// Results are the JSON documents of DESIGN.md (a hand, a posture, a job, a model, ...); errors
+// Results are the JSON documents of docs/design.md (a hand, a posture, a job, a model, ...); errors
 // are Status values whose reason becomes the problem+json type.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The .osim bundle (DESIGN.md's export step): a zip holding
+// The .osim bundle (docs/design.md's export step): a zip holding
 //
 //   <name>/<name>.osim          the OpenSim 4 model (osim_model.h)
 //   <name>/Geometry/<BONE>.vtp  each bone's surface from the reference segmentation, in the

@@ -1,4 +1,4 @@
-// The OpenSim 4 model of a fitted hand (Section III-E; DESIGN.md's OpenSim semantics): what
+// The OpenSim 4 model of a fitted hand (Section III-E; docs/design.md's OpenSim semantics): what
 // the .osim bundle carries next to its Geometry folder.
 //
 // Frames. Every bone is a Body whose frame has its origin at the bone's centroid in the

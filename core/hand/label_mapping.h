@@ -1,6 +1,6 @@
 // Which label value in a label map stands for which bone.
 //
-// The default is DESIGN.md's (MC1=1, PP1=2, ..., PD5=19; 0 background). An upload may give
+// The default is docs/design.md's (MC1=1, PP1=2, ..., PD5=19; 0 background). An upload may give
 // its own mapping as "MC1:1,PP1:2,..."; it replaces the default entirely, so a bone it does
 // not name is not expected in the volume.
 #pragma once

@@ -44,7 +44,7 @@ constexpr std::array<JointInfo, kJointCount> kJoints = {{
     {J::kDIP5, "DIP5", B::kPM5, B::kPD5, 5, JK::kDIP},
 }};
 
-// DESIGN.md's joint order is already a tree order: every parent bone is MC2 or the child of
+// docs/design.md's joint order is already a tree order: every parent bone is MC2 or the child of
 // an earlier joint.
 constexpr std::array<Joint, kJointCount> kTreeOrder = [] {
   std::array<Joint, kJointCount> order{};

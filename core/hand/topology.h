@@ -1,5 +1,5 @@
 // The hand as a value: 19 bones, 18 joints (each between a proximal parent and a distal child
-// bone, MC2 the root), their names and the default label values of DESIGN.md.
+// bone, MC2 the root), their names and the default label values of docs/design.md.
 #pragma once
 
 #include <array>
@@ -37,7 +37,7 @@ enum class Bone : uint8_t {
   kPD5,
 };
 
-// In DESIGN.md's order.
+// In docs/design.md's order.
 enum class Joint : uint8_t {
   kCMC1,
   kIMC3,

@@ -1,4 +1,4 @@
-// JSON for core's geometric values, in the shapes of DESIGN.md (millimetres, degrees in
+// JSON for core's geometric values, in the shapes of docs/design.md (millimetres, degrees in
 // angles, quaternions as w, x, y, z). Shared by the command line, the phantom's truth file
 // and the HTTP API.
 #pragma once
@@ -22,7 +22,7 @@ StatusOr<Eigen::Vector3d> Vector3FromJson(const nlohmann::json& j);
 StatusOr<Eigen::Matrix3d> Matrix3FromJson(const nlohmann::json& j);
 StatusOr<Grid> GridFromJson(const nlohmann::json& j);
 
-// DESIGN.md's bone pose: {"posture", "bone", "rotation", "quaternion", "translation_mm",
+// docs/design.md's bone pose: {"posture", "bone", "rotation", "quaternion", "translation_mm",
 // "centroid_mm"}; translation_mm is the centroid's displacement (eq. 4).
 nlohmann::json BonePoseJson(const std::string& posture, Bone bone, const RigidTransform& motion,
                             const Eigen::Vector3d& centroid);

@@ -225,6 +225,7 @@ StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model) {
     return invalid("a model JSON has joints");
   ModelKinematics k;
   for (JointAxes& a : k.axes) a = {JointType::k1a, {JointAxis{}}, 0.0};
+  k.centroids.fill(Eigen::Vector3d::Zero());  // Eigen leaves them uninitialised otherwise
   for (const auto& j : model["joints"]) {
     const auto joint = JointFromName(j.value("name", ""));
     if (!joint) return invalid(fmt::format("unknown joint {}", j.value("name", "")));
@@ -293,6 +294,8 @@ StatusOr<nlohmann::json> ModelPoseJson(const ModelKinematics& k, const nlohmann:
   const auto poses = ForwardKinematics(k.axes, RigidTransform::Identity(), q);
   nlohmann::json out = nlohmann::json::array();
   for (const BoneInfo& b : AllBones()) {
+    // A bone the model has no centroid of (not scanned, not fitted) has no pose to give.
+    if (!k.has_centroid[Index(b.bone)]) continue;
     out.push_back(BonePoseJson("", b.bone, poses[Index(b.bone)], k.centroids[Index(b.bone)]));
     out.back().erase("posture");
   }

@@ -1,4 +1,4 @@
-// DESIGN.md's model JSON: what `GET /v1/models/{model}` returns and `handkin fit --json`
+// docs/design.md's model JSON: what `GET /v1/models/{model}` returns and `handkin fit --json`
 // prints. Angles in degrees, positions in mm, axes in the scanner frame of the reference
 // posture (eqs. 9-15) and, under "in_parent", in the parent bone's frame: origin at the
 // parent's centroid, x radial, y distal, z = x cross y (palmar for a right hand, dorsal for
@@ -49,7 +49,8 @@ struct ModelKinematics {
 StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model);
 
 // POST /v1/models/{model}/pose: {"coordinates": {"MCP2_flexion": 30, ...}} (degrees; missing
-// ones 0, MC2 fixed) -> {"poses": [every bone's pose, DESIGN.md's shape]}.
+// ones 0, MC2 fixed) -> {"poses": [the pose of every bone the model has a centroid of,
+// docs/design.md's shape]}.
 StatusOr<nlohmann::json> ModelPoseJson(const ModelKinematics& model, const nlohmann::json& request);
 
 }  // namespace handkin

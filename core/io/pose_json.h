@@ -1,4 +1,4 @@
-// DESIGN.md's bone pose JSON for registration results:
+// docs/design.md's bone pose JSON for registration results:
 //   {"posture", "bone", "rotation", "quaternion", "translation_mm", "centroid_mm",
 //    "sigma_r_deg", "sigma_t_mm", "repeats", "clusters": [{"size", "quaternion",
 //    "translation_mm", ...}], "chosen_cluster", "status", "flags", ...}

@@ -64,7 +64,7 @@ struct SegmentPoses {
   int64_t reference_frame = 0;  // its number in the recording
 
   // {"reference_frame", "postures": [names], "segments": [{bone, markers, origin_mm, axes}],
-  //  "skipped": [...], "poses": DESIGN.md's pose JSON}
+  //  "skipped": [...], "poses": docs/design.md's pose JSON}
   nlohmann::json ToJson() const;
 };
 

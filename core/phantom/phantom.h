@@ -3,7 +3,7 @@
 // WritePhantom builds the ground-truth model (HandModel), samples the postures
 // (SamplePostures), simulates each posture's scan (SimulateScan) and writes, into one
 // directory,
-//   pNN_labels.nii.gz   the label map (DESIGN.md's default label values), uint8
+//   pNN_labels.nii.gz   the label map (docs/design.md's default label values), uint8
 //   pNN_image.nii.gz    the grey-value image on the same grid, int16
 //   truth.json          every bone's pose per posture, every joint's axes and angles
 // p00 is the reference posture. The same options and seed give the same files.

@@ -48,7 +48,7 @@ struct ScanOptions {
 
 struct Scan {
   Grid grid;                    // the segmentation grid (labels and image share it)
-  std::vector<uint8_t> labels;  // DESIGN.md's default label values, 0 background
+  std::vector<uint8_t> labels;  // docs/design.md's default label values, 0 background
   std::vector<int16_t> image;   // empty unless ScanOptions::image
   std::array<int64_t, kBoneCount> voxel_counts{};
   std::vector<std::string> imperfections;  // "PP3: 5 slices missing", for the truth file

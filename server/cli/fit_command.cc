@@ -1,5 +1,5 @@
 // `handkin fit POSES.json...`: every joint fitted with every joint type, one type selected per
-// joint at the requested accuracy, printed as a table or as DESIGN.md's model JSON.
+// joint at the requested accuracy, printed as a table or as docs/design.md's model JSON.
 #include <fmt/format.h>
 
 #include <fstream>
@@ -199,7 +199,7 @@ void RegisterFitCommand(CLI::App& app) {
                   "truth.json input: RMS centroid error added to every pose (mm)");
   cmd->add_option("--noise-seed", a->noise_seed, "truth.json input: seed of the added error");
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores)");
-  cmd->add_flag("--json", a->json, "print DESIGN.md's model JSON");
+  cmd->add_flag("--json", a->json, "print docs/design.md's model JSON");
   cmd->add_option("--out", a->out, "also write the model JSON to this file");
   cmd->add_option("--truth", a->truth,
                   "a phantom's truth.json: print the model against it (types, axis errors)");

@@ -1,7 +1,7 @@
 // Motion capture on the command line (issue 7), the same steps as the service's:
 //   handkin mocap MARKERS.trc [--reference-frame 1 | --reference-time S] [--frames 2,3 |
 //                 --times ...] [--markers PP2=a,b,c;...] [--out poses.json]
-//     segment poses as DESIGN.md's pose JSON, for `handkin fit --preset mocap`;
+//     segment poses as docs/design.md's pose JSON, for `handkin fit --preset mocap`;
 //   handkin compare-sources MRI_MODEL.json MOCAP_MODEL.json [--html page.html]
 //     the MRI-versus-MoCap comparison of two fitted models (JSON on stdout).
 #include <fmt/format.h>

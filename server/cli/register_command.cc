@@ -1,5 +1,5 @@
 // `handkin register REF_LABELS POSTURE_LABELS`: every bone's motion from the reference posture
-// to the posture, as DESIGN.md's pose JSON.
+// to the posture, as docs/design.md's pose JSON.
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -111,7 +111,7 @@ void RegisterRegisterCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-refine", a->no_refine, "skip the ICP refinement after clustering");
   cmd->add_option("--threads", a->threads, "worker threads (default: all cores)");
-  cmd->add_flag("--json", a->json, "print the poses as DESIGN.md's pose JSON");
+  cmd->add_flag("--json", a->json, "print the poses as docs/design.md's pose JSON");
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   cmd->callback([a] { ExitCode() = RunRegister(*a); });
 }

@@ -22,7 +22,7 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
     return;  // the lease runs out and another worker takes the job
   }
   JobStore jobs(**db);
-  JobProgress progress(jobs, job, worker, options.lease_seconds, stopping);
+  JobProgress progress(backend, job, worker, options.lease_seconds, stopping);
   ThreadPool pool(options.threads_per_worker);
   // A job's failure is the job's: an exception or a refused allocation fails it with a
   // problem, and the worker goes on to the next.
@@ -30,6 +30,7 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
   try {
     if (const JobKindEntry* kind = FindJobKind(job.kind)) {
       JobContext context{backend, **db, job, progress, pool};
+      const LeaseKeeper keeper(progress);
       result = kind->run(context);
     } else {
       result = InvalidArgumentError("job-kind-unknown",

@@ -138,9 +138,14 @@ StatusOr<std::optional<Job>> JobStore::Claim(const std::string& worker, double l
       if (cancelled) {
         end.BindNull(2);
       } else {
-        end.Bind(2, fmt::format(R"({{"type": "job-attempts-exhausted", "detail": "the job's )"
-                                R"(worker stopped {} times before finishing"}})",
-                                job.attempts));
+        // The problem+json shape every other job error has (api/problem.h's ProblemJson of
+        // an aborted Status), written here because the store sits below the API.
+        end.Bind(2,
+                 fmt::format(R"({{"type": "https://handkin.dev/problems/job-attempts-exhausted", )"
+                             R"("title": "aborted", "status": 409, "reason": )"
+                             R"("job-attempts-exhausted", "detail": "the job's worker )"
+                             R"(stopped {} times before finishing"}})",
+                             job.attempts));
       }
       end.Bind(3, now).Bind(4, job.id);
       HANDKIN_RETURN_IF_ERROR(end.Run());

@@ -1,4 +1,4 @@
-// The durable job queue (DESIGN.md's Jobs): rows of the jobs table moving
+// The durable job queue (docs/design.md's Jobs): rows of the jobs table moving
 //   queued -> running -> succeeded | failed | cancelled
 // under leases. A worker claims a job and holds it by renewing its lease with every progress
 // report; a job whose worker died (its lease ran out) is claimed again by the next worker, up

@@ -1,4 +1,4 @@
-// Bone point sets on disk (DESIGN.md's ingest: "store the point sets"), one file per pair of
+// Bone point sets on disk (docs/design.md's ingest: "store the point sets"), one file per pair of
 // label map and image, named by their content hashes, so a posture's points are extracted
 // once - by the ingest job after its upload - and reused by every registration.
 #pragma once

@@ -206,6 +206,9 @@ TEST_F(Service, UploadRegisterFitDownload) {
   const HttpResult fk = server_->Request("POST", "/v1/models/" + model_id + "/pose", alice_,
                                          R"({"coordinates": {"PIP3_flexion": 40}})");
   ASSERT_EQ(fk.status, 200) << fk.body;
+  // Only the bones the model knows (the four scanned), every number finite.
+  EXPECT_EQ(fk.Json()["poses"].size(), 4u) << fk.body;
+  ExpectFollowsSchema(fk.Json(), "pose");
   for (const auto& pose : fk.Json()["poses"]) {
     if (pose["bone"] != "PM3") continue;
     const double w = pose["quaternion"][0].get<double>();
@@ -449,7 +452,7 @@ TEST_F(Service, DescribesItselfAndServesTheWebForm) {
 
 TEST_F(Service, EveryKindOfBadVolumeIsRefusedAndNothingKept) {
   const std::string hand = CreateHand(alice_);
-  // Volumes made bad the ways DESIGN.md lists, each from a good uncompressed label map.
+  // Volumes made bad the ways docs/design.md lists, each from a good uncompressed label map.
   const Grid grid = testing::ObliqueGrid({24, 20, 16});
   std::vector<uint8_t> labels(static_cast<size_t>(grid.VoxelCount()), 0);
   labels[100] = 4;

@@ -31,7 +31,7 @@ std::map<std::string, std::pair<double, double>> OsimCoordinates(const std::stri
 // Every entry of a zip file: name -> bytes (test failures when unreadable).
 std::map<std::string, std::string> ReadZip(const std::string& path);
 
-// A model JSON (DESIGN.md's shape, the fields the exporter reads) of the phantom's truth:
+// A model JSON (docs/design.md's shape, the fields the exporter reads) of the phantom's truth:
 // its joint axes, coordinates named <JOINT>_<role>, ranges, centroids, the default frame.
 nlohmann::json TruthModelJson(const PhantomTruth& truth);
 

@@ -10,11 +10,13 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <string_view>
+#include <thread>
 
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
@@ -25,12 +27,13 @@
 namespace handkin {
 
 // A job's Progress: reports to the queue at most every half second (which renews the lease)
-// and turns a cancel request, a lost lease or a stopping server into IsCancelled().
+// and turns a cancel request, a lost lease or a stopping server into IsCancelled(). Safe to
+// call from any thread: each report goes through that thread's own database connection.
 class JobProgress : public Progress {
  public:
-  JobProgress(JobStore& jobs, const Job& job, const std::string& worker, double lease,
+  JobProgress(SqliteBackend& backend, const Job& job, const std::string& worker, double lease,
               const std::atomic<bool>& stopping)
-      : jobs_(jobs), job_(job), worker_(worker), lease_(lease), stopping_(stopping) {}
+      : backend_(backend), job_(job), worker_(worker), lease_(lease), stopping_(stopping) {}
 
   void Update(int64_t done, int64_t total, std::string_view message) override;
   bool IsCancelled() const override { return stop_ || stopping_; }
@@ -39,20 +42,46 @@ class JobProgress : public Progress {
   void SetPhase(int64_t base, int64_t total);
   // Reports now (not rate-limited).
   void Report(int64_t done, int64_t total, std::string_view message);
-  // Why the job was told to stop (kCancelled, "job-lease-lost"), or OK.
+  // Reports the last progress again: renews the lease while the work is between reports.
+  void Renew();
+  // Why the job was told to stop (kCancelled, "job-lease-lost"), or OK. Read it after the
+  // runner has returned.
   const Status& stop_status() const { return stop_status_; }
+  double lease_seconds() const { return lease_; }
 
  private:
-  JobStore& jobs_;
+  SqliteBackend& backend_;
   const Job& job_;
   std::string worker_;
   double lease_;
   const std::atomic<bool>& stopping_;
-  std::mutex mutex_;
+  std::mutex mutex_;  // the rate limit and the phase
   std::chrono::steady_clock::time_point last_{};
   int64_t base_ = 0, base_total_ = 0;
+  std::mutex report_mutex_;  // the last report and stop_status_
+  int64_t reported_done_ = 0, reported_total_ = 0;
+  std::string reported_message_;
   std::atomic<bool> stop_{false};
   Status stop_status_;
+};
+
+// Renews a job's lease every third of it while the runner works, for as long as it lives:
+// one posture's registration or one volume's points can take longer than a lease, and a job
+// must not look abandoned (and be taken over by another worker) while it runs.
+class LeaseKeeper {
+ public:
+  explicit LeaseKeeper(JobProgress& progress);
+  ~LeaseKeeper();
+  LeaseKeeper(const LeaseKeeper&) = delete;
+  LeaseKeeper& operator=(const LeaseKeeper&) = delete;
+
+ private:
+  void Loop();
+  JobProgress& progress_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool done_ = false;
+  std::thread thread_;  // last: started once the rest is constructed
 };
 
 // What a runner is given: the service, the database (this worker's connection), the job as

@@ -43,6 +43,9 @@ TEST(Router, MatchesParametersAndExplainsMisses) {
   const api::Response wrong_method = router.Route(r);
   EXPECT_EQ(wrong_method.status, 405);
   EXPECT_EQ(wrong_method.headers.at(0).first, "Allow");
+  // The title says what the status says, not the Status code it was made from.
+  EXPECT_EQ(nlohmann::json::parse(wrong_method.body)["title"], "method_not_allowed");
+  EXPECT_EQ(nlohmann::json::parse(wrong_method.body)["status"], 405);
   r.path = "/v1/hands//postures/p01";  // an empty parameter matches nothing
   EXPECT_EQ(router.Route(r).status, 404);
   EXPECT_TRUE(router.IsUpload("PUT", "/v1/hands/h/postures/p/labels"));

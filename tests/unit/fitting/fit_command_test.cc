@@ -1,4 +1,4 @@
-// `handkin fit`: DESIGN.md's model JSON from pose JSON or a phantom's truth; bad input one
+// `handkin fit`: docs/design.md's model JSON from pose JSON or a phantom's truth; bad input one
 // error line and a non-zero exit.
 #include <gtest/gtest.h>
 

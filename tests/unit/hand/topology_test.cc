@@ -1,4 +1,4 @@
-// The hand as a value: DESIGN.md's bones, joints, names and default labels.
+// The hand as a value: docs/design.md's bones, joints, names and default labels.
 #include "core/hand/topology.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// `handkin register`: DESIGN.md's pose JSON on stdout; bad input one error line.
+// `handkin register`: docs/design.md's pose JSON on stdout; bad input one error line.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>

@@ -1,13 +1,15 @@
 // Workers survive their jobs: a job whose parameters would crash the process (queued by an
 // older server, or written into the database by hand) fails with a problem, and the next job
 // runs.
-#include "server/service/workers.h"
-
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <thread>
 
+#include "server/service/jobs/job_kind.h"
 #include "server/service/sqlite_backend.h"
+#include "server/service/workers.h"
 #include "server/store/job_store.h"
 #include "tests/support/temp_dir.h"
 
@@ -60,6 +62,46 @@ TEST_F(Workers, PoisonedParametersFailTheJobNotTheProcess) {
     ASSERT_TRUE(done.error);
     EXPECT_NE(done.error->find(c.reason), std::string::npos) << *done.error;
   }
+}
+
+// A runner that works longer than a lease between two progress reports keeps its job: the
+// lease is renewed behind it, and only when nobody renews it does another worker take over.
+TEST_F(Workers, ALeaseIsKeptWhileTheRunnerWorksBetweenReports) {
+  Database& db = *backend_->Db().value();
+  const Job queued = Enqueue("fit", "{}");
+  constexpr double kLease = 0.6;
+  const std::optional<Job> job = JobStore(db).Claim("w1", kLease).value();
+  ASSERT_TRUE(job.has_value());
+  const std::atomic<bool> stopping{false};
+  JobProgress progress(*backend_, *job, "w1", kLease, stopping);
+  {
+    const LeaseKeeper keeper(progress);
+    std::this_thread::sleep_for(std::chrono::duration<double>(3 * kLease));
+    EXPECT_FALSE(JobStore(db).Claim("w2", kLease).value().has_value())
+        << "the job was taken over while its runner was still working";
+    EXPECT_FALSE(progress.IsCancelled());
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(2 * kLease));
+  const std::optional<Job> taken = JobStore(db).Claim("w2", kLease).value();
+  ASSERT_TRUE(taken.has_value()) << "without a keeper the lease runs out";
+  EXPECT_EQ(taken->id, queued.id);
+}
+
+// A cancel is seen by the keeper's renewal, without the runner reporting anything.
+TEST_F(Workers, ACancelReachesARunnerThatDoesNotReport) {
+  Database& db = *backend_->Db().value();
+  Enqueue("fit", "{}");
+  constexpr double kLease = 0.6;
+  const std::optional<Job> job = JobStore(db).Claim("w1", kLease).value();
+  ASSERT_TRUE(job.has_value());
+  const std::atomic<bool> stopping{false};
+  JobProgress progress(*backend_, *job, "w1", kLease, stopping);
+  const LeaseKeeper keeper(progress);
+  ASSERT_TRUE(JobStore(db).Cancel(job->id).ok());
+  for (int i = 0; i < 50 && !progress.IsCancelled(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_TRUE(progress.IsCancelled());
+  EXPECT_EQ(progress.stop_status().code(), StatusCode::kCancelled);
 }
 
 }  // namespace
