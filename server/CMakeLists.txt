@@ -18,7 +18,14 @@ add_library(handkin_server STATIC
   store/sha256.cc
   store/user_store.cc
   store/point_store.cc
+  store/hand_store.cc
+  store/posture_store.cc
+  store/pose_store.cc
+  store/model_store.cc
+  store/mocap_store.cc
+  store/file_store.cc
   service/sqlite_backend.cc
+  service/record_json.cc
   service/workers.cc
   service/jobs/job_kinds.cc
   service/jobs/posture_points.cc

@@ -1,8 +1,6 @@
 #include "server/service/sqlite_backend.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -18,24 +16,24 @@
 #include "core/io/json_parse.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_json.h"
-#include "core/io/pose_set_json.h"
 #include "core/mocap/comparison.h"
 #include "core/mocap/marker_trajectories.h"
+#include "core/util/clock.h"
 #include "core/volume/volume.h"
+#include "server/service/record_json.h"
+#include "server/store/file_store.h"
+#include "server/store/hand_store.h"
 #include "server/store/job_store.h"
-#include "server/store/sha256.h"
+#include "server/store/mocap_store.h"
+#include "server/store/model_store.h"
+#include "server/store/pose_store.h"
+#include "server/store/posture_store.h"
 #include "server/store/user_store.h"
 
 namespace handkin {
 namespace {
 
 namespace fs = std::filesystem;
-
-nlohmann::json ParseOr(const std::optional<std::string>& text, nlohmann::json fallback) {
-  if (!text) return fallback;
-  auto j = ParseJson(*text);
-  return j.ok() ? *std::move(j) : fallback;
-}
 
 // Names of postures (and bones, joints) become parts of URLs and JSON, never paths.
 Status CheckName(const std::string& what, const std::string& name) {
@@ -53,25 +51,6 @@ Status CheckName(const std::string& what, const std::string& name) {
                   name.substr(0, 64)));
 }
 
-nlohmann::json JobJson(const Job& j) {
-  nlohmann::json out = {
-      {"id", j.id},
-      {"kind", j.kind},
-      {"hand", j.hand_id ? nlohmann::json(*j.hand_id) : nullptr},
-      {"state", NameOf(j.state)},
-      {"progress",
-       {{"done", j.progress_done}, {"total", j.progress_total}, {"message", j.message}}},
-      {"attempts", j.attempts},
-      {"cancel_requested", j.cancel_requested},
-      {"params", ParseOr(j.params, nlohmann::json::object())},
-      {"created_at", j.created_at},
-      {"started_at", j.started_at ? nlohmann::json(*j.started_at) : nullptr},
-      {"finished_at", j.finished_at ? nlohmann::json(*j.finished_at) : nullptr},
-      {"error", ParseOr(j.error, nullptr)},
-      {"result", ParseOr(j.result, nullptr)}};
-  return out;
-}
-
 // An upload's temporary files, removed when the request is done with them unless `paths`
 // was cleared (the files were persisted under their content address). Not copyable: a copy
 // would remove them twice, the first time too early.
@@ -87,36 +66,6 @@ struct RemoveOnExit {
       if (!p.empty()) fs::remove(p, ec);
   }
 };
-
-// Makes an upload durable: its bytes on disk, then renamed to its content address, then the
-// directory entry on disk. Only then is it recorded and acknowledged.
-Status SyncFile(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0 || ::fsync(fd) != 0) {
-    if (fd >= 0) ::close(fd);
-    return UnavailableError("upload-write-failed", fmt::format("cannot sync {}", path));
-  }
-  ::close(fd);
-  return Status::Ok();
-}
-
-// The rename and the directory entry; the file's bytes were synced before (SyncFile), outside
-// the database's write lock.
-Status Persist(const std::string& from, const std::string& to) {
-  std::error_code ec;
-  if (fs::exists(to)) {
-    fs::remove(from, ec);  // the same content is stored already
-    return Status::Ok();
-  }
-  fs::rename(from, to, ec);
-  if (ec) return UnavailableError("upload-write-failed", ec.message());
-  const int dir = ::open(fs::path(to).parent_path().c_str(), O_RDONLY | O_DIRECTORY);
-  if (dir >= 0) {
-    ::fsync(dir);
-    ::close(dir);
-  }
-  return Status::Ok();
-}
 
 // Page tokens are offsets into the list's order; opaque to clients.
 StatusOr<int64_t> OffsetOf(const api::Page& page) {
@@ -136,6 +85,21 @@ nlohmann::json Paged(const char* key, nlohmann::json items, const api::Page& pag
     next = std::to_string(offset + page.size);
   }
   return {{key, std::move(items)}, {"next_page_token", next}};
+}
+
+Viewer ViewerOf(const api::Principal& who) {
+  return {who.id, who.is_admin};
+}
+
+// A problem about an upload names it by what it is, never by where the server keeps it.
+Status HidePath(const Status& s, const std::string& path, const std::string& name) {
+  if (s.ok() || path.empty()) return s;
+  std::string message = s.message();
+  for (size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
+    message.replace(at, path.size(), name);
+    at += name.size();
+  }
+  return Status(s.code(), s.reason(), std::move(message));
 }
 
 }  // namespace
@@ -165,7 +129,7 @@ Status SqliteBackend::CollectGarbage() {
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  RemoveStoredFiles(orphans);
+  Files(*db).RemoveBytes(orphans);
   return Status::Ok();
 }
 
@@ -173,15 +137,7 @@ Status SqliteBackend::RemoveUnrecordedFiles() {
   HANDKIN_RETURN_IF_ERROR(CollectGarbage());
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   std::lock_guard files_lock(files_mutex_);
-
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(fs::path(data_dir_) / "files", ec)) {
-    Statement s = db->Prepare("SELECT 1 FROM files WHERE sha256 = ?");
-    s.Bind(1, e.path().filename().string());
-    HANDKIN_ASSIGN_OR_RETURN(const bool recorded, s.Step());
-    if (!recorded) fs::remove(e.path(), ec);
-  }
-  return Status::Ok();
+  return Files(*db).RemoveUnrecorded();
 }
 
 StatusOr<Database*> SqliteBackend::Db() {
@@ -193,36 +149,14 @@ StatusOr<Database*> SqliteBackend::Db() {
   return db.get();
 }
 
+FileStore SqliteBackend::Files(Database& db) const {
+  return FileStore(db, data_dir_);
+}
+
 StatusOr<api::Principal> SqliteBackend::Authenticate(const std::string& token) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_ASSIGN_OR_RETURN(const User u, UserStore(*db).Authenticate(token));
   return api::Principal{u.id, u.name, u.is_admin};
-}
-
-namespace {
-
-constexpr const char* kHandColumns =
-    "id, owner_id, name, description, reference_posture, created_at";
-
-nlohmann::json HandFromRow(const Statement& s) {
-  return {{"id", s.Text(0)},
-          {"owner", s.Text(1)},
-          {"name", s.Text(2)},
-          {"description", s.Text(3)},
-          {"reference_posture", s.IsNull(4) ? nlohmann::json(nullptr) : nlohmann::json(s.Text(4))},
-          {"created_at", s.Real(5)}};
-}
-
-}  // namespace
-
-StatusOr<nlohmann::json> SqliteBackend::VisibleHand(Database& db, const api::Principal& who,
-                                                    const std::string& hand) {
-  Statement s = db.Prepare(
-      fmt::format("SELECT {} FROM hands WHERE id = ? AND (owner_id = ? OR ?)", kHandColumns));
-  s.Bind(1, hand).Bind(2, who.id).Bind(3, who.is_admin ? 1 : 0);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (!row) return NotFoundError("hand-not-found", fmt::format("no hand {}", hand));
-  return HandFromRow(s);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::CreateHand(const api::Principal& who,
@@ -236,50 +170,39 @@ StatusOr<nlohmann::json> SqliteBackend::CreateHand(const api::Principal& who,
       return InvalidArgumentError("hand-invalid", fmt::format("{} must be a string", optional));
     }
   }
+  NewHand hand{.owner_id = who.id, .name = body["name"].get<std::string>()};
+  if (body.contains("description") && body["description"].is_string())
+    hand.description = body["description"].get<std::string>();
   constexpr size_t kMaxDescription = 10000;
-  if (body.contains("description") && body["description"].is_string() &&
-      body["description"].get<std::string>().size() > kMaxDescription) {
+  if (hand.description.size() > kMaxDescription) {
     return InvalidArgumentError("hand-invalid",
                                 fmt::format("a description has at most {} bytes", kMaxDescription));
   }
-  std::optional<std::string> reference;
   if (body.contains("reference_posture") && body["reference_posture"].is_string()) {
-    reference = body["reference_posture"].get<std::string>();
-    HANDKIN_RETURN_IF_ERROR(CheckName("posture", *reference));
+    hand.reference_posture = body["reference_posture"].get<std::string>();
+    HANDKIN_RETURN_IF_ERROR(CheckName("posture", *hand.reference_posture));
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  const std::string id = NewId();
-  Statement s = db->Prepare(
-      "INSERT INTO hands (id, owner_id, name, description, reference_posture, created_at) "
-      "VALUES (?, ?, ?, ?, ?, ?)");
-  s.Bind(1, id).Bind(2, who.id).Bind(3, body["name"].get<std::string>());
-  s.Bind(4, body.value("description", std::string()));
-  s.Bind(5, reference).Bind(6, WallClock());
-  HANDKIN_RETURN_IF_ERROR(s.Run());
-  return VisibleHand(*db, who, id);
+  HANDKIN_ASSIGN_OR_RETURN(const Hand created, HandStore(*db).Create(hand));
+  return HandJson(created);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::ListHands(const api::Principal& who,
                                                   const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  Statement s = db->Prepare(fmt::format(
-      "SELECT {} FROM hands WHERE owner_id = ? OR ? ORDER BY created_at, id LIMIT ? OFFSET ?",
-      kHandColumns));
-  s.Bind(1, who.id).Bind(2, who.is_admin ? 1 : 0).Bind(3, page.size + 1).Bind(4, offset);
-  nlohmann::json hands = nlohmann::json::array();
-  while (true) {
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    hands.push_back(HandFromRow(s));
-  }
-  return Paged("hands", std::move(hands), page, offset);
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Hand> hands,
+                           HandStore(*db).ListVisible(ViewerOf(who), page.size + 1, offset));
+  nlohmann::json list = nlohmann::json::array();
+  for (const Hand& h : hands) list.push_back(HandJson(h));
+  return Paged("hands", std::move(list), page, offset);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::GetHand(const api::Principal& who,
                                                 const std::string& hand) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  return VisibleHand(*db, who, hand);
+  HANDKIN_ASSIGN_OR_RETURN(const Hand h, HandStore(*db).Visible(hand, ViewerOf(who)));
+  return HandJson(h);
 }
 
 Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& hand) {
@@ -288,78 +211,27 @@ Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& h
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s = db->Prepare("DELETE FROM hands WHERE id = ?");
-  s.Bind(1, hand);
-  HANDKIN_RETURN_IF_ERROR(s.Run());
+  HandStore hands(*db);
+  HANDKIN_RETURN_IF_ERROR(hands.Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(hands.Delete(hand));
   // Its files, unless another hand holds the same bytes (files are shared by content).
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  RemoveStoredFiles(orphans);
+  Files(*db).RemoveBytes(orphans);
   RemoveStaleExports(*db);
   return Status::Ok();
 }
 
 void SqliteBackend::RemoveStaleExports(Database& db) {
   std::error_code ec;
+  ModelStore models(db);
   for (const auto& e : fs::directory_iterator(fs::path(data_dir_) / "exports", ec)) {
     // <model>-<labels sha>.osim.zip: kept while its model is.
     const std::string name = e.path().filename().string();
-    Statement m = db.Prepare("SELECT 1 FROM models WHERE id = ?");
-    m.Bind(1, name.substr(0, name.find('-')));
-    auto row = m.Step();
-    if (row.ok() && !*row) fs::remove(e.path(), ec);
+    const StatusOr<bool> kept = models.Exists(name.substr(0, name.find('-')));
+    if (kept.ok() && !*kept) fs::remove(e.path(), ec);
   }
 }
-
-namespace {
-
-nlohmann::json PostureFromRow(const Statement& s) {
-  auto file = [&](int column) -> nlohmann::json {
-    if (s.IsNull(column)) return nullptr;
-    return {{"sha256", s.Text(column)}, {"size_bytes", s.Int(column + 1)}};
-  };
-  return {{"name", s.Text(0)},
-          {"labels", file(1)},
-          {"image", file(3)},
-          {"label_mapping", s.IsNull(5) ? nlohmann::json(nullptr) : nlohmann::json(s.Text(5))},
-          {"ingest", ParseOr(s.Text(6), nlohmann::json::object())},
-          {"registered_bones", s.Int(7)},
-          {"updated_at", s.Real(8)}};
-}
-
-constexpr const char* kPostureSelect =
-    "SELECT p.name, p.labels_sha256, lf.size_bytes, p.image_sha256, imf.size_bytes, "
-    "p.label_mapping, p.ingest, "
-    "(SELECT COUNT(*) FROM poses WHERE hand_id = p.hand_id AND posture = p.name), p.updated_at "
-    "FROM postures p LEFT JOIN files lf ON lf.sha256 = p.labels_sha256 "
-    "LEFT JOIN files imf ON imf.sha256 = p.image_sha256 WHERE p.hand_id = ?";
-
-}  // namespace
-
-namespace {
-
-// A problem about an upload names it by what it is, never by where the server keeps it.
-Status HidePath(const Status& s, const std::string& path, const std::string& name) {
-  if (s.ok() || path.empty()) return s;
-  std::string message = s.message();
-  for (size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
-    message.replace(at, path.size(), name);
-    at += name.size();
-  }
-  return Status(s.code(), s.reason(), std::move(message));
-}
-
-std::string HashFile(const std::string& path) {
-  Sha256 h;
-  std::ifstream f(path, std::ios::binary);
-  std::vector<char> buffer(1 << 20);
-  while (f.read(buffer.data(), static_cast<std::streamsize>(buffer.size())) || f.gcount() > 0)
-    h.Update(buffer.data(), static_cast<size_t>(f.gcount()));
-  return h.HexDigest();
-}
-
-}  // namespace
 
 StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
     const api::PostureUpload& file, const std::optional<std::string>& labels) {
@@ -424,7 +296,7 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
     out.grid = *grid;
   }
   // Form parts come unhashed (the HTTP layer hashed the whole multipart body).
-  out.sha256 = upload.sha256.empty() ? HashFile(upload.path) : upload.sha256;
+  out.sha256 = upload.sha256.empty() ? FileStore::HashOf(upload.path) : upload.sha256;
   return out;
 }
 
@@ -443,7 +315,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFiles(
   HANDKIN_RETURN_IF_ERROR(CheckName("posture", posture));
   if (files.empty()) return InvalidArgumentError("upload-empty", "no labels or image given");
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
   // Every file checked (the slow part) before anything is stored: all or nothing.
   std::vector<CheckedVolume> checked;
   for (const api::PostureUpload& f : files) {
@@ -455,7 +327,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutPostureFiles(
       }
     }
     // The bytes on disk now, before any lock: only the rename and the rows need one.
-    HANDKIN_RETURN_IF_ERROR(SyncFile(c.path));
+    HANDKIN_RETURN_IF_ERROR(FileStore::Sync(c.path));
     checked.push_back(std::move(c));
   }
   HANDKIN_RETURN_IF_ERROR(StoreCheckedVolumes(who, hand, posture, checked));
@@ -472,20 +344,18 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
 
   // The posture's files as stored, read inside the transaction that replaces them: a
   // concurrent upload of its other file is checked against this one or sees it.
-  Statement existing = db->Prepare(
-      "SELECT labels_sha256, image_sha256 FROM postures WHERE hand_id = ? AND name = ?");
-  existing.Bind(1, hand).Bind(2, posture);
-  HANDKIN_ASSIGN_OR_RETURN(const bool has_row, existing.Step());
+  PostureStore postures(*db);
   std::optional<std::string> stored_labels, stored_image;
-  if (has_row) {
-    stored_labels = existing.OptionalText(0);
-    stored_image = existing.OptionalText(1);
+  if (const StatusOr<Posture> existing = postures.Get(hand, posture); existing.ok()) {
+    if (existing->labels) stored_labels = existing->labels->sha256;
+    if (existing->image) stored_image = existing->image->sha256;
+  } else if (existing.status().code() != StatusCode::kNotFound) {
+    return existing.status();
   }
-  existing.Reset();
   const auto find = [&](const char* kind) -> const CheckedVolume* {
     for (const CheckedVolume& c : files)
       if (c.kind == kind) return &c;
@@ -511,39 +381,24 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   if (labels_grid && image_grid) HANDKIN_RETURN_IF_ERROR(CheckSameGrid(*labels_grid, *image_grid));
 
   const double now = WallClock();
+  FileStore stored = Files(*db);
   for (const CheckedVolume& c : files) {
-    HANDKIN_RETURN_IF_ERROR(Persist(c.path, FilePath(c.sha256)));
-    Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
-    f.Bind(1, c.sha256).Bind(2, c.size).Bind(3, now);
-    HANDKIN_RETURN_IF_ERROR(f.Run());
-    Statement p = db->Prepare(
+    HANDKIN_RETURN_IF_ERROR(stored.Keep(c.path, c.sha256, c.size, now));
+    HANDKIN_RETURN_IF_ERROR(
         c.kind == "labels"
-            ? "INSERT INTO postures (hand_id, name, labels_sha256, label_mapping, ingest, "
-              "created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?6) "
-              "ON CONFLICT (hand_id, name) DO UPDATE SET labels_sha256 = ?3, label_mapping = ?4, "
-              "ingest = ?5, updated_at = ?6"
-            : "INSERT INTO postures (hand_id, name, image_sha256, created_at, updated_at) "
-              "VALUES (?1, ?2, ?3, ?6, ?6) "
-              "ON CONFLICT (hand_id, name) DO UPDATE SET image_sha256 = ?3, updated_at = ?6");
-    p.Bind(1, hand).Bind(2, posture).Bind(3, c.sha256);
-    if (c.kind == "labels") p.Bind(4, c.mapping_text).Bind(5, DumpJson(c.ingest));
-    p.Bind(6, now);
-    HANDKIN_RETURN_IF_ERROR(p.Run());
+            ? postures.PutLabels(hand, posture, c.sha256, c.mapping_text, DumpJson(c.ingest), now)
+            : postures.PutImage(hand, posture, c.sha256, now));
   }
   // Ingest (point extraction) as soon as the posture has its label map; again when its image
   // arrives, since the points come from the grey values.
   // An ingest still queued for the posture will read its files as they are when it runs:
   // a second one would only do the same work again.
   const bool has_labels = new_labels || stored_labels;
-  Statement queued = db->Prepare(
-      "SELECT 1 FROM jobs WHERE kind = 'ingest' AND state = 'queued' AND hand_id = ? AND "
-      "json_extract(params, '$.posture') = ?");
-  queued.Bind(1, hand).Bind(2, posture);
-  HANDKIN_ASSIGN_OR_RETURN(const bool already_queued, queued.Step());
-  queued.Reset();
+  JobStore jobs(*db);
+  HANDKIN_ASSIGN_OR_RETURN(const bool already_queued,
+                           jobs.IsQueued(JobKind::kIngest, hand, "posture", posture));
   if (has_labels && !already_queued) {
-    HANDKIN_RETURN_IF_ERROR(JobStore(*db)
-                                .Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
+    HANDKIN_RETURN_IF_ERROR(jobs.Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
                                           .owner_id = who.id,
                                           .hand_id = hand,
                                           .params = nlohmann::json{{"posture", posture}}.dump()})
@@ -551,49 +406,18 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   }
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  RemoveStoredFiles(orphans);
+  stored.RemoveBytes(orphans);
   return Status::Ok();
 }
 
-StatusOr<std::vector<std::string>> SqliteBackend::UnreferencedFiles(Database& db) {
+StatusOr<std::vector<std::string>> SqliteBackend::UnreferencedFiles(Database& db) const {
   // Ingests and registrations resolve their files when they start and read them later: while
   // one is queued or running nothing is collected (the next store or delete, or the next
   // start, collects it).
-  Statement busy = db.Prepare(
-      "SELECT 1 FROM jobs WHERE kind IN ('ingest', 'registration') AND state IN ('queued', "
-      "'running') LIMIT 1");
-  HANDKIN_ASSIGN_OR_RETURN(const bool jobs_reading, busy.Step());
-  busy.Reset();
+  HANDKIN_ASSIGN_OR_RETURN(const bool jobs_reading,
+                           JobStore(db).AnyActive({JobKind::kIngest, JobKind::kRegistration}));
   if (jobs_reading) return std::vector<std::string>();
-  const char* kUnreferenced =
-      "SELECT sha256 FROM files WHERE sha256 NOT IN (SELECT labels_sha256 FROM postures WHERE "
-      "labels_sha256 IS NOT NULL UNION SELECT image_sha256 FROM postures WHERE image_sha256 IS "
-      "NOT NULL UNION SELECT sha256 FROM mocap)";
-  Statement s = db.Prepare(kUnreferenced);
-  std::vector<std::string> out;
-  while (true) {
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    out.push_back(s.Text(0));
-  }
-  s.Reset();
-  for (const std::string& sha : out) {
-    Statement d = db.Prepare("DELETE FROM files WHERE sha256 = ?");
-    d.Bind(1, sha);
-    HANDKIN_RETURN_IF_ERROR(d.Run());
-  }
-  return out;
-}
-
-void SqliteBackend::RemoveStoredFiles(const std::vector<std::string>& sha256s) {
-  std::error_code ec;
-  for (const std::string& sha : sha256s) {
-    fs::remove(FilePath(sha), ec);
-    // The point sets extracted from it are named by it.
-    for (const auto& e : fs::directory_iterator(fs::path(data_dir_) / "points", ec)) {
-      if (e.path().filename().string().find(sha) != std::string::npos) fs::remove(e.path(), ec);
-    }
-  }
+  return Files(db).DropUnreferenced();
 }
 
 StatusOr<nlohmann::json> SqliteBackend::ListPostures(const api::Principal& who,
@@ -601,15 +425,11 @@ StatusOr<nlohmann::json> SqliteBackend::ListPostures(const api::Principal& who,
                                                      const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s = db->Prepare(std::string(kPostureSelect) + " ORDER BY p.name LIMIT ? OFFSET ?");
-  s.Bind(1, hand).Bind(2, page.size + 1).Bind(3, offset);
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures,
+                           PostureStore(*db).List(hand, page.size + 1, offset));
   nlohmann::json list = nlohmann::json::array();
-  while (true) {
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    list.push_back(PostureFromRow(s));
-  }
+  for (const Posture& p : postures) list.push_back(PostureJson(p));
   return Paged("postures", std::move(list), page, offset);
 }
 
@@ -617,24 +437,21 @@ StatusOr<nlohmann::json> SqliteBackend::GetPosture(const api::Principal& who,
                                                    const std::string& hand,
                                                    const std::string& posture) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s = db->Prepare(std::string(kPostureSelect) + " AND p.name = ?");
-  s.Bind(1, hand).Bind(2, posture);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (!row) return NotFoundError("posture-not-found", fmt::format("no posture {}", posture));
-  return PostureFromRow(s);
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_ASSIGN_OR_RETURN(const Posture p, PostureStore(*db).Get(hand, posture));
+  return PostureJson(p);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& who,
                                                           const std::string& hand,
                                                           const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json h, VisibleHand(*db, who, hand));
+  HANDKIN_ASSIGN_OR_RETURN(const Hand h, HandStore(*db).Visible(hand, ViewerOf(who)));
   std::string reference;
   if (body.contains("reference_posture") && body["reference_posture"].is_string()) {
     reference = body["reference_posture"].get<std::string>();
-  } else if (h["reference_posture"].is_string()) {
-    reference = h["reference_posture"].get<std::string>();
+  } else if (h.reference_posture) {
+    reference = *h.reference_posture;
   } else {
     return InvalidArgumentError("reference-posture-missing",
                                 "name the reference posture (on the hand or in the request)");
@@ -646,23 +463,10 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
   // is answered with that job (checked and enqueued in one transaction).
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  Statement pending = db->Prepare(
-      "SELECT id FROM jobs WHERE kind = 'registration' AND hand_id = ? AND state IN ('queued', "
-      "'running') ORDER BY created_at LIMIT 1");
-  pending.Bind(1, hand);
-  HANDKIN_ASSIGN_OR_RETURN(const bool busy, pending.Step());
-  if (busy) {
-    const std::string id = pending.Text(0);
-    pending.Reset();
-    HANDKIN_ASSIGN_OR_RETURN(const Job running, JobStore(*db).Get(id));
-    return JobJson(running);
-  }
-  pending.Reset();
-  Statement ref = db->Prepare(
-      "SELECT 1 FROM postures WHERE hand_id = ? AND name = ? AND labels_sha256 IS NOT NULL");
-  ref.Bind(1, hand).Bind(2, reference);
-  HANDKIN_ASSIGN_OR_RETURN(const bool found, ref.Step());
-  ref.Reset();
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<Job> running,
+                           JobStore(*db).FirstActive(JobKind::kRegistration, hand));
+  if (running) return JobJson(*running);
+  HANDKIN_ASSIGN_OR_RETURN(const bool found, PostureStore(*db).HasLabels(hand, reference));
   if (!found) {
     return FailedPreconditionError(
         "reference-posture-missing",
@@ -681,16 +485,11 @@ StatusOr<nlohmann::json> SqliteBackend::ListPoses(const api::Principal& who,
                                                   const std::string& hand, const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s = db->Prepare(
-      "SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone LIMIT ? OFFSET ?");
-  s.Bind(1, hand).Bind(2, page.size + 1).Bind(3, offset);
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows,
+                           PoseStore(*db).List(hand, page.size + 1, offset));
   nlohmann::json poses = nlohmann::json::array();
-  while (true) {
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    poses.push_back(ParseOr(s.Text(0), nlohmann::json::object()));
-  }
+  for (const PoseRow& r : rows) poses.push_back(StoredJson(r.document, nlohmann::json::object()));
   return Paged("poses", std::move(poses), page, offset);
 }
 
@@ -702,22 +501,14 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s =
-      db->Prepare("SELECT pose FROM poses WHERE hand_id = ? AND posture = ? AND bone = ?");
-  s.Bind(1, hand).Bind(2, posture).Bind(3, bone);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (!row) {
-    return NotFoundError("pose-not-found", fmt::format("no pose of {} in {}", bone, posture));
-  }
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  PoseStore poses(*db);
+  HANDKIN_ASSIGN_OR_RETURN(PoseRow row, poses.Get(hand, posture, bone));
   HANDKIN_ASSIGN_OR_RETURN(
       const nlohmann::json updated,
-      handkin::ReviewPose(ParseOr(s.Text(0), nlohmann::json::object()), review));
-  Statement put = db->Prepare(
-      "UPDATE poses SET pose = ?, updated_at = ? WHERE hand_id = ? AND posture = ? AND bone = ?");
-  put.Bind(1, updated.dump()).Bind(2, WallClock()).Bind(3, hand).Bind(4, posture);
-  put.Bind(5, bone);
-  HANDKIN_RETURN_IF_ERROR(put.Run());
+      handkin::ReviewPose(StoredJson(row.document, nlohmann::json::object()), review));
+  row.document = updated.dump();
+  HANDKIN_RETURN_IF_ERROR(poses.Update(hand, row, WallClock()));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return updated;
 }
@@ -750,7 +541,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
         "upload-too-large", fmt::format("marker files are limited to {} bytes", kMaxMocapBytes));
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
   std::string text;
   {
     std::ifstream f(upload.path, std::ios::binary);
@@ -763,39 +554,34 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
   result["markers"] = markers.markers.size();
   result["frames"] = markers.frames.size();
 
-  HANDKIN_RETURN_IF_ERROR(SyncFile(upload.path));
+  HANDKIN_RETURN_IF_ERROR(FileStore::Sync(upload.path));
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(Persist(upload.path, FilePath(upload.sha256)));
+  FileStore stored = Files(*db);
+  const double now = WallClock();
+  HANDKIN_RETURN_IF_ERROR(stored.Keep(upload.path, upload.sha256, upload.size, now));
   cleanup.paths.clear();
-  Statement f = db->Prepare("INSERT OR IGNORE INTO files VALUES (?, ?, ?)");
-  f.Bind(1, upload.sha256).Bind(2, upload.size).Bind(3, WallClock());
-  HANDKIN_RETURN_IF_ERROR(f.Run());
-  Statement put = db->Prepare(
-      "INSERT INTO mocap (hand_id, sha256, format, params, result, created_at) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (hand_id) DO UPDATE SET sha256 = ?2, "
-      "format = ?3, params = ?4, result = ?5, created_at = ?6");
-  put.Bind(1, hand).Bind(2, upload.sha256).Bind(3, format).Bind(4, params.dump());
-  put.Bind(5, DumpJson(result)).Bind(6, WallClock());
-  HANDKIN_RETURN_IF_ERROR(put.Run());
+  HANDKIN_RETURN_IF_ERROR(MocapStore(*db).Put({.hand_id = hand,
+                                               .sha256 = upload.sha256,
+                                               .format = format,
+                                               .params = params.dump(),
+                                               .result = DumpJson(result),
+                                               .created_at = now}));
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  RemoveStoredFiles(orphans);
+  stored.RemoveBytes(orphans);
   return MocapSummary(std::move(result), hand, upload.sha256, format);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::GetMocap(const api::Principal& who,
                                                  const std::string& hand) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  Statement s = db->Prepare("SELECT sha256, format, result FROM mocap WHERE hand_id = ?");
-  s.Bind(1, hand);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (!row) return NotFoundError("mocap-not-found", "the hand has no motion capture recording");
-  nlohmann::json result = ParseOr(s.Text(2), nlohmann::json::object());
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_ASSIGN_OR_RETURN(const MocapRow row, MocapStore(*db).Get(hand));
+  nlohmann::json result = StoredJson(row.result, nlohmann::json::object());
   nlohmann::json poses = result.value("poses", nlohmann::json::array());
-  nlohmann::json out = MocapSummary(std::move(result), hand, s.Text(0), s.Text(1));
+  nlohmann::json out = MocapSummary(std::move(result), hand, row.sha256, row.format);
   out["poses"] = std::move(poses);
   return out;
 }
@@ -803,7 +589,7 @@ StatusOr<nlohmann::json> SqliteBackend::GetMocap(const api::Principal& who,
 StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, const std::string& hand,
                                                  const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
   // Validated now, so a bad request is a 400 and not a failed job.
   nlohmann::json request = body.is_object() ? body : nlohmann::json::object();
   std::string source = "mri";
@@ -820,11 +606,8 @@ StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, cons
   nlohmann::json params;
   HANDKIN_RETURN_IF_ERROR(FitOptionsFromJson(request, &params).status());
   params["source"] = source;
-  Statement any = db->Prepare(source == "mri" ? "SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1"
-                                              : "SELECT 1 FROM mocap WHERE hand_id = ?");
-  any.Bind(1, hand);
-  HANDKIN_ASSIGN_OR_RETURN(const bool has_poses, any.Step());
-  any.Reset();
+  HANDKIN_ASSIGN_OR_RETURN(const bool has_poses, source == "mri" ? PoseStore(*db).Any(hand)
+                                                                 : MocapStore(*db).Exists(hand));
   if (!has_poses) {
     return FailedPreconditionError(
         "poses-missing", source == "mri"
@@ -842,13 +625,11 @@ StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, cons
 StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
                                                  const std::string& model) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  Statement s = db->Prepare("SELECT hand_id, model FROM models WHERE id = ?");
-  s.Bind(1, model);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
   const Status missing = NotFoundError("model-not-found", fmt::format("no model {}", model));
-  if (!row) return missing;
-  if (!VisibleHand(*db, who, s.Text(0)).ok()) return missing;
-  return ParseOr(s.Text(1), nlohmann::json::object());
+  const StatusOr<ModelRow> row = ModelStore(*db).Get(model);
+  if (!row.ok()) return row.status().code() == StatusCode::kNotFound ? missing : row.status();
+  if (!HandStore(*db).Visible(row->hand_id, ViewerOf(who)).ok()) return missing;
+  return StoredJson(row->document, nlohmann::json::object());
 }
 
 StatusOr<nlohmann::json> SqliteBackend::PoseModel(const api::Principal& who,
@@ -865,14 +646,10 @@ StatusOr<nlohmann::json> SqliteBackend::GetReport(const api::Principal& who,
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json m, GetModel(who, model));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   // Every pose of the model's hand (the model is visible, so its hand is).
-  Statement s = db->Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
-  s.Bind(1, m.value("hand", ""));
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows,
+                           PoseStore(*db).List(m.value("hand", "")));
   nlohmann::json poses = nlohmann::json::array();
-  while (true) {
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    poses.push_back(ParseOr(s.Text(0), nlohmann::json::object()));
-  }
+  for (const PoseRow& r : rows) poses.push_back(StoredJson(r.document, nlohmann::json::object()));
   HANDKIN_ASSIGN_OR_RETURN(nlohmann::json report, ReportJson(m, {{"poses", std::move(poses)}}));
   if (mocap_model) {
     HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, GetModel(who, *mocap_model));
@@ -890,13 +667,7 @@ StatusOr<nlohmann::json> SqliteBackend::GetComparison(const api::Principal& who,
 }
 
 StatusOr<std::optional<std::string>> LatestReferencePosture(Database& db, const std::string& hand) {
-  Statement s = db.Prepare(
-      "SELECT json_extract(params, '$.reference_posture') FROM jobs WHERE hand_id = ? AND "
-      "kind = 'registration' AND state = 'succeeded' ORDER BY finished_at DESC LIMIT 1");
-  s.Bind(1, hand);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (row && !s.IsNull(0)) return std::optional<std::string>(s.Text(0));
-  return std::optional<std::string>();
+  return JobStore(db).LatestSucceededParam(JobKind::kRegistration, hand, "reference_posture");
 }
 
 namespace {
@@ -910,10 +681,8 @@ StatusOr<std::string> ReferencePostureOf(Database& db, const nlohmann::json& mod
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> latest,
                            LatestReferencePosture(db, hand));
   if (latest) return *latest;
-  Statement h = db.Prepare("SELECT reference_posture FROM hands WHERE id = ?");
-  h.Bind(1, hand);
-  HANDKIN_ASSIGN_OR_RETURN(const bool found, h.Step());
-  if (found && !h.IsNull(0)) return h.Text(0);
+  const StatusOr<std::optional<std::string>> own = HandStore(db).ReferencePosture(hand);
+  if (own.ok() && *own) return **own;
   return FailedPreconditionError("reference-posture-missing",
                                  "the model's reference posture is not known");
 }
@@ -931,11 +700,8 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_ASSIGN_OR_RETURN(const std::string reference, ReferencePostureOf(*db, model));
-  Statement s = db->Prepare(
-      "SELECT labels_sha256, label_mapping FROM postures WHERE hand_id = ? AND name = ?");
-  s.Bind(1, model.value("hand", "")).Bind(2, reference);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (!row || s.IsNull(0)) {
+  const StatusOr<Posture> posture = PostureStore(*db).Get(model.value("hand", ""), reference);
+  if (!posture.ok() || !posture->labels) {
     return FailedPreconditionError(
         "reference-posture-missing",
         fmt::format("the reference posture {} has no label map any more", reference));
@@ -943,11 +709,10 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   LabelReadOptions read;
   read.require_all_bones = false;
   read.limits = UploadLimits();  // a stored file came from a client
-  if (const auto mapping = s.OptionalText(1)) {
-    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*mapping));
+  if (posture->label_mapping) {
+    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*posture->label_mapping));
   }
-  const std::string labels_sha256 = s.Text(0);
-  s.Reset();
+  const std::string labels_sha256 = posture->labels->sha256;
   // Kept per model and reference label map: a label map uploaded again makes a new bundle.
   const std::string path =
       fmt::format("{}/exports/{}-{}.osim.zip", data_dir_, model_id, labels_sha256.substr(0, 16));

@@ -19,6 +19,7 @@
 #include "api/backend.h"
 #include "core/volume/volume.h"
 #include "server/store/database.h"
+#include "server/store/file_store.h"
 
 namespace handkin {
 
@@ -117,16 +118,15 @@ class SqliteBackend : public api::Backend {
   Status StoreCheckedVolumes(const api::Principal& who, const std::string& hand,
                              const std::string& posture, const std::vector<CheckedVolume>& files);
   // The files no posture or recording refers to any more, their rows deleted (inside the
-  // caller's transaction); RemoveStoredFiles unlinks them after the commit.
-  static StatusOr<std::vector<std::string>> UnreferencedFiles(Database& db);
-  void RemoveStoredFiles(const std::vector<std::string>& sha256s);
+  // caller's transaction) unless an ingest or registration may still read them; the caller
+  // removes their bytes (FileStore::RemoveBytes) after the commit.
+  StatusOr<std::vector<std::string>> UnreferencedFiles(Database& db) const;
+  // The file store of this data directory, on `db`.
+  FileStore Files(Database& db) const;
   // Bundles of models that are gone.
   void RemoveStaleExports(Database& db);
   // At start: files a crash left renamed into files/ without their row.
   Status RemoveUnrecordedFiles();
-  // The hand's row if `who` may see it (its owner, or an admin); kNotFound otherwise.
-  StatusOr<nlohmann::json> VisibleHand(Database& db, const api::Principal& who,
-                                       const std::string& hand);
   std::string data_dir_;
   BackendOptions options_;
   // Held from a file's rename into files/ to its row's commit, and from the collection of

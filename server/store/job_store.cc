@@ -244,4 +244,49 @@ StatusOr<Job> JobStore::Cancel(const std::string& id) {
   return Get(id);
 }
 
+StatusOr<std::optional<Job>> JobStore::FirstActive(JobKind kind, const std::string& hand_id) {
+  Statement s = db_.Prepare(
+      "SELECT id FROM jobs WHERE kind = ? AND hand_id = ? AND state IN ('queued', 'running') "
+      "ORDER BY created_at LIMIT 1");
+  s.Bind(1, NameOf(kind)).Bind(2, hand_id);
+  HANDKIN_ASSIGN_OR_RETURN(const bool found, s.Step());
+  if (!found) return std::optional<Job>();
+  const std::string id = s.Text(0);
+  s.Reset();
+  HANDKIN_ASSIGN_OR_RETURN(Job job, Get(id));
+  return std::optional<Job>(std::move(job));
+}
+
+StatusOr<bool> JobStore::IsQueued(JobKind kind, const std::string& hand_id, std::string_view param,
+                                  const std::string& value) {
+  Statement s = db_.Prepare(
+      "SELECT 1 FROM jobs WHERE kind = ? AND state = 'queued' AND hand_id = ? AND "
+      "json_extract(params, '$.' || ?) = ?");
+  s.Bind(1, NameOf(kind)).Bind(2, hand_id).Bind(3, param).Bind(4, value);
+  return s.Step();
+}
+
+StatusOr<bool> JobStore::AnyActive(std::initializer_list<JobKind> kinds) {
+  for (JobKind kind : kinds) {
+    Statement s =
+        db_.Prepare("SELECT 1 FROM jobs WHERE kind = ? AND state IN ('queued', 'running') LIMIT 1");
+    s.Bind(1, NameOf(kind));
+    HANDKIN_ASSIGN_OR_RETURN(const bool active, s.Step());
+    if (active) return true;
+  }
+  return false;
+}
+
+StatusOr<std::optional<std::string>> JobStore::LatestSucceededParam(JobKind kind,
+                                                                    const std::string& hand_id,
+                                                                    std::string_view param) {
+  Statement s = db_.Prepare(
+      "SELECT json_extract(params, '$.' || ?) FROM jobs WHERE hand_id = ? AND kind = ? AND "
+      "state = 'succeeded' ORDER BY finished_at DESC LIMIT 1");
+  s.Bind(1, param).Bind(2, hand_id).Bind(3, NameOf(kind));
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (row && !s.IsNull(0)) return std::optional<std::string>(s.Text(0));
+  return std::optional<std::string>();
+}
+
 }  // namespace handkin

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <functional>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -94,6 +95,18 @@ class JobStore {
   // Queued: cancelled at once. Running: cancel requested (its worker stops at its next
   // heartbeat). Finished: kFailedPrecondition "job-finished".
   StatusOr<Job> Cancel(const std::string& id);
+
+  // The oldest queued or running job of `kind` for the hand, if any.
+  StatusOr<std::optional<Job>> FirstActive(JobKind kind, const std::string& hand_id);
+  // Whether a job of `kind` for the hand is queued whose parameter `param` is `value`.
+  StatusOr<bool> IsQueued(JobKind kind, const std::string& hand_id, std::string_view param,
+                          const std::string& value);
+  // Whether any job of these kinds is queued or running (for any hand).
+  StatusOr<bool> AnyActive(std::initializer_list<JobKind> kinds);
+  // The string parameter `param` of the hand's latest succeeded job of `kind`, if any.
+  StatusOr<std::optional<std::string>> LatestSucceededParam(JobKind kind,
+                                                            const std::string& hand_id,
+                                                            std::string_view param);
 
  private:
   // Finishes a running job held by `worker` in `state`, setting one JSON column.

@@ -5,7 +5,11 @@
 #include "core/io/json_parse.h"
 #include "core/io/model_json.h"
 #include "core/io/pose_set_json.h"
+#include "core/util/clock.h"
 #include "server/service/jobs/job_kind.h"
+#include "server/store/mocap_store.h"
+#include "server/store/model_store.h"
+#include "server/store/pose_store.h"
 
 namespace handkin {
 
@@ -20,19 +24,17 @@ StatusOr<nlohmann::json> RunFitJob(JobContext& c) {
   nlohmann::json doc = {{"poses", nlohmann::json::array()}};
   if (source == "mocap") {
     // The recording's segment poses, as computed when it was uploaded.
-    Statement s = db.Prepare("SELECT result FROM mocap WHERE hand_id = ?");
-    s.Bind(1, *job.hand_id);
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) return FailedPreconditionError("poses-missing", "the motion capture is gone");
-    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json recording, ParseJson(s.Text(0)));
+    const StatusOr<MocapRow> mocap = MocapStore(db).Get(*job.hand_id);
+    if (!mocap.ok()) {
+      if (mocap.status().code() != StatusCode::kNotFound) return mocap.status();
+      return FailedPreconditionError("poses-missing", "the motion capture is gone");
+    }
+    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json recording, ParseJson(mocap->result));
     doc["poses"] = recording.value("poses", nlohmann::json::array());
   } else {
-    Statement s = db.Prepare("SELECT pose FROM poses WHERE hand_id = ? ORDER BY posture, bone");
-    s.Bind(1, *job.hand_id);
-    while (true) {
-      HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-      if (!row) break;
-      HANDKIN_ASSIGN_OR_RETURN(nlohmann::json pose, ParseJson(s.Text(0)));
+    HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows, PoseStore(db).List(*job.hand_id));
+    for (const PoseRow& row : rows) {
+      HANDKIN_ASSIGN_OR_RETURN(nlohmann::json pose, ParseJson(row.document));
       doc["poses"].push_back(std::move(pose));
     }
   }
@@ -51,12 +53,12 @@ StatusOr<nlohmann::json> RunFitJob(JobContext& c) {
                                     .chains = &chains,
                                     .reference_posture = reference.value_or("")});
   model["source"] = source;
-  Statement put = db.Prepare(
-      "INSERT INTO models (id, hand_id, job_id, request, model, created_at) "
-      "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (id) DO UPDATE SET model = excluded.model");
-  put.Bind(1, model_id).Bind(2, *job.hand_id).Bind(3, job.id).Bind(4, job.params);
-  put.Bind(5, DumpJson(model)).Bind(6, WallClock());
-  HANDKIN_RETURN_IF_ERROR(put.Run());
+  HANDKIN_RETURN_IF_ERROR(ModelStore(db).Put({.id = model_id,
+                                              .hand_id = *job.hand_id,
+                                              .job_id = job.id,
+                                              .request = job.params,
+                                              .document = DumpJson(model),
+                                              .created_at = WallClock()}));
   return nlohmann::json{{"model", model_id}, {"dof", fit.dof}};
 }
 

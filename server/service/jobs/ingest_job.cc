@@ -5,8 +5,10 @@
 #include <algorithm>
 
 #include "core/io/json_parse.h"
+#include "core/util/clock.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/service/jobs/posture_points.h"
+#include "server/store/posture_store.h"
 
 namespace handkin {
 
@@ -33,11 +35,8 @@ StatusOr<nlohmann::json> RunIngestJob(JobContext& c) {
                            PointsOf(*it, backend.UploadLimits(), c.pool));
   nlohmann::json counts = nlohmann::json::object();
   for (const BonePoints& b : points) counts[std::string(NameOf(b.bone))] = b.points.size();
-  Statement s = db.Prepare(
-      "UPDATE postures SET ingest = json_set(ingest, '$.points', json(?), '$.ingested_at', ?) "
-      "WHERE hand_id = ? AND name = ?");
-  s.Bind(1, DumpJson(counts)).Bind(2, WallClock()).Bind(3, *job.hand_id).Bind(4, name);
-  HANDKIN_RETURN_IF_ERROR(s.Run());
+  HANDKIN_RETURN_IF_ERROR(
+      PostureStore(db).SetIngestedPoints(*job.hand_id, name, DumpJson(counts), WallClock()));
   return nlohmann::json{{"posture", name}, {"points", counts}};
 }
 

@@ -3,27 +3,23 @@
 #include <spdlog/spdlog.h>
 
 #include "server/store/point_store.h"
+#include "server/store/posture_store.h"
 #include "server/store/sha256.h"
 
 namespace handkin {
 
 StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database& db,
                                                const std::string& hand) {
-  Statement s = db.Prepare(
-      "SELECT name, labels_sha256, image_sha256, label_mapping FROM postures "
-      "WHERE hand_id = ? AND labels_sha256 IS NOT NULL ORDER BY name");
-  s.Bind(1, hand);
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures, PostureStore(db).WithLabels(hand));
   std::vector<PostureFiles> out;
-  while (true) {
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    const std::optional<std::string> mapping = s.OptionalText(3);
+  for (const Posture& p : postures) {
+    const std::string& labels = p.labels->sha256;
+    const std::string image = p.image ? p.image->sha256 : "";
     // The mapping decides which voxels are which bone: it is part of the points' name.
     const std::string labels_key =
-        mapping ? s.Text(1) + "." + Sha256::Of(*mapping).substr(0, 12) : s.Text(1);
-    out.push_back({s.Text(0), backend.FilePath(s.Text(1)),
-                   s.IsNull(2) ? "" : backend.FilePath(s.Text(2)), mapping,
-                   PointSetPath(backend.data_dir(), labels_key, s.IsNull(2) ? "" : s.Text(2))});
+        p.label_mapping ? labels + "." + Sha256::Of(*p.label_mapping).substr(0, 12) : labels;
+    out.push_back({p.name, backend.FilePath(labels), image.empty() ? "" : backend.FilePath(image),
+                   p.label_mapping, PointSetPath(backend.data_dir(), labels_key, image)});
   }
   return out;
 }

@@ -6,13 +6,16 @@
 #include "core/io/json_parse.h"
 #include "core/io/pose_json.h"
 #include "core/registration/registration.h"
+#include "core/util/clock.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/service/jobs/posture_points.h"
+#include "server/store/pose_store.h"
 
 namespace handkin {
 
-// Every posture without poses yet (or all, after an interruption: rows are replaced), against
-// the reference posture. Result: {"postures": n, "poses": m}.
+// Every posture without poses yet, against the reference posture (a posture whose poses an
+// interrupted run wrote is done; its rows would be replaced by a run that redid it). Result:
+// {"postures": n, "poses": m}.
 StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   SqliteBackend& backend = c.backend;
   Database& db = c.db;
@@ -37,10 +40,9 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
       reference = &p;
       continue;
     }
-    Statement done = db.Prepare("SELECT COUNT(*) FROM poses WHERE hand_id = ? AND posture = ?");
-    done.Bind(1, *job.hand_id).Bind(2, p.name);
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, done.Step());
-    if (row && done.Int(0) == 0) todo.push_back(&p);
+    HANDKIN_ASSIGN_OR_RETURN(const int64_t done,
+                             PoseStore(db).CountInPosture(*job.hand_id, p.name));
+    if (done == 0) todo.push_back(&p);
   }
   if (!reference) {
     return FailedPreconditionError("reference-posture-missing",
@@ -64,14 +66,10 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     if (progress.IsCancelled()) return CancelledError("registration stopped");
     WriteTransaction tx(db);
     HANDKIN_RETURN_IF_ERROR(tx.status());
+    PoseStore store(db);
     for (const BonePoseEstimate& e : estimates) {
-      Statement s = db.Prepare(
-          "INSERT INTO poses (hand_id, posture, bone, pose, job_id, updated_at) "
-          "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (hand_id, posture, bone) DO UPDATE SET "
-          "pose = excluded.pose, job_id = excluded.job_id, updated_at = excluded.updated_at");
-      s.Bind(1, *job.hand_id).Bind(2, todo[i]->name).Bind(3, std::string(NameOf(e.bone)));
-      s.Bind(4, DumpJson(PoseEstimateJson(e))).Bind(5, job.id).Bind(6, WallClock());
-      HANDKIN_RETURN_IF_ERROR(s.Run());
+      const PoseRow row{todo[i]->name, std::string(NameOf(e.bone)), DumpJson(PoseEstimateJson(e))};
+      HANDKIN_RETURN_IF_ERROR(store.Put(*job.hand_id, row, job.id, WallClock()));
       ++poses;
     }
     HANDKIN_RETURN_IF_ERROR(tx.Commit());

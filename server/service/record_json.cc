@@ -1,0 +1,55 @@
+#include "server/service/record_json.h"
+
+#include "core/io/json_parse.h"
+
+namespace handkin {
+
+nlohmann::json StoredJson(const std::optional<std::string>& text, nlohmann::json fallback) {
+  if (!text) return fallback;
+  auto j = ParseJson(*text);
+  return j.ok() ? *std::move(j) : fallback;
+}
+
+nlohmann::json HandJson(const Hand& h) {
+  return {{"id", h.id},
+          {"owner", h.owner_id},
+          {"name", h.name},
+          {"description", h.description},
+          {"reference_posture",
+           h.reference_posture ? nlohmann::json(*h.reference_posture) : nlohmann::json(nullptr)},
+          {"created_at", h.created_at}};
+}
+
+nlohmann::json PostureJson(const Posture& p) {
+  const auto file = [](const std::optional<FileRef>& f) -> nlohmann::json {
+    if (!f) return nullptr;
+    return {{"sha256", f->sha256}, {"size_bytes", f->size_bytes}};
+  };
+  return {{"name", p.name},
+          {"labels", file(p.labels)},
+          {"image", file(p.image)},
+          {"label_mapping",
+           p.label_mapping ? nlohmann::json(*p.label_mapping) : nlohmann::json(nullptr)},
+          {"ingest", StoredJson(p.ingest, nlohmann::json::object())},
+          {"registered_bones", p.registered_bones},
+          {"updated_at", p.updated_at}};
+}
+
+nlohmann::json JobJson(const Job& j) {
+  return {{"id", j.id},
+          {"kind", j.kind},
+          {"hand", j.hand_id ? nlohmann::json(*j.hand_id) : nullptr},
+          {"state", NameOf(j.state)},
+          {"progress",
+           {{"done", j.progress_done}, {"total", j.progress_total}, {"message", j.message}}},
+          {"attempts", j.attempts},
+          {"cancel_requested", j.cancel_requested},
+          {"params", StoredJson(j.params, nlohmann::json::object())},
+          {"created_at", j.created_at},
+          {"started_at", j.started_at ? nlohmann::json(*j.started_at) : nullptr},
+          {"finished_at", j.finished_at ? nlohmann::json(*j.finished_at) : nullptr},
+          {"error", StoredJson(j.error, nullptr)},
+          {"result", StoredJson(j.result, nullptr)}};
+}
+
+}  // namespace handkin

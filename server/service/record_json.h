@@ -1,0 +1,24 @@
+// The JSON of the service's records, as the API answers with them (docs/design.md, section
+// 7; docs/schemas/job.schema.json): one codec per record, and nowhere else.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "server/store/job_store.h"
+#include "server/store/records.h"
+
+namespace handkin {
+
+// {"id", "owner", "name", "description", "reference_posture", "created_at"}
+nlohmann::json HandJson(const Hand& hand);
+// {"name", "labels", "image", "label_mapping", "ingest", "registered_bones", "updated_at"}
+nlohmann::json PostureJson(const Posture& posture);
+// {"id", "kind", "hand", "state", "progress", "attempts", "cancel_requested", "params",
+//  "created_at", "started_at", "finished_at", "error", "result"}
+nlohmann::json JobJson(const Job& job);
+
+// A stored JSON column read back; `fallback` for text that is not JSON (a row written by
+// hand, or by an older server).
+nlohmann::json StoredJson(const std::optional<std::string>& text, nlohmann::json fallback);
+
+}  // namespace handkin

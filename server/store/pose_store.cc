@@ -1,0 +1,64 @@
+#include "server/store/pose_store.h"
+
+#include <fmt/format.h>
+
+namespace handkin {
+
+StatusOr<std::vector<PoseRow>> PoseStore::List(const std::string& hand, int limit, int64_t offset) {
+  Statement s = db_.Prepare(
+      "SELECT posture, bone, pose FROM poses WHERE hand_id = ? ORDER BY posture, bone "
+      "LIMIT ? OFFSET ?");
+  s.Bind(1, hand).Bind(2, limit).Bind(3, offset);
+  std::vector<PoseRow> out;
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    out.push_back({s.Text(0), s.Text(1), s.Text(2)});
+  }
+  return out;
+}
+
+StatusOr<PoseRow> PoseStore::Get(const std::string& hand, const std::string& posture,
+                                 const std::string& bone) {
+  Statement s =
+      db_.Prepare("SELECT pose FROM poses WHERE hand_id = ? AND posture = ? AND bone = ?");
+  s.Bind(1, hand).Bind(2, posture).Bind(3, bone);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row) {
+    return NotFoundError("pose-not-found", fmt::format("no pose of {} in {}", bone, posture));
+  }
+  return PoseRow{posture, bone, s.Text(0)};
+}
+
+Status PoseStore::Put(const std::string& hand, const PoseRow& pose, const std::string& job,
+                      double now) {
+  Statement s = db_.Prepare(
+      "INSERT INTO poses (hand_id, posture, bone, pose, job_id, updated_at) "
+      "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (hand_id, posture, bone) DO UPDATE SET "
+      "pose = excluded.pose, job_id = excluded.job_id, updated_at = excluded.updated_at");
+  s.Bind(1, hand).Bind(2, pose.posture).Bind(3, pose.bone).Bind(4, pose.document);
+  s.Bind(5, job).Bind(6, now);
+  return s.Run();
+}
+
+Status PoseStore::Update(const std::string& hand, const PoseRow& pose, double now) {
+  Statement s = db_.Prepare(
+      "UPDATE poses SET pose = ?, updated_at = ? WHERE hand_id = ? AND posture = ? AND bone = ?");
+  s.Bind(1, pose.document).Bind(2, now).Bind(3, hand).Bind(4, pose.posture).Bind(5, pose.bone);
+  return s.Run();
+}
+
+StatusOr<int64_t> PoseStore::CountInPosture(const std::string& hand, const std::string& posture) {
+  Statement s = db_.Prepare("SELECT COUNT(*) FROM poses WHERE hand_id = ? AND posture = ?");
+  s.Bind(1, hand).Bind(2, posture);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  return row ? s.Int(0) : 0;
+}
+
+StatusOr<bool> PoseStore::Any(const std::string& hand) {
+  Statement s = db_.Prepare("SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1");
+  s.Bind(1, hand);
+  return s.Step();
+}
+
+}  // namespace handkin

@@ -1,0 +1,33 @@
+// The poses table: one row per (hand, posture, bone), its document the pose JSON of
+// core/io/pose_json.h. Registration replaces rows (a job that runs twice leaves one).
+#pragma once
+
+#include <vector>
+
+#include "core/util/status.h"
+#include "server/store/database.h"
+#include "server/store/records.h"
+
+namespace handkin {
+
+class PoseStore {
+ public:
+  explicit PoseStore(Database& db) : db_(db) {}
+
+  // By posture, then bone; up to `limit` from `offset` (limit < 0: all).
+  StatusOr<std::vector<PoseRow>> List(const std::string& hand, int limit = -1, int64_t offset = 0);
+  // kNotFound "pose-not-found".
+  StatusOr<PoseRow> Get(const std::string& hand, const std::string& posture,
+                        const std::string& bone);
+  // Inserts or replaces the row, recording the job that wrote it.
+  Status Put(const std::string& hand, const PoseRow& pose, const std::string& job, double now);
+  // Replaces an existing row's document (a person's review).
+  Status Update(const std::string& hand, const PoseRow& pose, double now);
+  StatusOr<int64_t> CountInPosture(const std::string& hand, const std::string& posture);
+  StatusOr<bool> Any(const std::string& hand);
+
+ private:
+  Database& db_;
+};
+
+}  // namespace handkin

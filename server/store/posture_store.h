@@ -1,0 +1,41 @@
+// The postures table: a posture's label map and image (as content addresses into the file
+// store), its label mapping and its ingest summary.
+#pragma once
+
+#include <vector>
+
+#include "core/util/status.h"
+#include "server/store/database.h"
+#include "server/store/records.h"
+
+namespace handkin {
+
+class PostureStore {
+ public:
+  explicit PostureStore(Database& db) : db_(db) {}
+
+  // kNotFound "posture-not-found".
+  StatusOr<Posture> Get(const std::string& hand, const std::string& name);
+  // By name; up to `limit` from `offset`.
+  StatusOr<std::vector<Posture>> List(const std::string& hand, int limit, int64_t offset);
+  // Every posture of the hand that has a label map, by name.
+  StatusOr<std::vector<Posture>> WithLabels(const std::string& hand);
+  // Whether the posture exists and has a label map.
+  StatusOr<bool> HasLabels(const std::string& hand, const std::string& name);
+
+  // Sets the posture's label map (creating the posture), with its mapping and ingest summary.
+  Status PutLabels(const std::string& hand, const std::string& name, const std::string& sha256,
+                   const std::optional<std::string>& mapping, const std::string& ingest,
+                   double now);
+  // Sets the posture's image (creating the posture).
+  Status PutImage(const std::string& hand, const std::string& name, const std::string& sha256,
+                  double now);
+  // Records the ingest's point counts (JSON {bone: count}) in the posture's ingest summary.
+  Status SetIngestedPoints(const std::string& hand, const std::string& name,
+                           const std::string& counts, double now);
+
+ private:
+  Database& db_;
+};
+
+}  // namespace handkin

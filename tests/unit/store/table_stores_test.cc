@@ -1,0 +1,121 @@
+// One store per table: what each promises about its rows, on a real SQLite file.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "server/store/database.h"
+#include "server/store/file_store.h"
+#include "server/store/hand_store.h"
+#include "server/store/pose_store.h"
+#include "server/store/posture_store.h"
+#include "server/store/user_store.h"
+#include "tests/support/temp_dir.h"
+
+namespace handkin {
+namespace {
+
+class TableStores : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::filesystem::create_directories(dir_.File("data/files"));
+    db_ = Database::Open(dir_.File("data/handkin.db")).value();
+    alice_ = UserStore(*db_).Create("alice", false).value().user.id;
+    bob_ = UserStore(*db_).Create("bob", false).value().user.id;
+  }
+  // A temporary file with these bytes, as an upload leaves it.
+  std::string Upload(const std::string& name, const std::string& bytes) {
+    const std::string path = dir_.File(name);
+    testing::WriteFile(path, bytes);
+    return path;
+  }
+
+  testing::TempDir dir_;
+  std::unique_ptr<Database> db_;
+  std::string alice_, bob_;
+};
+
+TEST_F(TableStores, AHandIsVisibleToItsOwnerAndAdministratorsOnly) {
+  HandStore hands(*db_);
+  const Hand h =
+      hands
+          .Create(
+              {.owner_id = alice_, .name = "left", .description = "", .reference_posture = "p00"})
+          .value();
+  EXPECT_EQ(h.reference_posture, "p00");
+  EXPECT_TRUE(hands.Visible(h.id, {alice_, false}).ok());
+  const StatusOr<Hand> other = hands.Visible(h.id, {bob_, false});
+  ASSERT_FALSE(other.ok());
+  EXPECT_EQ(other.status().reason(), "hand-not-found");
+  EXPECT_TRUE(hands.Visible(h.id, {bob_, true}).ok()) << "an administrator sees every hand";
+  EXPECT_EQ(hands.ListVisible({bob_, false}, 10, 0).value().size(), 0u);
+  ASSERT_TRUE(hands.Create({.owner_id = alice_, .name = "right"}).ok());
+  const auto page = hands.ListVisible({alice_, false}, 1, 1).value();
+  ASSERT_EQ(page.size(), 1u);
+  EXPECT_EQ(page[0].name, "right") << "oldest first, paged by offset";
+}
+
+TEST_F(TableStores, APostureCollectsItsLabelsAndImageInOneRow) {
+  const Hand h = HandStore(*db_).Create({.owner_id = alice_, .name = "h"}).value();
+  FileStore files(*db_, dir_.File("data"));
+  ASSERT_TRUE(files.Keep(Upload("l", "labels"), "aa", 6, 1.0).ok());
+  ASSERT_TRUE(files.Keep(Upload("i", "image"), "bb", 5, 1.0).ok());
+  PostureStore postures(*db_);
+  ASSERT_TRUE(postures.PutImage(h.id, "p01", "bb", 2.0).ok());
+  EXPECT_FALSE(postures.HasLabels(h.id, "p01").value());
+  EXPECT_TRUE(postures.WithLabels(h.id).value().empty());
+  ASSERT_TRUE(postures.PutLabels(h.id, "p01", "aa", "MC1:1", R"({"bones": {}})", 3.0).ok());
+  const Posture p = postures.Get(h.id, "p01").value();
+  ASSERT_TRUE(p.labels && p.image);
+  EXPECT_EQ(p.labels->sha256, "aa");
+  EXPECT_EQ(p.labels->size_bytes, 6);
+  EXPECT_EQ(p.image->sha256, "bb");
+  EXPECT_EQ(p.label_mapping, "MC1:1");
+  EXPECT_EQ(p.updated_at, 3.0);
+  EXPECT_EQ(postures.WithLabels(h.id).value().size(), 1u);
+  ASSERT_TRUE(postures.SetIngestedPoints(h.id, "p01", R"({"MC1": 12})", 4.0).ok());
+  EXPECT_NE(postures.Get(h.id, "p01").value().ingest.find("\"MC1\":12"), std::string::npos);
+  // Its poses are counted on it.
+  PoseStore poses(*db_);
+  ASSERT_TRUE(poses.Put(h.id, {"p01", "MC1", "{}"}, "job1", 5.0).ok());
+  ASSERT_TRUE(poses.Put(h.id, {"p01", "MC1", R"({"again": 1})"}, "job2", 6.0).ok());
+  EXPECT_EQ(postures.Get(h.id, "p01").value().registered_bones, 1) << "a pose is replaced";
+  EXPECT_EQ(poses.Get(h.id, "p01", "MC1").value().document, R"({"again": 1})");
+  EXPECT_EQ(poses.Get(h.id, "p01", "PD5").status().reason(), "pose-not-found");
+}
+
+TEST_F(TableStores, FilesAreSharedByContentAndCollectedWhenNothingRefersToThem) {
+  const Hand h = HandStore(*db_).Create({.owner_id = alice_, .name = "h"}).value();
+  FileStore files(*db_, dir_.File("data"));
+  const std::string first = Upload("u1", "bytes"), second = Upload("u2", "bytes");
+  ASSERT_TRUE(files.Keep(first, "cc", 5, 1.0).ok());
+  ASSERT_TRUE(files.Keep(second, "cc", 5, 2.0).ok());
+  EXPECT_FALSE(std::filesystem::exists(first));
+  EXPECT_FALSE(std::filesystem::exists(second)) << "the same bytes are kept once";
+  EXPECT_TRUE(std::filesystem::exists(files.PathOf("cc")));
+  ASSERT_TRUE(files.Keep(Upload("u3", "other"), "dd", 5, 3.0).ok());
+  ASSERT_TRUE(PostureStore(*db_).PutLabels(h.id, "p00", "cc", std::nullopt, "{}", 4.0).ok());
+  const std::vector<std::string> dropped = files.DropUnreferenced().value();
+  EXPECT_EQ(dropped, std::vector<std::string>{"dd"});
+  EXPECT_TRUE(files.IsRecorded("cc").value());
+  EXPECT_FALSE(files.IsRecorded("dd").value());
+  files.RemoveBytes(dropped);
+  EXPECT_FALSE(std::filesystem::exists(files.PathOf("dd")));
+  // printf bytes | sha256sum
+  EXPECT_EQ(FileStore::HashOf(files.PathOf("cc")),
+            "277089d91c0bdf4f2e6862ba7e4a07605119431f5d13f726dd352b06f1b206a9");
+  // Deleting the hand leaves its label map unreferenced.
+  ASSERT_TRUE(HandStore(*db_).Delete(h.id).ok());
+  EXPECT_EQ(files.DropUnreferenced().value(), std::vector<std::string>{"cc"});
+  // A file without a row (a crash between rename and commit) goes at start; recorded ones
+  // stay.
+  ASSERT_TRUE(files.Keep(Upload("u4", "kept"), "ff", 4, 5.0).ok());
+  testing::WriteFile(files.PathOf("ee"), "orphan");
+  ASSERT_TRUE(files.RemoveUnrecorded().ok());
+  EXPECT_FALSE(std::filesystem::exists(files.PathOf("ee")));
+  EXPECT_FALSE(std::filesystem::exists(files.PathOf("cc"))) << "its row was dropped above";
+  EXPECT_TRUE(std::filesystem::exists(files.PathOf("ff")));
+}
+
+}  // namespace
+}  // namespace handkin
