@@ -92,13 +92,12 @@ bool OsimBundleOptions::IsValid(std::string* why) const {
   return mesh.IsValid(why);
 }
 
-StatusOr<OsimBundleSummary> WriteOsimBundle(const nlohmann::json& model,
+StatusOr<OsimBundleSummary> WriteOsimBundle(const ModelKinematics& kinematics,
                                             const LabelVolume& reference_labels,
                                             const std::string& zip_path,
                                             const OsimBundleOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) return InvalidArgumentError("export-options-invalid", why);
-  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics kinematics, ModelKinematicsFromJson(model));
   HANDKIN_RETURN_IF_ERROR(CheckExportable(kinematics));  // before a second of meshing
   const auto report = [&](int done, int total, std::string_view message) {
     if (options.progress) options.progress(done, total, message);

@@ -9,12 +9,12 @@
 
 #include <cstdint>
 #include <functional>
-#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <string_view>
 
 #include "core/export/bone_mesh.h"
 #include "core/export/mass_properties.h"
+#include "core/io/model_json.h"
 #include "core/util/status.h"
 #include "core/volume/volume.h"
 
@@ -38,9 +38,10 @@ struct OsimBundleSummary {
   int64_t zip_bytes = 0;
 };
 
-// Writes the zip to `zip_path` (replacing it). kInvalidArgument for a bad model or options,
-// kInternal when libzip cannot write.
-StatusOr<OsimBundleSummary> WriteOsimBundle(const nlohmann::json& model,
+// Writes the zip to `zip_path` (replacing it). The model comes decoded (ModelKinematicsFromJson
+// of core/io/model_json.h). kInvalidArgument for bad options, kFailedPrecondition-worthy
+// "model-degenerate" for a model that cannot be exported, kInternal when libzip cannot write.
+StatusOr<OsimBundleSummary> WriteOsimBundle(const ModelKinematics& model,
                                             const LabelVolume& reference_labels,
                                             const std::string& zip_path,
                                             const OsimBundleOptions& options = {});

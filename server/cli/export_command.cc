@@ -46,12 +46,11 @@ int RunExport(const ExportArgs& a) {
   options.progress = [&](int done, int total, std::string_view message) {
     progress.Update(done, total, message);
   };
-  auto summary = WriteOsimBundle(model, *labels, a.out, options);
+  const StatusOr<ModelKinematics> kinematics = ModelKinematicsFromJson(model);
+  if (!kinematics.ok()) return ReportError(kinematics.status().WithContext(a.model));
+  auto summary = WriteOsimBundle(*kinematics, *labels, a.out, options);
   progress.Finish();
-  if (!summary.ok()) {
-    const Status& e = summary.status();
-    return ReportError(e.reason() == "model-invalid" ? e.WithContext(a.model) : e);
-  }
+  if (!summary.ok()) return ReportError(summary.status());
   fmt::print("{}: {} bodies, {} meshes ({} triangles), {:.1f} kB\n", a.out, summary->bodies,
              summary->meshes, summary->triangles, summary->zip_bytes / 1e3);
   return 0;

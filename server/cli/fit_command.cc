@@ -149,22 +149,23 @@ int RunFit(const FitArgs& a) {
   if (!a.no_chains) chains = FitFingerChains(*fit, *poses, {}, pool);
   ModelJsonOptions o;
   o.chains = a.no_chains ? nullptr : &chains;
+  const nlohmann::json model = ModelJson(*fit, *poses, o);  // encoded once, used thrice
   if (!a.out.empty()) {
     std::ofstream f(a.out);
-    f << ModelJson(*fit, *poses, o).dump(1) << '\n';
+    f << model.dump(1) << '\n';
     if (!f) {
       return ReportError(
           UnavailableError("model-write-failed", fmt::format("cannot write {}", a.out)));
     }
   }
   if (a.json) {
-    fmt::print("{}\n", ModelJson(*fit, *poses, o).dump(1));
+    fmt::print("{}\n", model.dump(1));
   } else {
     PrintTable(*fit, chains);
   }
   if (!a.truth.empty()) {
     fmt::print("against the truth:\n");
-    PrintModelAgainstTruth(ModelJson(*fit, *poses, o), *truth);
+    PrintModelAgainstTruth(model, *truth);
   }
   return 0;
 }

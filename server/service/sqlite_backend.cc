@@ -728,7 +728,8 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   std::error_code ec;
   std::filesystem::create_directories(data_dir_ + "/exports", ec);
   const std::string temp = fmt::format("{}.{}.tmp", path, NewId());
-  if (Status written = WriteOsimBundle(model, labels, temp, options).status(); !written.ok()) {
+  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics kinematics, ModelKinematicsFromJson(model));
+  if (Status written = WriteOsimBundle(kinematics, labels, temp, options).status(); !written.ok()) {
     // The model is as it was fitted: not the request's fault, the model's state (409).
     if (written.reason() == "model-degenerate")
       return FailedPreconditionError(written.reason(), written.message());

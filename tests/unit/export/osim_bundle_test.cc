@@ -121,7 +121,7 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
   options.name = "phantom_hand";
   options.progress = [&](int, int, std::string_view) { ++calls; };
   const std::string zip_path = dir.File("bundle.zip");
-  auto summary = WriteOsimBundle(model, labels, zip_path, options);
+  auto summary = WriteOsimBundle(ModelKinematicsFromJson(model).value(), labels, zip_path, options);
   ASSERT_TRUE(summary.ok()) << summary.status().ToString();
   const OsimBundleSummary& s = *summary;
   EXPECT_EQ(s.bodies, kBoneCount);
@@ -207,12 +207,11 @@ TEST(OsimBundle, RefusesBadOptionsAndModels) {
   options.name = "../evil";
   const LabelVolume ball = Ball(5.0);
   TempDir dir;
-  EXPECT_EQ(
-      WriteOsimBundle(nlohmann::json::object(), ball, dir.File("a.zip"), options).status().reason(),
-      "export-options-invalid");
-  EXPECT_EQ(
-      WriteOsimBundle(nlohmann::json::object(), ball, dir.File("a.zip"), {}).status().reason(),
-      "model-invalid");
+  const ModelKinematics model{};  // not looked at: the options are refused first
+  EXPECT_EQ(WriteOsimBundle(model, ball, dir.File("a.zip"), options).status().reason(),
+            "export-options-invalid");
+  EXPECT_FALSE(std::filesystem::exists(dir.File("a.zip")));
+  EXPECT_EQ(ModelKinematicsFromJson(nlohmann::json::object()).status().reason(), "model-invalid");
 }
 
 }  // namespace
