@@ -389,6 +389,15 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
             ? postures.PutLabels(hand, posture, c.sha256, c.mapping_text, DumpJson(c.ingest), now)
             : postures.PutImage(hand, posture, c.sha256, now));
   }
+  // Poses computed from the files replaced are stale: the posture's go, and all of the
+  // hand's when the posture is the reference they are relative to. The next registration
+  // computes them again from what is stored now.
+  PoseStore poses(*db);
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> references, poses.References(hand));
+  const bool is_reference =
+      std::find(references.begin(), references.end(), posture) != references.end();
+  HANDKIN_RETURN_IF_ERROR(is_reference ? poses.DeleteAll(hand)
+                                       : poses.DeleteInPosture(hand, posture));
   // Ingest (point extraction) as soon as the posture has its label map; again when its image
   // arrives, since the points come from the grey values.
   // An ingest still queued for the posture will read its files as they are when it runs:
@@ -471,6 +480,14 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
     return FailedPreconditionError(
         "reference-posture-missing",
         fmt::format("the reference posture {} has no label map yet", reference));
+  }
+  // Poses relative to another reference cannot be fitted with the new ones: registering
+  // against a new reference starts over, every posture registered again.
+  PoseStore poses(*db);
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> references, poses.References(hand));
+  if (std::any_of(references.begin(), references.end(),
+                  [&](const std::string& r) { return r != reference; })) {
+    HANDKIN_RETURN_IF_ERROR(poses.DeleteAll(hand));
   }
   HANDKIN_ASSIGN_OR_RETURN(
       const Job job, JobStore(*db).Enqueue({.kind = std::string(NameOf(JobKind::kRegistration)),

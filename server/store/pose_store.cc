@@ -55,10 +55,36 @@ StatusOr<int64_t> PoseStore::CountInPosture(const std::string& hand, const std::
   return row ? s.Int(0) : 0;
 }
 
+Status PoseStore::DeleteInPosture(const std::string& hand, const std::string& posture) {
+  Statement s = db_.Prepare("DELETE FROM poses WHERE hand_id = ? AND posture = ?");
+  s.Bind(1, hand).Bind(2, posture);
+  return s.Run();
+}
+
+Status PoseStore::DeleteAll(const std::string& hand) {
+  Statement s = db_.Prepare("DELETE FROM poses WHERE hand_id = ?");
+  s.Bind(1, hand);
+  return s.Run();
+}
+
 StatusOr<bool> PoseStore::Any(const std::string& hand) {
   Statement s = db_.Prepare("SELECT 1 FROM poses WHERE hand_id = ? LIMIT 1");
   s.Bind(1, hand);
   return s.Step();
+}
+
+StatusOr<std::vector<std::string>> PoseStore::References(const std::string& hand) {
+  Statement s = db_.Prepare(
+      "SELECT DISTINCT json_extract(j.params, '$.reference_posture') FROM poses p "
+      "JOIN jobs j ON j.id = p.job_id WHERE p.hand_id = ?");
+  s.Bind(1, hand);
+  std::vector<std::string> out;
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    if (!s.IsNull(0)) out.push_back(s.Text(0));
+  }
+  return out;
 }
 
 }  // namespace handkin

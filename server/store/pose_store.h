@@ -2,6 +2,7 @@
 // core/io/pose_json.h. Registration replaces rows (a job that runs twice leaves one).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "core/util/status.h"
@@ -24,7 +25,14 @@ class PoseStore {
   // Replaces an existing row's document (a person's review).
   Status Update(const std::string& hand, const PoseRow& pose, double now);
   StatusOr<int64_t> CountInPosture(const std::string& hand, const std::string& posture);
+  // Removes the posture's poses (its files changed: they describe what is gone).
+  Status DeleteInPosture(const std::string& hand, const std::string& posture);
+  // Removes every pose of the hand (the reference they are relative to changed).
+  Status DeleteAll(const std::string& hand);
   StatusOr<bool> Any(const std::string& hand);
+  // The reference postures the hand's poses are relative to (from the registration jobs that
+  // wrote them): one, or none without poses.
+  StatusOr<std::vector<std::string>> References(const std::string& hand);
 
  private:
   Database& db_;

@@ -238,6 +238,40 @@ TEST_F(Service, UploadRegisterFitDownload) {
   EXPECT_EQ(server_->Request("GET", "/v1/jobs/" + job, bob_).status, 404);
 }
 
+// Poses are derived from stored files and a reference: replacing a posture's file drops its
+// poses, replacing the reference's drops them all, and registering against another
+// reference registers every posture again - no fit ever mixes old and new.
+TEST_F(Service, StalePosesAreDroppedAndRegisteredAgain) {
+  const std::string hand = CreateHand(alice_);
+  UploadAll(hand);
+  const auto poses = [&] {
+    return server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json()["poses"].size();
+  };
+  ASSERT_EQ(Wait(StartRegistration(hand, R"({"repeats": 20})"))["state"], "succeeded");
+  ASSERT_EQ(poses(), 12u);
+  const HttpResult again = server_->Upload("/v1/hands/" + hand + "/postures/p02/labels", alice_,
+                                           PhantomFile("p02_labels.nii.gz"));
+  ASSERT_EQ(again.status, 200) << again.body;
+  EXPECT_EQ(again.Json()["registered_bones"], 0);
+  EXPECT_EQ(poses(), 8u) << "p02's four poses were computed from the replaced label map";
+  nlohmann::json done = Wait(StartRegistration(hand, R"({"repeats": 20})"));
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  EXPECT_EQ(done["result"]["postures"], 1) << "only p02 is registered again";
+  EXPECT_EQ(poses(), 12u);
+  // Another reference: every other posture again.
+  done = Wait(StartRegistration(hand, R"({"repeats": 20, "reference_posture": "p01"})"));
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  EXPECT_EQ(done["result"]["postures"], 3);
+  EXPECT_EQ(poses(), 12u) << "p00, p02, p03 against p01";
+  // The reference's image replaced: nothing of the old registration is left.
+  ASSERT_EQ(server_
+                ->Upload("/v1/hands/" + hand + "/postures/p01/image", alice_,
+                         PhantomFile("p01_image.nii.gz"))
+                .status,
+            200);
+  EXPECT_EQ(poses(), 0u);
+}
+
 TEST_F(Service, AuthenticationAndOwnership) {
   const std::string hand = CreateHand(alice_);
   HttpResult r = server_->Request("GET", "/v1/hands");
