@@ -3,13 +3,6 @@
 #include "core/kinematics/joint_types/joint_type_entries.h"
 
 namespace handkin {
-namespace {
-
-std::vector<std::vector<Eigen::Vector3d>> Starts(const Eigen::Matrix3d& e) {
-  return ThreeAxisStarts(e);
-}
-
-}  // namespace
 
 const JointTypeInfo kBall3oia = {
     .type = JointType::k3oia,
@@ -23,7 +16,7 @@ const JointTypeInfo kBall3oia = {
     .parametrisation = AxisParametrisation::kOrthonormalFrame,
     .frame_from_translations = false,
     .osim = OsimJoint::kCustomJoint,
-    .starts = &Starts,
+    .starts = &ThreeAxisStarts,
 };
 
 }  // namespace handkin

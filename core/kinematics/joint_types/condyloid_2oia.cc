@@ -3,13 +3,6 @@
 #include "core/kinematics/joint_types/joint_type_entries.h"
 
 namespace handkin {
-namespace {
-
-std::vector<std::vector<Eigen::Vector3d>> Starts(const Eigen::Matrix3d& e) {
-  return TwoAxisStarts(e);
-}
-
-}  // namespace
 
 const JointTypeInfo kCondyloid2oia = {
     .type = JointType::k2oia,
@@ -23,7 +16,7 @@ const JointTypeInfo kCondyloid2oia = {
     .parametrisation = AxisParametrisation::kOrthonormalFrame,
     .frame_from_translations = false,
     .osim = OsimJoint::kCustomJoint,
-    .starts = &Starts,
+    .starts = &TwoAxisStarts,
 };
 
 }  // namespace handkin

@@ -2,13 +2,6 @@
 #include "core/kinematics/joint_types/joint_type_entries.h"
 
 namespace handkin {
-namespace {
-
-std::vector<std::vector<Eigen::Vector3d>> Starts(const Eigen::Matrix3d& e) {
-  return TwoAxisStarts(e);
-}
-
-}  // namespace
 
 const JointTypeInfo kObliqueCondyloid2ia = {
     .type = JointType::k2ia,
@@ -22,7 +15,7 @@ const JointTypeInfo kObliqueCondyloid2ia = {
     .parametrisation = AxisParametrisation::kFreeAxes,
     .frame_from_translations = false,
     .osim = OsimJoint::kCustomJoint,
-    .starts = &Starts,
+    .starts = &TwoAxisStarts,
 };
 
 }  // namespace handkin

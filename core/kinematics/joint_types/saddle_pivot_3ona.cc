@@ -3,13 +3,6 @@
 #include "core/kinematics/joint_types/joint_type_entries.h"
 
 namespace handkin {
-namespace {
-
-std::vector<std::vector<Eigen::Vector3d>> Starts(const Eigen::Matrix3d& e) {
-  return ThreeAxisStarts(e);
-}
-
-}  // namespace
 
 const JointTypeInfo kSaddlePivot3ona = {
     .type = JointType::k3ona,
@@ -25,7 +18,7 @@ const JointTypeInfo kSaddlePivot3ona = {
     // every start is refined jointly with the axes' positions.
     .frame_from_translations = true,
     .osim = OsimJoint::kJointChain,
-    .starts = &Starts,
+    .starts = &ThreeAxisStarts,
 };
 
 }  // namespace handkin

@@ -33,8 +33,18 @@ class Workers : public ::testing::Test {
     return JobStore(db).Get(job->id).value();
   }
 
+  // A fit job claimed by "w1" with a lease of kLease seconds, as a worker holds it.
+  static constexpr double kLease = 0.6;
+  Job ClaimedJob() {
+    Enqueue("fit", "{}");
+    const std::optional<Job> job = JobStore(*backend_->Db().value()).Claim("w1", kLease).value();
+    EXPECT_TRUE(job.has_value());
+    return job.value_or(Job{});
+  }
+
   testing::TempDir dir_;
   std::unique_ptr<SqliteBackend> backend_;
+  const std::atomic<bool> stopping_{false};
 };
 
 TEST_F(Workers, PoisonedParametersFailTheJobNotTheProcess) {
@@ -68,12 +78,8 @@ TEST_F(Workers, PoisonedParametersFailTheJobNotTheProcess) {
 // lease is renewed behind it, and only when nobody renews it does another worker take over.
 TEST_F(Workers, ALeaseIsKeptWhileTheRunnerWorksBetweenReports) {
   Database& db = *backend_->Db().value();
-  const Job queued = Enqueue("fit", "{}");
-  constexpr double kLease = 0.6;
-  const std::optional<Job> job = JobStore(db).Claim("w1", kLease).value();
-  ASSERT_TRUE(job.has_value());
-  const std::atomic<bool> stopping{false};
-  JobProgress progress(*backend_, *job, "w1", kLease, stopping);
+  const Job job = ClaimedJob();
+  JobProgress progress(*backend_, job, "w1", kLease, stopping_);
   {
     const LeaseKeeper keeper(progress);
     std::this_thread::sleep_for(std::chrono::duration<double>(3 * kLease));
@@ -84,20 +90,15 @@ TEST_F(Workers, ALeaseIsKeptWhileTheRunnerWorksBetweenReports) {
   std::this_thread::sleep_for(std::chrono::duration<double>(2 * kLease));
   const std::optional<Job> taken = JobStore(db).Claim("w2", kLease).value();
   ASSERT_TRUE(taken.has_value()) << "without a keeper the lease runs out";
-  EXPECT_EQ(taken->id, queued.id);
+  EXPECT_EQ(taken->id, job.id);
 }
 
 // A cancel is seen by the keeper's renewal, without the runner reporting anything.
 TEST_F(Workers, ACancelReachesARunnerThatDoesNotReport) {
-  Database& db = *backend_->Db().value();
-  Enqueue("fit", "{}");
-  constexpr double kLease = 0.6;
-  const std::optional<Job> job = JobStore(db).Claim("w1", kLease).value();
-  ASSERT_TRUE(job.has_value());
-  const std::atomic<bool> stopping{false};
-  JobProgress progress(*backend_, *job, "w1", kLease, stopping);
+  const Job job = ClaimedJob();
+  JobProgress progress(*backend_, job, "w1", kLease, stopping_);
   const LeaseKeeper keeper(progress);
-  ASSERT_TRUE(JobStore(db).Cancel(job->id).ok());
+  ASSERT_TRUE(JobStore(*backend_->Db().value()).Cancel(job.id).ok());
   for (int i = 0; i < 50 && !progress.IsCancelled(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_TRUE(progress.IsCancelled());
