@@ -3,8 +3,10 @@
 // Every call is made on behalf of an authenticated principal; things that belong to another
 // user read as kNotFound, so nobody learns what others have.
 //
-// Results are the JSON documents of docs/design.md (a hand, a posture, a job, a model, ...); errors
-// are Status values whose reason becomes the problem+json type.
+// Hands, postures and jobs cross this interface as typed records (api/records.h), which the
+// routes encode (api/json/record_json.h); poses, models, recordings and reports are documents
+// in docs/design.md's JSON shapes (docs/schemas/). Errors are Status values whose reason
+// becomes the problem+json type.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "api/http.h"
+#include "api/records.h"
 #include "core/mocap/segment_poses.h"
 #include "core/util/status.h"
 
@@ -36,37 +39,48 @@ struct Page {
   std::string token;  // opaque; empty for the first page
 };
 
+// One page of a list, and the token of the next (none on the last page).
+template <typename T>
+struct Paged {
+  std::vector<T> items;
+  std::optional<std::string> next_page_token;
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
 
   virtual StatusOr<Principal> Authenticate(const std::string& token) = 0;
 
-  virtual StatusOr<nlohmann::json> CreateHand(const Principal& who, const nlohmann::json& body) = 0;
-  virtual StatusOr<nlohmann::json> ListHands(const Principal& who, const Page& page) = 0;
-  virtual StatusOr<nlohmann::json> GetHand(const Principal& who, const std::string& hand) = 0;
+  // The new hand's owner is `who` (hand.owner_id is ignored).
+  virtual StatusOr<Hand> CreateHand(const Principal& who, const NewHand& hand) = 0;
+  virtual StatusOr<Paged<Hand>> ListHands(const Principal& who, const Page& page) = 0;
+  virtual StatusOr<Hand> GetHand(const Principal& who, const std::string& hand) = 0;
   virtual Status DeleteHand(const Principal& who, const std::string& hand) = 0;
 
   // `kind` is "labels" or "image"; `labels` an optional mapping ("MC1:1,PP1:2,...").
-  virtual StatusOr<nlohmann::json> PutPostureFile(const Principal& who, const std::string& hand,
-                                                  const std::string& posture,
-                                                  const std::string& kind, const Upload& upload,
-                                                  const std::optional<std::string>& labels) = 0;
+  virtual StatusOr<Posture> PutPostureFile(const Principal& who, const std::string& hand,
+                                           const std::string& posture, const std::string& kind,
+                                           const Upload& upload,
+                                           const std::optional<std::string>& labels) = 0;
   // Several files of one posture (the web form's labels and image), all stored or none:
   // each is checked, and the pair against each other, before anything is kept.
-  virtual StatusOr<nlohmann::json> PutPostureFiles(const Principal& who, const std::string& hand,
-                                                   const std::string& posture,
-                                                   const std::vector<PostureUpload>& files,
-                                                   const std::optional<std::string>& labels) = 0;
-  virtual StatusOr<nlohmann::json> ListPostures(const Principal& who, const std::string& hand,
+  virtual StatusOr<Posture> PutPostureFiles(const Principal& who, const std::string& hand,
+                                            const std::string& posture,
+                                            const std::vector<PostureUpload>& files,
+                                            const std::optional<std::string>& labels) = 0;
+  virtual StatusOr<Paged<Posture>> ListPostures(const Principal& who, const std::string& hand,
                                                 const Page& page) = 0;
-  virtual StatusOr<nlohmann::json> GetPosture(const Principal& who, const std::string& hand,
-                                              const std::string& posture) = 0;
+  virtual StatusOr<Posture> GetPosture(const Principal& who, const std::string& hand,
+                                       const std::string& posture) = 0;
 
-  virtual StatusOr<nlohmann::json> StartRegistration(const Principal& who, const std::string& hand,
-                                                     const nlohmann::json& body) = 0;
-  virtual StatusOr<nlohmann::json> ListPoses(const Principal& who, const std::string& hand,
-                                             const Page& page) = 0;
+  // {reference_posture?, repeats?, seed?}: the registration job (or the one already queued
+  // or running for the hand).
+  virtual StatusOr<Job> StartRegistration(const Principal& who, const std::string& hand,
+                                          const nlohmann::json& body) = 0;
+  // Pose documents (core/io/pose_json.h), by posture and bone.
+  virtual StatusOr<Paged<nlohmann::json>> ListPoses(const Principal& who, const std::string& hand,
+                                                    const Page& page) = 0;
   // A person's choice for a flagged pose: {"cluster": k} or {"discard": true|false}.
   virtual StatusOr<nlohmann::json> ReviewPose(const Principal& who, const std::string& hand,
                                               const std::string& posture, const std::string& bone,
@@ -81,8 +95,8 @@ class Backend {
   virtual StatusOr<nlohmann::json> GetMocap(const Principal& who, const std::string& hand) = 0;
   // {"source": "mri" (default) | "mocap", ...FitOptionsFromJson's fields}; a MoCap fit uses
   // the preset "mocap" unless told otherwise.
-  virtual StatusOr<nlohmann::json> StartFit(const Principal& who, const std::string& hand,
-                                            const nlohmann::json& body) = 0;
+  virtual StatusOr<Job> StartFit(const Principal& who, const std::string& hand,
+                                 const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> GetModel(const Principal& who, const std::string& model) = 0;
   // Forward kinematics of a model: {"coordinates": {"MCP2_flexion": 30, ...}} (degrees;
   // missing ones 0, MC2 fixed) -> {"poses": [every bone's pose]}.
@@ -100,8 +114,8 @@ class Backend {
   // label map is gone.
   virtual StatusOr<std::string> OsimBundleFile(const Principal& who, const std::string& model) = 0;
 
-  virtual StatusOr<nlohmann::json> GetJob(const Principal& who, const std::string& job) = 0;
-  virtual StatusOr<nlohmann::json> CancelJob(const Principal& who, const std::string& job) = 0;
+  virtual StatusOr<Job> GetJob(const Principal& who, const std::string& job) = 0;
+  virtual StatusOr<Job> CancelJob(const Principal& who, const std::string& job) = 0;
 };
 
 }  // namespace handkin::api

@@ -25,7 +25,6 @@ add_library(handkin_server STATIC
   store/mocap_store.cc
   store/file_store.cc
   service/sqlite_backend.cc
-  service/record_json.cc
   service/workers.cc
   service/jobs/job_kinds.cc
   service/jobs/posture_points.cc

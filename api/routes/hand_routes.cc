@@ -1,4 +1,5 @@
 // /v1/hands: create, list, read and delete a hand.
+#include "api/json/record_json.h"
 #include "api/routes/route_helpers.h"
 #include "api/routes/route_table.h"
 
@@ -13,8 +14,9 @@ void AppendHandRoutes(Backend& b, RouteTable* table) {
       .body = BodyKind::kJson,
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.CreateHand(c.who(), body));
-        return Created(hand, "/v1/hands/" + hand["id"].get<std::string>());
+        HANDKIN_ASSIGN_OR_RETURN(const NewHand request, NewHandFromJson(body));
+        HANDKIN_ASSIGN_OR_RETURN(const Hand hand, b.CreateHand(c.who(), request));
+        return Created(HandJson(hand), "/v1/hands/" + hand.id);
       },
   });
   table->push_back({
@@ -23,8 +25,8 @@ void AppendHandRoutes(Backend& b, RouteTable* table) {
       .summary = "List your hands (page_size 1-500, default 50; page_token)",
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(c.request));
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hands, b.ListHands(c.who(), page));
-        return Response::Json(200, hands);
+        HANDKIN_ASSIGN_OR_RETURN(const Paged<Hand> hands, b.ListHands(c.who(), page));
+        return Response::Json(200, PagedJson("hands", hands, HandJson));
       },
   });
   table->push_back({
@@ -32,8 +34,8 @@ void AppendHandRoutes(Backend& b, RouteTable* table) {
       .path = "/v1/hands/{hand}",
       .summary = "Read a hand",
       .handler = [&b](const Call& c) -> StatusOr<Response> {
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json hand, b.GetHand(c.who(), c.Param("hand")));
-        return Response::Json(200, hand);
+        HANDKIN_ASSIGN_OR_RETURN(const Hand hand, b.GetHand(c.who(), c.Param("hand")));
+        return Response::Json(200, HandJson(hand));
       },
   });
   table->push_back({

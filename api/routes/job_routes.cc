@@ -1,4 +1,5 @@
 // /v1/jobs/{job}: what a script polls (state, progress, result or error) and cancels.
+#include "api/json/record_json.h"
 #include "api/routes/route_table.h"
 
 namespace handkin::api {
@@ -9,8 +10,8 @@ void AppendJobRoutes(Backend& b, RouteTable* table) {
       .path = "/v1/jobs/{job}",
       .summary = "A job: state, progress, result or error",
       .handler = [&b](const Call& c) -> StatusOr<Response> {
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.GetJob(c.who(), c.Param("job")));
-        return Response::Json(200, job);
+        HANDKIN_ASSIGN_OR_RETURN(const Job job, b.GetJob(c.who(), c.Param("job")));
+        return Response::Json(200, JobJson(job));
       },
   });
   table->push_back({
@@ -18,8 +19,8 @@ void AppendJobRoutes(Backend& b, RouteTable* table) {
       .path = "/v1/jobs/{job}",
       .summary = "Cancel a job",
       .handler = [&b](const Call& c) -> StatusOr<Response> {
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job, b.CancelJob(c.who(), c.Param("job")));
-        return Response::Json(200, job);
+        HANDKIN_ASSIGN_OR_RETURN(const Job job, b.CancelJob(c.who(), c.Param("job")));
+        return Response::Json(200, JobJson(job));
       },
   });
 }

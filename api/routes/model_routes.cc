@@ -17,8 +17,7 @@ void AppendModelRoutes(Backend& b, RouteTable* table) {
       .body = BodyKind::kJson,
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job,
-                                 b.StartFit(c.who(), c.Param("hand"), body));
+        HANDKIN_ASSIGN_OR_RETURN(const Job job, b.StartFit(c.who(), c.Param("hand"), body));
         return Accepted(job);
       },
   });

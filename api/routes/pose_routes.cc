@@ -16,7 +16,7 @@ void AppendPoseRoutes(Backend& b, RouteTable* table) {
       .body = BodyKind::kJson,
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json job,
+        HANDKIN_ASSIGN_OR_RETURN(const Job job,
                                  b.StartRegistration(c.who(), c.Param("hand"), body));
         return Accepted(job);
       },
@@ -28,9 +28,10 @@ void AppendPoseRoutes(Backend& b, RouteTable* table) {
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         // A hand's poses fit one page by default (60 postures x 19 bones).
         HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(c.request, 2000, 5000));
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json poses,
+        HANDKIN_ASSIGN_OR_RETURN(const Paged<nlohmann::json> poses,
                                  b.ListPoses(c.who(), c.Param("hand"), page));
-        return Response::Json(200, poses);
+        return Response::Json(
+            200, PagedJson("poses", poses, [](const nlohmann::json& pose) { return pose; }));
       },
   });
   table->push_back({

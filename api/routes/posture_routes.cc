@@ -2,6 +2,7 @@
 // together from the web form (POST multipart/form-data); listing and reading postures.
 #include <filesystem>
 
+#include "api/json/record_json.h"
 #include "api/multipart.h"
 #include "api/routes/route_helpers.h"
 #include "api/routes/route_table.h"
@@ -44,18 +45,18 @@ StatusOr<Response> PostForm(Backend& b, const Call& c) {
     return InvalidArgumentError("multipart-invalid", "the form needs a labels or an image file");
   }
   // Labels and image stored together or not at all.
-  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json result,
+  HANDKIN_ASSIGN_OR_RETURN(const Posture stored,
                            b.PutPostureFiles(c.who(), c.Param("hand"), posture, files, mapping));
-  return Response::Json(200, result);
+  return Response::Json(200, PostureJson(stored));
 }
 
 RouteHandler PutFile(Backend& b, std::string kind) {
   return [&b, kind = std::move(kind)](const Call& c) -> StatusOr<Response> {
     HANDKIN_ASSIGN_OR_RETURN(const Upload upload, CheckedUpload(c.request));
-    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json posture,
+    HANDKIN_ASSIGN_OR_RETURN(const Posture posture,
                              b.PutPostureFile(c.who(), c.Param("hand"), c.Param("posture"), kind,
                                               upload, QueryParam(c.request, "labels")));
-    return Response::Json(200, posture);
+    return Response::Json(200, PostureJson(posture));
   };
 }
 
@@ -91,9 +92,9 @@ void AppendPostureRoutes(Backend& b, RouteTable* table) {
       .summary = "Postures: files, bones found, problems (page_size 1-1000, default 200)",
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const Page page, PageOf(c.request, 200, 1000));
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json list,
+        HANDKIN_ASSIGN_OR_RETURN(const Paged<Posture> list,
                                  b.ListPostures(c.who(), c.Param("hand"), page));
-        return Response::Json(200, list);
+        return Response::Json(200, PagedJson("postures", list, PostureJson));
       },
   });
   table->push_back({
@@ -101,9 +102,9 @@ void AppendPostureRoutes(Backend& b, RouteTable* table) {
       .path = "/v1/hands/{hand}/postures/{posture}",
       .summary = "One posture",
       .handler = [&b](const Call& c) -> StatusOr<Response> {
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json posture,
+        HANDKIN_ASSIGN_OR_RETURN(const Posture posture,
                                  b.GetPosture(c.who(), c.Param("hand"), c.Param("posture")));
-        return Response::Json(200, posture);
+        return Response::Json(200, PostureJson(posture));
       },
   });
 }

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "api/json/record_json.h"
 #include "api/requests.h"
 
 namespace handkin::api {
@@ -48,9 +49,9 @@ Response Created(const nlohmann::json& body, const std::string& location) {
   return r;
 }
 
-Response Accepted(const nlohmann::json& job) {
-  Response r = Response::Json(202, job);
-  r.headers.emplace_back("Location", "/v1/jobs/" + job.value("id", std::string()));
+Response Accepted(const Job& job) {
+  Response r = Response::Json(202, JobJson(job));
+  r.headers.emplace_back("Location", "/v1/jobs/" + job.id);
   return r;
 }
 

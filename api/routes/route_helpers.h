@@ -25,8 +25,18 @@ StatusOr<Upload> CheckedUpload(const Request& r);
 // An optional query parameter.
 std::optional<std::string> QueryParam(const Request& r, const std::string& key);
 
-// 201 with Location, 202 with the job's Location.
+// 201 with Location, 202 with the job (its JSON) and its Location.
 Response Created(const nlohmann::json& body, const std::string& location);
-Response Accepted(const nlohmann::json& job);
+Response Accepted(const Job& job);
+
+// {key: [encode(item)...], "next_page_token": token or null}: a list as the API answers.
+template <typename T, typename Encode>
+nlohmann::json PagedJson(const char* key, const Paged<T>& page, Encode encode) {
+  nlohmann::json items = nlohmann::json::array();
+  for (const T& item : page.items) items.push_back(encode(item));
+  return {{key, std::move(items)},
+          {"next_page_token",
+           page.next_page_token ? nlohmann::json(*page.next_page_token) : nlohmann::json(nullptr)}};
+}
 
 }  // namespace handkin::api

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <map>
 
+#include "api/json/record_json.h"
 #include "api/requests.h"
 #include "core/export/osim_bundle.h"
 #include "core/export/report.h"
@@ -20,7 +21,6 @@
 #include "core/mocap/marker_trajectories.h"
 #include "core/util/clock.h"
 #include "core/volume/volume.h"
-#include "server/service/record_json.h"
 #include "server/store/file_store.h"
 #include "server/store/hand_store.h"
 #include "server/store/job_store.h"
@@ -76,15 +76,16 @@ StatusOr<int64_t> OffsetOf(const api::Page& page) {
   return offset;
 }
 
-// {key: items, next_page_token}; `items` holds up to page.size + 1 rows (one more tells that
-// another page follows).
-nlohmann::json Paged(const char* key, nlohmann::json items, const api::Page& page, int64_t offset) {
-  nlohmann::json next = nullptr;
+// A page from up to page.size + 1 rows (one more tells that another page follows).
+template <typename T>
+api::Paged<T> Paginate(std::vector<T> items, const api::Page& page, int64_t offset) {
+  api::Paged<T> out;
   if (static_cast<int>(items.size()) > page.size) {
-    items.erase(items.end() - 1);
-    next = std::to_string(offset + page.size);
+    items.pop_back();
+    out.next_page_token = std::to_string(offset + page.size);
   }
-  return {{key, std::move(items)}, {"next_page_token", next}};
+  out.items = std::move(items);
+  return out;
 }
 
 Viewer ViewerOf(const api::Principal& who) {
@@ -159,50 +160,27 @@ StatusOr<api::Principal> SqliteBackend::Authenticate(const std::string& token) {
   return api::Principal{u.id, u.name, u.is_admin};
 }
 
-StatusOr<nlohmann::json> SqliteBackend::CreateHand(const api::Principal& who,
-                                                   const nlohmann::json& body) {
-  if (!body.contains("name") || !body["name"].is_string() ||
-      body["name"].get<std::string>().empty() || body["name"].get<std::string>().size() > 200) {
-    return InvalidArgumentError("hand-invalid", "a hand needs a name (a string of 1-200 chars)");
-  }
-  for (const char* optional : {"description", "reference_posture"}) {
-    if (body.contains(optional) && !body[optional].is_string() && !body[optional].is_null()) {
-      return InvalidArgumentError("hand-invalid", fmt::format("{} must be a string", optional));
-    }
-  }
-  NewHand hand{.owner_id = who.id, .name = body["name"].get<std::string>()};
-  if (body.contains("description") && body["description"].is_string())
-    hand.description = body["description"].get<std::string>();
-  constexpr size_t kMaxDescription = 10000;
-  if (hand.description.size() > kMaxDescription) {
-    return InvalidArgumentError("hand-invalid",
-                                fmt::format("a description has at most {} bytes", kMaxDescription));
-  }
-  if (body.contains("reference_posture") && body["reference_posture"].is_string()) {
-    hand.reference_posture = body["reference_posture"].get<std::string>();
+StatusOr<Hand> SqliteBackend::CreateHand(const api::Principal& who, const NewHand& request) {
+  NewHand hand = request;
+  hand.owner_id = who.id;
+  if (hand.reference_posture)
     HANDKIN_RETURN_IF_ERROR(CheckName("posture", *hand.reference_posture));
-  }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_ASSIGN_OR_RETURN(const Hand created, HandStore(*db).Create(hand));
-  return HandJson(created);
+  return HandStore(*db).Create(hand);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::ListHands(const api::Principal& who,
-                                                  const api::Page& page) {
+StatusOr<api::Paged<Hand>> SqliteBackend::ListHands(const api::Principal& who,
+                                                    const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Hand> hands,
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<Hand> hands,
                            HandStore(*db).ListVisible(ViewerOf(who), page.size + 1, offset));
-  nlohmann::json list = nlohmann::json::array();
-  for (const Hand& h : hands) list.push_back(HandJson(h));
-  return Paged("hands", std::move(list), page, offset);
+  return Paginate(std::move(hands), page, offset);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::GetHand(const api::Principal& who,
-                                                const std::string& hand) {
+StatusOr<Hand> SqliteBackend::GetHand(const api::Principal& who, const std::string& hand) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_ASSIGN_OR_RETURN(const Hand h, HandStore(*db).Visible(hand, ViewerOf(who)));
-  return HandJson(h);
+  return HandStore(*db).Visible(hand, ViewerOf(who));
 }
 
 Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& hand) {
@@ -300,15 +278,17 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
   return out;
 }
 
-StatusOr<nlohmann::json> SqliteBackend::PutPostureFile(
-    const api::Principal& who, const std::string& hand, const std::string& posture,
-    const std::string& kind, const api::Upload& upload, const std::optional<std::string>& labels) {
+StatusOr<Posture> SqliteBackend::PutPostureFile(const api::Principal& who, const std::string& hand,
+                                                const std::string& posture, const std::string& kind,
+                                                const api::Upload& upload,
+                                                const std::optional<std::string>& labels) {
   return PutPostureFiles(who, hand, posture, {{kind, upload}}, labels);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::PutPostureFiles(
-    const api::Principal& who, const std::string& hand, const std::string& posture,
-    const std::vector<api::PostureUpload>& files, const std::optional<std::string>& labels) {
+StatusOr<Posture> SqliteBackend::PutPostureFiles(const api::Principal& who, const std::string& hand,
+                                                 const std::string& posture,
+                                                 const std::vector<api::PostureUpload>& files,
+                                                 const std::optional<std::string>& labels) {
   // The temporary files do not outlive the request, whatever its outcome.
   RemoveOnExit cleanup;
   for (const api::PostureUpload& f : files) cleanup.paths.push_back(f.upload.path);
@@ -429,31 +409,26 @@ StatusOr<std::vector<std::string>> SqliteBackend::UnreferencedFiles(Database& db
   return Files(db).DropUnreferenced();
 }
 
-StatusOr<nlohmann::json> SqliteBackend::ListPostures(const api::Principal& who,
-                                                     const std::string& hand,
-                                                     const api::Page& page) {
+StatusOr<api::Paged<Posture>> SqliteBackend::ListPostures(const api::Principal& who,
+                                                          const std::string& hand,
+                                                          const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
-  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures,
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<Posture> postures,
                            PostureStore(*db).List(hand, page.size + 1, offset));
-  nlohmann::json list = nlohmann::json::array();
-  for (const Posture& p : postures) list.push_back(PostureJson(p));
-  return Paged("postures", std::move(list), page, offset);
+  return Paginate(std::move(postures), page, offset);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::GetPosture(const api::Principal& who,
-                                                   const std::string& hand,
-                                                   const std::string& posture) {
+StatusOr<Posture> SqliteBackend::GetPosture(const api::Principal& who, const std::string& hand,
+                                            const std::string& posture) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
-  HANDKIN_ASSIGN_OR_RETURN(const Posture p, PostureStore(*db).Get(hand, posture));
-  return PostureJson(p);
+  return PostureStore(*db).Get(hand, posture);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& who,
-                                                          const std::string& hand,
-                                                          const nlohmann::json& body) {
+StatusOr<Job> SqliteBackend::StartRegistration(const api::Principal& who, const std::string& hand,
+                                               const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_ASSIGN_OR_RETURN(const Hand h, HandStore(*db).Visible(hand, ViewerOf(who)));
   std::string reference;
@@ -474,7 +449,7 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<Job> running,
                            JobStore(*db).FirstActive(JobKind::kRegistration, hand));
-  if (running) return JobJson(*running);
+  if (running) return *running;
   HANDKIN_ASSIGN_OR_RETURN(const bool found, PostureStore(*db).HasLabels(hand, reference));
   if (!found) {
     return FailedPreconditionError(
@@ -495,19 +470,20 @@ StatusOr<nlohmann::json> SqliteBackend::StartRegistration(const api::Principal& 
                                             .hand_id = hand,
                                             .params = params.dump()}));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  return JobJson(job);
+  return job;
 }
 
-StatusOr<nlohmann::json> SqliteBackend::ListPoses(const api::Principal& who,
-                                                  const std::string& hand, const api::Page& page) {
+StatusOr<api::Paged<nlohmann::json>> SqliteBackend::ListPoses(const api::Principal& who,
+                                                              const std::string& hand,
+                                                              const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows,
                            PoseStore(*db).List(hand, page.size + 1, offset));
-  nlohmann::json poses = nlohmann::json::array();
+  std::vector<nlohmann::json> poses;
   for (const PoseRow& r : rows) poses.push_back(StoredJson(r.document, nlohmann::json::object()));
-  return Paged("poses", std::move(poses), page, offset);
+  return Paginate(std::move(poses), page, offset);
 }
 
 StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
@@ -603,8 +579,8 @@ StatusOr<nlohmann::json> SqliteBackend::GetMocap(const api::Principal& who,
   return out;
 }
 
-StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, const std::string& hand,
-                                                 const nlohmann::json& body) {
+StatusOr<Job> SqliteBackend::StartFit(const api::Principal& who, const std::string& hand,
+                                      const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
   // Validated now, so a bad request is a 400 and not a failed job.
@@ -636,7 +612,7 @@ StatusOr<nlohmann::json> SqliteBackend::StartFit(const api::Principal& who, cons
                                                   .owner_id = who.id,
                                                   .hand_id = hand,
                                                   .params = params.dump()}));
-  return JobJson(job);
+  return job;
 }
 
 StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
@@ -760,21 +736,19 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   return path;
 }
 
-StatusOr<nlohmann::json> SqliteBackend::GetJob(const api::Principal& who, const std::string& id) {
+StatusOr<Job> SqliteBackend::GetJob(const api::Principal& who, const std::string& id) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   const Status missing = NotFoundError("job-not-found", fmt::format("no job {}", id));
   auto job = JobStore(*db).Get(id);
   if (!job.ok()) return missing;
   if (!who.is_admin && job->owner_id != who.id) return missing;
-  return JobJson(*job);
+  return job;
 }
 
-StatusOr<nlohmann::json> SqliteBackend::CancelJob(const api::Principal& who,
-                                                  const std::string& id) {
+StatusOr<Job> SqliteBackend::CancelJob(const api::Principal& who, const std::string& id) {
   HANDKIN_RETURN_IF_ERROR(GetJob(who, id).status());
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_ASSIGN_OR_RETURN(const Job job, JobStore(*db).Cancel(id));
-  return JobJson(job);
+  return JobStore(*db).Cancel(id);
 }
 
 }  // namespace handkin

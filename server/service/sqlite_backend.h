@@ -56,32 +56,31 @@ class SqliteBackend : public api::Backend {
   VolumeLimits UploadLimits() const { return VolumeLimits::ForUploads(options_.max_volume_bytes); }
 
   StatusOr<api::Principal> Authenticate(const std::string& token) override;
-  StatusOr<nlohmann::json> CreateHand(const api::Principal& who,
-                                      const nlohmann::json& body) override;
-  StatusOr<nlohmann::json> ListHands(const api::Principal& who, const api::Page& page) override;
-  StatusOr<nlohmann::json> GetHand(const api::Principal& who, const std::string& hand) override;
+  StatusOr<Hand> CreateHand(const api::Principal& who, const NewHand& hand) override;
+  StatusOr<api::Paged<Hand>> ListHands(const api::Principal& who, const api::Page& page) override;
+  StatusOr<Hand> GetHand(const api::Principal& who, const std::string& hand) override;
   Status DeleteHand(const api::Principal& who, const std::string& hand) override;
-  StatusOr<nlohmann::json> PutPostureFile(const api::Principal& who, const std::string& hand,
-                                          const std::string& posture, const std::string& kind,
-                                          const api::Upload& upload,
-                                          const std::optional<std::string>& labels) override;
-  StatusOr<nlohmann::json> PutPostureFiles(const api::Principal& who, const std::string& hand,
-                                           const std::string& posture,
-                                           const std::vector<api::PostureUpload>& files,
-                                           const std::optional<std::string>& labels) override;
-  StatusOr<nlohmann::json> ListPostures(const api::Principal& who, const std::string& hand,
-                                        const api::Page& page) override;
-  StatusOr<nlohmann::json> GetPosture(const api::Principal& who, const std::string& hand,
-                                      const std::string& posture) override;
-  StatusOr<nlohmann::json> StartRegistration(const api::Principal& who, const std::string& hand,
-                                             const nlohmann::json& body) override;
-  StatusOr<nlohmann::json> ListPoses(const api::Principal& who, const std::string& hand,
-                                     const api::Page& page) override;
+  StatusOr<Posture> PutPostureFile(const api::Principal& who, const std::string& hand,
+                                   const std::string& posture, const std::string& kind,
+                                   const api::Upload& upload,
+                                   const std::optional<std::string>& labels) override;
+  StatusOr<Posture> PutPostureFiles(const api::Principal& who, const std::string& hand,
+                                    const std::string& posture,
+                                    const std::vector<api::PostureUpload>& files,
+                                    const std::optional<std::string>& labels) override;
+  StatusOr<api::Paged<Posture>> ListPostures(const api::Principal& who, const std::string& hand,
+                                             const api::Page& page) override;
+  StatusOr<Posture> GetPosture(const api::Principal& who, const std::string& hand,
+                               const std::string& posture) override;
+  StatusOr<Job> StartRegistration(const api::Principal& who, const std::string& hand,
+                                  const nlohmann::json& body) override;
+  StatusOr<api::Paged<nlohmann::json>> ListPoses(const api::Principal& who, const std::string& hand,
+                                                 const api::Page& page) override;
   StatusOr<nlohmann::json> ReviewPose(const api::Principal& who, const std::string& hand,
                                       const std::string& posture, const std::string& bone,
                                       const nlohmann::json& review) override;
-  StatusOr<nlohmann::json> StartFit(const api::Principal& who, const std::string& hand,
-                                    const nlohmann::json& body) override;
+  StatusOr<Job> StartFit(const api::Principal& who, const std::string& hand,
+                         const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;
   StatusOr<nlohmann::json> PoseModel(const api::Principal& who, const std::string& model,
                                      const nlohmann::json& request) override;
@@ -95,8 +94,8 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> GetMocap(const api::Principal& who, const std::string& hand) override;
   StatusOr<std::string> OsimBundleFile(const api::Principal& who,
                                        const std::string& model) override;
-  StatusOr<nlohmann::json> GetJob(const api::Principal& who, const std::string& job) override;
-  StatusOr<nlohmann::json> CancelJob(const api::Principal& who, const std::string& job) override;
+  StatusOr<Job> GetJob(const api::Principal& who, const std::string& job) override;
+  StatusOr<Job> CancelJob(const api::Principal& who, const std::string& job) override;
 
  private:
   SqliteBackend(std::string data_dir, BackendOptions options)

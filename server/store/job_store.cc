@@ -9,9 +9,6 @@
 namespace handkin {
 namespace {
 
-constexpr std::array<std::string_view, 5> kStateNames = {"queued", "running", "succeeded", "failed",
-                                                         "cancelled"};
-
 constexpr const char* kColumns =
     "id, kind, owner_id, hand_id, params, state, cancel_requested, progress_done, "
     "progress_total, message, attempts, max_attempts, lease_owner, lease_expires_at, error, "
@@ -52,29 +49,6 @@ Status LeaseLost(const std::string& id, const std::string& worker) {
 }
 
 }  // namespace
-
-std::string_view NameOf(JobKind kind) {
-  static constexpr std::array<std::string_view, 3> kNames = {"ingest", "registration", "fit"};
-  return kNames[static_cast<size_t>(kind)];
-}
-
-std::optional<JobKind> JobKindFromName(std::string_view name) {
-  for (JobKind k : {JobKind::kIngest, JobKind::kRegistration, JobKind::kFit}) {
-    if (NameOf(k) == name) return k;
-  }
-  return std::nullopt;
-}
-
-std::string_view NameOf(JobState state) {
-  return kStateNames[static_cast<size_t>(state)];
-}
-
-std::optional<JobState> JobStateFromName(std::string_view name) {
-  for (size_t i = 0; i < kStateNames.size(); ++i) {
-    if (kStateNames[i] == name) return static_cast<JobState>(i);
-  }
-  return std::nullopt;
-}
 
 StatusOr<Job> JobStore::Enqueue(const NewJob& job) {
   if (job.max_attempts < 1) {

@@ -24,48 +24,10 @@
 #include "core/util/clock.h"
 #include "core/util/ids.h"
 #include "core/util/status.h"
+#include "api/records.h"
 #include "server/store/database.h"
 
 namespace handkin {
-
-enum class JobState { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
-std::string_view NameOf(JobState state);
-std::optional<JobState> JobStateFromName(std::string_view name);
-
-// What a job does; each kind's runner is in server/service/jobs/. The store keeps the kind as
-// its name (a row may name a kind this server does not know: it fails as "job-kind-unknown").
-enum class JobKind { kIngest, kRegistration, kFit };
-std::string_view NameOf(JobKind kind);  // "ingest", "registration", "fit"
-std::optional<JobKind> JobKindFromName(std::string_view name);
-
-struct Job {
-  std::string id;
-  std::string kind;  // NameOf(JobKind) for the kinds this server knows
-  std::optional<std::string> owner_id, hand_id;
-  std::string params = "{}";  // JSON
-  JobState state = JobState::kQueued;
-  bool cancel_requested = false;
-  int64_t progress_done = 0, progress_total = 0;
-  std::string message;
-  int attempts = 0, max_attempts = 3;
-  std::optional<std::string> lease_owner;
-  std::optional<double> lease_expires_at;
-  std::optional<std::string> error, result;  // JSON
-  double created_at = 0;
-  std::optional<double> started_at, finished_at;
-
-  bool finished() const {
-    return state == JobState::kSucceeded || state == JobState::kFailed ||
-           state == JobState::kCancelled;
-  }
-};
-
-struct NewJob {
-  std::string kind;
-  std::optional<std::string> owner_id, hand_id;
-  std::string params = "{}";
-  int max_attempts = 3;
-};
 
 class JobStore {
  public:

@@ -6,7 +6,7 @@
 
 #include "core/util/status.h"
 #include "server/store/database.h"
-#include "server/store/records.h"
+#include "api/records.h"
 
 namespace handkin {
 

@@ -25,27 +25,24 @@ class FakeBackend final : public api::Backend {
   override {                                          \
     return NotFoundError("fake-backend", "not here"); \
   }
-  StatusOr<nlohmann::json> CreateHand(const api::Principal&, const nlohmann::json&)
-      HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> ListHands(const api::Principal&, const api::Page&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> GetHand(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
+  StatusOr<Hand> CreateHand(const api::Principal&, const NewHand&) HANDKIN_NOT_FOUND();
+  StatusOr<api::Paged<Hand>> ListHands(const api::Principal&, const api::Page&) HANDKIN_NOT_FOUND();
+  StatusOr<Hand> GetHand(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
   Status DeleteHand(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> PutPostureFile(const api::Principal&, const std::string&,
-                                          const std::string&, const std::string&,
-                                          const api::Upload&, const std::optional<std::string>&)
+  StatusOr<Posture> PutPostureFile(const api::Principal&, const std::string&, const std::string&,
+                                   const std::string&, const api::Upload&,
+                                   const std::optional<std::string>&) HANDKIN_NOT_FOUND();
+  StatusOr<Posture> PutPostureFiles(const api::Principal&, const std::string&, const std::string&,
+                                    const std::vector<api::PostureUpload>&,
+                                    const std::optional<std::string>&) HANDKIN_NOT_FOUND();
+  StatusOr<api::Paged<Posture>> ListPostures(const api::Principal&, const std::string&,
+                                             const api::Page&) HANDKIN_NOT_FOUND();
+  StatusOr<Posture> GetPosture(const api::Principal&, const std::string&, const std::string&)
       HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> PutPostureFiles(const api::Principal&, const std::string&,
-                                           const std::string&,
-                                           const std::vector<api::PostureUpload>&,
-                                           const std::optional<std::string>&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> ListPostures(const api::Principal&, const std::string&, const api::Page&)
+  StatusOr<Job> StartRegistration(const api::Principal&, const std::string&, const nlohmann::json&)
       HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> GetPosture(const api::Principal&, const std::string&, const std::string&)
-      HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> StartRegistration(const api::Principal&, const std::string&,
-                                             const nlohmann::json&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> ListPoses(const api::Principal&, const std::string&, const api::Page&)
-      HANDKIN_NOT_FOUND();
+  StatusOr<api::Paged<nlohmann::json>> ListPoses(const api::Principal&, const std::string&,
+                                                 const api::Page&) HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> ReviewPose(const api::Principal&, const std::string&, const std::string&,
                                       const std::string&, const nlohmann::json&)
       HANDKIN_NOT_FOUND();
@@ -53,8 +50,8 @@ class FakeBackend final : public api::Backend {
                                     const SegmentPoseOptions&, const nlohmann::json&)
       HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> GetMocap(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> StartFit(const api::Principal&, const std::string&,
-                                    const nlohmann::json&) HANDKIN_NOT_FOUND();
+  StatusOr<Job> StartFit(const api::Principal&, const std::string&, const nlohmann::json&)
+      HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> GetModel(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> PoseModel(const api::Principal&, const std::string&,
                                      const nlohmann::json&) HANDKIN_NOT_FOUND();
@@ -64,8 +61,8 @@ class FakeBackend final : public api::Backend {
                                          const std::string&) HANDKIN_NOT_FOUND();
   StatusOr<std::string> OsimBundleFile(const api::Principal&, const std::string&)
       HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> GetJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> CancelJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
+  StatusOr<Job> GetJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
+  StatusOr<Job> CancelJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
 #undef HANDKIN_NOT_FOUND
 };
 

@@ -1,16 +1,19 @@
-// The JSON of the service's records, as the API answers with them (docs/design.md, section
-// 7; docs/schemas/job.schema.json): one codec per record, and nowhere else.
+// The JSON of the domain records (api/records.h), as the API answers with them (docs/design.md,
+// section 7; docs/schemas/job.schema.json): one codec per record, and nowhere else.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
-#include "server/store/job_store.h"
-#include "server/store/records.h"
+#include "api/records.h"
+#include "core/util/status.h"
 
 namespace handkin {
 
 // {"id", "owner", "name", "description", "reference_posture", "created_at"}
 nlohmann::json HandJson(const Hand& hand);
+// POST /v1/hands's body {name (1-200 bytes), description? (at most 10,000), reference_posture?}
+// (null counts as absent); kInvalidArgument "hand-invalid" otherwise. The owner is left empty.
+StatusOr<NewHand> NewHandFromJson(const nlohmann::json& body);
 // {"name", "labels", "image", "label_mapping", "ingest", "registered_bones", "updated_at"}
 nlohmann::json PostureJson(const Posture& posture);
 // {"id", "kind", "hand", "state", "progress", "attempts", "cancel_requested", "params",

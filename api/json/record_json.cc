@@ -1,4 +1,6 @@
-#include "server/service/record_json.h"
+#include "api/json/record_json.h"
+
+#include <fmt/format.h>
 
 #include "core/io/json_parse.h"
 
@@ -18,6 +20,30 @@ nlohmann::json HandJson(const Hand& h) {
           {"reference_posture",
            h.reference_posture ? nlohmann::json(*h.reference_posture) : nlohmann::json(nullptr)},
           {"created_at", h.created_at}};
+}
+
+StatusOr<NewHand> NewHandFromJson(const nlohmann::json& body) {
+  if (!body.contains("name") || !body["name"].is_string() ||
+      body["name"].get<std::string>().empty() || body["name"].get<std::string>().size() > 200) {
+    return InvalidArgumentError("hand-invalid", "a hand needs a name (a string of 1-200 chars)");
+  }
+  for (const char* optional : {"description", "reference_posture"}) {
+    if (body.contains(optional) && !body[optional].is_string() && !body[optional].is_null()) {
+      return InvalidArgumentError("hand-invalid", fmt::format("{} must be a string", optional));
+    }
+  }
+  NewHand hand;
+  hand.name = body["name"].get<std::string>();
+  if (body.contains("description") && body["description"].is_string())
+    hand.description = body["description"].get<std::string>();
+  constexpr size_t kMaxDescription = 10000;
+  if (hand.description.size() > kMaxDescription) {
+    return InvalidArgumentError("hand-invalid",
+                                fmt::format("a description has at most {} bytes", kMaxDescription));
+  }
+  if (body.contains("reference_posture") && body["reference_posture"].is_string())
+    hand.reference_posture = body["reference_posture"].get<std::string>();
+  return hand;
 }
 
 nlohmann::json PostureJson(const Posture& p) {
