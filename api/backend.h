@@ -99,7 +99,7 @@ class Backend {
                                  const nlohmann::json& body) = 0;
   virtual StatusOr<nlohmann::json> GetModel(const Principal& who, const std::string& model) = 0;
   // Forward kinematics of a model: {"coordinates": {"MCP2_flexion": 30, ...}} (degrees;
-  // missing ones 0, MC2 fixed) -> {"poses": [every bone's pose]}.
+  // missing ones 0, MC2 fixed) -> {"poses": [the pose of every bone the model has a centroid of]}.
   virtual StatusOr<nlohmann::json> PoseModel(const Principal& who, const std::string& model,
                                              const nlohmann::json& request) = 0;
   // The model's discrepancy report (core/export/report.h) from its hand's poses; with

@@ -18,38 +18,12 @@ Response Response::Json(int status, const nlohmann::json& body) {
   return r;
 }
 
-namespace {
-
-// The title of a problem whose HTTP status is not its Status code's (the HTTP edge's 405, 408,
-// 413, 431, 503): the status's reason phrase (RFC 9110), not the code's name.
-std::string_view ReasonPhrase(int http_status) {
-  switch (http_status) {
-    case 400: return "bad_request";
-    case 401: return "unauthorized";
-    case 404: return "not_found";
-    case 405: return "method_not_allowed";
-    case 408: return "request_timeout";
-    case 409: return "conflict";
-    case 411: return "length_required";
-    case 413: return "content_too_large";
-    case 415: return "unsupported_media_type";
-    case 429: return "too_many_requests";
-    case 431: return "request_header_fields_too_large";
-    case 500: return "internal_server_error";
-    case 501: return "not_implemented";
-    case 503: return "service_unavailable";
-  }
-  return "error";
-}
-
-}  // namespace
-
 Response Response::Problem(int http_status, const Status& status, const std::string& instance) {
   Response r;
   r.status = http_status;
   r.content_type = "application/problem+json";
   nlohmann::json j = ProblemJson(status, instance);
-  if (http_status != j["status"].get<int>()) j["title"] = std::string(ReasonPhrase(http_status));
+  j["title"] = std::string(ReasonPhrase(http_status));
   j["status"] = http_status;
   r.body = DumpJson(j);
   return r;

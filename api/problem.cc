@@ -31,6 +31,29 @@ int HttpStatusOf(StatusCode code) {
   return 500;
 }
 
+std::string_view ReasonPhrase(int http_status) {
+  switch (http_status) {
+    case 400: return "bad_request";
+    case 401: return "unauthorized";
+    case 403: return "forbidden";
+    case 404: return "not_found";
+    case 405: return "method_not_allowed";
+    case 408: return "request_timeout";
+    case 409: return "conflict";
+    case 411: return "length_required";
+    case 413: return "content_too_large";
+    case 415: return "unsupported_media_type";
+    case 429: return "too_many_requests";
+    case 431: return "request_header_fields_too_large";
+    case 499: return "cancelled";
+    case 500: return "internal_server_error";
+    case 501: return "not_implemented";
+    case 503: return "service_unavailable";
+    case 504: return "gateway_timeout";
+  }
+  return "error";
+}
+
 namespace {
 
 // A server-side failure's detail names files, SQL or library internals: it goes to the log
@@ -52,7 +75,7 @@ nlohmann::json ProblemJson(const Status& status, const std::string& instance) {
   const int http_status = HttpStatusOf(status.code());
   nlohmann::json j = {
       {"type", kProblemTypeBase + ValidUtf8(reason)},
-      {"title", std::string(StatusCodeName(status.code()))},
+      {"title", std::string(ReasonPhrase(http_status))},
       {"status", http_status},
       {"detail", http_status >= 500 ? Withheld(status) : ValidUtf8(status.message())},
       {"reason", ValidUtf8(reason)},

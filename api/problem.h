@@ -7,6 +7,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <string_view>
 
 #include "core/util/status.h"
 
@@ -17,6 +18,9 @@ inline constexpr const char* kProblemTypeBase = "https://handkin.dev/problems/";
 // The HTTP status for a code: kInvalidArgument 422 for well-formed requests whose content is
 // wrong (a bad volume) is decided by the caller; this gives the default mapping.
 int HttpStatusOf(StatusCode code);
+// A problem's title: its HTTP status's reason phrase in snake case ("not_found",
+// "content_too_large"; RFC 9110), the same for every problem of that status.
+std::string_view ReasonPhrase(int http_status);
 
 // {"type", "title", "status", "detail", "reason"}; `instance` added when non-empty.
 nlohmann::json ProblemJson(const Status& status, const std::string& instance = "");

@@ -33,8 +33,8 @@ void AppendModelRoutes(Backend& b, RouteTable* table) {
   table->push_back({
       .method = "POST",
       .path = "/v1/models/{model}/pose",
-      .summary =
-          "Forward kinematics: {coordinates: {MCP2_flexion: 30, ...}} (deg) -> every bone's pose",
+      .summary = "Forward kinematics: {coordinates: {MCP2_flexion: 30, ...}} (deg) -> the pose of "
+                 "every bone the model has",
       .body = BodyKind::kJson,
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));

@@ -33,9 +33,10 @@ StatusOr<Principal> Authenticate(const Request& r, Backend& backend) {
 // The entry's handler as the router calls it: the principal (decided from the headers before
 // the body was read, Router::Check), the handler, its Status mapped to problem+json.
 Handler Wrap(const RouteEntry& entry, Backend& backend) {
-  return [&entry, &backend](const Request& r, const PathParams& params) {
+  return [handler = entry.handler, authenticated = entry.authenticated, &backend](
+             const Request& r, const PathParams& params) {
     std::optional<Principal> who;
-    if (entry.authenticated) {
+    if (authenticated) {
       StatusOr<Principal> p =
           r.principal ? StatusOr<Principal>(*r.principal) : Authenticate(r, backend);
       if (!p.ok()) {
@@ -45,7 +46,7 @@ Handler Wrap(const RouteEntry& entry, Backend& backend) {
       }
       who = *std::move(p);
     }
-    StatusOr<Response> res = entry.handler(Call{r, params, who ? &*who : nullptr});
+    StatusOr<Response> res = handler(Call{r, params, who ? &*who : nullptr});
     if (!res.ok()) return Response::Problem(res.status(), r.path);
     return *std::move(res);
   };

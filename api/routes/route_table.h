@@ -77,8 +77,8 @@ void AppendDocumentRoutes(std::shared_ptr<const nlohmann::json> openapi, RouteTa
 // Every route of the v1 API, the documents' included, in the order /openapi.json lists them.
 RouteTable V1RouteTable(Backend& backend);
 
-// Adds every entry of `table` to `router`; authenticated entries check bearer tokens with
-// the backend. `table` must outlive the router.
+// Adds every entry of `table` to `router` (the router keeps copies of the handlers);
+// authenticated entries check bearer tokens with the backend, which must outlive the router.
 void AddRoutes(const RouteTable& table, Backend& backend, Router& router);
 
 }  // namespace handkin::api

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "core/geometry/rotation.h"
@@ -282,10 +283,15 @@ StatusOr<nlohmann::json> ModelPoseJson(const ModelKinematics& k, const nlohmann:
     }
     for (const auto& [name, value] : request["coordinates"].items()) {
       const auto it = k.coordinates.find(name);
-      if (it == k.coordinates.end() || !value.is_number()) {
+      // A joint angle beyond a hundred turns is no posture of a hand.
+      constexpr double kMaxDegrees = 36000;
+      if (it == k.coordinates.end() || !value.is_number() ||
+          !(std::abs(value.get<double>()) <= kMaxDegrees)) {
         return InvalidArgumentError(
             "pose-request-invalid",
-            fmt::format("'{}' is not a coordinate of this model, or its value not a number", name));
+            fmt::format("'{}' is not a coordinate of this model, or its value not a number of "
+                        "degrees within +-36000",
+                        name));
       }
       q[Index(it->second.first)][static_cast<size_t>(it->second.second)] =
           DegToRad(value.get<double>());

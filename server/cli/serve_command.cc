@@ -124,7 +124,8 @@ void RegisterServeCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--lease-seconds", a->lease_seconds,
                   "a job's lease: how long a dead worker's job waits before another takes it")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 86400.0));
   cmd->add_option("--read-timeout-seconds", a->read_timeout_seconds,
                   "close connections whose headers or small bodies do not arrive in time")
       ->capture_default_str();

@@ -496,7 +496,10 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
   PoseStore poses(*db);
-  HANDKIN_ASSIGN_OR_RETURN(PoseRow row, poses.Get(hand, posture, bone));
+  // Bone names match as everywhere else (case and blanks ignored); rows use the upper case.
+  const std::optional<Bone> b = BoneFromName(bone);
+  HANDKIN_ASSIGN_OR_RETURN(PoseRow row,
+                           poses.Get(hand, posture, b ? std::string(NameOf(*b)) : bone));
   HANDKIN_ASSIGN_OR_RETURN(
       const nlohmann::json updated,
       handkin::ReviewPose(StoredJson(row.document, nlohmann::json::object()), review));
@@ -625,6 +628,19 @@ StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
   return StoredJson(row->document, nlohmann::json::object());
 }
 
+namespace {
+
+// A comparison is of two models (MRI against motion capture, or two fits of one source):
+// a model against itself has no difference to test.
+Status CheckSources(const nlohmann::json& first, const nlohmann::json& second) {
+  if (first.value("id", nlohmann::json()) != second.value("id", nlohmann::json()))
+    return Status::Ok();
+  return InvalidArgumentError("comparison-sources-invalid",
+                              "?mocap= names the model itself: compare two different models");
+}
+
+}  // namespace
+
 StatusOr<nlohmann::json> SqliteBackend::PoseModel(const api::Principal& who,
                                                   const std::string& model,
                                                   const nlohmann::json& request) {
@@ -646,6 +662,7 @@ StatusOr<nlohmann::json> SqliteBackend::GetReport(const api::Principal& who,
   HANDKIN_ASSIGN_OR_RETURN(nlohmann::json report, ReportJson(m, {{"poses", std::move(poses)}}));
   if (mocap_model) {
     HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, GetModel(who, *mocap_model));
+    HANDKIN_RETURN_IF_ERROR(CheckSources(m, other));
     HANDKIN_ASSIGN_OR_RETURN(report["comparison"], CompareModels(m, other));
   }
   return report;
@@ -656,6 +673,7 @@ StatusOr<nlohmann::json> SqliteBackend::GetComparison(const api::Principal& who,
                                                       const std::string& mocap_model) {
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json mri, GetModel(who, model));
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, GetModel(who, mocap_model));
+  HANDKIN_RETURN_IF_ERROR(CheckSources(mri, other));
   return CompareModels(mri, other);
 }
 

@@ -43,17 +43,23 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
     spdlog::error("worker {}: job {}: {}", worker, job.id, e.what());
     result = InternalError(fmt::format("the job stopped on an unexpected error: {}", e.what()));
   }
+  // A result the runner finished is the job's, even if a cancel arrived after the work was
+  // done (a fit's model is stored by then); a cancel or a stop the runner obeyed ends it
+  // cancelled or handed back; a lost lease leaves it to the worker that has it now.
+  const Status& stop = progress.stop_status();
   Status recorded;
-  if (stopping && !result.ok()) {
-    recorded = jobs.Release(job.id, worker);
-  } else if (progress.stop_status().code() == StatusCode::kCancelled) {
-    recorded = jobs.AcknowledgeCancel(job.id, worker);
-  } else if (progress.stop_status().reason() == "job-lease-lost") {
-    return;  // another worker has it now
+  if (stop.reason() == "job-lease-lost") {
+    return;
   } else if (result.ok()) {
     recorded = jobs.Succeed(job.id, worker, DumpJson(*result));
+  } else if (stopping) {
+    recorded = jobs.Release(job.id, worker);
+  } else if (stop.code() == StatusCode::kCancelled) {
+    recorded = jobs.AcknowledgeCancel(job.id, worker);
   } else {
-    recorded = jobs.Fail(job.id, worker, DumpJson(api::ProblemJson(result.status())));
+    // Why the job stopped: the runner's error, or what stopped it (a database failure).
+    const Status& why = stop.ok() ? result.status() : stop;
+    recorded = jobs.Fail(job.id, worker, DumpJson(api::ProblemJson(why)));
   }
   if (!recorded.ok()) spdlog::warn("worker {}: job {}: {}", worker, job.id, recorded.ToString());
 }

@@ -1,19 +1,25 @@
 #include "server/store/database.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <sqlite3.h>
 
 namespace handkin {
 namespace {
 
+// A busy database or a broken constraint reaches clients (503, 409): their message is
+// SQLite's explanation alone, and the statement goes to the log. Other failures are
+// withheld from clients anyway (500, api/problem.h) and keep the statement.
 Status SqliteError(sqlite3* db, int rc, std::string_view what) {
   const char* detail = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
   if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) {
-    return UnavailableError("database-busy", fmt::format("{}: {}", what, detail));
+    spdlog::warn("database busy: {}: {}", what, detail);
+    return UnavailableError("database-busy", fmt::format("the database is busy ({})", detail));
   }
   if (rc == SQLITE_CONSTRAINT || (rc & 0xff) == SQLITE_CONSTRAINT) {
+    spdlog::warn("constraint: {}: {}", what, detail);
     return Status(StatusCode::kAlreadyExists, "database-constraint",
-                  fmt::format("{}: {}", what, detail));
+                  fmt::format("the change conflicts with what is stored ({})", detail));
   }
   return Status(StatusCode::kInternal, "database-error", fmt::format("{}: {}", what, detail));
 }

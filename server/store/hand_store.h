@@ -4,9 +4,9 @@
 
 #include <vector>
 
+#include "api/records.h"
 #include "core/util/status.h"
 #include "server/store/database.h"
-#include "api/records.h"
 
 namespace handkin {
 

@@ -116,7 +116,7 @@ StatusOr<std::optional<Job>> JobStore::Claim(const std::string& worker, double l
         // an aborted Status), written here because the store sits below the API.
         end.Bind(2,
                  fmt::format(R"({{"type": "https://handkin.dev/problems/job-attempts-exhausted", )"
-                             R"("title": "aborted", "status": 409, "reason": )"
+                             R"("title": "conflict", "status": 409, "reason": )"
                              R"("job-attempts-exhausted", "detail": "the job's worker )"
                              R"(stopped {} times before finishing"}})",
                              job.attempts));
@@ -145,6 +145,20 @@ Status JobStore::Heartbeat(const std::string& id, const std::string& worker, int
       "RETURNING cancel_requested");
   s.Bind(1, done).Bind(2, total).Bind(3, message).Bind(4, clock_() + lease_seconds);
   s.Bind(5, id).Bind(6, worker);
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row) return LeaseLost(id, worker);
+  const bool cancel = s.Int(0) != 0;
+  HANDKIN_RETURN_IF_ERROR(s.Run());
+  if (cancel) return CancelledError(fmt::format("job {} was cancelled", id));
+  return Status::Ok();
+}
+
+Status JobStore::RenewLease(const std::string& id, const std::string& worker,
+                            double lease_seconds) {
+  Statement s = db_.Prepare(
+      "UPDATE jobs SET lease_expires_at = ? WHERE id = ? AND state = 'running' AND "
+      "lease_owner = ? RETURNING cancel_requested");
+  s.Bind(1, clock_() + lease_seconds).Bind(2, id).Bind(3, worker);
   HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
   if (!row) return LeaseLost(id, worker);
   const bool cancel = s.Int(0) != 0;

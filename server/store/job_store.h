@@ -21,10 +21,10 @@
 #include <string_view>
 #include <vector>
 
+#include "api/records.h"
 #include "core/util/clock.h"
 #include "core/util/ids.h"
 #include "core/util/status.h"
-#include "api/records.h"
 #include "server/store/database.h"
 
 namespace handkin {
@@ -48,6 +48,9 @@ class JobStore {
   // when a cancel was requested: the worker stops and calls AcknowledgeCancel.
   Status Heartbeat(const std::string& id, const std::string& worker, int64_t done, int64_t total,
                    std::string_view message, double lease_seconds);
+  // Renews the lease only (the progress stays as last reported): kCancelled and
+  // "job-lease-lost" as Heartbeat.
+  Status RenewLease(const std::string& id, const std::string& worker, double lease_seconds);
   Status Succeed(const std::string& id, const std::string& worker, std::string_view result);
   Status Fail(const std::string& id, const std::string& worker, std::string_view error);
   Status AcknowledgeCancel(const std::string& id, const std::string& worker);

@@ -2,9 +2,9 @@
 // with the segment poses computed from it at upload.
 #pragma once
 
+#include "api/records.h"
 #include "core/util/status.h"
 #include "server/store/database.h"
-#include "api/records.h"
 
 namespace handkin {
 

@@ -2,9 +2,9 @@
 // of core/io/model_json.h.
 #pragma once
 
+#include "api/records.h"
 #include "core/util/status.h"
 #include "server/store/database.h"
-#include "api/records.h"
 
 namespace handkin {
 

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
+#include "api/records.h"
 #include "core/util/status.h"
 #include "server/store/database.h"
-#include "api/records.h"
 
 namespace handkin {
 

@@ -219,6 +219,12 @@ TEST_F(Service, UploadRegisterFitDownload) {
                           R"({"coordinates": {"PIP9_flexion": 40}})")
                 .status,
             400);
+  EXPECT_EQ(server_
+                ->Request("POST", "/v1/models/" + model_id + "/pose", alice_,
+                          R"({"coordinates": {"PIP3_flexion": 1e308}})")
+                .status,
+            400)
+      << "no hand turns a joint by 1e308 degrees";
   // Review: discard a pose, then take it back with its first cluster.
   const std::string review = "/v1/hands/" + hand + "/poses/p02/PD3";
   HttpResult reviewed = server_->Request("PUT", review, alice_, R"({"discard": true})");
@@ -226,6 +232,11 @@ TEST_F(Service, UploadRegisterFitDownload) {
   EXPECT_EQ(reviewed.Json()["status"], "discarded");
   reviewed = server_->Request("PUT", review, alice_, R"({"cluster": 0})");
   EXPECT_EQ(reviewed.Json()["status"], "reviewed");
+  // Bone names match without regard to case, as everywhere.
+  EXPECT_EQ(
+      server_->Request("PUT", "/v1/hands/" + hand + "/poses/p02/pd3", alice_, R"({"cluster": 0})")
+          .status,
+      200);
   EXPECT_EQ(server_->Request("PUT", review, alice_, R"({"cluster": 99})").status, 400);
   EXPECT_EQ(
       server_
@@ -721,6 +732,13 @@ TEST_F(Service, MotionCaptureUploadFitAndComparison) {
   EXPECT_EQ(osim.status, 409);
   EXPECT_NE(osim.Json()["type"].get<std::string>().find("osim-needs-mri"), std::string::npos);
   EXPECT_EQ(server_->Request("GET", url, bob_).status, 404);
+  EXPECT_EQ(
+      server_
+          ->Request("GET", "/v1/models/" + models["0.3"] + "/comparison?mocap=" + models["0.3"],
+                    alice_)
+          .status,
+      400)
+      << "a model compared with itself";
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + models["0.3"] + "/comparison", alice_).status,
             400);
 }

@@ -42,10 +42,12 @@ class JobProgress : public Progress {
   void SetPhase(int64_t base, int64_t total);
   // Reports now (not rate-limited).
   void Report(int64_t done, int64_t total, std::string_view message);
-  // Reports the last progress again: renews the lease while the work is between reports.
+  // Renews the lease while the work is between reports (the progress stays as reported).
   void Renew();
-  // Why the job was told to stop (kCancelled, "job-lease-lost"), or OK. Read it after the
-  // runner has returned.
+  // Tells the runner to stop (IsCancelled) for this reason, unless it was told already.
+  void Stop(const Status& why);
+  // Why the job was told to stop (kCancelled, "job-lease-lost", a database failure), or OK.
+  // Read it after the runner has returned.
   const Status& stop_status() const { return stop_status_; }
   double lease_seconds() const { return lease_; }
 
@@ -58,9 +60,7 @@ class JobProgress : public Progress {
   std::mutex mutex_;  // the rate limit and the phase
   std::chrono::steady_clock::time_point last_{};
   int64_t base_ = 0, base_total_ = 0;
-  std::mutex report_mutex_;  // the last report and stop_status_
-  int64_t reported_done_ = 0, reported_total_ = 0;
-  std::string reported_message_;
+  std::mutex report_mutex_;  // stop_status_
   std::atomic<bool> stop_{false};
   Status stop_status_;
 };

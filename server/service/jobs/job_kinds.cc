@@ -1,4 +1,7 @@
 // The table of job kinds, and the progress every runner reports through.
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <array>
 
 #include "server/service/jobs/job_kind.h"
@@ -42,30 +45,22 @@ void JobProgress::SetPhase(int64_t base, int64_t total) {
 }
 
 void JobProgress::Report(int64_t done, int64_t total, std::string_view message) {
-  std::lock_guard lock(report_mutex_);
-  reported_done_ = done;
-  reported_total_ = total;
-  reported_message_ = std::string(message);
   StatusOr<Database*> db = backend_.Db();
-  const Status s = db.ok()
-                       ? JobStore(**db).Heartbeat(job_.id, worker_, done, total, message, lease_)
-                       : db.status();
-  if (!s.ok() && !stop_) {
-    stop_status_ = s;
-    stop_ = true;
-  }
+  Stop(db.ok() ? JobStore(**db).Heartbeat(job_.id, worker_, done, total, message, lease_)
+               : db.status());
 }
 
 void JobProgress::Renew() {
-  int64_t done = 0, total = 0;
-  std::string message;
-  {
-    std::lock_guard lock(report_mutex_);
-    done = reported_done_;
-    total = reported_total_;
-    message = reported_message_;
-  }
-  Report(done, total, message);
+  StatusOr<Database*> db = backend_.Db();
+  Stop(db.ok() ? JobStore(**db).RenewLease(job_.id, worker_, lease_) : db.status());
+}
+
+void JobProgress::Stop(const Status& why) {
+  if (why.ok()) return;
+  std::lock_guard lock(report_mutex_);
+  if (stop_) return;  // the first reason stands
+  stop_status_ = why;
+  stop_ = true;
 }
 
 LeaseKeeper::LeaseKeeper(JobProgress& progress)
@@ -81,11 +76,19 @@ LeaseKeeper::~LeaseKeeper() {
 }
 
 void LeaseKeeper::Loop() {
-  const auto period = std::chrono::duration<double>(progress_.lease_seconds() / 3);
+  // A third of the lease, within what a wait can express (--lease-seconds is checked too).
+  const double seconds = std::clamp(progress_.lease_seconds() / 3, 0.05, 3600.0);
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(seconds));
   std::unique_lock lock(mutex_);
   while (!wake_.wait_for(lock, period, [this] { return done_; })) {
     lock.unlock();
-    progress_.Renew();
+    // Nothing may escape a thread: a failure to renew stops the job, not the server.
+    try {
+      progress_.Renew();
+    } catch (const std::exception& e) {
+      progress_.Stop(InternalError(fmt::format("renewing the job's lease: {}", e.what())));
+    }
     lock.lock();
   }
 }

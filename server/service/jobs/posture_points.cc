@@ -19,9 +19,21 @@ StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database&
     const std::string labels_key =
         p.label_mapping ? labels + "." + Sha256::Of(*p.label_mapping).substr(0, 12) : labels;
     out.push_back({p.name, backend.FilePath(labels), image.empty() ? "" : backend.FilePath(image),
-                   p.label_mapping, PointSetPath(backend.data_dir(), labels_key, image)});
+                   p.label_mapping, PointSetPath(backend.data_dir(), labels_key, image), labels,
+                   image});
   }
   return out;
+}
+
+StatusOr<bool> PostureFiles::StillStored(Database& db, const std::string& hand) const {
+  const StatusOr<Posture> now = PostureStore(db).Get(hand, name);
+  if (!now.ok()) {
+    if (now.status().code() == StatusCode::kNotFound) return false;
+    return now.status();
+  }
+  return now->labels && now->labels->sha256 == labels_sha256 &&
+         (now->image ? now->image->sha256 : std::string()) == image_sha256 &&
+         now->label_mapping == mapping;
 }
 
 StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLimits& limits,

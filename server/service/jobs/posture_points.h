@@ -19,7 +19,12 @@ struct PostureFiles {
   std::string name;
   std::string labels, image;  // paths; image may be empty
   std::optional<std::string> mapping;
-  std::string points;  // where its point sets are (or go)
+  std::string points;                       // where its point sets are (or go)
+  std::string labels_sha256, image_sha256;  // what was stored when they were resolved
+
+  // Whether the posture still has these files (inside the caller's transaction): an upload
+  // since they were resolved makes what was computed from them stale.
+  StatusOr<bool> StillStored(Database& db, const std::string& hand) const;
 };
 
 // The hand's postures that have a label map, by name.

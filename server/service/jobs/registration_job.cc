@@ -15,7 +15,7 @@ namespace handkin {
 
 // Every posture without poses yet, against the reference posture (a posture whose poses an
 // interrupted run wrote is done; its rows would be replaced by a run that redid it). Result:
-// {"postures": n, "poses": m}.
+// {"postures": n stored, "poses": m, "stale": postures uploaded again meanwhile, not stored}.
 StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   SqliteBackend& backend = c.backend;
   Database& db = c.db;
@@ -55,7 +55,7 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   std::vector<ReferenceBone> ref;
   for (BonePoints& b : ref_points) ref.push_back(PrepareReferenceBone(std::move(b), options));
 
-  int64_t poses = 0;
+  int64_t poses = 0, stale = 0;
   for (size_t i = 0; i < todo.size(); ++i) {
     if (progress.IsCancelled()) return CancelledError("registration stopped");
     progress.Report(static_cast<int64_t>(i) + 1, total, todo[i]->name);
@@ -66,6 +66,16 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     if (progress.IsCancelled()) return CancelledError("registration stopped");
     WriteTransaction tx(db);
     HANDKIN_RETURN_IF_ERROR(tx.status());
+    // A posture (or the reference) uploaded again while it was registered: these poses
+    // describe files that are gone, and the upload dropped the old ones. The next
+    // registration computes them from what is stored now.
+    HANDKIN_ASSIGN_OR_RETURN(const bool posture_current, todo[i]->StillStored(db, *job.hand_id));
+    HANDKIN_ASSIGN_OR_RETURN(const bool reference_current,
+                             reference->StillStored(db, *job.hand_id));
+    if (!posture_current || !reference_current) {
+      ++stale;
+      continue;
+    }
     PoseStore store(db);
     for (const BonePoseEstimate& e : estimates) {
       const PoseRow row{todo[i]->name, std::string(NameOf(e.bone)), DumpJson(PoseEstimateJson(e))};
@@ -74,7 +84,8 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     }
     HANDKIN_RETURN_IF_ERROR(tx.Commit());
   }
-  return nlohmann::json{{"postures", todo.size()}, {"poses", poses}};
+  return nlohmann::json{
+      {"postures", static_cast<int64_t>(todo.size()) - stale}, {"poses", poses}, {"stale", stale}};
 }
 
 }  // namespace handkin
