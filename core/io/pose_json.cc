@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <string_view>
+
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
 
@@ -51,10 +53,27 @@ StatusOr<nlohmann::json> ReviewPose(const nlohmann::json& pose, const nlohmann::
   }
   nlohmann::json out = pose;
   if (!out.contains("flags") || !out["flags"].is_array()) out["flags"] = nlohmann::json::array();
+  const auto has_flag = [&](std::string_view flag) {
+    for (const auto& f : out["flags"])
+      if (f.is_string() && f.get<std::string>() == flag) return true;
+    return false;
+  };
+  // A person has decided: the pose is no longer waiting for review, and says so once.
+  const auto decided = [&](const char* flag) {
+    if (!has_flag(flag)) out["flags"].push_back(flag);
+    out["review_priority"] = 0;
+  };
   if (review.contains("discard")) {
     if (!review["discard"].is_boolean()) return invalid("discard must be true or false");
-    out["status"] = review["discard"].get<bool>() ? "discarded" : "reviewed";
-    out["flags"].push_back(review["discard"].get<bool>() ? "discarded-by-review" : "reviewed");
+    const bool discard = review["discard"].get<bool>();
+    // Registration found no motion for these: there is nothing to take back, only a cluster
+    // to choose.
+    if (!discard &&
+        (has_flag("no-points") || has_flag("no-estimate") || has_flag("cluster-too-small"))) {
+      return invalid(R"(registration found no pose to keep here: choose a cluster {"cluster": k})");
+    }
+    out["status"] = discard ? "discarded" : "reviewed";
+    decided(discard ? "discarded-by-review" : "reviewed");
     return out;
   }
   if (!review.contains("cluster") || !review["cluster"].is_number_integer()) {
@@ -84,7 +103,7 @@ StatusOr<nlohmann::json> ReviewPose(const nlohmann::json& pose, const nlohmann::
   out["chosen_cluster"] = k;
   out["status"] = "reviewed";
   out["refined"] = false;  // the cluster's mean, as a person chose it
-  out["flags"].push_back("reviewed");
+  decided("reviewed");
   return out;
 }
 

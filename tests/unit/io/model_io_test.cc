@@ -80,6 +80,26 @@ TEST(PoseReview, ChoosingAnotherClusterMakesItsMeanThePose) {
   EXPECT_NEAR(RadToDeg(RotationAngle(m.rotation)), 180, 1e-6);
   EXPECT_LT((m.CentroidDisplacement({1, 2, 3}) - Eigen::Vector3d(0.5, 0, 0)).norm(), 1e-9);
   EXPECT_EQ(reviewed["sigma_r_deg"], 1.5);
+  EXPECT_EQ(reviewed["review_priority"], 0) << "a person has decided";
+  // Reviewed again: still one "reviewed" flag.
+  const nlohmann::json twice = ReviewPose(reviewed, {{"cluster", 0}}).value();
+  int count = 0;
+  for (const auto& f : twice["flags"]) count += f == "reviewed";
+  EXPECT_EQ(count, 1) << twice["flags"].dump();
+}
+
+TEST(PoseReview, APoseRegistrationFoundNoMotionForCannotBeTakenBack) {
+  nlohmann::json none = FlaggedPose();
+  none["status"] = "discarded";
+  none["flags"] = {"no-estimate"};
+  const auto back = ReviewPose(none, {{"discard", false}});
+  ASSERT_FALSE(back.ok());
+  EXPECT_EQ(back.status().reason(), "review-invalid");
+  EXPECT_EQ(ReviewPose(none, {{"cluster", 1}}).value()["status"], "reviewed")
+      << "choosing a cluster still works";
+  // A pose a person discarded is taken back.
+  const nlohmann::json discarded = ReviewPose(FlaggedPose(), {{"discard", true}}).value();
+  EXPECT_EQ(ReviewPose(discarded, {{"discard", false}}).value()["status"], "reviewed");
 }
 
 TEST(PoseReview, DiscardingAndBadReviews) {
