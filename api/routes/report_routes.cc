@@ -23,7 +23,7 @@ StatusOr<std::string> FormatOf(const Request& r, std::initializer_list<const cha
   return InvalidArgumentError("query-invalid", fmt::format("format '{}': {}", format, names));
 }
 
-Response Page_(std::string content_type, std::string body) {
+Response Rendered(std::string content_type, std::string body) {
   Response out;
   out.content_type = std::move(content_type);
   out.body = std::move(body);
@@ -46,8 +46,8 @@ void AppendReportRoutes(Backend& b, RouteTable* table) {
             const nlohmann::json report,
             b.GetReport(c.who(), c.Param("model"), QueryParam(c.request, "mocap")));
         if (format == "json") return Response::Json(200, report);
-        if (format == "csv") return Page_("text/csv; charset=utf-8", ReportCsv(report));
-        return Page_("text/html; charset=utf-8", ReportHtml(report));
+        if (format == "csv") return Rendered("text/csv; charset=utf-8", ReportCsv(report));
+        return Rendered("text/html; charset=utf-8", ReportHtml(report));
       },
   });
   table->push_back({
@@ -67,7 +67,7 @@ void AppendReportRoutes(Backend& b, RouteTable* table) {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json comparison,
                                  b.GetComparison(c.who(), c.Param("model"), *mocap));
         if (format == "json") return Response::Json(200, comparison);
-        return Page_("text/html; charset=utf-8", ComparisonPage(comparison));
+        return Rendered("text/html; charset=utf-8", ComparisonPage(comparison));
       },
   });
 }

@@ -92,6 +92,11 @@ Viewer ViewerOf(const api::Principal& who) {
   return {who.id, who.is_admin};
 }
 
+// The hand if `who` may see it (its owner, or an admin); kNotFound "hand-not-found" otherwise.
+StatusOr<Hand> VisibleHand(Database& db, const api::Principal& who, const std::string& hand) {
+  return HandStore(db).Visible(hand, ViewerOf(who));
+}
+
 // A problem about an upload names it by what it is, never by where the server keeps it.
 Status HidePath(const Status& s, const std::string& path, const std::string& name) {
   if (s.ok() || path.empty()) return s;
@@ -180,7 +185,7 @@ StatusOr<api::Paged<Hand>> SqliteBackend::ListHands(const api::Principal& who,
 
 StatusOr<Hand> SqliteBackend::GetHand(const api::Principal& who, const std::string& hand) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  return HandStore(*db).Visible(hand, ViewerOf(who));
+  return VisibleHand(*db, who, hand);
 }
 
 Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& hand) {
@@ -189,9 +194,8 @@ Status SqliteBackend::DeleteHand(const api::Principal& who, const std::string& h
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HandStore hands(*db);
-  HANDKIN_RETURN_IF_ERROR(hands.Visible(hand, ViewerOf(who)).status());
-  HANDKIN_RETURN_IF_ERROR(hands.Delete(hand));
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Delete(hand));
   // Its files, unless another hand holds the same bytes (files are shared by content).
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
@@ -295,7 +299,7 @@ StatusOr<Posture> SqliteBackend::PutPostureFiles(const api::Principal& who, cons
   HANDKIN_RETURN_IF_ERROR(CheckName("posture", posture));
   if (files.empty()) return InvalidArgumentError("upload-empty", "no labels or image given");
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   // Every file checked (the slow part) before anything is stored: all or nothing.
   std::vector<CheckedVolume> checked;
   for (const api::PostureUpload& f : files) {
@@ -324,7 +328,7 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
 
   // The posture's files as stored, read inside the transaction that replaces them: a
   // concurrent upload of its other file is checked against this one or sees it.
@@ -414,7 +418,7 @@ StatusOr<api::Paged<Posture>> SqliteBackend::ListPostures(const api::Principal& 
                                                           const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   HANDKIN_ASSIGN_OR_RETURN(std::vector<Posture> postures,
                            PostureStore(*db).List(hand, page.size + 1, offset));
   return Paginate(std::move(postures), page, offset);
@@ -423,14 +427,14 @@ StatusOr<api::Paged<Posture>> SqliteBackend::ListPostures(const api::Principal& 
 StatusOr<Posture> SqliteBackend::GetPosture(const api::Principal& who, const std::string& hand,
                                             const std::string& posture) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   return PostureStore(*db).Get(hand, posture);
 }
 
 StatusOr<Job> SqliteBackend::StartRegistration(const api::Principal& who, const std::string& hand,
                                                const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_ASSIGN_OR_RETURN(const Hand h, HandStore(*db).Visible(hand, ViewerOf(who)));
+  HANDKIN_ASSIGN_OR_RETURN(const Hand h, VisibleHand(*db, who, hand));
   std::string reference;
   if (body.contains("reference_posture") && body["reference_posture"].is_string()) {
     reference = body["reference_posture"].get<std::string>();
@@ -478,7 +482,7 @@ StatusOr<api::Paged<nlohmann::json>> SqliteBackend::ListPoses(const api::Princip
                                                               const api::Page& page) {
   HANDKIN_ASSIGN_OR_RETURN(const int64_t offset, OffsetOf(page));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows,
                            PoseStore(*db).List(hand, page.size + 1, offset));
   std::vector<nlohmann::json> poses;
@@ -494,7 +498,7 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   PoseStore poses(*db);
   // Bone names match as everywhere else (case and blanks ignored); rows use the upper case.
   const std::optional<Bone> b = BoneFromName(bone);
@@ -537,7 +541,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
         "upload-too-large", fmt::format("marker files are limited to {} bytes", kMaxMocapBytes));
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   std::string text;
   {
     std::ifstream f(upload.path, std::ios::binary);
@@ -573,7 +577,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
 StatusOr<nlohmann::json> SqliteBackend::GetMocap(const api::Principal& who,
                                                  const std::string& hand) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   HANDKIN_ASSIGN_OR_RETURN(const MocapRow row, MocapStore(*db).Get(hand));
   nlohmann::json result = StoredJson(row.result, nlohmann::json::object());
   nlohmann::json poses = result.value("poses", nlohmann::json::array());
@@ -585,7 +589,7 @@ StatusOr<nlohmann::json> SqliteBackend::GetMocap(const api::Principal& who,
 StatusOr<Job> SqliteBackend::StartFit(const api::Principal& who, const std::string& hand,
                                       const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(HandStore(*db).Visible(hand, ViewerOf(who)).status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   // Validated now, so a bad request is a 400 and not a failed job.
   nlohmann::json request = body.is_object() ? body : nlohmann::json::object();
   std::string source = "mri";
@@ -624,7 +628,7 @@ StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
   const Status missing = NotFoundError("model-not-found", fmt::format("no model {}", model));
   const StatusOr<ModelRow> row = ModelStore(*db).Get(model);
   if (!row.ok()) return row.status().code() == StatusCode::kNotFound ? missing : row.status();
-  if (!HandStore(*db).Visible(row->hand_id, ViewerOf(who)).ok()) return missing;
+  if (!VisibleHand(*db, who, row->hand_id).ok()) return missing;
   return StoredJson(row->document, nlohmann::json::object());
 }
 

@@ -43,7 +43,9 @@ class SqliteBackend : public api::Backend {
                                                        BackendOptions options = {});
 
   std::string TempDir() const { return data_dir_ + "/tmp"; }
-  std::string FilePath(const std::string& sha256) const { return data_dir_ + "/files/" + sha256; }
+  std::string FilePath(const std::string& sha256) const {
+    return FileStore::PathIn(data_dir_, sha256);
+  }
   const std::string& data_dir() const { return data_dir_; }
   std::string DatabasePath() const { return data_dir_ + "/handkin.db"; }
   // This thread's connection.

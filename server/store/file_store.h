@@ -19,7 +19,11 @@ class FileStore {
  public:
   FileStore(Database& db, std::string data_dir) : db_(db), data_dir_(std::move(data_dir)) {}
 
-  std::string PathOf(const std::string& sha256) const { return data_dir_ + "/files/" + sha256; }
+  // Where the bytes of `sha256` are kept in a data directory.
+  static std::string PathIn(const std::string& data_dir, const std::string& sha256) {
+    return data_dir + "/files/" + sha256;
+  }
+  std::string PathOf(const std::string& sha256) const { return PathIn(data_dir_, sha256); }
 
   // The file's bytes on disk (fsync), before any lock is taken.
   static Status Sync(const std::string& path);

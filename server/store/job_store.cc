@@ -48,6 +48,17 @@ Status LeaseLost(const std::string& id, const std::string& worker) {
                                  fmt::format("job {} is no longer leased to {}", id, worker));
 }
 
+// Runs a lease-renewing UPDATE ... RETURNING cancel_requested: no row means the lease is not
+// `worker`'s any more; a requested cancel is kCancelled.
+Status LeaseRenewed(Statement& s, const std::string& id, const std::string& worker) {
+  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+  if (!row) return LeaseLost(id, worker);
+  const bool cancel = s.Int(0) != 0;
+  HANDKIN_RETURN_IF_ERROR(s.Run());
+  if (cancel) return CancelledError(fmt::format("job {} was cancelled", id));
+  return Status::Ok();
+}
+
 }  // namespace
 
 StatusOr<Job> JobStore::Enqueue(const NewJob& job) {
@@ -145,12 +156,7 @@ Status JobStore::Heartbeat(const std::string& id, const std::string& worker, int
       "RETURNING cancel_requested");
   s.Bind(1, done).Bind(2, total).Bind(3, message).Bind(4, clock_() + lease_seconds);
   s.Bind(5, id).Bind(6, worker);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (!row) return LeaseLost(id, worker);
-  const bool cancel = s.Int(0) != 0;
-  HANDKIN_RETURN_IF_ERROR(s.Run());
-  if (cancel) return CancelledError(fmt::format("job {} was cancelled", id));
-  return Status::Ok();
+  return LeaseRenewed(s, id, worker);
 }
 
 Status JobStore::RenewLease(const std::string& id, const std::string& worker,
@@ -159,12 +165,7 @@ Status JobStore::RenewLease(const std::string& id, const std::string& worker,
       "UPDATE jobs SET lease_expires_at = ? WHERE id = ? AND state = 'running' AND "
       "lease_owner = ? RETURNING cancel_requested");
   s.Bind(1, clock_() + lease_seconds).Bind(2, id).Bind(3, worker);
-  HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-  if (!row) return LeaseLost(id, worker);
-  const bool cancel = s.Int(0) != 0;
-  HANDKIN_RETURN_IF_ERROR(s.Run());
-  if (cancel) return CancelledError(fmt::format("job {} was cancelled", id));
-  return Status::Ok();
+  return LeaseRenewed(s, id, worker);
 }
 
 Status JobStore::Finish(const std::string& id, const std::string& worker, JobState state,
