@@ -13,7 +13,6 @@
 #include <condition_variable>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <span>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -99,8 +98,6 @@ struct JobKindEntry {
   StatusOr<nlohmann::json> (*run)(JobContext& context);
 };
 
-// Every kind, in JobKind's order.
-std::span<const JobKindEntry> JobKinds();
 // The entry of a stored kind name, or null (a job queued by a newer server, or by hand).
 const JobKindEntry* FindJobKind(std::string_view name);
 

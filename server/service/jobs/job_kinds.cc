@@ -17,10 +17,6 @@ constexpr std::array<JobKindEntry, 3> kJobKinds = {{
 
 }  // namespace
 
-std::span<const JobKindEntry> JobKinds() {
-  return kJobKinds;
-}
-
 const JobKindEntry* FindJobKind(std::string_view name) {
   const std::optional<JobKind> kind = JobKindFromName(name);
   if (!kind) return nullptr;

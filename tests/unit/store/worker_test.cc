@@ -74,6 +74,17 @@ TEST_F(Workers, PoisonedParametersFailTheJobNotTheProcess) {
   }
 }
 
+// Every kind of job the service enqueues has a runner in the table.
+TEST(JobKinds, EveryKindHasItsRunner) {
+  for (JobKind kind : {JobKind::kIngest, JobKind::kRegistration, JobKind::kFit}) {
+    const JobKindEntry* entry = FindJobKind(NameOf(kind));
+    ASSERT_NE(entry, nullptr) << NameOf(kind);
+    EXPECT_EQ(entry->kind, kind);
+    EXPECT_NE(entry->run, nullptr);
+  }
+  EXPECT_EQ(FindJobKind("no-such-kind"), nullptr);
+}
+
 // A runner that works longer than a lease between two progress reports keeps its job: the
 // lease is renewed behind it, and only when nobody renews it does another worker take over.
 TEST_F(Workers, ALeaseIsKeptWhileTheRunnerWorksBetweenReports) {
