@@ -2,6 +2,7 @@ add_library(handkin_api STATIC
   problem.cc
   records.cc
   json/record_json.cc
+  json/report_json.cc
   http.cc
   requests.cc
   router.cc

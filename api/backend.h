@@ -4,8 +4,10 @@
 // user read as kNotFound, so nobody learns what others have.
 //
 // Hands, postures and jobs cross this interface as typed records (api/records.h), which the
-// routes encode (api/json/record_json.h); poses, models, recordings and reports are documents
-// in docs/design.md's JSON shapes (docs/schemas/). Errors are Status values whose reason
+// routes encode (api/json/record_json.h), and so do a reviewed pose, a report and a comparison
+// (core/io/pose_json.h, api/json/report_json.h); stored poses, models and recordings are
+// served as the documents they are stored as, in docs/design.md's JSON shapes
+// (docs/schemas/). Errors are Status values whose reason
 // becomes the problem+json type.
 #pragma once
 
@@ -16,7 +18,10 @@
 
 #include "api/http.h"
 #include "api/records.h"
+#include "core/export/report.h"
+#include "core/mocap/comparison.h"
 #include "core/mocap/segment_poses.h"
+#include "core/registration/pose_record.h"
 #include "core/util/status.h"
 
 namespace handkin::api {
@@ -81,10 +86,11 @@ class Backend {
   // Pose documents (core/io/pose_json.h), by posture and bone.
   virtual StatusOr<Paged<nlohmann::json>> ListPoses(const Principal& who, const std::string& hand,
                                                     const Page& page) = 0;
-  // A person's choice for a flagged pose: {"cluster": k} or {"discard": true|false}.
-  virtual StatusOr<nlohmann::json> ReviewPose(const Principal& who, const std::string& hand,
-                                              const std::string& posture, const std::string& bone,
-                                              const nlohmann::json& review) = 0;
+  // A person's choice for a flagged pose (core/registration/pose_record.h); the pose as
+  // stored after it.
+  virtual StatusOr<PoseRecord> ReviewPose(const Principal& who, const std::string& hand,
+                                          const std::string& posture, const std::string& bone,
+                                          const PoseReview& review) = 0;
   // Motion capture (issue 7): a marker file (TRC or CSV) whose segment poses are computed at
   // once; `options` says which frames are the reference and the postures and which markers
   // sit on which segment, `params` is the request as it is stored. Replaces the hand's
@@ -103,12 +109,12 @@ class Backend {
   virtual StatusOr<nlohmann::json> PoseModel(const Principal& who, const std::string& model,
                                              const nlohmann::json& request) = 0;
   // The model's discrepancy report (core/export/report.h) from its hand's poses; with
-  // `mocap_model`, the MRI-versus-MoCap comparison under "comparison".
-  virtual StatusOr<nlohmann::json> GetReport(const Principal& who, const std::string& model,
-                                             const std::optional<std::string>& mocap_model) = 0;
+  // `mocap_model`, the MRI-versus-MoCap comparison in it.
+  virtual StatusOr<Report> GetReport(const Principal& who, const std::string& model,
+                                     const std::optional<std::string>& mocap_model) = 0;
   // The MRI-versus-MoCap comparison of two of the principal's models (core/mocap/comparison.h).
-  virtual StatusOr<nlohmann::json> GetComparison(const Principal& who, const std::string& model,
-                                                 const std::string& mocap_model) = 0;
+  virtual StatusOr<Comparison> GetComparison(const Principal& who, const std::string& model,
+                                             const std::string& mocap_model) = 0;
   // The model's .osim bundle (a zip) as a file to send: built from the reference posture's
   // segmentation on first request, then kept. kFailedPrecondition when the reference posture's
   // label map is gone.

@@ -68,6 +68,7 @@ add_library(handkin_core STATIC
   registration/bone_points.cc
   registration/triple_point_set.cc
   registration/pose_clustering.cc
+  registration/pose_record.cc
   registration/point_distance_grid.cc
   registration/icp.cc
   registration/registration.cc
@@ -80,6 +81,7 @@ add_library(handkin_core STATIC
   fitting/joint_fit.cc
   fitting/axis_conventions.cc
   fitting/hand_fit.cc
+  fitting/model.cc
   fitting/chain_fit.cc
   fitting/closed_form.cc
   export/mass_properties.cc

@@ -25,6 +25,7 @@ add_library(handkin_server STATIC
   store/mocap_store.cc
   store/file_store.cc
   service/sqlite_backend.cc
+  service/model_cache.cc
   service/workers.cc
   service/jobs/job_kinds.cc
   service/jobs/posture_points.cc

@@ -2,6 +2,7 @@
 // poses, and a person's review of one pose.
 #include "api/routes/route_helpers.h"
 #include "api/routes/route_table.h"
+#include "core/io/pose_json.h"
 
 namespace handkin::api {
 
@@ -41,10 +42,11 @@ void AppendPoseRoutes(Backend& b, RouteTable* table) {
       .body = BodyKind::kJson,
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
+        HANDKIN_ASSIGN_OR_RETURN(const PoseReview review, PoseReviewFromJson(body));
         HANDKIN_ASSIGN_OR_RETURN(
-            const nlohmann::json pose,
-            b.ReviewPose(c.who(), c.Param("hand"), c.Param("posture"), c.Param("bone"), body));
-        return Response::Json(200, pose);
+            const PoseRecord pose,
+            b.ReviewPose(c.who(), c.Param("hand"), c.Param("posture"), c.Param("bone"), review));
+        return Response::Json(200, PoseRecordJson(pose));
       },
   });
 }

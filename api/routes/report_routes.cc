@@ -1,10 +1,11 @@
-// /v1/models/{model}/report and /comparison: the backend computes the documents; here they
-// are only rendered in the format asked for (JSON, CSV, one self-contained HTML page).
+// /v1/models/{model}/report and /comparison: the backend computes the records; here they are
+// only rendered in the format asked for (JSON, CSV, one self-contained HTML page).
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <initializer_list>
 
+#include "api/json/report_json.h"
 #include "api/routes/route_helpers.h"
 #include "api/routes/route_table.h"
 #include "core/export/report.h"
@@ -42,10 +43,9 @@ void AppendReportRoutes(Backend& b, RouteTable* table) {
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const std::string format,
                                  FormatOf(c.request, {"json", "csv", "html"}));
-        HANDKIN_ASSIGN_OR_RETURN(
-            const nlohmann::json report,
-            b.GetReport(c.who(), c.Param("model"), QueryParam(c.request, "mocap")));
-        if (format == "json") return Response::Json(200, report);
+        HANDKIN_ASSIGN_OR_RETURN(const Report report, b.GetReport(c.who(), c.Param("model"),
+                                                                  QueryParam(c.request, "mocap")));
+        if (format == "json") return Response::Json(200, ReportJson(report));
         if (format == "csv") return Rendered("text/csv; charset=utf-8", ReportCsv(report));
         return Rendered("text/html; charset=utf-8", ReportHtml(report));
       },
@@ -64,9 +64,9 @@ void AppendReportRoutes(Backend& b, RouteTable* table) {
                                       "?mocap=<model> names the model fitted to motion capture");
         }
         HANDKIN_ASSIGN_OR_RETURN(const std::string format, FormatOf(c.request, {"json", "html"}));
-        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json comparison,
+        HANDKIN_ASSIGN_OR_RETURN(const Comparison comparison,
                                  b.GetComparison(c.who(), c.Param("model"), *mocap));
-        if (format == "json") return Response::Json(200, comparison);
+        if (format == "json") return Response::Json(200, ComparisonJson(comparison));
         return Rendered("text/html; charset=utf-8", ComparisonPage(comparison));
       },
   });

@@ -38,8 +38,8 @@ struct OsimBundleSummary {
   int64_t zip_bytes = 0;
 };
 
-// Writes the zip to `zip_path` (replacing it). The model comes decoded (ModelKinematicsFromJson
-// of core/io/model_json.h). kInvalidArgument for bad options, kFailedPrecondition-worthy
+// Writes the zip to `zip_path` (replacing it). The model comes decoded (KinematicsOf a Model,
+// core/fitting/model.h). kInvalidArgument for bad options, kFailedPrecondition-worthy
 // "model-degenerate" for a model that cannot be exported, kInternal when libzip cannot write.
 StatusOr<OsimBundleSummary> WriteOsimBundle(const ModelKinematics& model,
                                             const LabelVolume& reference_labels,

@@ -389,9 +389,4 @@ StatusOr<std::string> OsimModelXml(const ModelKinematics& model, const OsimModel
   return OsimWriter(model, options).Write();
 }
 
-StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options) {
-  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, ModelKinematicsFromJson(model));
-  return OsimModelXml(k, options);
-}
-
 }  // namespace handkin

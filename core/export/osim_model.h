@@ -53,11 +53,9 @@ struct OsimModelOptions {
 // The bone's Body frame in the scanner frame of the reference posture (mm), as above.
 RigidTransform OsimBodyFrame(const ModelKinematics& model, Bone bone);
 
-// The .osim document. Bones without a centroid in the model are left out. kInvalidArgument
-// "model-invalid" for a model JSON of another shape or without bones, "model-degenerate" for
-// a joint whose axes are parallel (OpenSim cannot load it).
-StatusOr<std::string> OsimModelXml(const nlohmann::json& model, const OsimModelOptions& options);
-// The same from a model already read.
+// The .osim document (the model read with KinematicsOf, core/fitting/model.h). Bones without
+// a centroid in the model are left out. kInvalidArgument "model-invalid" for a model without
+// bones, "model-degenerate" for a joint whose axes are parallel (OpenSim cannot load it).
 StatusOr<std::string> OsimModelXml(const ModelKinematics& model, const OsimModelOptions& options);
 // The checks OsimModelXml makes before writing ("model-invalid", "model-degenerate"), for a
 // caller with expensive work to do first (the bundle's meshes).

@@ -1,234 +1,121 @@
 #include "core/export/report.h"
 
-#include <fmt/format.h>
-
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
-#include <vector>
+#include <utility>
 
+#include "core/geometry/rotation.h"
 #include "core/hand/topology.h"
-#include "core/kinematics/joint_type.h"
 
 namespace handkin {
 namespace {
 
 // What Kapandji (the paper's [33], Section III-D) says of each joint kind's range.
-std::string LiteratureOf(const std::string& joint, const std::string& role) {
-  const std::string kind = joint.substr(0, joint.find_first_of("0123456789"));
-  if (kind == "MCP" && joint != "MCP1" && role == "flexion") {
+std::string LiteratureOf(Joint joint, MotionRole role) {
+  const std::string name(NameOf(joint));
+  const std::string kind = name.substr(0, name.find_first_of("0123456789"));
+  if (kind == "MCP" && joint != Joint::kMCP1 && role == MotionRole::kFlexion) {
     return "flexion falls short of 90 deg for the index and increases toward the little finger; "
            "active extension up to 30-40 deg";
   }
-  if (kind == "MCP" && joint != "MCP1" && role == "abduction")
+  if (kind == "MCP" && joint != Joint::kMCP1 && role == MotionRole::kAbduction)
     return "the index finger has the greatest side-to-side movement";
-  if (kind == "PIP" && role == "flexion")
+  if (kind == "PIP" && role == MotionRole::kFlexion)
     return "flexion greater than 90 deg, increasing to 135 deg (PIP5); extension zero";
-  if (kind == "DIP" && role == "flexion")
+  if (kind == "DIP" && role == MotionRole::kFlexion)
     return "flexion slightly less than 90 deg, at most 90 deg (DIP5); active extension zero or "
            "trivial";
   return "";
 }
 
-struct Limits {
+struct Preset {
   const char* name;
-  double rot, trans;
+  ModelLimits limits;
 };
-constexpr Limits kPresets[] = {{"simple", 9, 6}, {"intermediate", 6, 3}, {"complex", 3, 2}};
+constexpr Preset kPresets[] = {{"simple", {9, 6}}, {"intermediate", {6, 3}}, {"complex", {3, 2}}};
 
-double Number(const nlohmann::json& j, const char* key) {
-  return j.contains(key) && j[key].is_number() ? j[key].get<double>()
-                                               : std::numeric_limits<double>::quiet_NaN();
+// Fig. 7: the DoF of the simplest candidate meeting the limits (else of the closest one).
+int DofAt(const ModelJoint& j, const ModelLimits& limits) {
+  double best_excess = std::numeric_limits<double>::infinity();
+  int closest = 0;
+  for (const ModelCandidate& c : j.candidates) {
+    const double rot = c.discrepancy.rot_mean_deg, trans = c.discrepancy.trans_mean_mm;
+    if (rot <= limits.rot_deg && trans <= limits.trans_mm) return InfoOf(c.type).dof;
+    const double excess = std::max(rot / limits.rot_deg, trans / limits.trans_mm);
+    if (excess < best_excess) {
+      best_excess = excess;
+      closest = InfoOf(c.type).dof;
+    }
+  }
+  return closest;
+}
+
+ReportJoint JointRow(const Model& model, const ModelJoint& j) {
+  ReportJoint row{j.joint, model.AxesInParent(j.joint), {}};
+  for (const Coordinate& c : j.coordinates) {
+    row.ranges.push_back(
+        {c.name, c.role, c.range_deg[0], c.range_deg[1], LiteratureOf(j.joint, c.role)});
+  }
+  return row;
+}
+
+Repeatability Stats(std::string name, const std::vector<std::pair<double, double>>& v) {
+  Repeatability r{std::move(name), v.size(), INFINITY, -INFINITY, 0, INFINITY, -INFINITY, 0};
+  for (const auto& [sr, st] : v) {
+    r.sigma_r_min_deg = std::min(r.sigma_r_min_deg, sr);
+    r.sigma_r_max_deg = std::max(r.sigma_r_max_deg, sr);
+    r.sigma_r_mean_deg += sr;
+    r.sigma_t_min_mm = std::min(r.sigma_t_min_mm, st);
+    r.sigma_t_max_mm = std::max(r.sigma_t_max_mm, st);
+    r.sigma_t_mean_mm += st;
+  }
+  r.sigma_r_mean_deg /= static_cast<double>(v.size());
+  r.sigma_t_mean_mm /= static_cast<double>(v.size());
+  return r;
 }
 
 }  // namespace
 
-StatusOr<nlohmann::json> ReportJson(const nlohmann::json& model, const nlohmann::json& poses) {
-  if (!model.is_object() || !model.contains("joints") || !model["joints"].is_array())
-    return InvalidArgumentError("model-invalid", "a model JSON has joints");
-  if (!poses.is_object() || !poses.contains("poses") || !poses["poses"].is_array())
-    return InvalidArgumentError("poses-invalid", "a pose document is {\"poses\": [...]}");
-
-  nlohmann::json joints = nlohmann::json::array();
-  std::map<std::string, int> dof_at;
-  std::map<std::string, const nlohmann::json*> joint_of_child;  // bone -> its joint's JSON
-  for (const auto& j : model["joints"]) {
-    if (!j.value("fitted", false)) continue;
-    const std::string name = j.value("name", "");
-    joint_of_child[j.value("child", "")] = &j;
-    nlohmann::json candidates = nlohmann::json::array();
-    for (const auto& c : j["candidates"]) {
-      candidates.push_back(
-          {{"type", c["type"]},
-           {"dof", c["dof"]},
-           {"rot_mean_deg", c["discrepancy"]["rot_mean_deg"]},
-           {"rot_max_deg", c["discrepancy"]["rot_max_deg"]},
-           {"trans_mean_mm", c["discrepancy"]["trans_mean_mm"]},
-           {"trans_max_mm", c["discrepancy"]["trans_max_mm"]},
-           {"loocv_rot_mean_deg", c["loocv"].is_object() ? c["loocv"]["rot_mean_deg"] : nullptr},
-           {"loocv_trans_mean_mm",
-            c["loocv"].is_object() ? c["loocv"]["trans_mean_mm"] : nullptr}});
-    }
-    // Fig. 7: the simplest candidate meeting each preset's limits (else the closest).
-    for (const Limits& p : kPresets) {
-      int dof = -1;
-      double best_excess = std::numeric_limits<double>::infinity();
-      int closest = 0;
-      for (const auto& c : candidates) {
-        const double rot = c["rot_mean_deg"].get<double>(),
-                     trans = c["trans_mean_mm"].get<double>();
-        if (rot <= p.rot && trans <= p.trans) {
-          dof = c["dof"].get<int>();
-          break;
-        }
-        const double excess = std::max(rot / p.rot, trans / p.trans);
-        if (excess < best_excess) {
-          best_excess = excess;
-          closest = c["dof"].get<int>();
-        }
-      }
-      dof_at[p.name] += dof >= 0 ? dof : closest;
-    }
-    nlohmann::json ranges = nlohmann::json::array();
-    for (const auto& c : j["coordinates"]) {
-      ranges.push_back({{"coordinate", c["name"]},
-                        {"role", c["role"]},
-                        {"min_deg", c["range_deg"][0]},
-                        {"max_deg", c["range_deg"][1]},
-                        {"literature", LiteratureOf(name, c.value("role", ""))}});
-    }
-    joints.push_back(
-        {{"name", name},
-         {"type", j["type"]},
-         {"dof", j["dof"]},
-         {"pinned", j.value("pinned", false)},
-         {"meets_limits", j.value("meets_limits", false)},
-         {"axes", j["axes"]},
-         {"rot_mean_deg", j["discrepancy"]["rot_mean_deg"]},
-         {"rot_max_deg", j["discrepancy"]["rot_max_deg"]},
-         {"trans_mean_mm", j["discrepancy"]["trans_mean_mm"]},
-         {"trans_max_mm", j["discrepancy"]["trans_max_mm"]},
-         {"loocv_rot_mean_deg", j["loocv"].is_object() ? j["loocv"]["rot_mean_deg"] : nullptr},
-         {"loocv_trans_mean_mm", j["loocv"].is_object() ? j["loocv"]["trans_mean_mm"] : nullptr},
-         {"candidates", candidates},
-         {"ranges", ranges}});
+Report BuildReport(Model model, std::vector<PoseRecord> poses) {
+  Report r;
+  r.model = std::move(model);
+  r.poses = std::move(poses);
+  std::map<Bone, Joint> joint_of_child;
+  for (const ModelJoint& j : r.model.joints) {
+    if (!j.fitted) continue;
+    joint_of_child[InfoOf(j.joint).child] = j.joint;
+    r.joints.push_back(JointRow(r.model, j));
   }
-  nlohmann::json presets = nlohmann::json::array();
-  for (const Limits& p : kPresets) {
-    presets.push_back({{"preset", p.name},
-                       {"rot_limit_deg", p.rot},
-                       {"trans_limit_mm", p.trans},
-                       {"dof", dof_at[p.name]}});
+  for (const Preset& p : kPresets) {
+    ReportPreset row{p.name, p.limits, 0};
+    for (const ReportJoint& j : r.joints) row.dof += DofAt(r.model.joint(j.joint), p.limits);
+    r.presets.push_back(row);
   }
 
-  nlohmann::json postures = nlohmann::json::array();
-  std::map<std::string, std::vector<std::pair<double, double>>> sigmas;  // bone -> (r, t)
-  for (const auto& p : poses["poses"]) {
-    const std::string bone = p.value("bone", ""), posture = p.value("posture", "");
-    const double sr = Number(p, "sigma_r_deg"), st = Number(p, "sigma_t_mm");
-    if (p.value("status", "ok") != "discarded") sigmas[bone].push_back({sr, st});
-    nlohmann::json row = {{"posture", posture},
-                          {"bone", bone},
-                          {"sigma_r_deg", sr},
-                          {"sigma_t_mm", st},
-                          {"status", p.value("status", "ok")},
-                          {"flags", p.contains("flags") ? p["flags"] : nlohmann::json::array()},
-                          {"notes", p.contains("notes") ? p["notes"] : nlohmann::json::array()},
-                          {"review_priority", p.value("review_priority", 0)},
-                          {"path", p.value("path", "clusters")},
-                          {"joint", nullptr},
-                          {"model_rot_deg", nullptr},
-                          {"model_trans_mm", nullptr}};
-    if (const auto it = joint_of_child.find(bone); it != joint_of_child.end()) {
-      const nlohmann::json& j = *it->second;
-      row["joint"] = j["name"];
-      if (j.contains("posture_errors") && j["posture_errors"].contains(posture)) {
-        row["model_rot_deg"] = j["posture_errors"][posture]["rot_deg"];
-        row["model_trans_mm"] = j["posture_errors"][posture]["trans_mm"];
-      }
+  std::map<Bone, std::vector<std::pair<double, double>>> sigmas;  // (r deg, t mm)
+  for (size_t i = 0; i < r.poses.size(); ++i) {
+    const PoseRecord& p = r.poses[i];
+    if (p.status != PoseStatus::kDiscarded)
+      sigmas[p.bone].push_back({RadToDeg(p.sigma_r), p.sigma_t});
+    ReportPose row{i, std::nullopt, std::nullopt};
+    if (const auto it = joint_of_child.find(p.bone); it != joint_of_child.end()) {
+      row.joint = it->second;
+      const auto& errors = r.model.joint(it->second).posture_errors;
+      if (const auto e = errors.find(p.posture); e != errors.end()) row.model = e->second;
     }
-    postures.push_back(std::move(row));
+    r.postures.push_back(row);
   }
 
-  nlohmann::json table = nlohmann::json::array();
   std::vector<std::pair<double, double>> all;
-  auto stats = [](const std::string& name, const std::vector<std::pair<double, double>>& v) {
-    double rmin = INFINITY, rmax = -INFINITY, rsum = 0, tmin = INFINITY, tmax = -INFINITY, tsum = 0;
-    for (const auto& [r, t] : v) {
-      rmin = std::min(rmin, r), rmax = std::max(rmax, r), rsum += r;
-      tmin = std::min(tmin, t), tmax = std::max(tmax, t), tsum += t;
-    }
-    const double n = static_cast<double>(v.size());
-    return nlohmann::json{{"bone", name},
-                          {"n", v.size()},
-                          {"sigma_r_min_deg", rmin},
-                          {"sigma_r_max_deg", rmax},
-                          {"sigma_r_mean_deg", rsum / n},
-                          {"sigma_t_min_mm", tmin},
-                          {"sigma_t_max_mm", tmax},
-                          {"sigma_t_mean_mm", tsum / n}};
-  };
-  for (const BoneInfo& b : AllBones()) {
-    const auto it = sigmas.find(std::string(b.name));
-    if (it == sigmas.end() || it->second.empty()) continue;
-    table.push_back(stats(std::string(b.name), it->second));
-    all.insert(all.end(), it->second.begin(), it->second.end());
+  for (const auto& [bone, v] : sigmas) {  // Bone order
+    if (v.empty()) continue;
+    r.repeatability.push_back(Stats(std::string(NameOf(bone)), v));
+    all.insert(all.end(), v.begin(), v.end());
   }
-  if (!all.empty()) table.push_back(stats("all", all));
-
-  return nlohmann::json{{"model", model.value("id", nlohmann::json(nullptr))},
-                        {"hand", model.value("hand", nlohmann::json(nullptr))},
-                        {"dof", model.value("dof", 0)},
-                        {"limits", model.value("limits", nlohmann::json::object())},
-                        {"joints", joints},
-                        {"presets", presets},
-                        {"postures", postures},
-                        {"repeatability", table}};
-}
-
-namespace {
-
-std::string CsvField(const nlohmann::json& v) {
-  std::string s = v.is_string() ? v.get<std::string>() : v.is_null() ? "" : v.dump();
-  if (s.find_first_of(",\"\n") != std::string::npos) {
-    std::string quoted = "\"";
-    for (char c : s) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
-    return quoted + "\"";
-  }
-  return s;
-}
-
-void Rows(std::string& out, const std::string& section, const std::string& name,
-          const std::string& posture, const nlohmann::json& object,
-          std::initializer_list<const char*> skip = {}) {
-  for (const auto& [field, value] : object.items()) {
-    if (std::find_if(skip.begin(), skip.end(), [&](const char* s) { return field == s; }) !=
-        skip.end())
-      continue;
-    if (value.is_object() || value.is_array()) continue;
-    out += fmt::format("{},{},{},{},{}\n", section, CsvField(name), CsvField(posture),
-                       CsvField(field), CsvField(value));
-  }
-}
-
-}  // namespace
-
-std::string ReportCsv(const nlohmann::json& report) {
-  std::string out = "section,name,posture,field,value\n";
-  for (const auto& j : report["joints"]) {
-    const std::string name = j["name"];
-    Rows(out, "joint", name, "", j, {"name"});
-    for (const auto& c : j["candidates"]) {
-      Rows(out, "candidate", name + " " + c["type"].get<std::string>(), "", c, {"type"});
-    }
-    for (const auto& r : j["ranges"]) Rows(out, "range", r["coordinate"], "", r, {"coordinate"});
-  }
-  for (const auto& p : report["presets"]) Rows(out, "preset", p["preset"], "", p, {"preset"});
-  for (const auto& p : report["postures"])
-    Rows(out, "pose", p["bone"], p["posture"], p, {"bone", "posture"});
-  for (const auto& r : report["repeatability"])
-    Rows(out, "repeatability", r["bone"], "", r, {"bone"});
-  return out;
+  if (!all.empty()) r.repeatability.push_back(Stats("all", all));
+  return r;
 }
 
 }  // namespace handkin

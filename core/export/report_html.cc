@@ -7,17 +7,11 @@
 #include <map>
 #include <vector>
 
+#include "core/geometry/rotation.h"
 #include "core/kinematics/joint_type.h"
-#include "core/mocap/comparison.h"
 
 namespace handkin {
 namespace {
-
-// "condyloid" for "2oia" (the joint type's entry), empty for a name this build does not know.
-std::string DisplayNameOf(const std::string& type) {
-  const std::optional<JointType> t = JointTypeFromName(type);
-  return t ? std::string(InfoOf(*t).display_name) : std::string();
-}
 
 std::string Escape(const std::string& s) {
   std::string out;
@@ -33,22 +27,35 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
-std::string Num(const nlohmann::json& v, int digits = 2) {
-  return v.is_number() ? fmt::format("{:.{}f}", v.get<double>(), digits) : "-";
+std::string Num(double v, int digits = 2) {
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-";
+}
+
+std::string Num(const std::optional<double>& v, int digits = 2) {
+  return v ? Num(*v, digits) : "-";
 }
 
 constexpr const char* kTypeColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
                                         "#66a61e", "#e6ab02", "#a6761d", "#666666"};
 
+using Measure = double (*)(const Discrepancy&);
+double RotMean(const Discrepancy& d) {
+  return d.rot_mean_deg;
+}
+double TransMean(const Discrepancy& d) {
+  return d.trans_mean_mm;
+}
+
 // Grouped bars: per joint, one bar per candidate type, for `field`.
-std::string CandidateBars(const nlohmann::json& joints, const char* field, const char* unit,
+std::string CandidateBars(const Report& r, Measure measure, const char* field, const char* unit,
                           double limit) {
   const int w = 900, h = 260, left = 50, bottom = 40;
   double max = limit;
-  for (const auto& j : joints)
-    for (const auto& c : j["candidates"]) max = std::max(max, c[field].get<double>());
+  for (const ReportJoint& j : r.joints)
+    for (const ModelCandidate& c : r.model.joint(j.joint).candidates)
+      max = std::max(max, measure(c.discrepancy));
   max = std::min(max, limit * 4);
-  const double slot = static_cast<double>(w - left - 10) / std::max<size_t>(1, joints.size());
+  const double slot = static_cast<double>(w - left - 10) / std::max<size_t>(1, r.joints.size());
   std::string svg = fmt::format(
       "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' role='img'>"
       "<line x1='{}' y1='{}' x2='{}' y2='{}' stroke='#000'/>",
@@ -58,53 +65,52 @@ std::string CandidateBars(const nlohmann::json& joints, const char* field, const
       "<line x1='{}' y1='{:.1f}' x2='{}' y2='{:.1f}' stroke='#b00' stroke-dasharray='4'/>"
       "<text x='{}' y='{:.1f}' font-size='10' fill='#b00'>limit {} {}</text>",
       left, y(limit), w - 10, y(limit), w - 90, y(limit) - 3, limit, unit);
-  for (size_t i = 0; i < joints.size(); ++i) {
-    const auto& cands = joints[i]["candidates"];
+  for (size_t i = 0; i < r.joints.size(); ++i) {
+    const Joint joint = r.joints[i].joint;
+    const auto& cands = r.model.joint(joint).candidates;
     const double bw = slot / (cands.size() + 1);
     for (size_t k = 0; k < cands.size(); ++k) {
-      const double v = cands[k][field].get<double>();
+      const double v = measure(cands[k].discrepancy);
       const double x = left + i * slot + k * bw;
       svg += fmt::format(
           "<rect x='{:.1f}' y='{:.1f}' width='{:.1f}' height='{:.1f}' fill='{}'>"
           "<title>{} {}: {:.2f} {}</title></rect>",
-          x, y(v), bw * 0.9, (h - bottom) - y(v), kTypeColours[k % 8],
-          Escape(joints[i]["name"].get<std::string>()), Escape(cands[k]["type"].get<std::string>()),
-          v, unit);
+          x, y(v), bw * 0.9, (h - bottom) - y(v), kTypeColours[k % 8], NameOf(joint),
+          NameOf(cands[k].type), v, unit);
     }
     svg += fmt::format(
         "<text x='{:.1f}' y='{}' font-size='9' transform='rotate(45 {:.1f} {})'>"
         "{}</text>",
-        left + i * slot, h - bottom + 12, left + i * slot, h - bottom + 12,
-        Escape(joints[i]["name"].get<std::string>()));
+        left + i * slot, h - bottom + 12, left + i * slot, h - bottom + 12, NameOf(joint));
   }
   svg += fmt::format("<text x='4' y='12' font-size='11'>{} ({})</text></svg>", field, unit);
   return svg;
 }
 
 // Each pose: the modelled discrepancy (x: rotation, y: translation), like Fig. 10.
-std::string PoseScatter(const nlohmann::json& postures) {
+std::string PoseScatter(const Report& r) {
   const int w = 420, h = 320, left = 50, bottom = 40;
   double xmax = 1, ymax = 0.5;
-  for (const auto& p : postures) {
-    if (!p["model_rot_deg"].is_number()) continue;
-    xmax = std::max(xmax, p["model_rot_deg"].get<double>());
-    ymax = std::max(ymax, p["model_trans_mm"].get<double>());
+  for (const ReportPose& p : r.postures) {
+    if (!p.model) continue;
+    xmax = std::max(xmax, p.model->rot_deg);
+    ymax = std::max(ymax, p.model->trans_mm);
   }
   std::string svg = fmt::format(
       "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' role='img'>"
       "<line x1='{}' y1='{}' x2='{}' y2='{}' stroke='#000'/>"
       "<line x1='{}' y1='10' x2='{}' y2='{}' stroke='#000'/>",
       w, h, left, h - bottom, w - 10, h - bottom, left, left, h - bottom);
-  for (const auto& p : postures) {
-    if (!p["model_rot_deg"].is_number()) continue;
-    const double x = left + p["model_rot_deg"].get<double>() / xmax * (w - left - 20);
-    const double y = (h - bottom) - p["model_trans_mm"].get<double>() / ymax * (h - bottom - 20);
-    const bool flagged = p["status"] != "ok";
+  for (const ReportPose& row : r.postures) {
+    if (!row.model) continue;
+    const PoseRecord& p = r.poses[row.pose];
+    const double x = left + row.model->rot_deg / xmax * (w - left - 20);
+    const double y = (h - bottom) - row.model->trans_mm / ymax * (h - bottom - 20);
+    const bool flagged = p.status != PoseStatus::kOk;
     svg += fmt::format(
         "<circle cx='{:.1f}' cy='{:.1f}' r='2.5' fill='{}'><title>{} {}</title>"
         "</circle>",
-        x, y, flagged ? "#d95f02" : "#1b9e77", Escape(p["posture"].get<std::string>()),
-        Escape(p["bone"].get<std::string>()));
+        x, y, flagged ? "#d95f02" : "#1b9e77", Escape(p.posture), NameOf(p.bone));
   }
   svg += fmt::format(
       "<text x='{}' y='{}' font-size='11'>rotation (deg), max {:.1f}</text>"
@@ -115,41 +121,39 @@ std::string PoseScatter(const nlohmann::json& postures) {
 
 // The poses a person should look at, most urgent first, with the path that produced each
 // and its confidence; then how many poses each path produced.
-std::string ReviewTable(const nlohmann::json& postures) {
-  std::vector<const nlohmann::json*> review;
+std::string ReviewTable(const std::vector<PoseRecord>& poses) {
+  std::vector<const PoseRecord*> review;
   std::map<std::string, int> paths;
-  for (const auto& p : postures) {
-    ++paths[p.value("path", "clusters")];
-    if (p.value("review_priority", 0) > 0) review.push_back(&p);
+  for (const PoseRecord& p : poses) {
+    ++paths[p.path];
+    if (p.review_priority > 0) review.push_back(&p);
   }
   std::stable_sort(review.begin(), review.end(), [](const auto* a, const auto* b) {
-    return a->value("review_priority", 0) < b->value("review_priority", 0);
+    return a->review_priority < b->review_priority;
   });
   std::string html =
-      fmt::format("<h2>Poses to review ({} of {})</h2>", review.size(), postures.size());
+      fmt::format("<h2>Poses to review ({} of {})</h2>", review.size(), poses.size());
   html += "<p>Paths:";
   for (const auto& [path, n] : paths) html += fmt::format(" {} {};", Escape(path), n);
   html +=
       "</p><table><tr><th>priority</th><th>posture</th><th>bone</th><th>reasons</th>"
       "<th>path</th><th>sigma_r (deg)</th><th>sigma_t (mm)</th></tr>";
-  for (const auto* p : review) {
+  for (const PoseRecord* p : review) {
     std::string reasons;
-    for (const auto& f : (*p)["flags"])
-      reasons += (reasons.empty() ? "" : ", ") + f.get<std::string>();
+    for (const std::string& f : p->flags) reasons += (reasons.empty() ? "" : ", ") + f;
     html += fmt::format(
         "<tr><td>{}</td><td>{}</td><td>{}</td><td style='text-align:left'>{}</td><td>{}</td>"
         "<td>{}</td><td>{}</td></tr>",
-        (*p).value("review_priority", 0), Escape((*p).value("posture", "")),
-        Escape((*p).value("bone", "")), Escape(reasons), Escape((*p).value("path", "")),
-        Num((*p)["sigma_r_deg"]), Num((*p)["sigma_t_mm"], 3));
+        p->review_priority, Escape(p->posture), NameOf(p->bone), Escape(reasons), Escape(p->path),
+        Num(RadToDeg(p->sigma_r)), Num(p->sigma_t, 3));
   }
   return html + "</table>";
 }
 
-std::string SigmaHistogram(const nlohmann::json& postures) {
+std::string SigmaHistogram(const std::vector<PoseRecord>& poses) {
   std::vector<double> v;
-  for (const auto& p : postures)
-    if (p["sigma_r_deg"].is_number()) v.push_back(p["sigma_r_deg"].get<double>());
+  for (const PoseRecord& p : poses)
+    if (std::isfinite(p.sigma_r)) v.push_back(RadToDeg(p.sigma_r));
   const int bins = 20, w = 420, h = 220, bottom = 30;
   const double max = v.empty() ? 1 : std::max(1e-9, *std::max_element(v.begin(), v.end()));
   std::vector<int> count(bins, 0);
@@ -173,7 +177,8 @@ std::string SigmaHistogram(const nlohmann::json& postures) {
 
 }  // namespace
 
-std::string ReportHtml(const nlohmann::json& r) {
+std::string ReportHtml(const Report& r) {
+  const Model& m = r.model;
   std::string html =
       "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>handkin report</title>"
       "<style>body{font-family:system-ui,sans-serif;margin:2rem;color:#222}"
@@ -181,65 +186,67 @@ std::string ReportHtml(const nlohmann::json& r) {
       "padding:.15rem .5rem;text-align:right}th:first-child,td:first-child{text-align:left}"
       "h2{margin-top:2rem}</style></head><body>";
   html += fmt::format("<h1>Model {} of hand {}</h1><p>{} DoF at limits {} deg, {} mm.</p>",
-                      Escape(r["model"].is_string() ? r["model"].get<std::string>() : "-"),
-                      Escape(r["hand"].is_string() ? r["hand"].get<std::string>() : "-"),
-                      r["dof"].get<int>(), Num(r["limits"].value("rot_deg", nlohmann::json()), 1),
-                      Num(r["limits"].value("trans_mm", nlohmann::json()), 1));
+                      Escape(m.id.value_or("-")), Escape(m.hand.value_or("-")), m.dof,
+                      Num(m.limits.rot_deg, 1), Num(m.limits.trans_mm, 1));
   html += "<h2>Discrepancy per joint and joint type</h2>";
-  html += CandidateBars(r["joints"], "rot_mean_deg", "deg", r["limits"].value("rot_deg", 6.0));
-  html += CandidateBars(r["joints"], "trans_mean_mm", "mm", r["limits"].value("trans_mm", 3.0));
+  html += CandidateBars(r, RotMean, "rot_mean_deg", "deg", m.limits.rot_deg);
+  html += CandidateBars(r, TransMean, "trans_mean_mm", "mm", m.limits.trans_mm);
   html += "<p>";
-  const char* types[] = {"1a", "2cia", "2oia", "2ia", "2ona", "2na", "3oia", "3ona"};
-  for (int k = 0; k < 8; ++k)
-    html += fmt::format("<span style='color:{}'>&#9632;</span> {} ", kTypeColours[k], types[k]);
+  for (int k = 0; k < kJointTypeCount; ++k) {
+    html += fmt::format("<span style='color:{}'>&#9632;</span> {} ", kTypeColours[k % 8],
+                        NameOf(static_cast<JointType>(k)));
+  }
   html +=
       "</p><h2>Joints</h2><table><tr><th>joint</th><th>type</th><th>DoF</th>"
       "<th>rot. mean</th><th>rot. max</th><th>trans. mean</th><th>trans. max</th>"
       "<th>LOOCV rot.</th><th>LOOCV trans.</th></tr>";
-  for (const auto& j : r["joints"]) {
+  for (const ReportJoint& row : r.joints) {
+    const ModelJoint& j = m.joint(row.joint);
+    const JointTypeInfo& type = InfoOf(j.type());
+    const auto loocv = [&j](double Discrepancy::*member) {
+      return j.loocv ? std::optional<double>((*j.loocv).*member) : std::nullopt;
+    };
     html += fmt::format(
         "<tr><td>{}</td><td title=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
         "<td>{}</td><td>{}</td><td>{}</td></tr>",
-        Escape(j["name"].get<std::string>()), DisplayNameOf(j["type"].get<std::string>()),
-        Escape(j["type"].get<std::string>()), j["dof"].get<int>(), Num(j["rot_mean_deg"]),
-        Num(j["rot_max_deg"]), Num(j["trans_mean_mm"]), Num(j["trans_max_mm"]),
-        Num(j["loocv_rot_mean_deg"]), Num(j["loocv_trans_mean_mm"]));
+        NameOf(row.joint), type.display_name, type.name, type.dof, Num(j.discrepancy.rot_mean_deg),
+        Num(j.discrepancy.rot_max_deg), Num(j.discrepancy.trans_mean_mm),
+        Num(j.discrepancy.trans_max_mm), Num(loocv(&Discrepancy::rot_mean_deg)),
+        Num(loocv(&Discrepancy::trans_mean_mm)));
   }
   html +=
       "</table><h2>Ranges of motion</h2><table><tr><th>coordinate</th><th>min (deg)</th>"
       "<th>max (deg)</th><th style='text-align:left'>literature (Kapandji)</th></tr>";
-  for (const auto& j : r["joints"])
-    for (const auto& g : j["ranges"])
+  for (const ReportJoint& row : r.joints)
+    for (const ReportRange& g : row.ranges)
       html += fmt::format(
           "<tr><td>{}</td><td>{}</td><td>{}</td><td style='text-align:left'>{}"
           "</td></tr>",
-          Escape(g["coordinate"].get<std::string>()), Num(g["min_deg"], 0), Num(g["max_deg"], 0),
-          Escape(g["literature"].get<std::string>()));
+          Escape(g.coordinate), Num(g.min_deg, 0), Num(g.max_deg, 0), Escape(g.literature));
   html +=
       "</table><h2>DoF per preset (Fig. 7)</h2><table><tr><th>preset</th><th>limits</th>"
       "<th>DoF</th></tr>";
-  for (const auto& p : r["presets"])
-    html += fmt::format("<tr><td>{}</td><td>{} deg, {} mm</td><td>{}</td></tr>",
-                        Escape(p["preset"].get<std::string>()), Num(p["rot_limit_deg"], 0),
-                        Num(p["trans_limit_mm"], 0), p["dof"].get<int>());
+  for (const ReportPreset& p : r.presets)
+    html += fmt::format("<tr><td>{}</td><td>{} deg, {} mm</td><td>{}</td></tr>", p.name,
+                        Num(p.limits.rot_deg, 0), Num(p.limits.trans_mm, 0), p.dof);
   html += "</table><h2>Poses: modelled discrepancy (like Fig. 10)</h2>";
-  html += PoseScatter(r["postures"]);
-  html += SigmaHistogram(r["postures"]);
-  html += ReviewTable(r["postures"]);
+  html += PoseScatter(r);
+  html += SigmaHistogram(r.poses);
+  html += ReviewTable(r.poses);
   html +=
       "<h2>Repeatability (Table I)</h2><table><tr><th>bone</th><th>n</th>"
       "<th>sigma_r min</th><th>max</th><th>mean (deg)</th><th>sigma_t min</th><th>max</th>"
       "<th>mean (mm)</th></tr>";
-  for (const auto& t : r["repeatability"])
+  for (const Repeatability& t : r.repeatability)
     html += fmt::format(
         "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
         "<td>{}</td><td>{}</td></tr>",
-        Escape(t["bone"].get<std::string>()), t["n"].get<int>(), Num(t["sigma_r_min_deg"]),
-        Num(t["sigma_r_max_deg"]), Num(t["sigma_r_mean_deg"]), Num(t["sigma_t_min_mm"], 3),
-        Num(t["sigma_t_max_mm"], 3), Num(t["sigma_t_mean_mm"], 3));
+        Escape(t.bone), t.n, Num(t.sigma_r_min_deg), Num(t.sigma_r_max_deg),
+        Num(t.sigma_r_mean_deg), Num(t.sigma_t_min_mm, 3), Num(t.sigma_t_max_mm, 3),
+        Num(t.sigma_t_mean_mm, 3));
   html += "</table>";
   // With ?mocap=: the comparison with the model fitted to motion capture (Fig. 10).
-  if (r.contains("comparison")) html += ComparisonHtml(r["comparison"]);
+  if (r.comparison) html += ComparisonHtml(*r.comparison);
   html += "</body></html>\n";
   return html;
 }

@@ -4,12 +4,12 @@
 // Fig. 10), a histogram of the poses' sigma_r - and the report's tables.
 #pragma once
 
-#include <nlohmann/json.hpp>
 #include <string>
+
+#include "core/export/report.h"
 
 namespace handkin {
 
-// `report` as ReportJson makes it.
-std::string ReportHtml(const nlohmann::json& report);
+std::string ReportHtml(const Report& report);
 
 }  // namespace handkin

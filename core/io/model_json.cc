@@ -12,10 +12,6 @@
 namespace handkin {
 namespace {
 
-nlohmann::json NullIfEmpty(std::string_view s) {
-  return s.empty() ? nlohmann::json(nullptr) : nlohmann::json(s);
-}
-
 nlohmann::json DiscrepancyJson(const Discrepancy& d) {
   return {{"rot_mean_deg", d.rot_mean_deg},
           {"rot_max_deg", d.rot_max_deg},
@@ -27,58 +23,52 @@ nlohmann::json OptionalDiscrepancy(const std::optional<Discrepancy>& d) {
   return d ? DiscrepancyJson(*d) : nlohmann::json(nullptr);
 }
 
-nlohmann::json Degrees(const std::vector<double>& q) {
-  nlohmann::json a = nlohmann::json::array();
-  for (double v : q) a.push_back(RadToDeg(v));
-  return a;
+template <typename T>
+nlohmann::json OrNull(const std::optional<T>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
-// Rows: the parent frame's axes in the scanner frame.
-Eigen::Matrix3d ParentFrame(const HandFrame& f) {
-  Eigen::Matrix3d m;
-  m.row(0) = f.radial.transpose();
-  m.row(1) = f.distal.transpose();
-  m.row(2) = f.radial.cross(f.distal).transpose();
-  return m;
+}  // namespace
+
+nlohmann::json AxesJson(const std::vector<JointAxis>& axes,
+                        const std::vector<JointAxis>& in_parent) {
+  nlohmann::json out = nlohmann::json::array();
+  for (size_t i = 0; i < axes.size(); ++i) {
+    out.push_back({{"direction", ToJson(axes[i].direction)},
+                   {"point_mm", ToJson(axes[i].point)},
+                   {"in_parent",
+                    {{"direction", ToJson(in_parent[i].direction)},
+                     {"point_mm", ToJson(in_parent[i].point)}}}});
+  }
+  return out;
 }
 
-nlohmann::json JointJson(const JointModel& m, const HandFit& fit, const PoseSet& poses) {
+namespace {
+
+nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
   const JointInfo& info = InfoOf(m.joint);
   nlohmann::json j = {{"name", std::string(info.name)},
                       {"parent", std::string(NameOf(info.parent))},
                       {"child", std::string(NameOf(info.child))},
                       {"fitted", m.fitted}};
   if (!m.fitted) return j;
-  const JointTypeFitResult& s = m.selected();
-  const JointTypeInfo& type = InfoOf(s.type);
-  const Eigen::Matrix3d to_parent = ParentFrame(fit.frame);
-  const Eigen::Vector3d origin = poses.Centroid(info.parent).value_or(Eigen::Vector3d::Zero());
-  nlohmann::json axes = nlohmann::json::array();
-  for (const JointAxis& a : s.axes.axes) {
-    axes.push_back({{"direction", ToJson(a.direction)},
-                    {"point_mm", ToJson(a.point)},
-                    {"in_parent",
-                     {{"direction", ToJson(Eigen::Vector3d(to_parent * a.direction))},
-                      {"point_mm", ToJson(Eigen::Vector3d(to_parent * (a.point - origin)))}}}});
-  }
+  const JointTypeInfo& type = InfoOf(m.type());
+  nlohmann::json axes = AxesJson(m.axes.axes, model.AxesInParent(m.joint));
   nlohmann::json coordinates = nlohmann::json::array(), ranges = nlohmann::json::array();
-  for (const Coordinate& c : m.Coordinates()) {
+  for (const Coordinate& c : m.coordinates) {
     coordinates.push_back(
         {{"name", c.name}, {"role", std::string(NameOf(c.role))}, {"range_deg", c.range_deg}});
     ranges.push_back(c.range_deg);
   }
   nlohmann::json angles = nlohmann::json::object(), errors = nlohmann::json::object();
-  for (size_t r = 0; r < s.postures.size(); ++r) {
-    if (s.angles[r].empty()) continue;
-    angles[s.postures[r]] = Degrees(s.angles[r]);
-    errors[s.postures[r]] = {{"rot_deg", s.rot_error_deg[r]}, {"trans_mm", s.trans_error_mm[r]}};
-  }
+  for (const auto& [posture, q] : m.angles_deg) angles[posture] = q;
+  for (const auto& [posture, e] : m.posture_errors)
+    errors[posture] = {{"rot_deg", e.rot_deg}, {"trans_mm", e.trans_mm}};
   nlohmann::json candidates = nlohmann::json::array();
-  for (const JointTypeFitResult& c : m.candidates) {
+  for (const ModelCandidate& c : m.candidates) {
     candidates.push_back({{"type", std::string(NameOf(c.type))},
                           {"dof", InfoOf(c.type).dof},
-                          {"meets_limits", c.discrepancy.rot_mean_deg <= fit.limits.rot_deg &&
-                                               c.discrepancy.trans_mean_mm <= fit.limits.trans_mm},
+                          {"meets_limits", c.meets_limits},
                           {"discrepancy", DiscrepancyJson(c.discrepancy)},
                           {"loocv", OptionalDiscrepancy(c.loocv)},
                           {"converged", c.converged}});
@@ -88,24 +78,23 @@ nlohmann::json JointJson(const JointModel& m, const HandFit& fit, const PoseSet&
             {"pinned", m.pinned},
             {"meets_limits", m.meets_limits},
             {"axes", axes},
-            {"coupling", type.coupled ? nlohmann::json(s.axes.coupling) : nlohmann::json(nullptr)},
+            {"coupling", type.coupled ? nlohmann::json(m.axes.coupling) : nlohmann::json(nullptr)},
             {"coordinates", coordinates},
             {"angles_deg", angles},
             {"range_deg", ranges},
-            {"discrepancy", DiscrepancyJson(s.discrepancy)},
-            {"loocv", OptionalDiscrepancy(s.loocv)},
+            {"discrepancy", DiscrepancyJson(m.discrepancy)},
+            {"loocv", OptionalDiscrepancy(m.loocv)},
             {"posture_errors", errors},
             {"candidates", candidates}});
   return j;
 }
 
-nlohmann::json ChainJson(const FingerChainFit& c) {
+nlohmann::json ChainJson(const ModelChain& c) {
   nlohmann::json bones = nlohmann::json::array(), postures = nlohmann::json::array();
   for (Bone b : c.bones) bones.push_back(std::string(NameOf(b)));
-  for (const ChainPostureFit& p : c.postures) {
+  for (const ModelChainPosture& p : c.postures) {
     nlohmann::json angles = nlohmann::json::object(), residuals = nlohmann::json::array();
-    for (size_t k = 0; k < c.joints.size(); ++k)
-      angles[std::string(NameOf(c.joints[k]))] = Degrees(p.angles[k]);
+    for (const auto& [joint, q] : p.angles_deg) angles[joint] = q;
     for (const BoneResidual& r : p.residuals) {
       residuals.push_back({{"bone", std::string(NameOf(r.bone))},
                            {"rot_deg", r.rot_deg},
@@ -118,6 +107,78 @@ nlohmann::json ChainJson(const FingerChainFit& c) {
           {"rot_mean_deg", c.rot_mean_deg},
           {"trans_mean_mm", c.trans_mean_mm},
           {"postures", postures}};
+}
+
+// Decoding. A stored model came from this code, but it is read as any document is: every
+// member checked before it is used, a clear "model-invalid" for one of another shape.
+Status Invalid(std::string why) {
+  return InvalidArgumentError("model-invalid", std::move(why));
+}
+
+// `key` of `j` as a number: absent (or null) leaves `out` as it is.
+Status ReadNumber(const nlohmann::json& j, const char* key, double* out, std::string_view what) {
+  if (!j.contains(key) || j[key].is_null()) return Status::Ok();
+  if (!j[key].is_number()) return Invalid(fmt::format("{}: {} must be a number", what, key));
+  *out = j[key].get<double>();
+  return Status::Ok();
+}
+
+Status ReadBool(const nlohmann::json& j, const char* key, bool* out, std::string_view what) {
+  if (!j.contains(key) || j[key].is_null()) return Status::Ok();
+  if (!j[key].is_boolean()) return Invalid(fmt::format("{}: {} must be true or false", what, key));
+  *out = j[key].get<bool>();
+  return Status::Ok();
+}
+
+// A vector member, its error named as the model's.
+StatusOr<Eigen::Vector3d> ReadVector(const nlohmann::json& j, const char* key,
+                                     std::string_view what) {
+  StatusOr<Eigen::Vector3d> v =
+      Vector3FromJson(j.is_object() && j.contains(key) ? j[key] : nlohmann::json());
+  if (!v.ok()) return Invalid(fmt::format("{}: {} is [x, y, z]", what, key));
+  return v;
+}
+
+StatusOr<std::optional<std::string>> ReadString(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key) || j[key].is_null()) return std::optional<std::string>();
+  if (!j[key].is_string()) return Invalid(fmt::format("{} must be a string", key));
+  return std::optional<std::string>(j[key].get<std::string>());
+}
+
+StatusOr<std::optional<Discrepancy>> DiscrepancyFromJson(const nlohmann::json& j, const char* key,
+                                                         std::string_view what) {
+  if (!j.contains(key) || j[key].is_null()) return std::optional<Discrepancy>();
+  const nlohmann::json& d = j[key];
+  if (!d.is_object()) return Invalid(fmt::format("{}: {} is an object", what, key));
+  Discrepancy out;
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(d, "rot_mean_deg", &out.rot_mean_deg, what));
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(d, "rot_max_deg", &out.rot_max_deg, what));
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(d, "trans_mean_mm", &out.trans_mean_mm, what));
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(d, "trans_max_mm", &out.trans_max_mm, what));
+  return std::optional<Discrepancy>(out);
+}
+
+StatusOr<std::vector<double>> NumbersFromJson(const nlohmann::json& j, std::string_view what) {
+  if (!j.is_array()) return Invalid(fmt::format("{}: a list of numbers", what));
+  std::vector<double> out;
+  for (const auto& v : j) {
+    if (!v.is_number()) return Invalid(fmt::format("{}: a list of numbers", what));
+    out.push_back(v.get<double>());
+  }
+  return out;
+}
+
+// {"<name>": [numbers], ...} - angles per posture or per joint.
+StatusOr<std::map<std::string, std::vector<double>>> AnglesFromJson(const nlohmann::json& j,
+                                                                    const char* key,
+                                                                    std::string_view what) {
+  std::map<std::string, std::vector<double>> out;
+  if (!j.contains(key) || j[key].is_null()) return out;
+  if (!j[key].is_object()) return Invalid(fmt::format("{}: {} is an object", what, key));
+  for (const auto& [name, q] : j[key].items()) {
+    HANDKIN_ASSIGN_OR_RETURN(out[name], NumbersFromJson(q, what));
+  }
+  return out;
 }
 
 StatusOr<Coordinate> CoordinateFromJson(Joint joint, const nlohmann::json& c) {
@@ -139,35 +200,230 @@ StatusOr<Coordinate> CoordinateFromJson(Joint joint, const nlohmann::json& c) {
   return out;
 }
 
+StatusOr<ModelCandidate> CandidateFromJson(const nlohmann::json& c, std::string_view joint) {
+  if (!c.is_object()) return Invalid(fmt::format("{}: a candidate is an object", joint));
+  const auto type = c.contains("type") && c["type"].is_string()
+                        ? JointTypeFromName(c["type"].get<std::string>())
+                        : std::nullopt;
+  if (!type) return Invalid(fmt::format("{}: a candidate of an unknown type", joint));
+  ModelCandidate out;
+  out.type = *type;
+  HANDKIN_RETURN_IF_ERROR(ReadBool(c, "meets_limits", &out.meets_limits, joint));
+  HANDKIN_RETURN_IF_ERROR(ReadBool(c, "converged", &out.converged, joint));
+  HANDKIN_ASSIGN_OR_RETURN(const auto d, DiscrepancyFromJson(c, "discrepancy", joint));
+  out.discrepancy = d.value_or(Discrepancy{});
+  HANDKIN_ASSIGN_OR_RETURN(out.loocv, DiscrepancyFromJson(c, "loocv", joint));
+  return out;
+}
+
+// The members of a fitted joint (`out.joint` and `fitted` set).
+Status FittedJointFromJson(const nlohmann::json& j, ModelJoint& out) {
+  const std::string_view name = NameOf(out.joint);
+  const auto type = j.contains("type") && j["type"].is_string()
+                        ? JointTypeFromName(j["type"].get<std::string>())
+                        : std::nullopt;
+  if (!type) return Invalid(fmt::format("{}: unknown type", name));
+  out.axes = {*type, {}, 0.0};
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(j, "coupling", &out.axes.coupling, name));
+  if (!j.contains("axes") || !j["axes"].is_array())
+    return Invalid(fmt::format("{}: axes is a list", name));
+  for (const auto& axis : j["axes"]) {
+    if (!axis.is_object()) return Invalid(fmt::format("{}: an axis is an object", name));
+    HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d d, ReadVector(axis, "direction", name));
+    HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d p, ReadVector(axis, "point_mm", name));
+    if (!(d.norm() > 0)) return Invalid(fmt::format("{}: an axis without direction", name));
+    out.axes.axes.push_back({d.normalized(), p});
+  }
+  if (static_cast<int>(out.axes.axes.size()) != InfoOf(*type).axes)
+    return Invalid(fmt::format("{}: {} axes for a {}", name, out.axes.axes.size(), NameOf(*type)));
+  if (!j.contains("coordinates") || !j["coordinates"].is_array())
+    return Invalid(fmt::format("{}: coordinates is a list", name));
+  for (const auto& c : j["coordinates"]) {
+    HANDKIN_ASSIGN_OR_RETURN(Coordinate coordinate, CoordinateFromJson(out.joint, c));
+    out.coordinates.push_back(std::move(coordinate));
+  }
+  if (static_cast<int>(out.coordinates.size()) != InfoOf(*type).dof)
+    return Invalid(
+        fmt::format("{}: {} coordinates for a {}", name, out.coordinates.size(), NameOf(*type)));
+  HANDKIN_RETURN_IF_ERROR(ReadBool(j, "pinned", &out.pinned, name));
+  HANDKIN_RETURN_IF_ERROR(ReadBool(j, "meets_limits", &out.meets_limits, name));
+  HANDKIN_ASSIGN_OR_RETURN(out.angles_deg, AnglesFromJson(j, "angles_deg", name));
+  if (j.contains("posture_errors") && !j["posture_errors"].is_null()) {
+    if (!j["posture_errors"].is_object())
+      return Invalid(fmt::format("{}: posture_errors is an object", name));
+    for (const auto& [posture, e] : j["posture_errors"].items()) {
+      if (!e.is_object() || !e.contains("rot_deg") || !e.contains("trans_mm"))
+        return Invalid(fmt::format("{}: a posture error has rot_deg and trans_mm", name));
+      PostureError& error = out.posture_errors[posture];
+      HANDKIN_RETURN_IF_ERROR(ReadNumber(e, "rot_deg", &error.rot_deg, name));
+      HANDKIN_RETURN_IF_ERROR(ReadNumber(e, "trans_mm", &error.trans_mm, name));
+    }
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const auto d, DiscrepancyFromJson(j, "discrepancy", name));
+  out.discrepancy = d.value_or(Discrepancy{});
+  HANDKIN_ASSIGN_OR_RETURN(out.loocv, DiscrepancyFromJson(j, "loocv", name));
+  if (j.contains("candidates") && !j["candidates"].is_null()) {
+    if (!j["candidates"].is_array()) return Invalid(fmt::format("{}: candidates is a list", name));
+    for (const auto& c : j["candidates"]) {
+      HANDKIN_ASSIGN_OR_RETURN(ModelCandidate candidate, CandidateFromJson(c, name));
+      out.candidates.push_back(std::move(candidate));
+    }
+  }
+  return Status::Ok();
+}
+
+StatusOr<BoneResidual> ResidualFromJson(const nlohmann::json& r) {
+  const auto bone = r.is_object() && r.contains("bone") && r["bone"].is_string()
+                        ? BoneFromName(r["bone"].get<std::string>())
+                        : std::nullopt;
+  if (!bone) return Invalid("chains: a residual names its bone");
+  BoneResidual out{*bone, 0, 0};
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(r, "rot_deg", &out.rot_deg, "chains"));
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(r, "trans_mm", &out.trans_mm, "chains"));
+  return out;
+}
+
+StatusOr<ModelChain> ChainFromJson(const nlohmann::json& c) {
+  if (!c.is_object() || !c.contains("finger") || !c["finger"].is_number_integer())
+    return Invalid("chains: a chain names its finger");
+  ModelChain out;
+  out.finger = c["finger"].get<int>();
+  if (c.contains("bones")) {
+    if (!c["bones"].is_array()) return Invalid("chains: bones is a list");
+    for (const auto& b : c["bones"]) {
+      const auto bone = b.is_string() ? BoneFromName(b.get<std::string>()) : std::nullopt;
+      if (!bone) return Invalid("chains: bones are bone names");
+      out.bones.push_back(*bone);
+    }
+  }
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(c, "rot_mean_deg", &out.rot_mean_deg, "chains"));
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(c, "trans_mean_mm", &out.trans_mean_mm, "chains"));
+  if (!c.contains("postures")) return out;
+  if (!c["postures"].is_array()) return Invalid("chains: postures is a list");
+  for (const auto& p : c["postures"]) {
+    if (!p.is_object() || !p.contains("posture") || !p["posture"].is_string())
+      return Invalid("chains: a posture is named");
+    ModelChainPosture posture{p["posture"].get<std::string>(), {}, {}};
+    HANDKIN_ASSIGN_OR_RETURN(posture.angles_deg, AnglesFromJson(p, "angles_deg", "chains"));
+    if (p.contains("residuals")) {
+      if (!p["residuals"].is_array()) return Invalid("chains: residuals is a list");
+      for (const auto& r : p["residuals"]) {
+        HANDKIN_ASSIGN_OR_RETURN(BoneResidual residual, ResidualFromJson(r));
+        posture.residuals.push_back(residual);
+      }
+    }
+    out.postures.push_back(std::move(posture));
+  }
+  return out;
+}
+
+Status FrameFromJson(const nlohmann::json& f, HandFrame& frame) {
+  if (!f.is_object()) return Invalid("frame is an object");
+  HANDKIN_ASSIGN_OR_RETURN(frame.distal, ReadVector(f, "distal", "frame"));
+  HANDKIN_ASSIGN_OR_RETURN(frame.palmar, ReadVector(f, "palmar", "frame"));
+  HANDKIN_ASSIGN_OR_RETURN(frame.radial, ReadVector(f, "radial", "frame"));
+  return Status::Ok();
+}
+
+Status JointsFromJson(const nlohmann::json& joints, Model& m) {
+  std::array<bool, kJointCount> seen{};
+  for (const auto& j : joints) {
+    const auto joint = j.is_object() && j.contains("name") && j["name"].is_string()
+                           ? JointFromName(j["name"].get<std::string>())
+                           : std::nullopt;
+    if (!joint) return Invalid("a joint is an object named as one of the 18 joints");
+    if (seen[Index(*joint)]) return Invalid(fmt::format("{} appears twice", NameOf(*joint)));
+    seen[Index(*joint)] = true;
+    ModelJoint& out = m.joints[Index(*joint)];
+    HANDKIN_RETURN_IF_ERROR(ReadBool(j, "fitted", &out.fitted, NameOf(*joint)));
+    if (out.fitted) HANDKIN_RETURN_IF_ERROR(FittedJointFromJson(j, out));
+  }
+  return Status::Ok();
+}
+
+Status BonesFromJson(const nlohmann::json& bones, Model& m) {
+  if (!bones.is_array()) return Invalid("bones is a list");
+  for (const auto& b : bones) {
+    const auto bone = b.is_object() && b.contains("name") && b["name"].is_string()
+                          ? BoneFromName(b["name"].get<std::string>())
+                          : std::nullopt;
+    if (!bone) continue;  // a structure that is no bone of the model
+    HANDKIN_ASSIGN_OR_RETURN(m.centroids[Index(*bone)],
+                             ReadVector(b, "centroid_mm", NameOf(*bone)));
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
-nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJsonOptions& o) {
+nlohmann::json ModelJson(const Model& m) {
   nlohmann::json joints = nlohmann::json::array();
-  for (const JointModel& m : fit.joints) joints.push_back(JointJson(m, fit, poses));
+  for (const ModelJoint& j : m.joints) joints.push_back(JointJson(j, m));
   nlohmann::json out = {
-      {"id", NullIfEmpty(o.id)},
-      {"hand", NullIfEmpty(o.hand)},
-      {"limits", {{"rot_deg", fit.limits.rot_deg}, {"trans_mm", fit.limits.trans_mm}}},
-      {"dof", fit.dof},
-      {"postures", fit.postures},
+      {"id", OrNull(m.id)},
+      {"hand", OrNull(m.hand)},
+      {"limits", {{"rot_deg", m.limits.rot_deg}, {"trans_mm", m.limits.trans_mm}}},
+      {"dof", m.dof},
+      {"postures", m.postures},
       {"frame",
-       {{"distal", ToJson(fit.frame.distal)},
-        {"palmar", ToJson(fit.frame.palmar)},
-        {"radial", ToJson(fit.frame.radial)}}},
+       {{"distal", ToJson(m.frame.distal)},
+        {"palmar", ToJson(m.frame.palmar)},
+        {"radial", ToJson(m.frame.radial)}}},
       {"joints", joints}};
   nlohmann::json bones = nlohmann::json::array();
   for (const BoneInfo& b : AllBones()) {
-    if (const auto c = poses.Centroid(b.bone))
+    if (const auto& c = m.centroids[Index(b.bone)])
       bones.push_back({{"name", std::string(b.name)}, {"centroid_mm", ToJson(*c)}});
   }
   out["bones"] = bones;
-  if (!o.reference_posture.empty()) out["reference_posture"] = o.reference_posture;
-  if (o.chains) {
+  if (m.reference_posture) out["reference_posture"] = *m.reference_posture;
+  if (m.source) out["source"] = *m.source;
+  if (m.chains) {
     nlohmann::json chains = nlohmann::json::array();
-    for (const FingerChainFit& c : *o.chains) chains.push_back(ChainJson(c));
+    for (const ModelChain& c : *m.chains) chains.push_back(ChainJson(c));
     out["chains"] = chains;
   }
   return out;
+}
+
+StatusOr<Model> ModelFromJson(const nlohmann::json& document) {
+  if (!document.is_object() || !document.contains("joints") || !document["joints"].is_array())
+    return Invalid("a model JSON has joints");
+  Model m;
+  HANDKIN_ASSIGN_OR_RETURN(m.id, ReadString(document, "id"));
+  HANDKIN_ASSIGN_OR_RETURN(m.hand, ReadString(document, "hand"));
+  HANDKIN_ASSIGN_OR_RETURN(m.reference_posture, ReadString(document, "reference_posture"));
+  HANDKIN_ASSIGN_OR_RETURN(m.source, ReadString(document, "source"));
+  if (document.contains("limits")) {
+    const nlohmann::json& l = document["limits"];
+    if (!l.is_object()) return Invalid("limits is an object");
+    HANDKIN_RETURN_IF_ERROR(ReadNumber(l, "rot_deg", &m.limits.rot_deg, "limits"));
+    HANDKIN_RETURN_IF_ERROR(ReadNumber(l, "trans_mm", &m.limits.trans_mm, "limits"));
+  }
+  if (document.contains("dof")) {
+    if (!document["dof"].is_number_integer()) return Invalid("dof is an integer");
+    m.dof = document["dof"].get<int>();
+  }
+  if (document.contains("postures")) {
+    if (!document["postures"].is_array()) return Invalid("postures is a list of names");
+    for (const auto& p : document["postures"]) {
+      if (!p.is_string()) return Invalid("postures is a list of names");
+      m.postures.push_back(p.get<std::string>());
+    }
+  }
+  if (document.contains("frame"))
+    HANDKIN_RETURN_IF_ERROR(FrameFromJson(document["frame"], m.frame));
+  HANDKIN_RETURN_IF_ERROR(JointsFromJson(document["joints"], m));
+  if (document.contains("bones")) HANDKIN_RETURN_IF_ERROR(BonesFromJson(document["bones"], m));
+  if (document.contains("chains") && !document["chains"].is_null()) {
+    if (!document["chains"].is_array()) return Invalid("chains is a list");
+    m.chains.emplace();
+    for (const auto& c : document["chains"]) {
+      HANDKIN_ASSIGN_OR_RETURN(ModelChain chain, ChainFromJson(c));
+      m.chains->push_back(std::move(chain));
+    }
+  }
+  return m;
 }
 
 StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
@@ -216,61 +472,6 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
   if (!o.IsValid(&why)) return invalid(why);
   if (normalized) *normalized = std::move(params);
   return o;
-}
-
-StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model) {
-  const auto invalid = [](std::string why) {
-    return InvalidArgumentError("model-invalid", std::move(why));
-  };
-  if (!model.is_object() || !model.contains("joints") || !model["joints"].is_array())
-    return invalid("a model JSON has joints");
-  ModelKinematics k;
-  for (JointAxes& a : k.axes) a = {JointType::k1a, {JointAxis{}}, 0.0};
-  k.centroids.fill(Eigen::Vector3d::Zero());  // Eigen leaves them uninitialised otherwise
-  for (const auto& j : model["joints"]) {
-    const auto joint = JointFromName(j.value("name", ""));
-    if (!joint) return invalid(fmt::format("unknown joint {}", j.value("name", "")));
-    if (!j.value("fitted", false)) continue;
-    const auto type = JointTypeFromName(j.value("type", ""));
-    if (!type) return invalid(fmt::format("{}: unknown type", NameOf(*joint)));
-    JointAxes a;
-    a.type = *type;
-    a.coupling = j["coupling"].is_number() ? j["coupling"].get<double>() : 0.0;
-    for (const auto& axis : j["axes"]) {
-      HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d d, Vector3FromJson(axis["direction"]));
-      HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d p, Vector3FromJson(axis["point_mm"]));
-      a.axes.push_back({d.normalized(), p});
-    }
-    if (static_cast<int>(a.axes.size()) != InfoOf(*type).axes)
-      return invalid(
-          fmt::format("{}: {} axes for a {}", NameOf(*joint), a.axes.size(), NameOf(*type)));
-    k.axes[Index(*joint)] = a;
-    k.fitted[Index(*joint)] = true;
-    int index = 0;
-    for (const auto& c : j["coordinates"]) {
-      HANDKIN_ASSIGN_OR_RETURN(Coordinate coordinate, CoordinateFromJson(*joint, c));
-      k.coordinates[coordinate.name] = {*joint, index++};
-      k.joint_coordinates[Index(*joint)].push_back(std::move(coordinate));
-    }
-    if (index != InfoOf(*type).dof)
-      return invalid(
-          fmt::format("{}: {} coordinates for a {}", NameOf(*joint), index, NameOf(*type)));
-  }
-  if (model.contains("frame") && model["frame"].is_object()) {
-    const nlohmann::json& f = model["frame"];
-    HANDKIN_ASSIGN_OR_RETURN(k.frame.distal, Vector3FromJson(f.value("distal", nlohmann::json())));
-    HANDKIN_ASSIGN_OR_RETURN(k.frame.palmar, Vector3FromJson(f.value("palmar", nlohmann::json())));
-    HANDKIN_ASSIGN_OR_RETURN(k.frame.radial, Vector3FromJson(f.value("radial", nlohmann::json())));
-  }
-  if (model.contains("bones")) {
-    for (const auto& b : model["bones"]) {
-      const auto bone = BoneFromName(b.value("name", ""));
-      if (!bone) continue;
-      HANDKIN_ASSIGN_OR_RETURN(k.centroids[Index(*bone)], Vector3FromJson(b["centroid_mm"]));
-      k.has_centroid[Index(*bone)] = true;
-    }
-  }
-  return k;
 }
 
 StatusOr<nlohmann::json> ModelPoseJson(const ModelKinematics& k, const nlohmann::json& request) {

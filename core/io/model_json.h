@@ -11,20 +11,24 @@
 #include <string_view>
 #include <vector>
 
-#include "core/fitting/chain_fit.h"
 #include "core/fitting/hand_fit.h"
+#include "core/fitting/model.h"
 #include "core/util/status.h"
 
 namespace handkin {
 
-struct ModelJsonOptions {
-  std::string_view id;    // empty: null
-  std::string_view hand;  // empty: null
-  const std::vector<FingerChainFit>* chains = nullptr;
-  std::string_view reference_posture;  // the poses' reference (the .osim meshes'); empty: left out
-};
+// The model record as its document, and back. ModelFromJson(ModelJson(m)) is `m` (axis
+// directions normalised); it reads any document of the shape (docs/schemas/
+// model.schema.json), members the record has not are ignored, and kInvalidArgument
+// "model-invalid" names the first member of another shape. The parts a fit does not always
+// have (limits, frame, candidates, chains, ...) may be absent.
+nlohmann::json ModelJson(const Model& model);
+StatusOr<Model> ModelFromJson(const nlohmann::json& document);
 
-nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJsonOptions& options);
+// A joint's axes as the document lists them: [{direction, point_mm, in_parent: {direction,
+// point_mm}}] (the report lists them the same way).
+nlohmann::json AxesJson(const std::vector<JointAxis>& axes,
+                        const std::vector<JointAxis>& in_parent);
 
 // A fit request as the API takes it: {"preset": "simple"|"intermediate"|"complex"} or
 // {"rot_limit_deg", "trans_limit_mm"} (default: intermediate), and {"joint_types": {"MCP3":
@@ -33,20 +37,6 @@ nlohmann::json ModelJson(const HandFit& fit, const PoseSet& poses, const ModelJs
 // explicit), which this function reads back to the same options.
 StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& request,
                                             nlohmann::json* normalized = nullptr);
-
-// A model JSON read back for forward kinematics: every joint's axes (unfitted joints: a
-// hinge that does not move), its coordinates by name, the bones' centroids.
-struct ModelKinematics {
-  std::array<JointAxes, kJointCount> axes;
-  std::array<bool, kJointCount> fitted{};
-  std::map<std::string, std::pair<Joint, int>> coordinates;  // "MCP2_flexion" -> joint, index
-  // Per joint, its coordinates in order, with their roles and ranges of motion.
-  std::array<std::vector<Coordinate>, kJointCount> joint_coordinates;
-  std::array<Eigen::Vector3d, kBoneCount> centroids{};
-  std::array<bool, kBoneCount> has_centroid{};
-  HandFrame frame;  // the model's "frame" (default axes when absent)
-};
-StatusOr<ModelKinematics> ModelKinematicsFromJson(const nlohmann::json& model);
 
 // POST /v1/models/{model}/pose: {"coordinates": {"MCP2_flexion": 30, ...}} (degrees; missing
 // ones 0, MC2 fixed) -> {"poses": [the pose of every bone the model has a centroid of,

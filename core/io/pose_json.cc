@@ -8,102 +8,183 @@
 #include "core/io/json_geometry.h"
 
 namespace handkin {
+namespace {
 
-nlohmann::json PoseEstimateJson(const BonePoseEstimate& e) {
-  nlohmann::json j = BonePoseJson(e.posture, e.bone, e.motion, e.centroid);
-  j["sigma_r_deg"] = RadToDeg(e.sigma_r);
-  j["sigma_t_mm"] = e.sigma_t;
-  j["repeats"] = e.repeats;
+Status Invalid(std::string why) {
+  return InvalidArgumentError("poses-invalid", std::move(why));
+}
+
+nlohmann::json QuaternionJson(const Eigen::Matrix3d& rotation) {
+  const Eigen::Vector4d q = QuaternionFromMatrix(rotation);
+  return {q[0], q[1], q[2], q[3]};
+}
+
+StatusOr<Eigen::Matrix3d> RotationFromQuaternionJson(const nlohmann::json& q) {
+  if (!q.is_array() || q.size() != 4) return Invalid("a quaternion is [w, x, y, z]");
+  Eigen::Vector4d v;
+  for (int i = 0; i < 4; ++i) {
+    if (!q[i].is_number()) return Invalid("a quaternion is [w, x, y, z]");
+    v[i] = q[i].get<double>();
+  }
+  if (!(v.norm() > 1e-9) || !v.allFinite()) return Invalid("a quaternion of zero length");
+  return MatrixFromQuaternion(v.normalized());
+}
+
+// A geometry member's error, named as the pose document's.
+template <typename T>
+StatusOr<T> AsPose(StatusOr<T> v) {
+  if (!v.ok()) return Invalid(std::string(v.status().message()));
+  return v;
+}
+
+// `key` as a number (absent: `out` unchanged).
+template <typename T>
+Status Read(const nlohmann::json& j, const char* key, T* out) {
+  if (!j.contains(key) || j[key].is_null()) return Status::Ok();
+  if constexpr (std::is_same_v<T, bool>) {
+    if (!j[key].is_boolean()) return Invalid(fmt::format("{} must be true or false", key));
+  } else if constexpr (std::is_integral_v<T>) {
+    if (!j[key].is_number_integer()) return Invalid(fmt::format("{} must be an integer", key));
+  } else {
+    if (!j[key].is_number()) return Invalid(fmt::format("{} must be a number", key));
+  }
+  *out = j[key].get<T>();
+  return Status::Ok();
+}
+
+Status ReadStrings(const nlohmann::json& j, const char* key, std::vector<std::string>* out) {
+  if (!j.contains(key) || j[key].is_null()) return Status::Ok();
+  if (!j[key].is_array()) return Invalid(fmt::format("{} is a list of strings", key));
+  for (const auto& s : j[key]) {
+    if (!s.is_string()) return Invalid(fmt::format("{} is a list of strings", key));
+    out->push_back(s.get<std::string>());
+  }
+  return Status::Ok();
+}
+
+StatusOr<PoseCluster> ClusterFromJson(const nlohmann::json& c) {
+  if (!c.is_object()) return Invalid("a cluster is an object");
+  PoseCluster out;
+  HANDKIN_RETURN_IF_ERROR(Read(c, "size", &out.size));
+  HANDKIN_ASSIGN_OR_RETURN(out.rotation,
+                           RotationFromQuaternionJson(c.value("quaternion", nlohmann::json())));
+  HANDKIN_ASSIGN_OR_RETURN(out.displacement,
+                           AsPose(Vector3FromJson(c.value("translation_mm", nlohmann::json()))));
+  double sigma_r_deg = 0, spread_deg = 0;
+  HANDKIN_RETURN_IF_ERROR(Read(c, "sigma_r_deg", &sigma_r_deg));
+  HANDKIN_RETURN_IF_ERROR(Read(c, "sigma_t_mm", &out.sigma_t));
+  HANDKIN_RETURN_IF_ERROR(Read(c, "spread_deg", &spread_deg));
+  out.sigma_r = DegToRad(sigma_r_deg);
+  out.spread_r = DegToRad(spread_deg);
+  return out;
+}
+
+StatusOr<RefinementSummary> RefinementFromJson(const nlohmann::json& r) {
+  if (!r.is_object()) return Invalid("refinement is an object");
+  RefinementSummary out;
+  HANDKIN_RETURN_IF_ERROR(Read(r, "iterations", &out.iterations));
+  HANDKIN_RETURN_IF_ERROR(Read(r, "converged", &out.converged));
+  HANDKIN_RETURN_IF_ERROR(Read(r, "rms_mm", &out.rms_mm));
+  HANDKIN_RETURN_IF_ERROR(Read(r, "initial_rms_mm", &out.initial_rms_mm));
+  HANDKIN_RETURN_IF_ERROR(Read(r, "pairs", &out.pairs));
+  HANDKIN_RETURN_IF_ERROR(Read(r, "moved_deg", &out.moved_deg));
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json PoseRecordJson(const PoseRecord& p) {
+  nlohmann::json j = BonePoseJson(p.posture, p.bone, p.motion, p.centroid);
+  j["sigma_r_deg"] = RadToDeg(p.sigma_r);
+  j["sigma_t_mm"] = p.sigma_t;
+  j["repeats"] = p.repeats;
   nlohmann::json clusters = nlohmann::json::array();
-  for (const PoseCluster& c : e.clusters) {
-    const Eigen::Vector4d q = QuaternionFromMatrix(c.rotation);
+  for (const PoseCluster& c : p.clusters) {
     clusters.push_back({{"size", c.size},
-                        {"quaternion", {q[0], q[1], q[2], q[3]}},
+                        {"quaternion", QuaternionJson(c.rotation)},
                         {"translation_mm", ToJson(c.displacement)},
                         {"sigma_r_deg", RadToDeg(c.sigma_r)},
                         {"sigma_t_mm", c.sigma_t},
                         {"spread_deg", RadToDeg(c.spread_r)}});
   }
   j["clusters"] = clusters;
-  j["chosen_cluster"] = e.chosen_cluster;
-  j["status"] = std::string(NameOf(e.status));
-  j["flags"] = e.flags;
-  j["notes"] = e.notes;
-  j["review_priority"] = e.review_priority;
-  j["path"] = e.path;
-  j["refined"] = e.refined;
-  if (e.refinement) {
-    j["refinement"] = {{"iterations", e.refinement->iterations},
-                       {"converged", e.refinement->converged},
-                       {"rms_mm", e.refinement->rms_mm},
-                       {"initial_rms_mm", e.refinement->initial_rms_mm},
-                       {"pairs", e.refinement->pairs},
-                       {"moved_deg", RadToDeg(AngDist(e.refinement->motion.rotation,
-                                                      e.clustered_motion.rotation))}};
+  j["chosen_cluster"] = p.chosen_cluster;
+  j["status"] = std::string(NameOf(p.status));
+  j["flags"] = p.flags;
+  j["notes"] = p.notes;
+  j["review_priority"] = p.review_priority;
+  j["path"] = p.path;
+  j["refined"] = p.refined;
+  if (p.refinement) {
+    j["refinement"] = {
+        {"iterations", p.refinement->iterations}, {"converged", p.refinement->converged},
+        {"rms_mm", p.refinement->rms_mm},         {"initial_rms_mm", p.refinement->initial_rms_mm},
+        {"pairs", p.refinement->pairs},           {"moved_deg", p.refinement->moved_deg}};
   }
   return j;
 }
 
-StatusOr<nlohmann::json> ReviewPose(const nlohmann::json& pose, const nlohmann::json& review) {
+StatusOr<PoseRecord> PoseRecordFromJson(const nlohmann::json& j) {
+  if (!j.is_object() || !j.contains("posture") || !j["posture"].is_string() ||
+      !j.contains("bone") || !j["bone"].is_string())
+    return Invalid("every pose needs a posture and a bone");
+  PoseRecord p;
+  p.posture = j["posture"].get<std::string>();
+  const auto bone = BoneFromName(j["bone"].get<std::string>());
+  if (!bone) return Invalid(fmt::format("unknown bone '{}'", j["bone"].get<std::string>()));
+  p.bone = *bone;
+  HANDKIN_ASSIGN_OR_RETURN(p.motion, AsPose(MotionFromBonePoseJson(j)));
+  HANDKIN_ASSIGN_OR_RETURN(p.centroid, AsPose(Vector3FromJson(j["centroid_mm"])));
+  double sigma_r_deg = 0;
+  HANDKIN_RETURN_IF_ERROR(Read(j, "sigma_r_deg", &sigma_r_deg));
+  HANDKIN_RETURN_IF_ERROR(Read(j, "sigma_t_mm", &p.sigma_t));
+  if (!(sigma_r_deg >= 0) || !(p.sigma_t >= 0))
+    return Invalid("sigma_r_deg and sigma_t_mm must be non-negative");
+  p.sigma_r = DegToRad(sigma_r_deg);
+  HANDKIN_RETURN_IF_ERROR(Read(j, "repeats", &p.repeats));
+  if (j.contains("clusters") && !j["clusters"].is_null()) {
+    if (!j["clusters"].is_array()) return Invalid("clusters is a list");
+    for (const auto& c : j["clusters"]) {
+      HANDKIN_ASSIGN_OR_RETURN(PoseCluster cluster, ClusterFromJson(c));
+      p.clusters.push_back(cluster);
+    }
+  }
+  HANDKIN_RETURN_IF_ERROR(Read(j, "chosen_cluster", &p.chosen_cluster));
+  if (j.contains("status")) {
+    const auto status =
+        j["status"].is_string() ? PoseStatusFromName(j["status"].get<std::string>()) : std::nullopt;
+    if (!status) return Invalid("status is ok, flagged, discarded or reviewed");
+    p.status = *status;
+  }
+  HANDKIN_RETURN_IF_ERROR(ReadStrings(j, "flags", &p.flags));
+  HANDKIN_RETURN_IF_ERROR(ReadStrings(j, "notes", &p.notes));
+  HANDKIN_RETURN_IF_ERROR(Read(j, "review_priority", &p.review_priority));
+  if (j.contains("path")) {
+    if (!j["path"].is_string()) return Invalid("path must be a string");
+    p.path = j["path"].get<std::string>();
+  }
+  HANDKIN_RETURN_IF_ERROR(Read(j, "refined", &p.refined));
+  if (j.contains("refinement") && !j["refinement"].is_null()) {
+    HANDKIN_ASSIGN_OR_RETURN(p.refinement, RefinementFromJson(j["refinement"]));
+  }
+  return p;
+}
+
+StatusOr<PoseReview> PoseReviewFromJson(const nlohmann::json& review) {
   const auto invalid = [](std::string why) {
     return InvalidArgumentError("review-invalid", std::move(why));
   };
-  if (!review.is_object() || review.size() != 1) {
+  if (!review.is_object() || review.size() != 1)
     return invalid(R"(a review is {"cluster": k} or {"discard": true|false})");
-  }
-  nlohmann::json out = pose;
-  if (!out.contains("flags") || !out["flags"].is_array()) out["flags"] = nlohmann::json::array();
-  const auto has_flag = [&](std::string_view flag) {
-    for (const auto& f : out["flags"])
-      if (f.is_string() && f.get<std::string>() == flag) return true;
-    return false;
-  };
-  // A person has decided: the pose is no longer waiting for review, and says so once.
-  const auto decided = [&](const char* flag) {
-    if (!has_flag(flag)) out["flags"].push_back(flag);
-    out["review_priority"] = 0;
-  };
+  PoseReview out;
   if (review.contains("discard")) {
     if (!review["discard"].is_boolean()) return invalid("discard must be true or false");
-    const bool discard = review["discard"].get<bool>();
-    // Registration found no motion for these: there is nothing to take back, only a cluster
-    // to choose.
-    if (!discard &&
-        (has_flag("no-points") || has_flag("no-estimate") || has_flag("cluster-too-small"))) {
-      return invalid(R"(registration found no pose to keep here: choose a cluster {"cluster": k})");
-    }
-    out["status"] = discard ? "discarded" : "reviewed";
-    decided(discard ? "discarded-by-review" : "reviewed");
+    out.discard = review["discard"].get<bool>();
     return out;
   }
-  if (!review.contains("cluster") || !review["cluster"].is_number_integer()) {
+  if (!review.contains("cluster") || !review["cluster"].is_number_integer())
     return invalid(R"(a review is {"cluster": k} or {"discard": true|false})");
-  }
-  const int64_t k = review["cluster"].get<int64_t>();
-  if (!pose.contains("clusters") || !pose["clusters"].is_array() || k < 0 ||
-      k >= static_cast<int64_t>(pose["clusters"].size())) {
-    return invalid(fmt::format("cluster {} does not exist for this pose", k));
-  }
-  const nlohmann::json& c = pose["clusters"][static_cast<size_t>(k)];
-  if (!c.contains("quaternion") || !c["quaternion"].is_array() || c["quaternion"].size() != 4) {
-    return invalid("the cluster has no quaternion");
-  }
-  const Eigen::Vector4d q(c["quaternion"][0].get<double>(), c["quaternion"][1].get<double>(),
-                          c["quaternion"][2].get<double>(), c["quaternion"][3].get<double>());
-  HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d displacement,
-                           Vector3FromJson(c["translation_mm"]));
-  HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d centroid, Vector3FromJson(pose["centroid_mm"]));
-  const RigidTransform motion = RigidTransform::FromCentroidDisplacement(
-      MatrixFromQuaternion(q.normalized()), displacement, centroid);
-  const nlohmann::json geometry = BonePoseJson(
-      pose.value("posture", ""), *BoneFromName(pose.value("bone", "MC2")), motion, centroid);
-  for (const char* key : {"rotation", "quaternion", "translation_mm"}) out[key] = geometry[key];
-  if (c.contains("sigma_r_deg")) out["sigma_r_deg"] = c["sigma_r_deg"];
-  if (c.contains("sigma_t_mm")) out["sigma_t_mm"] = c["sigma_t_mm"];
-  out["chosen_cluster"] = k;
-  out["status"] = "reviewed";
-  out["refined"] = false;  // the cluster's mean, as a person chose it
-  decided("reviewed");
+  out.cluster = review["cluster"].get<int64_t>();
   return out;
 }
 

@@ -1,23 +1,28 @@
-// docs/design.md's bone pose JSON for registration results:
+// docs/design.md's bone pose document (docs/schemas/pose.schema.json) for registration results:
 //   {"posture", "bone", "rotation", "quaternion", "translation_mm", "centroid_mm",
 //    "sigma_r_deg", "sigma_t_mm", "repeats", "clusters": [{"size", "quaternion",
 //    "translation_mm", ...}], "chosen_cluster", "status", "flags", ...}
 // `GET /v1/hands/{hand}/poses` returns {"poses": [...]}; `handkin register --json` prints the
-// same.
+// same. The record is core/registration/pose_record.h.
 #pragma once
 
 #include <nlohmann/json.hpp>
 
-#include "core/registration/registration.h"
+#include "core/registration/pose_record.h"
 
 namespace handkin {
 
-nlohmann::json PoseEstimateJson(const BonePoseEstimate& estimate);
+nlohmann::json PoseRecordJson(const PoseRecord& pose);
+inline nlohmann::json PoseEstimateJson(const BonePoseEstimate& estimate) {
+  return PoseRecordJson(PoseRecordOf(estimate));
+}
 
-// A person's review of a pose (PUT /v1/hands/{hand}/poses/{posture}/{bone}): `{"cluster": k}`
-// makes cluster k's mean the pose (status "reviewed"), `{"discard": true}` discards it (left
-// out of every fit), `{"discard": false}` takes a discarded pose back. Returns the new pose
-// JSON; kInvalidArgument "review-invalid" for anything else or a cluster that does not exist.
-StatusOr<nlohmann::json> ReviewPose(const nlohmann::json& pose, const nlohmann::json& review);
+// PoseRecordFromJson(PoseRecordJson(p)) is `p` (to rounding). The pose's geometry, posture and
+// bone are required; the rest may be absent (a pose document written by hand, or the
+// phantom's truth). kInvalidArgument "poses-invalid" naming the first member of another shape.
+StatusOr<PoseRecord> PoseRecordFromJson(const nlohmann::json& document);
+
+// {"cluster": k} or {"discard": true|false}; kInvalidArgument "review-invalid" otherwise.
+StatusOr<PoseReview> PoseReviewFromJson(const nlohmann::json& review);
 
 }  // namespace handkin

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <iterator>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <numeric>
 
 #include "core/hand/topology.h"
@@ -15,8 +14,8 @@
 namespace handkin {
 namespace {
 
-bool IsPalmJoint(const std::string& name) {
-  return name.rfind("IMC", 0) == 0;
+bool IsPalmJoint(Joint j) {
+  return j == Joint::kIMC3 || j == Joint::kIMC4 || j == Joint::kIMC5;
 }
 
 struct Sample {
@@ -25,30 +24,26 @@ struct Sample {
 
 struct Source {
   Sample joints, fingers;
-  std::map<std::string, Sample> per_joint;
+  std::map<Joint, Sample> per_joint;
 };
 
-StatusOr<Source> Residuals(const nlohmann::json& model) {
-  if (!model.is_object() || !model.contains("joints") || !model["joints"].is_array())
-    return InvalidArgumentError("model-invalid", "a model JSON has joints");
+Source Residuals(const Model& model) {
   Source s;
-  for (const auto& j : model["joints"]) {
-    const std::string name = j.value("name", "");
-    if (!j.value("fitted", false) || IsPalmJoint(name) || !j.contains("posture_errors")) continue;
-    for (const auto& [posture, e] : j["posture_errors"].items()) {
-      if (!e.contains("rot_deg") || !e["rot_deg"].is_number()) continue;
-      s.joints.rot.push_back(e["rot_deg"].get<double>());
-      s.joints.trans.push_back(e["trans_mm"].get<double>());
-      s.per_joint[name].rot.push_back(e["rot_deg"].get<double>());
-      s.per_joint[name].trans.push_back(e["trans_mm"].get<double>());
+  for (const ModelJoint& j : model.joints) {
+    if (!j.fitted || IsPalmJoint(j.joint)) continue;
+    for (const auto& [posture, e] : j.posture_errors) {
+      s.joints.rot.push_back(e.rot_deg);
+      s.joints.trans.push_back(e.trans_mm);
+      s.per_joint[j.joint].rot.push_back(e.rot_deg);
+      s.per_joint[j.joint].trans.push_back(e.trans_mm);
     }
   }
-  if (model.contains("chains") && model["chains"].is_array()) {
-    for (const auto& c : model["chains"])
-      for (const auto& p : c.value("postures", nlohmann::json::array()))
-        for (const auto& r : p.value("residuals", nlohmann::json::array())) {
-          s.fingers.rot.push_back(r.value("rot_deg", 0.0));
-          s.fingers.trans.push_back(r.value("trans_mm", 0.0));
+  if (model.chains) {
+    for (const ModelChain& c : *model.chains)
+      for (const ModelChainPosture& p : c.postures)
+        for (const BoneResidual& r : p.residuals) {
+          s.fingers.rot.push_back(r.rot_deg);
+          s.fingers.trans.push_back(r.trans_mm);
         }
   }
   return s;
@@ -66,23 +61,17 @@ double Sd(const std::vector<double>& v) {
   return std::sqrt(ss / static_cast<double>(v.size() - 1));
 }
 
-nlohmann::json Summary(const std::vector<double>& v) {
-  const auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
-  return {{"mean", num(Mean(v))}, {"sd", num(Sd(v))}, {"n", v.size()}};
+SampleSummary Summary(const std::vector<double>& v) {
+  return {Mean(v), Sd(v), v.size()};
 }
 
-nlohmann::json Compare(const char* what, const char* quantity, const char* unit,
-                       const std::vector<double>& mri, const std::vector<double>& mocap,
-                       double alpha) {
-  nlohmann::json c = {
-      {"residuals", what},       {"quantity", quantity}, {"unit", unit},  {"mri", Summary(mri)},
-      {"mocap", Summary(mocap)}, {"t", nullptr},         {"df", nullptr}, {"p", nullptr},
-      {"significant", nullptr}};
+SourceComparison Compare(const char* what, const char* quantity, const char* unit,
+                         const std::vector<double>& mri, const std::vector<double>& mocap,
+                         double alpha) {
+  SourceComparison c{what, quantity, unit, Summary(mri), Summary(mocap), std::nullopt, false};
   if (const auto t = UnpairedTTest(mri, mocap); t.ok()) {
-    c["t"] = t->t;
-    c["df"] = t->df;
-    c["p"] = t->p;
-    c["significant"] = t->p < alpha;
+    c.test = *t;
+    c.significant = t->p < alpha;
   }
   return c;
 }
@@ -109,53 +98,42 @@ StatusOr<TTest> UnpairedTTest(const std::vector<double>& a, const std::vector<do
   return out;
 }
 
-StatusOr<nlohmann::json> CompareModels(const nlohmann::json& mri_model,
-                                       const nlohmann::json& mocap_model, double alpha) {
-  HANDKIN_ASSIGN_OR_RETURN(const Source mri, Residuals(mri_model));
-  HANDKIN_ASSIGN_OR_RETURN(const Source mocap, Residuals(mocap_model));
-  nlohmann::json joints = nlohmann::json::array();
-  for (const JointInfo& j : AllJoints()) {
-    const std::string name(j.name);
-    const auto a = mri.per_joint.find(name), b = mocap.per_joint.find(name);
-    if (a == mri.per_joint.end() || b == mocap.per_joint.end()) continue;
+StatusOr<Comparison> CompareModels(const Model& mri_model, const Model& mocap_model, double alpha) {
+  const Source mri = Residuals(mri_model), mocap = Residuals(mocap_model);
+  Comparison out;
+  out.mri_model = mri_model.id;
+  out.mocap_model = mocap_model.id;
+  out.alpha = alpha;
+  for (const auto& [joint, a] : mri.per_joint) {  // Joint order
+    const auto b = mocap.per_joint.find(joint);
+    if (b == mocap.per_joint.end()) continue;
     const auto side = [](const Sample& s) {
-      return nlohmann::json{
-          {"rot_mean_deg", Mean(s.rot)}, {"trans_mean_mm", Mean(s.trans)}, {"n", s.rot.size()}};
+      return JointResiduals{Mean(s.rot), Mean(s.trans), s.rot.size()};
     };
-    joints.push_back({{"joint", name}, {"mri", side(a->second)}, {"mocap", side(b->second)}});
+    out.joints.push_back({joint, side(a), side(b->second)});
   }
-  if (joints.empty()) {
+  if (out.joints.empty()) {
     return InvalidArgumentError("comparison-empty",
                                 "the two models have no fitted finger or thumb joint in common");
   }
-  nlohmann::json comparisons = nlohmann::json::array();
-  comparisons.push_back(
-      Compare("single joints", "rotation", "deg", mri.joints.rot, mocap.joints.rot, alpha));
-  comparisons.push_back(
-      Compare("single joints", "translation", "mm", mri.joints.trans, mocap.joints.trans, alpha));
-  comparisons.push_back(
-      Compare("whole fingers", "rotation", "deg", mri.fingers.rot, mocap.fingers.rot, alpha));
-  comparisons.push_back(
-      Compare("whole fingers", "translation", "mm", mri.fingers.trans, mocap.fingers.trans, alpha));
-  return nlohmann::json{{"mri_model", mri_model.value("id", nlohmann::json())},
-                        {"mocap_model", mocap_model.value("id", nlohmann::json())},
-                        {"alpha", alpha},
-                        {"test", "two-tailed Student's t-test, unpaired, pooled variance"},
-                        {"comparisons", comparisons},
-                        {"joints", joints}};
+  out.comparisons = {
+      Compare("single joints", "rotation", "deg", mri.joints.rot, mocap.joints.rot, alpha),
+      Compare("single joints", "translation", "mm", mri.joints.trans, mocap.joints.trans, alpha),
+      Compare("whole fingers", "rotation", "deg", mri.fingers.rot, mocap.fingers.rot, alpha),
+      Compare("whole fingers", "translation", "mm", mri.fingers.trans, mocap.fingers.trans, alpha)};
+  return out;
 }
 
 namespace {
 
-std::string Fixed(const nlohmann::json& v, int digits) {
-  return v.is_number() ? fmt::format("{:.{}f}", v.get<double>(), digits) : "-";
+std::string Fixed(double v, int digits) {
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-";
 }
 
 // p-values span many decades: 0.079, 0.0012, 3.4e-09.
-std::string PValue(const nlohmann::json& v) {
-  if (!v.is_number()) return "-";
-  const double p = v.get<double>();
-  return p >= 0.001 ? fmt::format("{:.3g}", p) : fmt::format("{:.1e}", p);
+std::string PValue(const std::optional<TTest>& t) {
+  if (!t) return "-";
+  return t->p >= 0.001 ? fmt::format("{:.3g}", t->p) : fmt::format("{:.1e}", t->p);
 }
 
 constexpr const char* kMriColour = "#1b9e77";
@@ -163,15 +141,13 @@ constexpr const char* kMocapColour = "#d95f02";
 
 // Four groups (single joints / whole fingers x rotation / translation), two bars each, with
 // one standard deviation as a whisker: Fig. 10's layout.
-std::string MeansPlot(const nlohmann::json& comparisons) {
+std::string MeansPlot(const std::vector<SourceComparison>& comparisons) {
   const double w = 640, h = 260, left = 50, bottom = 40, top = 20;
+  const auto sd_or_0 = [](const SampleSummary& s) { return std::isfinite(s.sd) ? s.sd : 0.0; };
   double top_value = 0;
-  for (const auto& c : comparisons)
-    for (const char* s : {"mri", "mocap"})
-      if (c[s]["mean"].is_number())
-        top_value =
-            std::max(top_value, c[s]["mean"].get<double>() +
-                                    (c[s]["sd"].is_number() ? c[s]["sd"].get<double>() : 0));
+  for (const SourceComparison& c : comparisons)
+    for (const SampleSummary* s : {&c.mri, &c.mocap})
+      if (std::isfinite(s->mean)) top_value = std::max(top_value, s->mean + sd_or_0(*s));
   top_value = top_value > 0 ? top_value * 1.1 : 1;
   const auto y = [&](double v) { return h - bottom - v / top_value * (h - bottom - top); };
   std::string svg = fmt::format(
@@ -189,19 +165,17 @@ std::string MeansPlot(const nlohmann::json& comparisons) {
   svg += fmt::format("<text x='4' y='{}'>deg / mm</text>", top - 6);
   const double group = (w - left - 20) / 4;
   for (size_t g = 0; g < comparisons.size(); ++g) {
-    const auto& c = comparisons[g];
+    const SourceComparison& c = comparisons[g];
     for (int s = 0; s < 2; ++s) {
-      const nlohmann::json& side = c[s == 0 ? "mri" : "mocap"];
-      if (!side["mean"].is_number()) continue;
-      const double mean = side["mean"].get<double>();
-      const double sd = side["sd"].is_number() ? side["sd"].get<double>() : 0;
+      const SampleSummary& side = s == 0 ? c.mri : c.mocap;
+      if (!std::isfinite(side.mean)) continue;
+      const double mean = side.mean, sd = sd_or_0(side);
       const double x = left + g * group + 20 + s * 40;
       svg += fmt::format(
           "<rect x='{:.1f}' y='{:.1f}' width='34' height='{:.1f}' fill='{}'><title>{} {}: {:.2f} "
           "{} (sd {:.2f}, n {})</title></rect>",
           x, y(mean), y(0) - y(mean), s == 0 ? kMriColour : kMocapColour, s == 0 ? "MRI" : "MoCap",
-          c["residuals"].get<std::string>(), mean, c["unit"].get<std::string>(), sd,
-          side["n"].get<int>());
+          c.residuals, mean, c.unit, sd, side.n);
       svg +=
           fmt::format("<line x1='{0:.1f}' x2='{0:.1f}' y1='{1:.1f}' y2='{2:.1f}' stroke='#333'/>",
                       x + 17, y(mean + sd), y(std::max(0.0, mean - sd)));
@@ -209,9 +183,8 @@ std::string MeansPlot(const nlohmann::json& comparisons) {
     svg += fmt::format(
         "<text x='{:.1f}' y='{:.1f}' text-anchor='middle'>{} ({})</text>"
         "<text x='{:.1f}' y='{:.1f}' text-anchor='middle'>{}, p = {}</text>",
-        left + g * group + 57, h - 24, c["residuals"].get<std::string>(),
-        c["quantity"].get<std::string>() == "rotation" ? "deg" : "mm", left + g * group + 57,
-        h - 10, c["quantity"].get<std::string>(), PValue(c["p"]));
+        left + g * group + 57, h - 24, c.residuals, c.quantity == "rotation" ? "deg" : "mm",
+        left + g * group + 57, h - 10, c.quantity, PValue(c.test));
   }
   svg += fmt::format(
       "<rect x='{0}' y='4' width='10' height='10' fill='{1}'/><text x='{2}' y='13'>MRI</text>"
@@ -222,38 +195,36 @@ std::string MeansPlot(const nlohmann::json& comparisons) {
 
 }  // namespace
 
-std::string ComparisonHtml(const nlohmann::json& c) {
-  std::string html =
+std::string ComparisonHtml(const Comparison& c) {
+  std::string html = fmt::format(
       "<h2>MRI versus motion capture</h2><p>Mean residual discrepancies of the model fitted to "
-      "each source; " +
-      c.value("test", std::string()) + fmt::format(", alpha = {}.</p>", c.value("alpha", 0.05));
-  html += MeansPlot(c["comparisons"]);
+      "each source; {}, alpha = {}.</p>",
+      Comparison::kTest, c.alpha);
+  html += MeansPlot(c.comparisons);
   html +=
       "<table><tr><th>residuals</th><th>quantity</th><th>MRI mean</th><th>sd</th><th>n</th>"
       "<th>MoCap mean</th><th>sd</th><th>n</th><th>t</th><th>p</th><th>significant</th></tr>";
-  for (const auto& r : c["comparisons"]) {
+  for (const SourceComparison& r : c.comparisons) {
     html += fmt::format(
         "<tr><td>{}</td><td>{} ({})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
         "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-        r["residuals"].get<std::string>(), r["quantity"].get<std::string>(),
-        r["unit"].get<std::string>(), Fixed(r["mri"]["mean"], 2), Fixed(r["mri"]["sd"], 2),
-        r["mri"]["n"].get<int>(), Fixed(r["mocap"]["mean"], 2), Fixed(r["mocap"]["sd"], 2),
-        r["mocap"]["n"].get<int>(), Fixed(r["t"], 2), PValue(r["p"]),
-        r["significant"].is_boolean() ? (r["significant"].get<bool>() ? "yes" : "no") : "-");
+        r.residuals, r.quantity, r.unit, Fixed(r.mri.mean, 2), Fixed(r.mri.sd, 2), r.mri.n,
+        Fixed(r.mocap.mean, 2), Fixed(r.mocap.sd, 2), r.mocap.n, r.test ? Fixed(r.test->t, 2) : "-",
+        PValue(r.test), r.test ? (r.significant ? "yes" : "no") : "-");
   }
   html +=
       "</table><table><tr><th>joint</th><th>MRI rot. deg</th><th>MRI trans. mm</th>"
       "<th>MoCap rot. deg</th><th>MoCap trans. mm</th></tr>";
-  for (const auto& j : c["joints"]) {
-    html += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                        j["joint"].get<std::string>(), Fixed(j["mri"]["rot_mean_deg"], 2),
-                        Fixed(j["mri"]["trans_mean_mm"], 2), Fixed(j["mocap"]["rot_mean_deg"], 2),
-                        Fixed(j["mocap"]["trans_mean_mm"], 2));
+  for (const JointComparison& j : c.joints) {
+    html +=
+        fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                    NameOf(j.joint), Fixed(j.mri.rot_mean_deg, 2), Fixed(j.mri.trans_mean_mm, 2),
+                    Fixed(j.mocap.rot_mean_deg, 2), Fixed(j.mocap.trans_mean_mm, 2));
   }
   return html + "</table>";
 }
 
-std::string ComparisonPage(const nlohmann::json& c) {
+std::string ComparisonPage(const Comparison& c) {
   return "<!doctype html><html><head><meta charset='utf-8'><title>MRI versus MoCap</title>"
          "<style>body{font-family:sans-serif;margin:2rem}table{border-collapse:collapse;"
          "margin:1rem 0}td,th{border-bottom:1px solid #ddd;padding:.2rem .6rem;"

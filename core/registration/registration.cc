@@ -389,6 +389,13 @@ std::string_view NameOf(PoseStatus status) {
   return "unknown";
 }
 
+std::optional<PoseStatus> PoseStatusFromName(std::string_view name) {
+  for (PoseStatus s :
+       {PoseStatus::kOk, PoseStatus::kFlagged, PoseStatus::kDiscarded, PoseStatus::kReviewed})
+    if (NameOf(s) == name) return s;
+  return std::nullopt;
+}
+
 bool RegistrationOptions::IsValid(std::string* why) const {
   if (repeats < 1 || repeats > 10000) {
     *why = fmt::format("repeats = {} must lie in [1, 10000]", repeats);

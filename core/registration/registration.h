@@ -52,6 +52,7 @@ struct RegistrationOptions {
 
 enum class PoseStatus { kOk, kFlagged, kDiscarded, kReviewed };
 std::string_view NameOf(PoseStatus status);
+std::optional<PoseStatus> PoseStatusFromName(std::string_view name);
 
 struct PoseCluster {
   int size = 0;

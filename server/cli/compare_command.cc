@@ -9,6 +9,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
+#include "core/io/model_json.h"
 #include "core/kinematics/joint_axes.h"
 #include "core/phantom/phantom.h"
 #include "core/util/statistics.h"
@@ -30,11 +31,13 @@ struct CompareArgs {
 int CompareModel(const std::string& path, const PhantomTruth& truth) {
   std::ifstream f(path);
   const nlohmann::json m = nlohmann::json::parse(f, nullptr, false);
-  if (m.is_discarded() || !m.contains("joints") || !m["joints"].is_array()) {
+  if (m.is_discarded()) {
     return ReportError(InvalidArgumentError(
         "model-invalid", fmt::format("{} is not a model JSON (no joints)", path)));
   }
-  PrintModelAgainstTruth(m, truth);
+  const StatusOr<Model> model = ModelFromJson(m);
+  if (!model.ok()) return ReportError(model.status().WithContext(path));
+  PrintModelAgainstTruth(*model, truth);
   return 0;
 }
 

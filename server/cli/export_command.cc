@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/export/osim_bundle.h"
+#include "core/io/model_json.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/cli/console_progress.h"
@@ -40,15 +41,14 @@ int RunExport(const ExportArgs& a) {
   OsimBundleOptions options;
   options.name = a.name;
   options.mesh.max_triangles = a.max_triangles;
-  options.credits =
-      fmt::format("handkin model {} of hand {}", model.value("id", nlohmann::json()).dump(),
-                  model.value("hand", nlohmann::json()).dump());
+  const StatusOr<Model> decoded = ModelFromJson(model);
+  if (!decoded.ok()) return ReportError(decoded.status().WithContext(a.model));
+  options.credits = fmt::format("handkin model {} of hand {}", decoded->id.value_or("-"),
+                                decoded->hand.value_or("-"));
   options.progress = [&](int done, int total, std::string_view message) {
     progress.Update(done, total, message);
   };
-  const StatusOr<ModelKinematics> kinematics = ModelKinematicsFromJson(model);
-  if (!kinematics.ok()) return ReportError(kinematics.status().WithContext(a.model));
-  auto summary = WriteOsimBundle(*kinematics, *labels, a.out, options);
+  auto summary = WriteOsimBundle(KinematicsOf(*decoded), *labels, a.out, options);
   progress.Finish();
   if (!summary.ok()) return ReportError(summary.status());
   fmt::print("{}: {} bodies, {} meshes ({} triangles), {:.1f} kB\n", a.out, summary->bodies,

@@ -147,19 +147,20 @@ int RunFit(const FitArgs& a) {
   if (!fit.ok()) return ReportError(fit.status());
   std::vector<FingerChainFit> chains;
   if (!a.no_chains) chains = FitFingerChains(*fit, *poses, {}, pool);
-  ModelJsonOptions o;
+  ModelOptions o;
   o.chains = a.no_chains ? nullptr : &chains;
-  const nlohmann::json model = ModelJson(*fit, *poses, o);  // encoded once, used thrice
+  const Model model = ModelOf(*fit, *poses, o);
+  const nlohmann::json document = ModelJson(model);
   if (!a.out.empty()) {
     std::ofstream f(a.out);
-    f << model.dump(1) << '\n';
+    f << document.dump(1) << '\n';
     if (!f) {
       return ReportError(
           UnavailableError("model-write-failed", fmt::format("cannot write {}", a.out)));
     }
   }
   if (a.json) {
-    fmt::print("{}\n", model.dump(1));
+    fmt::print("{}\n", document.dump(1));
   } else {
     PrintTable(*fit, chains);
   }

@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "api/json/report_json.h"
+#include "core/io/model_json.h"
 #include "core/mocap/comparison.h"
 #include "core/mocap/marker_trajectories.h"
 #include "core/mocap/segment_poses.h"
@@ -85,14 +87,18 @@ int RunCompareSources(const CompareSourcesArgs& a) {
   if (!mri.ok()) return ReportError(mri.status());
   auto mocap = ReadJson(a.mocap);
   if (!mocap.ok()) return ReportError(mocap.status());
-  auto c = CompareModels(*mri, *mocap);
+  const StatusOr<Model> mri_model = ModelFromJson(*mri);
+  if (!mri_model.ok()) return ReportError(mri_model.status().WithContext(a.mri));
+  const StatusOr<Model> mocap_model = ModelFromJson(*mocap);
+  if (!mocap_model.ok()) return ReportError(mocap_model.status().WithContext(a.mocap));
+  auto c = CompareModels(*mri_model, *mocap_model);
   if (!c.ok()) return ReportError(c.status());
   if (!a.html.empty()) {
     std::ofstream f(a.html);
     f << ComparisonPage(*c);
     if (!f) return ReportError(UnavailableError("write-failed", "cannot write " + a.html));
   }
-  fmt::print("{}\n", c->dump(1));
+  fmt::print("{}\n", ComparisonJson(*c).dump(1));
   return 0;
 }
 

@@ -5,29 +5,24 @@
 #include <algorithm>
 
 #include "core/geometry/rotation.h"
-#include "core/io/json_geometry.h"
 #include "core/kinematics/joint_axes.h"
 
 namespace handkin::cli {
 
-void PrintModelAgainstTruth(const nlohmann::json& m, const PhantomTruth& truth) {
+void PrintModelAgainstTruth(const Model& m, const PhantomTruth& truth) {
   fmt::print("{:<6} {:<5} {:<5} {:>10} {:>10}\n", "joint", "true", "model", "axis_deg", "axis_mm");
   int same = 0, fitted = 0;
-  for (const auto& j : m["joints"]) {
-    const auto joint = JointFromName(j.value("name", ""));
-    if (!joint || !j.value("fitted", false)) continue;
+  for (const ModelJoint& j : m.joints) {
+    if (!j.fitted) continue;
+    const Joint* joint = &j.joint;
     ++fitted;
     const JointTruth& t = truth.joints[Index(*joint)];
-    const std::string type = j.value("type", "");
-    same += type == NameOf(t.axes.type);
+    const std::string_view type = NameOf(j.type());
+    same += j.type() == t.axes.type;
     const Eigen::Vector3d at = 0.5 * (truth.centroids[Index(InfoOf(*joint).parent)] +
                                       truth.centroids[Index(InfoOf(*joint).child)]);
     double worst_deg = 0, worst_mm = 0;
-    for (const auto& axis : j["axes"]) {
-      auto d = Vector3FromJson(axis["direction"]);
-      auto p = Vector3FromJson(axis["point_mm"]);
-      if (!d.ok() || !p.ok()) continue;
-      const JointAxis fa{d->normalized(), *p};
+    for (const JointAxis& fa : j.axes.axes) {
       double best_deg = 180, best_mm = 0;
       for (const JointAxis& ta : t.axes.axes) {
         const double deg = RadToDeg(AxisAngle(fa.direction, ta.direction));
@@ -41,8 +36,7 @@ void PrintModelAgainstTruth(const nlohmann::json& m, const PhantomTruth& truth) 
     fmt::print("{:<6} {:<5} {:<5} {:>10.2f} {:>10.2f}\n", NameOf(*joint), NameOf(t.axes.type), type,
                worst_deg, worst_mm);
   }
-  fmt::print("{} of {} fitted joints have the true type; {} DoF\n", same, fitted,
-             m.value("dof", 0));
+  fmt::print("{} of {} fitted joints have the true type; {} DoF\n", same, fitted, m.dof);
 }
 
 }  // namespace handkin::cli

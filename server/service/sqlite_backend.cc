@@ -490,11 +490,9 @@ StatusOr<api::Paged<nlohmann::json>> SqliteBackend::ListPoses(const api::Princip
   return Paginate(std::move(poses), page, offset);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
-                                                   const std::string& hand,
-                                                   const std::string& posture,
-                                                   const std::string& bone,
-                                                   const nlohmann::json& review) {
+StatusOr<PoseRecord> SqliteBackend::ReviewPose(const api::Principal& who, const std::string& hand,
+                                               const std::string& posture, const std::string& bone,
+                                               const PoseReview& review) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
@@ -504,10 +502,10 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
   const std::optional<Bone> b = BoneFromName(bone);
   HANDKIN_ASSIGN_OR_RETURN(PoseRow row,
                            poses.Get(hand, posture, b ? std::string(NameOf(*b)) : bone));
-  HANDKIN_ASSIGN_OR_RETURN(
-      const nlohmann::json updated,
-      handkin::ReviewPose(StoredJson(row.document, nlohmann::json::object()), review));
-  row.document = updated.dump();
+  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json stored, ParseJson(row.document));
+  HANDKIN_ASSIGN_OR_RETURN(const PoseRecord pose, PoseRecordFromJson(stored));
+  HANDKIN_ASSIGN_OR_RETURN(PoseRecord updated, handkin::ReviewPose(pose, review));
+  row.document = DumpJson(PoseRecordJson(updated));
   HANDKIN_RETURN_IF_ERROR(poses.Update(hand, row, WallClock()));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return updated;
@@ -632,13 +630,22 @@ StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
   return StoredJson(row->document, nlohmann::json::object());
 }
 
+StatusOr<std::shared_ptr<const Model>> SqliteBackend::VisibleModel(const api::Principal& who,
+                                                                   const std::string& model) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  const Status missing = NotFoundError("model-not-found", fmt::format("no model {}", model));
+  const StatusOr<ModelRow> row = ModelStore(*db).Get(model);
+  if (!row.ok()) return row.status().code() == StatusCode::kNotFound ? missing : row.status();
+  if (!VisibleHand(*db, who, row->hand_id).ok()) return missing;
+  return models_.Decode(*row);
+}
+
 namespace {
 
 // A comparison is of two models (MRI against motion capture, or two fits of one source):
 // a model against itself has no difference to test.
-Status CheckSources(const nlohmann::json& first, const nlohmann::json& second) {
-  if (first.value("id", nlohmann::json()) != second.value("id", nlohmann::json()))
-    return Status::Ok();
+Status CheckSources(const Model& first, const Model& second) {
+  if (first.id != second.id) return Status::Ok();
   return InvalidArgumentError("comparison-sources-invalid",
                               "?mocap= names the model itself: compare two different models");
 }
@@ -648,37 +655,42 @@ Status CheckSources(const nlohmann::json& first, const nlohmann::json& second) {
 StatusOr<nlohmann::json> SqliteBackend::PoseModel(const api::Principal& who,
                                                   const std::string& model,
                                                   const nlohmann::json& request) {
-  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json m, GetModel(who, model));
-  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, ModelKinematicsFromJson(m));
-  return ModelPoseJson(k, request);
+  HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> m, VisibleModel(who, model));
+  return ModelPoseJson(KinematicsOf(*m), request);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::GetReport(const api::Principal& who,
-                                                  const std::string& model,
-                                                  const std::optional<std::string>& mocap_model) {
-  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json m, GetModel(who, model));
+StatusOr<Report> SqliteBackend::GetReport(const api::Principal& who, const std::string& model,
+                                          const std::optional<std::string>& mocap_model) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> m, VisibleModel(who, model));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   // Every pose of the model's hand (the model is visible, so its hand is).
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows,
-                           PoseStore(*db).List(m.value("hand", "")));
-  nlohmann::json poses = nlohmann::json::array();
-  for (const PoseRow& r : rows) poses.push_back(StoredJson(r.document, nlohmann::json::object()));
-  HANDKIN_ASSIGN_OR_RETURN(nlohmann::json report, ReportJson(m, {{"poses", std::move(poses)}}));
+                           PoseStore(*db).List(m->hand.value_or("")));
+  std::vector<PoseRecord> poses;
+  poses.reserve(rows.size());
+  for (const PoseRow& r : rows) {
+    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json document, ParseJson(r.document));
+    HANDKIN_ASSIGN_OR_RETURN(PoseRecord pose, PoseRecordFromJson(document));
+    poses.push_back(std::move(pose));
+  }
+  Report report = BuildReport(*m, std::move(poses));
   if (mocap_model) {
-    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, GetModel(who, *mocap_model));
-    HANDKIN_RETURN_IF_ERROR(CheckSources(m, other));
-    HANDKIN_ASSIGN_OR_RETURN(report["comparison"], CompareModels(m, other));
+    HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> other,
+                             VisibleModel(who, *mocap_model));
+    HANDKIN_RETURN_IF_ERROR(CheckSources(*m, *other));
+    HANDKIN_ASSIGN_OR_RETURN(report.comparison, CompareModels(*m, *other));
   }
   return report;
 }
 
-StatusOr<nlohmann::json> SqliteBackend::GetComparison(const api::Principal& who,
-                                                      const std::string& model,
-                                                      const std::string& mocap_model) {
-  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json mri, GetModel(who, model));
-  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json other, GetModel(who, mocap_model));
-  HANDKIN_RETURN_IF_ERROR(CheckSources(mri, other));
-  return CompareModels(mri, other);
+StatusOr<Comparison> SqliteBackend::GetComparison(const api::Principal& who,
+                                                  const std::string& model,
+                                                  const std::string& mocap_model) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> mri, VisibleModel(who, model));
+  HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> other,
+                           VisibleModel(who, mocap_model));
+  HANDKIN_RETURN_IF_ERROR(CheckSources(*mri, *other));
+  return CompareModels(*mri, *other);
 }
 
 StatusOr<std::optional<std::string>> LatestReferencePosture(Database& db, const std::string& hand) {
@@ -689,10 +701,9 @@ namespace {
 
 // The posture the model's poses are relative to: recorded on the model by its fit, else
 // (models fitted before that) the latest successful registration's, else the hand's.
-StatusOr<std::string> ReferencePostureOf(Database& db, const nlohmann::json& model) {
-  if (model.contains("reference_posture") && model["reference_posture"].is_string())
-    return model["reference_posture"].get<std::string>();
-  const std::string hand = model.value("hand", "");
+StatusOr<std::string> ReferencePostureOf(Database& db, const Model& model) {
+  if (model.reference_posture) return *model.reference_posture;
+  const std::string hand = model.hand.value_or("");
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> latest,
                            LatestReferencePosture(db, hand));
   if (latest) return *latest;
@@ -706,8 +717,9 @@ StatusOr<std::string> ReferencePostureOf(Database& db, const nlohmann::json& mod
 
 StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
                                                     const std::string& model_id) {
-  HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json model, GetModel(who, model_id));
-  if (model.value("source", "mri") == "mocap") {
+  HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> decoded, VisibleModel(who, model_id));
+  const Model& model = *decoded;
+  if (model.source.value_or("mri") == "mocap") {
     return FailedPreconditionError(
         "osim-needs-mri",
         "a model fitted to motion capture has no segmentation for its bodies' meshes and "
@@ -715,7 +727,7 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_ASSIGN_OR_RETURN(const std::string reference, ReferencePostureOf(*db, model));
-  const StatusOr<Posture> posture = PostureStore(*db).Get(model.value("hand", ""), reference);
+  const StatusOr<Posture> posture = PostureStore(*db).Get(model.hand.value_or(""), reference);
   if (!posture.ok() || !posture->labels) {
     return FailedPreconditionError(
         "reference-posture-missing",
@@ -737,14 +749,14 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   OsimBundleOptions options;
   options.name = "handkin_" + model_id;
   options.credits = fmt::format("handkin model {} of hand {}, reference posture {}", model_id,
-                                model.value("hand", ""), reference);
+                                model.hand.value_or(""), reference);
   // Written beside its final name and renamed: a reader never sees half a zip, and two
   // requests racing each write their own.
   std::error_code ec;
   std::filesystem::create_directories(data_dir_ + "/exports", ec);
   const std::string temp = fmt::format("{}.{}.tmp", path, NewId());
-  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics kinematics, ModelKinematicsFromJson(model));
-  if (Status written = WriteOsimBundle(kinematics, labels, temp, options).status(); !written.ok()) {
+  if (Status written = WriteOsimBundle(KinematicsOf(model), labels, temp, options).status();
+      !written.ok()) {
     // The model is as it was fitted: not the request's fault, the model's state (409).
     if (written.reason() == "model-degenerate")
       return FailedPreconditionError(written.reason(), written.message());

@@ -18,6 +18,7 @@
 
 #include "api/backend.h"
 #include "core/volume/volume.h"
+#include "server/service/model_cache.h"
 #include "server/store/database.h"
 #include "server/store/file_store.h"
 
@@ -78,18 +79,18 @@ class SqliteBackend : public api::Backend {
                                   const nlohmann::json& body) override;
   StatusOr<api::Paged<nlohmann::json>> ListPoses(const api::Principal& who, const std::string& hand,
                                                  const api::Page& page) override;
-  StatusOr<nlohmann::json> ReviewPose(const api::Principal& who, const std::string& hand,
-                                      const std::string& posture, const std::string& bone,
-                                      const nlohmann::json& review) override;
+  StatusOr<PoseRecord> ReviewPose(const api::Principal& who, const std::string& hand,
+                                  const std::string& posture, const std::string& bone,
+                                  const PoseReview& review) override;
   StatusOr<Job> StartFit(const api::Principal& who, const std::string& hand,
                          const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;
   StatusOr<nlohmann::json> PoseModel(const api::Principal& who, const std::string& model,
                                      const nlohmann::json& request) override;
-  StatusOr<nlohmann::json> GetReport(const api::Principal& who, const std::string& model,
-                                     const std::optional<std::string>& mocap_model) override;
-  StatusOr<nlohmann::json> GetComparison(const api::Principal& who, const std::string& model,
-                                         const std::string& mocap_model) override;
+  StatusOr<Report> GetReport(const api::Principal& who, const std::string& model,
+                             const std::optional<std::string>& mocap_model) override;
+  StatusOr<Comparison> GetComparison(const api::Principal& who, const std::string& model,
+                                     const std::string& mocap_model) override;
   StatusOr<nlohmann::json> PutMocap(const api::Principal& who, const std::string& hand,
                                     const api::Upload& upload, const SegmentPoseOptions& options,
                                     const nlohmann::json& params) override;
@@ -122,6 +123,9 @@ class SqliteBackend : public api::Backend {
   // caller's transaction) unless an ingest or registration may still read them; the caller
   // removes their bytes (FileStore::RemoveBytes) after the commit.
   StatusOr<std::vector<std::string>> UnreferencedFiles(Database& db) const;
+  // The principal's model, decoded (once: models_).
+  StatusOr<std::shared_ptr<const Model>> VisibleModel(const api::Principal& who,
+                                                      const std::string& model);
   // The file store of this data directory, on `db`.
   FileStore Files(Database& db) const;
   // Bundles of models that are gone.
@@ -133,6 +137,7 @@ class SqliteBackend : public api::Backend {
   // Held from a file's rename into files/ to its row's commit, and from the collection of
   // unreferenced files to their removal.
   std::mutex files_mutex_;
+  ModelCache models_;
 };
 
 }  // namespace handkin

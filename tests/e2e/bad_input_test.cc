@@ -1024,10 +1024,10 @@ std::vector<Row> BadInputTable::BadRows() const {
       // core/io/json_parse.h: at most kMaxJsonDepth (64) levels of arrays and objects.
       {.name = "65 levels (an object and 64 arrays)", .method = "POST", .target = models,
        .body = R"({"x": )" + Nested(64) + "}", .status = 400, .reason = "json-too-deep"},
-      // 64 levels are parsed; the review then finds no pose (reason from
-      // server/service/sqlite_backend.cc, ReviewPose, which looks the pose up first)
+      // 64 levels are parsed; the body is then no review (reason from core/io/pose_json.cc,
+      // PoseReviewFromJson, which the route runs before the pose is looked up)
       {.name = "64 levels are allowed", .method = "PUT", .target = review,
-       .body = R"({"x": )" + Nested(63) + "}", .status = 404, .reason = "pose-not-found"},
+       .body = R"({"x": )" + Nested(63) + "}", .status = 400, .reason = "review-invalid"},
       // reasons from server/service/sqlite_backend.cc (CreateHand) and core/io/model_json.cc
       {.name = "a hand whose name is a number", .method = "POST", .target = "/v1/hands",
        .body = R"({"name": 5})", .status = 400, .reason = "hand-invalid"},
@@ -1460,14 +1460,16 @@ std::vector<Row> BadInputTable::BadRows() const {
        .reason = "mocap-not-found"},
 
       // ---- Pose review: the hand has no poses yet --------------------------------------------
+      // A body that is no review is refused before the pose is looked up (core/io/
+      // pose_json.cc, PoseReviewFromJson); a review finds no pose to review.
       {.name = "review: cluster -1", .method = "PUT", .target = review,
        .body = R"({"cluster": -1})", .status = 404, .reason = "pose-not-found"},
       {.name = "review: cluster 2^31", .method = "PUT", .target = review,
        .body = R"({"cluster": 2147483648})", .status = 404, .reason = "pose-not-found"},
       {.name = "review: discard as a string", .method = "PUT", .target = review,
-       .body = R"({"discard": "yes"})", .status = 404, .reason = "pose-not-found"},
+       .body = R"({"discard": "yes"})", .status = 400, .reason = "review-invalid"},
       {.name = "review: an empty object", .method = "PUT", .target = review, .body = "{}",
-       .status = 404, .reason = "pose-not-found"},
+       .status = 400, .reason = "review-invalid"},
       {.name = "review: an unknown bone", .method = "PUT", .target = h + "/poses/p01/XX9",
        .body = R"({"discard": true})", .status = 404, .reason = "pose-not-found"},
       {.name = "review: a JSON array", .method = "PUT", .target = review, .body = "[1]",

@@ -12,6 +12,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
+#include "core/io/model_json.h"
 #include "core/kinematics/motion_role.h"
 
 namespace handkin::testing {
@@ -267,6 +268,16 @@ std::map<std::string, std::string> ReadZip(const std::string& path) {
   }
   zip_close(z);
   return out;
+}
+
+StatusOr<ModelKinematics> KinematicsFromJson(const nlohmann::json& model) {
+  HANDKIN_ASSIGN_OR_RETURN(const Model m, ModelFromJson(model));
+  return KinematicsOf(m);
+}
+
+StatusOr<std::string> OsimXmlOf(const nlohmann::json& model, const OsimModelOptions& options) {
+  HANDKIN_ASSIGN_OR_RETURN(const ModelKinematics k, KinematicsFromJson(model));
+  return OsimModelXml(k, options);
 }
 
 nlohmann::json TruthModelJson(const PhantomTruth& truth) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/export/osim_model.h"
 #include "core/geometry/rigid_transform.h"
 #include "core/phantom/phantom.h"
 
@@ -34,5 +35,10 @@ std::map<std::string, std::string> ReadZip(const std::string& path);
 // A model JSON (docs/design.md's shape, the fields the exporter reads) of the phantom's truth:
 // its joint axes, coordinates named <JOINT>_<role>, ranges, centroids, the default frame.
 nlohmann::json TruthModelJson(const PhantomTruth& truth);
+
+// A model document read as the service reads it (ModelFromJson, then KinematicsOf).
+StatusOr<ModelKinematics> KinematicsFromJson(const nlohmann::json& model);
+// The .osim document of a model document.
+StatusOr<std::string> OsimXmlOf(const nlohmann::json& model, const OsimModelOptions& options);
 
 }  // namespace handkin::testing

@@ -61,7 +61,7 @@ handkin_test(core_export_test unit
   export/osim_model_test.cc
   export/osim_bundle_test.cc)
 find_package(PNG REQUIRED)  # reading back the report's headless-Chromium screenshot
-target_link_libraries(core_export_test PRIVATE pugixml::pugixml PNG::PNG)
+target_link_libraries(core_export_test PRIVATE handkin_api pugixml::pugixml PNG::PNG)
 
 handkin_test(api_test unit
   api/parsers_test.cc
@@ -73,3 +73,4 @@ target_link_libraries(api_test PRIVATE handkin_api)
 handkin_test(core_mocap_test unit
   mocap/marker_trajectories_test.cc
   mocap/mocap_test.cc)
+target_link_libraries(core_mocap_test PRIVATE handkin_api)

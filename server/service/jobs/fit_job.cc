@@ -47,12 +47,12 @@ StatusOr<nlohmann::json> RunFitJob(JobContext& c) {
   if (source == "mri") {
     HANDKIN_ASSIGN_OR_RETURN(reference, LatestReferencePosture(db, *job.hand_id));
   }
-  nlohmann::json model = ModelJson(fit, poses,
-                                   {.id = model_id,
-                                    .hand = *job.hand_id,
-                                    .chains = &chains,
-                                    .reference_posture = reference.value_or("")});
-  model["source"] = source;
+  const nlohmann::json model = ModelJson(ModelOf(fit, poses,
+                                                 {.id = model_id,
+                                                  .hand = *job.hand_id,
+                                                  .chains = &chains,
+                                                  .reference_posture = reference,
+                                                  .source = source}));
   HANDKIN_RETURN_IF_ERROR(ModelStore(db).Put({.id = model_id,
                                               .hand_id = *job.hand_id,
                                               .job_id = job.id,

@@ -43,9 +43,8 @@ class FakeBackend final : public api::Backend {
       HANDKIN_NOT_FOUND();
   StatusOr<api::Paged<nlohmann::json>> ListPoses(const api::Principal&, const std::string&,
                                                  const api::Page&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> ReviewPose(const api::Principal&, const std::string&, const std::string&,
-                                      const std::string&, const nlohmann::json&)
-      HANDKIN_NOT_FOUND();
+  StatusOr<PoseRecord> ReviewPose(const api::Principal&, const std::string&, const std::string&,
+                                  const std::string&, const PoseReview&) HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> PutMocap(const api::Principal&, const std::string&, const api::Upload&,
                                     const SegmentPoseOptions&, const nlohmann::json&)
       HANDKIN_NOT_FOUND();
@@ -55,10 +54,10 @@ class FakeBackend final : public api::Backend {
   StatusOr<nlohmann::json> GetModel(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> PoseModel(const api::Principal&, const std::string&,
                                      const nlohmann::json&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> GetReport(const api::Principal&, const std::string&,
-                                     const std::optional<std::string>&) HANDKIN_NOT_FOUND();
-  StatusOr<nlohmann::json> GetComparison(const api::Principal&, const std::string&,
-                                         const std::string&) HANDKIN_NOT_FOUND();
+  StatusOr<Report> GetReport(const api::Principal&, const std::string&,
+                             const std::optional<std::string>&) HANDKIN_NOT_FOUND();
+  StatusOr<Comparison> GetComparison(const api::Principal&, const std::string&, const std::string&)
+      HANDKIN_NOT_FOUND();
   StatusOr<std::string> OsimBundleFile(const api::Principal&, const std::string&)
       HANDKIN_NOT_FOUND();
   StatusOr<Job> GetJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();

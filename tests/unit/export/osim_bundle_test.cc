@@ -121,7 +121,8 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
   options.name = "phantom_hand";
   options.progress = [&](int, int, std::string_view) { ++calls; };
   const std::string zip_path = dir.File("bundle.zip");
-  auto summary = WriteOsimBundle(ModelKinematicsFromJson(model).value(), labels, zip_path, options);
+  auto summary =
+      WriteOsimBundle(testing::KinematicsFromJson(model).value(), labels, zip_path, options);
   ASSERT_TRUE(summary.ok()) << summary.status().ToString();
   const OsimBundleSummary& s = *summary;
   EXPECT_EQ(s.bodies, kBoneCount);
@@ -211,7 +212,8 @@ TEST(OsimBundle, RefusesBadOptionsAndModels) {
   EXPECT_EQ(WriteOsimBundle(model, ball, dir.File("a.zip"), options).status().reason(),
             "export-options-invalid");
   EXPECT_FALSE(std::filesystem::exists(dir.File("a.zip")));
-  EXPECT_EQ(ModelKinematicsFromJson(nlohmann::json::object()).status().reason(), "model-invalid");
+  EXPECT_EQ(testing::KinematicsFromJson(nlohmann::json::object()).status().reason(),
+            "model-invalid");
 }
 
 }  // namespace

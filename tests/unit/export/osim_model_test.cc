@@ -78,7 +78,7 @@ nlohmann::json RandomModel(uint32_t seed, std::optional<Joint> unfitted = Joint:
 }
 
 std::string Xml(const nlohmann::json& model) {
-  auto xml = OsimModelXml(model, {});
+  auto xml = testing::OsimXmlOf(model, {});
   EXPECT_TRUE(xml.ok()) << xml.status().ToString();
   return xml.ok() ? *xml : std::string();
 }
@@ -115,7 +115,7 @@ TEST(OsimModel, MovesLikeTheFittedModelForEveryJointType) {
   for (uint32_t seed : {1u, 2u}) {
     const nlohmann::json model = RandomModel(seed);
     const std::string xml = Xml(model);
-    const ModelKinematics k = ModelKinematicsFromJson(model).value();
+    const ModelKinematics k = testing::KinematicsFromJson(model).value();
     Eigen::Matrix3d axes;
     axes.col(0) = k.frame.radial;
     axes.col(1) = k.frame.distal;
@@ -196,14 +196,14 @@ TEST(OsimModel, CoordinatesCarryTheFittedRangesInRadiansUnlocked) {
 
 TEST(OsimModel, MassPropertiesGoIntoTheBodyFrame) {
   const nlohmann::json model = RandomModel(5);
-  const ModelKinematics k = ModelKinematicsFromJson(model).value();
+  const ModelKinematics k = testing::KinematicsFromJson(model).value();
   OsimModelOptions options;
   MassProperties m;
   m.mass_kg = 0.004;
   m.centroid_mm = k.centroids[Index(Bone::kPP3)] + 2.0 * k.frame.distal;
   m.inertia_kg_mm2 = Eigen::Vector3d(3, 1, 2).asDiagonal();
   options.bodies[Index(Bone::kPP3)].mass = m;
-  const std::string xml = OsimModelXml(model, options).value();
+  const std::string xml = testing::OsimXmlOf(model, options).value();
   const size_t body = xml.find("<Body name=\"PP3\">");
   ASSERT_NE(body, std::string::npos);
   const std::string pp3 = xml.substr(body, xml.find("</Body>", body) - body);
@@ -237,16 +237,16 @@ TEST(OsimModel, RefusesParallelAxesOpenSimCannotLoad) {
     j["axes"][1]["direction"] = j["axes"][0]["direction"];
     break;
   }
-  const auto xml = OsimModelXml(model, {});
+  const auto xml = testing::OsimXmlOf(model, {});
   EXPECT_EQ(xml.status().reason(), "model-degenerate");
   EXPECT_NE(xml.status().message().find("parallel"), std::string::npos);
 }
 
 TEST(OsimModel, RefusesAModelOfAnotherShape) {
-  EXPECT_FALSE(OsimModelXml(nlohmann::json::object(), {}).ok());
+  EXPECT_FALSE(testing::OsimXmlOf(nlohmann::json::object(), {}).ok());
   nlohmann::json model = RandomModel(1);
   model["bones"] = nlohmann::json::array();
-  EXPECT_EQ(OsimModelXml(model, {}).status().reason(), "model-invalid");
+  EXPECT_EQ(testing::OsimXmlOf(model, {}).status().reason(), "model-invalid");
 }
 
 }  // namespace

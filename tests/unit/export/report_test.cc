@@ -1,6 +1,6 @@
 // The discrepancy report from a stored model and its poses: Fig. 7's DoF per preset as the
 // selection gives them, Table I from the poses' sigmas, and the CSV carrying the JSON's
-// numbers.
+// numbers. The model and poses go through their documents, as the service stores them.
 #include "core/export/report.h"
 
 #include <fmt/format.h>
@@ -12,10 +12,12 @@
 #include <sstream>
 #include <vector>
 
+#include "api/json/report_json.h"
 #include "core/export/report_html.h"
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
 #include "core/io/model_json.h"
+#include "core/io/pose_json.h"
 #include "core/io/pose_set_json.h"
 #include "core/phantom/phantom.h"
 #include "core/phantom/truth_poses.h"
@@ -26,7 +28,8 @@ namespace handkin {
 namespace {
 
 struct Fitted {
-  nlohmann::json model, poses;
+  Model model;
+  std::vector<PoseRecord> poses;
   HandFit fit;
 };
 
@@ -43,15 +46,21 @@ const Fitted& F() {
     o.joint.loocv = false;
     Fitted out;
     out.fit = FitHand(poses, o, pool, progress).value();
-    out.model = ModelJson(out.fit, poses, {"m", "h", nullptr});
-    out.poses = PoseSetJson(poses);
+    // As stored and read back: the documents, then the records.
+    out.model = ModelFromJson(ModelJson(ModelOf(out.fit, poses, {.id = "m", .hand = "h"}))).value();
+    const nlohmann::json documents = PoseSetJson(poses);
+    for (const auto& p : documents["poses"]) out.poses.push_back(PoseRecordFromJson(p).value());
     return out;
   }();
   return f;
 }
 
+nlohmann::json ReportDocument() {
+  return ReportJson(BuildReport(F().model, F().poses));
+}
+
 TEST(Report, PresetDofIsWhatTheSelectionGives) {
-  const nlohmann::json report = ReportJson(F().model, F().poses).value();
+  const nlohmann::json report = ReportDocument();
   ASSERT_EQ(report["joints"].size(), static_cast<size_t>(kJointCount));
   ASSERT_EQ(report["presets"].size(), 3u);
   for (const auto& p : report["presets"]) {
@@ -69,20 +78,20 @@ TEST(Report, PresetDofIsWhatTheSelectionGives) {
 }
 
 TEST(Report, RepeatabilityTableFromTheSigmas) {
-  const nlohmann::json report = ReportJson(F().model, F().poses).value();
+  const nlohmann::json report = ReportDocument();
   const auto& table = report["repeatability"];
   ASSERT_EQ(table.size(), static_cast<size_t>(kBoneCount) + 1);  // every bone, then all
   EXPECT_EQ(table.back()["bone"], "all");
   EXPECT_NEAR(table.back()["sigma_r_mean_deg"].get<double>(), 1.0, 1e-9);  // as recorded
-  EXPECT_EQ(report["postures"].size(), F().poses["poses"].size());
+  EXPECT_EQ(report["postures"].size(), F().poses.size());
   int with_model = 0;
   for (const auto& p : report["postures"]) with_model += p["model_rot_deg"].is_number();
   EXPECT_EQ(with_model, 20 * 18);  // every bone but MC2 has a joint
 }
 
 TEST(Report, CsvCarriesTheSameNumbers) {
-  const nlohmann::json report = ReportJson(F().model, F().poses).value();
-  const std::string csv = ReportCsv(report);
+  const nlohmann::json report = ReportDocument();
+  const std::string csv = ReportCsv(BuildReport(F().model, F().poses));
   std::istringstream in(csv);
   std::string line;
   std::getline(in, line);
@@ -103,8 +112,6 @@ TEST(Report, CsvCarriesTheSameNumbers) {
   }
   EXPECT_EQ(checked, 2);
   EXPECT_GT(rows, 1000);
-  EXPECT_FALSE(ReportJson(nlohmann::json::array(), F().poses).ok());
-  EXPECT_FALSE(ReportJson(F().model, nlohmann::json::object()).ok());
 }
 
 size_t Count(const std::string& text, const std::string& what) {
@@ -114,8 +121,8 @@ size_t Count(const std::string& text, const std::string& what) {
 }
 
 TEST(Report, HtmlIsOneSelfContainedPageWithPlotsAndTables) {
-  const nlohmann::json report = ReportJson(F().model, F().poses).value();
-  const std::string html = ReportHtml(report);
+  const nlohmann::json report = ReportDocument();
+  const std::string html = ReportHtml(BuildReport(F().model, F().poses));
   EXPECT_EQ(html.rfind("<!doctype html>", 0), 0u);
   EXPECT_EQ(Count(html, "<svg"), 4u);  // two bar charts, the scatter, the histogram
   EXPECT_EQ(Count(html, "<svg"), Count(html, "</svg>"));
@@ -133,9 +140,9 @@ TEST(Report, HtmlIsOneSelfContainedPageWithPlotsAndTables) {
 
 // Every number of the JSON report is in the CSV, in the same place and to the digit.
 TEST(Report, EveryJsonNumberIsInTheCsv) {
-  const nlohmann::json report = ReportJson(F().model, F().poses).value();
+  const nlohmann::json report = ReportDocument();
   std::map<std::string, std::string> csv;  // "section|name|posture|field" -> value
-  std::istringstream in(ReportCsv(report));
+  std::istringstream in(ReportCsv(BuildReport(F().model, F().poses)));
   std::string line;
   std::getline(in, line);
   while (std::getline(in, line)) {
@@ -187,10 +194,10 @@ TEST(Report, EveryJsonNumberIsInTheCsv) {
 TEST(Report, HtmlRendersInHeadlessChromium) {
   ASSERT_EQ(std::system("command -v chromium >/dev/null"), 0)
       << "chromium is not installed (scripts/install-deps.sh installs it)";
-  const nlohmann::json report = ReportJson(F().model, F().poses).value();
+  const nlohmann::json report = ReportDocument();
   testing::TempDir dir;
   const std::string html = dir.File("report.html"), png = dir.File("report.png");
-  testing::WriteFile(html, ReportHtml(report));
+  testing::WriteFile(html, ReportHtml(BuildReport(F().model, F().poses)));
   const std::string command = fmt::format(
       "timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
       "--no-first-run --user-data-dir={} --window-size=1280,2400 --screenshot={} file://{} "

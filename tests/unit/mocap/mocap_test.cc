@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/json/report_json.h"
 #include "core/fitting/chain_fit.h"
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
@@ -118,7 +119,12 @@ nlohmann::json FitModel(const PoseSet& poses, const char* preset) {
   o.joint.loocv = false;
   const HandFit fit = FitHand(poses, o, pool, NoProgress()).value();
   const std::vector<FingerChainFit> chains = FitFingerChains(fit, poses, {}, pool);
-  return ModelJson(fit, poses, {.id = preset, .hand = "h", .chains = &chains});
+  return ModelJson(ModelOf(fit, poses, {.id = preset, .hand = "h", .chains = &chains}));
+}
+
+// What the service does with a stored model: decode it once.
+Model Decoded(const nlohmann::json& document) {
+  return ModelFromJson(document).value();
 }
 
 TEST(MocapModel, TheMocapSetFitsOnePalmJointAndThePaperTypes) {
@@ -140,12 +146,14 @@ TEST(MocapModel, TheMocapSetFitsOnePalmJointAndThePaperTypes) {
 // Raising the skin artefact raises the MoCap model's residuals; against MRI-like poses of the
 // same hand the comparison's t-test reports it.
 TEST(MocapComparison, ResidualsGrowWithTheSkinArtefact) {
-  const nlohmann::json mri = FitModel(NoisyTruthPoses(Truth(), DegToRad(0.5), 0.05, 3), "mocap");
+  const Model mri = Decoded(FitModel(NoisyTruthPoses(Truth(), DegToRad(0.5), 0.05, 3), "mocap"));
   std::vector<double> rot, trans;
   nlohmann::json last;
+  std::optional<Comparison> last_comparison;
   for (double artefact : {0.0, 3.0, 8.0}) {
     const SegmentPoses s = ComputeSegmentPoses(Markers(artefact, 0.05), {}).value();
-    const nlohmann::json c = CompareModels(mri, FitModel(s.poses, "mocap")).value();
+    last_comparison = CompareModels(mri, Decoded(FitModel(s.poses, "mocap"))).value();
+    const nlohmann::json c = ComparisonJson(*last_comparison);
     ASSERT_EQ(c["comparisons"].size(), 4u);
     rot.push_back(c["comparisons"][0]["mocap"]["mean"].get<double>());
     trans.push_back(c["comparisons"][1]["mocap"]["mean"].get<double>());
@@ -159,10 +167,11 @@ TEST(MocapComparison, ResidualsGrowWithTheSkinArtefact) {
   EXPECT_TRUE(last["comparisons"][0]["significant"].get<bool>()) << last.dump(1);
   EXPECT_LT(last["comparisons"][0]["p"].get<double>(), 0.05);
   EXPECT_EQ(last["joints"].size(), 15u);
-  const std::string html = ComparisonHtml(last);
+  const std::string html = ComparisonHtml(*last_comparison);
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("MoCap"), std::string::npos);
-  EXPECT_EQ(CompareModels(nlohmann::json::object(), mri).status().reason(), "model-invalid");
+  // Models that share no finger or thumb joint have nothing to compare.
+  EXPECT_EQ(CompareModels(Model(), mri).status().reason(), "comparison-empty");
 }
 
 // The offline path: handkin phantom writes mocap.trc, handkin mocap turns it into pose JSON,
