@@ -64,6 +64,7 @@ add_library(handkin_core STATIC
   phantom/posture_sampler.cc
   phantom/scan_simulator.cc
   phantom/phantom.cc
+  phantom/truth_json.cc
   phantom/truth_poses.cc
   registration/bone_points.cc
   registration/triple_point_set.cc
@@ -93,6 +94,7 @@ add_library(handkin_core STATIC
   export/osim_bundle.cc
   mocap/marker_trajectories.cc
   mocap/segment_poses.cc
+  mocap/segment_poses_json.cc
   mocap/phantom_markers.cc
   mocap/comparison.cc
   ${HANDKIN_BONE_ASM}

@@ -4,13 +4,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <nlohmann/json.hpp>
 
 #include "core/geometry/absolute_orientation.h"
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
-#include "core/io/pose_json.h"
-#include "core/io/pose_set_json.h"
 
 namespace handkin {
 namespace {
@@ -182,26 +179,6 @@ StatusOr<SegmentPoses> ComputeSegmentPoses(const MarkerTrajectories& m,
         "override with markers=PP2=a,b,c;...)");
   }
   return out;
-}
-
-nlohmann::json SegmentPoses::ToJson() const {
-  nlohmann::json segs = nlohmann::json::array();
-  for (const SegmentFrame& s : segments) {
-    const bool palm = s.bone == Bone::kMC4;
-    segs.push_back({{"segment", palm ? std::string("PALM") : std::string(NameOf(s.bone))},
-                    {"bones", palm ? nlohmann::json{"MC3", "MC4", "MC5"}
-                                   : nlohmann::json{std::string(NameOf(s.bone))}},
-                    {"origin_mm", handkin::ToJson(s.frame.translation)},
-                    {"axes",
-                     {{"x", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(0)))},
-                      {"y", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(1)))},
-                      {"z", handkin::ToJson(Eigen::Vector3d(s.frame.rotation.col(2)))}}}});
-  }
-  return {{"reference_frame", reference_frame},
-          {"postures", poses.postures()},
-          {"segments", segs},
-          {"skipped", skipped},
-          {"poses", PoseSetJson(poses)["poses"]}};
 }
 
 }  // namespace handkin

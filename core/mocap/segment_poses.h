@@ -11,7 +11,6 @@
 #pragma once
 
 #include <array>
-#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -62,10 +61,6 @@ struct SegmentPoses {
   std::vector<std::string> skipped;    // poses left out, and why
   int postures = 0;
   int64_t reference_frame = 0;  // its number in the recording
-
-  // {"reference_frame", "postures": [names], "segments": [{bone, markers, origin_mm, axes}],
-  //  "skipped": [...], "poses": docs/design.md's pose JSON}
-  nlohmann::json ToJson() const;
 };
 
 // kInvalidArgument "mocap-frames-invalid" for frames not in the recording, "markers-missing"

@@ -9,7 +9,6 @@
 // p00 is the reference posture. The same options and seed give the same files.
 #pragma once
 
-#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -46,7 +45,7 @@ struct TruthPosture {
   std::vector<std::string> imperfections;
 };
 
-// What truth.json holds.
+// What truth.json holds (its codec: core/phantom/truth_json.h).
 struct PhantomTruth {
   uint64_t seed = 0;
   Eigen::Vector3d voxel_mm = Eigen::Vector3d::Zero();  // segmentation grid, per slab axis
@@ -56,9 +55,6 @@ struct PhantomTruth {
   std::array<double, kBoneCount> volumes_mm3{};
   std::array<JointTruth, kJointCount> joints;
   std::vector<TruthPosture> postures;  // postures[0] is the reference posture
-
-  nlohmann::json ToJson() const;
-  static StatusOr<PhantomTruth> FromJson(const nlohmann::json& j);
 };
 
 StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::string& directory,
@@ -67,8 +63,5 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
 // The truth WritePhantom would write, without simulating or writing any scan (grids and file
 // names stay empty): the model's joints and the sampled postures' poses, for fitting.
 StatusOr<PhantomTruth> SimulateTruth(const PhantomOptions& options, ParallelFor& parallel);
-
-StatusOr<PhantomTruth> ReadPhantomTruth(const std::string& path);
-Status WritePhantomTruth(const PhantomTruth& truth, const std::string& path);
 
 }  // namespace handkin

@@ -12,6 +12,7 @@
 #include "core/io/model_json.h"
 #include "core/kinematics/joint_axes.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/util/statistics.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"

@@ -11,6 +11,7 @@
 #include "core/io/model_json.h"
 #include "core/io/pose_set_json.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/phantom/truth_poses.h"
 #include "core/util/thread_pool.h"
 #include "server/cli/cli_util.h"
@@ -84,7 +85,7 @@ StatusOr<PoseSet> ReadPoses(const FitArgs& a) {
         return InvalidArgumentError("poses-invalid",
                                     "a phantom's truth.json is fitted on its own, not merged");
       }
-      auto truth = PhantomTruth::FromJson(j);
+      auto truth = PhantomTruthFromJson(j);
       if (!truth.ok()) return truth.status().WithContext(path);
       return NoisyTruthPoses(*truth, DegToRad(a.noise_deg), a.noise_mm, a.noise_seed);
     }

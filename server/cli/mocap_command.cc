@@ -16,6 +16,7 @@
 #include "core/mocap/comparison.h"
 #include "core/mocap/marker_trajectories.h"
 #include "core/mocap/segment_poses.h"
+#include "core/mocap/segment_poses_json.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 
@@ -62,7 +63,7 @@ int RunMocap(const MocapArgs& a) {
   }
   auto poses = ComputeSegmentPoses(*markers, o);
   if (!poses.ok()) return ReportError(poses.status());
-  const nlohmann::json doc = poses->ToJson();
+  const nlohmann::json doc = SegmentPosesJson(*poses);
   const std::string text_out = doc.dump(1) + "\n";
   if (a.out.empty()) {
     fmt::print("{}", text_out);

@@ -8,6 +8,7 @@
 
 #include "core/mocap/phantom_markers.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/util/thread_pool.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"

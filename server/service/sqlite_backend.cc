@@ -19,6 +19,7 @@
 #include "core/io/pose_json.h"
 #include "core/mocap/comparison.h"
 #include "core/mocap/marker_trajectories.h"
+#include "core/mocap/segment_poses_json.h"
 #include "core/util/clock.h"
 #include "core/volume/volume.h"
 #include "server/store/file_store.h"
@@ -548,7 +549,7 @@ StatusOr<nlohmann::json> SqliteBackend::PutMocap(const api::Principal& who, cons
   HANDKIN_ASSIGN_OR_RETURN(const MarkerTrajectories markers, ParseMarkerFile(text));
   HANDKIN_ASSIGN_OR_RETURN(const SegmentPoses poses, ComputeSegmentPoses(markers, options));
   const std::string format(MarkerFileFormat(text));
-  nlohmann::json result = poses.ToJson();
+  nlohmann::json result = SegmentPosesJson(poses);
   result["markers"] = markers.markers.size();
   result["frames"] = markers.frames.size();
 

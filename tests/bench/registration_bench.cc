@@ -21,6 +21,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/registration/repeatability.h"
 #include "core/util/statistics.h"
 #include "core/util/thread_pool.h"

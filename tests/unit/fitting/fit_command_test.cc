@@ -8,6 +8,7 @@
 #include "core/geometry/rotation.h"
 #include "core/io/pose_set_json.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/phantom/truth_poses.h"
 #include "tests/support/temp_dir.h"
 

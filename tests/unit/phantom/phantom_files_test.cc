@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/util/thread_pool.h"
 #include "core/volume/volume.h"
 #include "tests/support/temp_dir.h"

@@ -6,6 +6,7 @@
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/util/thread_pool.h"
 #include "tests/support/temp_dir.h"
 
