@@ -621,24 +621,26 @@ StatusOr<Job> SqliteBackend::StartFit(const api::Principal& who, const std::stri
   return job;
 }
 
-StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
-                                                 const std::string& model) {
+StatusOr<ModelRow> SqliteBackend::VisibleModelRow(const api::Principal& who,
+                                                  const std::string& model) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   const Status missing = NotFoundError("model-not-found", fmt::format("no model {}", model));
-  const StatusOr<ModelRow> row = ModelStore(*db).Get(model);
+  StatusOr<ModelRow> row = ModelStore(*db).Get(model);
   if (!row.ok()) return row.status().code() == StatusCode::kNotFound ? missing : row.status();
   if (!VisibleHand(*db, who, row->hand_id).ok()) return missing;
-  return StoredJson(row->document, nlohmann::json::object());
+  return row;
+}
+
+StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
+                                                 const std::string& model) {
+  HANDKIN_ASSIGN_OR_RETURN(const ModelRow row, VisibleModelRow(who, model));
+  return StoredJson(row.document, nlohmann::json::object());
 }
 
 StatusOr<std::shared_ptr<const Model>> SqliteBackend::VisibleModel(const api::Principal& who,
                                                                    const std::string& model) {
-  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  const Status missing = NotFoundError("model-not-found", fmt::format("no model {}", model));
-  const StatusOr<ModelRow> row = ModelStore(*db).Get(model);
-  if (!row.ok()) return row.status().code() == StatusCode::kNotFound ? missing : row.status();
-  if (!VisibleHand(*db, who, row->hand_id).ok()) return missing;
-  return models_.Decode(*row);
+  HANDKIN_ASSIGN_OR_RETURN(const ModelRow row, VisibleModelRow(who, model));
+  return models_.Decode(row);
 }
 
 namespace {

@@ -123,7 +123,9 @@ class SqliteBackend : public api::Backend {
   // caller's transaction) unless an ingest or registration may still read them; the caller
   // removes their bytes (FileStore::RemoveBytes) after the commit.
   StatusOr<std::vector<std::string>> UnreferencedFiles(Database& db) const;
-  // The principal's model, decoded (once: models_).
+  // The principal's model row (kNotFound "model-not-found" for another's), and decoded (once:
+  // models_).
+  StatusOr<ModelRow> VisibleModelRow(const api::Principal& who, const std::string& model);
   StatusOr<std::shared_ptr<const Model>> VisibleModel(const api::Principal& who,
                                                       const std::string& model);
   // The file store of this data directory, on `db`.
