@@ -86,11 +86,11 @@ class Backend {
   // Pose documents (core/io/pose_json.h), by posture and bone.
   virtual StatusOr<Paged<nlohmann::json>> ListPoses(const Principal& who, const std::string& hand,
                                                     const Page& page) = 0;
-  // A person's choice for a flagged pose (core/registration/pose_record.h); the pose as
-  // stored after it.
-  virtual StatusOr<PoseRecord> ReviewPose(const Principal& who, const std::string& hand,
-                                          const std::string& posture, const std::string& bone,
-                                          const PoseReview& review) = 0;
+  // A person's choice for a flagged pose (core/registration/pose_record.h); the pose
+  // document as stored after it.
+  virtual StatusOr<nlohmann::json> ReviewPose(const Principal& who, const std::string& hand,
+                                              const std::string& posture, const std::string& bone,
+                                              const PoseReview& review) = 0;
   // Motion capture (issue 7): a marker file (TRC or CSV) whose segment poses are computed at
   // once; `options` says which frames are the reference and the postures and which markers
   // sit on which segment, `params` is the request as it is stored. Replaces the hand's

@@ -27,6 +27,8 @@ std::string_view WebFormHtml() {
  <button onclick="loadHand()">Open</button><div id="handInfo"></div></section>
 <section><h2>3. Postures</h2>
  <p>Files named <code>p03_labels.nii.gz</code> and <code>p03_image.nii.gz</code> (any of .nii, .nii.gz, .nrrd, .seg.nrrd) go to posture <code>p03</code>.</p>
+ <p>mapping <input id="mapping" size="40" placeholder="default MC1:1,PP1:2,... or MC1:7,PP1:12,...">
+ <label><input type="checkbox" id="otherBackground"> the label maps hold other structures (carpals, forearm, skin): read them as background</label></p>
  <input type="file" id="files" multiple> <button onclick="uploadAll()">Upload</button>
  <progress id="upProgress" value="0" max="1"></progress><div id="upStatus"></div>
  <table id="postures"></table></section>
@@ -85,7 +87,11 @@ async function uploadAll() {
     const m = f.name.match(/^(.+?)[_-](labels|image)\.(nii|nii\.gz|nrrd|seg\.nrrd)$/);
     if (!m) { $('error').textContent = f.name + ': name it POSTURE_labels.nii.gz or POSTURE_image.nii.gz'; continue; }
     $('upStatus').textContent = 'uploading ' + f.name + ' (' + (i + 1) + '/' + files.length + ')';
-    try { await upload(f, '/v1/hands/' + $('hand').value + '/postures/' + m[1] + '/' + m[2]); }
+    const q = new URLSearchParams();
+    if (m[2] === 'labels' && $('mapping').value) q.set('labels', $('mapping').value);
+    if (m[2] === 'labels' && $('otherBackground').checked) q.set('other', 'background');
+    const query = q.toString() ? '?' + q.toString() : '';
+    try { await upload(f, '/v1/hands/' + $('hand').value + '/postures/' + m[1] + '/' + m[2] + query); }
     catch (e) { $('error').textContent = f.name + ': ' + (e.detail || e.title); }
   }
   $('upStatus').textContent = 'done'; await loadHand();

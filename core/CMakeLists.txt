@@ -35,6 +35,8 @@ add_library(handkin_core STATIC
   geometry/distance_transform.cc
   hand/topology.cc
   hand/label_mapping.cc
+  hand/bone_names.cc
+  hand/label_table.cc
   volume/grid.cc
   volume/nifti_io.cc
   volume/nrrd_io.cc

@@ -25,9 +25,10 @@ declare -A max_len=(
   [json_request_fuzzer]=8192
   [query_path_fuzzer]=2048
   [marker_file_fuzzer]=8192
+  [label_table_fuzzer]=8192
 )
 targets=(volume_header_fuzzer multipart_fuzzer json_request_fuzzer query_path_fuzzer
-         marker_file_fuzzer)
+         marker_file_fuzzer label_table_fuzzer)
 if [ $# -gt 0 ]; then targets=("$@"); fi
 for t in "${targets[@]}"; do
   [ -n "${max_len[$t]:-}" ] || { echo "fuzz: unknown target $t (${!max_len[*]})" >&2; exit 2; }

@@ -64,7 +64,7 @@ nlohmann::json PoseRowJson(const Report& report, const ReportPose& row) {
   const PoseRecord& p = report.poses[row.pose];
   return {{"posture", p.posture},
           {"bone", std::string(NameOf(p.bone))},
-          {"sigma_r_deg", RadToDeg(p.sigma_r)},
+          {"sigma_r_deg", p.sigma_r_deg},
           {"sigma_t_mm", p.sigma_t},
           {"status", std::string(NameOf(p.status))},
           {"flags", p.flags},

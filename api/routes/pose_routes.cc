@@ -44,9 +44,9 @@ void AppendPoseRoutes(Backend& b, RouteTable* table) {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
         HANDKIN_ASSIGN_OR_RETURN(const PoseReview review, PoseReviewFromJson(body));
         HANDKIN_ASSIGN_OR_RETURN(
-            const PoseRecord pose,
+            const nlohmann::json pose,
             b.ReviewPose(c.who(), c.Param("hand"), c.Param("posture"), c.Param("bone"), review));
-        return Response::Json(200, PoseRecordJson(pose));
+        return Response::Json(200, pose);
       },
   });
 }

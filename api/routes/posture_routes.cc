@@ -10,6 +10,23 @@
 namespace handkin::api {
 namespace {
 
+// The label specification of an upload (core/hand/label_mapping.h's LabelSpec text): the
+// mapping given (?labels= or the form's labels_mapping) and the choice for values that are
+// no bone (?other= or the form's labels_other: "background" or "refuse").
+StatusOr<std::optional<std::string>> LabelSpecText(const std::optional<std::string>& mapping,
+                                                   const std::optional<std::string>& other) {
+  if (other && *other != "background" && *other != "refuse" && !other->empty()) {
+    return InvalidArgumentError(
+        "query-invalid",
+        "other is background (label values that stand for no bone read as background) or "
+        "refuse (the default)");
+  }
+  std::string text = mapping.value_or("");
+  if (other && !other->empty()) text += (text.empty() ? "other=" : ";other=") + *other;
+  if (text.empty()) return std::optional<std::string>();
+  return std::optional<std::string>(text);
+}
+
 // The web form's body: a "posture" field, "labels" and/or "image" files, "labels_mapping".
 // The parts' files are removed when the call ends, stored or not (the store keeps copies).
 StatusOr<Response> PostForm(Backend& b, const Call& c) {
@@ -28,11 +45,14 @@ StatusOr<Response> PostForm(Backend& b, const Call& c) {
     }
   } cleanup{parts};
   std::string posture;
-  std::optional<std::string> mapping;
+  std::optional<std::string> mapping, other = QueryParam(r, "other");
   for (const FormPart& f : parts) {
     if (f.name == "posture") posture = f.value;
     if (f.name == "labels_mapping" && !f.value.empty()) mapping = f.value;
+    if (f.name == "labels_other" && !f.value.empty()) other = f.value;
   }
+  if (!mapping) mapping = QueryParam(r, "labels");
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> spec, LabelSpecText(mapping, other));
   if (posture.empty()) {
     return InvalidArgumentError("multipart-invalid", "the form needs a posture field");
   }
@@ -46,16 +66,19 @@ StatusOr<Response> PostForm(Backend& b, const Call& c) {
   }
   // Labels and image stored together or not at all.
   HANDKIN_ASSIGN_OR_RETURN(const Posture stored,
-                           b.PutPostureFiles(c.who(), c.Param("hand"), posture, files, mapping));
+                           b.PutPostureFiles(c.who(), c.Param("hand"), posture, files, spec));
   return Response::Json(200, PostureJson(stored));
 }
 
 RouteHandler PutFile(Backend& b, std::string kind) {
   return [&b, kind = std::move(kind)](const Call& c) -> StatusOr<Response> {
+    HANDKIN_ASSIGN_OR_RETURN(
+        const std::optional<std::string> spec,
+        LabelSpecText(QueryParam(c.request, "labels"), QueryParam(c.request, "other")));
     HANDKIN_ASSIGN_OR_RETURN(const Upload upload, CheckedUpload(c.request));
-    HANDKIN_ASSIGN_OR_RETURN(const Posture posture,
-                             b.PutPostureFile(c.who(), c.Param("hand"), c.Param("posture"), kind,
-                                              upload, QueryParam(c.request, "labels")));
+    HANDKIN_ASSIGN_OR_RETURN(
+        const Posture posture,
+        b.PutPostureFile(c.who(), c.Param("hand"), c.Param("posture"), kind, upload, spec));
     return Response::Json(200, PostureJson(posture));
   };
 }
@@ -67,7 +90,8 @@ void AppendPostureRoutes(Backend& b, RouteTable* table) {
       .method = "PUT",
       .path = "/v1/hands/{hand}/postures/{posture}/labels",
       .summary = "Upload a posture's label map (.nii, .nii.gz, .nrrd, .seg.nrrd) as the raw "
-                 "body; query labels=MC1:1,PP1:2,... overrides the mapping",
+                 "body; query labels=MC1:1,PP1:2,... overrides the mapping, other=background "
+                 "reads values that are no bone (carpals, forearm, skin) as background",
       .body = BodyKind::kFile,
       .handler = PutFile(b, "labels"),
   });

@@ -97,8 +97,7 @@ Report BuildReport(Model model, std::vector<PoseRecord> poses) {
   std::map<Bone, std::vector<std::pair<double, double>>> sigmas;  // (r deg, t mm)
   for (size_t i = 0; i < r.poses.size(); ++i) {
     const PoseRecord& p = r.poses[i];
-    if (p.status != PoseStatus::kDiscarded)
-      sigmas[p.bone].push_back({RadToDeg(p.sigma_r), p.sigma_t});
+    if (p.status != PoseStatus::kDiscarded) sigmas[p.bone].push_back({p.sigma_r_deg, p.sigma_t});
     ReportPose row{i, std::nullopt, std::nullopt};
     if (const auto it = joint_of_child.find(p.bone); it != joint_of_child.end()) {
       row.joint = it->second;

@@ -145,7 +145,7 @@ std::string ReviewTable(const std::vector<PoseRecord>& poses) {
         "<tr><td>{}</td><td>{}</td><td>{}</td><td style='text-align:left'>{}</td><td>{}</td>"
         "<td>{}</td><td>{}</td></tr>",
         p->review_priority, Escape(p->posture), NameOf(p->bone), Escape(reasons), Escape(p->path),
-        Num(RadToDeg(p->sigma_r)), Num(p->sigma_t, 3));
+        Num(p->sigma_r_deg), Num(p->sigma_t, 3));
   }
   return html + "</table>";
 }
@@ -153,7 +153,7 @@ std::string ReviewTable(const std::vector<PoseRecord>& poses) {
 std::string SigmaHistogram(const std::vector<PoseRecord>& poses) {
   std::vector<double> v;
   for (const PoseRecord& p : poses)
-    if (std::isfinite(p.sigma_r)) v.push_back(RadToDeg(p.sigma_r));
+    if (std::isfinite(p.sigma_r_deg)) v.push_back(p.sigma_r_deg);
   const int bins = 20, w = 420, h = 220, bottom = 30;
   const double max = v.empty() ? 1 : std::max(1e-9, *std::max_element(v.begin(), v.end()));
   std::vector<int> count(bins, 0);

@@ -99,6 +99,7 @@ ModelKinematics KinematicsOf(const Model& model) {
       continue;
     }
     k.axes[i] = j.axes;
+    for (JointAxis& a : k.axes[i].axes) a.direction.normalize();
     k.fitted[i] = true;
     for (size_t c = 0; c < j.coordinates.size(); ++c)
       k.coordinates[j.coordinates[c].name] = {j.joint, static_cast<int>(c)};

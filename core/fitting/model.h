@@ -42,7 +42,7 @@ struct ModelJoint {
   bool fitted = false;  // false: too few postures; nothing below is set
   bool pinned = false;
   bool meets_limits = false;
-  JointAxes axes;  // the selected type (axes.type), scanner frame, mm; directions unit
+  JointAxes axes;  // the selected type (axes.type), scanner frame, mm; directions as stored
   std::vector<Coordinate> coordinates;                    // one per DoF of the type
   std::map<std::string, std::vector<double>> angles_deg;  // per posture, per coordinate
   std::map<std::string, PostureError> posture_errors;     // per posture
@@ -100,8 +100,8 @@ struct ModelOptions {
 // The record of a fit of `poses` (its centroids are the model's bones').
 Model ModelOf(const HandFit& fit, const PoseSet& poses, const ModelOptions& options);
 
-// A model read for forward kinematics: every joint's axes (unfitted joints: a hinge that does
-// not move), its coordinates by name, the bones' centroids.
+// A model read for forward kinematics: every joint's axes (directions unit; unfitted joints: a
+// hinge that does not move), its coordinates by name, the bones' centroids.
 struct ModelKinematics {
   std::array<JointAxes, kJointCount> axes;
   std::array<bool, kJointCount> fitted{};

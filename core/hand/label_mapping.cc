@@ -109,4 +109,37 @@ std::string LabelMapping::ToString() const {
   return out;
 }
 
+StatusOr<LabelSpec> LabelSpec::Parse(std::string_view text) {
+  LabelSpec spec;
+  bool seen_other = false;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    const size_t semicolon = std::min(text.find(';', pos), text.size());
+    const std::string_view clause = Trim(text.substr(pos, semicolon - pos));
+    pos = semicolon + 1;
+    if (clause.empty()) continue;
+    if (clause.substr(0, 6) == "other=") {
+      const std::string_view what = Trim(clause.substr(6));
+      if (seen_other || (what != "background" && what != "refuse")) {
+        return MappingError(fmt::format(
+            "'{}': give other=background (values that are no bone read as background) or "
+            "other=refuse, once",
+            clause.substr(0, 64)));
+      }
+      seen_other = true;
+      spec.other_background = what == "background";
+      continue;
+    }
+    if (spec.mapping) return MappingError("a label specification holds one mapping");
+    HANDKIN_ASSIGN_OR_RETURN(spec.mapping, LabelMapping::Parse(clause));
+  }
+  return spec;
+}
+
+std::string LabelSpec::ToString() const {
+  std::string out = mapping ? mapping->ToString() : "";
+  if (other_background) out += out.empty() ? "other=background" : ";other=background";
+  return out;
+}
+
 }  // namespace handkin

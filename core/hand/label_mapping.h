@@ -44,4 +44,25 @@ class LabelMapping {
   std::array<int64_t, kBoneCount> labels_{};  // 0: not mapped
 };
 
+// What an upload says about its label values: the mapping (none: the default, or a
+// .seg.nrrd's segment names) and what becomes of values no bone is mapped to - refused
+// (the default: a typo in a mapping must not silently drop a bone), or read as background
+// because the map holds other structures on purpose (carpals, forearm bones, skin).
+//
+// Text, as the service stores it with a posture: "MC1:1,PP1:2,...", "other=background", or
+// both joined by ';' ("MC1:1,PP1:2;other=background"). The empty text is the default.
+struct LabelSpec {
+  std::optional<LabelMapping> mapping;
+  bool other_background = false;
+
+  // kInvalidArgument "labels-mapping-invalid" for a mapping LabelMapping::Parse refuses or a
+  // clause that is neither a mapping nor other=background|refuse.
+  static StatusOr<LabelSpec> Parse(std::string_view text);
+  // Parse(ToString()) round-trips; "" for the default.
+  std::string ToString() const;
+  bool IsDefault() const { return !mapping && !other_background; }
+
+  friend bool operator==(const LabelSpec&, const LabelSpec&) = default;
+};
+
 }  // namespace handkin

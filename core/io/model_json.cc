@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/geometry/rotation.h"
@@ -115,9 +116,14 @@ Status Invalid(std::string why) {
   return InvalidArgumentError("model-invalid", std::move(why));
 }
 
-// `key` of `j` as a number: absent (or null) leaves `out` as it is.
+// `key` of `j` as a number: absent leaves `out` as it is; null (how a document writes a value
+// that was not finite) is NaN.
 Status ReadNumber(const nlohmann::json& j, const char* key, double* out, std::string_view what) {
-  if (!j.contains(key) || j[key].is_null()) return Status::Ok();
+  if (!j.contains(key)) return Status::Ok();
+  if (j[key].is_null()) {
+    *out = std::numeric_limits<double>::quiet_NaN();
+    return Status::Ok();
+  }
   if (!j[key].is_number()) return Invalid(fmt::format("{}: {} must be a number", what, key));
   *out = j[key].get<double>();
   return Status::Ok();
@@ -189,7 +195,12 @@ StatusOr<Coordinate> CoordinateFromJson(Joint joint, const nlohmann::json& c) {
   if (!c.is_object() || !c.contains("name") || !c["name"].is_string())
     return invalid("needs a name");
   Coordinate out{c["name"].get<std::string>(), MotionRole::kFlexion, {0.0, 0.0}};
-  if (const auto role = MotionRoleFromName(c.value("role", ""))) out.role = *role;
+  if (c.contains("role") && !c["role"].is_null()) {
+    const auto role =
+        c["role"].is_string() ? MotionRoleFromName(c["role"].get<std::string>()) : std::nullopt;
+    if (!role) return invalid("has a role: flexion, abduction or rotation");
+    out.role = *role;
+  }
   if (c.contains("range_deg")) {
     const nlohmann::json& r = c["range_deg"];
     if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number() ||
@@ -231,8 +242,8 @@ Status FittedJointFromJson(const nlohmann::json& j, ModelJoint& out) {
     if (!axis.is_object()) return Invalid(fmt::format("{}: an axis is an object", name));
     HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d d, ReadVector(axis, "direction", name));
     HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d p, ReadVector(axis, "point_mm", name));
-    if (!(d.norm() > 0)) return Invalid(fmt::format("{}: an axis without direction", name));
-    out.axes.axes.push_back({d.normalized(), p});
+    if (!(d.norm() > 1e-9)) return Invalid(fmt::format("{}: an axis without direction", name));
+    out.axes.axes.push_back({d, p});  // as stored; KinematicsOf normalises
   }
   if (static_cast<int>(out.axes.axes.size()) != InfoOf(*type).axes)
     return Invalid(fmt::format("{}: {} axes for a {}", name, out.axes.axes.size(), NameOf(*type)));

@@ -17,11 +17,10 @@
 
 namespace handkin {
 
-// The model record as its document, and back. ModelFromJson(ModelJson(m)) is `m` (axis
-// directions normalised); it reads any document of the shape (docs/schemas/
-// model.schema.json), members the record has not are ignored, and kInvalidArgument
-// "model-invalid" names the first member of another shape. The parts a fit does not always
-// have (limits, frame, candidates, chains, ...) may be absent.
+// The model record as its document, and back. ModelFromJson(ModelJson(m)) is `m`; it reads any
+// document of the shape (docs/schemas/ model.schema.json), members the record has not are ignored,
+// and kInvalidArgument "model-invalid" names the first member of another shape. The parts a fit
+// does not always have (limits, frame, candidates, chains, ...) may be absent.
 nlohmann::json ModelJson(const Model& model);
 StatusOr<Model> ModelFromJson(const nlohmann::json& document);
 

@@ -95,7 +95,7 @@ StatusOr<RefinementSummary> RefinementFromJson(const nlohmann::json& r) {
 
 nlohmann::json PoseRecordJson(const PoseRecord& p) {
   nlohmann::json j = BonePoseJson(p.posture, p.bone, p.motion, p.centroid);
-  j["sigma_r_deg"] = RadToDeg(p.sigma_r);
+  j["sigma_r_deg"] = p.sigma_r_deg;
   j["sigma_t_mm"] = p.sigma_t;
   j["repeats"] = p.repeats;
   nlohmann::json clusters = nlohmann::json::array();
@@ -134,13 +134,12 @@ StatusOr<PoseRecord> PoseRecordFromJson(const nlohmann::json& j) {
   if (!bone) return Invalid(fmt::format("unknown bone '{}'", j["bone"].get<std::string>()));
   p.bone = *bone;
   HANDKIN_ASSIGN_OR_RETURN(p.motion, AsPose(MotionFromBonePoseJson(j)));
-  HANDKIN_ASSIGN_OR_RETURN(p.centroid, AsPose(Vector3FromJson(j["centroid_mm"])));
-  double sigma_r_deg = 0;
-  HANDKIN_RETURN_IF_ERROR(Read(j, "sigma_r_deg", &sigma_r_deg));
+  HANDKIN_ASSIGN_OR_RETURN(p.centroid,
+                           AsPose(Vector3FromJson(j.value("centroid_mm", nlohmann::json()))));
+  HANDKIN_RETURN_IF_ERROR(Read(j, "sigma_r_deg", &p.sigma_r_deg));
   HANDKIN_RETURN_IF_ERROR(Read(j, "sigma_t_mm", &p.sigma_t));
-  if (!(sigma_r_deg >= 0) || !(p.sigma_t >= 0))
+  if (!(p.sigma_r_deg >= 0) || !(p.sigma_t >= 0))
     return Invalid("sigma_r_deg and sigma_t_mm must be non-negative");
-  p.sigma_r = DegToRad(sigma_r_deg);
   HANDKIN_RETURN_IF_ERROR(Read(j, "repeats", &p.repeats));
   if (j.contains("clusters") && !j["clusters"].is_null()) {
     if (!j["clusters"].is_array()) return Invalid("clusters is a list");
@@ -185,6 +184,27 @@ StatusOr<PoseReview> PoseReviewFromJson(const nlohmann::json& review) {
   if (!review.contains("cluster") || !review["cluster"].is_number_integer())
     return invalid(R"(a review is {"cluster": k} or {"discard": true|false})");
   out.cluster = review["cluster"].get<int64_t>();
+  return out;
+}
+
+StatusOr<nlohmann::json> ReviewPoseDocument(const nlohmann::json& stored,
+                                            const PoseReview& review) {
+  HANDKIN_ASSIGN_OR_RETURN(const PoseRecord pose, PoseRecordFromJson(stored));
+  HANDKIN_ASSIGN_OR_RETURN(const PoseRecord reviewed, ReviewPose(pose, review));
+  nlohmann::json out = stored;
+  out["status"] = std::string(NameOf(reviewed.status));
+  out["flags"] = reviewed.flags;
+  out["review_priority"] = reviewed.review_priority;
+  if (review.cluster) {
+    const nlohmann::json geometry =
+        BonePoseJson(reviewed.posture, reviewed.bone, reviewed.motion, reviewed.centroid);
+    for (const char* key : {"rotation", "quaternion", "translation_mm"}) out[key] = geometry[key];
+    const nlohmann::json& c = stored["clusters"][static_cast<size_t>(*review.cluster)];
+    for (const char* key : {"sigma_r_deg", "sigma_t_mm"})
+      if (c.contains(key)) out[key] = c[key];
+    out["chosen_cluster"] = reviewed.chosen_cluster;
+    out["refined"] = reviewed.refined;
+  }
   return out;
 }
 

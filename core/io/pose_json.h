@@ -25,4 +25,10 @@ StatusOr<PoseRecord> PoseRecordFromJson(const nlohmann::json& document);
 // {"cluster": k} or {"discard": true|false}; kInvalidArgument "review-invalid" otherwise.
 StatusOr<PoseReview> PoseReviewFromJson(const nlohmann::json& review);
 
+// A stored pose document after a review: decoded and reviewed as a record (ReviewPose's
+// rules), then only what the review changes written into the stored document - status,
+// flags, review priority and, for a chosen cluster, the geometry, its sigmas (as the cluster
+// has them), chosen_cluster and refined - so every other member stays as registration wrote it.
+StatusOr<nlohmann::json> ReviewPoseDocument(const nlohmann::json& stored, const PoseReview& review);
+
 }  // namespace handkin

@@ -32,6 +32,7 @@ Source Residuals(const Model& model) {
   for (const ModelJoint& j : model.joints) {
     if (!j.fitted || IsPalmJoint(j.joint)) continue;
     for (const auto& [posture, e] : j.posture_errors) {
+      if (!std::isfinite(e.rot_deg) || !std::isfinite(e.trans_mm)) continue;
       s.joints.rot.push_back(e.rot_deg);
       s.joints.trans.push_back(e.trans_mm);
       s.per_joint[j.joint].rot.push_back(e.rot_deg);
@@ -42,6 +43,7 @@ Source Residuals(const Model& model) {
     for (const ModelChain& c : *model.chains)
       for (const ModelChainPosture& p : c.postures)
         for (const BoneResidual& r : p.residuals) {
+          if (!std::isfinite(r.rot_deg) || !std::isfinite(r.trans_mm)) continue;
           s.fingers.rot.push_back(r.rot_deg);
           s.fingers.trans.push_back(r.trans_mm);
         }
@@ -126,8 +128,9 @@ StatusOr<Comparison> CompareModels(const Model& mri_model, const Model& mocap_mo
 
 namespace {
 
+// "-" for what is not a number; infinities (a t of identical samples) as fmt writes them.
 std::string Fixed(double v, int digits) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "-";
+  return std::isnan(v) ? "-" : fmt::format("{:.{}f}", v, digits);
 }
 
 // p-values span many decades: 0.079, 0.0012, 3.4e-09.

@@ -18,7 +18,7 @@ PoseRecord PoseRecordOf(const BonePoseEstimate& e) {
   r.bone = e.bone;
   r.motion = e.motion;
   r.centroid = e.centroid;
-  r.sigma_r = e.sigma_r;
+  r.sigma_r_deg = RadToDeg(e.sigma_r);
   r.sigma_t = e.sigma_t;
   r.repeats = e.repeats;
   r.clusters = e.clusters;
@@ -69,7 +69,7 @@ StatusOr<PoseRecord> ReviewPose(const PoseRecord& pose, const PoseReview& review
     return invalid(fmt::format("cluster {} does not exist for this pose", k));
   const PoseCluster& c = pose.clusters[static_cast<size_t>(k)];
   out.motion = RigidTransform::FromCentroidDisplacement(c.rotation, c.displacement, pose.centroid);
-  out.sigma_r = c.sigma_r;
+  out.sigma_r_deg = RadToDeg(c.sigma_r);
   out.sigma_t = c.sigma_t;
   out.chosen_cluster = static_cast<int>(k);
   out.status = PoseStatus::kReviewed;

@@ -28,8 +28,9 @@ struct PoseRecord {
   Bone bone = Bone::kMC2;
   RigidTransform motion;                               // reference -> posture
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // of the reference points (mm)
-  double sigma_r = 0;                                  // radians, eq. 5
-  double sigma_t = 0;                                  // mm, eq. 6
+  // In the document's units, as stored (eqs. 5, 6): a report shows what registration wrote.
+  double sigma_r_deg = 0;
+  double sigma_t = 0;  // mm
   int repeats = 0;
   std::vector<PoseCluster> clusters;  // largest first
   int chosen_cluster = -1;
@@ -55,9 +56,9 @@ struct PoseReview {
 };
 
 // The pose after the review: flagged "reviewed" or "discarded-by-review" once, review
-// priority 0. kInvalidArgument "review-invalid" for a cluster that does not exist, or for
-// taking back a pose registration found no motion for (no-points, no-estimate,
-// cluster-too-small: only a cluster can give it one).
+// priority 0; a chosen cluster's mean and sigmas become the pose's. kInvalidArgument
+// "review-invalid" for a cluster that does not exist, or for taking back a pose registration found
+// no motion for (no-points, no-estimate, cluster-too-small: only a cluster can give it one).
 StatusOr<PoseRecord> ReviewPose(const PoseRecord& pose, const PoseReview& review);
 
 }  // namespace handkin

@@ -142,6 +142,12 @@ struct LabelReadOptions {
   // False: every check and the voxel counts, but no bone_codes (validating an upload).
   bool keep_codes = true;
   VolumeLimits limits;
+
+  // The upload's mapping and its choice for other values.
+  void Use(const LabelSpec& spec) {
+    mapping = spec.mapping;
+    allow_unknown_labels = spec.other_background;
+  }
 };
 
 StatusOr<VolumeHeader> ReadVolumeHeader(const std::string& path, const VolumeLimits& limits = {});

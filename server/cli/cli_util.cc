@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
 
+#include "core/hand/label_table.h"
 #include "server/cli/commands.h"
 
 namespace handkin::cli {
@@ -21,12 +23,54 @@ int ReportError(const Status& status) {
   return 1;
 }
 
-StatusOr<LabelReadOptions> LabelReadOptionsFrom(const std::string& labels) {
+void AddLabelOptions(CLI::App* command, LabelArgs* args) {
+  command->add_option("--labels", args->labels,
+                      "label mapping that replaces the default, e.g. MC1:1,PP1:2,...");
+  command
+      ->add_option("--other", args->other,
+                   "label values that stand for no bone (carpals, forearm, skin): background "
+                   "reads them as background, refuse (default) stops")
+      ->check(CLI::IsMember({"background", "refuse"}));
+  command->add_option("--label-table", args->label_table,
+                      "an ITK-SNAP, 3D Slicer or FreeSurfer label table naming the labels");
+}
+
+namespace {
+
+StatusOr<LabelSpec> SpecFromTable(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return NotFoundError("label-table-unreadable", fmt::format("cannot open {}", path));
+  std::string text(kMaxLabelTableBytes + 1, '\0');
+  f.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<size_t>(f.gcount()));
+  HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, ParseLabelTable(text));
+  HANDKIN_ASSIGN_OR_RETURN(const LabelTableMatch match, MatchLabelTable(table));
+  fmt::print(stderr, "{} ({}): {} bones, {} other structures\n", path, table.format,
+             match.bones.size(), match.others.size());
+  for (const auto& b : match.bones)
+    fmt::print(stderr, "  {:>6}  {:<5} <- '{}'\n", b.value, NameOf(b.bone), b.name);
+  for (const auto& o : match.others)
+    fmt::print(stderr, "  {:>6}  other <- '{}' ({})\n", o.value, o.name, o.why);
+  return match.spec;
+}
+
+}  // namespace
+
+StatusOr<LabelReadOptions> LabelReadOptionsFrom(const LabelArgs& args) {
   LabelReadOptions read;
   read.require_all_bones = false;
-  if (!labels.empty()) {
-    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(labels));
+  LabelSpec spec;
+  if (!args.label_table.empty()) {
+    if (!args.labels.empty()) {
+      return InvalidArgumentError("labels-mapping-invalid",
+                                  "give --labels or --label-table, not both");
+    }
+    HANDKIN_ASSIGN_OR_RETURN(spec, SpecFromTable(args.label_table));
+  } else if (!args.labels.empty()) {
+    HANDKIN_ASSIGN_OR_RETURN(spec.mapping, LabelMapping::Parse(args.labels));
   }
+  if (args.other == "background") spec.other_background = true;
+  read.Use(spec);
   return read;
 }
 

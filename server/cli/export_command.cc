@@ -18,7 +18,7 @@ namespace {
 struct ExportArgs {
   std::string model;
   std::string reference;
-  std::string labels;  // mapping override
+  LabelArgs labels;
   std::string out = "hand_osim.zip";
   std::string name = "handkin_hand";
   int max_triangles = BoneMeshOptions{}.max_triangles;
@@ -43,8 +43,11 @@ int RunExport(const ExportArgs& a) {
   options.mesh.max_triangles = a.max_triangles;
   const StatusOr<Model> decoded = ModelFromJson(model);
   if (!decoded.ok()) return ReportError(decoded.status().WithContext(a.model));
-  options.credits = fmt::format("handkin model {} of hand {}", decoded->id.value_or("-"),
-                                decoded->hand.value_or("-"));
+  const auto quoted = [](const std::optional<std::string>& s) {
+    return s ? nlohmann::json(*s).dump() : std::string("null");
+  };
+  options.credits =
+      fmt::format("handkin model {} of hand {}", quoted(decoded->id), quoted(decoded->hand));
   options.progress = [&](int done, int total, std::string_view message) {
     progress.Update(done, total, message);
   };
@@ -67,8 +70,7 @@ void RegisterExportCommand(CLI::App& app) {
   cmd->add_option("--reference", a->reference,
                   "label map of the reference posture (NIfTI or NRRD): meshes and masses")
       ->required();
-  cmd->add_option("--labels", a->labels,
-                  "label mapping replacing the default, e.g. MC1:1,PP1:2,...");
+  AddLabelOptions(cmd, &a->labels);
   cmd->add_option("--out", a->out, "the zip to write")->capture_default_str();
   cmd->add_option("--name", a->name, "model name, and its folder in the zip")
       ->capture_default_str();

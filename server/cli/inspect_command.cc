@@ -12,7 +12,7 @@ namespace {
 
 struct InspectArgs {
   std::string path;
-  std::string labels;  // mapping override
+  LabelArgs labels;
   std::string image;
   bool grey = false;
   bool allow_unknown = false;
@@ -56,14 +56,10 @@ int RunInspect(const InspectArgs& args) {
     out["values"] = {{"min", lo}, {"max", hi}, {"mean", mean}};
     text += fmt::format("  grey values {:.4g} .. {:.4g}, mean {:.4g}\n", lo, hi, mean);
   } else {
-    LabelReadOptions options;
-    options.allow_unknown_labels = args.allow_unknown;
-    options.require_all_bones = false;
-    if (!args.labels.empty()) {
-      auto mapping = LabelMapping::Parse(args.labels);
-      if (!mapping.ok()) return ReportError(mapping.status());
-      options.mapping = *mapping;
-    }
+    StatusOr<LabelReadOptions> read = LabelReadOptionsFrom(args.labels);
+    if (!read.ok()) return ReportError(read.status());
+    LabelReadOptions options = *read;
+    if (args.allow_unknown) options.allow_unknown_labels = true;  // = --other background
     auto labels = ReadLabelVolume(args.path, options);
     if (!labels.ok()) return ReportError(labels.status());
     nlohmann::json bones = nlohmann::json::object();
@@ -105,12 +101,10 @@ void RegisterInspectCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "inspect", "Read a volume (NIfTI, NRRD, .seg.nrrd) and show its grid, orientation and bones");
   cmd->add_option("FILE", args->path, "the volume file")->required();
-  cmd->add_option("--labels", args->labels,
-                  "label mapping that replaces the default, e.g. MC1:1,PP1:2,...");
+  AddLabelOptions(cmd, &args->labels);
   cmd->add_option("--image", args->image, "check that this grey image lies on the same grid");
   cmd->add_flag("--grey", args->grey, "read FILE as a grey-value image instead of a label map");
-  cmd->add_flag("--allow-unknown", args->allow_unknown,
-                "read label values that stand for no bone as background");
+  cmd->add_flag("--allow-unknown", args->allow_unknown, "the same as --other background");
   cmd->add_flag("--json", args->json, "print JSON");
   cmd->callback([args] { ExitCode() = RunInspect(*args); });
 }

@@ -18,7 +18,8 @@ namespace handkin::cli {
 namespace {
 
 struct RegisterArgs {
-  std::string ref_labels, posture_labels, ref_image, image, bones, labels, posture;
+  std::string ref_labels, posture_labels, ref_image, image, bones, posture;
+  LabelArgs labels;
   int repeats = 100;
   uint64_t seed = 1;
   bool no_refine = false;
@@ -101,8 +102,7 @@ void RegisterRegisterCommand(CLI::App& app) {
   cmd->add_option("--ref-image", a->ref_image, "the reference posture's grey image (same grid)");
   cmd->add_option("--image", a->image, "the posture's grey image (same grid)");
   cmd->add_option("--bones", a->bones, "only these bones, e.g. MC2,PP2");
-  cmd->add_option("--labels", a->labels,
-                  "label mapping replacing the default, e.g. MC1:1,PP1:2,...");
+  AddLabelOptions(cmd, &a->labels);
   cmd->add_option("--posture", a->posture,
                   "the posture's name in the output (default: from the file name)");
   cmd->add_option("--repeats", a->repeats, "estimates per bone (paper: 100)")

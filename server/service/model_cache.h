@@ -1,16 +1,15 @@
 // Stored models, decoded once: a model document is parsed and checked (ModelFromJson) the
 // first time it is used and kept, so that forward kinematics (POST /v1/models/{id}/pose, a
 // page moving a slider calls it many times a second), the report and the comparison do not
-// decode it per request. A model row is written once per fit job (a job run again writes its
-// row again): entries are keyed by the row's id and creation time, so a rewritten row is
-// decoded afresh. Bounded; safe from any thread.
+// decode it per request. A fit job run again writes its row again (same id, same creation
+// time): an entry is used only while the row's document is the one it was decoded from, so
+// a rewritten row is decoded afresh. Bounded; safe from any thread.
 #pragma once
 
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
-#include <utility>
 
 #include "api/records.h"
 #include "core/fitting/model.h"
@@ -27,10 +26,14 @@ class ModelCache {
   StatusOr<std::shared_ptr<const Model>> Decode(const ModelRow& row);
 
  private:
-  using Key = std::pair<std::string, double>;  // id, created_at
+  struct Entry {
+    std::string document;  // what was decoded
+    std::shared_ptr<const Model> model;
+    uint64_t last_use = 0;
+  };
   const size_t capacity_;
   std::mutex mutex_;
-  std::map<Key, std::pair<uint64_t, std::shared_ptr<const Model>>> entries_;  // last use, model
+  std::map<std::string, Entry> entries_;  // by model id
   uint64_t clock_ = 0;
 };
 

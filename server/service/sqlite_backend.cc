@@ -1,6 +1,7 @@
 #include "server/service/sqlite_backend.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cctype>
@@ -233,10 +234,10 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
   const VolumeLimits limits = UploadLimits();
   const std::string name = "the uploaded " + kind;
   const auto hide = [&](const Status& st) { return HidePath(st, upload.path, name); };
+  LabelSpec spec;
   if (kind == "labels" && labels) {
-    auto m = LabelMapping::Parse(*labels);
-    if (!m.ok()) return m.status();
-    out.mapping_text = m->ToString();
+    HANDKIN_ASSIGN_OR_RETURN(spec, LabelSpec::Parse(*labels));
+    if (!spec.IsDefault()) out.mapping_text = spec.ToString();
   }
   if (upload.size > options_.full_validation_limit_bytes) {
     // Too large to read whole here: the header's checks now, the voxels' at registration.
@@ -253,7 +254,7 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
     read.require_all_bones = false;
     read.keep_codes = false;  // the counts are what the posture shows
     read.limits = limits;
-    if (labels) read.mapping = LabelMapping::Parse(*labels).value();
+    read.Use(spec);
     auto volume = ReadLabelVolume(upload.path, read);
     if (!volume.ok()) return hide(volume.status());
     out.grid = volume->grid;
@@ -273,6 +274,13 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
           "the label map holds no voxel of any bone; is it the right file and mapping?");
     }
     out.ingest = {{"grid", ToJson(out.grid)}, {"bones", bones}, {"problems", problems}};
+    // Other structures the upload said the map holds (other=background), and their size.
+    if (spec.other_background) {
+      nlohmann::json others = nlohmann::json::array();
+      for (const auto& [value, voxels] : volume->unknown_labels)
+        others.push_back({{"value", value}, {"voxels", voxels}});
+      out.ingest["other_labels"] = std::move(others);
+    }
   } else {
     auto grid = CheckGreyVolume(upload.path, limits);
     if (!grid.ok()) return hide(grid.status());
@@ -491,9 +499,11 @@ StatusOr<api::Paged<nlohmann::json>> SqliteBackend::ListPoses(const api::Princip
   return Paginate(std::move(poses), page, offset);
 }
 
-StatusOr<PoseRecord> SqliteBackend::ReviewPose(const api::Principal& who, const std::string& hand,
-                                               const std::string& posture, const std::string& bone,
-                                               const PoseReview& review) {
+StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
+                                                   const std::string& hand,
+                                                   const std::string& posture,
+                                                   const std::string& bone,
+                                                   const PoseReview& review) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
@@ -504,9 +514,8 @@ StatusOr<PoseRecord> SqliteBackend::ReviewPose(const api::Principal& who, const 
   HANDKIN_ASSIGN_OR_RETURN(PoseRow row,
                            poses.Get(hand, posture, b ? std::string(NameOf(*b)) : bone));
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json stored, ParseJson(row.document));
-  HANDKIN_ASSIGN_OR_RETURN(const PoseRecord pose, PoseRecordFromJson(stored));
-  HANDKIN_ASSIGN_OR_RETURN(PoseRecord updated, handkin::ReviewPose(pose, review));
-  row.document = DumpJson(PoseRecordJson(updated));
+  HANDKIN_ASSIGN_OR_RETURN(nlohmann::json updated, ReviewPoseDocument(stored, review));
+  row.document = DumpJson(updated);
   HANDKIN_RETURN_IF_ERROR(poses.Update(hand, row, WallClock()));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return updated;
@@ -640,7 +649,13 @@ StatusOr<nlohmann::json> SqliteBackend::GetModel(const api::Principal& who,
 StatusOr<std::shared_ptr<const Model>> SqliteBackend::VisibleModel(const api::Principal& who,
                                                                    const std::string& model) {
   HANDKIN_ASSIGN_OR_RETURN(const ModelRow row, VisibleModelRow(who, model));
-  return models_.Decode(row);
+  StatusOr<std::shared_ptr<const Model>> decoded = models_.Decode(row);
+  // The store's document, not the client's: not a bad request.
+  if (!decoded.ok()) {
+    return InternalError(
+        fmt::format("stored model {} cannot be read: {}", model, decoded.status().message()));
+  }
+  return decoded;
 }
 
 namespace {
@@ -672,9 +687,17 @@ StatusOr<Report> SqliteBackend::GetReport(const api::Principal& who, const std::
   std::vector<PoseRecord> poses;
   poses.reserve(rows.size());
   for (const PoseRow& r : rows) {
-    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json document, ParseJson(r.document));
-    HANDKIN_ASSIGN_OR_RETURN(PoseRecord pose, PoseRecordFromJson(document));
-    poses.push_back(std::move(pose));
+    // A stored pose that cannot be read (written by another version, damaged) is left out of
+    // the report, not the report refused.
+    StatusOr<nlohmann::json> document = ParseJson(r.document);
+    StatusOr<PoseRecord> pose =
+        document.ok() ? PoseRecordFromJson(*document) : StatusOr<PoseRecord>(document.status());
+    if (!pose.ok()) {
+      spdlog::warn("report of model {}: pose {}/{} left out: {}", model, r.posture, r.bone,
+                   pose.status().ToString());
+      continue;
+    }
+    poses.push_back(std::move(*pose));
   }
   Report report = BuildReport(*m, std::move(poses));
   if (mocap_model) {
@@ -740,7 +763,8 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   read.require_all_bones = false;
   read.limits = UploadLimits();  // a stored file came from a client
   if (posture->label_mapping) {
-    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*posture->label_mapping));
+    HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*posture->label_mapping));
+    read.Use(spec);
   }
   const std::string labels_sha256 = posture->labels->sha256;
   // Kept per model and reference label map: a label map uploaded again makes a new bundle.

@@ -79,9 +79,9 @@ class SqliteBackend : public api::Backend {
                                   const nlohmann::json& body) override;
   StatusOr<api::Paged<nlohmann::json>> ListPoses(const api::Principal& who, const std::string& hand,
                                                  const api::Page& page) override;
-  StatusOr<PoseRecord> ReviewPose(const api::Principal& who, const std::string& hand,
-                                  const std::string& posture, const std::string& bone,
-                                  const PoseReview& review) override;
+  StatusOr<nlohmann::json> ReviewPose(const api::Principal& who, const std::string& hand,
+                                      const std::string& posture, const std::string& bone,
+                                      const PoseReview& review) override;
   StatusOr<Job> StartFit(const api::Principal& who, const std::string& hand,
                          const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;

@@ -1331,6 +1331,16 @@ std::vector<Row> BadInputTable::BadRows() const {
       // reason from core/volume/volume_reader.cc (ReadLabelVolume)
       {.name = "a label value that is no bone", .method = "PUT", .target = labels08,
        .body = LabelsNii(d16, 200), .status = 400, .reason = "labels-unknown"},
+      // only other structures: no bone left (reason from server/service/sqlite_backend.cc)
+      {.name = "a label value that is no bone, other=background", .method = "PUT",
+       .target = labels08 + "?other=background", .body = LabelsNii(d16, 200), .status = 400,
+       .reason = "labels-missing"},
+      // reasons from api/routes/posture_routes.cc (LabelSpecText), core/hand/label_mapping.cc
+      {.name = "other=yes", .method = "PUT", .target = labels08 + "?other=yes",
+       .body = LabelsNii(d16), .status = 400, .reason = "query-invalid"},
+      {.name = "other twice in labels", .method = "PUT",
+       .target = labels08 + "?labels=other%3Dbackground&other=refuse", .body = LabelsNii(d16),
+       .status = 400, .reason = "labels-mapping-invalid"},
       {.name = "a Slicer segment named 0xFF 0xFE", .method = "PUT", .target = labels08,
        .body = Nrrd(segments_8 + "Segment0_Name:=\xff\xfe\nSegment0_LabelValue:=1\n",
                     Raw(LabelValues<uint8_t>({8, 8, 8}, 1))),
@@ -1684,6 +1694,43 @@ TEST_F(BadInput, DeletingAHandRemovesItsFiles) {
   EXPECT_EQ(LabelsSha256(still.Json()), shared_sha) << still.body;
   // The same bytes once more, to a new posture of the kept hand: the store still has them.
   EXPECT_EQ(put(kept, "p01", shared), shared_sha);
+}
+
+// A label map that also holds another structure (a carpal, value 25): refused unless the
+// upload says other=background; then stored, the bone read, the other value and its voxels
+// shown on the posture - and the choice kept with it for every later read.
+TEST_F(BadInput, OtherStructuresAreReadAsBackgroundWhenTheUploadSaysSo) {
+  StartServer();
+  const std::string hand = CreateHand(alice_, "with a carpal");
+  ASSERT_FALSE(hand.empty());
+  const std::array<int, 3> d = {20, 18, 16};
+  std::vector<uint8_t> values = LabelValues<uint8_t>(d, 4);            // MC2, 125 voxels
+  for (size_t i = 0; i < 10; ++i) values[values.size() - 1 - i] = 25;  // a carpal, 10 voxels
+  const std::string bytes = Nifti1(d, kUInt8, 8, Raw(values));
+  const std::string target = "/v1/hands/" + hand + "/postures/p00/labels";
+  const Answer strict = Upload(target, alice_, bytes);
+  EXPECT_EQ(strict.status, 400) << strict.body;
+  EXPECT_EQ(strict.Json().value("reason", ""), "labels-unknown") << strict.body;
+  EXPECT_EQ(Call("GET", "/v1/hands/" + hand + "/postures/p00", alice_).status, 404)
+      << "a refused upload stores nothing";
+
+  const Answer allowed = Upload(target + "?other=background", alice_, bytes);
+  ASSERT_EQ(allowed.status, 200) << allowed.body;
+  const nlohmann::json posture = allowed.Json();
+  EXPECT_EQ(posture["label_mapping"], "other=background") << posture.dump();
+  EXPECT_EQ(posture["ingest"]["bones"]["MC2"], 125) << posture.dump();
+  ASSERT_EQ(posture["ingest"]["other_labels"].size(), 1u) << posture.dump();
+  EXPECT_EQ(posture["ingest"]["other_labels"][0]["value"], 25);
+  EXPECT_EQ(posture["ingest"]["other_labels"][0]["voxels"], 10);
+  // The ingest job reads the stored map again, with the same choice: it succeeds.
+  WaitForJobs(60);
+  const nlohmann::json jobs = Call("GET", "/v1/hands/" + hand + "/postures/p00", alice_).Json();
+  EXPECT_TRUE(jobs["ingest"].contains("points")) << jobs.dump();
+
+  // With a mapping too, and through the web form's field.
+  const Answer mapped = Upload(target + "?labels=MC2:4&other=background", alice_, bytes);
+  ASSERT_EQ(mapped.status, 200) << mapped.body;
+  EXPECT_EQ(mapped.Json()["label_mapping"], "MC2:4;other=background");
 }
 
 }  // namespace

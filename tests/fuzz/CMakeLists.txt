@@ -52,6 +52,9 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/util/random.cc
   ${HANDKIN_ROOT}/core/hand/topology.cc
   ${HANDKIN_ROOT}/core/hand/label_mapping.cc
+  # label tables (label_table_fuzzer)
+  ${HANDKIN_ROOT}/core/hand/bone_names.cc
+  ${HANDKIN_ROOT}/core/hand/label_table.cc
   # volumes (volume_header_fuzzer)
   ${HANDKIN_ROOT}/core/volume/grid.cc
   ${HANDKIN_ROOT}/core/volume/nifti_io.cc
@@ -85,6 +88,7 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/kinematics/motion_role.cc
   ${HANDKIN_ROOT}/core/kinematics/forward_kinematics.cc
   ${HANDKIN_ROOT}/core/fitting/pose_set.cc
+  ${HANDKIN_ROOT}/core/fitting/model.cc
   ${HANDKIN_ROOT}/core/fitting/hand_fit.cc
   ${HANDKIN_ROOT}/core/fitting/axis_conventions.cc
   ${HANDKIN_ROOT}/core/fitting/joint_observations.cc
@@ -100,7 +104,8 @@ target_link_libraries(handkin_fuzz_sources
 
 # handkin_fuzzer(NAME): NAME.cc, whose LLVMFuzzerTestOneInput takes one input.
 set(HANDKIN_FUZZERS
-  volume_header_fuzzer multipart_fuzzer json_request_fuzzer query_path_fuzzer marker_file_fuzzer)
+  volume_header_fuzzer multipart_fuzzer json_request_fuzzer query_path_fuzzer marker_file_fuzzer
+  label_table_fuzzer)
 foreach(fuzzer IN LISTS HANDKIN_FUZZERS)
   add_executable(${fuzzer} ${fuzzer}.cc fuzz_checks.h)
   target_link_libraries(${fuzzer} PRIVATE handkin_fuzz_sources)

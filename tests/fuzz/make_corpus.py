@@ -312,12 +312,38 @@ def marker_seeds():
             "mixed_case_crlf.csv": csv_mm.encode()}
 
 
+def label_table_seeds():
+    """Label tables as ITK-SNAP, 3D Slicer and FreeSurfer write them, and near misses."""
+    itk = ("################################################\n"
+           "# ITK-SnAP Label Description File\n"
+           "# IDX   -R-  -G-  -B-  -A--  VIS MSH  LABEL\n"
+           "################################################\n"
+           '    0     0    0    0        0  0  0    "Clear Label"\n'
+           '    1   255    0    0        1  1  1    "Metacarpal 1"\n'
+           '    2     0  255    0        1  1  1    "Proximal phalanx 1"\n'
+           '    5     0  255  255        1  1  1    "index proximal phalanx"\n'
+           '   25   205  133   63        1  1  1    "Scaphoid"\n')
+    slicer = ("# Color table file hand.ctbl\n0 Background 0 0 0 0\n"
+              "11 Right_Metacarpal_III 128 174 128 255\n12 Right_Prox_Phalanx_III 1 2 3 255\n"
+              "13 Right_Middle_Phalanx_III 1 2 3 255\n30 Right_Capitate 216 101 79 255\n")
+    fs = ("#No. Label Name:                R   G   B   A\n0 Unknown 0 0 0 0\n"
+          "41 Left-Phalanx-proximalis-digiti-V 220 20 10 0\r\n"
+          "42 Left-Phalanx-media-digiti-V 220 20 10 0\r\n45 Left-Sesamoid 1 1 1 0\r\n")
+    return {"itk_snap.txt": itk.encode(), "slicer.ctbl": slicer.encode(),
+            "freesurfer_crlf.txt": fs.encode(),
+            "ambiguous.txt": b"1 Metacarpal\n2 middle phalanx\n",
+            "twice.txt": b"1 PP2\n2 index proximal phalanx\n",
+            "spec.txt": b"MC1:7,PP1:8;other=background",
+            "unterminated.txt": b'1 "PP2\n'}
+
+
 CORPORA = {
     "volume_header_fuzzer": volume_seeds,
     "multipart_fuzzer": multipart_seeds,
     "json_request_fuzzer": json_seeds,
     "query_path_fuzzer": query_seeds,
     "marker_file_fuzzer": marker_seeds,
+    "label_table_fuzzer": label_table_seeds,
 }
 
 

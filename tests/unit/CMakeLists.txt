@@ -7,7 +7,8 @@ handkin_test(core_geometry_test unit
 
 handkin_test(core_hand_test unit
   hand/topology_test.cc
-  hand/label_mapping_test.cc)
+  hand/label_mapping_test.cc
+  hand/label_table_test.cc)
 
 handkin_test(core_util_test unit
   util/status_test.cc

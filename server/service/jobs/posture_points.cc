@@ -43,7 +43,8 @@ StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLi
   read.require_all_bones = false;
   read.limits = limits;
   if (p.mapping) {
-    HANDKIN_ASSIGN_OR_RETURN(read.mapping, LabelMapping::Parse(*p.mapping));
+    HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*p.mapping));
+    read.Use(spec);
   }
   HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> points,
                            ReadBonePoints(p.labels, p.image, read, {}, pool));

@@ -43,8 +43,8 @@ class FakeBackend final : public api::Backend {
       HANDKIN_NOT_FOUND();
   StatusOr<api::Paged<nlohmann::json>> ListPoses(const api::Principal&, const std::string&,
                                                  const api::Page&) HANDKIN_NOT_FOUND();
-  StatusOr<PoseRecord> ReviewPose(const api::Principal&, const std::string&, const std::string&,
-                                  const std::string&, const PoseReview&) HANDKIN_NOT_FOUND();
+  StatusOr<nlohmann::json> ReviewPose(const api::Principal&, const std::string&, const std::string&,
+                                      const std::string&, const PoseReview&) HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> PutMocap(const api::Principal&, const std::string&, const api::Upload&,
                                     const SegmentPoseOptions&, const nlohmann::json&)
       HANDKIN_NOT_FOUND();

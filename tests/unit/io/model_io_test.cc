@@ -189,12 +189,10 @@ TEST(ModelJson, ForwardKinematicsFromTheJsonReproducesThePoses) {
   EXPECT_FALSE(ModelPoseJson(k, {{"coordinates", {{"XYZ_flexion", 10}}}}).ok());
 }
 
-// A review as the service runs it: the stored document decoded, reviewed, encoded again.
+// A review as the service runs it: the body decoded, the stored document reviewed.
 StatusOr<nlohmann::json> ReviewPose(const nlohmann::json& document, const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(const PoseReview review, PoseReviewFromJson(body));
-  HANDKIN_ASSIGN_OR_RETURN(const PoseRecord pose, PoseRecordFromJson(document));
-  HANDKIN_ASSIGN_OR_RETURN(const PoseRecord reviewed, handkin::ReviewPose(pose, review));
-  return PoseRecordJson(reviewed);
+  return ReviewPoseDocument(document, review);
 }
 
 nlohmann::json FlaggedPose() {
@@ -220,7 +218,7 @@ TEST(PoseReview, ChoosingAnotherClusterMakesItsMeanThePose) {
   const RigidTransform m = MotionFromBonePoseJson(reviewed).value();
   EXPECT_NEAR(RadToDeg(RotationAngle(m.rotation)), 180, 1e-6);
   EXPECT_LT((m.CentroidDisplacement({1, 2, 3}) - Eigen::Vector3d(0.5, 0, 0)).norm(), 1e-9);
-  EXPECT_NEAR(reviewed["sigma_r_deg"].get<double>(), 1.5, 1e-12);
+  EXPECT_EQ(reviewed["sigma_r_deg"], 1.5);  // as the cluster has it
   EXPECT_EQ(reviewed["review_priority"], 0) << "a person has decided";
   // Reviewed again: still one "reviewed" flag.
   const nlohmann::json twice = ReviewPose(reviewed, {{"cluster", 0}}).value();
@@ -246,7 +244,17 @@ TEST(PoseReview, APoseRegistrationFoundNoMotionForCannotBeTakenBack) {
 TEST(PoseReview, DiscardingAndBadReviews) {
   const nlohmann::json discarded = ReviewPose(FlaggedPose(), {{"discard", true}}).value();
   EXPECT_EQ(discarded["status"], "discarded");
-  EXPECT_TRUE(JsonNear(discarded["rotation"], FlaggedPose()["rotation"]));  // the numbers stay
+  // Only what the review decides changes: every other member is as registration wrote it.
+  nlohmann::json unchanged = discarded;
+  const nlohmann::json before = FlaggedPose();
+  for (const char* key : {"status", "flags", "review_priority"}) {
+    if (before.contains(key)) {
+      unchanged[key] = before[key];
+    } else {
+      unchanged.erase(key);
+    }
+  }
+  EXPECT_EQ(unchanged, before);
   PoseSet set;
   ASSERT_TRUE(AddPoseSetJson({{"poses", {discarded}}}, &set).ok());
   EXPECT_TRUE(set.Find("p01", Bone::kPD5)->discarded);

@@ -20,8 +20,9 @@ TEST(ModelCache, ARowIsDecodedOnceAndARowWrittenAgainAfresh) {
   EXPECT_EQ(first->hand, "h1");
   // The same row: the same decoded model, not a second decoding.
   EXPECT_EQ(cache.Decode(Row("m1", 1.0, "h1")).value().get(), first.get());
-  // The fit job ran again and wrote its row again.
-  const auto again = cache.Decode(Row("m1", 2.0, "h2")).value();
+  // The fit job ran again and wrote its row again: the same id and creation time
+  // (ModelStore::Put keeps them), another document.
+  const auto again = cache.Decode(Row("m1", 1.0, "h2")).value();
   EXPECT_NE(again.get(), first.get());
   EXPECT_EQ(again->hand, "h2");
 }
@@ -34,6 +35,12 @@ TEST(ModelCache, ADocumentOfAnotherShapeIsRefusedEveryTime) {
   EXPECT_EQ(cache.Decode(bad).status().reason(), "model-invalid");
   bad.document = "{not json";
   EXPECT_FALSE(cache.Decode(bad).ok());
+}
+
+TEST(ModelCache, WithNoCapacityDecodesEveryTime) {
+  ModelCache cache(0);
+  const auto a = cache.Decode(Row("a", 1, "h")).value();
+  EXPECT_NE(cache.Decode(Row("a", 1, "h")).value().get(), a.get());
 }
 
 TEST(ModelCache, HoldsAtMostItsCapacityDroppingTheLeastRecentlyUsed) {
