@@ -99,6 +99,15 @@ class Backend {
                                             const Upload& upload, const SegmentPoseOptions& options,
                                             const nlohmann::json& params) = 0;
   virtual StatusOr<nlohmann::json> GetMocap(const Principal& who, const std::string& hand) = 0;
+  // The hand's label table (core/hand/label_table.h: ITK-SNAP, Slicer, FreeSurfer), matched
+  // to the bones; without one, back to the default. Every posture upload that names no
+  // mapping uses it, and the hand's postures are read again with it (and ingested again;
+  // their poses go): a posture that cannot be read with it refuses the table
+  // (kFailedPrecondition "label-table-conflict") and nothing changes. Answers {label_mapping,
+  // label_table: {format, bones: [{value, name, bone}], others: [{value, name, why}]},
+  // reingested_postures}.
+  virtual StatusOr<nlohmann::json> SetLabelTable(const Principal& who, const std::string& hand,
+                                                 const std::optional<Upload>& table) = 0;
   // {"source": "mri" (default) | "mocap", ...FitOptionsFromJson's fields}; a MoCap fit uses
   // the preset "mocap" unless told otherwise.
   virtual StatusOr<Job> StartFit(const Principal& who, const std::string& hand,

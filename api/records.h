@@ -25,6 +25,10 @@ struct Hand {
   std::string description;
   std::optional<std::string> reference_posture;
   double created_at = 0;  // Unix seconds
+  // The label specification every posture upload that gives none uses ("MC1:101,...;
+  // other=background"), and the label table it came from with its matches (JSON).
+  std::optional<std::string> label_spec;
+  std::optional<std::string> label_table;
 };
 
 struct NewHand {

@@ -19,7 +19,11 @@ nlohmann::json HandJson(const Hand& h) {
           {"description", h.description},
           {"reference_posture",
            h.reference_posture ? nlohmann::json(*h.reference_posture) : nlohmann::json(nullptr)},
-          {"created_at", h.created_at}};
+          {"created_at", h.created_at},
+          {"label_mapping", h.label_spec ? nlohmann::json(*h.label_spec) : nlohmann::json(nullptr)},
+          // Stored by the service from a table it matched; shown as it was answered.
+          {"label_table", h.label_table ? nlohmann::json::parse(*h.label_table, nullptr, false)
+                                        : nlohmann::json(nullptr)}};
 }
 
 StatusOr<NewHand> NewHandFromJson(const nlohmann::json& body) {

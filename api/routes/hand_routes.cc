@@ -1,4 +1,4 @@
-// /v1/hands: create, list, read and delete a hand.
+// /v1/hands: create, list, read and delete a hand; its label table.
 #include "api/json/record_json.h"
 #include "api/routes/route_helpers.h"
 #include "api/routes/route_table.h"
@@ -48,6 +48,34 @@ void AppendHandRoutes(Backend& b, RouteTable* table) {
         Response r;
         r.status = 204;
         return r;
+      },
+  });
+  table->push_back({
+      .method = "PUT",
+      .path = "/v1/hands/{hand}/label-table",
+      .summary = "The hand's label table (ITK-SNAP label description, 3D Slicer colour table or "
+                 "FreeSurfer lookup table) as the raw body, at most 1 MiB: its names matched to "
+                 "the bones and shown back; every upload without labels= uses it, and the "
+                 "hand's postures are read and ingested again with it",
+      .body = BodyKind::kFile,
+      .offload = true,
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const Upload upload, CheckedUpload(c.request));
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json answer,
+                                 b.SetLabelTable(c.who(), c.Param("hand"), upload));
+        return Response::Json(200, answer);
+      },
+  });
+  table->push_back({
+      .method = "DELETE",
+      .path = "/v1/hands/{hand}/label-table",
+      .summary = "Back to the default labels (MC1=1 ... PD5=19, other values refused); the "
+                 "hand's postures are read and ingested again",
+      .offload = true,
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json answer,
+                                 b.SetLabelTable(c.who(), c.Param("hand"), std::nullopt));
+        return Response::Json(200, answer);
       },
   });
 }

@@ -14,6 +14,7 @@
 #include "api/requests.h"
 #include "core/export/osim_bundle.h"
 #include "core/export/report.h"
+#include "core/hand/label_table.h"
 #include "core/io/json_geometry.h"
 #include "core/io/json_parse.h"
 #include "core/io/model_json.h"
@@ -217,6 +218,47 @@ void SqliteBackend::RemoveStaleExports(Database& db) {
   }
 }
 
+namespace {
+
+// A label map read as the pipeline will, with `spec`: its grid and the posture's ingest
+// summary (bones and voxel counts, problems, the other structures an upload allowed).
+StatusOr<std::pair<Grid, nlohmann::json>> SummarizeLabels(const std::string& path,
+                                                          const LabelSpec& spec,
+                                                          const VolumeLimits& limits) {
+  LabelReadOptions read;
+  read.require_all_bones = false;
+  read.keep_codes = false;  // the counts are what the posture shows
+  read.limits = limits;
+  read.Use(spec);
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume volume, ReadLabelVolume(path, read));
+  nlohmann::json bones = nlohmann::json::object();
+  nlohmann::json problems = nlohmann::json::array();
+  for (const BoneInfo& b : AllBones()) {
+    const int64_t n = volume.voxel_counts[Index(b.bone)];
+    if (n > 0) {
+      bones[std::string(b.name)] = n;
+    } else {
+      problems.push_back(fmt::format("{} has no voxels", b.name));
+    }
+  }
+  if (bones.empty()) {
+    return InvalidArgumentError(
+        "labels-missing",
+        "the label map holds no voxel of any bone; is it the right file and mapping?");
+  }
+  nlohmann::json ingest = {{"grid", ToJson(volume.grid)}, {"bones", bones}, {"problems", problems}};
+  // Other structures the upload said the map holds (other=background), and their size.
+  if (spec.other_background) {
+    nlohmann::json others = nlohmann::json::array();
+    for (const auto& [value, voxels] : volume.unknown_labels)
+      others.push_back({{"value", value}, {"voxels", voxels}});
+    ingest["other_labels"] = std::move(others);
+  }
+  return std::pair<Grid, nlohmann::json>(volume.grid, std::move(ingest));
+}
+
+}  // namespace
+
 StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
     const api::PostureUpload& file, const std::optional<std::string>& labels) {
   const std::string& kind = file.kind;
@@ -250,37 +292,10 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
                     {"problems", nlohmann::json::array()}};
     }
   } else if (kind == "labels") {
-    LabelReadOptions read;
-    read.require_all_bones = false;
-    read.keep_codes = false;  // the counts are what the posture shows
-    read.limits = limits;
-    read.Use(spec);
-    auto volume = ReadLabelVolume(upload.path, read);
-    if (!volume.ok()) return hide(volume.status());
-    out.grid = volume->grid;
-    nlohmann::json bones = nlohmann::json::object();
-    nlohmann::json problems = nlohmann::json::array();
-    for (const BoneInfo& b : AllBones()) {
-      const int64_t n = volume->voxel_counts[Index(b.bone)];
-      if (n > 0) {
-        bones[std::string(b.name)] = n;
-      } else {
-        problems.push_back(fmt::format("{} has no voxels", b.name));
-      }
-    }
-    if (bones.empty()) {
-      return InvalidArgumentError(
-          "labels-missing",
-          "the label map holds no voxel of any bone; is it the right file and mapping?");
-    }
-    out.ingest = {{"grid", ToJson(out.grid)}, {"bones", bones}, {"problems", problems}};
-    // Other structures the upload said the map holds (other=background), and their size.
-    if (spec.other_background) {
-      nlohmann::json others = nlohmann::json::array();
-      for (const auto& [value, voxels] : volume->unknown_labels)
-        others.push_back({{"value", value}, {"voxels", voxels}});
-      out.ingest["other_labels"] = std::move(others);
-    }
+    auto summary = SummarizeLabels(upload.path, spec, limits);
+    if (!summary.ok()) return hide(summary.status());
+    out.grid = summary->first;
+    out.ingest = std::move(summary->second);
   } else {
     auto grid = CheckGreyVolume(upload.path, limits);
     if (!grid.ok()) return hide(grid.status());
@@ -308,11 +323,13 @@ StatusOr<Posture> SqliteBackend::PutPostureFiles(const api::Principal& who, cons
   HANDKIN_RETURN_IF_ERROR(CheckName("posture", posture));
   if (files.empty()) return InvalidArgumentError("upload-empty", "no labels or image given");
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_ASSIGN_OR_RETURN(const Hand h, VisibleHand(*db, who, hand));
+  // An upload that says nothing of its labels is read as its hand's label table says.
+  const std::optional<std::string> spec = labels ? labels : h.label_spec;
   // Every file checked (the slow part) before anything is stored: all or nothing.
   std::vector<CheckedVolume> checked;
   for (const api::PostureUpload& f : files) {
-    HANDKIN_ASSIGN_OR_RETURN(CheckedVolume c, CheckPostureFile(f, labels));
+    HANDKIN_ASSIGN_OR_RETURN(CheckedVolume c, CheckPostureFile(f, spec));
     for (const CheckedVolume& other : checked) {
       if (other.kind == c.kind) {
         return InvalidArgumentError("multipart-invalid",
@@ -410,6 +427,97 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   stored.RemoveBytes(orphans);
   return Status::Ok();
+}
+
+namespace {
+
+nlohmann::json LabelTableJson(const LabelTable& table, const LabelTableMatch& match) {
+  nlohmann::json bones = nlohmann::json::array(), others = nlohmann::json::array();
+  for (const auto& b : match.bones)
+    bones.push_back({{"value", b.value}, {"name", b.name}, {"bone", std::string(NameOf(b.bone))}});
+  for (const auto& o : match.others)
+    others.push_back({{"value", o.value}, {"name", o.name}, {"why", o.why}});
+  return {{"format", table.format},
+          {"bones", std::move(bones)},
+          {"others", std::move(others)},
+          {"label_mapping", match.spec.ToString()}};
+}
+
+StatusOr<std::string> ReadBounded(const std::string& path, size_t max_bytes) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return InternalError("cannot read the uploaded file");
+  std::string text(max_bytes + 1, '\0');
+  f.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<size_t>(f.gcount()));
+  if (text.size() > max_bytes) {
+    return InvalidArgumentError("label-table-invalid",
+                                fmt::format("a label table is at most {} bytes", max_bytes));
+  }
+  return text;
+}
+
+}  // namespace
+
+StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
+                                                      const std::string& hand,
+                                                      const std::optional<api::Upload>& upload) {
+  RemoveOnExit cleanup;
+  if (upload) cleanup.paths.push_back(upload->path);
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  LabelSpec spec;  // none: the default, strict
+  nlohmann::json answer = {{"label_mapping", nullptr}, {"label_table", nullptr}};
+  if (upload) {
+    HANDKIN_ASSIGN_OR_RETURN(const std::string text,
+                             ReadBounded(upload->path, kMaxLabelTableBytes));
+    HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, ParseLabelTable(text));
+    HANDKIN_ASSIGN_OR_RETURN(const LabelTableMatch match, MatchLabelTable(table));
+    spec = match.spec;
+    answer = {{"label_mapping", spec.ToString()}, {"label_table", LabelTableJson(table, match)}};
+  }
+  const std::optional<std::string> spec_text =
+      spec.IsDefault() ? std::nullopt : std::optional<std::string>(spec.ToString());
+  // Every stored label map read again with the new table before anything changes: one that
+  // cannot be read with it refuses the table, and nothing is changed.
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures, PostureStore(*db).WithLabels(hand));
+  std::vector<std::pair<std::string, nlohmann::json>> summaries;
+  for (const Posture& p : postures) {
+    auto summary = SummarizeLabels(FilePath(p.labels->sha256), spec, UploadLimits());
+    if (!summary.ok()) {
+      return FailedPreconditionError(
+          "label-table-conflict",
+          fmt::format("posture {}'s label map cannot be read with this label table: {} [{}]",
+                      p.name, summary.status().message(), summary.status().reason()));
+    }
+    summaries.emplace_back(p.name, std::move(summary->second));
+  }
+  WriteTransaction tx(*db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_RETURN_IF_ERROR(
+      HandStore(*db).SetLabels(hand, spec_text,
+                               answer["label_table"].is_null()
+                                   ? std::nullopt
+                                   : std::optional<std::string>(DumpJson(answer["label_table"]))));
+  const double now = WallClock();
+  PostureStore store(*db);
+  JobStore jobs(*db);
+  for (const auto& [name, ingest] : summaries) {
+    HANDKIN_RETURN_IF_ERROR(store.SetLabelSpec(hand, name, spec_text, DumpJson(ingest), now));
+    HANDKIN_ASSIGN_OR_RETURN(const bool queued,
+                             jobs.IsQueued(JobKind::kIngest, hand, "posture", name));
+    if (queued) continue;
+    HANDKIN_RETURN_IF_ERROR(jobs.Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
+                                          .owner_id = who.id,
+                                          .hand_id = hand,
+                                          .params = nlohmann::json{{"posture", name}}.dump()})
+                                .status());
+  }
+  // Poses came from the bones as the old table named them: every one of them is stale.
+  if (!summaries.empty()) HANDKIN_RETURN_IF_ERROR(PoseStore(*db).DeleteAll(hand));
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  answer["reingested_postures"] = summaries.size();
+  return answer;
 }
 
 StatusOr<std::vector<std::string>> SqliteBackend::UnreferencedFiles(Database& db) const {

@@ -82,6 +82,8 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> ReviewPose(const api::Principal& who, const std::string& hand,
                                       const std::string& posture, const std::string& bone,
                                       const PoseReview& review) override;
+  StatusOr<nlohmann::json> SetLabelTable(const api::Principal& who, const std::string& hand,
+                                         const std::optional<api::Upload>& table) override;
   StatusOr<Job> StartFit(const api::Principal& who, const std::string& hand,
                          const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;

@@ -8,7 +8,8 @@
 namespace handkin {
 namespace {
 
-constexpr const char* kColumns = "id, owner_id, name, description, reference_posture, created_at";
+constexpr const char* kColumns =
+    "id, owner_id, name, description, reference_posture, created_at, label_spec, label_table";
 
 Hand FromRow(const Statement& s) {
   Hand h;
@@ -18,10 +19,19 @@ Hand FromRow(const Statement& s) {
   h.description = s.Text(3);
   h.reference_posture = s.OptionalText(4);
   h.created_at = s.Real(5);
+  h.label_spec = s.OptionalText(6);
+  h.label_table = s.OptionalText(7);
   return h;
 }
 
 }  // namespace
+
+Status HandStore::SetLabels(const std::string& id, const std::optional<std::string>& spec,
+                            const std::optional<std::string>& table) {
+  Statement s = db_.Prepare("UPDATE hands SET label_spec = ?, label_table = ? WHERE id = ?");
+  s.Bind(1, spec).Bind(2, table).Bind(3, id);
+  return s.Run();
+}
 
 StatusOr<Hand> HandStore::Create(const NewHand& hand) {
   const std::string id = NewId();

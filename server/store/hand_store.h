@@ -19,6 +19,9 @@ class HandStore {
   StatusOr<Hand> Visible(const std::string& id, const Viewer& viewer);
   // The viewer's hands, oldest first; up to `limit` from `offset`.
   StatusOr<std::vector<Hand>> ListVisible(const Viewer& viewer, int limit, int64_t offset);
+  // Sets (or, with nullopt, clears) the hand's label specification and label table.
+  Status SetLabels(const std::string& id, const std::optional<std::string>& spec,
+                   const std::optional<std::string>& table);
   // Deletes the hand; its postures, poses, models and recording go with it (ON DELETE CASCADE).
   Status Delete(const std::string& id);
   // The hand's reference posture as set on the hand (kNotFound when there is no such hand).

@@ -92,6 +92,16 @@ Status PostureStore::PutImage(const std::string& hand, const std::string& name,
   return p.Run();
 }
 
+Status PostureStore::SetLabelSpec(const std::string& hand, const std::string& name,
+                                  const std::optional<std::string>& spec, const std::string& ingest,
+                                  double now) {
+  Statement s = db_.Prepare(
+      "UPDATE postures SET label_mapping = ?, ingest = ?, updated_at = ? "
+      "WHERE hand_id = ? AND name = ?");
+  s.Bind(1, spec).Bind(2, ingest).Bind(3, now).Bind(4, hand).Bind(5, name);
+  return s.Run();
+}
+
 Status PostureStore::SetIngestedPoints(const std::string& hand, const std::string& name,
                                        const std::string& counts, double now) {
   Statement s = db_.Prepare(

@@ -30,6 +30,11 @@ class PostureStore {
   // Sets the posture's image (creating the posture).
   Status PutImage(const std::string& hand, const std::string& name, const std::string& sha256,
                   double now);
+  // Sets the label specification the posture's label map is read with, and the ingest
+  // summary read with it (a hand's new label table).
+  Status SetLabelSpec(const std::string& hand, const std::string& name,
+                      const std::optional<std::string>& spec, const std::string& ingest,
+                      double now);
   // Records the ingest's point counts (JSON {bone: count}) in the posture's ingest summary.
   Status SetIngestedPoints(const std::string& hand, const std::string& name,
                            const std::string& counts, double now);

@@ -1733,5 +1733,73 @@ TEST_F(BadInput, OtherStructuresAreReadAsBackgroundWhenTheUploadSaysSo) {
   EXPECT_EQ(mapped.Json()["label_mapping"], "MC2:4;other=background");
 }
 
+// A lab's own label values, named in its ITK-SNAP label description file, uploaded once per
+// hand: every later upload without labels= reads with it, the postures already stored are
+// read again with it, and a table that a stored map cannot be read with changes nothing.
+TEST_F(BadInput, AHandsLabelTableNamesTheBonesOfEveryUpload) {
+  StartServer();
+  const std::string hand = CreateHand(alice_, "lab labels");
+  ASSERT_FALSE(hand.empty());
+  const std::string h = "/v1/hands/" + hand;
+  const std::array<int, 3> d = {20, 18, 16};
+  std::vector<uint8_t> values = LabelValues<uint8_t>(d, 104);          // the lab's MC2
+  for (size_t i = 0; i < 10; ++i) values[values.size() - 1 - i] = 25;  // its scaphoid
+  const std::string lab_map = Nifti1(d, kUInt8, 8, Raw(values));
+  EXPECT_EQ(Upload(h + "/postures/p00/labels", alice_, lab_map).status, 400);
+  // p01 was uploaded before the table, with a mapping of its own.
+  ASSERT_EQ(
+      Upload(h + "/postures/p01/labels?labels=MC2:104&other=background", alice_, lab_map).status,
+      200);
+
+  const std::string table =
+      "# ITK-SnAP Label Description File\n"
+      "    0     0    0    0        0  0  0    \"Clear Label\"\n"
+      "  104   255  255    0        1  1  1    \"Left index metacarpal\"\n"
+      "  105     0  255  255        1  1  1    \"Left index proximal phalanx\"\n"
+      "   25   205  133   63        1  1  1    \"Scaphoid\"\n";
+  const Answer put = Upload(h + "/label-table", alice_, table);
+  ASSERT_EQ(put.status, 200) << put.body;
+  const nlohmann::json answer = put.Json();
+  EXPECT_EQ(answer["label_mapping"], "MC2:104,PP2:105;other=background") << put.body;
+  ASSERT_EQ(answer["label_table"]["bones"].size(), 2u) << put.body;
+  EXPECT_EQ(answer["label_table"]["bones"][0]["name"], "Left index metacarpal");
+  EXPECT_EQ(answer["label_table"]["others"][0]["name"], "Scaphoid");
+  EXPECT_EQ(answer["reingested_postures"], 1);
+  const nlohmann::json shown = Call("GET", h, alice_).Json();
+  EXPECT_EQ(shown["label_mapping"], answer["label_mapping"]);
+  EXPECT_EQ(shown["label_table"], answer["label_table"]);
+
+  // An upload that says nothing reads with the hand's table.
+  const Answer p00 = Upload(h + "/postures/p00/labels", alice_, lab_map);
+  ASSERT_EQ(p00.status, 200) << p00.body;
+  EXPECT_EQ(p00.Json()["label_mapping"], answer["label_mapping"]);
+  EXPECT_EQ(p00.Json()["ingest"]["bones"]["MC2"], 125);
+  // The posture stored before the table was read again with it.
+  const nlohmann::json p01 = Call("GET", h + "/postures/p01", alice_).Json();
+  EXPECT_EQ(p01["label_mapping"], answer["label_mapping"]) << p01.dump();
+
+  // Ambiguous tables and text that is no table are refused; what was set stays.
+  for (const auto& [bad, reason] : std::vector<std::pair<std::string, std::string>>{
+           {"1 Metacarpal\n", "label-table-ambiguous"},
+           {"1 PP2\n2 index_proximal_phalanx\n", "label-table-ambiguous"},
+           {"1 Skin\n", "label-table-no-bones"},
+           {"not a table\n", "label-table-invalid"},
+           {std::string((1 << 20) + 1, '#'), "label-table-invalid"},
+           // The stored maps hold 104 and 25, which this table does not name as bones.
+           {"7 PD2\n", "label-table-conflict"}}) {
+    const Answer a = Upload(h + "/label-table", alice_, bad);
+    EXPECT_EQ(a.Json().value("reason", ""), reason) << bad.substr(0, 40) << ": " << a.body;
+  }
+  EXPECT_EQ(Call("GET", h, alice_).Json()["label_mapping"], answer["label_mapping"]);
+  // Another user's hand reads as missing.
+  EXPECT_EQ(Upload(h + "/label-table", bob_, table).status, 404);
+
+  // Back to the default: the stored maps (104, 25) cannot be read strictly - refused.
+  const Answer back = Call("DELETE", h + "/label-table", alice_);
+  EXPECT_EQ(back.status, 409) << back.body;
+  EXPECT_EQ(back.Json().value("reason", ""), "label-table-conflict");
+  WaitForJobs(60);
+}
+
 }  // namespace
 }  // namespace handkin
