@@ -29,6 +29,8 @@ std::string_view WebFormHtml() {
  <p>Files named <code>p03_labels.nii.gz</code> and <code>p03_image.nii.gz</code> (any of .nii, .nii.gz, .nrrd, .seg.nrrd) go to posture <code>p03</code>.</p>
  <p>mapping <input id="mapping" size="40" placeholder="default MC1:1,PP1:2,... or MC1:7,PP1:12,...">
  <label><input type="checkbox" id="otherBackground"> the label maps hold other structures (carpals, forearm, skin): read them as background</label></p>
+ <p>or the label table of your tool (ITK-SNAP, 3D Slicer, FreeSurfer) <input type="file" id="labelTable">
+ <button onclick="useLabelTable()">Use for this hand</button> <span id="tableInfo"></span></p>
  <input type="file" id="files" multiple> <button onclick="uploadAll()">Upload</button>
  <progress id="upProgress" value="0" max="1"></progress><div id="upStatus"></div>
  <table id="postures"></table></section>
@@ -77,9 +79,20 @@ function upload(file, path) {
     const x = new XMLHttpRequest(); x.open('PUT', path);
     x.setRequestHeader('Authorization', 'Bearer ' + $('token').value.trim());
     x.upload.onprogress = e => { if (e.lengthComputable) { $('upProgress').max = e.total; $('upProgress').value = e.loaded; } };
-    x.onload = () => x.status < 300 ? resolve() : reject(JSON.parse(x.responseText));
+    x.onload = () => x.status < 300 ? resolve(x.responseText) : reject(JSON.parse(x.responseText));
     x.onerror = () => reject({title: 'network error'}); x.send(file);
   });
+}
+async function useLabelTable() {
+  const f = $('labelTable').files[0];
+  if (!f) return;
+  try {
+    const a = JSON.parse(await upload(f, '/v1/hands/' + $('hand').value + '/label-table'));
+    const t = a.label_table;
+    $('tableInfo').textContent = t.bones.map(b => b.value + ' ' + b.name + ' = ' + b.bone).join('; ') +
+      (t.others.length ? '; other: ' + t.others.map(o => o.value + ' ' + o.name).join(', ') : '');
+    await loadHand();
+  } catch (e) { $('error').textContent = f.name + ': ' + (e.detail || e.title); }
 }
 async function uploadAll() {
   const files = [...$('files').files];

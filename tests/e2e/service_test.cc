@@ -12,6 +12,8 @@
 #include <set>
 #include <thread>
 
+#include "core/hand/label_mapping.h"
+#include "core/hand/topology.h"
 #include "core/volume/volume.h"
 #include "server/store/database.h"
 #include "server/store/point_store.h"
@@ -766,6 +768,29 @@ TEST_F(Service, TheWebFormDrivenInABrowser) {
   ASSERT_EQ(hand.size(), 32u) << field("error");
   EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, alice_).Json()["name"],
             "from the browser");
+
+  // The lab's label table, names as its tool writes them ("Left index proximal phalanx"),
+  // for the phantom's values: set for the hand, matched, shown; the uploads then read by it.
+  std::string table = "# ITK-SnAP Label Description File\n    0 0 0 0 0 0 0 \"Clear Label\"\n";
+  const char* fingers[] = {"", "thumb", "index", "middle finger", "ring", "little"};
+  for (const BoneInfo& b : AllBones()) {
+    const std::string code(b.name);
+    const char* kind = code[0] == 'M'   ? "metacarpal"
+                       : code[1] == 'P' ? "proximal phalanx"
+                       : code[1] == 'M' ? "middle phalanx"
+                                        : "distal phalanx";
+    table += fmt::format("  {} 1 2 3 1 1 1 \"Left {} {}\"\n", b.default_label,
+                         fingers[code[2] - '0'], kind);
+  }
+  testing::WriteFile(dir_.File("labels.txt"), table);
+  browser.SetFiles("#labelTable", {dir_.File("labels.txt")});
+  browser.Evaluate("useLabelTable()");
+  EXPECT_EQ(field("error"), "");
+  EXPECT_NE(field("tableInfo").get<std::string>().find("Left index proximal phalanx = PP2"),
+            std::string::npos)
+      << field("tableInfo");
+  EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, alice_).Json()["label_mapping"],
+            LabelMapping::Default().ToString() + ";other=background");
 
   std::vector<std::string> files;
   for (const char* p : {"p00", "p01", "p02", "p03"})
