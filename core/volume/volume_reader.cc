@@ -10,6 +10,7 @@
 #include <string_view>
 #include <unordered_map>
 
+#include "core/hand/bone_names.h"
 #include "core/volume/raw_volume.h"
 #include "core/volume/volume.h"
 
@@ -293,7 +294,14 @@ StatusOr<LabelLookup> BuildLookup(const std::string& path, const VolumeHeader& h
   mapping = LabelMapping();
   std::vector<std::string> strangers;
   for (const SegmentInfo& s : header.segments) {
-    const auto bone = BoneFromName(s.name);
+    // Segment names as labs write them ("Proximal phalanx 2", "R_PP2"): the same matcher as
+    // label tables (core/hand/bone_names.h); a name that is no bone, or not clearly one, is
+    // another structure.
+    std::optional<Bone> bone = BoneFromName(s.name);
+    if (!bone) {
+      const BoneNameMatch m = MatchBoneName(s.name);
+      if (m.kind == BoneNameMatch::Kind::kBone) bone = m.bone;
+    }
     if (!bone) {
       if (!options.allow_unknown_labels) strangers.push_back(s.name);
       continue;

@@ -75,6 +75,25 @@ TEST(SegNrrd, LayeredSegmentationsAreMerged) {
   EXPECT_EQ(labels->bone_codes[static_cast<size_t>(n - 1)], LabelVolume::CodeOf(Bone::kPP3));
 }
 
+// Segment names as labs give them in Slicer are matched to bones as label tables' are.
+TEST(SegNrrd, SegmentNamesAsLabsWriteThemAreBones) {
+  TempDir dir;
+  const Grid grid = ObliqueGrid();
+  const auto slabs = testing::SlabLabels(grid, 2);
+  std::vector<uint8_t> v(slabs.begin(), slabs.end());
+  NrrdWriteOptions options;
+  options.key_values = Segments({{"Left index proximal phalanx", 1, 0}, {"R_MC2", 2, 0}});
+  const std::string path = dir.File("names.seg.nrrd");
+  ASSERT_TRUE(WriteNrrd<uint8_t>(path, grid, v, options).ok());
+  auto labels = ReadLabelVolume(path);
+  ASSERT_TRUE(labels.ok()) << labels.status().ToString();
+  EXPECT_EQ(labels->BonesPresent(), (std::vector<Bone>{Bone::kMC2, Bone::kPP2}));
+  // Not clearly one bone: another structure, refused by default like any other.
+  options.key_values = Segments({{"Metacarpal", 1, 0}, {"R_MC2", 2, 0}});
+  ASSERT_TRUE(WriteNrrd<uint8_t>(path, grid, v, options).ok());
+  EXPECT_EQ(ReadLabelVolume(path).status().reason(), "labels-unknown");
+}
+
 TEST(SegNrrd, SegmentsThatAreNotBonesNeedPermissionOrAMapping) {
   TempDir dir;
   const Grid grid = ObliqueGrid();
