@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 
 namespace handkin {
@@ -15,6 +16,28 @@ std::string_view Trim(std::string_view s) {
 
 Status MappingError(std::string message) {
   return InvalidArgumentError("labels-mapping-invalid", std::move(message));
+}
+
+// "25,26,30": positive values, sorted and made unique; at most 10,000.
+StatusOr<std::vector<int64_t>> ParseValues(std::string_view text) {
+  std::vector<int64_t> out;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    const size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string_view item = Trim(text.substr(pos, comma - pos));
+    pos = comma + 1;
+    int64_t v = 0;
+    const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (ec != std::errc() || end != item.data() + item.size() || v <= 0 || v > 65535) {
+      return MappingError(
+          fmt::format("other value '{}' is not a label value (1-65535)", item.substr(0, 32)));
+    }
+    if (out.size() == 10000) return MappingError("more than 10,000 other values");
+    out.push_back(v);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
 }  // namespace
@@ -120,14 +143,20 @@ StatusOr<LabelSpec> LabelSpec::Parse(std::string_view text) {
     if (clause.empty()) continue;
     if (clause.substr(0, 6) == "other=") {
       const std::string_view what = Trim(clause.substr(6));
-      if (seen_other || (what != "background" && what != "refuse")) {
-        return MappingError(fmt::format(
-            "'{}': give other=background (values that are no bone read as background) or "
-            "other=refuse, once",
-            clause.substr(0, 64)));
-      }
+      const auto refuse = [&] {
+        return MappingError(
+            fmt::format("'{}': give other=background (values that are no bone read as background), "
+                        "other=refuse, or other=V,V,... (these values are other structures), once",
+                        clause.substr(0, 64)));
+      };
+      if (seen_other) return refuse();
       seen_other = true;
-      spec.other_background = what == "background";
+      if (what == "background" || what == "refuse") {
+        spec.other_background = what == "background";
+        continue;
+      }
+      HANDKIN_ASSIGN_OR_RETURN(spec.other_values, ParseValues(what));
+      if (spec.other_values.empty()) return refuse();
       continue;
     }
     if (spec.mapping) return MappingError("a label specification holds one mapping");
@@ -138,7 +167,15 @@ StatusOr<LabelSpec> LabelSpec::Parse(std::string_view text) {
 
 std::string LabelSpec::ToString() const {
   std::string out = mapping ? mapping->ToString() : "";
-  if (other_background) out += out.empty() ? "other=background" : ";other=background";
+  std::string other;
+  if (other_background) {
+    other = "other=background";
+  } else if (!other_values.empty()) {
+    other = "other=";
+    for (size_t i = 0; i < other_values.size(); ++i)
+      other += (i ? "," : "") + std::to_string(other_values[i]);
+  }
+  if (!other.empty()) out += (out.empty() ? "" : ";") + other;
   return out;
 }
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <vector>
 
 #include "core/hand/topology.h"
 #include "core/util/status.h"
@@ -50,17 +51,20 @@ class LabelMapping {
 // because the map holds other structures on purpose (carpals, forearm bones, skin).
 //
 // Text, as the service stores it with a posture: "MC1:1,PP1:2,...", "other=background", or
-// both joined by ';' ("MC1:1,PP1:2;other=background"). The empty text is the default.
+// both joined by ';' ("MC1:1,PP1:2;other=background"). A label table names its other
+// structures: "other=25,26" makes exactly those values background (at most 10,000). The
+// empty text is the default.
 struct LabelSpec {
   std::optional<LabelMapping> mapping;
-  bool other_background = false;
+  bool other_background = false;      // every value no bone is mapped to
+  std::vector<int64_t> other_values;  // these values (sorted, unique), if not all
 
   // kInvalidArgument "labels-mapping-invalid" for a mapping LabelMapping::Parse refuses or a
   // clause that is neither a mapping nor other=background|refuse.
   static StatusOr<LabelSpec> Parse(std::string_view text);
   // Parse(ToString()) round-trips; "" for the default.
   std::string ToString() const;
-  bool IsDefault() const { return !mapping && !other_background; }
+  bool IsDefault() const { return !mapping && !other_background && other_values.empty(); }
 
   friend bool operator==(const LabelSpec&, const LabelSpec&) = default;
 };

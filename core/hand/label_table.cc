@@ -42,7 +42,7 @@ StatusOr<LabelTableEntry> ParseLine(std::string_view text, size_t line, std::str
   const auto [end, ec] = std::from_chars(first.data(), first.data() + first.size(), e.value);
   if (ec != std::errc() || end != first.data() + first.size())
     return TableError(line, fmt::format("'{}' is no label value", ValidUtf8(first.substr(0, 32))));
-  if (e.value < 0 || e.value > (int64_t{1} << 31))
+  if (e.value < 0 || e.value > 65535)
     return TableError(line, fmt::format("label value {} is out of range", e.value));
   const size_t open = rest.find('"');
   if (open != std::string_view::npos) {
@@ -71,6 +71,7 @@ StatusOr<LabelTable> ParseLabelTable(std::string_view text) {
         fmt::format("a label table is at most {} bytes", kMaxLabelTableBytes));
   }
   LabelTable table;
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // a UTF-8 byte order mark
   std::map<int64_t, size_t> line_of;  // value -> the line that named it
   size_t line = 0, pos = 0;
   while (pos < text.size()) {
@@ -87,7 +88,11 @@ StatusOr<LabelTable> ParseLabelTable(std::string_view text) {
     if (const auto [it, fresh] = line_of.emplace(e.value, line); !fresh)
       return TableError(line,
                         fmt::format("value {} is named on line {} already", e.value, it->second));
-    if (e.value == 0) continue;  // the background
+    if (e.value == 0) {  // the background; naming a bone there is a mistake, not a choice
+      if (MatchBoneName(e.name).kind == BoneNameMatch::Kind::kBone)
+        return TableError(line, fmt::format("value 0 is the background, not '{}'", e.name));
+      continue;
+    }
     if (table.entries.size() == kMaxLabelTableEntries)
       return TableError(line, fmt::format("more than {} labels", kMaxLabelTableEntries));
     table.entries.push_back(std::move(e));
@@ -129,7 +134,10 @@ StatusOr<LabelTableMatch> MatchLabelTable(const LabelTable& table) {
     out.bones.push_back({e->value, e->name, bone});
   }
   out.spec.mapping = mapping;
-  out.spec.other_background = true;  // the table names them: other structures on purpose
+  // The table names them: those values are other structures on purpose, and only those (a
+  // value the table does not name may be a bone it forgot).
+  for (const auto& o : out.others) out.spec.other_values.push_back(o.value);
+  std::sort(out.spec.other_values.begin(), out.spec.other_values.end());
   return out;
 }
 

@@ -7,7 +7,8 @@
 //
 // Lines that are blank or start with '#' are comments. Value 0 is the background. Every other
 // entry's name goes through MatchBoneName (core/hand/bone_names.h): the bones become the
-// mapping, the entries that name no bone are other structures (read as background), and an
+// mapping, the entries that name no bone are other structures (those values, and only those,
+// read as background), and an
 // entry whose name is ambiguous, or two entries naming one bone, make the table refused - the
 // caller shows every match back before it is used.
 #pragma once
@@ -54,7 +55,7 @@ struct LabelTableMatch {
   };
   std::vector<Bone> bones;    // in bone order
   std::vector<Other> others;  // in file order
-  LabelSpec spec;             // the bones' mapping, other values read as background
+  LabelSpec spec;             // the bones' mapping; the others' values read as background
 };
 
 // kInvalidArgument "label-table-ambiguous" for an entry whose name is ambiguous or two

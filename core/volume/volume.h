@@ -137,6 +137,9 @@ struct LabelReadOptions {
   std::optional<LabelMapping> mapping;
   // Read values that stand for no bone as background instead of failing.
   bool allow_unknown_labels = false;
+  // These values (sorted) are background whatever allow_unknown_labels says: the other
+  // structures a label table names.
+  std::vector<int64_t> background_values;
   // Fail unless every bone of the mapping has at least one voxel.
   bool require_all_bones = true;
   // False: every check and the voxel counts, but no bone_codes (validating an upload).
@@ -147,6 +150,7 @@ struct LabelReadOptions {
   void Use(const LabelSpec& spec) {
     mapping = spec.mapping;
     allow_unknown_labels = spec.other_background;
+    background_values = spec.other_values;
   }
 };
 

@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -430,12 +431,20 @@ StatusOr<LabelVolume> ReadLabelVolume(const std::string& path, const LabelReadOp
   std::vector<std::pair<int64_t, int64_t>> unknown_sorted(unknown.begin(), unknown.end());
   std::sort(unknown_sorted.begin(), unknown_sorted.end(),
             [](const auto& a, const auto& b) { return a.second > b.second; });
-  if (!unknown_sorted.empty() && !options.allow_unknown_labels) {
+  // Values named as other structures (a label table's) are background; any other unknown
+  // value still needs allow_unknown_labels.
+  std::vector<std::pair<int64_t, int64_t>> strangers;
+  for (const auto& u : unknown_sorted) {
+    if (!std::binary_search(options.background_values.begin(), options.background_values.end(),
+                            u.first))
+      strangers.push_back(u);
+  }
+  if (!strangers.empty() && !options.allow_unknown_labels) {
     return InvalidArgumentError(
         "labels-unknown",
         fmt::format("{}: label value(s) {} stand for no bone of the mapping {}; give a label "
                     "mapping that names them",
-                    path, DescribeUnknown(unknown_sorted, static_cast<int64_t>(unknown.size())),
+                    path, DescribeUnknown(strangers, static_cast<int64_t>(strangers.size())),
                     out.mapping.ToString()));
   }
   out.unknown_labels = std::move(unknown_sorted);

@@ -37,6 +37,13 @@ void AddLabelOptions(CLI::App* command, LabelArgs* args) {
 
 namespace {
 
+// A name from a file, safe to print on a terminal (no control characters).
+std::string Printable(std::string_view s) {
+  std::string out;
+  for (char c : s) out += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+  return out;
+}
+
 StatusOr<LabelSpec> SpecFromTable(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) return NotFoundError("label-table-unreadable", fmt::format("cannot open {}", path));
@@ -48,9 +55,10 @@ StatusOr<LabelSpec> SpecFromTable(const std::string& path) {
   fmt::print(stderr, "{} ({}): {} bones, {} other structures\n", path, table.format,
              match.bones.size(), match.others.size());
   for (const auto& b : match.bones)
-    fmt::print(stderr, "  {:>6}  {:<5} <- '{}'\n", b.value, NameOf(b.bone), b.name);
+    fmt::print(stderr, "  {:>6}  {:<5} <- '{}'\n", b.value, NameOf(b.bone), Printable(b.name));
   for (const auto& o : match.others)
-    fmt::print(stderr, "  {:>6}  other <- '{}' ({})\n", o.value, o.name, o.why);
+    fmt::print(stderr, "  {:>6}  other <- '{}' ({})\n", o.value, Printable(o.name),
+               Printable(o.why));
   return match.spec;
 }
 

@@ -247,8 +247,8 @@ StatusOr<std::pair<Grid, nlohmann::json>> SummarizeLabels(const std::string& pat
         "the label map holds no voxel of any bone; is it the right file and mapping?");
   }
   nlohmann::json ingest = {{"grid", ToJson(volume.grid)}, {"bones", bones}, {"problems", problems}};
-  // Other structures the upload said the map holds (other=background), and their size.
-  if (spec.other_background) {
+  // Other structures the upload said the map holds (other=...), and their size.
+  if (spec.other_background || !spec.other_values.empty()) {
     nlohmann::json others = nlohmann::json::array();
     for (const auto& [value, voxels] : volume.unknown_labels)
       others.push_back({{"value", value}, {"voxels", voxels}});
@@ -259,8 +259,33 @@ StatusOr<std::pair<Grid, nlohmann::json>> SummarizeLabels(const std::string& pat
 
 }  // namespace
 
+namespace {
+
+// The specification an upload is read with: its own mapping if it gives one; otherwise the
+// hand's label table's mapping, with the upload's choice for other values if it makes one
+// (other=background: every other value; other=refuse: only those the table names).
+StatusOr<LabelSpec> UploadSpec(const std::optional<std::string>& upload,
+                               const std::optional<std::string>& hand, bool* from_hand) {
+  *from_hand = false;
+  LabelSpec own;
+  if (upload) {
+    HANDKIN_ASSIGN_OR_RETURN(own, LabelSpec::Parse(*upload));
+  }
+  if (own.mapping || !hand) return own;
+  HANDKIN_ASSIGN_OR_RETURN(LabelSpec spec, LabelSpec::Parse(*hand));
+  *from_hand = true;
+  if (upload) {
+    spec.other_background = own.other_background;
+    if (!own.other_values.empty()) spec.other_values = own.other_values;
+  }
+  return spec;
+}
+
+}  // namespace
+
 StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
-    const api::PostureUpload& file, const std::optional<std::string>& labels) {
+    const api::PostureUpload& file, const std::optional<std::string>& labels,
+    const std::optional<std::string>& hand_spec) {
   const std::string& kind = file.kind;
   const api::Upload& upload = file.upload;
   if (kind != "labels" && kind != "image") {
@@ -277,9 +302,11 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
   const std::string name = "the uploaded " + kind;
   const auto hide = [&](const Status& st) { return HidePath(st, upload.path, name); };
   LabelSpec spec;
-  if (kind == "labels" && labels) {
-    HANDKIN_ASSIGN_OR_RETURN(spec, LabelSpec::Parse(*labels));
+  if (kind == "labels") {
+    bool from_hand = false;
+    HANDKIN_ASSIGN_OR_RETURN(spec, UploadSpec(labels, hand_spec, &from_hand));
     if (!spec.IsDefault()) out.mapping_text = spec.ToString();
+    if (from_hand) out.hand_spec = hand_spec.value_or("");
   }
   if (upload.size > options_.full_validation_limit_bytes) {
     // Too large to read whole here: the header's checks now, the voxels' at registration.
@@ -324,12 +351,10 @@ StatusOr<Posture> SqliteBackend::PutPostureFiles(const api::Principal& who, cons
   if (files.empty()) return InvalidArgumentError("upload-empty", "no labels or image given");
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_ASSIGN_OR_RETURN(const Hand h, VisibleHand(*db, who, hand));
-  // An upload that says nothing of its labels is read as its hand's label table says.
-  const std::optional<std::string> spec = labels ? labels : h.label_spec;
   // Every file checked (the slow part) before anything is stored: all or nothing.
   std::vector<CheckedVolume> checked;
   for (const api::PostureUpload& f : files) {
-    HANDKIN_ASSIGN_OR_RETURN(CheckedVolume c, CheckPostureFile(f, spec));
+    HANDKIN_ASSIGN_OR_RETURN(CheckedVolume c, CheckPostureFile(f, labels, h.label_spec));
     for (const CheckedVolume& other : checked) {
       if (other.kind == c.kind) {
         return InvalidArgumentError("multipart-invalid",
@@ -354,7 +379,16 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_ASSIGN_OR_RETURN(const Hand owner, VisibleHand(*db, who, hand));
+  // A label map read with the hand's label table is stored only if the table is still the
+  // one it was read with.
+  for (const CheckedVolume& c : files) {
+    if (c.hand_spec && *c.hand_spec != owner.label_spec.value_or("")) {
+      return FailedPreconditionError(
+          "hand-labels-changed",
+          "the hand's label table changed while the upload was checked: upload it again");
+    }
+  }
 
   // The posture's files as stored, read inside the transaction that replaces them: a
   // concurrent upload of its other file is checked against this one or sees it.
@@ -477,46 +511,71 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
   }
   const std::optional<std::string> spec_text =
       spec.IsDefault() ? std::nullopt : std::optional<std::string>(spec.ToString());
-  // Every stored label map read again with the new table before anything changes: one that
-  // cannot be read with it refuses the table, and nothing is changed.
+  HANDKIN_ASSIGN_OR_RETURN(const Hand before, VisibleHand(*db, who, hand));
+  // The postures that follow the hand's table: those read with its previous one (or with the
+  // default, when it had none). A posture uploaded with a mapping of its own keeps it, and so
+  // does a .seg.nrrd read by its segment names; one whose reading does not change is left.
+  const auto follows_hand = [&](const Posture& p) {
+    return p.label_mapping.value_or("") == before.label_spec.value_or("");
+  };
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures, PostureStore(*db).WithLabels(hand));
-  std::vector<std::pair<std::string, nlohmann::json>> summaries;
+  std::vector<std::pair<Posture, nlohmann::json>> changed;
   for (const Posture& p : postures) {
-    auto summary = SummarizeLabels(FilePath(p.labels->sha256), spec, UploadLimits());
+    if (!follows_hand(p) || p.label_mapping.value_or("") == spec_text.value_or("")) continue;
+    const std::string path = FilePath(p.labels->sha256);
+    HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader header, ReadVolumeHeader(path, UploadLimits()));
+    if (!p.label_mapping && !header.segments.empty()) continue;
+    // Read again with the new table before anything changes: one that cannot be read with
+    // it refuses the table, and nothing is changed.
+    auto summary = SummarizeLabels(path, spec, UploadLimits());
     if (!summary.ok()) {
+      const Status hidden = HidePath(summary.status(), path, "the label map");
       return FailedPreconditionError(
-          "label-table-conflict",
-          fmt::format("posture {}'s label map cannot be read with this label table: {} [{}]",
-                      p.name, summary.status().message(), summary.status().reason()));
+          "label-table-conflict", fmt::format("posture {} cannot be read with {}: {} [{}]", p.name,
+                                              upload ? "this label table" : "the default labels",
+                                              hidden.message(), hidden.reason()));
     }
-    summaries.emplace_back(p.name, std::move(summary->second));
+    changed.emplace_back(p, std::move(summary->second));
   }
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  // Nothing may have changed meanwhile: the hand's table, or a posture's file or mapping.
+  HANDKIN_ASSIGN_OR_RETURN(const Hand now_hand, VisibleHand(*db, who, hand));
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> now, PostureStore(*db).WithLabels(hand));
+  const auto same = [](const Posture& a, const Posture& b) {
+    return a.name == b.name && a.labels->sha256 == b.labels->sha256 &&
+           a.label_mapping == b.label_mapping;
+  };
+  if (now_hand.label_spec != before.label_spec || now.size() != postures.size() ||
+      !std::equal(now.begin(), now.end(), postures.begin(), same)) {
+    return FailedPreconditionError(
+        "hand-labels-changed",
+        "the hand's postures or label table changed while the table was checked: try again");
+  }
   HANDKIN_RETURN_IF_ERROR(
       HandStore(*db).SetLabels(hand, spec_text,
                                answer["label_table"].is_null()
                                    ? std::nullopt
                                    : std::optional<std::string>(DumpJson(answer["label_table"]))));
-  const double now = WallClock();
+  const double at = WallClock();
   PostureStore store(*db);
   JobStore jobs(*db);
-  for (const auto& [name, ingest] : summaries) {
-    HANDKIN_RETURN_IF_ERROR(store.SetLabelSpec(hand, name, spec_text, DumpJson(ingest), now));
+  for (const auto& [p, ingest] : changed) {
+    HANDKIN_RETURN_IF_ERROR(store.SetLabelSpec(hand, p.name, spec_text, DumpJson(ingest), at));
     HANDKIN_ASSIGN_OR_RETURN(const bool queued,
-                             jobs.IsQueued(JobKind::kIngest, hand, "posture", name));
+                             jobs.IsQueued(JobKind::kIngest, hand, "posture", p.name));
     if (queued) continue;
     HANDKIN_RETURN_IF_ERROR(jobs.Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
                                           .owner_id = who.id,
                                           .hand_id = hand,
-                                          .params = nlohmann::json{{"posture", name}}.dump()})
+                                          .params = nlohmann::json{{"posture", p.name}}.dump()})
                                 .status());
   }
-  // Poses came from the bones as the old table named them: every one of them is stale.
-  if (!summaries.empty()) HANDKIN_RETURN_IF_ERROR(PoseStore(*db).DeleteAll(hand));
+  // Poses came from the bones as the old table named them: stale once any posture is read
+  // differently (all of them: the reference's points may have changed).
+  if (!changed.empty()) HANDKIN_RETURN_IF_ERROR(PoseStore(*db).DeleteAll(hand));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  answer["reingested_postures"] = summaries.size();
+  answer["reingested_postures"] = changed.size();
   return answer;
 }
 

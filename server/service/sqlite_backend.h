@@ -113,10 +113,15 @@ class SqliteBackend : public api::Backend {
     std::string sha256;
     Grid grid;
     std::optional<std::string> mapping_text;
+    // Set when the mapping came from the hand's label table: the hand's spec it was read
+    // with (empty: none), checked again when the file is stored.
+    std::optional<std::string> hand_spec;
     nlohmann::json ingest = nlohmann::json::object();
   };
+  // `labels`: the upload's label specification; `hand_spec`: the hand's.
   StatusOr<CheckedVolume> CheckPostureFile(const api::PostureUpload& file,
-                                           const std::optional<std::string>& labels);
+                                           const std::optional<std::string>& labels,
+                                           const std::optional<std::string>& hand_spec);
   // Persists and records the files in one transaction, the grids of labels and image
   // checked against each other inside it.
   Status StoreCheckedVolumes(const api::Principal& who, const std::string& hand,

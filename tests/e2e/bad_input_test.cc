@@ -1760,11 +1760,11 @@ TEST_F(BadInput, AHandsLabelTableNamesTheBonesOfEveryUpload) {
   const Answer put = Upload(h + "/label-table", alice_, table);
   ASSERT_EQ(put.status, 200) << put.body;
   const nlohmann::json answer = put.Json();
-  EXPECT_EQ(answer["label_mapping"], "MC2:104,PP2:105;other=background") << put.body;
+  EXPECT_EQ(answer["label_mapping"], "MC2:104,PP2:105;other=25") << put.body;
   ASSERT_EQ(answer["label_table"]["bones"].size(), 2u) << put.body;
   EXPECT_EQ(answer["label_table"]["bones"][0]["name"], "Left index metacarpal");
   EXPECT_EQ(answer["label_table"]["others"][0]["name"], "Scaphoid");
-  EXPECT_EQ(answer["reingested_postures"], 1);
+  EXPECT_EQ(answer["reingested_postures"], 0) << "p01 has a mapping of its own";
   const nlohmann::json shown = Call("GET", h, alice_).Json();
   EXPECT_EQ(shown["label_mapping"], answer["label_mapping"]);
   EXPECT_EQ(shown["label_table"], answer["label_table"]);
@@ -1774,9 +1774,32 @@ TEST_F(BadInput, AHandsLabelTableNamesTheBonesOfEveryUpload) {
   ASSERT_EQ(p00.status, 200) << p00.body;
   EXPECT_EQ(p00.Json()["label_mapping"], answer["label_mapping"]);
   EXPECT_EQ(p00.Json()["ingest"]["bones"]["MC2"], 125);
-  // The posture stored before the table was read again with it.
+  // The posture uploaded with a mapping of its own keeps it.
   const nlohmann::json p01 = Call("GET", h + "/postures/p01", alice_).Json();
-  EXPECT_EQ(p01["label_mapping"], answer["label_mapping"]) << p01.dump();
+  EXPECT_EQ(p01["label_mapping"], "MC2:104;other=background") << p01.dump();
+  // other= alone keeps the hand's mapping: the lab's values are still its bones.
+  const Answer other_only = Upload(h + "/postures/p02/labels?other=background", alice_, lab_map);
+  ASSERT_EQ(other_only.status, 200) << other_only.body;
+  EXPECT_EQ(other_only.Json()["label_mapping"], "MC2:104,PP2:105;other=background");
+  EXPECT_EQ(other_only.Json()["ingest"]["bones"]["MC2"], 125);
+  // A value the table does not name is no other structure: refused (it may be a bone the
+  // table forgot).
+  std::vector<uint8_t> unnamed = values;
+  unnamed[0] = 30;
+  const Answer forgot =
+      Upload(h + "/postures/p03/labels", alice_, Nifti1(d, kUInt8, 8, Raw(unnamed)));
+  EXPECT_EQ(forgot.status, 400) << forgot.body;
+  EXPECT_EQ(forgot.Json().value("reason", ""), "labels-unknown") << forgot.body;
+
+  // A new table re-reads the postures that follow the hand's (p00, p02 took the hand's
+  // mapping; p02 with its own other= choice does not follow it any more).
+  const std::string renamed = table + "   26   1 1 1        1  1  1    \"Lunate\"\n";
+  const Answer again = Upload(h + "/label-table", alice_, renamed);
+  ASSERT_EQ(again.status, 200) << again.body;
+  EXPECT_EQ(again.Json()["reingested_postures"], 1) << again.body;
+  EXPECT_EQ(Call("GET", h + "/postures/p00", alice_).Json()["label_mapping"],
+            "MC2:104,PP2:105;other=25,26");
+  const nlohmann::json answer2 = again.Json();
 
   // Ambiguous tables and text that is no table are refused; what was set stays.
   for (const auto& [bad, reason] : std::vector<std::pair<std::string, std::string>>{
@@ -1790,7 +1813,7 @@ TEST_F(BadInput, AHandsLabelTableNamesTheBonesOfEveryUpload) {
     const Answer a = Upload(h + "/label-table", alice_, bad);
     EXPECT_EQ(a.Json().value("reason", ""), reason) << bad.substr(0, 40) << ": " << a.body;
   }
-  EXPECT_EQ(Call("GET", h, alice_).Json()["label_mapping"], answer["label_mapping"]);
+  EXPECT_EQ(Call("GET", h, alice_).Json()["label_mapping"], answer2["label_mapping"]);
   // Another user's hand reads as missing.
   EXPECT_EQ(Upload(h + "/label-table", bob_, table).status, 404);
 

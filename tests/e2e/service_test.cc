@@ -790,7 +790,7 @@ TEST_F(Service, TheWebFormDrivenInABrowser) {
             std::string::npos)
       << field("tableInfo");
   EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, alice_).Json()["label_mapping"],
-            LabelMapping::Default().ToString() + ";other=background");
+            LabelMapping::Default().ToString());
 
   std::vector<std::string> files;
   for (const char* p : {"p00", "p01", "p02", "p03"})

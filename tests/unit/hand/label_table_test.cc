@@ -62,7 +62,9 @@ TEST(LabelTable, ReadsAnItkSnapLabelDescriptionFile) {
   EXPECT_EQ(t.entries[4].name, "index proximal phalanx");
   const LabelTableMatch m = MatchLabelTable(t).value();
   EXPECT_EQ(m.spec.mapping->ToString(), "MC1:1,PP1:2,PD1:3,MC2:4,PP2:5,PM2:6,PD2:7");
-  EXPECT_TRUE(m.spec.other_background);
+  EXPECT_FALSE(m.spec.other_background);
+  EXPECT_EQ(m.spec.other_values, (std::vector<int64_t>{25, 26}));  // only the named ones
+  EXPECT_EQ(m.spec.ToString(), "MC1:1,PP1:2,PD1:3,MC2:4,PP2:5,PM2:6,PD2:7;other=25,26");
   ASSERT_EQ(m.others.size(), 2u);
   EXPECT_EQ(m.others[0].value, 25);
   EXPECT_EQ(m.others[1].name, "Distal radius");
@@ -105,6 +107,14 @@ TEST(LabelTable, RefusesTextThatIsNoTable) {
     ASSERT_FALSE(t.ok()) << bad.substr(0, 40);
     EXPECT_EQ(t.status().reason(), "label-table-invalid") << bad.substr(0, 40);
   }
+  EXPECT_EQ(ParseLabelTable("\xEF\xBB\xBF"
+                            "1 PP2\n")
+                .value()
+                .entries[0]
+                .name,
+            "PP2");  // a BOM
+  EXPECT_EQ(ParseLabelTable("0 PP2\n1 PP3\n").status().reason(), "label-table-invalid");
+  EXPECT_EQ(ParseLabelTable("65536 PP2\n").status().reason(), "label-table-invalid");
   std::string many;
   for (size_t v = 1; v <= kMaxLabelTableEntries + 1; ++v) many += std::to_string(v) + " x\n";
   EXPECT_EQ(ParseLabelTable(many).status().reason(), "label-table-invalid");
@@ -156,6 +166,27 @@ TEST(BoneNames, MatchesTheWaysLabsNameBones) {
       {"Thumb", "?"},
       {"Thumb middle phalanx", "?"},
       {"index ring proximal phalanx", "?"},
+      // Slicer names without blanks, codes glued to Roman numerals, abbreviations.
+      {"ProximalPhalanx2", "PP2"},
+      {"DistalPhalanxIndex", "PD2"},
+      {"MiddlePhalanxMiddle", "PM3"},
+      {"IndexMC", "MC2"},
+      {"MCII", "MC2"},
+      {"DPI", "PD1"},
+      {"Med phal 4", "PM4"},
+      {"Phalanx proximalis pollicis", "PP1"},
+      {"Middle phalanx of index finger", "PM2"},
+      {"Trapezium", ""},
+      {"Lunate", ""},
+      // A part of a bone, a bone in words the matcher does not know: refused, never dropped.
+      {"MC1 radial", "?"},
+      {"Distal phalanx 2 nail", "?"},
+      {"MC2 growth plate", "?"},
+      {"Mittelhandknochen 2", "?"},
+      {"Grundglied Zeigefinger", "?"},
+      {"M\xc3\xa9tacarpien 1", "?"},
+      {"P1 digit 2", "?"},
+      {"Phalanx 1 finger 2", "?"},
   };
   for (const NameCase& c : cases) {
     const BoneNameMatch m = MatchBoneName(c.name);
@@ -172,13 +203,16 @@ TEST(BoneNames, MatchesTheWaysLabsNameBones) {
 }
 
 TEST(LabelSpec, TextRoundTripsAndRefusesOtherClauses) {
-  for (const char* text : {"", "other=background", "MC1:7,PP1:8", "MC1:7,PP1:8;other=background"}) {
+  for (const char* text : {"", "other=background", "MC1:7,PP1:8", "MC1:7,PP1:8;other=background",
+                           "MC1:7;other=25,30"}) {
     const LabelSpec spec = LabelSpec::Parse(text).value();
     EXPECT_EQ(spec.ToString(), text);
   }
   EXPECT_FALSE(LabelSpec::Parse("other=refuse").value().other_background);
   EXPECT_TRUE(LabelSpec::Parse("other=refuse").value().IsDefault());
-  for (const char* bad : {"other=yes", "MC1:1;MC2:2", "other=background;other=refuse", "XX:1"}) {
+  EXPECT_EQ(LabelSpec::Parse("other=30, 25,30").value().ToString(), "other=25,30");
+  for (const char* bad : {"other=yes", "MC1:1;MC2:2", "other=background;other=refuse", "XX:1",
+                          "other=0", "other=70000", "other=1,,2"}) {
     const auto r = LabelSpec::Parse(bad);
     ASSERT_FALSE(r.ok()) << bad;
     EXPECT_EQ(r.status().reason(), "labels-mapping-invalid") << bad;
