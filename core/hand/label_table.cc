@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <fstream>
 #include <map>
 
 #include "core/hand/bone_names.h"
@@ -100,6 +101,15 @@ StatusOr<LabelTable> ParseLabelTable(std::string_view text) {
   if (table.entries.empty())
     return InvalidArgumentError("label-table-invalid", "the label table names no label");
   return table;
+}
+
+StatusOr<LabelTable> ReadLabelTable(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return NotFoundError("label-table-unreadable", fmt::format("cannot open {}", path));
+  std::string text(kMaxLabelTableBytes + 1, '\0');
+  f.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<size_t>(f.gcount()));
+  return ParseLabelTable(text);
 }
 
 StatusOr<LabelTableMatch> MatchLabelTable(const LabelTable& table) {

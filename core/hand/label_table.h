@@ -41,6 +41,9 @@ inline constexpr size_t kMaxLabelNameBytes = 256;
 // kInvalidArgument "label-table-invalid" (with the line number) for text that is no such
 // table: too large, a line without a value and a name, a value given twice or out of range.
 StatusOr<LabelTable> ParseLabelTable(std::string_view text);
+// The same from a file, of which at most kMaxLabelTableBytes + 1 bytes are read (more is
+// refused by ParseLabelTable). kNotFound "label-table-unreadable" when it cannot be opened.
+StatusOr<LabelTable> ReadLabelTable(const std::string& path);
 
 struct LabelTableMatch {
   struct Bone {

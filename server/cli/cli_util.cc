@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 
 #include "core/hand/label_table.h"
@@ -45,12 +44,7 @@ std::string Printable(std::string_view s) {
 }
 
 StatusOr<LabelSpec> SpecFromTable(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return NotFoundError("label-table-unreadable", fmt::format("cannot open {}", path));
-  std::string text(kMaxLabelTableBytes + 1, '\0');
-  f.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<size_t>(f.gcount()));
-  HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, ParseLabelTable(text));
+  HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, ReadLabelTable(path));
   HANDKIN_ASSIGN_OR_RETURN(const LabelTableMatch match, MatchLabelTable(table));
   fmt::print(stderr, "{} ({}): {} bones, {} other structures\n", path, table.format,
              match.bones.size(), match.others.size());

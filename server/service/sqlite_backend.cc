@@ -370,6 +370,27 @@ StatusOr<Posture> SqliteBackend::PutPostureFiles(const api::Principal& who, cons
   return GetPosture(who, hand, posture);
 }
 
+namespace {
+
+// Queues the posture's ingest (point extraction), inside the caller's transaction. An ingest
+// still queued for it will read its files as they are when it runs: a second one would only
+// do the same work again.
+Status QueueIngest(Database& db, const api::Principal& who, const std::string& hand,
+                   const std::string& posture) {
+  JobStore jobs(db);
+  HANDKIN_ASSIGN_OR_RETURN(const bool queued,
+                           jobs.IsQueued(JobKind::kIngest, hand, "posture", posture));
+  if (queued) return Status::Ok();
+  return jobs
+      .Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
+                .owner_id = who.id,
+                .hand_id = hand,
+                .params = nlohmann::json{{"posture", posture}}.dump()})
+      .status();
+}
+
+}  // namespace
+
 Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::string& hand,
                                           const std::string& posture,
                                           const std::vector<CheckedVolume>& files) {
@@ -444,19 +465,7 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
                                        : poses.DeleteInPosture(hand, posture));
   // Ingest (point extraction) as soon as the posture has its label map; again when its image
   // arrives, since the points come from the grey values.
-  // An ingest still queued for the posture will read its files as they are when it runs:
-  // a second one would only do the same work again.
-  const bool has_labels = new_labels || stored_labels;
-  JobStore jobs(*db);
-  HANDKIN_ASSIGN_OR_RETURN(const bool already_queued,
-                           jobs.IsQueued(JobKind::kIngest, hand, "posture", posture));
-  if (has_labels && !already_queued) {
-    HANDKIN_RETURN_IF_ERROR(jobs.Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
-                                          .owner_id = who.id,
-                                          .hand_id = hand,
-                                          .params = nlohmann::json{{"posture", posture}}.dump()})
-                                .status());
-  }
+  if (new_labels || stored_labels) HANDKIN_RETURN_IF_ERROR(QueueIngest(*db, who, hand, posture));
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   stored.RemoveBytes(orphans);
@@ -477,19 +486,6 @@ nlohmann::json LabelTableJson(const LabelTable& table, const LabelTableMatch& ma
           {"label_mapping", match.spec.ToString()}};
 }
 
-StatusOr<std::string> ReadBounded(const std::string& path, size_t max_bytes) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return InternalError("cannot read the uploaded file");
-  std::string text(max_bytes + 1, '\0');
-  f.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<size_t>(f.gcount()));
-  if (text.size() > max_bytes) {
-    return InvalidArgumentError("label-table-invalid",
-                                fmt::format("a label table is at most {} bytes", max_bytes));
-  }
-  return text;
-}
-
 }  // namespace
 
 StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
@@ -502,9 +498,11 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
   LabelSpec spec;  // none: the default, strict
   nlohmann::json answer = {{"label_mapping", nullptr}, {"label_table", nullptr}};
   if (upload) {
-    HANDKIN_ASSIGN_OR_RETURN(const std::string text,
-                             ReadBounded(upload->path, kMaxLabelTableBytes));
-    HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, ParseLabelTable(text));
+    StatusOr<LabelTable> read = ReadLabelTable(upload->path);
+    // The server's own file of the upload: not the client's fault if it cannot be opened.
+    if (read.status().reason() == "label-table-unreadable")
+      return InternalError("cannot read the uploaded file");
+    HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, std::move(read));
     HANDKIN_ASSIGN_OR_RETURN(const LabelTableMatch match, MatchLabelTable(table));
     spec = match.spec;
     answer = {{"label_mapping", spec.ToString()}, {"label_table", LabelTableJson(table, match)}};
@@ -559,17 +557,9 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
                                    : std::optional<std::string>(DumpJson(answer["label_table"]))));
   const double at = WallClock();
   PostureStore store(*db);
-  JobStore jobs(*db);
   for (const auto& [p, ingest] : changed) {
     HANDKIN_RETURN_IF_ERROR(store.SetLabelSpec(hand, p.name, spec_text, DumpJson(ingest), at));
-    HANDKIN_ASSIGN_OR_RETURN(const bool queued,
-                             jobs.IsQueued(JobKind::kIngest, hand, "posture", p.name));
-    if (queued) continue;
-    HANDKIN_RETURN_IF_ERROR(jobs.Enqueue({.kind = std::string(NameOf(JobKind::kIngest)),
-                                          .owner_id = who.id,
-                                          .hand_id = hand,
-                                          .params = nlohmann::json{{"posture", p.name}}.dump()})
-                                .status());
+    HANDKIN_RETURN_IF_ERROR(QueueIngest(*db, who, hand, p.name));
   }
   // Poses came from the bones as the old table named them: stale once any posture is read
   // differently (all of them: the reference's points may have changed).
