@@ -108,6 +108,11 @@ class Backend {
   // reingested_postures}.
   virtual StatusOr<nlohmann::json> SetLabelTable(const Principal& who, const std::string& hand,
                                                  const std::optional<Upload>& table) = 0;
+  // The same with a label mapping of the upload form ("MC1:1,PP1:2,...;other=background",
+  // core/hand/label_mapping.h) instead of a table; none: the default. Answers {label_mapping,
+  // label_table: null, reingested_postures}.
+  virtual StatusOr<nlohmann::json> SetLabelMapping(const Principal& who, const std::string& hand,
+                                                   const std::optional<std::string>& mapping) = 0;
   // {"source": "mri" (default) | "mocap", ...FitOptionsFromJson's fields}; a MoCap fit uses
   // the preset "mocap" unless told otherwise.
   virtual StatusOr<Job> StartFit(const Principal& who, const std::string& hand,

@@ -36,6 +36,7 @@ struct NewHand {
   std::string name;
   std::string description;
   std::optional<std::string> reference_posture;
+  std::optional<std::string> label_spec;  // LabelSpec text, as the upload's labels=
 };
 
 // A stored file, named by its content.

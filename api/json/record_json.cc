@@ -47,7 +47,28 @@ StatusOr<NewHand> NewHandFromJson(const nlohmann::json& body) {
   }
   if (body.contains("reference_posture") && body["reference_posture"].is_string())
     hand.reference_posture = body["reference_posture"].get<std::string>();
+  HANDKIN_ASSIGN_OR_RETURN(hand.label_spec, LabelMappingFromJson(body));
   return hand;
+}
+
+StatusOr<std::optional<std::string>> LabelMappingFromJson(const nlohmann::json& body) {
+  if (!body.is_object()) {
+    return InvalidArgumentError("labels-mapping-invalid",
+                                "the body must be a JSON object {label_mapping}");
+  }
+  if (!body.contains("label_mapping") || body["label_mapping"].is_null())
+    return std::optional<std::string>();
+  if (!body["label_mapping"].is_string()) {
+    return InvalidArgumentError("labels-mapping-invalid",
+                                "label_mapping must be a string (MC1:1,PP1:2,...) or null");
+  }
+  std::string text = body["label_mapping"].get<std::string>();
+  constexpr size_t kMaxMapping = 64 * 1024;  // 19 bones and a few thousand other values
+  if (text.size() > kMaxMapping) {
+    return InvalidArgumentError("labels-mapping-invalid",
+                                fmt::format("a label mapping has at most {} bytes", kMaxMapping));
+  }
+  return std::optional<std::string>(std::move(text));
 }
 
 nlohmann::json PostureJson(const Posture& p) {

@@ -11,9 +11,13 @@ namespace handkin {
 
 // {"id", "owner", "name", "description", "reference_posture", "created_at"}
 nlohmann::json HandJson(const Hand& hand);
-// POST /v1/hands's body {name (1-200 bytes), description? (at most 10,000), reference_posture?}
-// (null counts as absent); kInvalidArgument "hand-invalid" otherwise. The owner is left empty.
+// POST /v1/hands's body {name (1-200 bytes), description? (at most 10,000), reference_posture?,
+// label_mapping?} (null counts as absent); kInvalidArgument "hand-invalid" otherwise. The owner
+// is left empty; the mapping is checked by the backend.
 StatusOr<NewHand> NewHandFromJson(const nlohmann::json& body);
+// A body's "label_mapping": absent or null (none), or a string of at most 64 KiB;
+// kInvalidArgument "labels-mapping-invalid" otherwise.
+StatusOr<std::optional<std::string>> LabelMappingFromJson(const nlohmann::json& body);
 // {"name", "labels", "image", "label_mapping", "ingest", "registered_bones", "updated_at"}
 nlohmann::json PostureJson(const Posture& posture);
 // {"id", "kind", "hand", "state", "progress", "attempts", "cancel_requested", "params",

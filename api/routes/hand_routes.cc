@@ -1,4 +1,4 @@
-// /v1/hands: create, list, read and delete a hand; its label table.
+// /v1/hands: create, list, read and delete a hand; its label table or mapping.
 #include "api/json/record_json.h"
 #include "api/routes/route_helpers.h"
 #include "api/routes/route_table.h"
@@ -9,7 +9,7 @@ void AppendHandRoutes(Backend& b, RouteTable* table) {
   table->push_back({
       .method = "POST",
       .path = "/v1/hands",
-      .summary = "Create a hand {name, reference_posture?, description?}",
+      .summary = "Create a hand {name, reference_posture?, description?, label_mapping?}",
       .success = 201,
       .body = BodyKind::kJson,
       .handler = [&b](const Call& c) -> StatusOr<Response> {
@@ -63,6 +63,28 @@ void AppendHandRoutes(Backend& b, RouteTable* table) {
         HANDKIN_ASSIGN_OR_RETURN(const Upload upload, CheckedUpload(c.request));
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json answer,
                                  b.SetLabelTable(c.who(), c.Param("hand"), upload));
+        return Response::Json(200, answer);
+      },
+  });
+  table->push_back({
+      .method = "PUT",
+      .path = "/v1/hands/{hand}/label-mapping",
+      .summary = "The hand's label mapping {label_mapping: \"MC1:1,PP1:2,...;other=background\" "
+                 "| null}, as an upload's labels= (null: the default): every upload without "
+                 "labels= uses it, and the hand's postures are read and ingested again with it",
+      .body = BodyKind::kJson,
+      .offload = true,
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
+        // Said, not implied: a body without the field must not reset the hand's labels.
+        if (!body.is_object() || !body.contains("label_mapping")) {
+          return InvalidArgumentError("labels-mapping-invalid",
+                                      "give {\"label_mapping\": \"MC1:1,...\"} or null");
+        }
+        HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> mapping,
+                                 LabelMappingFromJson(body));
+        HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json answer,
+                                 b.SetLabelMapping(c.who(), c.Param("hand"), mapping));
         return Response::Json(200, answer);
       },
   });

@@ -173,6 +173,11 @@ StatusOr<Hand> SqliteBackend::CreateHand(const api::Principal& who, const NewHan
   hand.owner_id = who.id;
   if (hand.reference_posture)
     HANDKIN_RETURN_IF_ERROR(CheckName("posture", *hand.reference_posture));
+  if (hand.label_spec) {
+    // Stored as it is written back, so that uploads compare it with their own.
+    HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*hand.label_spec));
+    hand.label_spec = spec.IsDefault() ? std::nullopt : std::optional<std::string>(spec.ToString());
+  }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   return HandStore(*db).Create(hand);
 }
@@ -495,18 +500,34 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
   if (upload) cleanup.paths.push_back(upload->path);
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  LabelSpec spec;  // none: the default, strict
-  nlohmann::json answer = {{"label_mapping", nullptr}, {"label_table", nullptr}};
-  if (upload) {
-    StatusOr<LabelTable> read = ReadLabelTable(upload->path);
-    // The server's own file of the upload: not the client's fault if it cannot be opened.
-    if (read.status().reason() == "label-table-unreadable")
-      return InternalError("cannot read the uploaded file");
-    HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, std::move(read));
-    HANDKIN_ASSIGN_OR_RETURN(const LabelTableMatch match, MatchLabelTable(table));
-    spec = match.spec;
-    answer = {{"label_mapping", spec.ToString()}, {"label_table", LabelTableJson(table, match)}};
+  if (!upload) return SetHandLabels(who, hand, LabelSpec(), nullptr);  // the default, strict
+  StatusOr<LabelTable> read = ReadLabelTable(upload->path);
+  // The server's own file of the upload: not the client's fault if it cannot be opened.
+  if (read.status().reason() == "label-table-unreadable")
+    return InternalError("cannot read the uploaded file");
+  HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, std::move(read));
+  HANDKIN_ASSIGN_OR_RETURN(const LabelTableMatch match, MatchLabelTable(table));
+  return SetHandLabels(who, hand, match.spec, LabelTableJson(table, match));
+}
+
+StatusOr<nlohmann::json> SqliteBackend::SetLabelMapping(const api::Principal& who,
+                                                        const std::string& hand,
+                                                        const std::optional<std::string>& text) {
+  LabelSpec spec;
+  if (text) {
+    HANDKIN_ASSIGN_OR_RETURN(spec, LabelSpec::Parse(*text));
   }
+  return SetHandLabels(who, hand, spec, nullptr);
+}
+
+StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who,
+                                                      const std::string& hand,
+                                                      const LabelSpec& spec,
+                                                      const nlohmann::json& table) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  nlohmann::json answer = {{"label_mapping", spec.IsDefault() ? nlohmann::json(nullptr)
+                                                              : nlohmann::json(spec.ToString())},
+                           {"label_table", table}};
   const std::optional<std::string> spec_text =
       spec.IsDefault() ? std::nullopt : std::optional<std::string>(spec.ToString());
   HANDKIN_ASSIGN_OR_RETURN(const Hand before, VisibleHand(*db, who, hand));
@@ -523,14 +544,24 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
     const std::string path = FilePath(p.labels->sha256);
     HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader header, ReadVolumeHeader(path, UploadLimits()));
     if (!p.label_mapping && !header.segments.empty()) continue;
-    // Read again with the new table before anything changes: one that cannot be read with
-    // it refuses the table, and nothing is changed.
+    // Too large to read whole in a request (as at upload): the ingest reads it with the new
+    // labels, and says there if it cannot.
+    std::error_code size_error;
+    const uintmax_t bytes = std::filesystem::file_size(path, size_error);
+    if (!size_error && bytes > static_cast<uintmax_t>(options_.full_validation_limit_bytes)) {
+      changed.emplace_back(p, nlohmann::json{{"grid", ToJson(header.grid)},
+                                             {"validated", "header"},
+                                             {"problems", nlohmann::json::array()}});
+      continue;
+    }
+    // Read again with the new labels before anything changes: a posture that cannot be read
+    // with them refuses them, and nothing is changed.
     auto summary = SummarizeLabels(path, spec, UploadLimits());
     if (!summary.ok()) {
       const Status hidden = HidePath(summary.status(), path, "the label map");
       return FailedPreconditionError(
           "label-table-conflict", fmt::format("posture {} cannot be read with {}: {} [{}]", p.name,
-                                              upload ? "this label table" : "the default labels",
+                                              table.is_null() ? "these labels" : "this label table",
                                               hidden.message(), hidden.reason()));
     }
     changed.emplace_back(p, std::move(summary->second));
@@ -550,11 +581,9 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
         "hand-labels-changed",
         "the hand's postures or label table changed while the table was checked: try again");
   }
-  HANDKIN_RETURN_IF_ERROR(
-      HandStore(*db).SetLabels(hand, spec_text,
-                               answer["label_table"].is_null()
-                                   ? std::nullopt
-                                   : std::optional<std::string>(DumpJson(answer["label_table"]))));
+  HANDKIN_RETURN_IF_ERROR(HandStore(*db).SetLabels(
+      hand, spec_text,
+      table.is_null() ? std::nullopt : std::optional<std::string>(DumpJson(table))));
   const double at = WallClock();
   PostureStore store(*db);
   for (const auto& [p, ingest] : changed) {

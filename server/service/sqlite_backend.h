@@ -84,6 +84,8 @@ class SqliteBackend : public api::Backend {
                                       const PoseReview& review) override;
   StatusOr<nlohmann::json> SetLabelTable(const api::Principal& who, const std::string& hand,
                                          const std::optional<api::Upload>& table) override;
+  StatusOr<nlohmann::json> SetLabelMapping(const api::Principal& who, const std::string& hand,
+                                           const std::optional<std::string>& mapping) override;
   StatusOr<Job> StartFit(const api::Principal& who, const std::string& hand,
                          const nlohmann::json& body) override;
   StatusOr<nlohmann::json> GetModel(const api::Principal& who, const std::string& model) override;
@@ -126,6 +128,11 @@ class SqliteBackend : public api::Backend {
   // checked against each other inside it.
   Status StoreCheckedVolumes(const api::Principal& who, const std::string& hand,
                              const std::string& posture, const std::vector<CheckedVolume>& files);
+  // Makes `spec` the hand's labels (`table`: the matched table it came from, or null), reading
+  // again the postures that follow the hand's labels: SetLabelTable's and SetLabelMapping's
+  // common part.
+  StatusOr<nlohmann::json> SetHandLabels(const api::Principal& who, const std::string& hand,
+                                         const LabelSpec& spec, const nlohmann::json& table);
   // The files no posture or recording refers to any more, their rows deleted (inside the
   // caller's transaction) unless an ingest or registration may still read them; the caller
   // removes their bytes (FileStore::RemoveBytes) after the commit.

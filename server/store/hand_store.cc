@@ -36,10 +36,10 @@ Status HandStore::SetLabels(const std::string& id, const std::optional<std::stri
 StatusOr<Hand> HandStore::Create(const NewHand& hand) {
   const std::string id = NewId();
   Statement s = db_.Prepare(
-      "INSERT INTO hands (id, owner_id, name, description, reference_posture, created_at) "
-      "VALUES (?, ?, ?, ?, ?, ?)");
+      "INSERT INTO hands (id, owner_id, name, description, reference_posture, created_at, "
+      "label_spec) VALUES (?, ?, ?, ?, ?, ?, ?)");
   s.Bind(1, id).Bind(2, hand.owner_id).Bind(3, hand.name).Bind(4, hand.description);
-  s.Bind(5, hand.reference_posture).Bind(6, WallClock());
+  s.Bind(5, hand.reference_posture).Bind(6, WallClock()).Bind(7, hand.label_spec);
   HANDKIN_RETURN_IF_ERROR(s.Run());
   return Visible(id, Viewer{hand.owner_id, false});
 }

@@ -1824,5 +1824,94 @@ TEST_F(BadInput, AHandsLabelTableNamesTheBonesOfEveryUpload) {
   WaitForJobs(60);
 }
 
+// A hand created with a label mapping (no table: the lab types its values once) reads every
+// upload that names none with it; a new mapping reads the postures that follow it again; one
+// that a stored map cannot be read with, or that is no mapping, changes nothing.
+TEST_F(BadInput, AHandsLabelMappingNamesTheBonesOfEveryUpload) {
+  StartServer();
+  const auto create = [&](const nlohmann::json& body) {
+    return Call("POST", "/v1/hands", alice_, body.dump());
+  };
+  for (const nlohmann::json& bad :
+       {nlohmann::json{{"name", "x"}, {"label_mapping", "MC2:0"}},
+        nlohmann::json{{"name", "x"}, {"label_mapping", "MC2:4,MC2:5"}},
+        nlohmann::json{{"name", "x"}, {"label_mapping", 7}},
+        nlohmann::json{{"name", "x"}, {"label_mapping", std::string(70000, 'M')}}}) {
+    const Answer a = create(bad);
+    EXPECT_EQ(a.status, 400) << bad.dump().substr(0, 80);
+    EXPECT_EQ(a.Json().value("reason", ""), "labels-mapping-invalid") << a.body;
+  }
+  const Answer made = create({{"name", "typed"}, {"label_mapping", "MC2:104;other=background"}});
+  ASSERT_EQ(made.status, 201) << made.body;
+  EXPECT_EQ(made.Json()["label_mapping"], "MC2:104;other=background");
+  const std::string h = "/v1/hands/" + made.Json()["id"].get<std::string>();
+
+  const std::array<int, 3> d = {20, 18, 16};
+  std::vector<uint8_t> values = LabelValues<uint8_t>(d, 104);          // the lab's MC2
+  for (size_t i = 0; i < 10; ++i) values[values.size() - 1 - i] = 25;  // and PP2, or a carpal
+  const std::string lab_map = Nifti1(d, kUInt8, 8, Raw(values));
+  const Answer p00 = Upload(h + "/postures/p00/labels", alice_, lab_map);
+  ASSERT_EQ(p00.status, 200) << p00.body;
+  EXPECT_EQ(p00.Json()["label_mapping"], "MC2:104;other=background");
+  EXPECT_EQ(p00.Json()["ingest"]["bones"]["MC2"], 125);
+
+  const auto put = [&](const std::string& body) {
+    return Call("PUT", h + "/label-mapping", alice_, body);
+  };
+  const Answer changed = put(R"({"label_mapping": "MC2:104,PP2:25"})");
+  ASSERT_EQ(changed.status, 200) << changed.body;
+  EXPECT_EQ(changed.Json()["label_mapping"], "MC2:104,PP2:25");
+  EXPECT_TRUE(changed.Json()["label_table"].is_null());
+  EXPECT_EQ(changed.Json()["reingested_postures"], 1);
+  const nlohmann::json read = Call("GET", h + "/postures/p00", alice_).Json();
+  EXPECT_EQ(read["label_mapping"], "MC2:104,PP2:25") << read.dump();
+  EXPECT_EQ(read["ingest"]["bones"]["PP2"], 10) << read.dump();
+  EXPECT_EQ(Call("GET", h, alice_).Json()["label_mapping"], "MC2:104,PP2:25");
+
+  for (const auto& [bad, reason] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"label_mapping": "MC3:104"})", "label-table-conflict"},  // 25 unnamed
+           {R"({"label_mapping": null})", "label-table-conflict"},       // 104 is no default
+           {R"({"label_mapping": "MC2:104,MC2:105"})", "labels-mapping-invalid"},
+           {R"({"label_mapping": ["MC2:104"]})", "labels-mapping-invalid"},
+           {R"({})", "labels-mapping-invalid"},
+           {R"([])", "json-malformed"}}) {
+    const Answer a = put(bad);
+    EXPECT_EQ(a.Json().value("reason", ""), reason) << bad << ": " << a.body;
+  }
+  EXPECT_EQ(Call("GET", h, alice_).Json()["label_mapping"], "MC2:104,PP2:25") << "unchanged";
+  EXPECT_EQ(Call("PUT", h + "/label-mapping", bob_, R"({"label_mapping": null})").status, 404);
+  WaitForJobs(60);
+  EXPECT_TRUE(Call("GET", h + "/postures/p00", alice_).Json()["ingest"].contains("points"));
+}
+
+// A label map too large to read whole in a request is checked by its header when the hand's
+// labels change, as at upload: the change is taken, and the ingest that reads the map with
+// the new labels is where a map that cannot be read with them fails.
+TEST_F(BadInput, ALargeLabelMapIsReadWithNewLabelsByItsIngest) {
+  StartServer("--full-validation-limit-mb 0.001");  // 1 KiB: every map here is larger
+  const Answer made = Call("POST", "/v1/hands", alice_,
+                           R"({"name": "large", "label_mapping": "MC2:104;other=background"})");
+  ASSERT_EQ(made.status, 201) << made.body;
+  const std::string h = "/v1/hands/" + made.Json()["id"].get<std::string>();
+  const std::array<int, 3> d = {20, 18, 16};
+  std::vector<uint8_t> values = LabelValues<uint8_t>(d, 104);
+  for (size_t i = 0; i < 10; ++i) values[values.size() - 1 - i] = 25;
+  ASSERT_EQ(Upload(h + "/postures/p00/labels", alice_, Nifti1(d, kUInt8, 8, Raw(values))).status,
+            200);
+  ASSERT_TRUE(WaitForJobs(60));
+  const Answer strict =
+      Call("PUT", h + "/label-mapping", alice_, R"({"label_mapping": "MC2:104,PP2:105"})");
+  ASSERT_EQ(strict.status, 200) << strict.body;
+  EXPECT_EQ(strict.Json()["reingested_postures"], 1);
+  const nlohmann::json p00 = Call("GET", h + "/postures/p00", alice_).Json();
+  EXPECT_EQ(p00["ingest"]["validated"], "header") << p00.dump();
+  ASSERT_TRUE(WaitForJobs(60));
+  const ReadOnlyDb db(DbPath());
+  EXPECT_EQ(db.Int("SELECT COUNT(*) FROM jobs WHERE kind = 'ingest' AND state = 'failed' AND "
+                   "error LIKE '%labels-unknown%'"),
+            1)
+      << "value 25 is no bone and no other structure of the new mapping";
+}
+
 }  // namespace
 }  // namespace handkin

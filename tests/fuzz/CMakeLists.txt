@@ -67,6 +67,8 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/api/problem.cc
   ${HANDKIN_ROOT}/api/requests.cc
   ${HANDKIN_ROOT}/api/multipart.cc
+  ${HANDKIN_ROOT}/api/json/record_json.cc
+  ${HANDKIN_ROOT}/api/records.cc
   # motion capture (marker_file_fuzzer)
   ${HANDKIN_ROOT}/core/mocap/marker_trajectories.cc
   # FitOptionsFromJson (json_request_fuzzer) and what core/io/model_json.cc needs

@@ -1,14 +1,17 @@
 // JSON request bodies as the API's handlers take them: ParseJsonBody (an object, at most
 // kMaxJsonDepth deep, never throws), then the validators of POST .../registrations
-// (RegistrationParams) and POST .../models (FitOptionsFromJson), and every result or refusal
-// dumped as the service would send it. Each accepted value is within its documented range;
+// (RegistrationParams), POST .../models (FitOptionsFromJson), POST /v1/hands (NewHandFromJson)
+// and PUT .../label-mapping (LabelMappingFromJson, then LabelSpec::Parse), and every result or
+// refusal dumped as the service would send it. Each accepted value is within its documented range;
 // a fit request's normalized form reads back to itself; every refusal is a 4xx problem that
 // can be encoded (invalid UTF-8 in a client's string must not reach a dump).
 #include <cstdint>
 #include <string>
 #include <string_view>
 
+#include "api/json/record_json.h"
 #include "api/requests.h"
+#include "core/hand/label_mapping.h"
 #include "core/io/json_parse.h"
 #include "core/io/model_json.h"
 #include "tests/fuzz/fuzz_checks.h"
@@ -80,6 +83,28 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     handkin::fuzz::Say("FitOptionsFromJson", handkin::DumpJson(normalized));
   } else {
     handkin::fuzz::CheckRefusal(fit.status(), "FitOptionsFromJson");
+  }
+
+  const auto hand = handkin::NewHandFromJson(*body);
+  if (hand.ok()) {
+    Check(!hand->name.empty() && hand->name.size() <= 200, "a hand's name has 1-200 bytes");
+    Check(hand->description.size() <= 10000, "a description has at most 10,000 bytes");
+  } else {
+    handkin::fuzz::CheckRefusal(hand.status(), "NewHandFromJson");
+  }
+  const auto mapping = handkin::LabelMappingFromJson(*body);
+  if (!mapping.ok()) {
+    handkin::fuzz::CheckRefusal(mapping.status(), "LabelMappingFromJson");
+  } else if (*mapping) {
+    Check((*mapping)->size() <= 64 * 1024, "a label mapping has at most 64 KiB");
+    const auto spec = handkin::LabelSpec::Parse(**mapping);
+    if (spec.ok()) {
+      // What the hand stores is the written-back form; it must read as the same.
+      const auto back = handkin::LabelSpec::Parse(spec->ToString());
+      Check(back.ok() && back->ToString() == spec->ToString(), "a stored mapping reads back");
+    } else {
+      handkin::fuzz::CheckRefusal(spec.status(), "LabelSpec::Parse");
+    }
   }
   return 0;
 }

@@ -249,6 +249,12 @@ def json_seeds():
         # Beyond double: nlohmann's parser reports it as out_of_range.406, not a parse_error.
         "number_overflow.json": b'{"rot_limit_deg": 1e400, "trans_limit_mm": -1e400}',
         "lone_surrogate.json": b'{"preset": "\\ud800"}',
+        "hand_with_mapping.json": b'{"name": "h1", "reference_posture": "p00", '
+                                  b'"label_mapping": "MC2:104,PP2:105;other=25,26"}',
+        "hand_mapping_background.json": b'{"name": "h", "label_mapping": "other=background"}',
+        "label_mapping_null.json": b'{"label_mapping": null}',
+        "label_mapping_bad.json": b'{"label_mapping": "MC2:0,MC2:70000;other=x"}',
+        "label_mapping_not_string.json": b'{"label_mapping": ["MC2:4"], "name": 7}',
     }
 
 

@@ -8,12 +8,14 @@
 #include "core/util/clock.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/service/jobs/posture_points.h"
+#include "server/store/database.h"
 #include "server/store/posture_store.h"
 
 namespace handkin {
 
 // A posture's ingest: its bone points extracted and stored, their counts shown on the
-// posture. Result: {"posture", "points": {bone: count}}.
+// posture. Result: {"posture", "points": {bone: count}, "stale": false}, or {"posture",
+// "stale": true} when the posture's files or mapping changed while it ran (nothing written).
 StatusOr<nlohmann::json> RunIngestJob(JobContext& c) {
   SqliteBackend& backend = c.backend;
   Database& db = c.db;
@@ -35,9 +37,16 @@ StatusOr<nlohmann::json> RunIngestJob(JobContext& c) {
                            PointsOf(*it, backend.UploadLimits(), c.pool));
   nlohmann::json counts = nlohmann::json::object();
   for (const BonePoints& b : points) counts[std::string(NameOf(b.bone))] = b.points.size();
+  WriteTransaction tx(db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  // A new label map, image or label table since the files were resolved: these counts
+  // describe what is gone, and the change queued another ingest that counts what is there.
+  HANDKIN_ASSIGN_OR_RETURN(const bool current, it->StillStored(db, *job.hand_id));
+  if (!current) return nlohmann::json{{"posture", name}, {"stale", true}};
   HANDKIN_RETURN_IF_ERROR(
       PostureStore(db).SetIngestedPoints(*job.hand_id, name, DumpJson(counts), WallClock()));
-  return nlohmann::json{{"posture", name}, {"points", counts}};
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  return nlohmann::json{{"posture", name}, {"points", counts}, {"stale", false}};
 }
 
 }  // namespace handkin

@@ -47,6 +47,8 @@ class FakeBackend final : public api::Backend {
                                       const std::string&, const PoseReview&) HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> SetLabelTable(const api::Principal&, const std::string&,
                                          const std::optional<api::Upload>&) HANDKIN_NOT_FOUND();
+  StatusOr<nlohmann::json> SetLabelMapping(const api::Principal&, const std::string&,
+                                           const std::optional<std::string>&) HANDKIN_NOT_FOUND();
   StatusOr<nlohmann::json> PutMocap(const api::Principal&, const std::string&, const api::Upload&,
                                     const SegmentPoseOptions&, const nlohmann::json&)
       HANDKIN_NOT_FOUND();
@@ -149,7 +151,7 @@ TEST_F(RouteTableTest, OpenApiJsonServesTheDocumentOfTheWholeTable) {
   ASSERT_EQ(res.status, 200);
   const nlohmann::json served = nlohmann::json::parse(res.body);
   EXPECT_EQ(served, api::OpenApiDocument(table_));
-  EXPECT_EQ(served["paths"].size(), 21u) << served["paths"].dump(1);
+  EXPECT_EQ(served["paths"].size(), 22u) << served["paths"].dump(1);
   EXPECT_TRUE(
       served["paths"]["/v1/hands/{hand}/postures"]["post"]["requestBody"]["content"].contains(
           "multipart/form-data"));

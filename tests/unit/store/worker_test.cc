@@ -1,17 +1,24 @@
 // Workers survive their jobs: a job whose parameters would crash the process (queued by an
 // older server, or written into the database by hand) fails with a problem, and the next job
 // runs.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
+#include "core/io/json_parse.h"
+#include "core/volume/volume.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/service/sqlite_backend.h"
 #include "server/service/workers.h"
 #include "server/store/job_store.h"
+#include "server/store/user_store.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/volumes.h"
 
 namespace handkin {
 namespace {
@@ -114,6 +121,58 @@ TEST_F(Workers, ACancelReachesARunnerThatDoesNotReport) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_TRUE(progress.IsCancelled());
   EXPECT_EQ(progress.stop_status().code(), StatusCode::kCancelled);
+}
+
+// A label table set while a posture's ingest is already claimed queues another ingest
+// (the claimed one may have resolved the files before the change), and both count the bones
+// as the posture is read now; one that finds the files changed after it resolved them writes
+// nothing (its result says "stale").
+TEST_F(Workers, ALabelTableSetWhileAnIngestRunsQueuesAnother) {
+  Database& db = *backend_->Db().value();
+  const NewUser user = UserStore(db).Create("alice", false).value();
+  const api::Principal who{user.user.id, "alice", false};
+  const Hand hand = backend_->CreateHand(who, {.name = "h1"}).value();
+  const Grid grid = testing::ObliqueGrid({40, 12, 12});
+  std::vector<uint8_t> labels;
+  for (int64_t v : testing::SlabLabels(grid, kBoneCount)) labels.push_back(static_cast<uint8_t>(v));
+  const std::string map = dir_.File("p01_labels.nii.gz");
+  ASSERT_TRUE(WriteNifti<uint8_t>(map, grid, labels, {}).ok());
+  const int64_t size = static_cast<int64_t>(std::filesystem::file_size(map));
+  ASSERT_TRUE(
+      backend_->PutPostureFile(who, hand.id, "p01", "labels", {map, size, ""}, std::nullopt).ok());
+  const std::optional<Job> first = JobStore(db).Claim("w1", 30).value();
+  ASSERT_TRUE(first.has_value());
+  ASSERT_EQ(first->kind, "ingest");
+
+  // The lab's table names the same values the other way round: every bone changes.
+  std::string table = "# ITK-SnAP Label Description File\n";
+  for (int v = 1; v <= kBoneCount; ++v) {
+    table += fmt::format("{} 255 0 0 1 1 1 \"{}\"\n", v, NameOf(static_cast<Bone>(kBoneCount - v)));
+  }
+  const std::string table_file = dir_.File("labels.txt");
+  std::ofstream(table_file) << table;
+  const nlohmann::json answer =
+      backend_->SetLabelTable(who, hand.id, api::Upload{table_file, 0, ""}).value();
+  EXPECT_EQ(answer["reingested_postures"], 1) << answer.dump();
+
+  const std::atomic<bool> stopping{false};
+  const WorkerOptions options{.workers = 1, .threads_per_worker = 1};
+  RunJob(*backend_, *first, "w1", options, stopping);
+  const Job overtaken = JobStore(db).Get(first->id).value();
+  ASSERT_EQ(overtaken.state, JobState::kSucceeded) << overtaken.error.value_or("");
+  const nlohmann::json result = ParseJson(*overtaken.result).value();
+  EXPECT_EQ(result["stale"], false) << *overtaken.result;
+  EXPECT_EQ(result["points"].size(), static_cast<size_t>(kBoneCount));
+  // The posture is read with the lab's table: value 1 is what it calls PD5.
+  const std::string mapping = backend_->GetPosture(who, hand.id, "p01")->label_mapping.value_or("");
+  EXPECT_NE(mapping.find("PD5:1"), std::string::npos) << mapping;
+
+  const Job again = RunNext();
+  ASSERT_EQ(again.state, JobState::kSucceeded) << again.error.value_or("");
+  const nlohmann::json ingest =
+      ParseJson(backend_->GetPosture(who, hand.id, "p01")->ingest).value();
+  ASSERT_TRUE(ingest.contains("points")) << ingest.dump();
+  EXPECT_EQ(ingest["points"].size(), static_cast<size_t>(kBoneCount));
 }
 
 }  // namespace
