@@ -14,9 +14,6 @@ namespace {
 
 constexpr double kDeg = 0.017453292519943295;
 
-// Where the phantom hand lies in the scanner: near the isocentre, as in a hand coil.
-const Eigen::Vector3d kPlacementCentre(4.0, -12.0, 18.0);
-
 // Cortical thickness by bone kind: thinner in small bones (paper Section II-A).
 double CortexOf(BoneKind kind) {
   switch (kind) {
@@ -232,6 +229,10 @@ void ScaleBones(const HandModelOptions& options, std::array<BoneShape, kBoneCoun
 
 }  // namespace
 
+Eigen::Vector3d HandPlacementCentre() {
+  return {4.0, -12.0, 18.0};
+}
+
 std::array<JointType, kJointCount> HandModelOptions::IntermediateStructure() {
   std::array<JointType, kJointCount> types;
   types.fill(JointType::k1a);
@@ -278,7 +279,7 @@ StatusOr<HandModel> HandModel::Build(const HandModelOptions& options, ParallelFo
     lo = lo.cwiseMin(m.BoundsMin());
     hi = hi.cwiseMax(m.BoundsMax());
   }
-  const Eigen::Vector3d shift = kPlacementCentre - 0.5 * (lo + hi);
+  const Eigen::Vector3d shift = HandPlacementCentre() - 0.5 * (lo + hi);
 
   HandModel model;
   std::array<Status, kBoneCount> errors;

@@ -50,6 +50,9 @@ struct JointTruth {
   std::vector<std::array<double, 2>> range;  // [min, max] per coordinate, radians
 };
 
+// Where the phantom hand lies in the scanner (mm): near the isocentre, as in a hand coil.
+Eigen::Vector3d HandPlacementCentre();
+
 struct HandModelOptions {
   // The joint types, in Joint order. Default: the paper's intermediate structure.
   std::array<JointType, kJointCount> types = IntermediateStructure();

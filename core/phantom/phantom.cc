@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -38,6 +39,56 @@ std::vector<Bone> PhantomOptions::BonesOrAll() const {
 
 namespace {
 
+// The mirror that makes the left hand: x -> 2 x0 - x, x0 the hand's placement centre.
+class Mirror {
+ public:
+  Mirror() : offset_(2.0 * HandPlacementCentre().x(), 0.0, 0.0) {}
+
+  Eigen::Vector3d Point(const Eigen::Vector3d& p) const { return s_ * p + offset_; }
+  // M T M: the motion the mirrored bone makes.
+  RigidTransform Motion(const RigidTransform& t) const {
+    return {s_ * t.rotation * s_, s_ * (t.rotation * offset_ + t.translation) + offset_};
+  }
+  // The axis of the mirrored joint, pointing so that the same angle turns the mirrored bone
+  // as the original angle turned the original (a mirror reverses the sense of rotation).
+  JointAxis Axis(const JointAxis& a) const { return {-(s_ * a.direction), Point(a.point)}; }
+
+  // The scan of the mirrored world: voxels reversed along i, on the grid whose index i runs
+  // the other way (index_to_scanner' = M A F, F reversing i), determinant kept positive.
+  void Scan(handkin::Scan& scan) const {
+    const auto& d = scan.grid.dims;
+    for (int64_t k = 0; k < d[2]; ++k) {
+      for (int64_t j = 0; j < d[1]; ++j) {
+        const int64_t row = scan.grid.Linear(0, j, k);
+        std::reverse(scan.labels.begin() + row, scan.labels.begin() + row + d[0]);
+        if (!scan.image.empty())
+          std::reverse(scan.image.begin() + row, scan.image.begin() + row + d[0]);
+      }
+    }
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity(), f = Eigen::Matrix4d::Identity();
+    m.topLeftCorner<3, 3>() = s_;
+    m.topRightCorner<3, 1>() = offset_;
+    f(0, 0) = -1;
+    f(0, 3) = static_cast<double>(d[0] - 1);
+    scan.grid.index_to_scanner = m * scan.grid.index_to_scanner * f;
+  }
+
+  void Truth(PhantomTruth& t) const {
+    t.left_hand = true;
+    for (Eigen::Vector3d& c : t.centroids) c = Point(c);
+    for (JointTruth& j : t.joints)
+      for (JointAxis& a : j.axes.axes) a = Axis(a);
+    for (TruthPosture& p : t.postures) {
+      p.root = Motion(p.root);
+      for (RigidTransform& pose : p.poses) pose = Motion(pose);
+    }
+  }
+
+ private:
+  Eigen::Matrix3d s_ = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  Eigen::Vector3d offset_;
+};
+
 // Everything of the truth but the scans.
 PhantomTruth TruthOf(const PhantomOptions& options, const HandModel& model,
                      const std::vector<Posture>& postures) {
@@ -59,6 +110,7 @@ PhantomTruth TruthOf(const PhantomOptions& options, const HandModel& model,
     t.poses = posture.poses;
     truth.postures.push_back(std::move(t));
   }
+  if (options.left_hand) Mirror().Truth(truth);
   return truth;
 }
 
@@ -99,8 +151,9 @@ StatusOr<PhantomTruth> WritePhantom(const PhantomOptions& options, const std::st
     // care: it never has slices left out.
     ScanOptions scan_options = options.scan;
     if (i == 0) scan_options.missing_slab_probability = 0;
-    const Scan scan = SimulateScan(model, posture.poses, truth.bones, scan_options,
-                                   MixSeed(options.seed, 1000 + static_cast<uint64_t>(i)));
+    Scan scan = SimulateScan(model, posture.poses, truth.bones, scan_options,
+                             MixSeed(options.seed, 1000 + static_cast<uint64_t>(i)));
+    if (options.left_hand) Mirror().Scan(scan);
     TruthPosture& t = truth.postures[i];
     t.labels_file = PostureFile(posture.name, "labels");
     t.grid = scan.grid;

@@ -7,6 +7,12 @@
 //   pNN_image.nii.gz    the grey-value image on the same grid, int16
 //   truth.json          every bone's pose per posture, every joint's axes and angles
 // p00 is the reference posture. The same options and seed give the same files.
+//
+// A left hand (PhantomOptions::left_hand) is the right hand's world mirrored in the plane
+// x = HandPlacementCentre().x: meshes, poses, axes and scans alike. Its joint coordinates are
+// the right hand's (flexion stays positive: each axis turns with the mirror), and its volumes
+// are the right hand's voxels in reverse order along i with the mirrored grid, so that their
+// index-to-scanner matrices keep a positive determinant, as a scanner writes them.
 #pragma once
 
 #include <string>
@@ -28,6 +34,7 @@ struct PhantomOptions {
   PostureSamplerOptions postures;  // postures.count: besides the reference posture
   ScanOptions scan;
   int compression_level = 1;  // gzip level of the .nii.gz files (1: fastest)
+  bool left_hand = false;     // the right hand mirrored (see above)
 
   bool IsValid(std::string* why) const;
   std::vector<Bone> BonesOrAll() const;
@@ -48,6 +55,7 @@ struct TruthPosture {
 // What truth.json holds (its codec: core/phantom/truth_json.h).
 struct PhantomTruth {
   uint64_t seed = 0;
+  bool left_hand = false;
   Eigen::Vector3d voxel_mm = Eigen::Vector3d::Zero();  // segmentation grid, per slab axis
   Eigen::Vector3d acquisition_voxel_mm = Eigen::Vector3d::Zero();
   std::vector<Bone> bones;

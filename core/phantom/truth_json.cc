@@ -64,6 +64,7 @@ nlohmann::json PhantomTruthJson(const PhantomTruth& t) {
   j["format"] = "handkin-phantom-truth";
   j["version"] = 1;
   j["seed"] = t.seed;
+  j["hand"] = t.left_hand ? "left" : "right";
   j["voxel_mm"] = handkin::ToJson(t.voxel_mm);
   j["acquisition_voxel_mm"] = handkin::ToJson(t.acquisition_voxel_mm);
   j["reference_posture"] = t.postures.empty() ? "" : t.postures[0].name;
@@ -123,6 +124,10 @@ StatusOr<PhantomTruth> PhantomTruthFromJson(const nlohmann::json& j) {
     }
     PhantomTruth t;
     t.seed = j.at("seed").get<uint64_t>();
+    const std::string hand = j.value("hand", "right");  // older files: a right hand
+    if (hand != "left" && hand != "right")
+      return InvalidArgumentError("truth-invalid", "hand must be \"left\" or \"right\"");
+    t.left_hand = hand == "left";
     HANDKIN_ASSIGN_OR_RETURN(t.voxel_mm, SpacingFromJson(j.at("voxel_mm")));
     HANDKIN_ASSIGN_OR_RETURN(t.acquisition_voxel_mm, SpacingFromJson(j.at("acquisition_voxel_mm")));
     t.centroids.fill(Eigen::Vector3d::Zero());

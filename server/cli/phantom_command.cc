@@ -28,6 +28,7 @@ struct PhantomArgs {
   std::string bones;
   std::vector<std::string> joint_types;
   bool no_image = false;
+  bool left_hand = false;
   bool truth_only = false;
   int compression = 1;
   int threads = 0;
@@ -106,6 +107,7 @@ StatusOr<PhantomOptions> OptionsFrom(const PhantomArgs& a) {
   o.scan.segmentation_offset_mm = a.segmentation_offset_mm;
   o.scan.image = !a.no_image;
   o.compression_level = a.compression;
+  o.left_hand = a.left_hand;
   // Distance fields finer than the voxels are wasted, coarser ones show.
   o.model.sdf_spacing_mm = std::clamp(o.scan.voxel_mm.minCoeff() * 0.66, 0.15, 1.0);
   HANDKIN_RETURN_IF_ERROR(ParseBoneScales(a.bone_scales, o.model));
@@ -207,6 +209,7 @@ void RegisterPhantomCommand(CLI::App& app) {
                   "give a joint another type, e.g. --joint-type MCP3=3oia (repeatable)")
       ->allow_extra_args(false);
   cmd->add_flag("--no-image", args->no_image, "write label maps only");
+  cmd->add_flag("--left", args->left_hand, "a left hand (the right one mirrored)");
   cmd->add_flag("--truth-only", args->truth_only,
                 "write truth.json only (joints, postures, bone poses), no scans; for handkin fit");
   cmd->add_option("--compression", args->compression, "gzip level 1-9")->capture_default_str();

@@ -278,5 +278,45 @@ TEST(PhantomFit, JointsWithTooFewPosturesAreLeftOut) {
   for (const JointModel& m : fit.joints) EXPECT_FALSE(m.fitted);
 }
 
+// A left hand (the phantom mirrored) is fitted as a right one is: the same types, roles and
+// signs (flexion positive), its ranges exactly those of the truth, and its frame left-handed.
+TEST(PhantomFit, ALeftHandIsFittedWithTheRightHandsConventions) {
+  ThreadPool pool;
+  PhantomOptions options;
+  options.model.sdf_spacing_mm = 1.0;
+  options.left_hand = true;
+  const PhantomTruth left = SimulateTruth(options, pool).value();
+  ASSERT_TRUE(left.left_hand);
+  // The mirror image of the right hand's truth: MC1 lies on the other side of MC3.
+  const double right_side =
+      F().truth.centroids[Index(Bone::kMC1)].x() - F().truth.centroids[Index(Bone::kMC3)].x();
+  const double left_side =
+      left.centroids[Index(Bone::kMC1)].x() - left.centroids[Index(Bone::kMC3)].x();
+  EXPECT_LT(right_side * left_side, 0);
+  EXPECT_NEAR(left_side, -right_side, 1e-9);
+
+  HandFitOptions o;
+  o.limits = kNearNoise;
+  o.joint.loocv = false;
+  const PoseSet poses = TruthPoses(left);
+  const HandFit fit = FitHand(poses, o, pool, NoProgress()).value();
+  const HandFrame& f = fit.frame;
+  EXPECT_LT(f.radial.dot(f.distal.cross(f.palmar)), -0.99) << "a left hand's frame";
+  for (const JointTruth& t : left.joints) {
+    const JointModel& m = fit.joints[Index(t.joint)];
+    EXPECT_EQ(m.type, t.axes.type) << NameOf(t.joint);
+    const std::vector<Coordinate> coordinates = m.Coordinates();
+    ASSERT_EQ(coordinates.size(), t.roles.size()) << NameOf(t.joint);
+    for (size_t k = 0; k < coordinates.size(); ++k) {
+      EXPECT_EQ(coordinates[k].role, t.roles[k]) << NameOf(t.joint) << " " << k;
+      EXPECT_GT(m.selected().axes.axes[k].direction.dot(t.axes.axes[k].direction), 0.9)
+          << NameOf(t.joint) << " " << k;
+      const std::array<double, 2> covered = CoveredRangeDeg(left, t.joint, k);
+      EXPECT_NEAR(coordinates[k].range_deg[0], covered[0], 1e-3) << NameOf(t.joint);
+      EXPECT_NEAR(coordinates[k].range_deg[1], covered[1], 1e-3) << NameOf(t.joint);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace handkin

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -228,11 +229,40 @@ TEST(PhantomCommand, WritesAPhantomAndRefusesBadOptions) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto truth = ReadPhantomTruth(dir.File("h/truth.json"));
   ASSERT_TRUE(truth.ok());
+  EXPECT_FALSE(truth->left_hand);
   EXPECT_EQ(truth->bones.size(), 3u);
   EXPECT_EQ(truth->joints[Index(Joint::kMCP2)].axes.type, JointType::k3ona);
   auto labels = ReadLabelVolume(dir.File("h/p01_labels.nii.gz"));
   ASSERT_FALSE(labels.ok());  // only three bones were segmented
   EXPECT_EQ(labels.status().reason(), "labels-missing");
+
+  // --left: the mirror image, said so in the truth; the same voxels in reverse order along i.
+  r = testing::RunHandkin("phantom --quiet --left --out " + dir.File("l") +
+                          " --postures 1 --voxel 1.0 --bones MC2,PP2,PM2 --joint-type MCP2=3ona");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto left = ReadPhantomTruth(dir.File("l/truth.json"));
+  ASSERT_TRUE(left.ok());
+  EXPECT_TRUE(left->left_hand);
+  const double x0 = HandPlacementCentre().x();
+  EXPECT_NEAR(left->centroids[Index(Bone::kPP2)].x() - x0,
+              -(truth->centroids[Index(Bone::kPP2)].x() - x0), 1e-9);
+  LabelReadOptions any;
+  any.require_all_bones = false;
+  const LabelVolume right_map = *ReadLabelVolume(dir.File("h/p01_labels.nii.gz"), any);
+  const LabelVolume left_map = *ReadLabelVolume(dir.File("l/p01_labels.nii.gz"), any);
+  ASSERT_EQ(left_map.grid.dims, right_map.grid.dims);
+  const auto& d = right_map.grid.dims;
+  int64_t mismatched = 0, bone = 0;
+  for (int64_t k = 0; k < d[2]; ++k)
+    for (int64_t j = 0; j < d[1]; ++j)
+      for (int64_t i = 0; i < d[0]; ++i) {
+        const uint8_t code = right_map.bone_codes[right_map.grid.Linear(i, j, k)];
+        mismatched += left_map.bone_codes[left_map.grid.Linear(d[0] - 1 - i, j, k)] != code;
+        bone += code != 0;
+      }
+  EXPECT_EQ(mismatched, 0);
+  EXPECT_GT(bone, 1000);
+  EXPECT_GT(left_map.grid.Directions().determinant(), 0);
 
   for (const std::string bad :
        {"--joint-type MCP2=4x", "--bones XX9", "--voxel 0", "--postures 0"}) {

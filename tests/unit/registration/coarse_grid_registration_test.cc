@@ -142,5 +142,25 @@ TEST(CoarseGridRegistration, WithASmallLittleFingerAndAThinSegmentation) {
   EXPECT_EQ(pd5, kPostures) << "PD5 has a pose in every posture";
 }
 
+// A left hand (the phantom mirrored, its scans' index-to-scanner matrices with a positive
+// determinant as a scanner writes them) registers as the right one does.
+TEST(CoarseGridRegistration, OfALeftHand) {
+  PhantomOptions p;
+  p.seed = 31;
+  p.left_hand = true;
+  p.scan.voxel_mm.setConstant(0.76);
+  p.scan.acquisition_voxel_mm.setConstant(0.76);
+  const Outcome o = RegisterPhantom(p);
+  for (const TruthPosture& t : o.truth.postures)
+    EXPECT_GT(t.grid.Directions().determinant(), 0) << t.name;
+  EXPECT_LT(o.truth.centroids[Index(Bone::kMC1)].x(), o.truth.centroids[Index(Bone::kMC3)].x())
+      << "the thumb on the other side (the right hand's is at larger x)";
+  CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
+  o.Print("0.76 mm, left hand");
+  EXPECT_LE(o.Median(), 0.5);
+  EXPECT_LE(o.P90(), 3.5);
+  EXPECT_LE(o.flagged, static_cast<int>(0.25 * o.poses.size()));
+}
+
 }  // namespace
 }  // namespace handkin
