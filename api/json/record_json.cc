@@ -81,6 +81,7 @@ nlohmann::json PostureJson(const Posture& p) {
           {"image", file(p.image)},
           {"label_mapping",
            p.label_mapping ? nlohmann::json(*p.label_mapping) : nlohmann::json(nullptr)},
+          {"labels_follow_hand", p.labels_follow_hand},
           {"ingest", StoredJson(p.ingest, nlohmann::json::object())},
           {"registered_bones", p.registered_bones},
           {"updated_at", p.updated_at}};

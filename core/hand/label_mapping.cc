@@ -74,9 +74,11 @@ StatusOr<LabelMapping> LabelMapping::Parse(std::string_view text) {
     int64_t value = 0;
     const auto [end, ec] =
         std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
-    if (ec != std::errc() || end != value_text.data() + value_text.size() || value <= 0) {
-      return MappingError(fmt::format("label value '{}' for {} is not a positive integer",
-                                      value_text, NameOf(*bone)));
+    // 65535: the largest value a label map holds (uint16), as for other= values.
+    if (ec != std::errc() || end != value_text.data() + value_text.size() || value <= 0 ||
+        value > 65535) {
+      return MappingError(fmt::format("label value '{}' for {} is not a label value (1-65535)",
+                                      value_text.substr(0, 32), NameOf(*bone)));
     }
     if (m.Contains(*bone)) {
       return MappingError(fmt::format("label mapping gives {} twice", NameOf(*bone)));
@@ -159,8 +161,19 @@ StatusOr<LabelSpec> LabelSpec::Parse(std::string_view text) {
       if (spec.other_values.empty()) return refuse();
       continue;
     }
+    if (clause.substr(0, 5) == "other") {
+      return MappingError(fmt::format("'{}': write other=background, other=refuse or other=V,V,...",
+                                      clause.substr(0, 64)));
+    }
     if (spec.mapping) return MappingError("a label specification holds one mapping");
     HANDKIN_ASSIGN_OR_RETURN(spec.mapping, LabelMapping::Parse(clause));
+  }
+  // A value is a bone or another structure, not both.
+  for (int64_t v : spec.other_values) {
+    if (const auto bone = spec.mapping ? spec.mapping->BoneOf(v) : std::nullopt) {
+      return MappingError(
+          fmt::format("label value {} is both {} and another structure", v, NameOf(*bone)));
+    }
   }
   return spec;
 }

@@ -71,4 +71,14 @@ Status UnavailableError(std::string reason, std::string message) {
   return Status(StatusCode::kUnavailable, std::move(reason), std::move(message));
 }
 
+Status WithMessageReplaced(const Status& s, std::string_view from, std::string_view to) {
+  if (s.ok() || from.empty()) return s;
+  std::string message = s.message();
+  for (size_t at = message.find(from); at != std::string::npos; at = message.find(from, at)) {
+    message.replace(at, from.size(), to);
+    at += to.size();
+  }
+  return Status(s.code(), s.reason(), std::move(message));
+}
+
 }  // namespace handkin

@@ -81,6 +81,10 @@ Status InternalError(std::string message);
 Status DataLossError(std::string reason, std::string message);
 Status UnavailableError(std::string reason, std::string message);
 
+// `s` with every `from` in its message replaced by `to` (a server's own path by what the file
+// is, before a problem leaves the process); an empty `from` changes nothing.
+Status WithMessageReplaced(const Status& s, std::string_view from, std::string_view to);
+
 // Either a T or a non-OK Status. Accessing the value of an error is a programming error.
 template <typename T>
 class [[nodiscard]] StatusOr {

@@ -102,13 +102,7 @@ StatusOr<Hand> VisibleHand(Database& db, const api::Principal& who, const std::s
 
 // A problem about an upload names it by what it is, never by where the server keeps it.
 Status HidePath(const Status& s, const std::string& path, const std::string& name) {
-  if (s.ok() || path.empty()) return s;
-  std::string message = s.message();
-  for (size_t at = message.find(path); at != std::string::npos; at = message.find(path, at)) {
-    message.replace(at, path.size(), name);
-    at += name.size();
-  }
-  return Status(s.code(), s.reason(), std::move(message));
+  return WithMessageReplaced(s, path, name);
 }
 
 }  // namespace
@@ -267,18 +261,22 @@ StatusOr<std::pair<Grid, nlohmann::json>> SummarizeLabels(const std::string& pat
 namespace {
 
 // The specification an upload is read with: its own mapping if it gives one; otherwise the
-// hand's label table's mapping, with the upload's choice for other values if it makes one
-// (other=background: every other value; other=refuse: only those the table names).
+// hand's labels, with the upload's choice for other values if it makes one (other=background:
+// every other value; other=refuse: only those the hand's table names). `uses_hand`: the
+// hand's labels were used (the default when it has none) - stored only if they are still the
+// hand's; `follows_hand`: the upload said nothing, so the posture is read again when they
+// change.
 StatusOr<LabelSpec> UploadSpec(const std::optional<std::string>& upload,
-                               const std::optional<std::string>& hand, bool* from_hand) {
-  *from_hand = false;
+                               const std::optional<std::string>& hand, bool* uses_hand,
+                               bool* follows_hand) {
   LabelSpec own;
   if (upload) {
     HANDKIN_ASSIGN_OR_RETURN(own, LabelSpec::Parse(*upload));
   }
+  *follows_hand = own.IsDefault();
+  *uses_hand = !own.mapping;
   if (own.mapping || !hand) return own;
   HANDKIN_ASSIGN_OR_RETURN(LabelSpec spec, LabelSpec::Parse(*hand));
-  *from_hand = true;
   if (upload) {
     spec.other_background = own.other_background;
     if (!own.other_values.empty()) spec.other_values = own.other_values;
@@ -308,10 +306,10 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
   const auto hide = [&](const Status& st) { return HidePath(st, upload.path, name); };
   LabelSpec spec;
   if (kind == "labels") {
-    bool from_hand = false;
-    HANDKIN_ASSIGN_OR_RETURN(spec, UploadSpec(labels, hand_spec, &from_hand));
+    bool uses_hand = false;
+    HANDKIN_ASSIGN_OR_RETURN(spec, UploadSpec(labels, hand_spec, &uses_hand, &out.follows_hand));
     if (!spec.IsDefault()) out.mapping_text = spec.ToString();
-    if (from_hand) out.hand_spec = hand_spec.value_or("");
+    if (uses_hand) out.hand_spec = hand_spec.value_or("");
   }
   if (upload.size > options_.full_validation_limit_bytes) {
     // Too large to read whole here: the header's checks now, the voxels' at registration.
@@ -454,10 +452,10 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   FileStore stored = Files(*db);
   for (const CheckedVolume& c : files) {
     HANDKIN_RETURN_IF_ERROR(stored.Keep(c.path, c.sha256, c.size, now));
-    HANDKIN_RETURN_IF_ERROR(
-        c.kind == "labels"
-            ? postures.PutLabels(hand, posture, c.sha256, c.mapping_text, DumpJson(c.ingest), now)
-            : postures.PutImage(hand, posture, c.sha256, now));
+    HANDKIN_RETURN_IF_ERROR(c.kind == "labels"
+                                ? postures.PutLabels(hand, posture, c.sha256, c.mapping_text,
+                                                     c.follows_hand, DumpJson(c.ingest), now)
+                                : postures.PutImage(hand, posture, c.sha256, now));
   }
   // Poses computed from the files replaced are stale: the posture's go, and all of the
   // hand's when the posture is the reference they are relative to. The next registration
@@ -513,9 +511,16 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
 StatusOr<nlohmann::json> SqliteBackend::SetLabelMapping(const api::Principal& who,
                                                         const std::string& hand,
                                                         const std::optional<std::string>& text) {
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
   LabelSpec spec;
   if (text) {
     HANDKIN_ASSIGN_OR_RETURN(spec, LabelSpec::Parse(*text));
+    // Back to the default is said with null: an empty text is more likely a script's bug.
+    if (spec.IsDefault()) {
+      return InvalidArgumentError("labels-mapping-invalid",
+                                  "the label mapping is empty (null returns to the default)");
+    }
   }
   return SetHandLabels(who, hand, spec, nullptr);
 }
@@ -531,12 +536,10 @@ StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who,
   const std::optional<std::string> spec_text =
       spec.IsDefault() ? std::nullopt : std::optional<std::string>(spec.ToString());
   HANDKIN_ASSIGN_OR_RETURN(const Hand before, VisibleHand(*db, who, hand));
-  // The postures that follow the hand's table: those read with its previous one (or with the
-  // default, when it had none). A posture uploaded with a mapping of its own keeps it, and so
-  // does a .seg.nrrd read by its segment names; one whose reading does not change is left.
-  const auto follows_hand = [&](const Posture& p) {
-    return p.label_mapping.value_or("") == before.label_spec.value_or("");
-  };
+  // The postures that follow the hand's labels: uploaded without labels= or other=. A posture
+  // uploaded with a mapping of its own keeps it (even one equal to the hand's), and so does a
+  // .seg.nrrd read by its segment names; one whose reading does not change is left.
+  const auto follows_hand = [](const Posture& p) { return p.labels_follow_hand; };
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures, PostureStore(*db).WithLabels(hand));
   std::vector<std::pair<Posture, nlohmann::json>> changed;
   for (const Posture& p : postures) {

@@ -118,6 +118,7 @@ class SqliteBackend : public api::Backend {
     // Set when the mapping came from the hand's label table: the hand's spec it was read
     // with (empty: none), checked again when the file is stored.
     std::optional<std::string> hand_spec;
+    bool follows_hand = true;  // labels only: read again when the hand's labels change
     nlohmann::json ingest = nlohmann::json::object();
   };
   // `labels`: the upload's label specification; `hand_spec`: the hand's.

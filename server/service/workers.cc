@@ -58,7 +58,9 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
     recorded = jobs.AcknowledgeCancel(job.id, worker);
   } else {
     // Why the job stopped: the runner's error, or what stopped it (a database failure).
-    const Status& why = stop.ok() ? result.status() : stop;
+    // Shown to the job's owner: the files it names are the posture's, not paths of the server.
+    const Status why = WithMessageReplaced(stop.ok() ? result.status() : stop, backend.data_dir(),
+                                           "the data directory");
     recorded = jobs.Fail(job.id, worker, DumpJson(api::ProblemJson(why)));
   }
   if (!recorded.ok()) spdlog::warn("worker {}: job {}: {}", worker, job.id, recorded.ToString());

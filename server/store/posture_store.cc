@@ -8,7 +8,8 @@ namespace {
 constexpr const char* kSelect =
     "SELECT p.hand_id, p.name, p.labels_sha256, lf.size_bytes, p.image_sha256, imf.size_bytes, "
     "p.label_mapping, p.ingest, "
-    "(SELECT COUNT(*) FROM poses WHERE hand_id = p.hand_id AND posture = p.name), p.updated_at "
+    "(SELECT COUNT(*) FROM poses WHERE hand_id = p.hand_id AND posture = p.name), p.updated_at, "
+    "p.labels_follow_hand "
     "FROM postures p LEFT JOIN files lf ON lf.sha256 = p.labels_sha256 "
     "LEFT JOIN files imf ON imf.sha256 = p.image_sha256 WHERE p.hand_id = ?";
 
@@ -26,6 +27,7 @@ Posture FromRow(const Statement& s) {
   p.ingest = s.IsNull(7) ? "{}" : s.Text(7);
   p.registered_bones = s.Int(8);
   p.updated_at = s.Real(9);
+  p.labels_follow_hand = s.Int(10) != 0;
   return p;
 }
 
@@ -72,13 +74,14 @@ StatusOr<bool> PostureStore::HasLabels(const std::string& hand, const std::strin
 
 Status PostureStore::PutLabels(const std::string& hand, const std::string& name,
                                const std::string& sha256, const std::optional<std::string>& mapping,
-                               const std::string& ingest, double now) {
+                               bool follows_hand, const std::string& ingest, double now) {
   Statement p = db_.Prepare(
       "INSERT INTO postures (hand_id, name, labels_sha256, label_mapping, ingest, "
-      "created_at, updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?6) "
+      "created_at, updated_at, labels_follow_hand) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?6, ?7) "
       "ON CONFLICT (hand_id, name) DO UPDATE SET labels_sha256 = ?3, label_mapping = ?4, "
-      "ingest = ?5, updated_at = ?6");
+      "ingest = ?5, updated_at = ?6, labels_follow_hand = ?7");
   p.Bind(1, hand).Bind(2, name).Bind(3, sha256).Bind(4, mapping).Bind(5, ingest).Bind(6, now);
+  p.Bind(7, follows_hand ? 1 : 0);
   return p.Run();
 }
 

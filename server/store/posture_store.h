@@ -24,9 +24,11 @@ class PostureStore {
   StatusOr<bool> HasLabels(const std::string& hand, const std::string& name);
 
   // Sets the posture's label map (creating the posture), with its mapping and ingest summary.
+  // `follows_hand`: read with the hand's labels (the upload named none), and so read again
+  // when they change.
   Status PutLabels(const std::string& hand, const std::string& name, const std::string& sha256,
-                   const std::optional<std::string>& mapping, const std::string& ingest,
-                   double now);
+                   const std::optional<std::string>& mapping, bool follows_hand,
+                   const std::string& ingest, double now);
   // Sets the posture's image (creating the posture).
   Status PutImage(const std::string& hand, const std::string& name, const std::string& sha256,
                   double now);

@@ -1867,8 +1867,24 @@ TEST_F(BadInput, AHandsLabelMappingNamesTheBonesOfEveryUpload) {
   EXPECT_EQ(read["label_mapping"], "MC2:104,PP2:25") << read.dump();
   EXPECT_EQ(read["ingest"]["bones"]["PP2"], 10) << read.dump();
   EXPECT_EQ(Call("GET", h, alice_).Json()["label_mapping"], "MC2:104,PP2:25");
+  EXPECT_TRUE(read["labels_follow_hand"]) << read.dump();
+
+  // p01 names its labels itself - the same as the hand's: a change of the hand's leaves it.
+  const Answer own = Upload(h + "/postures/p01/labels?labels=MC2:104,PP2:25", alice_, lab_map);
+  ASSERT_EQ(own.status, 200) << own.body;
+  EXPECT_FALSE(own.Json()["labels_follow_hand"]) << own.body;
+  const Answer swapped = put(R"({"label_mapping": "MC2:25,PP2:104"})");
+  ASSERT_EQ(swapped.status, 200) << swapped.body;
+  EXPECT_EQ(swapped.Json()["reingested_postures"], 1) << "p00 only";
+  EXPECT_EQ(Call("GET", h + "/postures/p01", alice_).Json()["label_mapping"], "MC2:104,PP2:25");
+  EXPECT_EQ(Call("GET", h + "/postures/p00", alice_).Json()["label_mapping"], "MC2:25,PP2:104");
+  ASSERT_EQ(put(R"({"label_mapping": "MC2:104,PP2:25"})").status, 200);
 
   for (const auto& [bad, reason] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"label_mapping": ""})", "labels-mapping-invalid"},  // null resets, not ""
+           {R"({"label_mapping": " ; "})", "labels-mapping-invalid"},
+           {R"({"label_mapping": "MC2:70000"})", "labels-mapping-invalid"},
+           {R"({"label_mapping": "MC2:104;other=104"})", "labels-mapping-invalid"},
            {R"({"label_mapping": "MC3:104"})", "label-table-conflict"},  // 25 unnamed
            {R"({"label_mapping": null})", "label-table-conflict"},       // 104 is no default
            {R"({"label_mapping": "MC2:104,MC2:105"})", "labels-mapping-invalid"},
@@ -1911,6 +1927,8 @@ TEST_F(BadInput, ALargeLabelMapIsReadWithNewLabelsByItsIngest) {
                    "error LIKE '%labels-unknown%'"),
             1)
       << "value 25 is no bone and no other structure of the new mapping";
+  // The job's problem names the posture's file by what it is, not where the server keeps it.
+  EXPECT_EQ(db.Int("SELECT COUNT(*) FROM jobs WHERE error LIKE '%" + data_ + "%'"), 0);
 }
 
 }  // namespace

@@ -29,12 +29,24 @@ TEST(LabelMapping, ParsesAnOverrideThatReplacesTheDefault) {
 
 TEST(LabelMapping, RefusesBadMappingsWithAClearReason) {
   for (const char* bad : {"", "MC1", "XX1:3", "MC1:0", "MC1:-2", "MC1:1.5", "MC1:1,MC1:2",
-                          "MC1:1,PP1:1", "MC1:1,,PP1:2"}) {
+                          "MC1:1,PP1:1", "MC1:1,,PP1:2", "MC1:65536", "MC1:99999999999999999999"}) {
     auto m = LabelMapping::Parse(bad);
     ASSERT_FALSE(m.ok()) << bad;
     EXPECT_EQ(m.status().reason(), "labels-mapping-invalid") << bad;
     EXPECT_FALSE(m.status().message().empty());
   }
+}
+
+// A label specification: the mapping and what other values are; each value one thing.
+TEST(LabelSpec, RefusesAValueThatIsABoneAndAnotherStructure) {
+  for (const char* bad : {"MC2:1;other=1", "MC2:4,PP2:5;other=25,5", "MC2:4;other = background",
+                          "MC2:4;otherbackground", "MC2:4;MC3:5", "other=70000"}) {
+    const auto spec = LabelSpec::Parse(bad);
+    ASSERT_FALSE(spec.ok()) << bad;
+    EXPECT_EQ(spec.status().reason(), "labels-mapping-invalid") << bad;
+  }
+  EXPECT_EQ(LabelSpec::Parse("MC2:4;other=25,26")->ToString(), "MC2:4;other=25,26");
+  EXPECT_EQ(LabelSpec::Parse("MC2:65535")->ToString(), "MC2:65535");
 }
 
 }  // namespace

@@ -64,7 +64,7 @@ TEST_F(TableStores, APostureCollectsItsLabelsAndImageInOneRow) {
   ASSERT_TRUE(postures.PutImage(h.id, "p01", "bb", 2.0).ok());
   EXPECT_FALSE(postures.HasLabels(h.id, "p01").value());
   EXPECT_TRUE(postures.WithLabels(h.id).value().empty());
-  ASSERT_TRUE(postures.PutLabels(h.id, "p01", "aa", "MC1:1", R"({"bones": {}})", 3.0).ok());
+  ASSERT_TRUE(postures.PutLabels(h.id, "p01", "aa", "MC1:1", false, R"({"bones": {}})", 3.0).ok());
   const Posture p = postures.Get(h.id, "p01").value();
   ASSERT_TRUE(p.labels && p.image);
   EXPECT_EQ(p.labels->sha256, "aa");
@@ -94,7 +94,7 @@ TEST_F(TableStores, FilesAreSharedByContentAndCollectedWhenNothingRefersToThem) 
   EXPECT_FALSE(std::filesystem::exists(second)) << "the same bytes are kept once";
   EXPECT_TRUE(std::filesystem::exists(files.PathOf("cc")));
   ASSERT_TRUE(files.Keep(Upload("u3", "other"), "dd", 5, 3.0).ok());
-  ASSERT_TRUE(PostureStore(*db_).PutLabels(h.id, "p00", "cc", std::nullopt, "{}", 4.0).ok());
+  ASSERT_TRUE(PostureStore(*db_).PutLabels(h.id, "p00", "cc", std::nullopt, true, "{}", 4.0).ok());
   const std::vector<std::string> dropped = files.DropUnreferenced().value();
   EXPECT_EQ(dropped, std::vector<std::string>{"dd"});
   EXPECT_TRUE(files.IsRecorded("cc").value());
