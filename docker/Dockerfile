@@ -1,20 +1,43 @@
 # handkin on Debian 12, built from the same package list as CI (scripts/install-deps.sh).
-# The runtime stage's package list is checked without Docker by scripts/docker-runtime-check.sh.
-#   docker build -f docker/Dockerfile -t handkin .
+#   docker build --build-arg HANDKIN_COMMIT=$(git rev-parse --short=12 HEAD) \
+#     -f docker/Dockerfile -t handkin .
 #   docker run --rm -v "$PWD/out:/out" handkin phantom --out /out/phantom --postures 10
 #   docker compose -f docker/compose.yaml up    (the service, data in a named volume)
+# podman builds it the same way. scripts/container-check.sh builds the runtime stage around
+# a binary built outside (--target prebuilt) and drives the container through the API.
 FROM debian:12 AS build
 COPY scripts/install-deps.sh /src/scripts/install-deps.sh
 RUN /src/scripts/install-deps.sh
 COPY . /src
-RUN rm -rf /src/build && /src/scripts/build.sh handkin
+# The commit handkin --version names (the build context has no .git).
+ARG HANDKIN_COMMIT=unknown
+RUN rm -rf /src/build && HANDKIN_COMMIT="$HANDKIN_COMMIT" /src/scripts/build.sh handkin
 
-FROM debian:12
+# The runtime libraries only, and a user of its own: the service never runs as root.
+FROM debian:12 AS runtime
 RUN apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
       libceres3 libnifti2-2 libznz3 libteem2 libzip4 libspdlog1.10 libfmt9 libdeflate0 libsqlite3-0 libssl3 \
       libpugixml1v5 libopenvdb10.0 libtbb12 libimath-3-1-29 libmeshoptimizer2d \
-    && rm -rf /var/lib/apt/lists/*
-COPY --from=build /src/build/server/handkin /usr/local/bin/handkin
+    && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb \
+    && useradd --system --uid 10001 --user-group --home-dir /data --shell /usr/sbin/nologin handkin \
+    && mkdir -p /data && chown handkin:handkin /data
+# handkin serve and handkin user add use /data without --data.
+ENV HANDKIN_DATA=/data
+VOLUME /data
 EXPOSE 8080
+# bash's /dev/tcp: the image holds no curl.
+HEALTHCHECK --interval=30s --timeout=5s --start-period=10s --retries=3 CMD ["bash", "-c", \
+  "exec 3<>/dev/tcp/127.0.0.1/8080 && printf 'GET /healthz HTTP/1.0\\r\\n\\r\\n' >&3 && head -1 <&3 | grep -q ' 200 '"]
+USER handkin
+WORKDIR /data
 ENTRYPOINT ["handkin"]
 CMD ["serve", "--listen", "0.0.0.0:8080", "--data", "/data"]
+
+# The runtime stage around a handkin binary built outside on Debian 12 (the build context
+# holds just that file): what scripts/container-check.sh checks in CI, without building twice.
+FROM runtime AS prebuilt
+COPY handkin /usr/local/bin/handkin
+
+# The image: the runtime stage around the binary of the build stage.
+FROM runtime
+COPY --from=build /src/build/server/handkin /usr/local/bin/handkin

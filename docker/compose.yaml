@@ -1,17 +1,26 @@
-# handkin as a service: `docker compose -f docker/compose.yaml up --build`, then create a user
-# with `docker compose -f docker/compose.yaml exec handkin handkin user add NAME --data /data`
-# and open http://localhost:8080/ (the web form) with the token it prints.
+# handkin as a service, its data in a named volume:
+#   docker compose -f docker/compose.yaml up -d --build
+#   docker compose -f docker/compose.yaml run --rm handkin user add alice --admin   # the token
+#   open http://localhost:8080/ (the web form) or use the API with that token
+# `docker compose stop` sends SIGTERM: running jobs are handed back to the queue and resume at
+# the next start.
 services:
   handkin:
     build:
       context: ..
       dockerfile: docker/Dockerfile
     image: handkin
-    command: ["serve", "--listen", "0.0.0.0:8080", "--data", "/data"]
+    command: ["serve", "--listen", "0.0.0.0:8080"]
     ports:
       - "127.0.0.1:8080:8080"
     volumes:
       - handkin-data:/data
+    healthcheck:
+      test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/8080 && printf 'GET /healthz HTTP/1.0\\r\\n\\r\\n' >&3 && head -1 <&3 | grep -q ' 200 '"]
+      interval: 30s
+      timeout: 5s
+      start_period: 10s
+      retries: 3
     stop_signal: SIGTERM
     stop_grace_period: 60s
     restart: unless-stopped

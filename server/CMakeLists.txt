@@ -58,5 +58,15 @@ target_include_directories(handkin_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(handkin_cli PUBLIC handkin_server handkin_core CLI11::CLI11 spdlog::spdlog
   PRIVATE handkin_warnings)
 
-add_executable(handkin main.cc)
+# The version with the commit it was built from (handkin --version), written at every build
+# and changed only when the commit does (cmake/WriteVersion.cmake).
+set(HANDKIN_VERSION_CC "${CMAKE_CURRENT_BINARY_DIR}/version.cc")
+add_custom_target(handkin_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUTPUT=${HANDKIN_VERSION_CC} -P ${PROJECT_SOURCE_DIR}/cmake/WriteVersion.cmake
+  BYPRODUCTS "${HANDKIN_VERSION_CC}"
+  COMMENT "Stamping the version")
+
+add_executable(handkin main.cc "${HANDKIN_VERSION_CC}")
+add_dependencies(handkin handkin_version)
 target_link_libraries(handkin PRIVATE handkin_cli handkin_warnings)

@@ -1,12 +1,17 @@
 // handkin: MRI scans of one hand in many postures -> a skeletal movement model.
 #include <CLI/CLI.hpp>
+#include <string>
 
 #include "server/cli/commands.h"
+
+namespace handkin {
+extern const char kVersion[];  // "0.1.0 (commit ...)": the build's version.cc
+}  // namespace handkin
 
 int main(int argc, char** argv) {
   CLI::App app{"handkin: skeletal hand movement models from MRI (Stillfried et al.)", "handkin"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "handkin 0.1.0");
+  app.set_version_flag("--version", std::string("handkin ") + handkin::kVersion);
   handkin::cli::RegisterInspectCommand(app);
   handkin::cli::RegisterPhantomCommand(app);
   handkin::cli::RegisterRegisterCommand(app);

@@ -115,6 +115,7 @@ void RegisterServeCommand(CLI::App& app) {
   cmd->add_option("--listen", a->listen, "ADDRESS:PORT (port 0: any free port)")
       ->capture_default_str();
   cmd->add_option("--data", a->data, "data directory (database and uploaded files)")
+      ->envname("HANDKIN_DATA")
       ->capture_default_str();
   cmd->add_option("--workers", a->workers,
                   "jobs run at once (0: one per core); each job's parallel work uses all cores")
@@ -164,7 +165,9 @@ void RegisterServeCommand(CLI::App& app) {
   user->require_subcommand(1);
   CLI::App* add = user->add_subcommand("add", "Create a user and print its bearer token");
   add->add_option("NAME", u->name, "user name")->required();
-  add->add_option("--data", u->data, "data directory")->capture_default_str();
+  add->add_option("--data", u->data, "data directory")
+      ->envname("HANDKIN_DATA")
+      ->capture_default_str();
   add->add_flag("--admin", u->admin, "may see every user's hands");
   add->callback([u] { ExitCode() = RunUserAdd(*u); });
 }

@@ -1,0 +1,155 @@
+#!/usr/bin/env bash
+# The container image, built and run for real with podman (no Docker daemon or registry
+# here): makes a Debian 12 base image with debootstrap when none is present, builds
+# docker/Dockerfile's runtime stage around the handkin binary already built (--target
+# prebuilt: the same runtime stage as the full image, without building handkin twice),
+# checks that it runs as a non-root user, names its commit and prints its size, then runs
+# the service in it with a data volume on a free loopback port: a user made inside, the
+# README's curl flow from the host (hand, uploads, registration, fit, model, .osim), a
+# SIGTERM while the registration runs (exit 0, the job handed back), a start on the same
+# volume (the data and the job still there, the job finished), and removes what it made.
+# Usage: scripts/container-check.sh [BINARY]   (root, Debian 12; about 5 minutes)
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+binary="${1:-${HANDKIN_BUILD_DIR:-$root/build}/server/handkin}"
+work="${CONTAINER_CHECK_DIR:-/tmp/handkin-container-check}"
+image=localhost/handkin-check:latest
+name=handkin-check
+volume=handkin-check-data
+say() { printf '   %s\n' "$*"; }
+
+missing=()
+for p in podman runc debootstrap curl python3 binutils; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+[ -x "$binary" ] || "$root/scripts/build.sh" handkin
+
+rm -rf "$work"
+mkdir -p "$work/context"
+# What this sandbox forbids: setting ulimits, cgroup v2 delegation, overlay mounts, and
+# network namespaces (the container shares the host's loopback).
+printf '[containers]\ndefault_ulimits = []\n' >"$work/containers.conf"
+export CONTAINERS_CONF="$work/containers.conf"
+pod() {
+  podman --root "$work/storage" --runroot "$work/run" --storage-driver vfs --runtime runc \
+    --cgroup-manager=cgroupfs --events-backend=file "$@"
+}
+cleanup() {
+  pod rm -f -t 0 "$name" >/dev/null 2>&1 || true
+  pod volume rm -f "$volume" >/dev/null 2>&1 || true
+  pod rmi -a -f >/dev/null 2>&1 || true
+  rm -rf "$work/storage" "$work/run" "$work/context" "$work/phantom" 2>/dev/null || true
+}
+trap cleanup EXIT
+
+echo "== container: the base image debian:12"
+if ! pod image exists debian:12; then
+  debootstrap --variant=minbase bookworm "$work/rootfs" http://deb.debian.org/debian >"$work/debootstrap.log"
+  rm -rf "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
+  tar -C "$work/rootfs" -c . | pod import - debian:12 >/dev/null
+  rm -rf "$work/rootfs"
+fi
+say "$(pod image inspect debian:12 --format '{{.Size}}' | awk '{printf "%.0f MB", $1 / 1e6}')"
+
+echo "== container: the runtime image (docker/Dockerfile --target prebuilt)"
+# Without debug information, as the full image's build stage strips it.
+strip --strip-debug -o "$work/context/handkin" "$binary"
+pod build --network host --target prebuilt -f "$root/docker/Dockerfile" -t "$image" \
+  "$work/context" >"$work/build.log" 2>&1 || { tail -30 "$work/build.log"; exit 1; }
+size=$(pod image inspect "$image" --format '{{.Size}}')
+say "image $(awk -v s="$size" 'BEGIN {printf "%.0f MB", s / 1e6}') (aim: under 250 MB)"
+version=$(pod run --rm --network host "$image" --version)
+say "$version"
+if commit=$(git -C "$root" rev-parse --short=12 HEAD 2>/dev/null); then
+  case "$version" in *"commit $commit"*) ;; *) echo "--version does not name $commit" >&2; exit 1 ;; esac
+fi
+uid=$(pod run --rm --network host --entrypoint id "$image" -u)
+[ "$uid" != 0 ] || { echo "the image runs as root" >&2; exit 1; }
+say "runs as uid $uid"
+
+echo "== container: the service on a data volume"
+pod volume create "$volume" >/dev/null
+token=$(pod run --rm --network host -v "$volume:/data" "$image" user add alice --admin 2>/dev/null)
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+url="http://127.0.0.1:$port"
+start() {
+  pod start "$name" >/dev/null
+  for _ in $(seq 1 100); do
+    curl -sf "$url/healthz" >/dev/null 2>&1 && return 0
+    sleep 0.2
+  done
+  pod logs "$name" | tail -20
+  echo "the service did not answer /healthz" >&2
+  exit 1
+}
+pod create --name "$name" --network host -v "$volume:/data" "$image" \
+  serve --listen "127.0.0.1:$port" >/dev/null
+start
+say "$url answers /healthz"
+
+auth="Authorization: Bearer $token"
+api() { # method path [json] -> body; fails on HTTP errors
+  curl -sS --fail-with-body -X "$1" -H "$auth" ${3:+-H "Content-Type: application/json" -d "$3"} "$url$2"
+}
+field() { python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d' + sys.argv[1]))" "$1"; }
+state_of() { api GET "/v1/jobs/$1" | field "['state']"; }
+wait_job() { # job id -> waits until it ends; fails unless it succeeded
+  local state=""
+  for _ in $(seq 1 600); do
+    state=$(state_of "$1")
+    case "$state" in succeeded) return 0 ;; failed|cancelled) api GET "/v1/jobs/$1" >&2; return 1 ;; esac
+    sleep 0.5
+  done
+  echo "job $1 still $state" >&2
+  return 1
+}
+
+"$binary" phantom --quiet --out "$work/phantom" --postures 6 --voxel 0.76 --acq-voxel 0.76 --no-mocap
+hand=$(api POST /v1/hands '{"name": "container check", "reference_posture": "p00"}' | field "['id']")
+for labels in "$work"/phantom/p*_labels.nii.gz; do
+  p=$(basename "$labels" _labels.nii.gz)
+  curl -sS --fail-with-body -H "$auth" -T "$labels" "$url/v1/hands/$hand/postures/$p/labels" >/dev/null
+  curl -sS --fail-with-body -H "$auth" -T "$work/phantom/${p}_image.nii.gz" \
+    "$url/v1/hands/$hand/postures/$p/image" >/dev/null
+done
+say "hand $hand: $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures uploaded"
+
+job=$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")
+for _ in $(seq 1 200); do
+  [ "$(state_of "$job")" = running ] && break
+  sleep 0.1
+done
+pod stop -t 60 "$name" >/dev/null  # SIGTERM
+code=$(pod inspect "$name" --format '{{.State.ExitCode}}')
+[ "$code" = 0 ] || { pod logs "$name" | tail -20; echo "exit code $code after SIGTERM" >&2; exit 1; }
+say "SIGTERM during registration: exit 0"
+start
+after=$(state_of "$job")
+case "$after" in queued|running|succeeded) ;; *) echo "the job is $after after the restart" >&2; exit 1 ;; esac
+say "started again on the same volume: hand $(api GET "/v1/hands/$hand" | field "['name']"), job $after"
+wait_job "$job"
+poses=$(api GET "/v1/hands/$hand/poses?page_size=1000" | field "['poses'].__len__()")
+say "registration finished after the restart: $poses poses"
+
+job=$(api POST "/v1/hands/$hand/models" '{"preset": "intermediate"}' | field "['id']")
+wait_job "$job"
+model=$(api GET "/v1/jobs/$job" | field "['result']['model']")
+say "model $model: $(api GET "/v1/models/$model" | field "['dof']") DoF"
+curl -sS --fail-with-body -H "$auth" -o "$work/hand.osim.zip" "$url/v1/models/$model/osim"
+python3 - "$work/hand.osim.zip" <<'PY'
+import sys, zipfile
+z = zipfile.ZipFile(sys.argv[1])
+osim = next(n for n in z.namelist() if n.endswith(".osim"))
+xml = z.read(osim).decode()
+assert xml.count("<Coordinate ") > 0, "no coordinates in the .osim"
+print(f"   .osim bundle: {osim}, {sum(n.endswith('.vtp') for n in z.namelist())} meshes, "
+      f"{xml.count('<Coordinate ')} coordinates")
+PY
+owner=$(pod exec "$name" stat -c %U /data/handkin.db)
+[ "$owner" = handkin ] || { echo "the database belongs to $owner" >&2; exit 1; }
+pod stop -t 60 "$name" >/dev/null
+echo "== container: built, served, stopped and started again; removed"
