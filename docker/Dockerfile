@@ -11,14 +11,16 @@ RUN /src/scripts/install-deps.sh
 COPY . /src
 # The commit handkin --version names (the build context has no .git).
 ARG HANDKIN_COMMIT=unknown
-RUN rm -rf /src/build && HANDKIN_COMMIT="$HANDKIN_COMMIT" /src/scripts/build.sh handkin
+RUN rm -rf /src/build && HANDKIN_COMMIT="$HANDKIN_COMMIT" /src/scripts/build.sh handkin \
+    && strip --strip-debug /src/build/server/handkin
 
-# The runtime libraries only, and a user of its own: the service never runs as root.
-FROM debian:12 AS runtime
+# The runtime libraries only (on the slim image: no documentation or locales), and a user of
+# its own: the service never runs as root.
+FROM debian:12-slim AS runtime
 RUN apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
       libceres3 libnifti2-2 libznz3 libteem2 libzip4 libspdlog1.10 libfmt9 libdeflate0 libsqlite3-0 libssl3 \
       libpugixml1v5 libopenvdb10.0 libtbb12 libimath-3-1-29 libmeshoptimizer2d \
-    && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb \
+    && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/cache/apt/archives/*.deb /var/log/apt \
     && useradd --system --uid 10001 --user-group --home-dir /data --shell /usr/sbin/nologin handkin \
     && mkdir -p /data && chown handkin:handkin /data
 # handkin serve and handkin user add use /data without --data.

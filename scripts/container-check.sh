@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The container image, built and run for real with podman (no Docker daemon or registry
-# here): makes a Debian 12 base image with debootstrap when none is present, builds
+# here): makes the Debian 12 slim base image with debootstrap when none is present, builds
 # docker/Dockerfile's runtime stage around the handkin binary already built (--target
 # prebuilt: the same runtime stage as the full image, without building handkin twice),
 # checks that it runs as a non-root user, names its commit and prints its size, then runs
@@ -46,14 +46,24 @@ cleanup() {
 }
 trap cleanup EXIT
 
-echo "== container: the base image debian:12"
-if ! pod image exists debian:12; then
+echo "== container: the base image debian:12-slim"
+# Made as Debian's slim images are: minbase, and dpkg told to leave out documentation, manual
+# pages and locales (for the packages the runtime stage installs too).
+if ! pod image exists debian:12-slim; then
   debootstrap --variant=minbase bookworm "$work/rootfs" http://deb.debian.org/debian >"$work/debootstrap.log"
-  rm -rf "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
-  tar -C "$work/rootfs" -c . | pod import - debian:12 >/dev/null
+  printf '%s\n' 'path-exclude /usr/share/doc/*' 'path-include /usr/share/doc/*/copyright' \
+    'path-exclude /usr/share/man/*' 'path-exclude /usr/share/info/*' \
+    'path-exclude /usr/share/locale/*' 'path-include /usr/share/locale/locale.alias' \
+    >"$work/rootfs/etc/dpkg/dpkg.cfg.d/docker"
+  find "$work/rootfs/usr/share/doc" -mindepth 2 ! -name copyright -delete 2>/dev/null || true
+  rm -rf "$work/rootfs/usr/share/man/"* "$work/rootfs/usr/share/info/"* \
+    "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
+  find "$work/rootfs/usr/share/locale" -mindepth 1 -maxdepth 1 ! -name locale.alias \
+    -exec rm -rf {} +
+  tar -C "$work/rootfs" -c . | pod import - debian:12-slim >/dev/null
   rm -rf "$work/rootfs"
 fi
-say "$(pod image inspect debian:12 --format '{{.Size}}' | awk '{printf "%.0f MB", $1 / 1e6}')"
+say "$(pod image inspect debian:12-slim --format '{{.Size}}' | awk '{printf "%.0f MB", $1 / 1e6}')"
 
 echo "== container: the runtime image (docker/Dockerfile --target prebuilt)"
 # Without debug information, as the full image's build stage strips it.
