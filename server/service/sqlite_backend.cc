@@ -545,7 +545,9 @@ StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who,
   for (const Posture& p : postures) {
     if (!follows_hand(p) || p.label_mapping.value_or("") == spec_text.value_or("")) continue;
     const std::string path = FilePath(p.labels->sha256);
-    HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader header, ReadVolumeHeader(path, UploadLimits()));
+    const StatusOr<VolumeHeader> read = ReadVolumeHeader(path, UploadLimits());
+    if (!read.ok()) return HidePath(read.status(), path, "the label map of " + p.name);
+    const VolumeHeader& header = *read;
     if (!p.label_mapping && !header.segments.empty()) continue;
     // Too large to read whole in a request (as at upload): the ingest reads it with the new
     // labels, and says there if it cannot.
