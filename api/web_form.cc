@@ -28,7 +28,8 @@ std::string_view WebFormHtml() {
 <section><h2>3. Postures</h2>
  <p>Files named <code>p03_labels.nii.gz</code> and <code>p03_image.nii.gz</code> (any of .nii, .nii.gz, .nrrd, .seg.nrrd) go to posture <code>p03</code>.</p>
  <p>mapping <input id="mapping" size="40" placeholder="default MC1:1,PP1:2,... or MC1:7,PP1:12,...">
- <label><input type="checkbox" id="otherBackground"> the label maps hold other structures (carpals, forearm, skin): read them as background</label></p>
+ <label><input type="checkbox" id="otherBackground"> the label maps hold other structures (carpals, forearm, skin): read them as background</label>
+ <button onclick="useMapping()">Use for this hand</button> <span id="mappingInfo"></span></p>
  <p>or the label table of your tool (ITK-SNAP, 3D Slicer, FreeSurfer) <input type="file" id="labelTable">
  <button onclick="useLabelTable()">Use for this hand</button> <span id="tableInfo"></span></p>
  <input type="file" id="files" multiple> <button onclick="uploadAll()">Upload</button>
@@ -82,6 +83,17 @@ function upload(file, path) {
     x.onload = () => x.status < 300 ? resolve(x.responseText) : reject(JSON.parse(x.responseText));
     x.onerror = () => reject({title: 'network error'}); x.send(file);
   });
+}
+// The mapping and the other-structures choice as the hand's own: every upload without
+// them uses it, and the postures already stored are read again.
+async function useMapping() {
+  const spec = [$('mapping').value.trim(), $('otherBackground').checked ? 'other=background' : '']
+      .filter(x => x).join(';');
+  const a = await call('PUT', '/v1/hands/' + $('hand').value + '/label-mapping',
+                       {label_mapping: spec || null});
+  $('mappingInfo').textContent = (a.label_mapping || 'default labels') + ', ' +
+      a.reingested_postures + ' postures read again';
+  await loadHand();
 }
 async function useLabelTable() {
   const f = $('labelTable').files[0];

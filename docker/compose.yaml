@@ -16,7 +16,11 @@ services:
     volumes:
       - handkin-data:/data
     healthcheck:
-      test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/8080 && printf 'GET /healthz HTTP/1.0\\r\\n\\r\\n' >&3 && head -1 <&3 | grep -q ' 200 '"]
+      # A string (CMD-SHELL): the form Docker Compose and podman-compose both read. bash's
+      # /dev/tcp, as the image holds no curl.
+      test: >-
+        bash -c 'exec 3<>/dev/tcp/127.0.0.1/8080 &&
+        printf "GET /healthz HTTP/1.0\r\n\r\n" >&3 && head -1 <&3 | grep -q " 200 "'
       interval: 30s
       timeout: 5s
       start_period: 10s

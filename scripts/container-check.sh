@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # The container image, built and run for real with podman (no Docker daemon or registry
-# here): makes the Debian 12 slim base image with debootstrap when none is present, builds
+# here): makes the Debian 12 base images with debootstrap when none is present, builds
 # docker/Dockerfile's runtime stage around the handkin binary already built (--target
-# prebuilt: the same runtime stage as the full image, without building handkin twice),
+# prebuilt: the same runtime stage as the full image, without building handkin twice; with
+# --full the whole image as a user builds it, handkin compiled inside: about 30 minutes),
 # checks that it runs as a non-root user, names its commit and prints its size, then runs
 # the service in it with a data volume on a free loopback port: a user made inside, the
 # README's curl flow from the host (hand, uploads, registration, fit, model, .osim), a
 # SIGTERM while the registration runs (exit 0, the job handed back), a start on the same
 # volume (the data and the job still there, the job finished), and removes what it made.
-# Usage: scripts/container-check.sh [BINARY]   (root, Debian 12; about 5 minutes)
+# Usage: scripts/container-check.sh [--full | BINARY]   (root, Debian 12; about 2 minutes)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+full=false
+if [ "${1:-}" = "--full" ]; then full=true; shift; fi
 binary="${1:-${HANDKIN_BUILD_DIR:-$root/build}/server/handkin}"
 work="${CONTAINER_CHECK_DIR:-/tmp/handkin-container-check}"
 image=localhost/handkin-check:latest
@@ -26,7 +29,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
-[ -x "$binary" ] || "$root/scripts/build.sh" handkin
+$full || [ -x "$binary" ] || "$root/scripts/build.sh" handkin
 
 rm -rf "$work"
 mkdir -p "$work/context"
@@ -46,11 +49,13 @@ cleanup() {
 }
 trap cleanup EXIT
 
-echo "== container: the base image debian:12-slim"
-# Made as Debian's slim images are: minbase, and dpkg told to leave out documentation, manual
-# pages and locales (for the packages the runtime stage installs too).
+echo "== container: the base images (debian:12 for --full's build stage, debian:12-slim)"
+# Made as Debian's are: minbase; the slim one with dpkg told to leave out documentation,
+# manual pages and locales (for the packages the runtime stage installs too).
 if ! pod image exists debian:12-slim; then
   debootstrap --variant=minbase bookworm "$work/rootfs" http://deb.debian.org/debian >"$work/debootstrap.log"
+  rm -rf "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
+  if $full; then tar -C "$work/rootfs" -c . | pod import - debian:12 >/dev/null; fi
   printf '%s\n' 'path-exclude /usr/share/doc/*' 'path-include /usr/share/doc/*/copyright' \
     'path-exclude /usr/share/man/*' 'path-exclude /usr/share/info/*' \
     'path-exclude /usr/share/locale/*' 'path-include /usr/share/locale/locale.alias' \
@@ -65,16 +70,26 @@ if ! pod image exists debian:12-slim; then
 fi
 say "$(pod image inspect debian:12-slim --format '{{.Size}}' | awk '{printf "%.0f MB", $1 / 1e6}')"
 
-echo "== container: the runtime image (docker/Dockerfile --target prebuilt)"
-# Without debug information, as the full image's build stage strips it.
-strip --strip-debug -o "$work/context/handkin" "$binary"
-pod build --network host --target prebuilt -f "$root/docker/Dockerfile" -t "$image" \
-  "$work/context" >"$work/build.log" 2>&1 || { tail -30 "$work/build.log"; exit 1; }
+commit=$(git -C "$root" rev-parse --short=12 HEAD 2>/dev/null || true)
+if $full; then
+  echo "== container: the whole image (docker/Dockerfile: handkin built in its build stage)"
+  started=$(date +%s)
+  pod build --network host --build-arg HANDKIN_COMMIT="${commit:-unknown}" \
+    -f "$root/docker/Dockerfile" -t "$image" "$root" >"$work/build.log" 2>&1 ||
+    { tail -30 "$work/build.log"; exit 1; }
+  say "built in $(( ($(date +%s) - started) / 60 )) min"
+else
+  echo "== container: the runtime image (docker/Dockerfile --target prebuilt)"
+  # Without debug information, as the full image's build stage strips it.
+  strip --strip-debug -o "$work/context/handkin" "$binary"
+  pod build --network host --target prebuilt -f "$root/docker/Dockerfile" -t "$image" \
+    "$work/context" >"$work/build.log" 2>&1 || { tail -30 "$work/build.log"; exit 1; }
+fi
 size=$(pod image inspect "$image" --format '{{.Size}}')
 say "image $(awk -v s="$size" 'BEGIN {printf "%.0f MB", s / 1e6}') (aim: under 250 MB)"
 version=$(pod run --rm --network host "$image" --version)
 say "$version"
-if commit=$(git -C "$root" rev-parse --short=12 HEAD 2>/dev/null); then
+if [ -n "$commit" ]; then
   case "$version" in *"commit $commit"*) ;; *) echo "--version does not name $commit" >&2; exit 1 ;; esac
 fi
 uid=$(pod run --rm --network host --entrypoint id "$image" -u)
@@ -118,7 +133,9 @@ wait_job() { # job id -> waits until it ends; fails unless it succeeded
   return 1
 }
 
-"$binary" phantom --quiet --out "$work/phantom" --postures 6 --voxel 0.76 --acq-voxel 0.76 --no-mocap
+# The phantom from the image itself (as root: into the host's work directory).
+pod run --rm --network host --user 0 -v "$work:/out" "$image" \
+  phantom --quiet --out /out/phantom --postures 6 --voxel 0.76 --acq-voxel 0.76 --no-mocap
 hand=$(api POST /v1/hands '{"name": "container check", "reference_posture": "p00"}' | field "['id']")
 for labels in "$work"/phantom/p*_labels.nii.gz; do
   p=$(basename "$labels" _labels.nii.gz)

@@ -769,6 +769,20 @@ TEST_F(Service, TheWebFormDrivenInABrowser) {
   EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, alice_).Json()["name"],
             "from the browser");
 
+  // A mapping typed once for the hand (the phantom's values, other structures allowed).
+  browser.Evaluate(fmt::format("document.getElementById('mapping').value = '{}'; "
+                               "document.getElementById('otherBackground').checked = true",
+                               LabelMapping::Default().ToString()));
+  browser.Evaluate("useMapping()");
+  EXPECT_EQ(field("error"), "");
+  EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, alice_).Json()["label_mapping"],
+            LabelMapping::Default().ToString() + ";other=background");
+  EXPECT_NE(field("mappingInfo").get<std::string>().find("0 postures read again"),
+            std::string::npos)
+      << field("mappingInfo");
+  browser.Evaluate("document.getElementById('mapping').value = ''; "
+                   "document.getElementById('otherBackground').checked = false");
+
   // The lab's label table, names as its tool writes them ("Left index proximal phalanx"),
   // for the phantom's values: set for the hand, matched, shown; the uploads then read by it.
   std::string table = "# ITK-SnAP Label Description File\n    0 0 0 0 0 0 0 \"Clear Label\"\n";
