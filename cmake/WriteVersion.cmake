@@ -11,6 +11,9 @@ if(commit STREQUAL "")
   if(no_git)
     set(commit "unknown")
   else()
+    # Refreshed first: a copied or restored checkout has new timestamps, not new content.
+    execute_process(COMMAND git -C "${SOURCE_DIR}" update-index -q --refresh
+                    OUTPUT_QUIET ERROR_QUIET)
     execute_process(COMMAND git -C "${SOURCE_DIR}" diff-index --quiet HEAD --
                     RESULT_VARIABLE dirty ERROR_QUIET)
     if(dirty)

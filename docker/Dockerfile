@@ -1,10 +1,12 @@
 # handkin on Debian 12, built from the same package list as CI (scripts/install-deps.sh).
 #   docker build --build-arg HANDKIN_COMMIT=$(git rev-parse --short=12 HEAD) \
 #     -f docker/Dockerfile -t handkin .
-#   docker run --rm -v "$PWD/out:/out" handkin phantom --out /out/phantom --postures 10
+#   docker run --rm --user "$(id -u):$(id -g)" -v "$PWD/out:/out" handkin \
+#     phantom --out /out/phantom --postures 10
 #   docker compose -f docker/compose.yaml up    (the service, data in a named volume)
-# podman builds it the same way. scripts/container-check.sh builds the runtime stage around
-# a binary built outside (--target prebuilt) and drives the container through the API.
+# podman builds it the same way (podman build --format docker, to keep the HEALTHCHECK).
+# scripts/container-check.sh builds the runtime stage, puts a binary built outside into it
+# and drives the container through the API; --full builds all of this file.
 FROM debian:12 AS build
 COPY scripts/install-deps.sh /src/scripts/install-deps.sh
 RUN /src/scripts/install-deps.sh
@@ -34,11 +36,6 @@ USER handkin
 WORKDIR /data
 ENTRYPOINT ["handkin"]
 CMD ["serve", "--listen", "0.0.0.0:8080", "--data", "/data"]
-
-# The runtime stage around a handkin binary built outside on Debian 12 (the build context
-# holds just that file): what scripts/container-check.sh checks in CI, without building twice.
-FROM runtime AS prebuilt
-COPY handkin /usr/local/bin/handkin
 
 # The image: the runtime stage around the binary of the build stage.
 FROM runtime

@@ -1,6 +1,7 @@
 # handkin as a service, its data in a named volume:
-#   docker compose -f docker/compose.yaml up -d --build
-#   docker compose -f docker/compose.yaml run --rm handkin user add alice --admin   # the token
+#   HANDKIN_COMMIT=$(git rev-parse --short=12 HEAD) docker compose -f docker/compose.yaml build
+#   docker compose -f docker/compose.yaml up -d
+#   docker compose -f docker/compose.yaml run --rm -T handkin user add alice --admin  # the token
 #   open http://localhost:8080/ (the web form) or use the API with that token
 # `docker compose stop` sends SIGTERM: running jobs are handed back to the queue and resume at
 # the next start.
@@ -9,6 +10,8 @@ services:
     build:
       context: ..
       dockerfile: docker/Dockerfile
+      args:
+        HANDKIN_COMMIT: ${HANDKIN_COMMIT:-unknown}  # what handkin --version names
     image: handkin
     command: ["serve", "--listen", "0.0.0.0:8080"]
     ports:

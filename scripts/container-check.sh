@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The container image, built and run for real with podman (no Docker daemon or registry
-# here): makes the Debian 12 base images with debootstrap when none is present, builds
-# docker/Dockerfile's runtime stage around the handkin binary already built (--target
-# prebuilt: the same runtime stage as the full image, without building handkin twice; with
-# --full the whole image as a user builds it, handkin compiled inside: about 30 minutes),
+# here): makes the Debian 12 base images with debootstrap (its root file system kept in
+# ~/.cache/handkin for a week), builds docker/Dockerfile's runtime stage and puts the handkin
+# binary just built into it (the same runtime stage as the full image, without building
+# handkin twice; with --full the whole image as a user builds it, handkin compiled inside:
+# about 30 minutes),
 # checks that it runs as a non-root user, names its commit and prints its size, then runs
 # the service in it with a data volume on a free loopback port: a user made inside, the
 # README's curl flow from the host (hand, uploads, registration, fit, model, .osim), a
@@ -11,10 +12,15 @@
 # volume (the data and the job still there, the job finished), and removes what it made.
 # Usage: scripts/container-check.sh [--full | BINARY]   (root, Debian 12; about 2 minutes)
 set -euo pipefail
+if [ "$(id -u)" -ne 0 ]; then
+  echo "container-check.sh runs podman, debootstrap and apt-get as root: run it as root" >&2
+  exit 2
+fi
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 full=false
 if [ "${1:-}" = "--full" ]; then full=true; shift; fi
-binary="${1:-${HANDKIN_BUILD_DIR:-$root/build}/server/handkin}"
+given_binary="${1:-}"
+binary="${given_binary:-${HANDKIN_BUILD_DIR:-$root/build}/server/handkin}"
 work="${CONTAINER_CHECK_DIR:-/tmp/handkin-container-check}"
 image=localhost/handkin-check:latest
 name=handkin-check
@@ -22,21 +28,21 @@ volume=handkin-check-data
 say() { printf '   %s\n' "$*"; }
 
 missing=()
-for p in podman runc debootstrap curl python3 binutils; do
+for p in podman runc debootstrap curl python3 python3-yaml binutils; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
-$full || [ -x "$binary" ] || "$root/scripts/build.sh" handkin
+# The binary of this checkout (a no-op when it is up to date), unless one is given.
+if ! $full && [ -z "$given_binary" ]; then "$root/scripts/build.sh" handkin; fi
 
-rm -rf "$work"
-mkdir -p "$work/context"
 # What this sandbox forbids: setting ulimits, cgroup v2 delegation, overlay mounts, and
 # network namespaces (the container shares the host's loopback).
-printf '[containers]\ndefault_ulimits = []\n' >"$work/containers.conf"
-export CONTAINERS_CONF="$work/containers.conf"
+conf="${TMPDIR:-/tmp}/handkin-containers.conf"
+printf '[containers]\ndefault_ulimits = []\n' >"$conf"
+export CONTAINERS_CONF="$conf"
 pod() {
   podman --root "$work/storage" --runroot "$work/run" --storage-driver vfs --runtime runc \
     --cgroup-manager=cgroupfs --events-backend=file "$@"
@@ -47,15 +53,27 @@ cleanup() {
   pod rmi -a -f >/dev/null 2>&1 || true
   rm -rf "$work/storage" "$work/run" "$work/context" "$work/phantom" 2>/dev/null || true
 }
+cleanup  # what a run that was killed left
+rm -rf "$work"
+mkdir -p "$work/context"
 trap cleanup EXIT
 
 echo "== container: the base images (debian:12 for --full's build stage, debian:12-slim)"
 # Made as Debian's are: minbase; the slim one with dpkg told to leave out documentation,
 # manual pages and locales (for the packages the runtime stage installs too).
+cache="${XDG_CACHE_HOME:-$HOME/.cache}/handkin"
+base="$cache/debian-12-minbase.tar"
 if ! pod image exists debian:12-slim; then
-  debootstrap --variant=minbase bookworm "$work/rootfs" http://deb.debian.org/debian >"$work/debootstrap.log"
-  rm -rf "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
-  if $full; then tar -C "$work/rootfs" -c . | pod import - debian:12 >/dev/null; fi
+  if [ ! -s "$base" ] || [ -n "$(find "$base" -mtime +7)" ]; then
+    debootstrap --variant=minbase bookworm "$work/rootfs" http://deb.debian.org/debian >"$work/debootstrap.log"
+    rm -rf "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
+    mkdir -p "$cache"
+    tar -C "$work/rootfs" -cf "$base.part" . && mv "$base.part" "$base"
+    rm -rf "$work/rootfs"
+  fi
+  if $full; then pod import - debian:12 <"$base" >/dev/null; fi
+  mkdir -p "$work/rootfs"
+  tar -C "$work/rootfs" -xf "$base"
   printf '%s\n' 'path-exclude /usr/share/doc/*' 'path-include /usr/share/doc/*/copyright' \
     'path-exclude /usr/share/man/*' 'path-exclude /usr/share/info/*' \
     'path-exclude /usr/share/locale/*' 'path-include /usr/share/locale/locale.alias' \
@@ -74,17 +92,25 @@ commit=$(git -C "$root" rev-parse --short=12 HEAD 2>/dev/null || true)
 if $full; then
   echo "== container: the whole image (docker/Dockerfile: handkin built in its build stage)"
   started=$(date +%s)
-  pod build --network host --build-arg HANDKIN_COMMIT="${commit:-unknown}" \
+  pod build --format docker --network host --build-arg HANDKIN_COMMIT="${commit:-unknown}" \
     -f "$root/docker/Dockerfile" -t "$image" "$root" >"$work/build.log" 2>&1 ||
     { tail -30 "$work/build.log"; exit 1; }
   say "built in $(( ($(date +%s) - started) / 60 )) min"
 else
-  echo "== container: the runtime image (docker/Dockerfile --target prebuilt)"
-  # Without debug information, as the full image's build stage strips it.
+  echo "== container: the runtime image (docker/Dockerfile --target runtime) with this binary"
+  pod build --format docker --network host --target runtime -f "$root/docker/Dockerfile" \
+    -t localhost/handkin-runtime:check "$work/context" >"$work/build.log" 2>&1 ||
+    { tail -30 "$work/build.log"; exit 1; }
+  # The final stage's COPY, from the binary built outside; without debug information, as
+  # the build stage strips it.
   strip --strip-debug -o "$work/context/handkin" "$binary"
-  pod build --network host --target prebuilt -f "$root/docker/Dockerfile" -t "$image" \
-    "$work/context" >"$work/build.log" 2>&1 || { tail -30 "$work/build.log"; exit 1; }
+  printf 'FROM localhost/handkin-runtime:check\nCOPY handkin /usr/local/bin/handkin\n' \
+    >"$work/context/Containerfile"
+  pod build --format docker --network host -t "$image" "$work/context" >>"$work/build.log" 2>&1 ||
+    { tail -30 "$work/build.log"; exit 1; }
 fi
+health=$(pod image inspect "$image" --format '{{json .Config.Healthcheck}}')
+case "$health" in *healthz*) ;; *) echo "the image has no health check: $health" >&2; exit 1 ;; esac
 size=$(pod image inspect "$image" --format '{{.Size}}')
 say "image $(awk -v s="$size" 'BEGIN {printf "%.0f MB", s / 1e6}') (aim: under 250 MB)"
 version=$(pod run --rm --network host "$image" --version)
@@ -115,6 +141,18 @@ pod create --name "$name" --network host -v "$volume:/data" "$image" \
   serve --listen "127.0.0.1:$port" >/dev/null
 start
 say "$url answers /healthz"
+# The health checks of the image and of docker/compose.yaml, run in the container as Docker
+# runs them (on this check's port instead of 8080).
+image_health=$(pod image inspect "$image" --format '{{json .Config.Healthcheck.Test}}' |
+  python3 -c 'import json, shlex, sys; t = json.load(sys.stdin); print(shlex.join(t[1:]))')
+compose_health=$(python3 -c 'import sys, yaml
+print(yaml.safe_load(open(sys.argv[1]))["services"]["handkin"]["healthcheck"]["test"])' \
+  "$root/docker/compose.yaml")
+pod exec "$name" sh -c "${image_health//8080/$port}" ||
+  { echo "the image's health check fails: $image_health" >&2; exit 1; }
+pod exec "$name" sh -c "${compose_health//8080/$port}" ||
+  { echo "compose.yaml's health check fails: $compose_health" >&2; exit 1; }
+say "the image's and compose.yaml's health checks pass in the container"
 
 auth="Authorization: Bearer $token"
 api() { # method path [json] -> body; fails on HTTP errors
@@ -146,10 +184,13 @@ done
 say "hand $hand: $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures uploaded"
 
 job=$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")
+seen=""
 for _ in $(seq 1 200); do
-  [ "$(state_of "$job")" = running ] && break
+  seen=$(state_of "$job")
+  [ "$seen" = running ] && break
   sleep 0.1
 done
+[ "$seen" = running ] || { echo "the registration was $seen, never seen running" >&2; exit 1; }
 pod stop -t 60 "$name" >/dev/null  # SIGTERM
 code=$(pod inspect "$name" --format '{{.State.ExitCode}}')
 [ "$code" = 0 ] || { pod logs "$name" | tail -20; echo "exit code $code after SIGTERM" >&2; exit 1; }
@@ -159,8 +200,12 @@ after=$(state_of "$job")
 case "$after" in queued|running|succeeded) ;; *) echo "the job is $after after the restart" >&2; exit 1 ;; esac
 say "started again on the same volume: hand $(api GET "/v1/hands/$hand" | field "['name']"), job $after"
 wait_job "$job"
+# Handed back at the stop, its attempt not counted: one attempt. A job left to its lease
+# would have been taken over when the lease ran out, as a second attempt.
+attempts=$(api GET "/v1/jobs/$job" | field "['attempts']")
+[ "$attempts" = 1 ] || { echo "the registration took $attempts attempts" >&2; exit 1; }
 poses=$(api GET "/v1/hands/$hand/poses?page_size=1000" | field "['poses'].__len__()")
-say "registration finished after the restart: $poses poses"
+say "registration finished after the restart in its first attempt: $poses poses"
 
 job=$(api POST "/v1/hands/$hand/models" '{"preset": "intermediate"}' | field "['id']")
 wait_job "$job"
