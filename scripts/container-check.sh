@@ -127,8 +127,10 @@ pod volume create "$volume" >/dev/null
 token=$(pod run --rm --network host -v "$volume:/data" "$image" user add alice --admin 2>/dev/null)
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 url="http://127.0.0.1:$port"
+# podman's complaints that no systemd runs the health check's timer (it is run by hand
+# below) go to a log, shown when something fails.
 start() {
-  pod start "$name" >/dev/null
+  pod start "$name" >/dev/null 2>>"$work/podman.log" || { cat "$work/podman.log" >&2; exit 1; }
   for _ in $(seq 1 100); do
     curl -sf "$url/healthz" >/dev/null 2>&1 && return 0
     sleep 0.2
@@ -191,7 +193,7 @@ for _ in $(seq 1 200); do
   sleep 0.1
 done
 [ "$seen" = running ] || { echo "the registration was $seen, never seen running" >&2; exit 1; }
-pod stop -t 60 "$name" >/dev/null  # SIGTERM
+pod stop -t 60 "$name" >/dev/null 2>>"$work/podman.log"  # SIGTERM
 code=$(pod inspect "$name" --format '{{.State.ExitCode}}')
 [ "$code" = 0 ] || { pod logs "$name" | tail -20; echo "exit code $code after SIGTERM" >&2; exit 1; }
 say "SIGTERM during registration: exit 0"
@@ -223,5 +225,5 @@ print(f"   .osim bundle: {osim}, {sum(n.endswith('.vtp') for n in z.namelist())}
 PY
 owner=$(pod exec "$name" stat -c %U /data/handkin.db)
 [ "$owner" = handkin ] || { echo "the database belongs to $owner" >&2; exit 1; }
-pod stop -t 60 "$name" >/dev/null
+pod stop -t 60 "$name" >/dev/null 2>>"$work/podman.log"
 echo "== container: built, served, stopped and started again; removed"
