@@ -51,6 +51,7 @@ struct Posture {
   std::optional<FileRef> labels, image;
   std::optional<std::string> label_mapping;  // as normalised at upload ("MC1:1,...")
   bool labels_follow_hand = true;            // read with the hand's labels (no labels=/other=)
+  std::optional<std::string> ingest_job;     // its latest ingest job (read, not stored)
   std::string ingest = "{}";                 // JSON: grid, bones, problems, points
   int64_t registered_bones = 0;              // pose rows of this posture
   double updated_at = 0;

@@ -83,6 +83,7 @@ nlohmann::json PostureJson(const Posture& p) {
            p.label_mapping ? nlohmann::json(*p.label_mapping) : nlohmann::json(nullptr)},
           {"labels_follow_hand", p.labels_follow_hand},
           {"ingest", StoredJson(p.ingest, nlohmann::json::object())},
+          {"ingest_job", p.ingest_job ? nlohmann::json(*p.ingest_job) : nlohmann::json(nullptr)},
           {"registered_bones", p.registered_bones},
           {"updated_at", p.updated_at}};
 }

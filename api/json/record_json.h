@@ -18,7 +18,7 @@ StatusOr<NewHand> NewHandFromJson(const nlohmann::json& body);
 // A body's "label_mapping": absent or null (none), or a string of at most 64 KiB;
 // kInvalidArgument "labels-mapping-invalid" otherwise.
 StatusOr<std::optional<std::string>> LabelMappingFromJson(const nlohmann::json& body);
-// {"name", "labels", "image", "label_mapping", "labels_follow_hand", "ingest",
+// {"name", "labels", "image", "label_mapping", "labels_follow_hand", "ingest", "ingest_job",
 //  "registered_bones", "updated_at"}
 nlohmann::json PostureJson(const Posture& posture);
 // {"id", "kind", "hand", "state", "progress", "attempts", "cancel_requested", "params",

@@ -9,7 +9,11 @@ constexpr const char* kSelect =
     "SELECT p.hand_id, p.name, p.labels_sha256, lf.size_bytes, p.image_sha256, imf.size_bytes, "
     "p.label_mapping, p.ingest, "
     "(SELECT COUNT(*) FROM poses WHERE hand_id = p.hand_id AND posture = p.name), p.updated_at, "
-    "p.labels_follow_hand "
+    "p.labels_follow_hand, "
+    // The posture's latest ingest job, for a script to poll (jobs_by_hand keeps it cheap).
+    "(SELECT j.id FROM jobs j WHERE j.hand_id = p.hand_id AND j.kind = 'ingest' AND "
+    "json_extract(j.params, '$.posture') = p.name ORDER BY j.created_at DESC, j.rowid DESC "
+    "LIMIT 1) "
     "FROM postures p LEFT JOIN files lf ON lf.sha256 = p.labels_sha256 "
     "LEFT JOIN files imf ON imf.sha256 = p.image_sha256 WHERE p.hand_id = ?";
 
@@ -28,6 +32,7 @@ Posture FromRow(const Statement& s) {
   p.registered_bones = s.Int(8);
   p.updated_at = s.Real(9);
   p.labels_follow_hand = s.Int(10) != 0;
+  p.ingest_job = s.OptionalText(11);
   return p;
 }
 

@@ -1854,6 +1854,12 @@ TEST_F(BadInput, AHandsLabelMappingNamesTheBonesOfEveryUpload) {
   ASSERT_EQ(p00.status, 200) << p00.body;
   EXPECT_EQ(p00.Json()["label_mapping"], "MC2:104;other=background");
   EXPECT_EQ(p00.Json()["ingest"]["bones"]["MC2"], 125);
+  // The upload's answer names the ingest it queued, for a script to poll.
+  ASSERT_TRUE(p00.Json()["ingest_job"].is_string()) << p00.body;
+  const std::string first_ingest = p00.Json()["ingest_job"].get<std::string>();
+  const nlohmann::json job = Call("GET", "/v1/jobs/" + first_ingest, alice_).Json();
+  EXPECT_EQ(job["kind"], "ingest") << job.dump();
+  EXPECT_EQ(job["params"]["posture"], "p00") << job.dump();
 
   const auto put = [&](const std::string& body) {
     return Call("PUT", h + "/label-mapping", alice_, body);
@@ -1868,6 +1874,12 @@ TEST_F(BadInput, AHandsLabelMappingNamesTheBonesOfEveryUpload) {
   EXPECT_EQ(read["ingest"]["bones"]["PP2"], 10) << read.dump();
   EXPECT_EQ(Call("GET", h, alice_).Json()["label_mapping"], "MC2:104,PP2:25");
   EXPECT_TRUE(read["labels_follow_hand"]) << read.dump();
+  // The mapping's change queued another ingest, which the posture now names (or the first
+  // one, had it still been queued).
+  ASSERT_TRUE(read["ingest_job"].is_string()) << read.dump();
+  EXPECT_EQ(Call("GET", "/v1/jobs/" + read["ingest_job"].get<std::string>(), alice_)
+                .Json()["params"]["posture"],
+            "p00");
 
   // p01 names its labels itself - the same as the hand's: a change of the hand's leaves it.
   const Answer own = Upload(h + "/postures/p01/labels?labels=MC2:104,PP2:25", alice_, lab_map);
