@@ -128,7 +128,8 @@ StatusOr<std::vector<FormPart>> SplitMultipart(const std::string& body_file,
     const std::string_view bytes = body.substr(content, next - content);
     if (part.name.empty()) return Invalid("a part without a name");
     if (part.filename.empty()) {
-      if (bytes.size() > 65536) return Invalid(fmt::format("field {} is too long", part.name));
+      if (bytes.size() > kMaxFormFieldBytes)
+        return Invalid(fmt::format("field {} is too long", part.name));
       part.value = std::string(bytes);
     } else {
       const std::string path = out_dir + "/" + RandomName();

@@ -3,6 +3,7 @@
 // file part copied to its own file.
 #pragma once
 
+#include <cstddef>
 #include <map>
 #include <string>
 #include <vector>
@@ -11,10 +12,13 @@
 
 namespace handkin::api {
 
+// The longest text field a form may hold.
+inline constexpr size_t kMaxFormFieldBytes = 64 * 1024;
+
 struct FormPart {
   std::string name;      // the form field
   std::string filename;  // empty for text fields
-  std::string value;     // text fields (up to 64 KiB)
+  std::string value;     // text fields (up to kMaxFormFieldBytes)
   std::string path;      // file fields: where the part's bytes were written
   int64_t size = 0;
 };

@@ -157,10 +157,7 @@ pod exec "$name" sh -c "${compose_health//8080/$port}" ||
 say "the image's and compose.yaml's health checks pass in the container"
 
 auth="Authorization: Bearer $token"
-api() { # method path [json] -> body; fails on HTTP errors
-  curl -sS --fail-with-body -X "$1" -H "$auth" ${3:+-H "Content-Type: application/json" -d "$3"} "$url$2"
-}
-field() { python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d' + sys.argv[1]))" "$1"; }
+source "$root/scripts/lib/service.sh"  # api, field, upload_postures, osim_summary
 state_of() { api GET "/v1/jobs/$1" | field "['state']"; }
 wait_job() { # job id -> waits until it ends; fails unless it succeeded
   local state=""
@@ -177,12 +174,7 @@ wait_job() { # job id -> waits until it ends; fails unless it succeeded
 pod run --rm --network host --user 0 -v "$work:/out" "$image" \
   phantom --quiet --out /out/phantom --postures 6 --voxel 0.76 --acq-voxel 0.76 --no-mocap
 hand=$(api POST /v1/hands '{"name": "container check", "reference_posture": "p00"}' | field "['id']")
-for labels in "$work"/phantom/p*_labels.nii.gz; do
-  p=$(basename "$labels" _labels.nii.gz)
-  curl -sS --fail-with-body -H "$auth" -T "$labels" "$url/v1/hands/$hand/postures/$p/labels" >/dev/null
-  curl -sS --fail-with-body -H "$auth" -T "$work/phantom/${p}_image.nii.gz" \
-    "$url/v1/hands/$hand/postures/$p/image" >/dev/null
-done
+upload_postures "$hand" "$work/phantom"
 say "hand $hand: $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures uploaded"
 
 job=$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")
@@ -214,15 +206,7 @@ wait_job "$job"
 model=$(api GET "/v1/jobs/$job" | field "['result']['model']")
 say "model $model: $(api GET "/v1/models/$model" | field "['dof']") DoF"
 curl -sS --fail-with-body -H "$auth" -o "$work/hand.osim.zip" "$url/v1/models/$model/osim"
-python3 - "$work/hand.osim.zip" <<'PY'
-import sys, zipfile
-z = zipfile.ZipFile(sys.argv[1])
-osim = next(n for n in z.namelist() if n.endswith(".osim"))
-xml = z.read(osim).decode()
-assert xml.count("<Coordinate ") > 0, "no coordinates in the .osim"
-print(f"   .osim bundle: {osim}, {sum(n.endswith('.vtp') for n in z.namelist())} meshes, "
-      f"{xml.count('<Coordinate ')} coordinates")
-PY
+osim_summary "$work/hand.osim.zip"
 owner=$(pod exec "$name" stat -c %U /data/handkin.db)
 [ "$owner" = handkin ] || { echo "the database belongs to $owner" >&2; exit 1; }
 pod stop -t 60 "$name" >/dev/null 2>>"$work/podman.log"

@@ -42,11 +42,7 @@ done
 url=$(grep -o 'http://[0-9.:]*' "$out/serve.log" | head -1)
 echo "   $url (web form at $url/, API description at $url/openapi.json)"
 auth="Authorization: Bearer $token"
-api() { # method path [json] -> body on stdout; fails on HTTP errors
-  local method=$1 path=$2 body=${3:-}
-  curl -sS --fail-with-body -X "$method" -H "$auth" ${body:+-H "Content-Type: application/json" -d "$body"} "$url$path"
-}
-field() { python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d' + sys.argv[1]))" "$1"; }
+source "$root/scripts/lib/service.sh"  # api, field, upload_postures, osim_summary
 poll() { # job id -> waits, printing its progress (one updating line on a terminal, a line
          # per change otherwise); fails unless it succeeded
   local job=$1 state="" line="" last=""
@@ -66,14 +62,8 @@ poll() { # job id -> waits, printing its progress (one updating line on a termin
 
 echo "== 3. a hand, and every posture's label map and image uploaded"
 hand=$(api POST /v1/hands '{"name": "phantom", "reference_posture": "p00"}' | field "['id']")
-for labels in "$out"/phantom/p*_labels.nii.gz; do
-  p=$(basename "$labels" _labels.nii.gz)
-  curl -sS --fail-with-body -H "$auth" -T "$labels" "$url/v1/hands/$hand/postures/$p/labels" >/dev/null
-  curl -sS --fail-with-body -H "$auth" -T "$out/phantom/${p}_image.nii.gz" \
-    "$url/v1/hands/$hand/postures/$p/image" >/dev/null
-  printf '.'
-done
-echo " $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures"
+upload_postures "$hand" "$out/phantom"
+echo "   $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures"
 
 echo "== 4. registration (100 repeats per bone)"
 poll "$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")"
@@ -87,16 +77,7 @@ api GET "/v1/models/$model" >"$out/model.json"
 api GET "/v1/models/$model/report?format=html" >"$out/report.html"
 echo "   model $model: $(field "['dof']" <"$out/model.json") DoF -> $out/model.json, $out/report.html"
 curl -sS --fail-with-body -H "$auth" -o "$out/hand.osim.zip" "$url/v1/models/$model/osim"
-python3 - "$out/hand.osim.zip" <<'PY'
-import sys, zipfile
-z = zipfile.ZipFile(sys.argv[1])
-osim = next(n for n in z.namelist() if n.endswith(".osim"))
-xml = z.read(osim).decode()
-meshes = sum(n.endswith(".vtp") for n in z.namelist())
-print(f"   OpenSim bundle -> {sys.argv[1]}: {osim}, {meshes} bone meshes, "
-      f"{xml.count('<Coordinate ')} coordinates, {xml.count('<PinJoint ')} PinJoints, "
-      f"{xml.count('<CustomJoint ')} CustomJoints")
-PY
+osim_summary "$out/hand.osim.zip"
 
 echo "== 6. motion capture of the same postures (the phantom's mocap.trc: 3 markers per segment," \
   "skin artefact 2 mm), Section II-F's MoCap model, and MRI versus MoCap"

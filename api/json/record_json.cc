@@ -63,10 +63,10 @@ StatusOr<std::optional<std::string>> LabelMappingFromJson(const nlohmann::json& 
                                 "label_mapping must be a string (MC1:1,PP1:2,...) or null");
   }
   std::string text = body["label_mapping"].get<std::string>();
-  constexpr size_t kMaxMapping = 64 * 1024;  // 19 bones and a few thousand other values
-  if (text.size() > kMaxMapping) {
-    return InvalidArgumentError("labels-mapping-invalid",
-                                fmt::format("a label mapping has at most {} bytes", kMaxMapping));
+  if (text.size() > kMaxLabelMappingBytes) {
+    return InvalidArgumentError(
+        "labels-mapping-invalid",
+        fmt::format("a label mapping has at most {} bytes", kMaxLabelMappingBytes));
   }
   return std::optional<std::string>(std::move(text));
 }

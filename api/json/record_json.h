@@ -15,8 +15,10 @@ nlohmann::json HandJson(const Hand& hand);
 // label_mapping?} (null counts as absent); kInvalidArgument "hand-invalid" otherwise. The owner
 // is left empty; the mapping is checked by the backend.
 StatusOr<NewHand> NewHandFromJson(const nlohmann::json& body);
-// A body's "label_mapping": absent or null (none), or a string of at most 64 KiB;
-// kInvalidArgument "labels-mapping-invalid" otherwise.
+// The longest label mapping a body may give: 19 bones and a few thousand other values.
+inline constexpr size_t kMaxLabelMappingBytes = 64 * 1024;
+// A body's "label_mapping": absent or null (none), or a string of at most
+// kMaxLabelMappingBytes; kInvalidArgument "labels-mapping-invalid" otherwise.
 StatusOr<std::optional<std::string>> LabelMappingFromJson(const nlohmann::json& body);
 // {"name", "labels", "image", "label_mapping", "labels_follow_hand", "ingest", "ingest_job",
 //  "registered_bones", "updated_at"}

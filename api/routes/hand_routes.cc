@@ -77,7 +77,7 @@ void AppendHandRoutes(Backend& b, RouteTable* table) {
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json body, JsonBody(c.request));
         // Said, not implied: a body without the field must not reset the hand's labels.
-        if (!body.is_object() || !body.contains("label_mapping")) {
+        if (!body.contains("label_mapping")) {  // false for a body that is no object
           return InvalidArgumentError("labels-mapping-invalid",
                                       "give {\"label_mapping\": \"MC1:1,...\"} or null");
         }

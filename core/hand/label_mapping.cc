@@ -26,14 +26,13 @@ StatusOr<std::vector<int64_t>> ParseValues(std::string_view text) {
     const size_t comma = std::min(text.find(',', pos), text.size());
     const std::string_view item = Trim(text.substr(pos, comma - pos));
     pos = comma + 1;
-    int64_t v = 0;
-    const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
-    if (ec != std::errc() || end != item.data() + item.size() || v <= 0 || v > 65535) {
-      return MappingError(
-          fmt::format("other value '{}' is not a label value (1-65535)", item.substr(0, 32)));
+    const std::optional<int64_t> v = ParseLabelValue(item);
+    if (!v) {
+      return MappingError(fmt::format("other value '{}' is not a label value (1-{})",
+                                      item.substr(0, 32), kMaxLabelValue));
     }
     if (out.size() == 10000) return MappingError("more than 10,000 other values");
-    out.push_back(v);
+    out.push_back(*v);
   }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -41,6 +40,14 @@ StatusOr<std::vector<int64_t>> ParseValues(std::string_view text) {
 }
 
 }  // namespace
+
+std::optional<int64_t> ParseLabelValue(std::string_view text) {
+  int64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || v <= 0 || v > kMaxLabelValue)
+    return std::nullopt;
+  return v;
+}
 
 LabelMapping LabelMapping::Default() {
   LabelMapping m;
@@ -71,15 +78,12 @@ StatusOr<LabelMapping> LabelMapping::Parse(std::string_view text) {
           "label mapping names unknown bone '{}' (bones are MC1-MC5, PP1-PP5, PM2-PM5, PD1-PD5)",
           name));
     }
-    int64_t value = 0;
-    const auto [end, ec] =
-        std::from_chars(value_text.data(), value_text.data() + value_text.size(), value);
-    // 65535: the largest value a label map holds (uint16), as for other= values.
-    if (ec != std::errc() || end != value_text.data() + value_text.size() || value <= 0 ||
-        value > 65535) {
-      return MappingError(fmt::format("label value '{}' for {} is not a label value (1-65535)",
-                                      value_text.substr(0, 32), NameOf(*bone)));
+    const std::optional<int64_t> parsed = ParseLabelValue(value_text);
+    if (!parsed) {
+      return MappingError(fmt::format("label value '{}' for {} is not a label value (1-{})",
+                                      value_text.substr(0, 32), NameOf(*bone), kMaxLabelValue));
     }
+    const int64_t value = *parsed;
     if (m.Contains(*bone)) {
       return MappingError(fmt::format("label mapping gives {} twice", NameOf(*bone)));
     }
@@ -176,6 +180,11 @@ StatusOr<LabelSpec> LabelSpec::Parse(std::string_view text) {
     }
   }
   return spec;
+}
+
+std::optional<std::string> LabelSpec::StoredText() const {
+  if (IsDefault()) return std::nullopt;
+  return ToString();
 }
 
 std::string LabelSpec::ToString() const {

@@ -18,6 +18,12 @@
 
 namespace handkin {
 
+// The largest value a label map holds: its voxels are read as uint16 at most.
+inline constexpr int64_t kMaxLabelValue = 65535;
+
+// "104" -> 104; nullopt unless the whole text is a decimal integer in 1..kMaxLabelValue.
+std::optional<int64_t> ParseLabelValue(std::string_view text);
+
 class LabelMapping {
  public:
   // No bone mapped.
@@ -64,6 +70,8 @@ struct LabelSpec {
   static StatusOr<LabelSpec> Parse(std::string_view text);
   // Parse(ToString()) round-trips; "" for the default.
   std::string ToString() const;
+  // As the service stores it: nullopt for the default, else ToString().
+  std::optional<std::string> StoredText() const;
   bool IsDefault() const { return !mapping && !other_background && other_values.empty(); }
 
   friend bool operator==(const LabelSpec&, const LabelSpec&) = default;

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "core/hand/bone_names.h"
+#include "core/hand/label_mapping.h"
 #include "core/util/utf8.h"
 
 namespace handkin {
@@ -43,7 +44,7 @@ StatusOr<LabelTableEntry> ParseLine(std::string_view text, size_t line, std::str
   const auto [end, ec] = std::from_chars(first.data(), first.data() + first.size(), e.value);
   if (ec != std::errc() || end != first.data() + first.size())
     return TableError(line, fmt::format("'{}' is no label value", ValidUtf8(first.substr(0, 32))));
-  if (e.value < 0 || e.value > 65535)
+  if (e.value < 0 || e.value > kMaxLabelValue)
     return TableError(line, fmt::format("label value {} is out of range", e.value));
   const size_t open = rest.find('"');
   if (open != std::string_view::npos) {

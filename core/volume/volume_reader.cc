@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "core/hand/bone_names.h"
+#include "core/hand/label_mapping.h"
 #include "core/volume/raw_volume.h"
 #include "core/volume/volume.h"
 
@@ -281,10 +282,10 @@ StatusOr<LabelLookup> BuildLookup(const std::string& path, const VolumeHeader& h
     mapping = options.mapping.value_or(LabelMapping::Default());
     for (const auto& b : AllBones()) {
       if (auto v = mapping.LabelOf(b.bone)) {
-        if (*v > 65535) {
+        if (*v > kMaxLabelValue) {
           return InvalidArgumentError(
               "labels-mapping-invalid",
-              fmt::format("label value {} for {} is above 65535", *v, b.name));
+              fmt::format("label value {} for {} is above {}", *v, b.name, kMaxLabelValue));
         }
         for (int64_t l = 0; l < header.layers; ++l) put(l, *v, LabelVolume::CodeOf(b.bone));
       }
@@ -307,7 +308,7 @@ StatusOr<LabelLookup> BuildLookup(const std::string& path, const VolumeHeader& h
       if (!options.allow_unknown_labels) strangers.push_back(s.name);
       continue;
     }
-    if (s.label_value == 0 || s.label_value > 65535) {
+    if (s.label_value == 0 || s.label_value > kMaxLabelValue) {
       return InvalidArgumentError(
           "volume-header-invalid",
           fmt::format("{}: segment {} has label value {}", path, s.name, s.label_value));

@@ -15,6 +15,7 @@
 #include <initializer_list>
 #include <mutex>
 
+#include "core/hand/label_mapping.h"
 #include "core/volume/volume.h"
 
 namespace handkin {
@@ -294,9 +295,10 @@ Status WriteLabelVolumeNifti(const std::string& path, const LabelVolume& volume,
     return WriteNifti<T>(path, volume.grid, values, options);
   };
   if (max_label <= 255) return write(uint8_t{0});
-  if (max_label <= 65535) return write(uint16_t{0});
-  return InvalidArgumentError("labels-mapping-invalid",
-                              "label values above 65535 cannot be written");
+  if (max_label <= kMaxLabelValue) return write(uint16_t{0});
+  return InvalidArgumentError(
+      "labels-mapping-invalid",
+      fmt::format("label values above {} cannot be written", kMaxLabelValue));
 }
 
 #define HANDKIN_INSTANTIATE_WRITERS(T)                                               \

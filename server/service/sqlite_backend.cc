@@ -170,7 +170,7 @@ StatusOr<Hand> SqliteBackend::CreateHand(const api::Principal& who, const NewHan
   if (hand.label_spec) {
     // Stored as it is written back, so that uploads compare it with their own.
     HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*hand.label_spec));
-    hand.label_spec = spec.IsDefault() ? std::nullopt : std::optional<std::string>(spec.ToString());
+    hand.label_spec = spec.StoredText();
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   return HandStore(*db).Create(hand);
@@ -256,6 +256,12 @@ StatusOr<std::pair<Grid, nlohmann::json>> SummarizeLabels(const std::string& pat
   return std::pair<Grid, nlohmann::json>(volume.grid, std::move(ingest));
 }
 
+// The ingest summary of a label map too large to read whole in a request: its header was
+// checked, its voxels will be at the ingest.
+nlohmann::json HeaderOnlySummary(const Grid& grid) {
+  return {{"grid", ToJson(grid)}, {"validated", "header"}, {"problems", nlohmann::json::array()}};
+}
+
 }  // namespace
 
 namespace {
@@ -308,7 +314,7 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
   if (kind == "labels") {
     bool uses_hand = false;
     HANDKIN_ASSIGN_OR_RETURN(spec, UploadSpec(labels, hand_spec, &uses_hand, &out.follows_hand));
-    if (!spec.IsDefault()) out.mapping_text = spec.ToString();
+    out.mapping_text = spec.StoredText();
     if (uses_hand) out.hand_spec = hand_spec.value_or("");
   }
   if (upload.size > options_.full_validation_limit_bytes) {
@@ -317,9 +323,7 @@ StatusOr<SqliteBackend::CheckedVolume> SqliteBackend::CheckPostureFile(
     if (!h.ok()) return hide(h.status());
     out.grid = h->grid;
     if (kind == "labels") {
-      out.ingest = {{"grid", ToJson(out.grid)},
-                    {"validated", "header"},
-                    {"problems", nlohmann::json::array()}};
+      out.ingest = HeaderOnlySummary(out.grid);
     }
   } else if (kind == "labels") {
     auto summary = SummarizeLabels(upload.path, spec, limits);
@@ -497,22 +501,22 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelTable(const api::Principal& who,
   RemoveOnExit cleanup;
   if (upload) cleanup.paths.push_back(upload->path);
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
-  if (!upload) return SetHandLabels(who, hand, LabelSpec(), nullptr);  // the default, strict
+  HANDKIN_ASSIGN_OR_RETURN(const Hand before, VisibleHand(*db, who, hand));
+  if (!upload) return SetHandLabels(who, before, LabelSpec(), nullptr);  // the default, strict
   StatusOr<LabelTable> read = ReadLabelTable(upload->path);
   // The server's own file of the upload: not the client's fault if it cannot be opened.
   if (read.status().reason() == "label-table-unreadable")
     return InternalError("cannot read the uploaded file");
   HANDKIN_ASSIGN_OR_RETURN(const LabelTable table, std::move(read));
   HANDKIN_ASSIGN_OR_RETURN(const LabelTableMatch match, MatchLabelTable(table));
-  return SetHandLabels(who, hand, match.spec, LabelTableJson(table, match));
+  return SetHandLabels(who, before, match.spec, LabelTableJson(table, match));
 }
 
 StatusOr<nlohmann::json> SqliteBackend::SetLabelMapping(const api::Principal& who,
                                                         const std::string& hand,
                                                         const std::optional<std::string>& text) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
+  HANDKIN_ASSIGN_OR_RETURN(const Hand before, VisibleHand(*db, who, hand));
   LabelSpec spec;
   if (text) {
     HANDKIN_ASSIGN_OR_RETURN(spec, LabelSpec::Parse(*text));
@@ -522,28 +526,24 @@ StatusOr<nlohmann::json> SqliteBackend::SetLabelMapping(const api::Principal& wh
                                   "the label mapping is empty (null returns to the default)");
     }
   }
-  return SetHandLabels(who, hand, spec, nullptr);
+  return SetHandLabels(who, before, spec, nullptr);
 }
 
-StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who,
-                                                      const std::string& hand,
+StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who, const Hand& before,
                                                       const LabelSpec& spec,
                                                       const nlohmann::json& table) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  nlohmann::json answer = {{"label_mapping", spec.IsDefault() ? nlohmann::json(nullptr)
-                                                              : nlohmann::json(spec.ToString())},
+  const std::string& hand = before.id;
+  const std::optional<std::string> spec_text = spec.StoredText();
+  nlohmann::json answer = {{"label_mapping", spec_text ? nlohmann::json(*spec_text) : nullptr},
                            {"label_table", table}};
-  const std::optional<std::string> spec_text =
-      spec.IsDefault() ? std::nullopt : std::optional<std::string>(spec.ToString());
-  HANDKIN_ASSIGN_OR_RETURN(const Hand before, VisibleHand(*db, who, hand));
   // The postures that follow the hand's labels: uploaded without labels= or other=. A posture
   // uploaded with a mapping of its own keeps it (even one equal to the hand's), and so does a
   // .seg.nrrd read by its segment names; one whose reading does not change is left.
-  const auto follows_hand = [](const Posture& p) { return p.labels_follow_hand; };
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures, PostureStore(*db).WithLabels(hand));
   std::vector<std::pair<Posture, nlohmann::json>> changed;
   for (const Posture& p : postures) {
-    if (!follows_hand(p) || p.label_mapping.value_or("") == spec_text.value_or("")) continue;
+    if (!p.labels_follow_hand || p.label_mapping.value_or("") == spec_text.value_or("")) continue;
     const std::string path = FilePath(p.labels->sha256);
     const StatusOr<VolumeHeader> read = ReadVolumeHeader(path, UploadLimits());
     if (!read.ok()) return HidePath(read.status(), path, "the label map of " + p.name);
@@ -554,9 +554,7 @@ StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who,
     std::error_code size_error;
     const uintmax_t bytes = std::filesystem::file_size(path, size_error);
     if (!size_error && bytes > static_cast<uintmax_t>(options_.full_validation_limit_bytes)) {
-      changed.emplace_back(p, nlohmann::json{{"grid", ToJson(header.grid)},
-                                             {"validated", "header"},
-                                             {"problems", nlohmann::json::array()}});
+      changed.emplace_back(p, HeaderOnlySummary(header.grid));
       continue;
     }
     // Read again with the new labels before anything changes: a posture that cannot be read
@@ -578,7 +576,7 @@ StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who,
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> now, PostureStore(*db).WithLabels(hand));
   const auto same = [](const Posture& a, const Posture& b) {
     return a.name == b.name && a.labels->sha256 == b.labels->sha256 &&
-           a.label_mapping == b.label_mapping;
+           a.label_mapping == b.label_mapping && a.labels_follow_hand == b.labels_follow_hand;
   };
   if (now_hand.label_spec != before.label_spec || now.size() != postures.size() ||
       !std::equal(now.begin(), now.end(), postures.begin(), same)) {

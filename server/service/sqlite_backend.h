@@ -131,8 +131,8 @@ class SqliteBackend : public api::Backend {
                              const std::string& posture, const std::vector<CheckedVolume>& files);
   // Makes `spec` the hand's labels (`table`: the matched table it came from, or null), reading
   // again the postures that follow the hand's labels: SetLabelTable's and SetLabelMapping's
-  // common part.
-  StatusOr<nlohmann::json> SetHandLabels(const api::Principal& who, const std::string& hand,
+  // common part. `before`: the hand as the caller found it visible.
+  StatusOr<nlohmann::json> SetHandLabels(const api::Principal& who, const Hand& before,
                                          const LabelSpec& spec, const nlohmann::json& table);
   // The files no posture or recording refers to any more, their rows deleted (inside the
   // caller's transaction) unless an ingest or registration may still read them; the caller

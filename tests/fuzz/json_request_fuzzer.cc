@@ -96,7 +96,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!mapping.ok()) {
     handkin::fuzz::CheckRefusal(mapping.status(), "LabelMappingFromJson");
   } else if (*mapping) {
-    Check((*mapping)->size() <= 64 * 1024, "a label mapping has at most 64 KiB");
+    Check((*mapping)->size() <= handkin::kMaxLabelMappingBytes,
+          "a label mapping has at most 64 KiB");
     const auto spec = handkin::LabelSpec::Parse(**mapping);
     if (spec.ok()) {
       // What the hand stores is the written-back form; it must read as the same.

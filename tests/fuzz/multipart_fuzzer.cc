@@ -89,8 +89,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string_view body = input;
   const size_t newline = input.substr(0, 71).find('\n');
   if (newline != std::string_view::npos) {
-    const auto parsed = handkin::api::MultipartBoundary(
-        "multipart/form-data; boundary=" + std::string(input.substr(0, newline)));
+    const auto parsed = handkin::api::MultipartBoundary("multipart/form-data; boundary=" +
+                                                        std::string(input.substr(0, newline)));
     if (parsed.ok()) {
       boundary = *parsed;
       body = input.substr(newline + 1);
@@ -108,7 +108,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       Check(!part.name.empty(), "a part has a name");
       if (part.filename.empty()) {
         Check(part.path.empty(), "a text field has no file");
-        Check(part.value.size() <= 65536, "a text field within 64 KiB");
+        Check(part.value.size() <= handkin::api::kMaxFormFieldBytes, "a text field within 64 KiB");
         continue;
       }
       Check(part.path.rfind(dir + "/", 0) == 0, "a file part is written into out_dir", part.path);

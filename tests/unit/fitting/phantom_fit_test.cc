@@ -175,27 +175,30 @@ TEST(PhantomFit, AxesOfJointsWithLargeRangesAreAccurate) {
   }
 }
 
-TEST(PhantomFit, RolesAndSignsMatchTheTruth) {
-  for (const JointTruth& t : F().truth.joints) {
-    const JointModel& m = F().noisy_fit.joints[Index(t.joint)];
+// Every joint of `fit` has the truth's coordinates: the same roles, axes that point the true
+// ones' way (flexion positive), and the ranges the postures cover within `range_tolerance_deg`.
+void ExpectTheTruthsCoordinates(const PhantomTruth& truth, const HandFit& fit,
+                                double range_tolerance_deg) {
+  for (const JointTruth& t : truth.joints) {
+    const JointModel& m = fit.joints[Index(t.joint)];
     const std::vector<Coordinate> coordinates = m.Coordinates();
     ASSERT_EQ(coordinates.size(), t.roles.size()) << NameOf(t.joint);
     for (size_t k = 0; k < coordinates.size(); ++k) {
       EXPECT_EQ(coordinates[k].role, t.roles[k]) << NameOf(t.joint) << " " << k;
-      // Same sign: the fitted axis points the way the true one does.
       EXPECT_GT(m.selected().axes.axes[k].direction.dot(t.axes.axes[k].direction), 0.9)
           << NameOf(t.joint) << " " << k;
-      // Ranges of motion: those the postures cover, exactly from exact poses, and within about
-      // twice the relative motions' noise (2.1 degrees RMS) from noisy ones.
-      const std::array<double, 2> covered = CoveredRangeDeg(F().truth, t.joint, k);
-      EXPECT_NEAR(coordinates[k].range_deg[0], covered[0], 5) << NameOf(t.joint);
-      EXPECT_NEAR(coordinates[k].range_deg[1], covered[1], 5) << NameOf(t.joint);
-      const Coordinate exact = F().exact_fit.joints[Index(t.joint)].Coordinates()[k];
-      EXPECT_EQ(exact.role, t.roles[k]) << NameOf(t.joint);
-      EXPECT_NEAR(exact.range_deg[0], covered[0], 1e-3) << NameOf(t.joint);
-      EXPECT_NEAR(exact.range_deg[1], covered[1], 1e-3) << NameOf(t.joint);
+      const std::array<double, 2> covered = CoveredRangeDeg(truth, t.joint, k);
+      EXPECT_NEAR(coordinates[k].range_deg[0], covered[0], range_tolerance_deg) << NameOf(t.joint);
+      EXPECT_NEAR(coordinates[k].range_deg[1], covered[1], range_tolerance_deg) << NameOf(t.joint);
     }
   }
+}
+
+// Ranges of motion are those the postures cover: exactly from exact poses, and within about
+// twice the relative motions' noise (2.1 degrees RMS) from noisy ones.
+TEST(PhantomFit, RolesAndSignsMatchTheTruth) {
+  ExpectTheTruthsCoordinates(F().truth, F().noisy_fit, 5.0);
+  ExpectTheTruthsCoordinates(F().truth, F().exact_fit, 1e-3);
 }
 
 TEST(PhantomFit, LeaveOneOutIsNeverBelowTheFullDataErrorOnAverage) {
@@ -302,20 +305,9 @@ TEST(PhantomFit, ALeftHandIsFittedWithTheRightHandsConventions) {
   const HandFit fit = FitHand(poses, o, pool, NoProgress()).value();
   const HandFrame& f = fit.frame;
   EXPECT_LT(f.radial.dot(f.distal.cross(f.palmar)), -0.99) << "a left hand's frame";
-  for (const JointTruth& t : left.joints) {
-    const JointModel& m = fit.joints[Index(t.joint)];
-    EXPECT_EQ(m.type, t.axes.type) << NameOf(t.joint);
-    const std::vector<Coordinate> coordinates = m.Coordinates();
-    ASSERT_EQ(coordinates.size(), t.roles.size()) << NameOf(t.joint);
-    for (size_t k = 0; k < coordinates.size(); ++k) {
-      EXPECT_EQ(coordinates[k].role, t.roles[k]) << NameOf(t.joint) << " " << k;
-      EXPECT_GT(m.selected().axes.axes[k].direction.dot(t.axes.axes[k].direction), 0.9)
-          << NameOf(t.joint) << " " << k;
-      const std::array<double, 2> covered = CoveredRangeDeg(left, t.joint, k);
-      EXPECT_NEAR(coordinates[k].range_deg[0], covered[0], 1e-3) << NameOf(t.joint);
-      EXPECT_NEAR(coordinates[k].range_deg[1], covered[1], 1e-3) << NameOf(t.joint);
-    }
-  }
+  for (const JointTruth& t : left.joints)
+    EXPECT_EQ(fit.joints[Index(t.joint)].type, t.axes.type) << NameOf(t.joint);
+  ExpectTheTruthsCoordinates(left, fit, 1e-3);
 }
 
 }  // namespace
