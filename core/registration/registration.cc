@@ -203,6 +203,8 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
     const ReferenceBone* rb = reference_of(b);
     const ReferenceBone* rn = reference_of(neighbour_bone);
     if (!e || !neighbour || !rb || !rn || e->clusters.empty()) continue;
+    // A fallback's pose is ICP's from its best start, not a cluster's; a discarded one has none.
+    if (e->status == PoseStatus::kDiscarded || Contains(e->flags, "fallback")) continue;
 
     // Articulating ends: a phalanx's base meets its parent's head; metacarpals sit base to base.
     const bool base_to_base = !parent_joint || InfoOf(*parent_joint).kind == JointKind::kCMC ||
@@ -329,6 +331,7 @@ constexpr FlagRule kFlagRules[] = {
     {"ambiguous", 2},
     {"fallback-from-parent", 0},
     {"fallback-from-principal-axes", 0},
+    {"fallback-from-small-cluster", 0},
     {"fallback-one-start", 0},
     {"chosen-by-anatomy", 0},
     {"anatomy-agrees", 0},
@@ -353,6 +356,7 @@ std::string PathOf(const BonePoseEstimate& e) {
   if (e.status == PoseStatus::kDiscarded) return "none";
   if (Contains(e.flags, "fallback-from-parent")) return "fallback-from-parent";
   if (Contains(e.flags, "fallback-from-principal-axes")) return "fallback-from-principal-axes";
+  if (Contains(e.flags, "fallback-from-small-cluster")) return "fallback-from-small-cluster";
   if (Contains(e.flags, "chosen-by-anatomy")) return "clusters-chosen-by-anatomy";
   return "clusters";
 }
@@ -524,7 +528,8 @@ void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
   for (Joint j : JointsInTreeOrder()) order.push_back(InfoOf(j).child);
   for (Bone b : order) {
     BonePoseEstimate* e = find(b);
-    if (!e || e->repeats > 0) continue;
+    // No mode at all, or one too small to be a pose: both leave a segmented bone without one.
+    if (!e || (e->repeats > 0 && !Contains(e->flags, "cluster-too-small"))) continue;
     const ReferenceBone* ref = nullptr;
     for (const ReferenceBone& r : reference)
       if (r.points.bone == b) ref = &r;
@@ -536,6 +541,7 @@ void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
     // Starts: the parent's motion (the joint between them moved least), and the four
     // proper alignments of the principal axes (the sign of each axis is unknown).
     std::vector<std::pair<std::string, RigidTransform>> starts;
+    if (e->chosen_cluster >= 0) starts.push_back({"small-cluster", e->clustered_motion});
     if (const auto pj = ParentJointOf(b)) {
       const BonePoseEstimate* parent = find(InfoOf(*pj).parent);
       if (parent && parent->status != PoseStatus::kDiscarded)
@@ -587,7 +593,8 @@ void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
     // a fallback's σ is at least 5° and 1 mm, so that a fit weights it little (eq. 16).
     e->sigma_r = std::max(DegToRad(5.0), std::sqrt(sum_r2 / std::max(1, agreeing)));
     e->sigma_t = std::max(1.0, std::sqrt(sum_t2 / std::max(1, agreeing)));
-    e->flags.erase(std::remove(e->flags.begin(), e->flags.end(), "no-estimate"), e->flags.end());
+    for (const char* gone : {"no-estimate", "cluster-too-small"})
+      e->flags.erase(std::remove(e->flags.begin(), e->flags.end(), gone), e->flags.end());
     AddFlag(*e, "fallback");
     AddFlag(*e, "fallback-from-" + best_source);
     if (agreeing < 2) AddFlag(*e, "fallback-one-start");

@@ -80,7 +80,8 @@ struct BonePoseEstimate {
   std::vector<std::string> notes;
   int review_priority = 0;  // 1: look first (fallback, implausible); 2: then (poor-fit); 0: none
   // Which path produced the pose: "clusters", "clusters-chosen-by-anatomy",
-  // "fallback-from-parent", "fallback-from-principal-axes", or "none" (discarded).
+  // "fallback-from-parent", "fallback-from-principal-axes", "fallback-from-small-cluster", or
+  // "none" (discarded).
   std::string path = "clusters";
   RigidTransform clustered_motion;      // before refinement
   std::optional<IcpResult> refinement;  // set if refinement ran
@@ -106,15 +107,17 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
 // least twist about the bone's long axis wins, and a cluster that is anatomically impossible
 // (the bone end over end, or the joint's ends pulled apart, or half a turn about the long
 // axis) gives way to the largest plausible one. Changes are flagged "chosen-by-anatomy"; with
-// no plausible cluster the pose is flagged "implausible".
+// no plausible cluster the pose is flagged "implausible". Fallbacks and discarded poses are
+// left as they are.
 void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
                       const std::vector<BonePoints>& posture_points,
                       std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);
 
-// Where clustering found no mode for a bone ("no-estimate": a small bone, a coarse grid),
-// ICP is started from its parent bone's motion and from the four alignments of the principal
-// axes, and the best fit taken: flagged "fallback" and "fallback-from-parent" or
-// "-principal-axes", its σ taken over the starts that reached the same pose ("fallback-one-
+// Where clustering found no mode for a bone ("no-estimate": a small bone, a coarse grid), or
+// only one too small to be a pose ("cluster-too-small"), ICP is started from that small
+// cluster, from its parent bone's motion and from the four alignments of the principal axes,
+// and the best fit taken: flagged "fallback" and "fallback-from-parent", "-principal-axes" or
+// "-small-cluster", its σ taken over the starts that reached the same pose ("fallback-one-
 // start" when only one did). Parents first. A bone without points stays discarded.
 void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
                                    const std::vector<BonePoints>& posture_points,

@@ -146,7 +146,8 @@ int Main(int argc, char** argv) {
     PhantomOptions p;
     p.postures.count = postures;
     // Experiments: HANDKIN_BENCH_PHANTOM="jitter=0,slice=0,threshold=0,slab=0,banding=0,
-    // noise=0,voxel=0.76,acq=0.76,seed=3" changes the generated phantom.
+    // noise=0,voxel=0.76,acq=0.76,seed=3,voxel_z=0.8,offset=-0.1,scale=0.8,PD5=0.7" changes the
+    // generated phantom.
     ForEachSetting("HANDKIN_BENCH_PHANTOM", [&](const std::string& k, double v) {
       if (k == "jitter") p.scan.boundary_jitter_mm = v;
       if (k == "slice") p.scan.slice_jitter_mm = v;
@@ -158,6 +159,11 @@ int Main(int argc, char** argv) {
       if (k == "voxel") p.scan.voxel_mm.setConstant(v);
       if (k == "acq") p.scan.acquisition_voxel_mm.setConstant(v);
       if (k == "seed") p.seed = static_cast<uint64_t>(v);
+      if (k == "voxel_z") p.scan.voxel_mm.z() = v;  // after voxel=: anisotropic grids
+      if (k == "acq_z") p.scan.acquisition_voxel_mm.z() = v;
+      if (k == "offset") p.scan.segmentation_offset_mm = v;
+      if (k == "scale") p.model.bone_scale.fill(v);  // a smaller or larger hand
+      if (const auto bone = BoneFromName(k)) p.model.bone_scale[Index(*bone)] = v;  // PD5=0.7
     });
     std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
     auto t = WritePhantom(p, dir, pool, NoProgress());
@@ -183,6 +189,12 @@ int Main(int argc, char** argv) {
     if (k == "keep") options.icp.keep_fraction = v;
     if (k == "pair") options.icp.max_pair_distance_mm = v;
     if (k == "neighbours") options.icp.normal_neighbours = static_cast<int>(v);
+    if (k == "side_tol") options.clustering.side_tolerance_mm = v;
+    if (k == "fit_tol") options.clustering.fit_tolerance_mm = v;
+    if (k == "t_bw") options.clustering.translation_bandwidth_mm = v;
+    if (k == "r_bw") options.clustering.rotation_bandwidth = v;
+    if (k == "min_share") options.clustering.min_side_share = v;
+    if (k == "max_share") options.clustering.max_side_share = v;
   });
   double t_points = 0;
   auto points_of = [&](const TruthPosture& tp) {

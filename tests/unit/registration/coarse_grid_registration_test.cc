@@ -142,6 +142,22 @@ TEST(CoarseGridRegistration, WithASmallLittleFingerAndAThinSegmentation) {
   EXPECT_EQ(pd5, kPostures) << "PD5 has a pose in every posture";
 }
 
+// A small hand (every bone 0.7 times the size: a child's, or a small adult's) at the
+// acquisition grid: distal phalanges of a few hundred voxels, where clustering often finds
+// no mode or only one too small to be a pose. Every bone still gets an answer (a fallback,
+// flagged, where clustering could not decide), and a wrong one says so.
+TEST(CoarseGridRegistration, OfASmallHand) {
+  PhantomOptions p;
+  p.seed = 34;
+  p.scan.voxel_mm.setConstant(0.76);
+  p.scan.acquisition_voxel_mm.setConstant(0.76);
+  p.model.bone_scale.fill(0.7);
+  const Outcome o = RegisterPhantom(p);
+  CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
+  o.Print("0.76 mm, a hand 0.7 times the size");
+  EXPECT_LE(o.Median(), 1.0);
+}
+
 // A left hand (the phantom mirrored, its scans' index-to-scanner matrices with a positive
 // determinant as a scanner writes them) registers as the right one does.
 TEST(CoarseGridRegistration, OfALeftHand) {

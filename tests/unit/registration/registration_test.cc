@@ -203,6 +203,43 @@ TEST(FallBack, ABoneClusteringFailedOnIsFoundFromItsParentsMotion) {
   EXPECT_GT(e.sigma_r, 0.0);
 }
 
+// Clustering that found only a cluster too small to be a pose leaves the bone without one
+// unless it falls back too: from that cluster, its parent, its principal axes.
+TEST(FallBack, ABoneWhoseOnlyClusterWasTooSmallGetsAPose) {
+  RegistrationOptions o;
+  const TriangleMesh pd = *LoadBoneMesh(Bone::kPD3);
+  const RigidTransform truth{Rot(Eigen::Vector3d(0.3, 1, 0).normalized(), 0.7),
+                             Eigen::Vector3d(2, 4, -1)};
+  const BonePoints ref = SampleSurface(pd, Bone::kPD3, 2000, 5);
+  std::vector<ReferenceBone> reference = {PrepareReferenceBone(ref, o)};
+  const std::vector<BonePoints> posture = {Moved(SampleSurface(pd, Bone::kPD3, 2000, 6), truth)};
+  std::vector<BonePoseEstimate> estimates(1);
+  BonePoseEstimate& e = estimates[0];
+  e.bone = Bone::kPD3;
+  e.centroid = ref.centroid;
+  e.repeats = 4;
+  PoseCluster small;  // four repeats, 3 degrees off
+  small.size = 4;
+  small.rotation = Rot(Eigen::Vector3d(1, 0, 0), DegToRad(3)) * truth.rotation;
+  small.displacement = truth.CentroidDisplacement(ref.centroid);
+  e.clusters = {small};
+  e.chosen_cluster = 0;
+  e.clustered_motion =
+      RigidTransform::FromCentroidDisplacement(small.rotation, small.displacement, ref.centroid);
+  e.motion = e.clustered_motion;
+  e.status = PoseStatus::kDiscarded;
+  e.flags = {"cluster-too-small"};
+  FallBackWhereClusteringFailed(reference, posture, estimates, o);
+  EXPECT_EQ(e.status, PoseStatus::kFlagged);
+  EXPECT_NE(std::find(e.flags.begin(), e.flags.end(), "fallback"), e.flags.end());
+  EXPECT_EQ(std::find(e.flags.begin(), e.flags.end(), "cluster-too-small"), e.flags.end());
+  EXPECT_LT(RadToDeg(AngDist(e.motion.rotation, truth.rotation)), 0.5);
+  // The anatomy checks leave a fallback as it is (they would choose among clusters again).
+  ClassifyFlags(estimates);
+  EXPECT_EQ(e.path.rfind("fallback-from-", 0), 0u) << e.path;
+  EXPECT_EQ(e.review_priority, 1);
+}
+
 TEST(FallBack, ABoneWithoutPointsIsAnsweredAsDiscarded) {
   RegistrationOptions o;
   o.repeats = 10;
