@@ -82,6 +82,7 @@ add_library(handkin_core STATIC
   fitting/joint_refinement.cc
   fitting/solver_support.cc
   fitting/joint_fit.cc
+  fitting/axis_uncertainty.cc
   fitting/axis_conventions.cc
   fitting/hand_fit.cc
   fitting/model.cc

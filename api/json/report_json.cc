@@ -53,7 +53,7 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
                       {"dof", InfoOf(m.type()).dof},
                       {"pinned", m.pinned},
                       {"meets_limits", m.meets_limits},
-                      {"axes", AxesJson(m.axes.axes, row.axes_in_parent)},
+                      {"axes", AxesJson(m.axes.axes, row.axes_in_parent, m.uncertainty)},
                       {"candidates", std::move(candidates)},
                       {"ranges", std::move(ranges)}};
   AddDiscrepancy(j, m.discrepancy, m.loocv);
@@ -157,6 +157,10 @@ std::string ReportCsv(const Report& report) {
     for (const auto& c : j["candidates"])
       Rows(out, "candidate", name + " " + c["type"].get<std::string>(), "", c, {"type"});
     for (const auto& g : j["ranges"]) Rows(out, "range", g["coordinate"], "", g, {"coordinate"});
+    for (size_t k = 0; k < j["axes"].size(); ++k) {
+      const nlohmann::json& u = j["axes"][k]["uncertainty"];
+      if (u.is_object()) Rows(out, "axis", fmt::format("{} axis {}", name, k + 1), "", u);
+    }
   }
   for (const auto& p : r["presets"]) Rows(out, "preset", p["preset"], "", p, {"preset"});
   for (const auto& p : r["postures"])

@@ -290,6 +290,20 @@ class OsimWriter {
     }
   }
 
+  // How well the joint's axes are known, as a comment before it: OpenSim has no field for it.
+  void AddUncertaintyNote(const std::string& name, const std::vector<AxisUncertainty>& u) {
+    if (u.empty()) return;
+    std::string text = fmt::format(
+        " {}: axes known to (95 %, bootstrap of {} resamples of the "
+        "postures):",
+        name, u[0].resamples);
+    for (size_t k = 0; k < u.size(); ++k) {
+      text += fmt::format(" axis {} {:.2f} deg / {:.2f} mm{}", k + 1, u[k].direction_deg_95,
+                          u[k].position_mm_95, k + 1 < u.size() ? ";" : " ");
+    }
+    joints_.append_child(pugi::node_comment).set_value(text.c_str());
+  }
+
   void AddJoint(Joint j) {
     const JointInfo& info = InfoOf(j);
     const std::string parent = BodyPath(info.parent), child = BodyPath(info.child);
@@ -302,6 +316,7 @@ class OsimWriter {
     const JointAxes& a = model_.axes[Index(j)];
     const JointTypeInfo& type = InfoOf(a.type);
     const std::vector<Coordinate>& coords = model_.joint_coordinates[Index(j)];
+    AddUncertaintyNote(name, model_.uncertainty[Index(j)]);
     switch (type.osim) {
       case OsimJoint::kPinJoint: {
         const RigidTransform at{FrameWithZ(a.axes[0].direction, axes_.col(0)), a.axes[0].point};

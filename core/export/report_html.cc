@@ -35,6 +35,17 @@ std::string Num(const std::optional<double>& v, int digits = 2) {
   return v ? Num(*v, digits) : "-";
 }
 
+// "1.2&deg; / 0.4 mm" per axis, joined; "-" when the fit computed none.
+std::string AxesKnownTo(const ModelJoint& j) {
+  if (j.uncertainty.empty()) return "-";
+  std::string out;
+  for (const AxisUncertainty& u : j.uncertainty) {
+    if (!out.empty()) out += "; ";
+    out += fmt::format("{}&deg; / {} mm", Num(u.direction_deg_95, 1), Num(u.position_mm_95, 1));
+  }
+  return out;
+}
+
 constexpr const char* kTypeColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
                                         "#66a61e", "#e6ab02", "#a6761d", "#666666"};
 
@@ -199,7 +210,9 @@ std::string ReportHtml(const Report& r) {
   html +=
       "</p><h2>Joints</h2><table><tr><th>joint</th><th>type</th><th>DoF</th>"
       "<th>rot. mean</th><th>rot. max</th><th>trans. mean</th><th>trans. max</th>"
-      "<th>LOOCV rot.</th><th>LOOCV trans.</th></tr>";
+      "<th>LOOCV rot.</th><th>LOOCV trans.</th>"
+      "<th title='per axis: the 95 % direction cone (deg) and position radius (mm) of a "
+      "bootstrap over the postures'>axes known to (95 %)</th></tr>";
   for (const ReportJoint& row : r.joints) {
     const ModelJoint& j = m.joint(row.joint);
     const JointTypeInfo& type = InfoOf(j.type());
@@ -208,11 +221,11 @@ std::string ReportHtml(const Report& r) {
     };
     html += fmt::format(
         "<tr><td>{}</td><td title=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-        "<td>{}</td><td>{}</td><td>{}</td></tr>",
+        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
         NameOf(row.joint), type.display_name, type.name, type.dof, Num(j.discrepancy.rot_mean_deg),
         Num(j.discrepancy.rot_max_deg), Num(j.discrepancy.trans_mean_mm),
         Num(j.discrepancy.trans_max_mm), Num(loocv(&Discrepancy::rot_mean_deg)),
-        Num(loocv(&Discrepancy::trans_mean_mm)));
+        Num(loocv(&Discrepancy::trans_mean_mm)), AxesKnownTo(j));
   }
   html +=
       "</table><h2>Ranges of motion</h2><table><tr><th>coordinate</th><th>min (deg)</th>"

@@ -81,8 +81,50 @@ bool HandFitOptions::IsValid(std::string* why) const {
     *why = "a joint needs at least 3 postures to be fitted";
     return false;
   }
-  return true;
+  return bootstrap.IsValid(why);
 }
+
+namespace {
+
+// Every fitted joint's selected type refitted to `bootstrap.resamples` resamples of its
+// postures, one work item per (joint, resample), and summarised per axis.
+Status BootstrapSelectedTypes(HandFit& fit,
+                              const std::array<JointObservations, kJointCount>& observations,
+                              const HandFitOptions& options, ParallelFor& parallel,
+                              Progress& progress) {
+  const int resamples = options.bootstrap.resamples;
+  if (resamples == 0) return Status::Ok();
+  JointFitOptions refit = options.joint;
+  refit.loocv = false;
+  std::array<std::vector<JointAxes>, kJointCount> axes;
+  for (JointModel& m : fit.joints)
+    if (m.fitted) axes[Index(m.joint)].resize(static_cast<size_t>(resamples));
+  const int64_t total = int64_t{kJointCount} * resamples;
+  std::atomic<int64_t> done{0};
+  progress.Update(0, total, "axis uncertainty");
+  parallel.Run(total, [&](int64_t i) {
+    const int j = static_cast<int>(i / resamples), r = static_cast<int>(i % resamples);
+    const JointModel& m = fit.joints[j];
+    if (m.fitted && !progress.IsCancelled()) {
+      const JointObservations& obs = observations[j];
+      const JointObservations sample =
+          SelectRows(obs, ResampleRows(obs.rows.size(), options.bootstrap, m.joint, r));
+      axes[j][static_cast<size_t>(r)] = FitJointType(sample, m.type, refit).axes;
+    }
+    const int64_t n = done.fetch_add(1) + 1;
+    if (n % resamples == 0) progress.Update(n, total, "axis uncertainty");
+  });
+  if (progress.IsCancelled()) return CancelledError("fitting cancelled");
+  for (JointModel& m : fit.joints) {
+    if (!m.fitted) continue;
+    JointTypeFitResult& selected = m.candidates[static_cast<int>(m.type)];
+    selected.uncertainty =
+        SummariseResamples(observations[Index(m.joint)], selected, axes[Index(m.joint)]);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
 
 std::vector<Coordinate> JointModel::Coordinates() const {
   std::vector<Coordinate> out;
@@ -175,6 +217,7 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
   if (progress.IsCancelled()) return CancelledError("fitting cancelled");
 
   SelectTypes(fit, options.limits, options.pinned);
+  HANDKIN_RETURN_IF_ERROR(BootstrapSelectedTypes(fit, observations, options, parallel, progress));
   return fit;
 }
 

@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/fitting/axis_uncertainty.h"
 #include "core/fitting/joint_fit.h"
 #include "core/fitting/joint_observations.h"
 #include "core/fitting/pose_set.h"
@@ -44,6 +45,8 @@ struct HandFitOptions {
   int min_postures = 3;
   // Joints left out of the model whatever the data (the MoCap set's IMC3 and IMC5).
   std::array<bool, kJointCount> excluded{};
+  // The selected types' axis uncertainty (axis_uncertainty.h); resamples = 0: none.
+  BootstrapOptions bootstrap;
 
   // `simple` (9 deg, 6 mm), `intermediate` (6 deg, 3 mm), `complex` (3 deg, 2 mm): Fig. 7.
   // `mocap`: Section II-F's joint set for motion capture at the intermediate limits - one joint

@@ -43,6 +43,14 @@ struct JointFitOptions {
   RotationFitOptions loocv_rotation{.max_iterations = 50, .tolerance = 1e-6};
 };
 
+// How well one fitted axis is known (core/fitting/axis_uncertainty.h computes it).
+struct AxisUncertainty {
+  double direction_deg_95 = 0;  // half-angle of the cone holding 95 % of the resampled axes
+  double position_mm_95 = 0;    // radius, at the axis point nearest the joint
+  std::string method = "bootstrap";
+  int resamples = 0;
+};
+
 struct JointTypeFitResult {
   Joint joint = Joint::kMCP2;
   JointType type = JointType::k1a;
@@ -55,6 +63,8 @@ struct JointTypeFitResult {
   std::optional<Discrepancy> loocv;  // left-out postures' errors, weighted means and maxima
   double cost = 0;                   // eq. 11
   bool converged = false;
+  // One per axis; empty unless computed (FitHand does it for the selected types).
+  std::vector<AxisUncertainty> uncertainty;
 };
 
 // The joint's reference point: midway between its bones' centroids.

@@ -31,6 +31,7 @@ ModelJoint JointOf(const JointModel& m, const ModelLimits& limits) {
   }
   out.discrepancy = s.discrepancy;
   out.loocv = s.loocv;
+  out.uncertainty = s.uncertainty;
   for (const JointTypeFitResult& c : m.candidates) {
     out.candidates.push_back({c.type,
                               c.discrepancy.rot_mean_deg <= limits.rot_deg &&
@@ -101,6 +102,7 @@ ModelKinematics KinematicsOf(const Model& model) {
     k.axes[i] = j.axes;
     for (JointAxis& a : k.axes[i].axes) a.direction.normalize();
     k.fitted[i] = true;
+    k.uncertainty[i] = j.uncertainty;
     for (size_t c = 0; c < j.coordinates.size(); ++c)
       k.coordinates[j.coordinates[c].name] = {j.joint, static_cast<int>(c)};
     k.joint_coordinates[i] = j.coordinates;

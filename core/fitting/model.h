@@ -48,7 +48,8 @@ struct ModelJoint {
   std::map<std::string, PostureError> posture_errors;     // per posture
   Discrepancy discrepancy;
   std::optional<Discrepancy> loocv;
-  std::vector<ModelCandidate> candidates;  // every type fitted, in JointType order
+  std::vector<AxisUncertainty> uncertainty;  // one per axis, or none computed
+  std::vector<ModelCandidate> candidates;    // every type fitted, in JointType order
 
   JointType type() const { return axes.type; }
 };
@@ -105,6 +106,7 @@ Model ModelOf(const HandFit& fit, const PoseSet& poses, const ModelOptions& opti
 struct ModelKinematics {
   std::array<JointAxes, kJointCount> axes;
   std::array<bool, kJointCount> fitted{};
+  std::array<std::vector<AxisUncertainty>, kJointCount> uncertainty;  // per axis, if computed
   std::map<std::string, std::pair<Joint, int>> coordinates;  // "MCP2_flexion" -> joint, index
   // Per joint, its coordinates in order, with their roles and ranges of motion.
   std::array<std::vector<Coordinate>, kJointCount> joint_coordinates;

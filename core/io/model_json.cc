@@ -31,15 +31,24 @@ nlohmann::json OrNull(const std::optional<T>& v) {
 
 }  // namespace
 
-nlohmann::json AxesJson(const std::vector<JointAxis>& axes,
-                        const std::vector<JointAxis>& in_parent) {
+nlohmann::json AxesJson(const std::vector<JointAxis>& axes, const std::vector<JointAxis>& in_parent,
+                        const std::vector<AxisUncertainty>& uncertainty) {
   nlohmann::json out = nlohmann::json::array();
   for (size_t i = 0; i < axes.size(); ++i) {
+    nlohmann::json u = nullptr;
+    if (i < uncertainty.size()) {
+      const AxisUncertainty& a = uncertainty[i];
+      u = {{"direction_deg_95", a.direction_deg_95},
+           {"position_mm_95", a.position_mm_95},
+           {"method", a.method},
+           {"resamples", a.resamples}};
+    }
     out.push_back({{"direction", ToJson(axes[i].direction)},
                    {"point_mm", ToJson(axes[i].point)},
                    {"in_parent",
                     {{"direction", ToJson(in_parent[i].direction)},
-                     {"point_mm", ToJson(in_parent[i].point)}}}});
+                     {"point_mm", ToJson(in_parent[i].point)}}},
+                   {"uncertainty", std::move(u)}});
   }
   return out;
 }
@@ -54,7 +63,7 @@ nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
                       {"fitted", m.fitted}};
   if (!m.fitted) return j;
   const JointTypeInfo& type = InfoOf(m.type());
-  nlohmann::json axes = AxesJson(m.axes.axes, model.AxesInParent(m.joint));
+  nlohmann::json axes = AxesJson(m.axes.axes, model.AxesInParent(m.joint), m.uncertainty);
   nlohmann::json coordinates = nlohmann::json::array(), ranges = nlohmann::json::array();
   for (const Coordinate& c : m.coordinates) {
     coordinates.push_back(
@@ -151,6 +160,22 @@ StatusOr<std::optional<std::string>> ReadString(const nlohmann::json& j, const c
   return std::optional<std::string>(j[key].get<std::string>());
 }
 
+StatusOr<AxisUncertainty> UncertaintyFromJson(const nlohmann::json& j, std::string_view what) {
+  if (!j.is_object()) return Invalid(fmt::format("{}: an axis's uncertainty is an object", what));
+  AxisUncertainty u;
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(j, "direction_deg_95", &u.direction_deg_95, what));
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(j, "position_mm_95", &u.position_mm_95, what));
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> method, ReadString(j, "method"));
+  if (method) u.method = *method;
+  if (j.contains("resamples") && !j["resamples"].is_null()) {
+    const nlohmann::json& r = j["resamples"];
+    if (!r.is_number_integer() || r.get<int64_t>() < 0 || r.get<int64_t>() > 1000000)
+      return Invalid(fmt::format("{}: resamples is a whole number in [0, 1000000]", what));
+    u.resamples = r.get<int>();
+  }
+  return u;
+}
+
 StatusOr<std::optional<Discrepancy>> DiscrepancyFromJson(const nlohmann::json& j, const char* key,
                                                          std::string_view what) {
   if (!j.contains(key) || j[key].is_null()) return std::optional<Discrepancy>();
@@ -244,7 +269,13 @@ Status FittedJointFromJson(const nlohmann::json& j, ModelJoint& out) {
     HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d p, ReadVector(axis, "point_mm", name));
     if (!(d.norm() > 1e-9)) return Invalid(fmt::format("{}: an axis without direction", name));
     out.axes.axes.push_back({d, p});  // as stored; KinematicsOf normalises
+    if (axis.contains("uncertainty") && !axis["uncertainty"].is_null()) {
+      HANDKIN_ASSIGN_OR_RETURN(AxisUncertainty u, UncertaintyFromJson(axis["uncertainty"], name));
+      out.uncertainty.push_back(std::move(u));
+    }
   }
+  if (!out.uncertainty.empty() && out.uncertainty.size() != out.axes.axes.size())
+    return Invalid(fmt::format("{}: an uncertainty for every axis or for none", name));
   if (static_cast<int>(out.axes.axes.size()) != InfoOf(*type).axes)
     return Invalid(fmt::format("{}: {} axes for a {}", name, out.axes.axes.size(), NameOf(*type)));
   if (!j.contains("coordinates") || !j["coordinates"].is_array())
@@ -478,6 +509,13 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
       o.pinned[Index(*joint)] = *t;
     }
     params["joint_types"] = body["joint_types"];
+  }
+  if (body.contains("bootstrap_resamples")) {
+    const nlohmann::json& n = body["bootstrap_resamples"];
+    if (!n.is_number_integer() || n.get<int64_t>() < 0 || n.get<int64_t>() > 1000)
+      return invalid("bootstrap_resamples is a whole number in [0, 1000] (0: no axis uncertainty)");
+    o.bootstrap.resamples = n.get<int>();
+    params["bootstrap_resamples"] = o.bootstrap.resamples;
   }
   std::string why;
   if (!o.IsValid(&why)) return invalid(why);

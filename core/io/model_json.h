@@ -25,15 +25,17 @@ nlohmann::json ModelJson(const Model& model);
 StatusOr<Model> ModelFromJson(const nlohmann::json& document);
 
 // A joint's axes as the document lists them: [{direction, point_mm, in_parent: {direction,
-// point_mm}}] (the report lists them the same way).
-nlohmann::json AxesJson(const std::vector<JointAxis>& axes,
-                        const std::vector<JointAxis>& in_parent);
+// point_mm}, uncertainty: {direction_deg_95, position_mm_95, method, resamples} | null}] (the
+// report lists them the same way). `uncertainty`: one per axis, or empty (null for each).
+nlohmann::json AxesJson(const std::vector<JointAxis>& axes, const std::vector<JointAxis>& in_parent,
+                        const std::vector<AxisUncertainty>& uncertainty);
 
 // A fit request as the API takes it: {"preset": "simple"|"intermediate"|"complex"} or
-// {"rot_limit_deg", "trans_limit_mm"} (default: intermediate), and {"joint_types": {"MCP3":
-// "2oia"}} pins. kInvalidArgument ("fit-options-invalid", "preset-unknown") for anything
-// else. `normalized`, if given, receives the request as stored with its job (preset made
-// explicit), which this function reads back to the same options.
+// {"rot_limit_deg", "trans_limit_mm"} (default: intermediate), {"joint_types": {"MCP3":
+// "2oia"}} pins, and {"bootstrap_resamples": 0-1000} (default 200; 0: no axis uncertainty).
+// kInvalidArgument ("fit-options-invalid", "preset-unknown") for anything else. `normalized`, if
+// given, receives the request as stored with its job (preset made explicit), which this function
+// reads back to the same options.
 StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& request,
                                             nlohmann::json* normalized = nullptr);
 

@@ -33,6 +33,7 @@ struct FitArgs {
   double noise_deg = 0, noise_mm = 0;
   uint64_t noise_seed = 1;
   int threads = 0;
+  int bootstrap = 200;
   bool json = false, quiet = false;
 };
 
@@ -60,6 +61,7 @@ StatusOr<HandFitOptions> OptionsOf(const FitArgs& a) {
     o.pinned[Index(*joint)] = *type;
   }
   o.joint.loocv = !a.no_loocv;
+  o.bootstrap.resamples = a.bootstrap;
   o.weights.use_weights = !a.unweighted;
   std::string why;
   if (!o.IsValid(&why)) return InvalidArgumentError("fit-options-invalid", why);
@@ -98,7 +100,7 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
   fmt::print("limits: {:.1f} deg, {:.1f} mm; {} DoF\n", fit.limits.rot_deg, fit.limits.trans_mm,
              fit.dof);
   fmt::print("{:<6} {:<5} {:>3} {:>9} {:>9} {:>9} {:>9}  {}\n", "joint", "type", "dof", "rot_deg",
-             "trans_mm", "cv_rot", "cv_trans", "ranges (deg)");
+             "trans_mm", "cv_rot", "cv_trans", "ranges (deg); axes known to (95 %)");
   for (const JointModel& m : fit.joints) {
     if (!m.fitted) {
       fmt::print("{:<6} not fitted (too few postures)\n", NameOf(m.joint));
@@ -110,6 +112,8 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
       ranges += fmt::format("{}{} [{:.0f}, {:.0f}]", ranges.empty() ? "" : ", ", NameOf(c.role),
                             c.range_deg[0], c.range_deg[1]);
     }
+    for (const AxisUncertainty& u : s.uncertainty)
+      ranges += fmt::format("; {:.1f} deg / {:.1f} mm", u.direction_deg_95, u.position_mm_95);
     fmt::print("{:<6} {:<5} {:>3} {:>9.2f} {:>9.2f} {:>9} {:>9}  {}{}{}\n", NameOf(m.joint),
                NameOf(m.type), InfoOf(m.type).dof, s.discrepancy.rot_mean_deg,
                s.discrepancy.trans_mean_mm,
@@ -194,6 +198,9 @@ void RegisterFitCommand(CLI::App& app) {
       ->allow_extra_args(false);
   cmd->add_flag("--no-loocv", a->no_loocv, "skip the leave-one-out cross-validation");
   cmd->add_flag("--no-chains", a->no_chains, "skip the whole-finger chain fits");
+  cmd->add_option("--bootstrap", a->bootstrap,
+                  "resamples of the postures for every axis's 95 % cone and radius (0: none)")
+      ->capture_default_str();
   cmd->add_flag("--unweighted", a->unweighted,
                 "weigh every posture the same (ignore sigma_r, sigma_t)");
   cmd->add_option("--noise-deg", a->noise_deg,

@@ -166,7 +166,9 @@ TEST_F(Service, UploadRegisterFitDownload) {
   ExpectFollowsSchema(m, "model");
   int fitted_joints = 0;
   for (const auto& j : m["joints"]) fitted_joints += j["fitted"].get<bool>();
-  EXPECT_EQ(fitted_joints, 2);  // MCP3 and PIP3: the bones uploaded (DIP3 too, with PD3)
+  // MCP3, PIP3 and DIP3: the bones uploaded. Every bone has a pose in every posture (p01's
+  // PD3 is a fallback from a cluster too small to be a pose), so DIP3 has its three postures.
+  EXPECT_EQ(fitted_joints, 3);
   // The report, as JSON, CSV and HTML.
   const HttpResult report =
       server_->Request("GET", "/v1/models/" + model_id + "/report?format=json", alice_);
@@ -770,9 +772,10 @@ TEST_F(Service, TheWebFormDrivenInABrowser) {
             "from the browser");
 
   // A mapping typed once for the hand (the phantom's values, other structures allowed).
-  browser.Evaluate(fmt::format("document.getElementById('mapping').value = '{}'; "
-                               "document.getElementById('otherBackground').checked = true",
-                               LabelMapping::Default().ToString()));
+  browser.Evaluate(
+      fmt::format("document.getElementById('mapping').value = '{}'; "
+                  "document.getElementById('otherBackground').checked = true",
+                  LabelMapping::Default().ToString()));
   browser.Evaluate("useMapping()");
   EXPECT_EQ(field("error"), "");
   EXPECT_EQ(server_->Request("GET", "/v1/hands/" + hand, alice_).Json()["label_mapping"],
@@ -780,8 +783,9 @@ TEST_F(Service, TheWebFormDrivenInABrowser) {
   EXPECT_NE(field("mappingInfo").get<std::string>().find("0 postures read again"),
             std::string::npos)
       << field("mappingInfo");
-  browser.Evaluate("document.getElementById('mapping').value = ''; "
-                   "document.getElementById('otherBackground').checked = false");
+  browser.Evaluate(
+      "document.getElementById('mapping').value = ''; "
+      "document.getElementById('otherBackground').checked = false");
 
   // The lab's label table, names as its tool writes them ("Left index proximal phalanx"),
   // for the phantom's values: set for the hand, matched, shown; the uploads then read by it.

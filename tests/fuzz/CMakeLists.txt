@@ -50,6 +50,7 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/util/status.cc
   ${HANDKIN_ROOT}/core/util/utf8.cc
   ${HANDKIN_ROOT}/core/util/random.cc
+  ${HANDKIN_ROOT}/core/util/statistics.cc
   ${HANDKIN_ROOT}/core/hand/topology.cc
   ${HANDKIN_ROOT}/core/hand/label_mapping.cc
   # label tables (label_table_fuzzer)
@@ -95,6 +96,7 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/fitting/axis_conventions.cc
   ${HANDKIN_ROOT}/core/fitting/joint_observations.cc
   ${HANDKIN_ROOT}/core/fitting/joint_fit.cc
+  ${HANDKIN_ROOT}/core/fitting/axis_uncertainty.cc
   ${HANDKIN_ROOT}/core/fitting/joint_refinement.cc
   ${HANDKIN_ROOT}/core/fitting/rotation_fit.cc
   ${HANDKIN_ROOT}/core/fitting/solver_support.cc

@@ -237,6 +237,8 @@ def json_seeds():
         "fit_limits.json": b'{"rot_limit_deg": 5, "trans_limit_mm": 1.5}',
         "fit_preset_and_limits.json": b'{"preset": "complex", "rot_limit_deg": 5}',
         "fit_mocap_source.json": b'{"source": "mocap", "preset": "mocap"}',
+        "fit_bootstrap.json": b'{"preset": "complex", "bootstrap_resamples": 50}',
+        "fit_bootstrap_huge.json": b'{"bootstrap_resamples": 18446744073709551615}',
         "fit_unknown_joint_not_utf8.json": b'{"joint_types": {"XYZ\xff": "2oia", '
                                            b'"MCP2": "\xc0\xaf"}}',
         "fit_joint_type_deep.json": b'{"joint_types": {"XYZ": ' + deep.encode() + b"}}",

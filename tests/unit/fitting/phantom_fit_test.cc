@@ -310,5 +310,87 @@ TEST(PhantomFit, ALeftHandIsFittedWithTheRightHandsConventions) {
   ExpectTheTruthsCoordinates(left, fit, 1e-3);
 }
 
+// The point of the line (p, d) nearest q.
+Eigen::Vector3d NearestOnLine(const JointAxis& a, const Eigen::Vector3d& q) {
+  const Eigen::Vector3d d = a.direction.normalized();
+  return a.point + (q - a.point).dot(d) * d;
+}
+
+// Every axis says how well it is known (a bootstrap over the postures), and the 95 % regions
+// are calibrated: over noise seeds and two noise levels the true axis lies inside its fitted
+// axis's direction cone, and passes within its position radius, for at least 90 % of axes.
+TEST(AxisUncertainty, NinetyFivePercentRegionsHoldTheTrueAxes) {
+  ThreadPool pool;
+  HandFitOptions o;
+  o.limits = kNearNoise;
+  o.joint.loocv = false;
+  for (const JointTruth& t : F().truth.joints) o.pinned[Index(t.joint)] = t.axes.type;
+  int axes = 0, in_cone = 0, in_radius = 0;
+  double mean_cone[2] = {0, 0};
+  const double noise_deg[2] = {0.75, kNoiseDeg};
+  for (int level = 0; level < 2; ++level) {
+    for (uint64_t seed : {21, 22, 23}) {
+      const PoseSet poses = NoisyTruthPoses(F().truth, DegToRad(noise_deg[level]),
+                                            kNoiseMm * noise_deg[level] / kNoiseDeg, seed);
+      const HandFit fit = FitHand(poses, o, pool, NoProgress()).value();
+      for (const JointTruth& t : F().truth.joints) {
+        const JointTypeFitResult& s = fit.joints[Index(t.joint)].selected();
+        ASSERT_EQ(s.uncertainty.size(), s.axes.axes.size()) << NameOf(t.joint);
+        const Eigen::Vector3d joint_point =
+            0.5 * (F().truth.centroids[Index(InfoOf(t.joint).parent)] +
+                   F().truth.centroids[Index(InfoOf(t.joint).child)]);
+        for (size_t k = 0; k < s.axes.axes.size(); ++k) {
+          const AxisUncertainty& u = s.uncertainty[k];
+          EXPECT_EQ(u.resamples, o.bootstrap.resamples);
+          EXPECT_GT(u.direction_deg_95, 0.0);
+          const JointAxis& fitted = s.axes.axes[k];
+          const JointAxis& truth = t.axes.axes[k];
+          const double angle = RadToDeg(std::acos(std::min(
+              1.0, std::abs(fitted.direction.normalized().dot(truth.direction.normalized())))));
+          const Eigen::Vector3d p = NearestOnLine(fitted, joint_point);
+          const double offset = (p - NearestOnLine(truth, p)).norm();
+          ++axes;
+          in_cone += angle <= u.direction_deg_95;
+          in_radius += offset <= u.position_mm_95;
+          mean_cone[level] += u.direction_deg_95;
+        }
+      }
+    }
+  }
+  std::printf(
+      "%d axes: %d in their 95 %% cone, %d within their 95 %% radius; mean cone %.2f deg "
+      "at %.2f deg noise, %.2f deg at %.2f deg\n",
+      axes, in_cone, in_radius, mean_cone[0] / (axes / 2), noise_deg[0], mean_cone[1] / (axes / 2),
+      noise_deg[1]);
+  EXPECT_GE(in_cone, 0.9 * axes);
+  EXPECT_GE(in_radius, 0.9 * axes);
+  EXPECT_GT(mean_cone[1], 1.5 * mean_cone[0]) << "more noise, wider cones";
+}
+
+// The bootstrap is the same whatever the number of threads: every resample draws from its own
+// seed. (To the last bits only nearly: Ceres orders its Schur elimination by the parameter
+// blocks' addresses, so two runs of one fit may differ in the 15th digit.)
+TEST(AxisUncertainty, IsTheSameForAnyNumberOfThreads) {
+  HandFitOptions o;
+  o.limits = kNearNoise;
+  o.joint.loocv = false;
+  o.bootstrap.resamples = 40;
+  ThreadPool one(1), two(2);
+  const HandFit a = FitHand(F().noisy, o, one, NoProgress()).value();
+  const HandFit b = FitHand(F().noisy, o, two, NoProgress()).value();
+  int axes = 0;
+  for (size_t j = 0; j < a.joints.size(); ++j) {
+    if (!a.joints[j].fitted) continue;
+    const auto& ua = a.joints[j].selected().uncertainty;
+    const auto& ub = b.joints[j].selected().uncertainty;
+    ASSERT_EQ(ua.size(), ub.size());
+    for (size_t k = 0; k < ua.size(); ++k, ++axes) {
+      EXPECT_NEAR(ua[k].direction_deg_95, ub[k].direction_deg_95, 1e-6 * ua[k].direction_deg_95);
+      EXPECT_NEAR(ua[k].position_mm_95, ub[k].position_mm_95, 1e-6 * ua[k].position_mm_95);
+    }
+  }
+  EXPECT_GT(axes, 18);
+}
+
 }  // namespace
 }  // namespace handkin

@@ -86,6 +86,13 @@ TEST(ModelJson, ADocumentReadBackIsWrittenAgainAsItWas) {
   EXPECT_EQ(m.chains->size(), 5u);
   EXPECT_TRUE(JsonNear(doc, ModelJson(m)));
   EXPECT_TRUE(JsonNear(ModelJson(m), doc));
+  // Every fitted axis says how well it is known, and reads back so.
+  for (const ModelJoint& j : m.joints) {
+    if (!j.fitted) continue;
+    ASSERT_EQ(j.uncertainty.size(), j.axes.axes.size()) << NameOf(j.joint);
+    EXPECT_EQ(j.uncertainty[0].resamples, 200);
+    EXPECT_EQ(j.uncertainty[0].method, "bootstrap");
+  }
 }
 
 // Every member of another shape is a clear "model-invalid", never an exception or a crash.
@@ -109,6 +116,14 @@ TEST(ModelJson, ADocumentOfAnotherShapeIsRefusedByName) {
        }},
       {"an axis point of text",
        [](nlohmann::json& d) { d["joints"][8]["axes"][0]["point_mm"] = "here"; }},
+      {"an uncertainty of text",
+       [](nlohmann::json& d) { d["joints"][8]["axes"][0]["uncertainty"] = "fine"; }},
+      {"an uncertainty of negative resamples",
+       [](nlohmann::json& d) { d["joints"][8]["axes"][0]["uncertainty"]["resamples"] = -1; }},
+      {"an uncertainty cone of text",
+       [](nlohmann::json& d) {
+         d["joints"][8]["axes"][0]["uncertainty"]["direction_deg_95"] = "1 deg";
+       }},
       {"a coordinate missing", [](nlohmann::json& d) { d["joints"][8]["coordinates"] = {}; }},
       {"a range backwards",
        [](nlohmann::json& d) {
