@@ -50,7 +50,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
       "threads\n",
       postures, noise_deg, noise_mm, seeds, pool.concurrency());
 
-  std::vector<double> full_s, no_loocv_s, chain_s, loocv_ratio;
+  std::vector<double> full_s, no_loocv_s, bootstrap_s, chain_s, loocv_ratio;
+  int axes_judged = 0, axes_in_cone = 0, axes_in_radius = 0;
   Errors hinge, hinge_large, mcp_flexion;
   std::vector<double> centre_fit, centre_score, true_structure;
   std::array<std::vector<double>, 3> preset_dof;
@@ -66,9 +67,14 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
     const auto chains = FitFingerChains(fit, poses, {}, pool);
     chain_s.push_back(Seconds(start));
     o.joint.loocv = false;
+    o.bootstrap.resamples = 0;
     start = std::chrono::steady_clock::now();
     (void)FitHand(poses, o, pool, progress).value();
     no_loocv_s.push_back(Seconds(start));
+    o.bootstrap.resamples = 200;
+    start = std::chrono::steady_clock::now();
+    (void)FitHand(poses, o, pool, progress).value();
+    bootstrap_s.push_back(Seconds(start) - no_loocv_s.back());
 
     int matches = 0;
     for (const JointTruth& t : truth.joints) {
@@ -78,6 +84,14 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
       loocv_ratio.push_back(r.loocv->rot_mean_deg / r.discrepancy.rot_mean_deg);
       const JointObservations obs = ObserveJoint(poses, t.joint);
       const Eigen::Vector3d at = JointReferencePoint(obs);
+      // The 95 % regions of the selected type, where it is the true one: do they hold the truth?
+      for (size_t k = 0; m.type == t.axes.type && k < r.uncertainty.size(); ++k) {
+        ++axes_judged;
+        axes_in_cone += RadToDeg(AxisAngle(r.axes.axes[k].direction, t.axes.axes[k].direction)) <=
+                        r.uncertainty[k].direction_deg_95;
+        axes_in_radius +=
+            AxisOffsetNear(r.axes.axes[k], t.axes.axes[k], at) <= r.uncertainty[k].position_mm_95;
+      }
       const JointAxis sara = SaraAxis(obs);
       const JointAxis& a = r.axes.axes[0];
       const JointAxis& truth_axis = t.axes.axes[0];
@@ -110,9 +124,13 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
     }
   }
 
-  Row("whole hand, 18 joints x 8 types, with LOOCV", fmt::format("{:.2f} s", Mean(full_s)),
+  Row("whole hand, 18 joints x 8 types, LOOCV, bootstrap", fmt::format("{:.2f} s", Mean(full_s)),
       "<= 10 s");
-  Row("whole hand without LOOCV", fmt::format("{:.2f} s", Mean(no_loocv_s)));
+  Row("whole hand without LOOCV or bootstrap", fmt::format("{:.2f} s", Mean(no_loocv_s)));
+  Row("axis bootstrap, 200 resamples of the selected types",
+      fmt::format("{:.2f} s", Mean(bootstrap_s)), "<= 20 s");
+  Row("true axes inside their 95 % cone / radius",
+      fmt::format("{} / {} of {}", axes_in_cone, axes_in_radius, axes_judged), ">= 90 %");
   Row("finger chain fits (5 fingers)", fmt::format("{:.3f} s", Mean(chain_s)));
   Row("true types selected at (3 deg, 1.5 mm)", fmt::format("{:.1f} / 18", Mean(true_structure)));
   Row("DoF at simple / intermediate / complex",
