@@ -95,11 +95,17 @@ void CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(const Outcome& o) {
   }
 }
 
-TEST(CoarseGridRegistration, AtTheAcquisitionGrid) {
+// A phantom scanned and segmented at (0.76 mm)^3, the paper's acquisition grid.
+PhantomOptions AtTheAcquisitionGrid(uint64_t seed) {
   PhantomOptions p;
-  p.seed = 31;
+  p.seed = seed;
   p.scan.voxel_mm.setConstant(0.76);
   p.scan.acquisition_voxel_mm.setConstant(0.76);
+  return p;
+}
+
+TEST(CoarseGridRegistration, AtTheAcquisitionGrid) {
+  PhantomOptions p = AtTheAcquisitionGrid(31);
   const Outcome o = RegisterPhantom(p);
   CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
   o.Print("0.76 mm");
@@ -127,10 +133,7 @@ TEST(CoarseGridRegistration, OnAnisotropicVoxels) {
 // at 0.76 mm) and a segmenter who draws 0.1 mm inside the bone: the small bones still get an
 // answer, and a wrong one says so.
 TEST(CoarseGridRegistration, WithASmallLittleFingerAndAThinSegmentation) {
-  PhantomOptions p;
-  p.seed = 33;
-  p.scan.voxel_mm.setConstant(0.76);
-  p.scan.acquisition_voxel_mm.setConstant(0.76);
+  PhantomOptions p = AtTheAcquisitionGrid(33);
   p.scan.segmentation_offset_mm = -0.1;
   for (Bone b : {Bone::kPM5, Bone::kPD5}) p.model.bone_scale[Index(b)] = 0.8;
   const Outcome o = RegisterPhantom(p);
@@ -147,10 +150,7 @@ TEST(CoarseGridRegistration, WithASmallLittleFingerAndAThinSegmentation) {
 // no mode or only one too small to be a pose. Every bone still gets an answer (a fallback,
 // flagged, where clustering could not decide), and a wrong one says so.
 TEST(CoarseGridRegistration, OfASmallHand) {
-  PhantomOptions p;
-  p.seed = 34;
-  p.scan.voxel_mm.setConstant(0.76);
-  p.scan.acquisition_voxel_mm.setConstant(0.76);
+  PhantomOptions p = AtTheAcquisitionGrid(34);
   p.model.bone_scale.fill(0.7);
   const Outcome o = RegisterPhantom(p);
   CheckEveryBoneIsAnsweredAndGrossErrorsFlagged(o);
@@ -161,11 +161,8 @@ TEST(CoarseGridRegistration, OfASmallHand) {
 // A left hand (the phantom mirrored, its scans' index-to-scanner matrices with a positive
 // determinant as a scanner writes them) registers as the right one does.
 TEST(CoarseGridRegistration, OfALeftHand) {
-  PhantomOptions p;
-  p.seed = 31;
+  PhantomOptions p = AtTheAcquisitionGrid(31);
   p.left_hand = true;
-  p.scan.voxel_mm.setConstant(0.76);
-  p.scan.acquisition_voxel_mm.setConstant(0.76);
   const Outcome o = RegisterPhantom(p);
   for (const TruthPosture& t : o.truth.postures)
     EXPECT_GT(t.grid.Directions().determinant(), 0) << t.name;
