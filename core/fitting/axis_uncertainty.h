@@ -5,7 +5,9 @@
 // is compared with the full fit's: the angle between the directions (the sign is not data: a
 // flipped axis is the same axis), and the distance of the refit's axis line from the full
 // fit's axis point nearest the joint (JointReferencePoint). The 95th percentiles of the two
-// over the resamples are the axis's 95 % direction cone and position radius. Where a
+// over the resamples are the axis's 95 % direction cone and position radius. A refit's free
+// axes are matched to the full fit's by direction first (a fresh fit may return them in
+// another order). Where a
 // resample's fit does not converge it still counts: leaving it out would make the region
 // smaller exactly where the data is weakest.
 //
@@ -24,6 +26,10 @@ namespace handkin {
 struct BootstrapOptions {
   int resamples = 200;  // 0: no uncertainty computed
   uint64_t seed = 1;
+  // A joint seen in fewer postures gets none: with n postures a resample repeats one posture
+  // n times with probability n^(1-n) (11 % at 3), and a fit to one posture is no fit, so the
+  // "95 % cone" would be set by degenerate draws.
+  int min_postures = 8;
   bool IsValid(std::string* why) const;
 };
 

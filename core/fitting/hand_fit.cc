@@ -97,15 +97,19 @@ Status BootstrapSelectedTypes(HandFit& fit,
   JointFitOptions refit = options.joint;
   refit.loocv = false;
   std::array<std::vector<JointAxes>, kJointCount> axes;
+  const auto bootstrapped = [&](const JointModel& m) {
+    return m.fitted && static_cast<int>(observations[Index(m.joint)].rows.size()) >=
+                           options.bootstrap.min_postures;
+  };
   for (JointModel& m : fit.joints)
-    if (m.fitted) axes[Index(m.joint)].resize(static_cast<size_t>(resamples));
+    if (bootstrapped(m)) axes[Index(m.joint)].resize(static_cast<size_t>(resamples));
   const int64_t total = int64_t{kJointCount} * resamples;
   std::atomic<int64_t> done{0};
   progress.Update(0, total, "axis uncertainty");
   parallel.Run(total, [&](int64_t i) {
     const int j = static_cast<int>(i / resamples), r = static_cast<int>(i % resamples);
     const JointModel& m = fit.joints[j];
-    if (m.fitted && !progress.IsCancelled()) {
+    if (bootstrapped(m) && !progress.IsCancelled()) {
       const JointObservations& obs = observations[j];
       const JointObservations sample =
           SelectRows(obs, ResampleRows(obs.rows.size(), options.bootstrap, m.joint, r));
@@ -116,7 +120,7 @@ Status BootstrapSelectedTypes(HandFit& fit,
   });
   if (progress.IsCancelled()) return CancelledError("fitting cancelled");
   for (JointModel& m : fit.joints) {
-    if (!m.fitted) continue;
+    if (!bootstrapped(m)) continue;
     JointTypeFitResult& selected = m.candidates[static_cast<int>(m.type)];
     selected.uncertainty =
         SummariseResamples(observations[Index(m.joint)], selected, axes[Index(m.joint)]);

@@ -92,7 +92,8 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
                           ParallelFor& parallel, Progress& progress);
 
 // Selects every joint's type again for other limits or pins, from the candidates already
-// fitted (no refitting: a model at another preset costs nothing).
+// fitted (no refitting: a model at another preset costs nothing). A newly selected type has
+// no axis uncertainty (FitHand computes it for the types it selects).
 void SelectTypes(HandFit& fit, const ModelLimits& limits,
                  const std::array<std::optional<JointType>, kJointCount>& pinned = {});
 

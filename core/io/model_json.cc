@@ -165,6 +165,8 @@ StatusOr<AxisUncertainty> UncertaintyFromJson(const nlohmann::json& j, std::stri
   AxisUncertainty u;
   HANDKIN_RETURN_IF_ERROR(ReadNumber(j, "direction_deg_95", &u.direction_deg_95, what));
   HANDKIN_RETURN_IF_ERROR(ReadNumber(j, "position_mm_95", &u.position_mm_95, what));
+  if (u.direction_deg_95 < 0 || u.position_mm_95 < 0)
+    return Invalid(fmt::format("{}: an axis's uncertainty is not negative", what));
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> method, ReadString(j, "method"));
   if (method) u.method = *method;
   if (j.contains("resamples") && !j["resamples"].is_null()) {

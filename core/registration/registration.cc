@@ -593,7 +593,10 @@ void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
     // a fallback's σ is at least 5° and 1 mm, so that a fit weights it little (eq. 16).
     e->sigma_r = std::max(DegToRad(5.0), std::sqrt(sum_r2 / std::max(1, agreeing)));
     e->sigma_t = std::max(1.0, std::sqrt(sum_t2 / std::max(1, agreeing)));
-    for (const char* gone : {"no-estimate", "cluster-too-small"})
+    e->chosen_cluster = -1;  // ICP's pose, not a cluster's (the clusters stay, for a review)
+    // What the clusters said no longer describes the pose: an ambiguity between small clusters
+    // included (nothing would settle it: the anatomy checks leave fallbacks alone).
+    for (const char* gone : {"no-estimate", "cluster-too-small", "ambiguous"})
       e->flags.erase(std::remove(e->flags.begin(), e->flags.end(), gone), e->flags.end());
     AddFlag(*e, "fallback");
     AddFlag(*e, "fallback-from-" + best_source);

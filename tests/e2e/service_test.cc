@@ -152,8 +152,8 @@ TEST_F(Service, UploadRegisterFitDownload) {
   ExpectFollowsSchema(done, "job");
   ExpectFollowsSchema(poses, "pose");
 
-  const HttpResult fit =
-      server_->Request("POST", "/v1/hands/" + hand + "/models", alice_, R"({"preset": "complex"})");
+  const HttpResult fit = server_->Request("POST", "/v1/hands/" + hand + "/models", alice_,
+                                          R"({"preset": "complex", "bootstrap_resamples": 50})");
   ASSERT_EQ(fit.status, 202) << fit.body;
   const nlohmann::json fitted = Wait(fit.Json()["id"]);
   ASSERT_EQ(fitted["state"], "succeeded") << fitted.dump();

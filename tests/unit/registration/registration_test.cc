@@ -228,13 +228,14 @@ TEST(FallBack, ABoneWhoseOnlyClusterWasTooSmallGetsAPose) {
       RigidTransform::FromCentroidDisplacement(small.rotation, small.displacement, ref.centroid);
   e.motion = e.clustered_motion;
   e.status = PoseStatus::kDiscarded;
-  e.flags = {"cluster-too-small"};
+  e.flags = {"cluster-too-small", "ambiguous"};
   FallBackWhereClusteringFailed(reference, posture, estimates, o);
+  EXPECT_EQ(e.chosen_cluster, -1) << "the pose is ICP's, not the small cluster's";
+  EXPECT_EQ(std::find(e.flags.begin(), e.flags.end(), "ambiguous"), e.flags.end());
   EXPECT_EQ(e.status, PoseStatus::kFlagged);
   EXPECT_NE(std::find(e.flags.begin(), e.flags.end(), "fallback"), e.flags.end());
   EXPECT_EQ(std::find(e.flags.begin(), e.flags.end(), "cluster-too-small"), e.flags.end());
   EXPECT_LT(RadToDeg(AngDist(e.motion.rotation, truth.rotation)), 0.5);
-  // The anatomy checks leave a fallback as it is (they would choose among clusters again).
   ClassifyFlags(estimates);
   EXPECT_EQ(e.path.rfind("fallback-from-", 0), 0u) << e.path;
   EXPECT_EQ(e.review_priority, 1);
