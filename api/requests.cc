@@ -19,24 +19,6 @@ StatusOr<nlohmann::json> ParseJsonBody(std::string_view body) {
   return parsed;
 }
 
-namespace {
-
-// An integer member in [min, max], or the problem naming it. JSON numbers beyond int64 are
-// kept by nlohmann as unsigned or float: both are refused by range, never truncated.
-StatusOr<int64_t> IntegerMember(const nlohmann::json& body, const char* key, int64_t min,
-                                int64_t max, const char* reason) {
-  const nlohmann::json& v = body[key];
-  const bool integral = v.is_number_integer() &&
-                        !(v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(max));
-  if (!integral || v.get<int64_t>() < min || v.get<int64_t>() > max) {
-    return InvalidArgumentError(reason,
-                                fmt::format("{} must be an integer from {} to {}", key, min, max));
-  }
-  return v.get<int64_t>();
-}
-
-}  // namespace
-
 StatusOr<nlohmann::json> RegistrationParams(const nlohmann::json& body) {
   nlohmann::json params = nlohmann::json::object();
   if (!body.is_object())

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "core/geometry/rotation.h"
 #include "core/kinematics/joint_type.h"
@@ -35,20 +36,13 @@ JointObservations SelectRows(const JointObservations& obs, const std::vector<siz
 
 namespace {
 
-// The point of the line (p, d) nearest q.
-Eigen::Vector3d NearestOnLine(const Eigen::Vector3d& p, const Eigen::Vector3d& d,
-                              const Eigen::Vector3d& q) {
-  const Eigen::Vector3d u = d.normalized();
-  return p + (q - p).dot(u) * u;
-}
-
 // The refit's axes in the order that matches the full fit's best (the largest sum of |cos|):
 // a refit started afresh may come back with its free axes in another order where the data
 // tells them apart poorly. A coupled type's second axis belongs to its first: kept in order.
 std::vector<JointAxis> Matched(const JointAxes& fit, const JointAxes& refit) {
-  std::vector<size_t> order(refit.axes.size());
-  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
   if (InfoOf(fit.type).coupled) return refit.axes;
+  std::vector<size_t> order(refit.axes.size());
+  std::iota(order.begin(), order.end(), size_t{0});
   std::vector<size_t> best = order;
   double best_score = -1;
   do {
@@ -78,13 +72,11 @@ std::vector<AxisUncertainty> SummariseResamples(const JointObservations& obs,
   std::vector<AxisUncertainty> out;
   for (size_t k = 0; k < fit.axes.axes.size(); ++k) {
     const JointAxis& a = fit.axes.axes[k];
-    const Eigen::Vector3d d = a.direction.normalized();
-    const Eigen::Vector3d p = NearestOnLine(a.point, d, joint_point);
     std::vector<double> angles, distances;
     for (const std::vector<JointAxis>& r : matched) {
-      const Eigen::Vector3d e = r[k].direction.normalized();
-      angles.push_back(RadToDeg(AxisAngle(d, e)));  // sign ignored
-      distances.push_back((p - NearestOnLine(r[k].point, e, p)).norm());
+      angles.push_back(RadToDeg(AxisAngle(a.direction, r[k].direction)));  // sign ignored
+      // The refit's line, seen from the full fit's axis point nearest the joint.
+      distances.push_back(AxisOffsetNear(r[k], a, joint_point));
     }
     AxisUncertainty u;
     u.resamples = static_cast<int>(angles.size());

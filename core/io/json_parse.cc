@@ -4,6 +4,18 @@
 
 namespace handkin {
 
+StatusOr<int64_t> IntegerMember(const nlohmann::json& object, const char* key, int64_t min,
+                                int64_t max, const char* reason) {
+  const nlohmann::json& v = object[key];
+  const bool integral = v.is_number_integer() &&
+                        !(v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(max));
+  if (!integral || v.get<int64_t>() < min || v.get<int64_t>() > max) {
+    return InvalidArgumentError(reason,
+                                fmt::format("{} must be an integer from {} to {}", key, min, max));
+  }
+  return v.get<int64_t>();
+}
+
 int JsonNestingDepth(std::string_view text, int stop_at) {
   int depth = 0, deepest = 0;
   bool in_string = false;

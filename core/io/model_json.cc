@@ -8,6 +8,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
+#include "core/io/json_parse.h"
 #include "core/util/utf8.h"
 
 namespace handkin {
@@ -170,10 +171,9 @@ StatusOr<AxisUncertainty> UncertaintyFromJson(const nlohmann::json& j, std::stri
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> method, ReadString(j, "method"));
   if (method) u.method = *method;
   if (j.contains("resamples") && !j["resamples"].is_null()) {
-    const nlohmann::json& r = j["resamples"];
-    if (!r.is_number_integer() || r.get<int64_t>() < 0 || r.get<int64_t>() > 1000000)
-      return Invalid(fmt::format("{}: resamples is a whole number in [0, 1000000]", what));
-    u.resamples = r.get<int>();
+    const StatusOr<int64_t> n = IntegerMember(j, "resamples", 0, 1000000, "model-invalid");
+    if (!n.ok()) return n.status().WithContext(what);
+    u.resamples = static_cast<int>(*n);
   }
   return u;
 }
@@ -513,10 +513,10 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
     params["joint_types"] = body["joint_types"];
   }
   if (body.contains("bootstrap_resamples")) {
-    const nlohmann::json& n = body["bootstrap_resamples"];
-    if (!n.is_number_integer() || n.get<int64_t>() < 0 || n.get<int64_t>() > 1000)
-      return invalid("bootstrap_resamples is a whole number in [0, 1000] (0: no axis uncertainty)");
-    o.bootstrap.resamples = n.get<int>();
+    // 0: no axis uncertainty.
+    HANDKIN_ASSIGN_OR_RETURN(const int64_t n, IntegerMember(body, "bootstrap_resamples", 0, 1000,
+                                                            "fit-options-invalid"));
+    o.bootstrap.resamples = static_cast<int>(n);
     params["bootstrap_resamples"] = o.bootstrap.resamples;
   }
   std::string why;

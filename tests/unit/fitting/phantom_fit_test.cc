@@ -310,12 +310,6 @@ TEST(PhantomFit, ALeftHandIsFittedWithTheRightHandsConventions) {
   ExpectTheTruthsCoordinates(left, fit, 1e-3);
 }
 
-// The point of the line (p, d) nearest q.
-Eigen::Vector3d NearestOnLine(const JointAxis& a, const Eigen::Vector3d& q) {
-  const Eigen::Vector3d d = a.direction.normalized();
-  return a.point + (q - a.point).dot(d) * d;
-}
-
 // Every axis says how well it is known (a bootstrap over the postures), and the 95 % regions
 // are calibrated: over noise seeds and two noise levels the true axis lies inside its fitted
 // axis's direction cone, and passes within its position radius, for at least 90 % of axes.
@@ -345,10 +339,9 @@ TEST(AxisUncertainty, NinetyFivePercentRegionsHoldTheTrueAxes) {
           EXPECT_GT(u.direction_deg_95, 0.0);
           const JointAxis& fitted = s.axes.axes[k];
           const JointAxis& truth = t.axes.axes[k];
-          const double angle = RadToDeg(std::acos(std::min(
-              1.0, std::abs(fitted.direction.normalized().dot(truth.direction.normalized())))));
-          const Eigen::Vector3d p = NearestOnLine(fitted, joint_point);
-          const double offset = (p - NearestOnLine(truth, p)).norm();
+          const double angle = RadToDeg(AxisAngle(fitted.direction, truth.direction));
+          // The true line, seen from the fitted axis's point nearest the joint.
+          const double offset = AxisOffsetNear(truth, fitted, joint_point);
           ++axes;
           in_cone += angle <= u.direction_deg_95;
           in_radius += offset <= u.position_mm_95;
