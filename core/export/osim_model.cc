@@ -304,6 +304,19 @@ class OsimWriter {
     joints_.append_child(pugi::node_comment).set_value(text.c_str());
   }
 
+  // The postures the joint's fit left out (joint_fit.h), as a comment before it.
+  void AddLeftOutNote(const std::string& name, const std::vector<LeftOutPosture>& left) {
+    if (left.empty()) return;
+    std::string text = fmt::format(" {}: postures left out of the fit:", name);
+    for (size_t k = 0; k < left.size(); ++k) {
+      // A posture name is the user's: "--" may not appear inside an XML comment.
+      std::string posture = left[k].posture;
+      for (size_t at; (at = posture.find("--")) != std::string::npos;) posture.replace(at, 2, "- ");
+      text += fmt::format(" {} ({}){}", posture, left[k].reason, k + 1 < left.size() ? ";" : " ");
+    }
+    joints_.append_child(pugi::node_comment).set_value(text.c_str());
+  }
+
   void AddJoint(Joint j) {
     const JointInfo& info = InfoOf(j);
     const std::string parent = BodyPath(info.parent), child = BodyPath(info.child);
@@ -317,6 +330,7 @@ class OsimWriter {
     const JointTypeInfo& type = InfoOf(a.type);
     const std::vector<Coordinate>& coords = model_.joint_coordinates[Index(j)];
     AddUncertaintyNote(name, model_.uncertainty[Index(j)]);
+    AddLeftOutNote(name, model_.left_out[Index(j)]);
     switch (type.osim) {
       case OsimJoint::kPinJoint: {
         const RigidTransform at{FrameWithZ(a.axes[0].direction, axes_.col(0)), a.axes[0].point};

@@ -35,6 +35,17 @@ std::string Num(const std::optional<double>& v, int digits = 2) {
   return v ? Num(*v, digits) : "-";
 }
 
+// "P07, P31" with each one's reason as its tooltip; "-" when the fit kept every posture.
+std::string LeftOut(const ModelJoint& j) {
+  if (j.left_out.empty()) return "-";
+  std::string out;
+  for (const LeftOutPosture& p : j.left_out) {
+    if (!out.empty()) out += ", ";
+    out += fmt::format("<span title=\"{}\">{}</span>", Escape(p.reason), Escape(p.posture));
+  }
+  return out;
+}
+
 // "1.2&deg; / 0.4 mm" per axis, joined; "-" when the fit computed none.
 std::string AxesKnownTo(const ModelJoint& j) {
   if (j.uncertainty.empty()) return "-";
@@ -212,7 +223,9 @@ std::string ReportHtml(const Report& r) {
       "<th>rot. mean</th><th>rot. max</th><th>trans. mean</th><th>trans. max</th>"
       "<th>LOOCV rot.</th><th>LOOCV trans.</th>"
       "<th title='per axis: the 95 % direction cone (deg) and position radius (mm) of a "
-      "bootstrap over the postures'>axes known to (95 %)</th></tr>";
+      "bootstrap over the postures'>axes known to (95 %)</th>"
+      "<th title='postures whose residual was far above the joint&apos;s median: not fitted, "
+      "not counted in the discrepancies'>postures left out</th></tr>";
   for (const ReportJoint& row : r.joints) {
     const ModelJoint& j = m.joint(row.joint);
     const JointTypeInfo& type = InfoOf(j.type());
@@ -221,11 +234,11 @@ std::string ReportHtml(const Report& r) {
     };
     html += fmt::format(
         "<tr><td>{}</td><td title=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
         NameOf(row.joint), type.display_name, type.name, type.dof, Num(j.discrepancy.rot_mean_deg),
         Num(j.discrepancy.rot_max_deg), Num(j.discrepancy.trans_mean_mm),
         Num(j.discrepancy.trans_max_mm), Num(loocv(&Discrepancy::rot_mean_deg)),
-        Num(loocv(&Discrepancy::trans_mean_mm)), AxesKnownTo(j));
+        Num(loocv(&Discrepancy::trans_mean_mm)), AxesKnownTo(j), LeftOut(j));
   }
   html +=
       "</table><h2>Ranges of motion</h2><table><tr><th>coordinate</th><th>min (deg)</th>"

@@ -27,13 +27,6 @@ std::vector<size_t> ResampleRows(size_t rows, const BootstrapOptions& o, Joint j
   return out;
 }
 
-JointObservations SelectRows(const JointObservations& obs, const std::vector<size_t>& rows) {
-  JointObservations out = obs;
-  out.rows.clear();
-  for (size_t i : rows) out.rows.push_back(obs.rows[i]);
-  return out;
-}
-
 namespace {
 
 // The refit's axes in the order that matches the full fit's best (the largest sum of |cos|):

@@ -36,9 +36,6 @@ struct BootstrapOptions {
 // The postures of resample `r`: row indices of `obs`, drawn with replacement.
 std::vector<size_t> ResampleRows(size_t rows, const BootstrapOptions& options, Joint joint, int r);
 
-// `obs` with only the given rows (repeats allowed).
-JointObservations SelectRows(const JointObservations& obs, const std::vector<size_t>& rows);
-
 // Per axis of `fit`, from the refits of its type to the resamples (each fit to
 // SelectRows(obs, ResampleRows(...))).
 std::vector<AxisUncertainty> SummariseResamples(const JointObservations& obs,

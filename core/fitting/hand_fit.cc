@@ -81,7 +81,7 @@ bool HandFitOptions::IsValid(std::string* why) const {
     *why = "a joint needs at least 3 postures to be fitted";
     return false;
   }
-  return bootstrap.IsValid(why);
+  return joint.outliers.IsValid(why) && bootstrap.IsValid(why);
 }
 
 namespace {
@@ -94,12 +94,19 @@ Status BootstrapSelectedTypes(HandFit& fit,
                               Progress& progress) {
   const int resamples = options.bootstrap.resamples;
   if (resamples == 0) return Status::Ok();
+  // The resamples are drawn from the postures the selected type kept: its outlier test has
+  // already spoken, and a resample that repeats a left-out posture would undo it.
   JointFitOptions refit = options.joint;
   refit.loocv = false;
+  refit.outliers.enabled = false;
+  std::array<JointObservations, kJointCount> kept;
+  for (const JointModel& m : fit.joints)
+    if (m.fitted)
+      kept[Index(m.joint)] = SelectRows(observations[Index(m.joint)], InlierRows(m.selected()));
   std::array<std::vector<JointAxes>, kJointCount> axes;
   const auto bootstrapped = [&](const JointModel& m) {
-    return m.fitted && static_cast<int>(observations[Index(m.joint)].rows.size()) >=
-                           options.bootstrap.min_postures;
+    return m.fitted &&
+           static_cast<int>(kept[Index(m.joint)].rows.size()) >= options.bootstrap.min_postures;
   };
   for (JointModel& m : fit.joints)
     if (bootstrapped(m)) axes[Index(m.joint)].resize(static_cast<size_t>(resamples));
@@ -110,7 +117,7 @@ Status BootstrapSelectedTypes(HandFit& fit,
     const int j = static_cast<int>(i / resamples), r = static_cast<int>(i % resamples);
     const JointModel& m = fit.joints[j];
     if (bootstrapped(m) && !progress.IsCancelled()) {
-      const JointObservations& obs = observations[j];
+      const JointObservations& obs = kept[j];
       const JointObservations sample =
           SelectRows(obs, ResampleRows(obs.rows.size(), options.bootstrap, m.joint, r));
       axes[j][static_cast<size_t>(r)] = FitJointType(sample, m.type, refit).axes;
@@ -122,8 +129,7 @@ Status BootstrapSelectedTypes(HandFit& fit,
   for (JointModel& m : fit.joints) {
     if (!bootstrapped(m)) continue;
     JointTypeFitResult& selected = m.candidates[static_cast<int>(m.type)];
-    selected.uncertainty =
-        SummariseResamples(observations[Index(m.joint)], selected, axes[Index(m.joint)]);
+    selected.uncertainty = SummariseResamples(kept[Index(m.joint)], selected, axes[Index(m.joint)]);
   }
   return Status::Ok();
 }
@@ -139,8 +145,10 @@ std::vector<Coordinate> JointModel::Coordinates() const {
     c.name = fmt::format("{}_{}", NameOf(joint), NameOf(r[k]));
     c.role = r[k];
     c.range_deg = {0, 0};  // the reference posture
-    for (const auto& q : s.angles) {
-      if (q.empty()) continue;
+    for (size_t p = 0; p < s.angles.size(); ++p) {
+      const std::vector<double>& q = s.angles[p];
+      // A posture the outlier test left out is not trusted to say how far the joint moves.
+      if (q.empty() || (!s.inlier.empty() && !s.inlier[p])) continue;
       c.range_deg[0] = std::min(c.range_deg[0], RadToDeg(q[k]));
       c.range_deg[1] = std::max(c.range_deg[1], RadToDeg(q[k]));
     }
@@ -201,24 +209,43 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     }
   }
 
-  // One work item per (joint, type): 144 of similar size.
-  const int64_t total = int64_t{kJointCount} * kJointTypeCount;
-  std::atomic<int64_t> done{0};
-  progress.Update(0, total, "fitting joints");
-  parallel.Run(total, [&](int64_t i) {
-    const int j = static_cast<int>(i / kJointTypeCount);
-    const auto type = static_cast<JointType>(i % kJointTypeCount);
-    JointModel& m = fit.joints[j];
-    if (m.fitted && !progress.IsCancelled()) {
-      JointTypeFitResult r = FitJointType(observations[j], type, options.joint);
-      m.roles[static_cast<int>(type)] = OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame),
-                                                   JointFrame(poses, m.joint, fit.frame));
-      m.candidates[static_cast<int>(type)] = std::move(r);
+  // One work item per (joint, type): 144 of similar size. Then the outlier test's rounds
+  // (joint_fit.h): the joints where it leaves postures out are fitted again, every type.
+  std::array<std::vector<LeftOutPosture>, kJointCount> leave_out;
+  std::vector<int> joints;
+  for (int j = 0; j < kJointCount; ++j)
+    if (fit.joints[j].fitted) joints.push_back(j);
+  for (int round = 0; round < 3 && !joints.empty(); ++round) {
+    const int64_t total = static_cast<int64_t>(joints.size()) * kJointTypeCount;
+    std::atomic<int64_t> done{0};
+    const std::string stage = round == 0 ? "fitting joints" : "fitting joints without outliers";
+    progress.Update(0, total, stage);
+    parallel.Run(total, [&](int64_t i) {
+      const int j = joints[static_cast<size_t>(i / kJointTypeCount)];
+      const auto type = static_cast<JointType>(i % kJointTypeCount);
+      JointModel& m = fit.joints[j];
+      if (!progress.IsCancelled()) {
+        JointTypeFitResult r = FitJointType(observations[j], type, options.joint, leave_out[j]);
+        m.roles[static_cast<int>(type)] =
+            OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame),
+                       JointFrame(poses, m.joint, fit.frame));
+        m.candidates[static_cast<int>(type)] = std::move(r);
+      }
+      const int64_t n = done.fetch_add(1) + 1;
+      progress.Update(n, total, fmt::format("{} {}", NameOf(static_cast<Joint>(j)), NameOf(type)));
+    });
+    if (progress.IsCancelled()) return CancelledError("fitting cancelled");
+    if (!options.joint.outliers.enabled || round == 2) break;
+    std::vector<int> again;
+    for (int j : joints) {
+      std::optional<std::vector<LeftOutPosture>> next =
+          NextOutliers(fit.joints[j].candidates, options.joint.outliers);
+      if (!next) continue;
+      leave_out[j] = std::move(*next);
+      again.push_back(j);
     }
-    const int64_t n = done.fetch_add(1) + 1;
-    progress.Update(n, total, fmt::format("{} {}", NameOf(static_cast<Joint>(j)), NameOf(type)));
-  });
-  if (progress.IsCancelled()) return CancelledError("fitting cancelled");
+    joints = std::move(again);
+  }
 
   SelectTypes(fit, options.limits, options.pinned);
   HANDKIN_RETURN_IF_ERROR(BootstrapSelectedTypes(fit, observations, options, parallel, progress));

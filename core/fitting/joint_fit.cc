@@ -1,8 +1,12 @@
 #include "core/fitting/joint_fit.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <numeric>
+#include <utility>
 
 #include "core/fitting/joint_refinement.h"
 #include "core/geometry/rotation.h"
@@ -144,60 +148,231 @@ std::vector<Eigen::Vector3d> FitAxisPositions(const JointObservations& obs, Join
   return points;
 }
 
+bool OutlierOptions::IsValid(std::string* why) const {
+  if (!(factor >= 1 && min_rot_deg > 0 && min_trans_mm > 0 && max_fraction >= 0 &&
+        max_fraction <= 0.5 && median_within >= 1 && median_slack >= 0)) {
+    *why =
+        "the outlier test needs factor >= 1, floors > 0, max_fraction in [0, 0.5] and "
+        "median_within >= 1, median_slack >= 0";
+    return false;
+  }
+  return true;
+}
+
+std::vector<size_t> InlierRows(const JointTypeFitResult& fit) {
+  std::vector<size_t> rows;
+  for (size_t j = 0; j < fit.postures.size(); ++j)
+    if (fit.inlier.empty() || fit.inlier[j]) rows.push_back(j);
+  return rows;
+}
+
+namespace {
+
+// The angles that bring a fitted joint closest to one posture's pose (that posture not being
+// in the fit): by rotation alone, or by rotation and translation where the type was so fitted.
+std::vector<double> AnglesFor(const JointObservations& obs, size_t row, JointType type,
+                              const FittedMotion& m, const std::vector<double>& start,
+                              const JointFitOptions& o, const RotationFitOptions& ro) {
+  if (o.refine_jointly || InfoOf(type).frame_from_translations)
+    return FitAnglesJointly(obs.rows[row], obs.child_centroid, type, m.rotation.axes, m.points,
+                            m.rotation.coupling, start, ro);
+  return FitAngles(obs.rows[row].rotation, type, m.rotation.axes, m.rotation.coupling, start, ro);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// The rows OutlierOptions leaves out, given every row's residuals, each with its reason.
+std::vector<std::pair<size_t, std::string>> Outliers(const std::vector<double>& rot,
+                                                     const std::vector<double>& trans,
+                                                     const OutlierOptions& o) {
+  const size_t cap = static_cast<size_t>(std::floor(o.max_fraction * rot.size() + 1e-9));
+  if (!o.enabled || cap == 0) return {};
+  const double med_r = Median(rot), med_t = Median(trans);
+  const double thr_r = std::max(o.factor * med_r, o.min_rot_deg);
+  const double thr_t = std::max(o.factor * med_t, o.min_trans_mm);
+  std::vector<std::pair<double, size_t>> excess;  // how far over its threshold, row
+  for (size_t j = 0; j < rot.size(); ++j) {
+    const double e = std::max(rot[j] / thr_r, trans[j] / thr_t);
+    if (e > 1) excess.push_back({e, j});
+  }
+  std::sort(excess.rbegin(), excess.rend());
+  if (excess.size() > cap) excess.resize(cap);
+  std::vector<std::pair<size_t, std::string>> out;
+  for (const auto& [e, j] : excess) {
+    out.push_back({j, rot[j] / thr_r >= trans[j] / thr_t
+                          ? fmt::format("rotation {:.1f} deg > {:g} x median {:.2f} deg", rot[j],
+                                        o.factor, med_r)
+                          : fmt::format("translation {:.1f} mm > {:g} x median {:.2f} mm", trans[j],
+                                        o.factor, med_t)});
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+struct Residuals {
+  std::vector<std::vector<double>> angles;
+  std::vector<double> rot_deg, trans_mm;
+};
+
+// Every row's angles and residuals under a motion fitted to the rows `fitted` (row indices of
+// `obs`, in order); the other rows' angles are found with the fitted axes.
+Residuals ResidualsOf(const JointObservations& obs, JointType type, const FittedMotion& m,
+                      const std::vector<size_t>& fitted,
+                      const std::vector<std::vector<double>>& starts, const JointFitOptions& o,
+                      JointAxes* axes) {
+  *axes = AxesOf(type, m.rotation.axes, m.points, m.rotation.coupling);
+  Residuals r;
+  r.angles.resize(obs.rows.size());
+  for (size_t k = 0; k < fitted.size(); ++k) r.angles[fitted[k]] = m.rotation.q[k];
+  for (size_t j = 0; j < obs.rows.size(); ++j) {
+    if (std::find(fitted.begin(), fitted.end(), j) == fitted.end())
+      r.angles[j] = AnglesFor(obs, j, type, m, starts[j], o, o.rotation);
+    const Errors e = ErrorsOf(*axes, obs.rows[j], r.angles[j], obs.child_centroid);
+    r.rot_deg.push_back(e.rot_deg);
+    r.trans_mm.push_back(e.trans_mm);
+  }
+  return r;
+}
+
+Discrepancy DiscrepancyOf(const JointObservations& obs, const std::vector<size_t>& rows,
+                          const std::vector<double>& rot, const std::vector<double>& trans) {
+  Discrepancy d;
+  double wr = 0, wt = 0;
+  for (size_t j : rows) {
+    d.rot_mean_deg += obs.rows[j].w_r * rot[j];
+    d.trans_mean_mm += obs.rows[j].w_t * trans[j];
+    d.rot_max_deg = std::max(d.rot_max_deg, rot[j]);
+    d.trans_max_mm = std::max(d.trans_max_mm, trans[j]);
+    wr += obs.rows[j].w_r;
+    wt += obs.rows[j].w_t;
+  }
+  d.rot_mean_deg /= wr;
+  d.trans_mean_mm /= wt;
+  return d;
+}
+
+// Leave each row of `obs` out in turn: refit (from the full fit) without it, then move the
+// bone as close as the refitted joint allows to the left-out pose.
+Discrepancy CrossValidate(const JointObservations& obs, JointType type, const FittedMotion& full,
+                          const JointFitOptions& o) {
+  std::vector<double> rot, trans;
+  for (size_t j = 0; j < obs.rows.size(); ++j) {
+    const FittedMotion left =
+        FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, o.refine_jointly, &full);
+    const JointAxes axes = AxesOf(type, left.rotation.axes, left.points, left.rotation.coupling);
+    const std::vector<double> q =
+        AnglesFor(obs, j, type, left, full.rotation.q[j], o, o.loocv_rotation);
+    const Errors e = ErrorsOf(axes, obs.rows[j], q, obs.child_centroid);
+    rot.push_back(e.rot_deg);
+    trans.push_back(e.trans_mm);
+  }
+  std::vector<size_t> all(obs.rows.size());
+  std::iota(all.begin(), all.end(), size_t{0});
+  return DiscrepancyOf(obs, all, rot, trans);
+}
+
+}  // namespace
+
 JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
-                                const JointFitOptions& o) {
+                                const JointFitOptions& o,
+                                const std::vector<LeftOutPosture>& leave_out) {
   JointTypeFitResult r;
   r.joint = obs.joint;
   r.type = type;
   for (const auto& row : obs.rows) r.postures.push_back(row.posture);
   if (obs.rows.empty()) return r;
 
-  const FittedMotion full = FitMotion(obs, type, -1, o.rotation, o.refine_jointly, nullptr);
-  const RotationFit& rot = full.rotation;
-  r.cost = rot.cost;
-  r.converged = rot.converged;
-  r.angles = rot.q;
-  r.axes = AxesOf(type, rot.axes, full.points, rot.coupling);
-
-  double wr = 0, wt = 0;
+  const auto left_out = [&](size_t j) {
+    return std::any_of(leave_out.begin(), leave_out.end(),
+                       [&](const LeftOutPosture& p) { return p.posture == obs.rows[j].posture; });
+  };
+  std::vector<size_t> kept;
+  for (size_t j = 0; j < obs.rows.size(); ++j)
+    if (!left_out(j)) kept.push_back(j);
+  if (kept.empty()) return r;
+  const JointObservations inliers = kept.size() == obs.rows.size() ? obs : SelectRows(obs, kept);
+  const FittedMotion fit = FitMotion(inliers, type, -1, o.rotation, o.refine_jointly, nullptr);
+  // A left-out posture's angles start from the reference posture's (zero).
+  const std::vector<std::vector<double>> starts(obs.rows.size(),
+                                                std::vector<double>(InfoOf(type).dof, 0.0));
+  const Residuals res = ResidualsOf(obs, type, fit, kept, starts, o, &r.axes);
+  r.cost = fit.rotation.cost;
+  r.converged = fit.rotation.converged;
+  r.angles = res.angles;
+  r.rot_error_deg = res.rot_deg;
+  r.trans_error_mm = res.trans_mm;
+  r.inlier.assign(obs.rows.size(), true);
   for (size_t j = 0; j < obs.rows.size(); ++j) {
-    const Errors e = ErrorsOf(r.axes, obs.rows[j], r.angles[j], obs.child_centroid);
-    r.rot_error_deg.push_back(e.rot_deg);
-    r.trans_error_mm.push_back(e.trans_mm);
-    r.discrepancy.rot_mean_deg += obs.rows[j].w_r * e.rot_deg;
-    r.discrepancy.trans_mean_mm += obs.rows[j].w_t * e.trans_mm;
-    r.discrepancy.rot_max_deg = std::max(r.discrepancy.rot_max_deg, e.rot_deg);
-    r.discrepancy.trans_max_mm = std::max(r.discrepancy.trans_max_mm, e.trans_mm);
-    wr += obs.rows[j].w_r;
-    wt += obs.rows[j].w_t;
+    if (!left_out(j)) continue;
+    r.inlier[j] = false;
+    const auto given = std::find_if(leave_out.begin(), leave_out.end(), [&](const auto& p) {
+      return p.posture == obs.rows[j].posture;
+    });
+    r.left_out.push_back({obs.rows[j].posture, res.rot_deg[j], res.trans_mm[j], given->reason});
   }
-  r.discrepancy.rot_mean_deg /= wr;
-  r.discrepancy.trans_mean_mm /= wt;
-
-  if (!o.loocv || obs.rows.size() < 3) return r;
-  // Leave each posture out: refit (from the full fit) without it, then move the bone as close
-  // as the refitted joint allows to the left-out pose.
-  Discrepancy cv;
-  for (size_t j = 0; j < obs.rows.size(); ++j) {
-    const FittedMotion left =
-        FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, o.refine_jointly, &full);
-    const JointAxes axes = AxesOf(type, left.rotation.axes, left.points, left.rotation.coupling);
-    const std::vector<double> q =
-        o.refine_jointly || InfoOf(type).frame_from_translations
-            ? FitAnglesJointly(obs.rows[j], obs.child_centroid, type, left.rotation.axes,
-                               left.points, left.rotation.coupling, rot.q[j], o.loocv_rotation)
-            : FitAngles(obs.rows[j].rotation, type, left.rotation.axes, left.rotation.coupling,
-                        rot.q[j], o.loocv_rotation);
-    const Errors e = ErrorsOf(axes, obs.rows[j], q, obs.child_centroid);
-    cv.rot_mean_deg += obs.rows[j].w_r * e.rot_deg;
-    cv.trans_mean_mm += obs.rows[j].w_t * e.trans_mm;
-    cv.rot_max_deg = std::max(cv.rot_max_deg, e.rot_deg);
-    cv.trans_max_mm = std::max(cv.trans_max_mm, e.trans_mm);
-  }
-  cv.rot_mean_deg /= wr;
-  cv.trans_mean_mm /= wt;
-  r.loocv = cv;
+  r.discrepancy = DiscrepancyOf(obs, kept, res.rot_deg, res.trans_mm);
+  if (o.loocv && inliers.rows.size() >= 3) r.loocv = CrossValidate(inliers, type, fit, o);
   return r;
+}
+
+std::optional<std::vector<LeftOutPosture>> NextOutliers(
+    const std::vector<JointTypeFitResult>& candidates, const OutlierOptions& o) {
+  if (candidates.empty() || candidates[0].postures.empty()) return std::nullopt;
+  // The type that explains the joint: the simplest (JointType order) whose median residual,
+  // each residual measured against the floors, is within `median_within` of the least one. A
+  // wrong type raises the median for most postures, a bad pose one residual; a richer type
+  // than the joint needs lowers the median a little by following the noise, and may follow a
+  // bad pose too (a small bone's rotation error about its centroid is a small translation).
+  const auto median_of = [&o](const JointTypeFitResult& c) {
+    std::vector<double> v;
+    for (size_t j = 0; j < c.rot_error_deg.size(); ++j)
+      v.push_back(std::max(c.rot_error_deg[j] / std::max(o.min_rot_deg, 1e-9),
+                           c.trans_error_mm[j] / std::max(o.min_trans_mm, 1e-9)));
+    return Median(v);
+  };
+  std::vector<double> medians;
+  double least = INFINITY;
+  for (const JointTypeFitResult& c : candidates) {
+    const bool fitted = c.rot_error_deg.size() == c.postures.size();
+    medians.push_back(fitted ? median_of(c) : INFINITY);
+    least = std::min(least, medians.back());
+  }
+  if (!std::isfinite(least)) return std::nullopt;
+  const JointTypeFitResult* best = nullptr;
+  for (size_t t = 0; t < candidates.size() && !best; ++t)
+    if (medians[t] <= o.median_within * least + o.median_slack) best = &candidates[t];
+  std::vector<LeftOutPosture> next;
+  for (const auto& [j, why] : Outliers(best->rot_error_deg, best->trans_error_mm, o)) {
+    next.push_back({best->postures[j], best->rot_error_deg[j], best->trans_error_mm[j],
+                    fmt::format("{} ({})", why, NameOf(best->type))});
+  }
+  const std::vector<LeftOutPosture>& current = best->left_out;
+  const bool same = next.size() == current.size() &&
+                    std::equal(next.begin(), next.end(), current.begin(),
+                               [](const auto& a, const auto& b) { return a.posture == b.posture; });
+  if (same) return std::nullopt;
+  return next;
+}
+
+std::vector<JointTypeFitResult> FitEveryType(const JointObservations& obs,
+                                             const JointFitOptions& o) {
+  std::vector<LeftOutPosture> leave_out;
+  std::vector<JointTypeFitResult> out;
+  for (int round = 0; round < 3; ++round) {
+    out.clear();
+    for (int t = 0; t < kJointTypeCount; ++t)
+      out.push_back(FitJointType(obs, static_cast<JointType>(t), o, leave_out));
+    if (!o.outliers.enabled || round == 2) break;
+    std::optional<std::vector<LeftOutPosture>> next = NextOutliers(out, o.outliers);
+    if (!next) break;
+    leave_out = std::move(*next);
+  }
+  return out;
 }
 
 }  // namespace handkin

@@ -8,6 +8,28 @@
 // problem and is solved exactly. A point's position along its own axis moves nothing and
 // cannot be seen in the data; it is pinned, by a vanishing Tikhonov term, to the point
 // nearest the joint (midway between the two bones' centroids).
+//
+// Postures registration got wrong: a pose that is off by tens of degrees, whatever its
+// reported sigma, would otherwise decide the joint's type - a hinge cannot follow it, a
+// three-axis joint can, so the simplest type that meets the limits becomes a more complex
+// one. The outlier test is the joint's, not each type's: after every type is fitted to every
+// posture (FitEveryType; FitHand does the same in parallel), the type that explains the
+// joint (the simplest whose median residual is near the least of all types) names the
+// postures whose residual under it stands far above that median (OutlierOptions,
+// NextOutliers), and every type is fitted again without them, so all types are compared on
+// the same postures. A left-out posture keeps its angles
+// (found with the refitted axes) and its residuals; the discrepancies and the cross-validation
+// are the others'.
+//
+// Why that type decides: under a type that lacks a motion the joint has (a hinge for a
+// joint that also abducts) the postures that show most of that motion stand out - they are
+// the evidence for the missing axis, not errors - while under the right type or a richer one
+// they do not; a pose registration got wrong stands out under the right type, and a richer
+// type may follow it (three axes follow any rotation; a small bone's rotation error about its
+// centroid moves it little), which is why the simplest type near the least median decides.
+// What the test cannot tell apart: a wrong pose that the joint's own type can follow, or
+// motion only a few postures show, each far beyond every other residual; hence at most a
+// tenth of the postures may go, and every left-out posture is reported for a person to see.
 #pragma once
 
 #include <optional>
@@ -27,8 +49,28 @@ struct Discrepancy {
   double trans_max_mm = 0;
 };
 
+// A posture is left out of the joint's fits when, under the type that explains the joint best,
+// its rotational residual exceeds both `factor` x the median rotational residual and
+// `min_rot_deg`, or its translational residual both `factor` x their median and
+// `min_trans_mm`; at most floor(max_fraction x postures) are left out, the largest first (none
+// with fewer than 1 / max_fraction postures).
+struct OutlierOptions {
+  bool enabled = true;
+  double factor = 5;
+  double min_rot_deg = 4;
+  double min_trans_mm = 2;
+  double max_fraction = 0.1;
+  // The type whose residuals decide: the simplest whose median residual (each residual over the
+  // floors) is at most median_within x the least median of all types + median_slack: within
+  // the noise of the richest type's.
+  double median_within = 1.5;
+  double median_slack = 0.25;
+  bool IsValid(std::string* why) const;
+};
+
 struct JointFitOptions {
   RotationFitOptions rotation;
+  OutlierOptions outliers;
   // After eq. 11 and eq. 13, refine axes, positions and angles on rotations and translations
   // together (joint_refinement.h). Off, as the paper fits: on the phantom it turns hinge axes
   // further from the truth (1.47 -> 1.70 degrees mean) while placing them better (0.84 ->
@@ -51,6 +93,15 @@ struct AxisUncertainty {
   int resamples = 0;
 };
 
+// A posture left out of a type's fit (OutlierOptions), with its residuals under that type's
+// refitted axes and why it was left out.
+struct LeftOutPosture {
+  std::string posture;
+  double rot_deg = 0;
+  double trans_mm = 0;
+  std::string reason;  // "rotation 24.1 deg > 5 x median 1.90 deg (1a)"
+};
+
 struct JointTypeFitResult {
   Joint joint = Joint::kMCP2;
   JointType type = JointType::k1a;
@@ -59,8 +110,10 @@ struct JointTypeFitResult {
   std::vector<std::vector<double>> angles;  // per posture, radians
   std::vector<double> rot_error_deg;        // per posture
   std::vector<double> trans_error_mm;       // per posture
-  Discrepancy discrepancy;
-  std::optional<Discrepancy> loocv;  // left-out postures' errors, weighted means and maxima
+  std::vector<bool> inlier;                 // per posture: false where left out
+  std::vector<LeftOutPosture> left_out;     // the postures the outlier test left out
+  Discrepancy discrepancy;                  // of the inliers
+  std::optional<Discrepancy> loocv;  // each inlier left out in turn: weighted means and maxima
   double cost = 0;                   // eq. 11
   bool converged = false;
   // One per axis; empty unless computed (FitHand does it for the selected types).
@@ -78,7 +131,23 @@ std::vector<Eigen::Vector3d> FitAxisPositions(const JointObservations& obs, Join
                                               const std::vector<std::vector<double>>& angles,
                                               int skip);
 
+// The rows of `obs` that `fit` kept (all of them when it left none out).
+std::vector<size_t> InlierRows(const JointTypeFitResult& fit);
+
+// One type fitted to every posture of `obs` but those named in `leave_out` (whose reasons the
+// result's left_out repeats).
 JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
-                                const JointFitOptions& options);
+                                const JointFitOptions& options,
+                                const std::vector<LeftOutPosture>& leave_out = {});
+
+// One round of the joint's outlier test, given every type fitted with the same postures left
+// out: the postures to leave out next, or none when they are the ones already left out.
+std::optional<std::vector<LeftOutPosture>> NextOutliers(
+    const std::vector<JointTypeFitResult>& candidates, const OutlierOptions& options);
+
+// Every type fitted to the joint, in JointType order, with the joint's outlier test (at most
+// three rounds) when options.outliers.enabled.
+std::vector<JointTypeFitResult> FitEveryType(const JointObservations& obs,
+                                             const JointFitOptions& options);
 
 }  // namespace handkin

@@ -38,4 +38,11 @@ JointObservations ObserveJoint(const PoseSet& poses, Joint joint, const WeightOp
   return obs;
 }
 
+JointObservations SelectRows(const JointObservations& obs, const std::vector<size_t>& rows) {
+  JointObservations out = obs;
+  out.rows.clear();
+  for (size_t i : rows) out.rows.push_back(obs.rows[i]);
+  return out;
+}
+
 }  // namespace handkin

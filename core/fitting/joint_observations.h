@@ -34,6 +34,9 @@ struct JointObservations {
   std::vector<JointObservation> rows;
 };
 
+// `obs` with only the given rows, in the given order (repeats allowed).
+JointObservations SelectRows(const JointObservations& obs, const std::vector<size_t>& rows);
+
 JointObservations ObserveJoint(const PoseSet& poses, Joint joint,
                                const WeightOptions& options = {});
 

@@ -32,11 +32,13 @@ ModelJoint JointOf(const JointModel& m, const ModelLimits& limits) {
   out.discrepancy = s.discrepancy;
   out.loocv = s.loocv;
   out.uncertainty = s.uncertainty;
+  out.left_out = s.left_out;
   for (const JointTypeFitResult& c : m.candidates) {
     out.candidates.push_back({c.type,
                               c.discrepancy.rot_mean_deg <= limits.rot_deg &&
                                   c.discrepancy.trans_mean_mm <= limits.trans_mm,
-                              c.discrepancy, c.loocv, c.converged});
+                              c.discrepancy, c.loocv, c.converged,
+                              static_cast<int>(c.left_out.size())});
   }
   return out;
 }
@@ -103,6 +105,7 @@ ModelKinematics KinematicsOf(const Model& model) {
     for (JointAxis& a : k.axes[i].axes) a.direction.normalize();
     k.fitted[i] = true;
     k.uncertainty[i] = j.uncertainty;
+    k.left_out[i] = j.left_out;
     for (size_t c = 0; c < j.coordinates.size(); ++c)
       k.coordinates[j.coordinates[c].name] = {j.joint, static_cast<int>(c)};
     k.joint_coordinates[i] = j.coordinates;

@@ -30,6 +30,7 @@ struct ModelCandidate {
   Discrepancy discrepancy;
   std::optional<Discrepancy> loocv;
   bool converged = false;
+  int left_out = 0;  // postures its outlier test left out (joint_fit.h)
 };
 
 struct PostureError {
@@ -49,6 +50,7 @@ struct ModelJoint {
   Discrepancy discrepancy;
   std::optional<Discrepancy> loocv;
   std::vector<AxisUncertainty> uncertainty;  // one per axis, or none computed
+  std::vector<LeftOutPosture> left_out;      // postures the selected type's fit left out
   std::vector<ModelCandidate> candidates;    // every type fitted, in JointType order
 
   JointType type() const { return axes.type; }
@@ -107,6 +109,7 @@ struct ModelKinematics {
   std::array<JointAxes, kJointCount> axes;
   std::array<bool, kJointCount> fitted{};
   std::array<std::vector<AxisUncertainty>, kJointCount> uncertainty;  // per axis, if computed
+  std::array<std::vector<LeftOutPosture>, kJointCount> left_out;      // by the outlier test
   std::map<std::string, std::pair<Joint, int>> coordinates;  // "MCP2_flexion" -> joint, index
   // Per joint, its coordinates in order, with their roles and ranges of motion.
   std::array<std::vector<Coordinate>, kJointCount> joint_coordinates;

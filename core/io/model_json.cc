@@ -82,7 +82,15 @@ nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
                           {"meets_limits", c.meets_limits},
                           {"discrepancy", DiscrepancyJson(c.discrepancy)},
                           {"loocv", OptionalDiscrepancy(c.loocv)},
-                          {"converged", c.converged}});
+                          {"converged", c.converged},
+                          {"left_out", c.left_out}});
+  }
+  nlohmann::json left_out = nlohmann::json::array();
+  for (const LeftOutPosture& p : m.left_out) {
+    left_out.push_back({{"posture", p.posture},
+                        {"rot_deg", p.rot_deg},
+                        {"trans_mm", p.trans_mm},
+                        {"reason", p.reason}});
   }
   j.update({{"type", std::string(type.name)},
             {"dof", type.dof},
@@ -96,6 +104,7 @@ nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
             {"discrepancy", DiscrepancyJson(m.discrepancy)},
             {"loocv", OptionalDiscrepancy(m.loocv)},
             {"posture_errors", errors},
+            {"left_out", left_out},
             {"candidates", candidates}});
   return j;
 }
@@ -251,6 +260,23 @@ StatusOr<ModelCandidate> CandidateFromJson(const nlohmann::json& c, std::string_
   HANDKIN_ASSIGN_OR_RETURN(const auto d, DiscrepancyFromJson(c, "discrepancy", joint));
   out.discrepancy = d.value_or(Discrepancy{});
   HANDKIN_ASSIGN_OR_RETURN(out.loocv, DiscrepancyFromJson(c, "loocv", joint));
+  if (c.contains("left_out") && !c["left_out"].is_null()) {
+    const StatusOr<int64_t> n = IntegerMember(c, "left_out", 0, 1000000, "model-invalid");
+    if (!n.ok()) return n.status().WithContext(joint);
+    out.left_out = static_cast<int>(*n);
+  }
+  return out;
+}
+
+StatusOr<LeftOutPosture> LeftOutFromJson(const nlohmann::json& p, std::string_view joint) {
+  if (!p.is_object() || !p.contains("posture") || !p["posture"].is_string())
+    return Invalid(fmt::format("{}: a left-out posture is an object naming its posture", joint));
+  LeftOutPosture out;
+  out.posture = p["posture"].get<std::string>();
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(p, "rot_deg", &out.rot_deg, joint));
+  HANDKIN_RETURN_IF_ERROR(ReadNumber(p, "trans_mm", &out.trans_mm, joint));
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> reason, ReadString(p, "reason"));
+  if (reason) out.reason = *reason;
   return out;
 }
 
@@ -306,6 +332,13 @@ Status FittedJointFromJson(const nlohmann::json& j, ModelJoint& out) {
   HANDKIN_ASSIGN_OR_RETURN(const auto d, DiscrepancyFromJson(j, "discrepancy", name));
   out.discrepancy = d.value_or(Discrepancy{});
   HANDKIN_ASSIGN_OR_RETURN(out.loocv, DiscrepancyFromJson(j, "loocv", name));
+  if (j.contains("left_out") && !j["left_out"].is_null()) {
+    if (!j["left_out"].is_array()) return Invalid(fmt::format("{}: left_out is a list", name));
+    for (const auto& p : j["left_out"]) {
+      HANDKIN_ASSIGN_OR_RETURN(LeftOutPosture left, LeftOutFromJson(p, name));
+      out.left_out.push_back(std::move(left));
+    }
+  }
   if (j.contains("candidates") && !j["candidates"].is_null()) {
     if (!j["candidates"].is_array()) return Invalid(fmt::format("{}: candidates is a list", name));
     for (const auto& c : j["candidates"]) {
@@ -518,6 +551,12 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
                                                             "fit-options-invalid"));
     o.bootstrap.resamples = static_cast<int>(n);
     params["bootstrap_resamples"] = o.bootstrap.resamples;
+  }
+  if (body.contains("outlier_test")) {
+    // false: every posture counts, as the paper fits (joint_fit.h says what the test does).
+    if (!body["outlier_test"].is_boolean()) return invalid("outlier_test must be true or false");
+    o.joint.outliers.enabled = body["outlier_test"].get<bool>();
+    params["outlier_test"] = o.joint.outliers.enabled;
   }
   std::string why;
   if (!o.IsValid(&why)) return invalid(why);

@@ -27,7 +27,7 @@ struct FitArgs {
   std::string preset;
   double rot_limit = 0, trans_limit = 0;
   std::vector<std::string> pins;
-  bool no_loocv = false, no_chains = false, unweighted = false;
+  bool no_loocv = false, no_chains = false, unweighted = false, keep_outliers = false;
   std::string truth;  // a phantom's truth.json to compare the model with
   std::string out;    // where to write the model JSON
   double noise_deg = 0, noise_mm = 0;
@@ -61,6 +61,7 @@ StatusOr<HandFitOptions> OptionsOf(const FitArgs& a) {
     o.pinned[Index(*joint)] = *type;
   }
   o.joint.loocv = !a.no_loocv;
+  o.joint.outliers.enabled = !a.keep_outliers;
   o.bootstrap.resamples = a.bootstrap;
   o.weights.use_weights = !a.unweighted;
   std::string why;
@@ -120,6 +121,8 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
                s.loocv ? fmt::format("{:.2f}", s.loocv->rot_mean_deg) : "-",
                s.loocv ? fmt::format("{:.2f}", s.loocv->trans_mean_mm) : "-", ranges,
                m.pinned ? "  (pinned)" : "", m.meets_limits ? "" : "  (over the limits)");
+    for (const LeftOutPosture& p : s.left_out)
+      fmt::print("{:<6}   left out {}: {}\n", "", p.posture, p.reason);
   }
   for (const FingerChainFit& c : chains) {
     fmt::print("finger {} chain: {} postures, residual {:.2f} deg, {:.2f} mm per bone\n", c.finger,
@@ -197,6 +200,9 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_option("--pin", a->pins, "fix a joint's type, e.g. --pin MCP3=2oia (repeatable)")
       ->allow_extra_args(false);
   cmd->add_flag("--no-loocv", a->no_loocv, "skip the leave-one-out cross-validation");
+  cmd->add_flag("--keep-outliers", a->keep_outliers,
+                "fit every posture: no posture is left out for a residual far above the "
+                "joint's median");
   cmd->add_flag("--no-chains", a->no_chains, "skip the whole-finger chain fits");
   cmd->add_option("--bootstrap", a->bootstrap,
                   "resamples of the postures for every axis's 95 % cone and radius (0: none)")

@@ -48,6 +48,9 @@ handkin_test(core_fitting_test unit
 handkin_test_suite(core_fitting_phantom_test unit
   fitting/phantom_fit_test.cc)
 
+handkin_test_suite(core_fitting_outlier_test unit
+  fitting/outlier_fit_test.cc)
+
 handkin_test(server_store_test unit
   store/job_store_test.cc
   store/worker_test.cc

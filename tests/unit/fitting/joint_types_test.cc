@@ -149,6 +149,23 @@ TEST_P(EveryJointType, FitsNoisyMotionsWithinTheNoise) {
   EXPECT_GE(fit.loocv->trans_mean_mm, fit.discrepancy.trans_mean_mm - 1e-9);
 }
 
+// The joint's outlier test on motions of this type: with noise only, whichever type explains
+// them best, no posture stands out; exact motions leave nothing out either.
+TEST_P(EveryJointType, NoiseIsNoReasonToLeaveAPostureOut) {
+  const JointType type = GetParam();
+  JointFitOptions options;
+  options.loocv = false;
+  for (const double noise_deg : {0.0, 1.5}) {
+    const Synthetic s =
+        Generate(type, DegToRad(noise_deg), noise_deg > 0 ? 0.15 : 0, 300 + static_cast<int>(type));
+    for (const JointTypeFitResult& c : FitEveryType(s.obs, options)) {
+      EXPECT_TRUE(c.left_out.empty())
+          << NameOf(c.type) << " at " << noise_deg << " deg: " << c.left_out.size() << " left out"
+          << (c.left_out.empty() ? "" : " " + c.left_out[0].reason);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllTypes, EveryJointType,
                          ::testing::Values(JointType::k1a, JointType::k2cia, JointType::k2oia,
                                            JointType::k2ia, JointType::k2ona, JointType::k2na,
@@ -163,6 +180,67 @@ TEST(AxisPositions, PinTheUnseenComponentToThePointNearestTheJoint) {
   const JointAxis& a = fit.axes.axes[0];
   // The point is the foot of the perpendicular from the joint's reference point.
   EXPECT_LT(std::abs(a.direction.dot(a.point - JointReferencePoint(s.obs))), 1e-6);
+}
+
+// Rows `bad` of `obs` turned 30 degrees further about a random axis: registration's gross errors.
+void Corrupt(JointObservations& obs, const std::vector<int>& bad, uint64_t seed) {
+  Rng rng(seed);
+  for (int j : bad) {
+    const Eigen::Vector3d axis =
+        Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+    obs.rows[static_cast<size_t>(j)].rotation =
+        Rot(axis, DegToRad(30)) * obs.rows[static_cast<size_t>(j)].rotation;
+  }
+}
+
+TEST(OutlierTest, AHingeLeavesOutThePosesThatAreOffAndKeepsItsAxis) {
+  Synthetic s = Generate(JointType::k1a, DegToRad(1.0), 0.1, 31);
+  Corrupt(s.obs, {3, 17, 29}, 5);
+  const std::vector<JointTypeFitResult> all = FitEveryType(s.obs, JointFitOptions{});
+  const JointTypeFitResult& fit = all[static_cast<int>(JointType::k1a)];
+  ASSERT_EQ(fit.left_out.size(), 3u);
+  EXPECT_EQ(fit.left_out[0].posture, "p3");
+  EXPECT_EQ(fit.left_out[1].posture, "p17");
+  EXPECT_EQ(fit.left_out[2].posture, "p29");
+  for (const LeftOutPosture& p : fit.left_out) {
+    EXPECT_GT(p.rot_deg, 15) << p.posture;  // the hinge's own residual
+    EXPECT_NE(p.reason.find("median"), std::string::npos) << p.reason;
+  }
+  // Every type is compared on the same postures.
+  for (const JointTypeFitResult& c : all) EXPECT_EQ(c.left_out.size(), 3u) << NameOf(c.type);
+  EXPECT_FALSE(fit.inlier[3]);
+  EXPECT_TRUE(fit.inlier[4]);
+  // The discrepancies and the cross-validation are the clean postures': the noise's.
+  EXPECT_LE(fit.discrepancy.rot_mean_deg, 1.0);
+  ASSERT_TRUE(fit.loocv.has_value());
+  EXPECT_LE(fit.loocv->rot_mean_deg, 1.2);
+  EXPECT_LT(RadToDeg(AxisAngle(fit.axes.axes[0].direction, s.truth.axes[0].direction)), 0.5);
+
+  // Counted, the same three poses pull the axis and fill the discrepancy.
+  JointFitOptions keep;
+  keep.outliers.enabled = false;
+  const JointTypeFitResult plain = FitEveryType(s.obs, keep)[static_cast<int>(JointType::k1a)];
+  EXPECT_TRUE(plain.left_out.empty());
+  EXPECT_GT(plain.discrepancy.rot_mean_deg, 2 * fit.discrepancy.rot_mean_deg);
+}
+
+TEST(OutlierTest, LeavesOutAtMostATenthOfThePostures) {
+  Synthetic s = Generate(JointType::k1a, DegToRad(1.0), 0.1, 32);
+  Corrupt(s.obs, {1, 5, 9, 13, 17, 21, 25, 29}, 6);  // 8 of 40
+  JointFitOptions options;
+  options.loocv = false;
+  EXPECT_EQ(FitEveryType(s.obs, options)[0].left_out.size(), 4u);
+  // Fewer than ten postures: a tenth is none.
+  JointObservations few = SelectRows(s.obs, {0, 1, 2, 3, 4, 6, 7, 8, 10});
+  EXPECT_TRUE(FitEveryType(few, options)[0].left_out.empty());
+}
+
+TEST(OutlierTest, OptionsOutsideTheirRangesAreRefused) {
+  std::string why;
+  EXPECT_TRUE(OutlierOptions{}.IsValid(&why));
+  EXPECT_FALSE((OutlierOptions{.factor = 0.5}).IsValid(&why));
+  EXPECT_FALSE((OutlierOptions{.max_fraction = 0.7}).IsValid(&why));
+  EXPECT_NE(why.find("max_fraction"), std::string::npos);
 }
 
 TEST(JointFit, LeavesNothingToFitWithoutObservations) {

@@ -95,6 +95,23 @@ TEST(ModelJson, ADocumentReadBackIsWrittenAgainAsItWas) {
   }
 }
 
+TEST(ModelJson, PosturesLeftOutOfAFitReadBack) {
+  nlohmann::json doc = Fitted().document;
+  doc["joints"][8]["left_out"] = {{{"posture", "p07"},
+                                   {"rot_deg", 24.5},
+                                   {"trans_mm", 1.25},
+                                   {"reason", "rotation 24.5 deg > 4 x median 1.10 deg"}}};
+  doc["joints"][8]["candidates"][0]["left_out"] = 1;
+  const Model m = ModelFromJson(doc).value();
+  const ModelJoint& j = m.joint(*JointFromName(doc["joints"][8]["name"].get<std::string>()));
+  ASSERT_EQ(j.left_out.size(), 1u);
+  EXPECT_EQ(j.left_out[0].posture, "p07");
+  EXPECT_EQ(j.left_out[0].rot_deg, 24.5);
+  EXPECT_EQ(j.candidates[0].left_out, 1);
+  EXPECT_TRUE(JsonNear(doc, ModelJson(m)));
+  EXPECT_EQ(KinematicsOf(m).left_out[Index(j.joint)].size(), 1u);
+}
+
 // Every member of another shape is a clear "model-invalid", never an exception or a crash.
 TEST(ModelJson, ADocumentOfAnotherShapeIsRefusedByName) {
   const nlohmann::json& doc = Fitted().document;
@@ -116,6 +133,17 @@ TEST(ModelJson, ADocumentOfAnotherShapeIsRefusedByName) {
        }},
       {"an axis point of text",
        [](nlohmann::json& d) { d["joints"][8]["axes"][0]["point_mm"] = "here"; }},
+      {"left_out not a list", [](nlohmann::json& d) { d["joints"][8]["left_out"] = "p07"; }},
+      {"a left-out posture without its name",
+       [](nlohmann::json& d) {
+         d["joints"][8]["left_out"] = {{{"rot_deg", 3}}};
+       }},
+      {"a left-out posture's residual of text",
+       [](nlohmann::json& d) {
+         d["joints"][8]["left_out"] = {{{"posture", "p1"}, {"rot_deg", "big"}}};
+       }},
+      {"a candidate's negative left_out",
+       [](nlohmann::json& d) { d["joints"][8]["candidates"][0]["left_out"] = -1; }},
       {"an uncertainty of text",
        [](nlohmann::json& d) { d["joints"][8]["axes"][0]["uncertainty"] = "fine"; }},
       {"an uncertainty of negative resamples",
