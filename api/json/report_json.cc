@@ -48,6 +48,13 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
                       {"max_deg", r.max_deg},
                       {"literature", r.literature}});
   }
+  nlohmann::json left_out = nlohmann::json::array();
+  for (const LeftOutPosture& p : m.left_out) {
+    left_out.push_back({{"posture", p.posture},
+                        {"rot_deg", p.rot_deg},
+                        {"trans_mm", p.trans_mm},
+                        {"reason", p.reason}});
+  }
   nlohmann::json j = {{"name", std::string(NameOf(row.joint))},
                       {"type", std::string(NameOf(m.type()))},
                       {"dof", InfoOf(m.type()).dof},
@@ -55,7 +62,8 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
                       {"meets_limits", m.meets_limits},
                       {"axes", AxesJson(m.axes.axes, row.axes_in_parent, m.uncertainty)},
                       {"candidates", std::move(candidates)},
-                      {"ranges", std::move(ranges)}};
+                      {"ranges", std::move(ranges)},
+                      {"left_out", std::move(left_out)}};
   AddDiscrepancy(j, m.discrepancy, m.loocv);
   return j;
 }
@@ -161,6 +169,8 @@ std::string ReportCsv(const Report& report) {
       const nlohmann::json& u = j["axes"][k]["uncertainty"];
       if (u.is_object()) Rows(out, "axis", fmt::format("{} axis {}", name, k + 1), "", u);
     }
+    for (const auto& p : j["left_out"])
+      Rows(out, "left_out", name, p["posture"].get<std::string>(), p, {"posture"});
   }
   for (const auto& p : r["presets"]) Rows(out, "preset", p["preset"], "", p, {"preset"});
   for (const auto& p : r["postures"])

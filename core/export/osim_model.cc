@@ -309,9 +309,10 @@ class OsimWriter {
     if (left.empty()) return;
     std::string text = fmt::format(" {}: postures left out of the fit:", name);
     for (size_t k = 0; k < left.size(); ++k) {
-      // A posture name is the user's: "--" may not appear inside an XML comment.
+      // A posture name from a pose file is anyone's text: a control character would make the
+      // document invalid XML (pugixml writes a "--" inside a comment as "- -" itself).
       std::string posture = left[k].posture;
-      for (size_t at; (at = posture.find("--")) != std::string::npos;) posture.replace(at, 2, "- ");
+      std::erase_if(posture, [](char c) { return c < 0x20 || c == 0x7f; });
       text += fmt::format(" {} ({}){}", posture, left[k].reason, k + 1 < left.size() ? ";" : " ");
     }
     joints_.append_child(pugi::node_comment).set_value(text.c_str());

@@ -3,7 +3,9 @@
 // optimised together against every bone's measured pose, 1 mm of translational discrepancy
 // weighing as much as 1 degree of rotational discrepancy. Per-joint fits (joint_fit.h) explain
 // one bone relative to its parent; a chain explains a finger's bones in the scanner frame,
-// so its residuals are what a user of the model sees when posing a whole finger.
+// so its residuals are what a user of the model sees when posing a whole finger. Every posture
+// is fitted, those a joint's outlier test left out too: the chains measure how well the model
+// explains the data, wrong poses included (as the MRI-MoCap comparison does).
 #pragma once
 
 #include <string>

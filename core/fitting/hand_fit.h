@@ -6,7 +6,8 @@
 //   options.pinned[Index(Joint::kMCP3)] = JointType::k2oia;
 //   StatusOr<HandFit> fit = FitHand(poses, options, parallel, progress);
 //
-// Limits apply to the weighted-mean discrepancies of a joint over all postures (the paper's
+// Limits apply to the weighted-mean discrepancies of a joint over its postures - all of them
+// but those its outlier test left out (joint_fit.h) - (the paper's
 // complex model has a 3 degree limit and a 17.2 degree worst posture). When no type meets
 // them, the one closest to them (the least max(rot / rot_limit, trans / trans_limit)) is
 // selected and the joint is marked as not meeting them.
@@ -59,7 +60,7 @@ struct HandFitOptions {
 struct Coordinate {
   std::string name;  // "MCP2_flexion"
   MotionRole role;
-  std::array<double, 2> range_deg;  // over the postures and the reference (0)
+  std::array<double, 2> range_deg;  // over the kept postures and the reference (0)
 };
 
 struct JointModel {

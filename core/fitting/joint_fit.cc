@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <utility>
 
@@ -179,8 +180,15 @@ std::vector<double> AnglesFor(const JointObservations& obs, size_t row, JointTyp
   return FitAngles(obs.rows[row].rotation, type, m.rotation.axes, m.rotation.coupling, start, ro);
 }
 
+// Non-finite values (an unconverged fit) count as the largest: they stand out, and they keep
+// nth_element's order strict.
+double Finite(double v) {
+  return std::isfinite(v) ? v : std::numeric_limits<double>::max();
+}
+
 double Median(std::vector<double> v) {
   if (v.empty()) return 0;
+  for (double& x : v) x = Finite(x);
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
@@ -197,7 +205,7 @@ std::vector<std::pair<size_t, std::string>> Outliers(const std::vector<double>& 
   const double thr_t = std::max(o.factor * med_t, o.min_trans_mm);
   std::vector<std::pair<double, size_t>> excess;  // how far over its threshold, row
   for (size_t j = 0; j < rot.size(); ++j) {
-    const double e = std::max(rot[j] / thr_r, trans[j] / thr_t);
+    const double e = std::max(Finite(rot[j]) / thr_r, Finite(trans[j]) / thr_t);
     if (e > 1) excess.push_back({e, j});
   }
   std::sort(excess.rbegin(), excess.rend());
@@ -297,9 +305,9 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   if (kept.empty()) return r;
   const JointObservations inliers = kept.size() == obs.rows.size() ? obs : SelectRows(obs, kept);
   const FittedMotion fit = FitMotion(inliers, type, -1, o.rotation, o.refine_jointly, nullptr);
-  // A left-out posture's angles start from the reference posture's (zero).
-  const std::vector<std::vector<double>> starts(obs.rows.size(),
-                                                std::vector<double>(InfoOf(type).dof, 0.0));
+  // A left-out posture's angles start where the rotation's own projection onto the axes puts
+  // them (an empty start: solver_support.h's InitialAngles), as for any posture.
+  const std::vector<std::vector<double>> starts(obs.rows.size());
   const Residuals res = ResidualsOf(obs, type, fit, kept, starts, o, &r.axes);
   r.cost = fit.rotation.cost;
   r.converged = fit.rotation.converged;
@@ -338,7 +346,7 @@ std::optional<std::vector<LeftOutPosture>> NextOutliers(
   std::vector<double> medians;
   double least = INFINITY;
   for (const JointTypeFitResult& c : candidates) {
-    const bool fitted = c.rot_error_deg.size() == c.postures.size();
+    const bool fitted = !c.postures.empty() && c.rot_error_deg.size() == c.postures.size();
     medians.push_back(fitted ? median_of(c) : INFINITY);
     least = std::min(least, medians.back());
   }

@@ -273,8 +273,12 @@ StatusOr<LeftOutPosture> LeftOutFromJson(const nlohmann::json& p, std::string_vi
     return Invalid(fmt::format("{}: a left-out posture is an object naming its posture", joint));
   LeftOutPosture out;
   out.posture = p["posture"].get<std::string>();
+  if (!p.contains("rot_deg") || !p.contains("trans_mm"))
+    return Invalid(fmt::format("{}: a left-out posture has rot_deg and trans_mm", joint));
   HANDKIN_RETURN_IF_ERROR(ReadNumber(p, "rot_deg", &out.rot_deg, joint));
   HANDKIN_RETURN_IF_ERROR(ReadNumber(p, "trans_mm", &out.trans_mm, joint));
+  if (!(out.rot_deg >= 0 && out.trans_mm >= 0))
+    return Invalid(fmt::format("{}: a left-out posture's residuals are numbers >= 0", joint));
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> reason, ReadString(p, "reason"));
   if (reason) out.reason = *reason;
   return out;

@@ -32,7 +32,8 @@ nlohmann::json AxesJson(const std::vector<JointAxis>& axes, const std::vector<Jo
 
 // A fit request as the API takes it: {"preset": "simple"|"intermediate"|"complex"} or
 // {"rot_limit_deg", "trans_limit_mm"} (default: intermediate), {"joint_types": {"MCP3":
-// "2oia"}} pins, and {"bootstrap_resamples": 0-1000} (default 200; 0: no axis uncertainty).
+// "2oia"}} pins, {"bootstrap_resamples": 0-1000} (default 200; 0: no axis uncertainty) and
+// {"outlier_test": true|false} (default true; joint_fit.h).
 // kInvalidArgument ("fit-options-invalid", "preset-unknown") for anything else. `normalized`, if
 // given, receives the request as stored with its job (preset made explicit), which this function
 // reads back to the same options.

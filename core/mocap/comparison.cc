@@ -33,6 +33,8 @@ Source Residuals(const Model& model) {
     if (!j.fitted || IsPalmJoint(j.joint)) continue;
     for (const auto& [posture, e] : j.posture_errors) {
       if (!std::isfinite(e.rot_deg) || !std::isfinite(e.trans_mm)) continue;
+      // Every posture counts, those a joint's outlier test left out too: a source's wrong
+      // poses are part of its error, and both sources are measured alike.
       s.joints.rot.push_back(e.rot_deg);
       s.joints.trans.push_back(e.trans_mm);
       s.per_joint[j.joint].rot.push_back(e.rot_deg);

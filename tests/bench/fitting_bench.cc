@@ -50,7 +50,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
       "threads\n",
       postures, noise_deg, noise_mm, seeds, pool.concurrency());
 
-  std::vector<double> full_s, no_loocv_s, bootstrap_s, chain_s, loocv_ratio;
+  std::vector<double> full_s, no_loocv_s, no_outlier_s, bootstrap_s, chain_s, loocv_ratio;
+  std::vector<double> left_out;  // (joint, posture) pairs the outlier test left out, per seed
   int axes_judged = 0, axes_in_cone = 0, axes_in_radius = 0;
   Errors hinge, hinge_large, mcp_flexion;
   std::vector<double> centre_fit, centre_score, true_structure;
@@ -71,6 +72,15 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
     start = std::chrono::steady_clock::now();
     (void)FitHand(poses, o, pool, progress).value();
     no_loocv_s.push_back(Seconds(start));
+    o.joint.outliers.enabled = false;
+    start = std::chrono::steady_clock::now();
+    (void)FitHand(poses, o, pool, progress).value();
+    no_outlier_s.push_back(Seconds(start));
+    o.joint.outliers.enabled = true;
+    int pairs = 0;
+    for (const JointModel& m : fit.joints)
+      if (m.fitted) pairs += static_cast<int>(m.selected().left_out.size());
+    left_out.push_back(pairs);
     o.bootstrap.resamples = 200;
     start = std::chrono::steady_clock::now();
     (void)FitHand(poses, o, pool, progress).value();
@@ -127,6 +137,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
   Row("whole hand, 18 joints x 8 types, LOOCV, bootstrap", fmt::format("{:.2f} s", Mean(full_s)),
       "<= 10 s");
   Row("whole hand without LOOCV or bootstrap", fmt::format("{:.2f} s", Mean(no_loocv_s)));
+  Row("the same, outlier test off", fmt::format("{:.2f} s", Mean(no_outlier_s)));
+  Row("(joint, posture) pairs left out, noise only", fmt::format("{:.1f}", Mean(left_out)));
   Row("axis bootstrap, 200 resamples of the selected types",
       fmt::format("{:.2f} s", Mean(bootstrap_s)), "<= 20 s");
   Row("true axes inside their 95 % cone / radius",

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <pugixml.hpp>
 #include <random>
 
 #include "core/geometry/rotation.h"
@@ -240,6 +241,27 @@ TEST(OsimModel, RefusesParallelAxesOpenSimCannotLoad) {
   const auto xml = testing::OsimXmlOf(model, {});
   EXPECT_EQ(xml.status().reason(), "model-degenerate");
   EXPECT_NE(xml.status().message().find("parallel"), std::string::npos);
+}
+
+TEST(OsimModel, NotesThePosturesAFitLeftOutInWellFormedXml) {
+  nlohmann::json model = RandomModel(1);
+  // A pose file's posture name is anyone's text: "--" and control characters included.
+  model["joints"][8]["left_out"] = {{{"posture", "p--7\u0001-"},
+                                     {"rot_deg", 21.5},
+                                     {"trans_mm", 0.5},
+                                     {"reason", "rotation 21.5 deg > 5 x median 0.80 deg (1a)"}}};
+  const std::string xml = Xml(model);
+  pugi::xml_document doc;
+  ASSERT_TRUE(doc.load_string(xml.c_str(), pugi::parse_default | pugi::parse_comments));
+  bool noted = false;
+  for (const pugi::xpath_node& n : doc.select_nodes("//comment()")) {
+    const std::string text = n.node().value();
+    if (text.find("left out") != std::string::npos) {
+      noted = text.find("21.5 deg") != std::string::npos && text.find('\x01') == std::string::npos;
+    }
+  }
+  EXPECT_TRUE(noted) << xml.substr(0, 2000);
+  EXPECT_TRUE(ValidateOsim(xml, nullptr).empty());
 }
 
 TEST(OsimModel, RefusesAModelOfAnotherShape) {

@@ -114,6 +114,21 @@ TEST(Report, CsvCarriesTheSameNumbers) {
   EXPECT_GT(rows, 1000);
 }
 
+TEST(Report, ShowsThePosturesAJointLeftOutWithTheirReasons) {
+  Model m = F().model;
+  m.joints[Index(Joint::kDIP5)].left_out = {
+      {"p03", 12.5, 0.4, "rotation 12.5 deg > 5 x median 0.90 deg (1a)"}};
+  const Report report = BuildReport(m, F().poses);
+  const nlohmann::json dip5 = ReportJson(report)["joints"][Index(Joint::kDIP5)];
+  ASSERT_EQ(dip5["left_out"].size(), 1u);
+  EXPECT_EQ(dip5["left_out"][0]["posture"], "p03");
+  EXPECT_TRUE(ReportJson(report)["joints"][Index(Joint::kDIP4)]["left_out"].empty());
+  EXPECT_NE(ReportCsv(report).find("left_out,DIP5,p03,rot_deg,12.5"), std::string::npos);
+  const std::string html = ReportHtml(report);
+  EXPECT_NE(html.find("title=\"rotation 12.5 deg &gt; 5 x median 0.90 deg (1a)\">p03<"),
+            std::string::npos);
+}
+
 size_t Count(const std::string& text, const std::string& what) {
   size_t n = 0;
   for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
