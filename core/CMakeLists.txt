@@ -85,6 +85,7 @@ add_library(handkin_core STATIC
   fitting/axis_uncertainty.cc
   fitting/axis_conventions.cc
   fitting/hand_fit.cc
+  fitting/type_selection.cc
   fitting/model.cc
   fitting/chain_fit.cc
   fitting/closed_form.cc

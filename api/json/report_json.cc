@@ -48,6 +48,8 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
                       {"max_deg", r.max_deg},
                       {"literature", r.literature}});
   }
+  nlohmann::json indistinguishable = nlohmann::json::array();
+  for (JointType t : m.indistinguishable_from) indistinguishable.push_back(std::string(NameOf(t)));
   nlohmann::json left_out = nlohmann::json::array();
   for (const LeftOutPosture& p : m.left_out) {
     left_out.push_back({{"posture", p.posture},
@@ -63,7 +65,8 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
                       {"axes", AxesJson(m.axes.axes, row.axes_in_parent, m.uncertainty)},
                       {"candidates", std::move(candidates)},
                       {"ranges", std::move(ranges)},
-                      {"left_out", std::move(left_out)}};
+                      {"left_out", std::move(left_out)},
+                      {"indistinguishable_from", indistinguishable}};
   AddDiscrepancy(j, m.discrepancy, m.loocv);
   return j;
 }

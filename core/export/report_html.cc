@@ -46,6 +46,15 @@ std::string LeftOut(const ModelJoint& j) {
   return out;
 }
 
+// "1a (1 DoF), 2cia (1 DoF)": the simpler types the data cannot tell from the selected one.
+std::string Indistinguishable(const ModelJoint& j) {
+  if (j.indistinguishable_from.empty()) return "-";
+  std::string out;
+  for (JointType t : j.indistinguishable_from)
+    out += fmt::format("{}{} ({} DoF)", out.empty() ? "" : ", ", NameOf(t), InfoOf(t).dof);
+  return out;
+}
+
 // "1.2&deg; / 0.4 mm" per axis, joined; "-" when the fit computed none.
 std::string AxesKnownTo(const ModelJoint& j) {
   if (j.uncertainty.empty()) return "-";
@@ -207,9 +216,10 @@ std::string ReportHtml(const Report& r) {
       "table{border-collapse:collapse;margin:1rem 0}td,th{border-bottom:1px solid #ddd;"
       "padding:.15rem .5rem;text-align:right}th:first-child,td:first-child{text-align:left}"
       "h2{margin-top:2rem}</style></head><body>";
-  html += fmt::format("<h1>Model {} of hand {}</h1><p>{} DoF at limits {} deg, {} mm.</p>",
-                      Escape(m.id.value_or("-")), Escape(m.hand.value_or("-")), m.dof,
-                      Num(m.limits.rot_deg, 1), Num(m.limits.trans_mm, 1));
+  html += fmt::format(
+      "<h1>Model {} of hand {}</h1><p>{} DoF at limits {} deg, {} mm; types chosen by {}.</p>",
+      Escape(m.id.value_or("-")), Escape(m.hand.value_or("-")), m.dof, Num(m.limits.rot_deg, 1),
+      Num(m.limits.trans_mm, 1), NameOf(m.selection));
   html += "<h2>Discrepancy per joint and joint type</h2>";
   html += CandidateBars(r, RotMean, "rot_mean_deg", "deg", m.limits.rot_deg);
   html += CandidateBars(r, TransMean, "trans_mean_mm", "mm", m.limits.trans_mm);
@@ -225,7 +235,10 @@ std::string ReportHtml(const Report& r) {
       "<th title='per axis: the 95 % direction cone (deg) and position radius (mm) of a "
       "bootstrap over the postures'>axes known to (95 %)</th>"
       "<th title='postures whose residual was far above the joint&apos;s median: not fitted, "
-      "not counted in the discrepancies'>postures left out</th></tr>";
+      "not counted in the discrepancies'>postures left out</th>"
+      "<th title='simpler types whose cross-validated residuals are not significantly worse: "
+      "the data does not show the selected type&apos;s extra structure'>not distinguishable "
+      "from</th></tr>";
   for (const ReportJoint& row : r.joints) {
     const ModelJoint& j = m.joint(row.joint);
     const JointTypeInfo& type = InfoOf(j.type());
@@ -234,11 +247,11 @@ std::string ReportHtml(const Report& r) {
     };
     html += fmt::format(
         "<tr><td>{}</td><td title=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
-        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
         NameOf(row.joint), type.display_name, type.name, type.dof, Num(j.discrepancy.rot_mean_deg),
         Num(j.discrepancy.rot_max_deg), Num(j.discrepancy.trans_mean_mm),
         Num(j.discrepancy.trans_max_mm), Num(loocv(&Discrepancy::rot_mean_deg)),
-        Num(loocv(&Discrepancy::trans_mean_mm)), AxesKnownTo(j), LeftOut(j));
+        Num(loocv(&Discrepancy::trans_mean_mm)), AxesKnownTo(j), LeftOut(j), Indistinguishable(j));
   }
   html +=
       "</table><h2>Ranges of motion</h2><table><tr><th>coordinate</th><th>min (deg)</th>"

@@ -12,34 +12,15 @@
 namespace handkin {
 namespace {
 
-bool Meets(const Discrepancy& d, const ModelLimits& l) {
-  return d.rot_mean_deg <= l.rot_deg && d.trans_mean_mm <= l.trans_mm;
-}
-
-double Excess(const Discrepancy& d, const ModelLimits& l) {
-  return std::max(d.rot_mean_deg / l.rot_deg, d.trans_mean_mm / l.trans_mm);
-}
-
-void Select(JointModel& m, const ModelLimits& limits, const std::optional<JointType>& pin) {
-  if (pin) {
-    m.type = *pin;
-    m.pinned = true;
-    m.meets_limits = Meets(m.selected().discrepancy, limits);
-    return;
-  }
-  for (const JointTypeFitResult& c : m.candidates) {
-    if (Meets(c.discrepancy, limits)) {
-      m.type = c.type;
-      m.meets_limits = true;
-      return;
-    }
-  }
-  const auto closest =
-      std::min_element(m.candidates.begin(), m.candidates.end(), [&](const auto& a, const auto& b) {
-        return Excess(a.discrepancy, limits) < Excess(b.discrepancy, limits);
-      });
-  m.type = closest->type;
-  m.meets_limits = false;
+void Select(JointModel& m, const ModelLimits& limits, const std::optional<JointType>& pin,
+            Selection rule) {
+  const TypeChoice c =
+      pin ? TypeChoice{*pin, MeetsLimits(m.candidates[static_cast<int>(*pin)].discrepancy, limits)}
+          : ChooseType(m.candidates, rule, limits);
+  m.type = c.type;
+  m.pinned = pin.has_value();
+  m.meets_limits = c.meets_limits;
+  m.indistinguishable_from = IndistinguishableSimplerTypes(m.candidates, m.type);
 }
 
 }  // namespace
@@ -79,6 +60,10 @@ bool HandFitOptions::IsValid(std::string* why) const {
   }
   if (min_postures < 3) {
     *why = "a joint needs at least 3 postures to be fitted";
+    return false;
+  }
+  if (selection == Selection::kLoocv && !joint.loocv) {
+    *why = "selection by loocv needs the cross-validation";
     return false;
   }
   return joint.outliers.IsValid(why) && bootstrap.IsValid(why);
@@ -247,19 +232,21 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     joints = std::move(again);
   }
 
-  SelectTypes(fit, options.limits, options.pinned);
+  SelectTypes(fit, options.limits, options.pinned, options.selection);
   HANDKIN_RETURN_IF_ERROR(BootstrapSelectedTypes(fit, observations, options, parallel, progress));
   return fit;
 }
 
 void SelectTypes(HandFit& fit, const ModelLimits& limits,
-                 const std::array<std::optional<JointType>, kJointCount>& pinned) {
+                 const std::array<std::optional<JointType>, kJointCount>& pinned,
+                 Selection selection) {
   fit.limits = limits;
+  fit.selection = selection;
   fit.dof = 0;
   for (JointModel& m : fit.joints) {
     m.pinned = false;
     if (!m.fitted) continue;
-    Select(m, limits, pinned[Index(m.joint)]);
+    Select(m, limits, pinned[Index(m.joint)], selection);
     fit.dof += InfoOf(m.type).dof;
   }
 }

@@ -23,6 +23,7 @@
 #include "core/fitting/joint_fit.h"
 #include "core/fitting/joint_observations.h"
 #include "core/fitting/pose_set.h"
+#include "core/fitting/type_selection.h"
 #include "core/hand/hand_frame.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/kinematics/motion_role.h"
@@ -32,13 +33,12 @@
 
 namespace handkin {
 
-struct ModelLimits {
-  double rot_deg = 6;
-  double trans_mm = 3;
-};
-
 struct HandFitOptions {
   ModelLimits limits;
+  // How each joint's type is chosen (type_selection.h): the limits, as the paper does, or by
+  // cross-validation or an information criterion (the limits then only say whether it meets
+  // them).
+  Selection selection = Selection::kLimits;
   std::array<std::optional<JointType>, kJointCount> pinned;
   JointFitOptions joint;
   WeightOptions weights;
@@ -70,6 +70,8 @@ struct JointModel {
   bool pinned = false;
   bool meets_limits = false;
   std::vector<JointTypeFitResult> candidates;  // every type, in JointType order
+  // Simpler types the selected one cannot be told apart from (type_selection.h).
+  std::vector<JointType> indistinguishable_from;
   std::vector<std::vector<MotionRole>> roles;  // per candidate, one per coordinate
 
   const JointTypeFitResult& selected() const { return candidates[static_cast<int>(type)]; }
@@ -78,6 +80,7 @@ struct JointModel {
 
 struct HandFit {
   ModelLimits limits;
+  Selection selection = Selection::kLimits;
   HandFrame frame;
   std::array<JointModel, kJointCount> joints;
   std::vector<std::string> postures;  // every posture of the pose set
@@ -92,10 +95,11 @@ struct HandFit {
 StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
                           ParallelFor& parallel, Progress& progress);
 
-// Selects every joint's type again for other limits or pins, from the candidates already
+// Selects every joint's type again for other limits, pins or rule, from the candidates already
 // fitted (no refitting: a model at another preset costs nothing). A newly selected type has
 // no axis uncertainty (FitHand computes it for the types it selects).
 void SelectTypes(HandFit& fit, const ModelLimits& limits,
-                 const std::array<std::optional<JointType>, kJointCount>& pinned = {});
+                 const std::array<std::optional<JointType>, kJointCount>& pinned = {},
+                 Selection selection = Selection::kLimits);
 
 }  // namespace handkin

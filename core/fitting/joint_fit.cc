@@ -266,6 +266,16 @@ Discrepancy DiscrepancyOf(const JointObservations& obs, const std::vector<size_t
 
 // Leave each row of `obs` out in turn: refit (from the full fit) without it, then move the
 // bone as close as the refitted joint allows to the left-out pose.
+// A posture's squared residual in its own confidences, theta^2 / sigma_r^2 + d^2 / sigma^2
+// (theta in radians, d in mm; sigma_r^2 = 1 / w_r, eq. 12): the displacement's sigma is eq.
+// 16's with the rotational error carried over the lever from the joint to the distal
+// centroid, which a modelled displacement inherits (sigma^2 = 1 / w_t + lever^2 / w_r).
+double Score(const JointObservation& row, double lever_mm, double rot_deg, double trans_mm) {
+  const double theta = DegToRad(Finite(rot_deg)), d = Finite(trans_mm);
+  const double var_t = 1 / row.w_t + lever_mm * lever_mm / row.w_r;
+  return row.w_r * theta * theta + d * d / var_t;
+}
+
 Discrepancy CrossValidate(const JointObservations& obs, JointType type, const FittedMotion& full,
                           const JointFitOptions& o) {
   std::vector<double> rot, trans;
@@ -324,6 +334,8 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
     r.left_out.push_back({obs.rows[j].posture, res.rot_deg[j], res.trans_mm[j], given->reason});
   }
   r.discrepancy = DiscrepancyOf(obs, kept, res.rot_deg, res.trans_mm);
+  const double lever = (obs.child_centroid - obs.parent_centroid).norm();
+  for (size_t j : kept) r.chi_square += Score(obs.rows[j], lever, res.rot_deg[j], res.trans_mm[j]);
   if (o.loocv && inliers.rows.size() >= 3) r.loocv = CrossValidate(inliers, type, fit, o);
   return r;
 }

@@ -1,5 +1,8 @@
 #include "core/fitting/model.h"
 
+#include <cmath>
+#include <numeric>
+
 #include "core/geometry/rotation.h"
 
 namespace handkin {
@@ -33,12 +36,14 @@ ModelJoint JointOf(const JointModel& m, const ModelLimits& limits) {
   out.loocv = s.loocv;
   out.uncertainty = s.uncertainty;
   out.left_out = s.left_out;
+  out.indistinguishable_from = m.indistinguishable_from;
   for (const JointTypeFitResult& c : m.candidates) {
-    out.candidates.push_back({c.type,
-                              c.discrepancy.rot_mean_deg <= limits.rot_deg &&
-                                  c.discrepancy.trans_mean_mm <= limits.trans_mm,
-                              c.discrepancy, c.loocv, c.converged,
-                              static_cast<int>(c.left_out.size())});
+    out.candidates.push_back(
+        {c.type,
+         c.discrepancy.rot_mean_deg <= limits.rot_deg &&
+             c.discrepancy.trans_mean_mm <= limits.trans_mm,
+         c.discrepancy, c.loocv, c.converged, static_cast<int>(c.left_out.size()),
+         std::isfinite(Bic(c)) ? std::optional<double>(Bic(c)) : std::nullopt});
   }
   return out;
 }
@@ -78,6 +83,7 @@ Model ModelOf(const HandFit& fit, const PoseSet& poses, const ModelOptions& opti
   m.id = options.id;
   m.hand = options.hand;
   m.limits = fit.limits;
+  m.selection = fit.selection;
   m.dof = fit.dof;
   m.postures = fit.postures;
   m.frame = fit.frame;

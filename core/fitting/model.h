@@ -30,7 +30,8 @@ struct ModelCandidate {
   Discrepancy discrepancy;
   std::optional<Discrepancy> loocv;
   bool converged = false;
-  int left_out = 0;  // postures its outlier test left out (joint_fit.h)
+  int left_out = 0;           // postures its outlier test left out (joint_fit.h)
+  std::optional<double> bic;  // type_selection.h's information criterion
 };
 
 struct PostureError {
@@ -49,9 +50,10 @@ struct ModelJoint {
   std::map<std::string, PostureError> posture_errors;     // per posture
   Discrepancy discrepancy;
   std::optional<Discrepancy> loocv;
-  std::vector<AxisUncertainty> uncertainty;  // one per axis, or none computed
-  std::vector<LeftOutPosture> left_out;      // postures the selected type's fit left out
-  std::vector<ModelCandidate> candidates;    // every type fitted, in JointType order
+  std::vector<AxisUncertainty> uncertainty;       // one per axis, or none computed
+  std::vector<LeftOutPosture> left_out;           // postures the selected type's fit left out
+  std::vector<JointType> indistinguishable_from;  // simpler types the data does not rule out
+  std::vector<ModelCandidate> candidates;         // every type fitted, in JointType order
 
   JointType type() const { return axes.type; }
 };
@@ -77,6 +79,7 @@ struct Model {
   std::optional<std::string> id;    // the fit job's; none from the command line
   std::optional<std::string> hand;  // the fitted hand's; none from the command line
   ModelLimits limits;
+  Selection selection = Selection::kLimits;
   int dof = 0;                        // of the fitted joints' selected types
   std::vector<std::string> postures;  // of the fitted pose set
   HandFrame frame;

@@ -83,8 +83,11 @@ nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
                           {"discrepancy", DiscrepancyJson(c.discrepancy)},
                           {"loocv", OptionalDiscrepancy(c.loocv)},
                           {"converged", c.converged},
-                          {"left_out", c.left_out}});
+                          {"left_out", c.left_out},
+                          {"bic", OrNull(c.bic)}});
   }
+  nlohmann::json indistinguishable = nlohmann::json::array();
+  for (JointType t : m.indistinguishable_from) indistinguishable.push_back(std::string(NameOf(t)));
   nlohmann::json left_out = nlohmann::json::array();
   for (const LeftOutPosture& p : m.left_out) {
     left_out.push_back({{"posture", p.posture},
@@ -105,6 +108,7 @@ nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
             {"loocv", OptionalDiscrepancy(m.loocv)},
             {"posture_errors", errors},
             {"left_out", left_out},
+            {"indistinguishable_from", indistinguishable},
             {"candidates", candidates}});
   return j;
 }
@@ -265,6 +269,11 @@ StatusOr<ModelCandidate> CandidateFromJson(const nlohmann::json& c, std::string_
     if (!n.ok()) return n.status().WithContext(joint);
     out.left_out = static_cast<int>(*n);
   }
+  if (c.contains("bic") && !c["bic"].is_null()) {
+    if (!c["bic"].is_number())
+      return Invalid(fmt::format("{}: a candidate's bic is a number", joint));
+    out.bic = c["bic"].get<double>();
+  }
   return out;
 }
 
@@ -341,6 +350,17 @@ Status FittedJointFromJson(const nlohmann::json& j, ModelJoint& out) {
     for (const auto& p : j["left_out"]) {
       HANDKIN_ASSIGN_OR_RETURN(LeftOutPosture left, LeftOutFromJson(p, name));
       out.left_out.push_back(std::move(left));
+    }
+  }
+  if (j.contains("indistinguishable_from") && !j["indistinguishable_from"].is_null()) {
+    const nlohmann::json& types = j["indistinguishable_from"];
+    if (!types.is_array() || types.size() > kJointTypeCount)
+      return Invalid(fmt::format("{}: indistinguishable_from is a list of joint types", name));
+    for (const auto& t : types) {
+      const auto simpler = t.is_string() ? JointTypeFromName(t.get<std::string>()) : std::nullopt;
+      if (!simpler)
+        return Invalid(fmt::format("{}: indistinguishable_from names joint types", name));
+      out.indistinguishable_from.push_back(*simpler);
     }
   }
   if (j.contains("candidates") && !j["candidates"].is_null()) {
@@ -444,6 +464,7 @@ nlohmann::json ModelJson(const Model& m) {
       {"id", OrNull(m.id)},
       {"hand", OrNull(m.hand)},
       {"limits", {{"rot_deg", m.limits.rot_deg}, {"trans_mm", m.limits.trans_mm}}},
+      {"selection", std::string(NameOf(m.selection))},
       {"dof", m.dof},
       {"postures", m.postures},
       {"frame",
@@ -480,6 +501,13 @@ StatusOr<Model> ModelFromJson(const nlohmann::json& document) {
     if (!l.is_object()) return Invalid("limits is an object");
     HANDKIN_RETURN_IF_ERROR(ReadNumber(l, "rot_deg", &m.limits.rot_deg, "limits"));
     HANDKIN_RETURN_IF_ERROR(ReadNumber(l, "trans_mm", &m.limits.trans_mm, "limits"));
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<std::string> selection,
+                           ReadString(document, "selection"));
+  if (selection) {
+    const auto rule = SelectionFromName(*selection);
+    if (!rule) return Invalid("selection is limits, loocv or bic");
+    m.selection = *rule;
   }
   if (document.contains("dof")) {
     if (!document["dof"].is_number_integer()) return Invalid("dof is an integer");
@@ -555,6 +583,14 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
                                                             "fit-options-invalid"));
     o.bootstrap.resamples = static_cast<int>(n);
     params["bootstrap_resamples"] = o.bootstrap.resamples;
+  }
+  if (body.contains("selection")) {
+    const auto rule = body["selection"].is_string()
+                          ? SelectionFromName(body["selection"].get<std::string>())
+                          : std::nullopt;
+    if (!rule) return invalid("selection must be limits, loocv or bic");
+    o.selection = *rule;
+    params["selection"] = std::string(NameOf(*rule));
   }
   if (body.contains("outlier_test")) {
     // false: every posture counts, as the paper fits (joint_fit.h says what the test does).

@@ -25,6 +25,7 @@ namespace {
 struct FitArgs {
   std::vector<std::string> poses;
   std::string preset;
+  std::string selection = "limits";
   double rot_limit = 0, trans_limit = 0;
   std::vector<std::string> pins;
   bool no_loocv = false, no_chains = false, unweighted = false, keep_outliers = false;
@@ -62,6 +63,11 @@ StatusOr<HandFitOptions> OptionsOf(const FitArgs& a) {
   }
   o.joint.loocv = !a.no_loocv;
   o.joint.outliers.enabled = !a.keep_outliers;
+  const auto rule = SelectionFromName(a.selection);
+  if (!rule) {
+    return InvalidArgumentError("fit-options-invalid", "--selection must be limits, loocv or bic");
+  }
+  o.selection = *rule;
   o.bootstrap.resamples = a.bootstrap;
   o.weights.use_weights = !a.unweighted;
   std::string why;
@@ -121,6 +127,12 @@ void PrintTable(const HandFit& fit, const std::vector<FingerChainFit>& chains) {
                s.loocv ? fmt::format("{:.2f}", s.loocv->rot_mean_deg) : "-",
                s.loocv ? fmt::format("{:.2f}", s.loocv->trans_mean_mm) : "-", ranges,
                m.pinned ? "  (pinned)" : "", m.meets_limits ? "" : "  (over the limits)");
+    if (!m.indistinguishable_from.empty()) {
+      std::string types;
+      for (JointType t : m.indistinguishable_from)
+        types += fmt::format("{}{} ({} DoF)", types.empty() ? "" : ", ", NameOf(t), InfoOf(t).dof);
+      fmt::print("{:<6}   not distinguishable from {}\n", "", types);
+    }
     for (const LeftOutPosture& p : s.left_out)
       fmt::print("{:<6}   left out {}: {}\n", "", p.posture, p.reason);
   }
@@ -200,6 +212,9 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_option("--pin", a->pins, "fix a joint's type, e.g. --pin MCP3=2oia (repeatable)")
       ->allow_extra_args(false);
   cmd->add_flag("--no-loocv", a->no_loocv, "skip the leave-one-out cross-validation");
+  cmd->add_option("--selection", a->selection,
+                  "how each joint's type is chosen: limits (the paper's, default), loocv (the "
+                  "simplest not significantly worse in cross-validation) or bic");
   cmd->add_flag("--keep-outliers", a->keep_outliers,
                 "fit every posture: no posture is left out for a residual far above the "
                 "joint's median");

@@ -1051,6 +1051,8 @@ std::vector<Row> BadInputTable::BadRows() const {
       {.name = "negative bootstrap resamples", .method = "POST", .target = models,
        .body = R"({"bootstrap_resamples": -1})", .status = 400,
        .reason = "fit-options-invalid"},
+      {.name = "an unknown selection rule", .method = "POST", .target = models,
+       .body = R"({"selection": "aic"})", .status = 400, .reason = "fit-options-invalid"},
       {.name = "an outlier test of text", .method = "POST", .target = models,
        .body = R"({"outlier_test": "yes"})", .status = 400, .reason = "fit-options-invalid"},
       {.name = "a source that is a number", .method = "POST", .target = models,

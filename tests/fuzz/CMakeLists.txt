@@ -93,6 +93,7 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/fitting/pose_set.cc
   ${HANDKIN_ROOT}/core/fitting/model.cc
   ${HANDKIN_ROOT}/core/fitting/hand_fit.cc
+  ${HANDKIN_ROOT}/core/fitting/type_selection.cc
   ${HANDKIN_ROOT}/core/fitting/axis_conventions.cc
   ${HANDKIN_ROOT}/core/fitting/joint_observations.cc
   ${HANDKIN_ROOT}/core/fitting/joint_fit.cc

@@ -240,6 +240,8 @@ def json_seeds():
         "fit_bootstrap.json": b'{"preset": "complex", "bootstrap_resamples": 50}',
         "fit_bootstrap_huge.json": b'{"bootstrap_resamples": 18446744073709551615}',
         "fit_outlier_test.json": b'{"preset": "simple", "outlier_test": false}',
+        "fit_selection.json": b'{"selection": "loocv", "preset": "complex"}',
+        "fit_selection_bad.json": b'{"selection": ["bic"]}',
         "fit_outlier_test_text.json": b'{"outlier_test": "off", "bootstrap_resamples": 0}',
         "fit_unknown_joint_not_utf8.json": b'{"joint_types": {"XYZ\xff": "2oia", '
                                            b'"MCP2": "\xc0\xaf"}}',

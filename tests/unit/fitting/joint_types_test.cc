@@ -2,9 +2,11 @@
 // recovered to 1e-6, noisy ones within what the noise allows.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/fitting/joint_fit.h"
+#include "core/fitting/type_selection.h"
 #include "core/geometry/rotation.h"
 #include "core/util/random.h"
 
@@ -241,6 +243,54 @@ TEST(OutlierTest, OptionsOutsideTheirRangesAreRefused) {
   EXPECT_FALSE((OutlierOptions{.factor = 0.5}).IsValid(&why));
   EXPECT_FALSE((OutlierOptions{.max_fraction = 0.7}).IsValid(&why));
   EXPECT_NE(why.find("max_fraction"), std::string::npos);
+}
+
+TEST(TypeSelection, CountsEachTypesStructuralParameters) {
+  EXPECT_EQ(StructuralParameters(JointType::k1a), 4);    // a direction, a point across it
+  EXPECT_EQ(StructuralParameters(JointType::k2cia), 7);  // + an orthogonal axis, a point, c
+  EXPECT_EQ(StructuralParameters(JointType::k2oia), 6);
+  EXPECT_EQ(StructuralParameters(JointType::k2na), 8);
+  EXPECT_EQ(StructuralParameters(JointType::k3oia), 6);  // a frame and a point
+  EXPECT_EQ(StructuralParameters(JointType::k3ona), 9);
+  EXPECT_TRUE(Simpler(JointType::k2cia, JointType::k2oia));  // one coordinate
+  EXPECT_TRUE(Simpler(JointType::k2oia, JointType::k2na));
+  EXPECT_EQ(SelectionFromName("bic"), Selection::kBic);
+  EXPECT_FALSE(SelectionFromName("aic").has_value());
+}
+
+// BIC finds the type that generated the motions, and no richer type is told apart from the
+// true one: its extra coordinates follow only the noise.
+TEST(TypeSelection, BicChoosesTheGeneratingType) {
+  for (const JointType truth : {JointType::k1a, JointType::k2oia, JointType::k2na}) {
+    const Synthetic s = Generate(truth, DegToRad(1.0), 0.1, 400 + static_cast<int>(truth));
+    const std::vector<JointTypeFitResult> all = FitEveryType(s.obs, JointFitOptions{});
+    EXPECT_EQ(ChooseType(all, Selection::kBic, {3, 2}).type, truth) << NameOf(truth);
+    for (JointType t : IndistinguishableSimplerTypes(all, truth))
+      ADD_FAILURE() << NameOf(truth) << " not told from " << NameOf(t);
+    const std::vector<JointType> from3ona = IndistinguishableSimplerTypes(all, JointType::k3ona);
+    EXPECT_NE(std::find(from3ona.begin(), from3ona.end(), truth), from3ona.end()) << NameOf(truth);
+  }
+}
+
+// The loocv rule is the limits rule on the cross-validated discrepancies.
+TEST(TypeSelection, LoocvAppliesTheLimitsToTheCrossValidatedDiscrepancies) {
+  const Synthetic s = Generate(JointType::k2oia, DegToRad(1.0), 0.1, 41);
+  const std::vector<JointTypeFitResult> all = FitEveryType(s.obs, JointFitOptions{});
+  for (const ModelLimits limits : {ModelLimits{1.0, 0.5}, ModelLimits{3, 2}, ModelLimits{40, 40}}) {
+    const JointType chosen = ChooseType(all, Selection::kLoocv, limits).type;
+    for (const JointTypeFitResult& c : all) {
+      const bool meets =
+          c.loocv->rot_mean_deg <= limits.rot_deg && c.loocv->trans_mean_mm <= limits.trans_mm;
+      if (c.type == chosen) break;
+      EXPECT_FALSE(meets) << NameOf(c.type) << " comes first and meets the limits";
+    }
+  }
+  // Without cross-validation: the full-data discrepancies, as the limits rule.
+  JointFitOptions no_cv;
+  no_cv.loocv = false;
+  const std::vector<JointTypeFitResult> plain = FitEveryType(s.obs, no_cv);
+  EXPECT_EQ(ChooseType(plain, Selection::kLoocv, {3, 2}).type,
+            ChooseType(plain, Selection::kLimits, {3, 2}).type);
 }
 
 TEST(JointFit, LeavesNothingToFitWithoutObservations) {

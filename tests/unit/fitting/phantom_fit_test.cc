@@ -2,9 +2,11 @@
 // (about 1.5 degrees and 0.15 mm per pose) and without: axes against the truth and against
 // the closed-form SARA / SCoRE estimates, type selection, LOOCV, roles and signs, finger
 // chains and forward kinematics.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "core/fitting/chain_fit.h"
@@ -78,6 +80,29 @@ TEST(PhantomFit, SelectsThePhantomsTrueStructureAtLimitsNearTheNoise) {
     true_dof += InfoOf(t.axes.type).dof;
   }
   EXPECT_EQ(F().noisy_fit.dof, true_dof);
+}
+
+// Cross-validation and BIC need no limits: on the phantom's 50 noisy postures they find the
+// hand's structure as the limits near the noise do.
+TEST(PhantomFit, SelectionByLoocvOrBicFindsThePhantomsStructure) {
+  for (const Selection rule : {Selection::kLoocv, Selection::kBic}) {
+    HandFit fit = F().noisy_fit;
+    SelectTypes(fit, HandFitOptions::Preset("intermediate")->limits, {}, rule);
+    int true_types = 0;
+    std::string wrong;
+    for (const JointTruth& t : F().truth.joints) {
+      const JointType got = fit.joints[Index(t.joint)].type;
+      if (got == t.axes.type) {
+        ++true_types;
+      } else {
+        wrong += fmt::format(" {} {} (true {})", NameOf(t.joint), NameOf(got), NameOf(t.axes.type));
+      }
+    }
+    std::printf("selection %s: %d of 18 true types, %d DoF;%s\n", std::string(NameOf(rule)).c_str(),
+                true_types, fit.dof, wrong.c_str());
+    EXPECT_GE(true_types, 16) << NameOf(rule) << wrong;
+    EXPECT_EQ(fit.selection, rule);
+  }
 }
 
 TEST(PhantomFit, SimplerPresetsGiveFewerDegreesOfFreedom) {
