@@ -39,6 +39,7 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
   for (const ModelCandidate& c : m.candidates) {
     nlohmann::json candidate = {{"type", std::string(NameOf(c.type))}, {"dof", InfoOf(c.type).dof}};
     AddDiscrepancy(candidate, c.discrepancy, c.loocv);
+    candidate["bic"] = c.bic ? nlohmann::json(*c.bic) : nlohmann::json(nullptr);
     candidates.push_back(std::move(candidate));
   }
   for (const ReportRange& r : row.ranges) {
@@ -48,15 +49,6 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
                       {"max_deg", r.max_deg},
                       {"literature", r.literature}});
   }
-  nlohmann::json indistinguishable = nlohmann::json::array();
-  for (JointType t : m.indistinguishable_from) indistinguishable.push_back(std::string(NameOf(t)));
-  nlohmann::json left_out = nlohmann::json::array();
-  for (const LeftOutPosture& p : m.left_out) {
-    left_out.push_back({{"posture", p.posture},
-                        {"rot_deg", p.rot_deg},
-                        {"trans_mm", p.trans_mm},
-                        {"reason", p.reason}});
-  }
   nlohmann::json j = {{"name", std::string(NameOf(row.joint))},
                       {"type", std::string(NameOf(m.type()))},
                       {"dof", InfoOf(m.type()).dof},
@@ -65,8 +57,8 @@ nlohmann::json JointJson(const Report& report, const ReportJoint& row) {
                       {"axes", AxesJson(m.axes.axes, row.axes_in_parent, m.uncertainty)},
                       {"candidates", std::move(candidates)},
                       {"ranges", std::move(ranges)},
-                      {"left_out", std::move(left_out)},
-                      {"indistinguishable_from", indistinguishable}};
+                      {"left_out", LeftOutJson(m.left_out)},
+                      {"indistinguishable_from", JointTypesJson(m.indistinguishable_from)}};
   AddDiscrepancy(j, m.discrepancy, m.loocv);
   return j;
 }
@@ -151,6 +143,7 @@ nlohmann::json ReportJson(const Report& r) {
       {"hand", OrNull(r.model.hand)},
       {"dof", r.model.dof},
       {"limits", {{"rot_deg", r.model.limits.rot_deg}, {"trans_mm", r.model.limits.trans_mm}}},
+      {"selection", std::string(NameOf(r.model.selection))},
       {"joints", std::move(joints)},
       {"presets", std::move(presets)},
       {"postures", std::move(postures)},

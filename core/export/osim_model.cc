@@ -312,7 +312,8 @@ class OsimWriter {
       // A posture name from a pose file is anyone's text: a control character would make the
       // document invalid XML (pugixml writes a "--" inside a comment as "- -" itself).
       std::string posture = left[k].posture;
-      std::erase_if(posture, [](char c) { return c < 0x20 || c == 0x7f; });
+      std::erase_if(posture,
+                    [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; });
       text += fmt::format(" {} ({}){}", posture, left[k].reason, k + 1 < left.size() ? ";" : " ");
     }
     joints_.append_child(pugi::node_comment).set_value(text.c_str());

@@ -236,8 +236,8 @@ std::string ReportHtml(const Report& r) {
       "bootstrap over the postures'>axes known to (95 %)</th>"
       "<th title='postures whose residual was far above the joint&apos;s median: not fitted, "
       "not counted in the discrepancies'>postures left out</th>"
-      "<th title='simpler types whose cross-validated residuals are not significantly worse: "
-      "the data does not show the selected type&apos;s extra structure'>not distinguishable "
+      "<th title='simpler types whose BIC is within 6 of the selected type&apos;s: the data "
+      "does not show the selected type&apos;s extra structure'>not distinguishable "
       "from</th></tr>";
   for (const ReportJoint& row : r.joints) {
     const ModelJoint& j = m.joint(row.joint);

@@ -62,6 +62,10 @@ bool HandFitOptions::IsValid(std::string* why) const {
     *why = "a joint needs at least 3 postures to be fitted";
     return false;
   }
+  if (selection == Selection::kBic && !weights.use_weights) {
+    *why = "selection by bic needs the poses' confidences (not --unweighted)";
+    return false;
+  }
   if (selection == Selection::kLoocv && !joint.loocv) {
     *why = "selection by loocv needs the cross-validation";
     return false;

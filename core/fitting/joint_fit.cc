@@ -264,18 +264,20 @@ Discrepancy DiscrepancyOf(const JointObservations& obs, const std::vector<size_t
   return d;
 }
 
-// Leave each row of `obs` out in turn: refit (from the full fit) without it, then move the
-// bone as close as the refitted joint allows to the left-out pose.
-// A posture's squared residual in its own confidences, theta^2 / sigma_r^2 + d^2 / sigma^2
-// (theta in radians, d in mm; sigma_r^2 = 1 / w_r, eq. 12): the displacement's sigma is eq.
-// 16's with the rotational error carried over the lever from the joint to the distal
-// centroid, which a modelled displacement inherits (sigma^2 = 1 / w_t + lever^2 / w_r).
+// A posture's residual as -2 ln of its likelihood: eq. 5's sigma_r is the RMS of the whole
+// rotation error (w_r = 1 / sigma_r^2, eq. 12), so each of its three components has variance
+// sigma_r^2 / 3 and the rotational term is 3 w_r theta^2 (theta in radians); the same for the
+// displacement (eq. 16), whose variance also takes the parent's rotational error over the
+// lever between the two centroids, which eq. 8's displacement inherits: 2/3 sigma_rp^2 lever^2
+// per the whole, with sigma_rp^2 taken as half of 1 / w_r (the two bones alike).
 double Score(const JointObservation& row, double lever_mm, double rot_deg, double trans_mm) {
   const double theta = DegToRad(Finite(rot_deg)), d = Finite(trans_mm);
-  const double var_t = 1 / row.w_t + lever_mm * lever_mm / row.w_r;
-  return row.w_r * theta * theta + d * d / var_t;
+  const double var_t = 1 / row.w_t + lever_mm * lever_mm / (3 * row.w_r);
+  return 3 * (row.w_r * theta * theta + d * d / var_t);
 }
 
+// Leave each row of `obs` out in turn: refit (from the full fit) without it, then move the
+// bone as close as the refitted joint allows to the left-out pose.
 Discrepancy CrossValidate(const JointObservations& obs, JointType type, const FittedMotion& full,
                           const JointFitOptions& o) {
   std::vector<double> rot, trans;

@@ -114,10 +114,10 @@ struct JointTypeFitResult {
   std::vector<LeftOutPosture> left_out;     // the postures the outlier test left out
   Discrepancy discrepancy;                  // of the inliers
   std::optional<Discrepancy> loocv;  // each inlier left out in turn: weighted means and maxima
-  // The kept postures' squared residuals in their confidences, summed: theta^2 / sigma_r^2 +
-  // d^2 / (sigma_t^2 + lever^2 sigma_r^2), the lever being the distance between the two bones'
-  // centroids (over which eq. 8's displacement inherits the rotational error). What type
-  // selection by BIC weighs (type_selection.h).
+  // The kept postures' residuals as -2 ln likelihood, summed: 3 theta^2 / sigma_r^2 +
+  // 3 d^2 / (sigma_t^2 + sigma_r^2 lever^2 / 3) (the sigmas of the whole error, eqs. 5-6; the
+  // lever the distance between the two bones' centroids, over which eq. 8's displacement
+  // inherits the parent's rotational error). What type selection by BIC weighs.
   double chi_square = 0;
   double cost = 0;  // eq. 11
   bool converged = false;

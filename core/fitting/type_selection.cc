@@ -45,7 +45,8 @@ double Bic(const JointTypeFitResult& fit) {
   int kept = 0;
   for (size_t j = 0; j < fit.postures.size(); ++j)
     kept += fit.inlier.empty() || fit.inlier[j] ? 1 : 0;
-  if (kept == 0 || !std::isfinite(fit.chi_square)) return INFINITY;
+  if (kept == 0 || fit.inlier.size() != fit.postures.size() || !std::isfinite(fit.chi_square))
+    return INFINITY;  // not fitted
   const double n = 6.0 * kept;
   const double k = StructuralParameters(fit.type) + InfoOf(fit.type).dof * kept;
   return fit.chi_square + k * std::log(n);
@@ -106,13 +107,15 @@ TypeChoice ChooseType(const std::vector<JointTypeFitResult>& candidates, Selecti
 
 std::vector<JointType> IndistinguishableSimplerTypes(
     const std::vector<JointTypeFitResult>& candidates, JointType selected) {
-  // Below 6 the evidence for the richer type is not "strong" (Kass and Raftery 1995).
+  // Within 6 either way the evidence is not "strong" (Kass and Raftery 1995). A simpler type
+  // far below is preferred by the data, not merely not ruled out: not listed.
   constexpr double kStrongEvidence = 6;
   std::vector<JointType> out;
   const double selected_bic = Bic(candidates[static_cast<size_t>(selected)]);
   for (size_t t : BySimplicity(candidates)) {
     if (!Simpler(candidates[t].type, selected)) break;
-    if (Bic(candidates[t]) < selected_bic + kStrongEvidence) out.push_back(candidates[t].type);
+    if (std::abs(Bic(candidates[t]) - selected_bic) < kStrongEvidence)
+      out.push_back(candidates[t].type);
   }
   return out;
 }

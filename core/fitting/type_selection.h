@@ -10,16 +10,17 @@
 //           not the number of coordinates (a left-out posture's angles are fitted to it, so a
 //           three-axis joint follows any rotation). Needs the cross-validation.
 //   bic     The least Bayesian information criterion chi^2 + k ln n, with the residuals in
-//           their own confidences (JointTypeFitResult::chi_square, known variances), n = 6 x
+//           their own confidences (JointTypeFitResult::chi_square: the sigmas taken as the
+//           noise they are, so it needs the weights and sigmas that mean it), n = 6 x
 //           kept postures (three rotational and three translational residuals each) and k the
 //           type's structural parameters (axis directions and points, the coupling) plus one
 //           per coordinate and posture: a coordinate must explain more than noise in every
 //           posture to pay for itself.
 //
 // Simpler means fewer coordinates, then fewer structural parameters (Simpler()). Whatever the
-// rule, a joint lists the simpler types the data does not rule out against the selected one:
-// those whose BIC is less than 6 above it (below "strong" evidence on Kass and Raftery's
-// scale) - e.g. CMC1 2na vs 2ona vs 2oia, MCP1 with one axis or two.
+// rule, a joint lists the simpler types the data does not tell from the selected one: those
+// whose BIC is within 6 of it (below "strong" evidence on Kass and Raftery's scale) - e.g.
+// CMC1 2na vs 2ona vs 2oia, MCP1 with one axis or two.
 #pragma once
 
 #include <optional>
@@ -63,7 +64,7 @@ struct TypeChoice {
 TypeChoice ChooseType(const std::vector<JointTypeFitResult>& candidates, Selection rule,
                       const ModelLimits& limits);
 
-// The types simpler than `selected` whose BIC is less than 6 above its, simplest first.
+// The types simpler than `selected` whose BIC is within 6 of its, simplest first.
 std::vector<JointType> IndistinguishableSimplerTypes(
     const std::vector<JointTypeFitResult>& candidates, JointType selected);
 

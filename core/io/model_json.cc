@@ -54,6 +54,23 @@ nlohmann::json AxesJson(const std::vector<JointAxis>& axes, const std::vector<Jo
   return out;
 }
 
+nlohmann::json LeftOutJson(const std::vector<LeftOutPosture>& left_out) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const LeftOutPosture& p : left_out) {
+    out.push_back({{"posture", p.posture},
+                   {"rot_deg", p.rot_deg},
+                   {"trans_mm", p.trans_mm},
+                   {"reason", p.reason}});
+  }
+  return out;
+}
+
+nlohmann::json JointTypesJson(const std::vector<JointType>& types) {
+  nlohmann::json out = nlohmann::json::array();
+  for (JointType t : types) out.push_back(std::string(NameOf(t)));
+  return out;
+}
+
 namespace {
 
 nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
@@ -86,15 +103,6 @@ nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
                           {"left_out", c.left_out},
                           {"bic", OrNull(c.bic)}});
   }
-  nlohmann::json indistinguishable = nlohmann::json::array();
-  for (JointType t : m.indistinguishable_from) indistinguishable.push_back(std::string(NameOf(t)));
-  nlohmann::json left_out = nlohmann::json::array();
-  for (const LeftOutPosture& p : m.left_out) {
-    left_out.push_back({{"posture", p.posture},
-                        {"rot_deg", p.rot_deg},
-                        {"trans_mm", p.trans_mm},
-                        {"reason", p.reason}});
-  }
   j.update({{"type", std::string(type.name)},
             {"dof", type.dof},
             {"pinned", m.pinned},
@@ -107,8 +115,8 @@ nlohmann::json JointJson(const ModelJoint& m, const Model& model) {
             {"discrepancy", DiscrepancyJson(m.discrepancy)},
             {"loocv", OptionalDiscrepancy(m.loocv)},
             {"posture_errors", errors},
-            {"left_out", left_out},
-            {"indistinguishable_from", indistinguishable},
+            {"left_out", LeftOutJson(m.left_out)},
+            {"indistinguishable_from", JointTypesJson(m.indistinguishable_from)},
             {"candidates", candidates}});
   return j;
 }

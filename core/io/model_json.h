@@ -30,10 +30,16 @@ StatusOr<Model> ModelFromJson(const nlohmann::json& document);
 nlohmann::json AxesJson(const std::vector<JointAxis>& axes, const std::vector<JointAxis>& in_parent,
                         const std::vector<AxisUncertainty>& uncertainty);
 
+// [{posture, rot_deg, trans_mm, reason}]: the postures a joint's fit left out (joint_fit.h).
+nlohmann::json LeftOutJson(const std::vector<LeftOutPosture>& left_out);
+// ["1a", "2cia"]
+nlohmann::json JointTypesJson(const std::vector<JointType>& types);
+
 // A fit request as the API takes it: {"preset": "simple"|"intermediate"|"complex"} or
 // {"rot_limit_deg", "trans_limit_mm"} (default: intermediate), {"joint_types": {"MCP3":
 // "2oia"}} pins, {"bootstrap_resamples": 0-1000} (default 200; 0: no axis uncertainty) and
-// {"outlier_test": true|false} (default true; joint_fit.h).
+// {"outlier_test": true|false} (default true; joint_fit.h) and {"selection": "limits" |
+// "loocv" | "bic"} (default limits; type_selection.h).
 // kInvalidArgument ("fit-options-invalid", "preset-unknown") for anything else. `normalized`, if
 // given, receives the request as stored with its job (preset made explicit), which this function
 // reads back to the same options.

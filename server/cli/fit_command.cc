@@ -214,7 +214,8 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_flag("--no-loocv", a->no_loocv, "skip the leave-one-out cross-validation");
   cmd->add_option("--selection", a->selection,
                   "how each joint's type is chosen: limits (the paper's, default), loocv (the "
-                  "simplest not significantly worse in cross-validation) or bic");
+                  "limits on the cross-validated discrepancies) or bic (no limits; needs the "
+                  "poses' sigmas)");
   cmd->add_flag("--keep-outliers", a->keep_outliers,
                 "fit every posture: no posture is left out for a residual far above the "
                 "joint's median");

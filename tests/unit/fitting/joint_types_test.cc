@@ -67,9 +67,9 @@ Synthetic Generate(JointType type, double noise_r, double noise_t, uint64_t seed
     row.posture = "p" + std::to_string(j);
     row.rotation = MatrixFromRotationVector(noise(noise_r)) * m.rotation;
     row.displacement = m.CentroidDisplacement(s.obs.child_centroid) + noise(noise_t);
-    // Weights as eqs. 12 and 16 give them for the noise (per-component variances).
-    row.w_r = noise_r > 0 ? 3.0 / (noise_r * noise_r) : 1e6;
-    row.w_t = noise_t > 0 ? 3.0 / (noise_t * noise_t) : 1e6 / 3283.0;
+    // Weights as eqs. 12 and 16 give them: 1 / sigma^2 of the whole error.
+    row.w_r = noise_r > 0 ? 1.0 / (noise_r * noise_r) : 1e6;
+    row.w_t = noise_t > 0 ? 1.0 / (noise_t * noise_t) : 1e6 / 3283.0;
     s.obs.rows.push_back(row);
   }
   s.rms_angle = std::sqrt(sum_q2 / kPostures);
@@ -258,8 +258,7 @@ TEST(TypeSelection, CountsEachTypesStructuralParameters) {
   EXPECT_FALSE(SelectionFromName("aic").has_value());
 }
 
-// BIC finds the type that generated the motions, and no richer type is told apart from the
-// true one: its extra coordinates follow only the noise.
+// BIC finds the type that generated the motions, and tells it from every simpler type.
 TEST(TypeSelection, BicChoosesTheGeneratingType) {
   for (const JointType truth : {JointType::k1a, JointType::k2oia, JointType::k2na}) {
     const Synthetic s = Generate(truth, DegToRad(1.0), 0.1, 400 + static_cast<int>(truth));
@@ -267,8 +266,11 @@ TEST(TypeSelection, BicChoosesTheGeneratingType) {
     EXPECT_EQ(ChooseType(all, Selection::kBic, {3, 2}).type, truth) << NameOf(truth);
     for (JointType t : IndistinguishableSimplerTypes(all, truth))
       ADD_FAILURE() << NameOf(truth) << " not told from " << NameOf(t);
-    const std::vector<JointType> from3ona = IndistinguishableSimplerTypes(all, JointType::k3ona);
-    EXPECT_NE(std::find(from3ona.begin(), from3ona.end(), truth), from3ona.end()) << NameOf(truth);
+    // A richer type pays for coordinates that follow only the noise: the data prefers the
+    // truth strongly (more than 6 below), so it is not merely "not told apart".
+    EXPECT_LT(Bic(all[static_cast<size_t>(truth)]) + 6,
+              Bic(all[static_cast<size_t>(JointType::k3ona)]))
+        << NameOf(truth);
   }
 }
 

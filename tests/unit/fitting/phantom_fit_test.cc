@@ -82,8 +82,8 @@ TEST(PhantomFit, SelectsThePhantomsTrueStructureAtLimitsNearTheNoise) {
   EXPECT_EQ(F().noisy_fit.dof, true_dof);
 }
 
-// Cross-validation and BIC need no limits: on the phantom's 50 noisy postures they find the
-// hand's structure as the limits near the noise do.
+// BIC needs no limits, and cross-validation takes the intermediate preset's: on the phantom's
+// 50 noisy postures they find the hand's structure.
 TEST(PhantomFit, SelectionByLoocvOrBicFindsThePhantomsStructure) {
   for (const Selection rule : {Selection::kLoocv, Selection::kBic}) {
     HandFit fit = F().noisy_fit;
