@@ -11,6 +11,7 @@
 
 #include "core/fitting/joint_refinement.h"
 #include "core/geometry/rotation.h"
+#include "core/util/statistics.h"
 
 namespace handkin {
 namespace {
@@ -187,11 +188,8 @@ double Finite(double v) {
 }
 
 double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
   for (double& x : v) x = Finite(x);
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
+  return Percentile(std::move(v), 0.5);
 }
 
 // The rows OutlierOptions leaves out, given every row's residuals, each with its reason.
@@ -228,10 +226,11 @@ struct Residuals {
 };
 
 // Every row's angles and residuals under a motion fitted to the rows `fitted` (row indices of
-// `obs`, in order); the other rows' angles are found with the fitted axes.
+// `obs`, in order); the other rows' angles are found with the fitted axes, started where the
+// rotation's own projection onto the axes puts them (an empty start: solver_support.h's
+// InitialAngles), as for any posture.
 Residuals ResidualsOf(const JointObservations& obs, JointType type, const FittedMotion& m,
-                      const std::vector<size_t>& fitted,
-                      const std::vector<std::vector<double>>& starts, const JointFitOptions& o,
+                      const std::vector<size_t>& fitted, const JointFitOptions& o,
                       JointAxes* axes) {
   *axes = AxesOf(type, m.rotation.axes, m.points, m.rotation.coupling);
   Residuals r;
@@ -239,7 +238,7 @@ Residuals ResidualsOf(const JointObservations& obs, JointType type, const Fitted
   for (size_t k = 0; k < fitted.size(); ++k) r.angles[fitted[k]] = m.rotation.q[k];
   for (size_t j = 0; j < obs.rows.size(); ++j) {
     if (std::find(fitted.begin(), fitted.end(), j) == fitted.end())
-      r.angles[j] = AnglesFor(obs, j, type, m, starts[j], o, o.rotation);
+      r.angles[j] = AnglesFor(obs, j, type, m, {}, o, o.rotation);
     const Errors e = ErrorsOf(*axes, obs.rows[j], r.angles[j], obs.child_centroid);
     r.rot_deg.push_back(e.rot_deg);
     r.trans_mm.push_back(e.trans_mm);
@@ -307,20 +306,18 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   for (const auto& row : obs.rows) r.postures.push_back(row.posture);
   if (obs.rows.empty()) return r;
 
-  const auto left_out = [&](size_t j) {
-    return std::any_of(leave_out.begin(), leave_out.end(),
-                       [&](const LeftOutPosture& p) { return p.posture == obs.rows[j].posture; });
-  };
+  // Per row, the entry of `leave_out` that names its posture, if any.
+  std::vector<const LeftOutPosture*> given(obs.rows.size(), nullptr);
   std::vector<size_t> kept;
-  for (size_t j = 0; j < obs.rows.size(); ++j)
-    if (!left_out(j)) kept.push_back(j);
+  for (size_t j = 0; j < obs.rows.size(); ++j) {
+    for (const LeftOutPosture& p : leave_out)
+      if (p.posture == obs.rows[j].posture) given[j] = &p;
+    if (!given[j]) kept.push_back(j);
+  }
   if (kept.empty()) return r;
   const JointObservations inliers = kept.size() == obs.rows.size() ? obs : SelectRows(obs, kept);
   const FittedMotion fit = FitMotion(inliers, type, -1, o.rotation, o.refine_jointly, nullptr);
-  // A left-out posture's angles start where the rotation's own projection onto the axes puts
-  // them (an empty start: solver_support.h's InitialAngles), as for any posture.
-  const std::vector<std::vector<double>> starts(obs.rows.size());
-  const Residuals res = ResidualsOf(obs, type, fit, kept, starts, o, &r.axes);
+  const Residuals res = ResidualsOf(obs, type, fit, kept, o, &r.axes);
   r.cost = fit.rotation.cost;
   r.converged = fit.rotation.converged;
   r.angles = res.angles;
@@ -328,12 +325,9 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   r.trans_error_mm = res.trans_mm;
   r.inlier.assign(obs.rows.size(), true);
   for (size_t j = 0; j < obs.rows.size(); ++j) {
-    if (!left_out(j)) continue;
+    if (!given[j]) continue;
     r.inlier[j] = false;
-    const auto given = std::find_if(leave_out.begin(), leave_out.end(), [&](const auto& p) {
-      return p.posture == obs.rows[j].posture;
-    });
-    r.left_out.push_back({obs.rows[j].posture, res.rot_deg[j], res.trans_mm[j], given->reason});
+    r.left_out.push_back({obs.rows[j].posture, res.rot_deg[j], res.trans_mm[j], given[j]->reason});
   }
   r.discrepancy = DiscrepancyOf(obs, kept, res.rot_deg, res.trans_mm);
   const double lever = (obs.child_centroid - obs.parent_centroid).norm();

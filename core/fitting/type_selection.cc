@@ -42,9 +42,7 @@ bool Simpler(JointType a, JointType b) {
 }
 
 double Bic(const JointTypeFitResult& fit) {
-  int kept = 0;
-  for (size_t j = 0; j < fit.postures.size(); ++j)
-    kept += fit.inlier.empty() || fit.inlier[j] ? 1 : 0;
+  const double kept = static_cast<double>(InlierRows(fit).size());
   if (kept == 0 || fit.inlier.size() != fit.postures.size() || !std::isfinite(fit.chi_square))
     return INFINITY;  // not fitted
   const double n = 6.0 * kept;
