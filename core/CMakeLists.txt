@@ -96,6 +96,7 @@ add_library(handkin_core STATIC
   export/vtp_writer.cc
   export/bone_mesh.cc
   export/osim_bundle.cc
+  export/hand_figure.cc
   mocap/marker_trajectories.cc
   mocap/segment_poses.cc
   mocap/segment_poses_json.cc

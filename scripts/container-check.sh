@@ -3,13 +3,16 @@
 # here): makes the Debian 12 base images with debootstrap (its root file system kept in
 # ~/.cache/handkin for a week), builds docker/Dockerfile's runtime stage and puts the handkin
 # binary just built into it (the same runtime stage as the full image, without building
-# handkin twice; with --full the whole image as a user builds it, handkin compiled inside:
-# about 30 minutes),
+# handkin twice; with --full the whole image as a user builds it, by docker/compose.yaml's
+# build section through podman-compose, handkin compiled inside: about 30 minutes),
 # checks that it runs as a non-root user, names its commit and prints its size, then runs
 # the service in it with a data volume on a free loopback port: a user made inside, the
 # README's curl flow from the host (hand, uploads, registration, fit, model, .osim), a
 # SIGTERM while the registration runs (exit 0, the job handed back), a start on the same
-# volume (the data and the job still there, the job finished), and removes what it made.
+# volume (the data and the job still there, the job finished). Then docker/compose.yaml
+# itself, run by podman-compose (its network, published port, named volume and health
+# check): up, the first user by `compose run --rm -T handkin user add`, uploads with that
+# user's token, stop (exit 0), up again (the data still there), down. Removes what it made.
 # Usage: scripts/container-check.sh [--full | BINARY]   (root, Debian 12; about 2 minutes)
 set -euo pipefail
 if [ "$(id -u)" -ne 0 ]; then
@@ -23,12 +26,13 @@ given_binary="${1:-}"
 binary="${given_binary:-${HANDKIN_BUILD_DIR:-$root/build}/server/handkin}"
 work="${CONTAINER_CHECK_DIR:-/tmp/handkin-container-check}"
 image=localhost/handkin-check:latest
+project=handkin-compose-check
 name=handkin-check
 volume=handkin-check-data
 say() { printf '   %s\n' "$*"; }
 
 missing=()
-for p in podman runc debootstrap curl python3 python3-yaml binutils; do
+for p in podman podman-compose runc debootstrap curl python3 python3-yaml binutils; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -43,10 +47,9 @@ if ! $full && [ -z "$given_binary" ]; then "$root/scripts/build.sh" handkin; fi
 conf="${TMPDIR:-/tmp}/handkin-containers.conf"
 printf '[containers]\ndefault_ulimits = []\n' >"$conf"
 export CONTAINERS_CONF="$conf"
-pod() {
-  podman --root "$work/storage" --runroot "$work/run" --storage-driver vfs --runtime runc \
-    --cgroup-manager=cgroupfs --events-backend=file "$@"
-}
+pod_args=(--root "$work/storage" --runroot "$work/run" --storage-driver vfs --runtime runc
+  --cgroup-manager=cgroupfs --events-backend=file)
+pod() { podman "${pod_args[@]}" "$@"; }
 cleanup() {
   pod rm -f -t 0 "$name" >/dev/null 2>&1 || true
   pod volume rm -f "$volume" >/dev/null 2>&1 || true
@@ -92,9 +95,13 @@ commit=$(git -C "$root" rev-parse --short=12 HEAD 2>/dev/null || true)
 if $full; then
   echo "== container: the whole image (docker/Dockerfile: handkin built in its build stage)"
   started=$(date +%s)
-  pod build --format docker --network host --build-arg HANDKIN_COMMIT="${commit:-unknown}" \
-    -f "$root/docker/Dockerfile" -t "$image" "$root" >"$work/build.log" 2>&1 ||
-    { tail -30 "$work/build.log"; exit 1; }
+  # As the README builds it: docker/compose.yaml's build section (context, Dockerfile,
+  # HANDKIN_COMMIT), by podman-compose.
+  (cd "$root/docker" && HANDKIN_COMMIT="${commit:-unknown}" podman-compose --no-ansi \
+    -p handkin-compose-build --podman-args "${pod_args[*]}" \
+    --podman-build-args "--format docker --network host" -f compose.yaml build) \
+    >"$work/build.log" 2>&1 || { tail -30 "$work/build.log"; exit 1; }
+  pod tag localhost/handkin:latest "$image"
   say "built in $(( ($(date +%s) - started) / 60 )) min"
 else
   echo "== container: the runtime image (docker/Dockerfile --target runtime) with this binary"
@@ -210,4 +217,66 @@ osim_summary "$work/hand.osim.zip"
 owner=$(pod exec "$name" stat -c %U /data/handkin.db)
 [ "$owner" = handkin ] || { echo "the database belongs to $owner" >&2; exit 1; }
 pod stop -t 60 "$name" >/dev/null 2>>"$work/podman.log"
-echo "== container: built, served, stopped and started again; removed"
+pod rm -f -t 0 "$name" >/dev/null 2>&1
+
+echo "== container: docker/compose.yaml, run by podman-compose"
+# docker/compose.yaml as the README runs it, on its own network with its port published, with
+# two changes: the image just built (compose's build is the --full build above) and a free
+# host port instead of 8080. (A copy, not an override file: podman-compose 1.0 appends an
+# override's lists to the original's, so a port could not be replaced.)
+cport=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+python3 - "$root/docker/compose.yaml" "$work/compose.yaml" "$image" "$cport" <<'PY'
+import sys, yaml
+src, out, image, port = sys.argv[1:]
+c = yaml.safe_load(open(src))
+s = c["services"]["handkin"]
+assert s["ports"] == ["127.0.0.1:8080:8080"], s["ports"]
+del s["build"]
+s["image"] = image
+s["ports"] = ["127.0.0.1:%s:8080" % port]
+yaml.safe_dump(c, open(out, "w"), sort_keys=False)
+PY
+compose_raw() {
+  podman-compose --no-ansi -p "$project" --podman-args "${pod_args[*]}" \
+    -f "$work/compose.yaml" "$@"
+}
+compose() {
+  compose_raw "$@" >>"$work/compose.log" 2>&1 ||
+    { tail -30 "$work/compose.log" >&2; echo "podman-compose $* failed" >&2; exit 1; }
+}
+compose_cleanup() { # the network is the host's (CNI's configuration in /etc/cni/net.d)
+  compose_raw down -v >/dev/null 2>&1 || true
+  pod network rm -f "${project}_default" >/dev/null 2>&1 || true
+  cleanup
+}
+trap compose_cleanup EXIT
+url="http://127.0.0.1:$cport"
+compose up -d --no-build
+for _ in $(seq 1 100); do curl -sf "$url/healthz" >/dev/null 2>&1 && break; sleep 0.2; done
+curl -sf "$url/healthz" >/dev/null || { tail -30 "$work/compose.log" >&2; echo "compose's service does not answer" >&2; exit 1; }
+say "compose up: $url answers /healthz"
+container=$(pod ps --filter "label=io.podman.compose.project=$project" --format '{{.Names}}' | head -1)
+[ -n "$container" ] || { echo "no container of project $project" >&2; exit 1; }
+pod healthcheck run "$container" >/dev/null 2>>"$work/podman.log" ||
+  { echo "compose.yaml's health check fails in $container" >&2; exit 1; }
+say "compose's health check passes in $container"
+# The first user, as the README says: compose run --rm -T handkin user add alice --admin.
+compose_raw run --rm -T handkin user add alice --admin >"$work/compose.token" 2>>"$work/compose.log" ||
+  { tail -30 "$work/compose.log" >&2; echo "compose run user add failed" >&2; exit 1; }
+token=$(grep -E '^[A-Za-z0-9_.~+/=-]{20,}$' "$work/compose.token" | tail -1)
+[ -n "$token" ] || { cat "$work/compose.token" >&2; echo "compose run printed no token" >&2; exit 1; }
+auth="Authorization: Bearer $token"
+hand=$(api POST /v1/hands '{"name": "compose check", "reference_posture": "p00"}' | field "['id']")
+upload_postures "$hand" "$work/phantom"
+say "compose run made user alice; her token made hand $hand with its postures"
+compose stop
+code=$(pod inspect "$container" --format '{{.State.ExitCode}}')
+[ "$code" = 0 ] || { echo "compose stop: exit code $code" >&2; exit 1; }
+compose up -d --no-build
+for _ in $(seq 1 100); do curl -sf "$url/healthz" >/dev/null 2>&1 && break; sleep 0.2; done
+n=$(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()")
+[ "$n" -gt 0 ] || { echo "the hand's postures are gone after compose stop / up" >&2; exit 1; }
+say "compose stop (exit 0) and up again on the named volume: hand $hand still has $n postures"
+compose down -v
+pod network rm -f "${project}_default" >/dev/null 2>>"$work/podman.log"
+echo "== container: built, served, stopped and started again, and run by compose; removed"

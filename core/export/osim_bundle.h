@@ -3,6 +3,7 @@
 //   <name>/<name>.osim          the OpenSim 4 model (osim_model.h)
 //   <name>/Geometry/<BONE>.vtp  each bone's surface from the reference segmentation, in the
 //                               bone's Body frame, metres (OpenSim looks meshes up in Geometry/)
+//   <name>/preview.svg          the hand and its joint axes in two views (hand_figure.h)
 //
 // Masses and inertias come from the same segmentation (mass_properties.h).
 #pragma once

@@ -10,6 +10,7 @@
 //   postures       per posture and bone: measured vs modelled discrepancy of the bone's joint,
 //                  sigma_r, sigma_t, status and flags
 //   repeatability  Table I: sigma_r and sigma_t min/max/mean per bone and over all bones
+//   figure_svg     the hand with its joint axes, like Fig. 9 (filled in by the caller)
 #pragma once
 
 #include <optional>
@@ -63,7 +64,14 @@ struct Report {
   std::vector<ReportPose> postures;  // one per pose, in the order given
   std::vector<Repeatability> repeatability;
   std::optional<Comparison> comparison;  // MRI against motion capture, when asked for
+  std::string hand_name;                 // as the lab named the hand; may be empty
+  // The hand with its axes (core/export/hand_figure.h), made from the reference posture's
+  // label map by whoever has it; empty when it is not at hand (a MoCap model, a deleted map).
+  std::string figure_svg;
 };
+
+// The preset whose limits the model was fitted at ("intermediate"), or nullptr.
+const char* PresetNameOf(const Report& report);
 
 Report BuildReport(Model model, std::vector<PoseRecord> poses);
 

@@ -7,6 +7,7 @@
 #include <map>
 #include <vector>
 
+#include "core/export/hand_figure.h"
 #include "core/geometry/rotation.h"
 #include "core/kinematics/joint_type.h"
 
@@ -66,9 +67,6 @@ std::string AxesKnownTo(const ModelJoint& j) {
   return out;
 }
 
-constexpr const char* kTypeColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
-                                        "#66a61e", "#e6ab02", "#a6761d", "#666666"};
-
 using Measure = double (*)(const Discrepancy&);
 double RotMean(const Discrepancy& d) {
   return d.rot_mean_deg;
@@ -77,45 +75,98 @@ double TransMean(const Discrepancy& d) {
   return d.trans_mean_mm;
 }
 
-// Grouped bars: per joint, one bar per candidate type, for `field`.
+// Grouped bars: per joint, one bar per candidate type, for `field`, on a log scale (the small
+// values that decide the choice stay readable beside the worst candidates), with the selected
+// type's value printed over its joint.
 std::string CandidateBars(const Report& r, Measure measure, const char* field, const char* unit,
                           double limit) {
-  const int w = 900, h = 260, left = 50, bottom = 40;
-  double max = limit;
+  const int w = 900, h = 260, left = 50, bottom = 40, top = 22;
+  double lo = 0.01, hi = limit;
   for (const ReportJoint& j : r.joints)
     for (const ModelCandidate& c : r.model.joint(j.joint).candidates)
-      max = std::max(max, measure(c.discrepancy));
-  max = std::min(max, limit * 4);
+      if (std::isfinite(measure(c.discrepancy))) hi = std::max(hi, measure(c.discrepancy));
+  const double log_lo = std::log10(lo), log_hi = std::ceil(std::log10(hi) + 1e-9);
+  auto y = [&](double v) {
+    const double t =
+        (std::log10(std::clamp(v, lo, std::pow(10.0, log_hi))) - log_lo) / (log_hi - log_lo);
+    return (h - bottom) - t * (h - bottom - top);
+  };
   const double slot = static_cast<double>(w - left - 10) / std::max<size_t>(1, r.joints.size());
   std::string svg = fmt::format(
       "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' role='img'>"
       "<line x1='{}' y1='{}' x2='{}' y2='{}' stroke='#000'/>",
       w, h, left, h - bottom, w - 10, h - bottom);
-  auto y = [&](double v) { return (h - bottom) - (std::min(v, max) / max) * (h - bottom - 10); };
+  for (int e = static_cast<int>(log_lo); e <= static_cast<int>(log_hi); ++e) {
+    const double v = std::pow(10.0, e);
+    svg += fmt::format(
+        "<line x1='{}' y1='{:.1f}' x2='{}' y2='{:.1f}' stroke='#ddd'/>"
+        "<text x='{}' y='{:.1f}' font-size='9' text-anchor='end'>{}</text>",
+        left, y(v), w - 10, y(v), left - 3, y(v) + 3, v);
+  }
   svg += fmt::format(
       "<line x1='{}' y1='{:.1f}' x2='{}' y2='{:.1f}' stroke='#b00' stroke-dasharray='4'/>"
       "<text x='{}' y='{:.1f}' font-size='10' fill='#b00'>limit {} {}</text>",
       left, y(limit), w - 10, y(limit), w - 90, y(limit) - 3, limit, unit);
   for (size_t i = 0; i < r.joints.size(); ++i) {
     const Joint joint = r.joints[i].joint;
-    const auto& cands = r.model.joint(joint).candidates;
+    const ModelJoint& mj = r.model.joint(joint);
+    const auto& cands = mj.candidates;
     const double bw = slot / (cands.size() + 1);
     for (size_t k = 0; k < cands.size(); ++k) {
       const double v = measure(cands[k].discrepancy);
       const double x = left + i * slot + k * bw;
       svg += fmt::format(
-          "<rect x='{:.1f}' y='{:.1f}' width='{:.1f}' height='{:.1f}' fill='{}'>"
-          "<title>{} {}: {:.2f} {}</title></rect>",
-          x, y(v), bw * 0.9, (h - bottom) - y(v), kTypeColours[k % 8], NameOf(joint),
-          NameOf(cands[k].type), v, unit);
+          "<rect x='{:.1f}' y='{:.1f}' width='{:.1f}' height='{:.1f}' fill='{}'{}>"
+          "<title>{} {}: {:.3f} {}</title></rect>",
+          x, y(v), bw * 0.9, (h - bottom) - y(v), JointTypeColour(cands[k].type),
+          cands[k].type == mj.type() ? " stroke='#000'" : "", NameOf(joint), NameOf(cands[k].type),
+          v, unit);
     }
     svg += fmt::format(
-        "<text x='{:.1f}' y='{}' font-size='9' transform='rotate(45 {:.1f} {})'>"
-        "{}</text>",
-        left + i * slot, h - bottom + 12, left + i * slot, h - bottom + 12, NameOf(joint));
+        "<text x='{:.1f}' y='{}' font-size='8' text-anchor='middle'>{}</text>"
+        "<text x='{:.1f}' y='{}' font-size='9' transform='rotate(45 {:.1f} {})'>{}</text>",
+        left + (i + 0.5) * slot, top - 6, Num(measure(mj.discrepancy)), left + i * slot,
+        h - bottom + 12, left + i * slot, h - bottom + 12, NameOf(joint));
   }
-  svg += fmt::format("<text x='4' y='12' font-size='11'>{} ({})</text></svg>", field, unit);
+  svg += fmt::format(
+      "<text x='4' y='12' font-size='11'>{} ({}, log scale; the selected type's value over "
+      "each joint, its bar outlined)</text></svg>",
+      field, unit);
   return svg;
+}
+
+// Every candidate of every joint side by side: mean discrepancies (rotation / translation),
+// with LOOCV and BIC as tooltips; the selected type bold, a type meeting the limits marked.
+std::string CandidateTable(const Report& r) {
+  std::string html = "<table><tr><th>joint</th>";
+  for (const JointTypeInfo* t : AllJointTypes())
+    html += fmt::format("<th title=\"{}\">{} ({} DoF)</th>", t->display_name, t->name, t->dof);
+  html += "</tr>";
+  for (const ReportJoint& row : r.joints) {
+    const ModelJoint& j = r.model.joint(row.joint);
+    html += fmt::format("<tr><td>{}</td>", NameOf(row.joint));
+    for (const JointTypeInfo* t : AllJointTypes()) {
+      const auto c = std::find_if(j.candidates.begin(), j.candidates.end(),
+                                  [t](const ModelCandidate& m) { return m.type == t->type; });
+      if (c == j.candidates.end()) {
+        html += "<td>-</td>";
+        continue;
+      }
+      std::string tip = c->meets_limits ? "meets the limits" : "over the limits";
+      if (c->loocv)
+        tip += fmt::format("; LOOCV {} deg / {} mm", Num(c->loocv->rot_mean_deg),
+                           Num(c->loocv->trans_mean_mm));
+      if (c->bic) tip += fmt::format("; BIC {}", Num(*c->bic, 1));
+      if (c->left_out > 0) tip += fmt::format("; {} postures left out", c->left_out);
+      const std::string cell =
+          fmt::format("{}{} / {}", c->meets_limits ? "&#10003; " : "",
+                      Num(c->discrepancy.rot_mean_deg), Num(c->discrepancy.trans_mean_mm));
+      html += c->type == j.type() ? fmt::format("<td title='{}'><b>{}</b></td>", Escape(tip), cell)
+                                  : fmt::format("<td title='{}'>{}</td>", Escape(tip), cell);
+    }
+    html += "</tr>";
+  }
+  return html + "</table>";
 }
 
 // Each pose: the modelled discrepancy (x: rotation, y: translation), like Fig. 10.
@@ -210,26 +261,36 @@ std::string SigmaHistogram(const std::vector<PoseRecord>& poses) {
 
 std::string ReportHtml(const Report& r) {
   const Model& m = r.model;
-  std::string html =
-      "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>handkin report</title>"
-      "<style>body{font-family:system-ui,sans-serif;margin:2rem;color:#222}"
-      "table{border-collapse:collapse;margin:1rem 0}td,th{border-bottom:1px solid #ddd;"
-      "padding:.15rem .5rem;text-align:right}th:first-child,td:first-child{text-align:left}"
-      "h2{margin-top:2rem}</style></head><body>";
+  const char* preset = PresetNameOf(r);
+  const std::string hand = r.hand_name.empty() ? m.hand.value_or("-") : r.hand_name;
+  std::string html = fmt::format(
+      "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>handkin: hand {}, "
+      "model {}, {} DoF</title>"
+      "<style>body{{font-family:system-ui,sans-serif;margin:2rem;color:#222}}"
+      "table{{border-collapse:collapse;margin:1rem 0}}td,th{{border-bottom:1px solid #ddd;"
+      "padding:.15rem .5rem;text-align:right}}th:first-child,td:first-child{{text-align:left}}"
+      "h2{{margin-top:2rem}}figure{{margin:1rem 0}}</style></head><body>",
+      Escape(hand), Escape(m.id.value_or("-")), m.dof);
   html += fmt::format(
-      "<h1>Model {} of hand {}</h1><p>{} DoF at limits {} deg, {} mm; types chosen by {}.</p>",
-      Escape(m.id.value_or("-")), Escape(m.hand.value_or("-")), m.dof, Num(m.limits.rot_deg, 1),
-      Num(m.limits.trans_mm, 1), NameOf(m.selection));
+      "<h1>Hand {}: model {}</h1><p>{} DoF, {} at {} deg, {} mm; types chosen by {}.</p>",
+      Escape(hand), Escape(m.id.value_or("-")), m.dof,
+      preset ? fmt::format("the {} preset's limits", preset) : std::string("limits"),
+      Num(m.limits.rot_deg, 1), Num(m.limits.trans_mm, 1), NameOf(m.selection));
+  if (!r.figure_svg.empty()) html += "<figure>" + r.figure_svg + "</figure>";
   html += "<h2>Discrepancy per joint and joint type</h2>";
   html += CandidateBars(r, RotMean, "rot_mean_deg", "deg", m.limits.rot_deg);
   html += CandidateBars(r, TransMean, "trans_mean_mm", "mm", m.limits.trans_mm);
   html += "<p>";
-  for (int k = 0; k < kJointTypeCount; ++k) {
-    html += fmt::format("<span style='color:{}'>&#9632;</span> {} ", kTypeColours[k % 8],
-                        NameOf(static_cast<JointType>(k)));
-  }
+  for (const JointTypeInfo* t : AllJointTypes())
+    html +=
+        fmt::format("<span style='color:{}'>&#9632;</span> {} ", JointTypeColour(t->type), t->name);
   html +=
-      "</p><h2>Joints</h2><table><tr><th>joint</th><th>type</th><th>DoF</th>"
+      "</p><h2>Every joint type side by side</h2>"
+      "<p>Mean discrepancy, rotation (deg) / translation (mm), of each type fitted to each "
+      "joint; the selected type in bold, &#10003; where a type meets the limits.</p>";
+  html += CandidateTable(r);
+  html +=
+      "<h2>Joints</h2><table><tr><th>joint</th><th>type</th><th>DoF</th>"
       "<th>rot. mean</th><th>rot. max</th><th>trans. mean</th><th>trans. max</th>"
       "<th>LOOCV rot.</th><th>LOOCV trans.</th>"
       "<th title='per axis: the 95 % direction cone (deg) and position radius (mm) of a "

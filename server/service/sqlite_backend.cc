@@ -12,6 +12,7 @@
 
 #include "api/json/record_json.h"
 #include "api/requests.h"
+#include "core/export/hand_figure.h"
 #include "core/export/osim_bundle.h"
 #include "core/export/report.h"
 #include "core/hand/label_table.h"
@@ -889,6 +890,15 @@ StatusOr<Report> SqliteBackend::GetReport(const api::Principal& who, const std::
     poses.push_back(std::move(*pose));
   }
   Report report = BuildReport(*m, std::move(poses));
+  if (const StatusOr<Hand> hand = HandStore(*db).Visible(m->hand.value_or(""), ViewerOf(who));
+      hand.ok())
+    report.hand_name = hand->name;
+  // The picture is a convenience of the page: a model whose label map is gone (or MoCap's)
+  // is reported without it.
+  if (StatusOr<std::string> figure = FigureOf(*db, model, *m); figure.ok())
+    report.figure_svg = std::move(*figure);
+  else if (figure.status().reason() != "reference-posture-missing")
+    spdlog::warn("report of model {}: no figure: {}", model, figure.status().ToString());
   if (mocap_model) {
     HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> other,
                              VisibleModel(who, *mocap_model));
@@ -928,7 +938,76 @@ StatusOr<std::string> ReferencePostureOf(Database& db, const Model& model) {
                                  "the model's reference posture is not known");
 }
 
+// The reference posture's stored label map, and how to read it as it was uploaded.
+struct ReferenceLabelMap {
+  std::string posture;
+  std::string sha256;
+  LabelReadOptions read;
+};
+
+// `limits`: the server's upload limits (a stored file came from a client).
+StatusOr<ReferenceLabelMap> ReferenceLabelMapOf(Database& db, const Model& model,
+                                                const VolumeLimits& limits) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::string reference, ReferencePostureOf(db, model));
+  const StatusOr<Posture> posture = PostureStore(db).Get(model.hand.value_or(""), reference);
+  if (!posture.ok() || !posture->labels) {
+    return FailedPreconditionError(
+        "reference-posture-missing",
+        fmt::format("the reference posture {} has no label map any more", reference));
+  }
+  ReferenceLabelMap out{reference, posture->labels->sha256, {}};
+  out.read.require_all_bones = false;
+  out.read.limits = limits;
+  if (posture->label_mapping) {
+    HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*posture->label_mapping));
+    out.read.Use(spec);
+  }
+  return out;
+}
+
+// Writes `bytes` to `path` through a temporary file beside it: a reader never sees half a
+// file, and two requests racing each write their own.
+Status WriteAtomically(const std::string& path, const std::string& bytes) {
+  const std::string temp = fmt::format("{}.{}.tmp", path, NewId());
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!out.flush())
+      return InternalError("cannot write " + std::filesystem::path(path).filename().string());
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::filesystem::remove(temp, ec);
+    return InternalError(fmt::format(
+        "cannot store {}: {}", std::filesystem::path(path).filename().string(), ec.message()));
+  }
+  return Status::Ok();
+}
+
 }  // namespace
+
+StatusOr<std::string> SqliteBackend::FigureOf(Database& db, const std::string& model_id,
+                                              const Model& model) {
+  if (model.source.value_or("mri") == "mocap")
+    return FailedPreconditionError("reference-posture-missing", "a MoCap model has no label map");
+  HANDKIN_ASSIGN_OR_RETURN(const ReferenceLabelMap map,
+                           ReferenceLabelMapOf(db, model, UploadLimits()));
+  // Kept per model and reference label map, as the bundle is.
+  const std::string path =
+      fmt::format("{}/exports/{}-{}.figure.svg", data_dir_, model_id, map.sha256.substr(0, 16));
+  if (std::ifstream in(path, std::ios::binary); in) {
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
+                           ReadLabelVolume(FilePath(map.sha256), map.read));
+  HANDKIN_ASSIGN_OR_RETURN(std::string svg, HandFigureSvg(labels, KinematicsOf(model)));
+  std::error_code ec;
+  std::filesystem::create_directories(data_dir_ + "/exports", ec);
+  if (Status kept = WriteAtomically(path, svg); !kept.ok())
+    spdlog::warn("figure of model {} not kept: {}", model_id, kept.ToString());
+  return svg;
+}
 
 StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
                                                     const std::string& model_id) {
@@ -941,27 +1020,16 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
         "masses; export the hand's MRI model");
   }
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  HANDKIN_ASSIGN_OR_RETURN(const std::string reference, ReferencePostureOf(*db, model));
-  const StatusOr<Posture> posture = PostureStore(*db).Get(model.hand.value_or(""), reference);
-  if (!posture.ok() || !posture->labels) {
-    return FailedPreconditionError(
-        "reference-posture-missing",
-        fmt::format("the reference posture {} has no label map any more", reference));
-  }
-  LabelReadOptions read;
-  read.require_all_bones = false;
-  read.limits = UploadLimits();  // a stored file came from a client
-  if (posture->label_mapping) {
-    HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*posture->label_mapping));
-    read.Use(spec);
-  }
-  const std::string labels_sha256 = posture->labels->sha256;
+  HANDKIN_ASSIGN_OR_RETURN(const ReferenceLabelMap map,
+                           ReferenceLabelMapOf(*db, model, UploadLimits()));
+  const std::string& reference = map.posture;
+  const std::string& labels_sha256 = map.sha256;
   // Kept per model and reference label map: a label map uploaded again makes a new bundle.
   const std::string path =
       fmt::format("{}/exports/{}-{}.osim.zip", data_dir_, model_id, labels_sha256.substr(0, 16));
   if (std::filesystem::exists(path)) return path;
   HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
-                           ReadLabelVolume(FilePath(labels_sha256), read));
+                           ReadLabelVolume(FilePath(labels_sha256), map.read));
   OsimBundleOptions options;
   options.name = "handkin_" + model_id;
   options.credits = fmt::format("handkin model {} of hand {}, reference posture {}", model_id,

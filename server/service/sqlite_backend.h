@@ -105,6 +105,9 @@ class SqliteBackend : public api::Backend {
   StatusOr<Job> CancelJob(const api::Principal& who, const std::string& job) override;
 
  private:
+  // The report's picture of the hand (core/export/hand_figure.h), from the model's reference
+  // label map; made once per model and map and kept under exports/.
+  StatusOr<std::string> FigureOf(Database& db, const std::string& model_id, const Model& model);
   SqliteBackend(std::string data_dir, BackendOptions options)
       : data_dir_(std::move(data_dir)), options_(options) {}
   // An uploaded volume, read and checked as the pipeline will read it; not yet stored.

@@ -182,6 +182,17 @@ TEST_F(Service, UploadRegisterFitDownload) {
       server_->Request("GET", "/v1/models/" + model_id + "/report?format=html", alice_);
   EXPECT_EQ(html.headers.at("content-type"), "text/html; charset=utf-8");
   EXPECT_NE(html.body.find("<svg"), std::string::npos);
+  // The picture of the hand from the reference label map: the four bones in two views, made
+  // once and kept beside the bundles.
+  EXPECT_NE(html.body.find("<figure><svg"), std::string::npos);
+  EXPECT_NE(html.body.find("<title>PD3</title>"), std::string::npos);
+  EXPECT_EQ(html.body.find("<title>PP2</title>"), std::string::npos);
+  bool kept = false;
+  for (const auto& e : std::filesystem::directory_iterator(data_ + "/exports"))
+    kept = kept || e.path().string().find(".figure.svg") != std::string::npos;
+  EXPECT_TRUE(kept);
+  EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/report?format=html", alice_).body,
+            html.body);
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/report?format=xml", alice_).status,
             400);
   // The .osim bundle: a zip with the model, which passes the structural checks, and a mesh

@@ -65,7 +65,8 @@ handkin_test(core_export_test unit
   export/mass_properties_test.cc
   export/report_test.cc
   export/osim_model_test.cc
-  export/osim_bundle_test.cc)
+  export/osim_bundle_test.cc
+  export/hand_figure_test.cc)
 find_package(PNG REQUIRED)  # reading back the report's headless-Chromium screenshot
 target_link_libraries(core_export_test PRIVATE handkin_api pugixml::pugixml PNG::PNG)
 

@@ -138,6 +138,19 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
   const auto problems = testing::ValidateOsim(xml, &files);
   EXPECT_TRUE(problems.empty()) << ::testing::PrintToString(problems);
 
+  // The picture of the hand with its axes: every bone in both views, every axis of the
+  // model's joints in both.
+  ASSERT_TRUE(entries.count("phantom_hand/preview.svg"));
+  pugi::xml_document preview;
+  ASSERT_TRUE(preview.load_string(entries.at("phantom_hand/preview.svg").c_str()));
+  size_t bone_paths = 0, axis_lines = 0, axes = 0;
+  for (pugi::xml_node n : preview.child("svg").children("path")) bone_paths += !!n.child("title");
+  for (pugi::xml_node n : preview.child("svg").children("line")) axis_lines += !!n.child("title");
+  const ModelKinematics kinematics = testing::KinematicsFromJson(model).value();
+  for (const JointInfo& j : AllJoints()) axes += kinematics.axes[Index(j.joint)].axes.size();
+  EXPECT_EQ(bone_paths, 2u * kBoneCount);
+  EXPECT_EQ(axis_lines, 2 * axes);
+
   // Each mesh lies in its bone's frame (origin at the model's centroid, the default frame's
   // axes): the enclosed solid's centroid where the segmentation's is, its volume the
   // segmented volume, in metres.

@@ -9,6 +9,7 @@
 
 #include <cstdlib>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <vector>
 
@@ -151,6 +152,51 @@ TEST(Report, HtmlIsOneSelfContainedPageWithPlotsAndTables) {
     EXPECT_NE(html.find(std::string(j.name)), std::string::npos) << j.name;
   // One scatter point per pose with a modelled discrepancy.
   EXPECT_EQ(Count(html, "<circle"), 20u * 18u);
+}
+
+// The title names the hand, the model, its preset and DoF; the hand's figure, when given,
+// opens the page; every candidate type of every joint is in one table beside the others.
+TEST(Report, TitleFigureAndEveryTypeSideBySide) {
+  Report r = BuildReport(F().model, F().poses);
+  r.hand_name = "subject 7 <right>";
+  r.figure_svg = "<svg xmlns='http://www.w3.org/2000/svg'><title>hand</title></svg>";
+  const std::string html = ReportHtml(r);
+  EXPECT_NE(html.find("<title>handkin: hand subject 7 &lt;right&gt;, model m, " +
+                      std::to_string(r.model.dof) + " DoF</title>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<h1>Hand subject 7 &lt;right&gt;: model m</h1>"), std::string::npos);
+  EXPECT_NE(html.find("the intermediate preset's limits"), std::string::npos);
+  EXPECT_NE(html.find("<figure>" + r.figure_svg + "</figure>"), std::string::npos);
+  EXPECT_LT(html.find("<figure>"), html.find("<h2>"));
+  // The side-by-side table: a header per type with its DoF, a row per joint, a cell per type,
+  // the selected one bold.
+  const size_t table = html.find("<h2>Every joint type side by side</h2>");
+  ASSERT_NE(table, std::string::npos);
+  const std::string part = html.substr(table, html.find("</table>", table) - table);
+  EXPECT_NE(part.find("2oia (2 DoF)"), std::string::npos);
+  EXPECT_NE(part.find("3ona (3 DoF)"), std::string::npos);
+  EXPECT_EQ(Count(part, "<tr>"), 1 + r.joints.size());
+  EXPECT_EQ(Count(part, "<b>"), r.joints.size());
+  EXPECT_EQ(Count(part, "<td"), r.joints.size() * (1 + kJointTypeCount));
+}
+
+// The bars are on a log scale: the selected types' small discrepancies, which decide the
+// choice, are bars one can see beside candidates many times worse (on a linear scale to 4x
+// the limit a 0.3 deg bar was 2.5 px), and their values are printed.
+TEST(Report, SmallDiscrepanciesAreReadableInTheBarCharts) {
+  const Report r = BuildReport(F().model, F().poses);
+  const std::string html = ReportHtml(r);
+  const std::regex selected("<rect [^>]*height='([0-9.]+)' fill='#[0-9a-f]+' stroke='#000'>");
+  size_t bars = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), selected);
+       it != std::sregex_iterator(); ++it, ++bars)
+    EXPECT_GT(std::stod((*it)[1]), 20.0) << (*it)[0];
+  EXPECT_EQ(bars, 2 * r.joints.size());  // rotation and translation charts
+  EXPECT_NE(html.find("log scale"), std::string::npos);
+  for (const ReportJoint& j : r.joints) {
+    const double rot = r.model.joint(j.joint).discrepancy.rot_mean_deg;
+    EXPECT_NE(html.find(fmt::format(">{:.2f}</text>", rot)), std::string::npos) << NameOf(j.joint);
+  }
 }
 
 // Every number of the JSON report is in the CSV, in the same place and to the digit.

@@ -1,0 +1,362 @@
+#include "core/export/hand_figure.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <boost/geometry/algorithms/simplify.hpp>
+#include <boost/geometry/geometries/linestring.hpp>
+#include <boost/geometry/geometries/point_xy.hpp>
+#include <boost/geometry/strategies/strategies.hpp>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace handkin {
+namespace {
+
+namespace bg = boost::geometry;
+using Point2 = bg::model::d2::point_xy<double>;
+using Line2 = bg::model::linestring<Point2>;
+
+constexpr double kRadPerDeg = 3.14159265358979323846 / 180;
+constexpr const char* kTypeColours[kJointTypeCount] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
+                                                       "#66a61e", "#e6ab02", "#a6761d", "#666666"};
+
+// A view: screen right, screen up, and toward the viewer, orthonormal, scanner frame.
+struct View {
+  const char* name;
+  Eigen::Vector3d right, up, toward;
+  Eigen::Vector2d Project(const Eigen::Vector3d& p) const { return {right.dot(p), up.dot(p)}; }
+};
+
+std::array<View, 2> ViewsOf(const HandFrame& frame) {
+  const Eigen::Vector3d up = frame.distal.normalized();
+  auto view = [&up](const char* name, const Eigen::Vector3d& toward_guess) {
+    const Eigen::Vector3d toward = (toward_guess - toward_guess.dot(up) * up).normalized();
+    return View{name, up.cross(toward), up, toward};
+  };
+  // The back of the hand faces the viewer; then the thumb's side does.
+  return {view("back of the hand", -frame.palmar), view("thumb side", frame.radial)};
+}
+
+// A bone's projected voxels on a raster of `pixel` mm, closed by one pixel, and its outline
+// traced along the pixel edges (inside on the left) and simplified: closed rings in mm.
+class Outline {
+ public:
+  Outline(const std::vector<Eigen::Vector2d>& points, double pixel) : pixel_(pixel) {
+    Eigen::Vector2d lo = points[0], hi = points[0];
+    for (const Eigen::Vector2d& p : points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    origin_ = lo - Eigen::Vector2d::Constant(3 * pixel);  // room for the closing
+    w_ = static_cast<int>((hi.x() - origin_.x()) / pixel) + 4;
+    h_ = static_cast<int>((hi.y() - origin_.y()) / pixel) + 4;
+    std::vector<uint8_t> raw(static_cast<size_t>(w_) * h_, 0);
+    for (const Eigen::Vector2d& p : points) {
+      const int x = static_cast<int>((p.x() - origin_.x()) / pixel);
+      const int y = static_cast<int>((p.y() - origin_.y()) / pixel);
+      raw[Index(x, y)] = 1;
+    }
+    // A voxel coarser than the raster in the view's plane leaves holes between the projected
+    // centres: a 3 x 3 dilation then erosion closes them without growing the outline.
+    inside_ = Morph(Morph(raw, true), false);
+  }
+
+  std::vector<std::vector<Eigen::Vector2d>> Rings() const {
+    // Directed edges between lattice vertices (x, y), inside on the left; at most two leave
+    // a vertex (where two pixels touch at a corner).
+    const int vw = w_ + 1;
+    std::vector<std::array<int, 2>> out(static_cast<size_t>(vw) * (h_ + 1), {-1, -1});
+    auto add = [&](int x0, int y0, int x1, int y1) {
+      auto& slots = out[static_cast<size_t>(y0) * vw + x0];
+      (slots[0] < 0 ? slots[0] : slots[1]) = y1 * vw + x1;
+    };
+    for (int y = 0; y < h_; ++y) {
+      for (int x = 0; x < w_; ++x) {
+        if (!In(x, y)) continue;
+        if (!In(x, y - 1)) add(x, y, x + 1, y);
+        if (!In(x + 1, y)) add(x + 1, y, x + 1, y + 1);
+        if (!In(x, y + 1)) add(x + 1, y + 1, x, y + 1);
+        if (!In(x - 1, y)) add(x, y + 1, x, y);
+      }
+    }
+    std::vector<std::vector<Eigen::Vector2d>> rings;
+    for (size_t start = 0; start < out.size(); ++start) {
+      while (out[start][0] >= 0) {
+        Line2 line;
+        int v = static_cast<int>(start);
+        do {
+          line.push_back(Point2(origin_.x() + (v % vw) * pixel_, origin_.y() + (v / vw) * pixel_));
+          auto& slots = out[v];
+          const int next = slots[1] >= 0 ? slots[1] : slots[0];
+          (slots[1] >= 0 ? slots[1] : slots[0]) = -1;
+          v = next;
+        } while (v != static_cast<int>(start) && v >= 0);
+        line.push_back(line.front());
+        Line2 simple;
+        bg::simplify(line, simple, pixel_);  // the staircase goes, the shape stays
+        if (simple.size() < 4 || std::abs(Area(simple)) < 4 * pixel_ * pixel_) continue;
+        std::vector<Eigen::Vector2d> ring;
+        for (const Point2& p : simple) ring.emplace_back(p.x(), p.y());
+        rings.push_back(std::move(ring));
+      }
+    }
+    return rings;
+  }
+
+ private:
+  size_t Index(int x, int y) const { return static_cast<size_t>(y) * w_ + x; }
+  bool In(int x, int y) const {
+    return x >= 0 && y >= 0 && x < w_ && y < h_ && inside_[Index(x, y)] != 0;
+  }
+  std::vector<uint8_t> Morph(const std::vector<uint8_t>& in, bool dilate) const {
+    std::vector<uint8_t> out(in.size(), 0);
+    for (int y = 1; y + 1 < h_; ++y) {
+      for (int x = 1; x + 1 < w_; ++x) {
+        bool any = false, all = true;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const bool v = in[Index(x + dx, y + dy)] != 0;
+            any = any || v;
+            all = all && v;
+          }
+        out[Index(x, y)] = dilate ? any : all;
+      }
+    }
+    return out;
+  }
+  static double Area(const Line2& ring) {
+    double a = 0;
+    for (size_t i = 0; i + 1 < ring.size(); ++i)
+      a += ring[i].x() * ring[i + 1].y() - ring[i + 1].x() * ring[i].y();
+    return a / 2;
+  }
+
+  double pixel_;
+  Eigen::Vector2d origin_;
+  int w_ = 0, h_ = 0;
+  std::vector<uint8_t> inside_;
+};
+
+// Every bone's voxel centres, scanner frame (mm).
+std::array<std::vector<Eigen::Vector3d>, kBoneCount> BoneVoxels(const LabelVolume& labels) {
+  std::array<std::vector<Eigen::Vector3d>, kBoneCount> voxels;
+  for (int b = 0; b < kBoneCount; ++b) voxels[b].reserve(labels.voxel_counts[b]);
+  const Grid& g = labels.grid;
+  const Eigen::Matrix3d d = g.Directions();
+  int64_t n = 0;
+  for (int64_t k = 0; k < g.dims[2]; ++k)
+    for (int64_t j = 0; j < g.dims[1]; ++j)
+      for (int64_t i = 0; i < g.dims[0]; ++i, ++n) {
+        const std::optional<Bone> bone = LabelVolume::BoneOfCode(labels.bone_codes[n]);
+        if (bone) voxels[Index(*bone)].push_back(d * Eigen::Vector3d(i, j, k) + g.Origin());
+      }
+  return voxels;
+}
+
+// One view's drawing, in mm of the view (x right, y up); the caller maps it to pixels.
+struct Drawing {
+  struct Bone2 {
+    Bone bone;
+    std::vector<std::vector<Eigen::Vector2d>> rings;
+  };
+  struct Axis2 {
+    Joint joint;
+    JointType type;
+    int index;
+    Eigen::Vector2d a, b, centre;
+    std::array<Eigen::Vector2d, 4> cone;  // the 95 % wedge's far corners, if has_cone
+    bool has_cone = false;
+    double radius_mm = 0;
+    std::string note;
+  };
+  std::vector<Bone2> bones;
+  std::vector<Axis2> axes;
+  Eigen::Vector2d lo{std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::infinity()},
+      hi = -lo;
+  void Grow(const Eigen::Vector2d& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+};
+
+Eigen::Vector2d Turned(const Eigen::Vector2d& v, double rad) {
+  return {std::cos(rad) * v.x() - std::sin(rad) * v.y(),
+          std::sin(rad) * v.x() + std::cos(rad) * v.y()};
+}
+
+void DrawAxes(const ModelKinematics& m, const View& view, double half, Drawing* d) {
+  for (const JointInfo& info : AllJoints()) {
+    const int j = Index(info.joint);
+    if (!m.fitted[j] || !m.has_centroid[Index(info.parent)] || !m.has_centroid[Index(info.child)])
+      continue;
+    const Eigen::Vector3d mid =
+        0.5 * (m.centroids[Index(info.parent)] + m.centroids[Index(info.child)]);
+    const JointAxes& axes = m.axes[j];
+    for (size_t k = 0; k < axes.axes.size(); ++k) {
+      const Eigen::Vector3d dir = axes.axes[k].direction.normalized();
+      const Eigen::Vector3d p = axes.axes[k].point + dir * dir.dot(mid - axes.axes[k].point);
+      Drawing::Axis2 a{info.joint, axes.type, static_cast<int>(k)};
+      a.centre = view.Project(p);
+      a.a = view.Project(p - half * dir);
+      a.b = view.Project(p + half * dir);
+      a.note = fmt::format("{} {} axis {}", info.name, NameOf(axes.type), k + 1);
+      if (k < m.uncertainty[j].size()) {
+        const AxisUncertainty& u = m.uncertainty[j][k];
+        const double theta = u.direction_deg_95 * kRadPerDeg;
+        const Eigen::Vector2d along = (a.b - a.centre);
+        if (along.norm() > 1e-9 && std::isfinite(theta)) {
+          a.has_cone = true;
+          a.cone = {a.centre + Turned(along, theta), a.centre + Turned(along, -theta),
+                    a.centre - Turned(along, theta), a.centre - Turned(along, -theta)};
+        }
+        a.radius_mm = std::isfinite(u.position_mm_95) ? u.position_mm_95 : 0;
+        a.note += fmt::format(": 95 % within {:.1f} deg, {:.1f} mm", u.direction_deg_95,
+                              u.position_mm_95);
+      }
+      d->Grow(a.a);
+      d->Grow(a.b);
+      d->axes.push_back(std::move(a));
+    }
+  }
+}
+
+std::string Svg(const std::array<Drawing, 2>& drawings, const std::array<View, 2>& views,
+                const HandFigureOptions& o) {
+  const double gap = 20, margin = 10, title = 18, legend = 22;
+  double widest = 0, tallest = 0;
+  for (const Drawing& d : drawings) {
+    widest = std::max(widest, d.hi.x() - d.lo.x());
+    tallest = std::max(tallest, d.hi.y() - d.lo.y());
+  }
+  const double scale = o.view_width_px / std::max(widest, 1.0);  // px per mm
+  const double view_h = tallest * scale;
+  double x0 = margin;
+  std::string body;
+  for (size_t v = 0; v < drawings.size(); ++v) {
+    const Drawing& d = drawings[v];
+    const double w = (d.hi.x() - d.lo.x()) * scale;
+    auto px = [&](const Eigen::Vector2d& p) {
+      return Eigen::Vector2d(x0 + (p.x() - d.lo.x()) * scale,
+                             margin + title + (d.hi.y() - p.y()) * scale);
+    };
+    body += fmt::format("<text x='{:.1f}' y='{:.1f}' font-size='12'>{}</text>", x0, margin + 12,
+                        views[v].name);
+    for (const Drawing::Bone2& b : d.bones) {
+      std::string path;
+      for (const auto& ring : b.rings) {
+        for (size_t i = 0; i < ring.size(); ++i) {
+          const Eigen::Vector2d q = px(ring[i]);
+          path += fmt::format("{}{:.1f} {:.1f}", i == 0 ? "M" : "L", q.x(), q.y());
+        }
+        path += "Z";
+      }
+      body += fmt::format(
+          "<path d='{}' fill='#e8dcc8' fill-opacity='0.75' stroke='#8a7a60' stroke-width='0.8' "
+          "fill-rule='evenodd'><title>{}</title></path>",
+          path, NameOf(b.bone));
+    }
+    for (const Drawing::Axis2& a : d.axes) {
+      const char* colour = JointTypeColour(a.type);
+      if (a.has_cone) {  // a bow tie: the cone's two halves meeting at the axis point
+        const Eigen::Vector2d c = px(a.centre);
+        std::string wedge;
+        for (size_t i = 0; i < 4; i += 2) {
+          const Eigen::Vector2d e = px(a.cone[i]), f = px(a.cone[i + 1]);
+          wedge += fmt::format("M{:.1f} {:.1f}L{:.1f} {:.1f}L{:.1f} {:.1f}Z", c.x(), c.y(), e.x(),
+                               e.y(), f.x(), f.y());
+        }
+        body += fmt::format("<path d='{}' fill='{}' fill-opacity='0.18' stroke='none'/>", wedge,
+                            colour);
+      }
+      const Eigen::Vector2d p = px(a.a), q = px(a.b), c = px(a.centre);
+      body += fmt::format(
+          "<line x1='{:.1f}' y1='{:.1f}' x2='{:.1f}' y2='{:.1f}' stroke='{}' stroke-width='1.6'>"
+          "<title>{}</title></line>",
+          p.x(), p.y(), q.x(), q.y(), colour, a.note);
+      if (a.radius_mm > 0) {
+        body += fmt::format(
+            "<circle cx='{:.1f}' cy='{:.1f}' r='{:.1f}' fill='none' stroke='{}' "
+            "stroke-width='0.8'/>",
+            c.x(), c.y(), std::max(1.0, a.radius_mm * scale), colour);
+      }
+      if (v == 0 && a.index == 0) {
+        body += fmt::format("<text x='{:.1f}' y='{:.1f}' font-size='8' fill='#333'>{}</text>",
+                            q.x() + 2, q.y(), NameOf(a.joint));
+      }
+    }
+    x0 += w + gap;
+  }
+  const double width = x0 - gap + margin;
+  const double legend_y = margin + title + view_h + 16;
+  std::string legend_text;
+  double lx = margin;
+  for (const JointTypeInfo* t : AllJointTypes()) {
+    legend_text += fmt::format(
+        "<line x1='{:.1f}' y1='{:.1f}' x2='{:.1f}' y2='{:.1f}' stroke='{}' stroke-width='2'/>"
+        "<text x='{:.1f}' y='{:.1f}' font-size='10'>{}</text>",
+        lx, legend_y - 3, lx + 14, legend_y - 3, JointTypeColour(t->type), lx + 17, legend_y,
+        t->name);
+    lx += 52;
+  }
+  return fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{:.0f}' height='{:.0f}' "
+      "viewBox='0 0 {:.0f} {:.0f}' role='img' aria-label='the hand and its joint axes'>"
+      "<rect width='100%' height='100%' fill='#fff'/>{}{}</svg>",
+      width, legend_y + legend - 10, width, legend_y + legend - 10, body, legend_text);
+}
+
+}  // namespace
+
+bool HandFigureOptions::IsValid(std::string* why) const {
+  auto fail = [why](const char* what) {
+    if (why) *why = what;
+    return false;
+  };
+  if (!(pixel_mm >= 0.05 && pixel_mm <= 10)) return fail("pixel_mm must be in [0.05, 10]");
+  if (!(axis_half_length_mm > 0 && axis_half_length_mm <= 200))
+    return fail("axis_half_length_mm must be in (0, 200]");
+  if (view_width_px < 50 || view_width_px > 4000)
+    return fail("view_width_px must be in [50, 4000]");
+  return true;
+}
+
+const char* JointTypeColour(JointType type) {
+  return kTypeColours[static_cast<int>(type) % kJointTypeCount];
+}
+
+StatusOr<std::string> HandFigureSvg(const LabelVolume& labels, const ModelKinematics& model,
+                                    const HandFigureOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) return InvalidArgumentError("figure-options-invalid", why);
+  if (labels.bone_codes.size() != static_cast<size_t>(labels.grid.VoxelCount()))
+    return InvalidArgumentError("figure-labels-invalid", "the label map's data and grid differ");
+  const std::array<View, 2> views = ViewsOf(model.frame);
+  const double pixel = std::max(options.pixel_mm, labels.grid.Spacing().maxCoeff());
+  const auto voxels = BoneVoxels(labels);
+  std::array<Drawing, 2> drawings;
+  bool any = false;
+  for (size_t v = 0; v < views.size(); ++v) {
+    for (const BoneInfo& info : AllBones()) {
+      const auto& points = voxels[Index(info.bone)];
+      if (points.empty()) continue;
+      std::vector<Eigen::Vector2d> projected;
+      projected.reserve(points.size());
+      for (const Eigen::Vector3d& p : points) {
+        projected.push_back(views[v].Project(p));
+        drawings[v].Grow(projected.back());
+      }
+      drawings[v].bones.push_back({info.bone, Outline(projected, pixel).Rings()});
+      any = true;
+    }
+    DrawAxes(model, views[v], options.axis_half_length_mm, &drawings[v]);
+  }
+  if (!any) return FailedPreconditionError("figure-no-bones", "the label map holds no bone");
+  return Svg(drawings, views, options);
+}
+
+}  // namespace handkin
