@@ -20,6 +20,7 @@ namespace bg = boost::geometry;
 using Point2 = bg::model::d2::point_xy<double>;
 using Line2 = bg::model::linestring<Point2>;
 
+constexpr double kMaxRasterSide = 2000;  // pixels
 constexpr double kRadPerDeg = 3.14159265358979323846 / 180;
 constexpr const char* kTypeColours[kJointTypeCount] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
                                                        "#66a61e", "#e6ab02", "#a6761d", "#666666"};
@@ -41,29 +42,27 @@ std::array<View, 2> ViewsOf(const HandFrame& frame) {
   return {view("back of the hand", -frame.palmar), view("thumb side", frame.radial)};
 }
 
-// A bone's projected voxels on a raster of `pixel` mm, closed by one pixel, and its outline
-// traced along the pixel edges (inside on the left) and simplified: closed rings in mm.
+// A bone's projected voxels on a raster of `pixel` mm over the box [lo, hi] (mm of the view),
+// closed by one pixel, and its outline traced along the pixel edges (inside on the left) and
+// simplified: closed rings in mm.
 class Outline {
  public:
-  Outline(const std::vector<Eigen::Vector2d>& points, double pixel) : pixel_(pixel) {
-    Eigen::Vector2d lo = points[0], hi = points[0];
-    for (const Eigen::Vector2d& p : points) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    origin_ = lo - Eigen::Vector2d::Constant(3 * pixel);  // room for the closing
+  Outline(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double pixel)
+      : pixel_(pixel), origin_(lo - Eigen::Vector2d::Constant(3 * pixel)) {  // room to close
     w_ = static_cast<int>((hi.x() - origin_.x()) / pixel) + 4;
     h_ = static_cast<int>((hi.y() - origin_.y()) / pixel) + 4;
-    std::vector<uint8_t> raw(static_cast<size_t>(w_) * h_, 0);
-    for (const Eigen::Vector2d& p : points) {
-      const int x = static_cast<int>((p.x() - origin_.x()) / pixel);
-      const int y = static_cast<int>((p.y() - origin_.y()) / pixel);
-      raw[Index(x, y)] = 1;
-    }
-    // A voxel coarser than the raster in the view's plane leaves holes between the projected
-    // centres: a 3 x 3 dilation then erosion closes them without growing the outline.
-    inside_ = Morph(Morph(raw, true), false);
+    inside_.assign(static_cast<size_t>(w_) * h_, 0);
   }
+
+  void Mark(const Eigen::Vector2d& p) {
+    const int x = static_cast<int>((p.x() - origin_.x()) / pixel_);
+    const int y = static_cast<int>((p.y() - origin_.y()) / pixel_);
+    if (x >= 0 && y >= 0 && x < w_ && y < h_) inside_[Index(x, y)] = 1;
+  }
+
+  // A voxel coarser than the raster in the view's plane leaves holes between the projected
+  // centres: a 3 x 3 dilation then erosion closes them without growing the outline.
+  void Close() { inside_ = Morph(Morph(inside_, true), false); }
 
   std::vector<std::vector<Eigen::Vector2d>> Rings() const {
     // Directed edges between lattice vertices (x, y), inside on the left; at most two leave
@@ -83,7 +82,7 @@ class Outline {
         if (!In(x - 1, y)) add(x, y + 1, x, y);
       }
     }
-    std::vector<std::vector<Eigen::Vector2d>> rings;
+    std::vector<std::pair<double, std::vector<Eigen::Vector2d>>> rings;  // with their areas
     for (size_t start = 0; start < out.size(); ++start) {
       while (out[start][0] >= 0) {
         Line2 line;
@@ -97,14 +96,20 @@ class Outline {
         } while (v != static_cast<int>(start) && v >= 0);
         line.push_back(line.front());
         Line2 simple;
-        bg::simplify(line, simple, pixel_);  // the staircase goes, the shape stays
-        if (simple.size() < 4 || std::abs(Area(simple)) < 4 * pixel_ * pixel_) continue;
+        bg::simplify(line, simple, pixel_);    // the staircase goes, the shape stays
+        if (simple.size() < 4) simple = line;  // a ring a few pixels across stays as it is
         std::vector<Eigen::Vector2d> ring;
         for (const Point2& p : simple) ring.emplace_back(p.x(), p.y());
-        rings.push_back(std::move(ring));
+        rings.push_back({std::abs(Area(simple)), std::move(ring)});
       }
     }
-    return rings;
+    // Specks of a few pixels beside the bone's outline go; a bone that is only a speck stays.
+    double largest = 0;
+    for (const auto& r : rings) largest = std::max(largest, r.first);
+    std::vector<std::vector<Eigen::Vector2d>> kept;
+    for (auto& [area, ring] : rings)
+      if (area >= 4 * pixel_ * pixel_ || area == largest) kept.push_back(std::move(ring));
+    return kept;
   }
 
  private:
@@ -141,20 +146,43 @@ class Outline {
   std::vector<uint8_t> inside_;
 };
 
-// Every bone's voxel centres, scanner frame (mm).
-std::array<std::vector<Eigen::Vector3d>, kBoneCount> BoneVoxels(const LabelVolume& labels) {
-  std::array<std::vector<Eigen::Vector3d>, kBoneCount> voxels;
-  for (int b = 0; b < kBoneCount; ++b) voxels[b].reserve(labels.voxel_counts[b]);
+// A bone's box in voxel indices, from one pass over the labels.
+struct IndexBox {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  bool Empty() const { return lo.x() > hi.x(); }
+};
+
+std::array<IndexBox, kBoneCount> BoneBoxes(const LabelVolume& labels) {
+  std::array<IndexBox, kBoneCount> boxes;
   const Grid& g = labels.grid;
-  const Eigen::Matrix3d d = g.Directions();
   int64_t n = 0;
   for (int64_t k = 0; k < g.dims[2]; ++k)
     for (int64_t j = 0; j < g.dims[1]; ++j)
       for (int64_t i = 0; i < g.dims[0]; ++i, ++n) {
         const std::optional<Bone> bone = LabelVolume::BoneOfCode(labels.bone_codes[n]);
-        if (bone) voxels[Index(*bone)].push_back(d * Eigen::Vector3d(i, j, k) + g.Origin());
+        if (!bone) continue;
+        IndexBox& b = boxes[Index(*bone)];
+        const Eigen::Vector3d ijk(i, j, k);
+        b.lo = b.lo.cwiseMin(ijk);
+        b.hi = b.hi.cwiseMax(ijk);
       }
-  return voxels;
+  return boxes;
+}
+
+// The projection of an index box: the box of its eight corners in the view (mm).
+std::pair<Eigen::Vector2d, Eigen::Vector2d> Projected(const IndexBox& box, const Grid& g,
+                                                      const View& view) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d ijk((c & 1) ? box.hi.x() : box.lo.x(), (c & 2) ? box.hi.y() : box.lo.y(),
+                              (c & 4) ? box.hi.z() : box.lo.z());
+    const Eigen::Vector2d p = view.Project(g.IndexToScanner(ijk));
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return {lo, hi};
 }
 
 // One view's drawing, in mm of the view (x right, y up); the caller maps it to pixels.
@@ -336,26 +364,57 @@ StatusOr<std::string> HandFigureSvg(const LabelVolume& labels, const ModelKinema
   if (labels.bone_codes.size() != static_cast<size_t>(labels.grid.VoxelCount()))
     return InvalidArgumentError("figure-labels-invalid", "the label map's data and grid differ");
   const std::array<View, 2> views = ViewsOf(model.frame);
-  const double pixel = std::max(options.pixel_mm, labels.grid.Spacing().maxCoeff());
-  const auto voxels = BoneVoxels(labels);
-  std::array<Drawing, 2> drawings;
-  bool any = false;
-  for (size_t v = 0; v < views.size(); ++v) {
-    for (const BoneInfo& info : AllBones()) {
-      const auto& points = voxels[Index(info.bone)];
-      if (points.empty()) continue;
-      std::vector<Eigen::Vector2d> projected;
-      projected.reserve(points.size());
-      for (const Eigen::Vector3d& p : points) {
-        projected.push_back(views[v].Project(p));
-        drawings[v].Grow(projected.back());
+  const Grid& g = labels.grid;
+  const std::array<IndexBox, kBoneCount> boxes = BoneBoxes(labels);
+  // The raster: as asked, never finer than the grid's coarsest step, and at most
+  // kMaxRasterSide pixels across the largest bone, so that a label map of any size gets
+  // rasters of bounded memory.
+  double pixel = std::max(options.pixel_mm, g.Spacing().maxCoeff());
+  for (const IndexBox& box : boxes) {
+    if (box.Empty()) continue;
+    for (const View& view : views) {
+      const auto [lo, hi] = Projected(box, g, view);
+      pixel = std::max(pixel, (hi - lo).maxCoeff() / kMaxRasterSide);
+    }
+  }
+  std::array<std::vector<std::pair<Bone, Outline>>, 2> outlines;
+  std::array<int, kBoneCount + 1> slot{};  // a bone code's outline, -1 for none
+  slot.fill(-1);
+  for (const BoneInfo& info : AllBones()) {
+    const IndexBox& box = boxes[Index(info.bone)];
+    if (box.Empty()) continue;
+    slot[LabelVolume::CodeOf(info.bone)] = static_cast<int>(outlines[0].size());
+    for (size_t v = 0; v < views.size(); ++v) {
+      const auto [lo, hi] = Projected(box, g, views[v]);
+      outlines[v].emplace_back(info.bone, Outline(lo, hi, pixel));
+    }
+  }
+  if (outlines[0].empty())
+    return FailedPreconditionError("figure-no-bones", "the label map holds no bone");
+  const Eigen::Matrix3d d = g.Directions();
+  int64_t n = 0;
+  for (int64_t k = 0; k < g.dims[2]; ++k)
+    for (int64_t j = 0; j < g.dims[1]; ++j)
+      for (int64_t i = 0; i < g.dims[0]; ++i, ++n) {
+        const uint8_t code = labels.bone_codes[n];
+        if (code == 0 || code > kBoneCount || slot[code] < 0) continue;
+        const Eigen::Vector3d x = d * Eigen::Vector3d(i, j, k) + g.Origin();
+        for (size_t v = 0; v < views.size(); ++v)
+          outlines[v][slot[code]].second.Mark(views[v].Project(x));
       }
-      drawings[v].bones.push_back({info.bone, Outline(projected, pixel).Rings()});
-      any = true;
+  std::array<Drawing, 2> drawings;
+  for (size_t v = 0; v < views.size(); ++v) {
+    for (auto& [bone, outline] : outlines[v]) {
+      outline.Close();
+      Drawing::Bone2 drawn{bone, outline.Rings()};
+      for (const auto& ring : drawn.rings)
+        for (const Eigen::Vector2d& p : ring) drawings[v].Grow(p);
+      drawings[v].bones.push_back(std::move(drawn));
     }
     DrawAxes(model, views[v], options.axis_half_length_mm, &drawings[v]);
+    // Bones too small to outline and no axis: an empty view, not an infinite one.
+    if (!std::isfinite(drawings[v].lo.x())) drawings[v].Grow(Eigen::Vector2d::Zero());
   }
-  if (!any) return FailedPreconditionError("figure-no-bones", "the label map holds no bone");
   return Svg(drawings, views, options);
 }
 

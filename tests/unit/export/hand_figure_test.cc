@@ -174,6 +174,28 @@ TEST(HandFigure, MirrorsALeftHand) {
   }
 }
 
+// A bone of one voxel, and one 5 m long: both drawn, the long one on a raster coarsened to
+// at most 2,000 pixels across (bounded memory for a label map of any size).
+TEST(HandFigure, DrawsBonesOfAnySize) {
+  LabelVolume v;
+  v.grid = Grid::AxisAligned({5000, 3, 3}, {1, 1, 1}, {0, 0, 0});
+  v.bone_codes.assign(v.grid.VoxelCount(), LabelVolume::CodeOf(Bone::kMC3));
+  v.bone_codes[v.grid.Linear(0, 0, 0)] = LabelVolume::CodeOf(Bone::kPD5);
+  v.voxel_counts[Index(Bone::kMC3)] = v.grid.VoxelCount() - 1;
+  v.voxel_counts[Index(Bone::kPD5)] = 1;
+  const auto svg = HandFigureSvg(v, Hinge(HandFrame{}, false));
+  ASSERT_TRUE(svg.ok()) << svg.status().ToString();
+  Parsed p;
+  Parse(*svg, &p);
+  ASSERT_EQ(p.bones.size(), 4u);  // both bones in both views
+  for (int r : p.rings) EXPECT_EQ(r, 1);
+  EXPECT_EQ(p.bones[0].first, "MC3");
+  EXPECT_EQ(p.bones[1].first, "PD5");
+  // 5 m over 420 px: MC3's outline spans the view; PD5 is a speck at its end.
+  EXPECT_GT(p.bones[0].second.W(), 400);
+  EXPECT_LT(p.bones[1].second.W(), 2);
+}
+
 TEST(HandFigure, RefusesBadOptionsAndAnEmptyLabelMap) {
   HandFigureOptions o;
   std::string why;
