@@ -133,6 +133,14 @@ class Backend {
   // segmentation on first request, then kept. kFailedPrecondition when the reference posture's
   // label map is gone.
   virtual StatusOr<std::string> OsimBundleFile(const Principal& who, const std::string& model) = 0;
+  // The reference posture's bone surfaces for the model viewer, as a JSON file to send
+  // ({bones: [{bone, vertices_mm, triangles}]}, scanner frame, decimated): made on first
+  // request, then kept. kFailedPrecondition as for the bundle.
+  virtual StatusOr<std::string> ModelMeshesFile(const Principal& who, const std::string& model) = 0;
+  // The report's picture of the hand (core/export/hand_figure.h, SVG) from the reference
+  // posture's label map, made on first request, then kept. kFailedPrecondition when there is
+  // no label map to draw (a MoCap model, a deleted map) or it could not be drawn.
+  virtual StatusOr<std::string> ReportFigure(const Principal& who, const std::string& model) = 0;
 
   virtual StatusOr<Job> GetJob(const Principal& who, const std::string& job) = 0;
   virtual StatusOr<Job> CancelJob(const Principal& who, const std::string& job) = 0;

@@ -42,8 +42,8 @@ fi
 # The binary of this checkout (a no-op when it is up to date), unless one is given.
 if ! $full && [ -z "$given_binary" ]; then "$root/scripts/build.sh" handkin; fi
 
-# What this sandbox forbids: setting ulimits, cgroup v2 delegation, overlay mounts, and
-# network namespaces (the container shares the host's loopback).
+# What this sandbox forbids: setting ulimits, cgroup v2 delegation and overlay mounts. The
+# service's own container shares the host's loopback; compose's gets its own network.
 conf="${TMPDIR:-/tmp}/handkin-containers.conf"
 printf '[containers]\ndefault_ulimits = []\n' >"$conf"
 export CONTAINERS_CONF="$conf"
@@ -51,6 +51,8 @@ pod_args=(--root "$work/storage" --runroot "$work/run" --storage-driver vfs --ru
   --cgroup-manager=cgroupfs --events-backend=file)
 pod() { podman "${pod_args[@]}" "$@"; }
 cleanup() {
+  # CNI keeps a network's configuration in /etc/cni/net.d, outside podman's --root.
+  pod network rm -f "${project}_default" >/dev/null 2>&1 || true
   pod rm -f -t 0 "$name" >/dev/null 2>&1 || true
   pod volume rm -f "$volume" >/dev/null 2>&1 || true
   pod rmi -a -f >/dev/null 2>&1 || true
@@ -101,6 +103,8 @@ if $full; then
     -p handkin-compose-build --podman-args "${pod_args[*]}" \
     --podman-build-args "--format docker --network host" -f compose.yaml build) \
     >"$work/build.log" 2>&1 || { tail -30 "$work/build.log"; exit 1; }
+  # podman-compose 1.0 exits 0 whatever podman did: the image is the proof.
+  pod image exists localhost/handkin:latest || { tail -30 "$work/build.log"; exit 1; }
   pod tag localhost/handkin:latest "$image"
   say "built in $(( ($(date +%s) - started) / 60 )) min"
 else
@@ -240,15 +244,15 @@ compose_raw() {
   podman-compose --no-ansi -p "$project" --podman-args "${pod_args[*]}" \
     -f "$work/compose.yaml" "$@"
 }
+# podman-compose 1.0 prints a failed podman's "exit code: N" and exits 0: that line fails here.
 compose() {
-  compose_raw "$@" >>"$work/compose.log" 2>&1 ||
+  local before
+  before=$(wc -l <"$work/compose.log" 2>/dev/null || echo 0)
+  compose_raw "$@" >>"$work/compose.log" 2>&1 &&
+    ! tail -n +"$((before + 1))" "$work/compose.log" | grep -q '^exit code: [1-9]' ||
     { tail -30 "$work/compose.log" >&2; echo "podman-compose $* failed" >&2; exit 1; }
 }
-compose_cleanup() { # the network is the host's (CNI's configuration in /etc/cni/net.d)
-  compose_raw down -v >/dev/null 2>&1 || true
-  pod network rm -f "${project}_default" >/dev/null 2>&1 || true
-  cleanup
-}
+compose_cleanup() { compose_raw down -v >/dev/null 2>&1 || true; cleanup; }
 trap compose_cleanup EXIT
 url="http://127.0.0.1:$cport"
 compose up -d --no-build
@@ -261,19 +265,22 @@ pod healthcheck run "$container" >/dev/null 2>>"$work/podman.log" ||
   { echo "compose.yaml's health check fails in $container" >&2; exit 1; }
 say "compose's health check passes in $container"
 # The first user, as the README says: compose run --rm -T handkin user add alice --admin.
-compose_raw run --rm -T handkin user add alice --admin >"$work/compose.token" 2>>"$work/compose.log" ||
+compose_raw run --rm -T --no-deps handkin user add alice --admin >"$work/compose.token" 2>>"$work/compose.log" ||
   { tail -30 "$work/compose.log" >&2; echo "compose run user add failed" >&2; exit 1; }
-token=$(grep -E '^[A-Za-z0-9_.~+/=-]{20,}$' "$work/compose.token" | tail -1)
-[ -n "$token" ] || { cat "$work/compose.token" >&2; echo "compose run printed no token" >&2; exit 1; }
+# The token is the last line of the output (compose run may print a container's name first).
+token=$(tail -1 "$work/compose.token")
+[[ "$token" =~ ^[A-Za-z0-9_.~+/=-]{20,}$ ]] ||
+  { cat "$work/compose.token" >&2; echo "compose run printed no token" >&2; exit 1; }
 auth="Authorization: Bearer $token"
 hand=$(api POST /v1/hands '{"name": "compose check", "reference_posture": "p00"}' | field "['id']")
 upload_postures "$hand" "$work/phantom"
 say "compose run made user alice; her token made hand $hand with its postures"
 compose stop
-code=$(pod inspect "$container" --format '{{.State.ExitCode}}')
-[ "$code" = 0 ] || { echo "compose stop: exit code $code" >&2; exit 1; }
+status=$(pod inspect "$container" --format '{{.State.Status}} {{.State.ExitCode}}')
+[ "$status" = "exited 0" ] || { echo "compose stop: the container is $status" >&2; exit 1; }
 compose up -d --no-build
 for _ in $(seq 1 100); do curl -sf "$url/healthz" >/dev/null 2>&1 && break; sleep 0.2; done
+curl -sf "$url/healthz" >/dev/null || { tail -30 "$work/compose.log" >&2; echo "compose up again: no answer" >&2; exit 1; }
 n=$(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()")
 [ "$n" -gt 0 ] || { echo "the hand's postures are gone after compose stop / up" >&2; exit 1; }
 say "compose stop (exit 0) and up again on the named volume: hand $hand still has $n postures"

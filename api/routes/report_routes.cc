@@ -43,10 +43,13 @@ void AppendReportRoutes(Backend& b, RouteTable* table) {
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const std::string format,
                                  FormatOf(c.request, {"json", "csv", "html"}));
-        HANDKIN_ASSIGN_OR_RETURN(const Report report, b.GetReport(c.who(), c.Param("model"),
-                                                                  QueryParam(c.request, "mocap")));
+        HANDKIN_ASSIGN_OR_RETURN(
+            Report report, b.GetReport(c.who(), c.Param("model"), QueryParam(c.request, "mocap")));
         if (format == "json") return Response::Json(200, ReportJson(report));
         if (format == "csv") return Rendered("text/csv; charset=utf-8", ReportCsv(report));
+        // The page with the hand's picture when there is one to draw; without, when not.
+        if (StatusOr<std::string> figure = b.ReportFigure(c.who(), c.Param("model")); figure.ok())
+          report.figure_svg = std::move(*figure);
         return Rendered("text/html; charset=utf-8", ReportHtml(report));
       },
   });

@@ -65,6 +65,7 @@ RouteTable V1RouteTable(Backend& backend) {
   AppendModelRoutes(backend, &table);
   AppendReportRoutes(backend, &table);
   AppendJobRoutes(backend, &table);
+  AppendViewerRoutes(backend, &table);
   *openapi = OpenApiDocument(table);
   return table;
 }

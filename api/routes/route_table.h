@@ -5,7 +5,7 @@
 //
 // The entries live with the resource they serve, one file each under api/routes/:
 // hand_routes.cc, posture_routes.cc, mocap_routes.cc, pose_routes.cc, model_routes.cc,
-// report_routes.cc, job_routes.cc, document_routes.cc. A handler does HTTP only - reading
+// report_routes.cc, job_routes.cc, viewer_routes.cc, document_routes.cc. A handler does HTTP only - reading
 // the path, query and body, calling the Backend, shaping the response; domain work is the
 // backend's.
 #pragma once
@@ -70,6 +70,7 @@ void AppendPoseRoutes(Backend& backend, RouteTable* table);
 void AppendModelRoutes(Backend& backend, RouteTable* table);
 void AppendReportRoutes(Backend& backend, RouteTable* table);
 void AppendJobRoutes(Backend& backend, RouteTable* table);
+void AppendViewerRoutes(Backend& backend, RouteTable* table);
 // GET /healthz, GET /openapi.json and GET / (the web form). /openapi.json answers with
 // `*openapi`, which the caller fills once the whole table is known.
 void AppendDocumentRoutes(std::shared_ptr<const nlohmann::json> openapi, RouteTable* table);

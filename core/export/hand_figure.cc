@@ -5,9 +5,12 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <boost/geometry/algorithms/convex_hull.hpp>
 #include <boost/geometry/algorithms/simplify.hpp>
 #include <boost/geometry/geometries/linestring.hpp>
+#include <boost/geometry/geometries/multi_point.hpp>
 #include <boost/geometry/geometries/point_xy.hpp>
+#include <boost/geometry/geometries/polygon.hpp>
 #include <boost/geometry/strategies/strategies.hpp>
 #include <cmath>
 #include <limits>
@@ -21,6 +24,7 @@ using Point2 = bg::model::d2::point_xy<double>;
 using Line2 = bg::model::linestring<Point2>;
 
 constexpr double kMaxRasterSide = 2000;  // pixels
+constexpr size_t kMaxRings = 24;         // per bone and view
 constexpr double kRadPerDeg = 3.14159265358979323846 / 180;
 constexpr const char* kTypeColours[kJointTypeCount] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
                                                        "#66a61e", "#e6ab02", "#a6761d", "#666666"};
@@ -60,8 +64,8 @@ class Outline {
     if (x >= 0 && y >= 0 && x < w_ && y < h_) inside_[Index(x, y)] = 1;
   }
 
-  // A voxel coarser than the raster in the view's plane leaves holes between the projected
-  // centres: a 3 x 3 dilation then erosion closes them without growing the outline.
+  // The projected centres of an oblique grid can miss single pixels inside the bone: a 3 x 3
+  // dilation then erosion closes them without growing the outline.
   void Close() { inside_ = Morph(Morph(inside_, true), false); }
 
   std::vector<std::vector<Eigen::Vector2d>> Rings() const {
@@ -103,12 +107,16 @@ class Outline {
         rings.push_back({std::abs(Area(simple)), std::move(ring)});
       }
     }
-    // Specks of a few pixels beside the bone's outline go; a bone that is only a speck stays.
-    double largest = 0;
-    for (const auto& r : rings) largest = std::max(largest, r.first);
+    // The largest rings first; specks (a few pixels, or a hundredth of the bone) go, and so do
+    // rings beyond kMaxRings (a segmentation of scattered islands draws its largest parts,
+    // not an SVG without bound); a bone that is only a speck keeps it.
+    std::sort(rings.begin(), rings.end(),
+              [](const auto& x, const auto& y) { return x.first > y.first; });
+    const double least = rings.empty() ? 0 : std::max(4 * pixel_ * pixel_, 0.01 * rings[0].first);
     std::vector<std::vector<Eigen::Vector2d>> kept;
     for (auto& [area, ring] : rings)
-      if (area >= 4 * pixel_ * pixel_ || area == largest) kept.push_back(std::move(ring));
+      if (kept.empty() || (area >= least && kept.size() < kMaxRings))
+        kept.push_back(std::move(ring));
     return kept;
   }
 
@@ -196,8 +204,9 @@ struct Drawing {
     JointType type;
     int index;
     Eigen::Vector2d a, b, centre;
-    std::array<Eigen::Vector2d, 4> cone;  // the 95 % wedge's far corners, if has_cone
-    bool has_cone = false;
+    // The 95 % cone's two halves, each the projection of a cone with its apex on the axis
+    // point: a wedge for an axis across the view, a disc for one pointing at the viewer.
+    std::vector<std::vector<Eigen::Vector2d>> cones;
     double radius_mm = 0;
     std::string note;
   };
@@ -212,9 +221,28 @@ struct Drawing {
   }
 };
 
-Eigen::Vector2d Turned(const Eigen::Vector2d& v, double rad) {
-  return {std::cos(rad) * v.x() - std::sin(rad) * v.y(),
-          std::sin(rad) * v.x() + std::cos(rad) * v.y()};
+// The outline of the cone with its apex at p, axis `dir` (unit), half-angle theta and the
+// given length, projected onto the view: the convex hull of the apex and its rim.
+std::vector<Eigen::Vector2d> ProjectedCone(const View& view, const Eigen::Vector3d& p,
+                                           const Eigen::Vector3d& dir, double theta,
+                                           double length) {
+  const Eigen::Vector3d u = dir.unitOrthogonal(), w = dir.cross(u);
+  bg::model::multi_point<Point2> points;
+  const Eigen::Vector2d apex = view.Project(p);
+  points.push_back(Point2(apex.x(), apex.y()));
+  constexpr int kRim = 24;
+  for (int i = 0; i < kRim; ++i) {
+    const double phi = 2 * 3.14159265358979323846 * i / kRim;
+    const Eigen::Vector3d b =
+        std::cos(theta) * dir + std::sin(theta) * (std::cos(phi) * u + std::sin(phi) * w);
+    const Eigen::Vector2d q = view.Project(p + length * b);
+    points.push_back(Point2(q.x(), q.y()));
+  }
+  bg::model::polygon<Point2> hull;
+  bg::convex_hull(points, hull);
+  std::vector<Eigen::Vector2d> out;
+  for (const Point2& q : hull.outer()) out.emplace_back(q.x(), q.y());
+  return out;
 }
 
 void DrawAxes(const ModelKinematics& m, const View& view, double half, Drawing* d) {
@@ -235,12 +263,13 @@ void DrawAxes(const ModelKinematics& m, const View& view, double half, Drawing* 
       a.note = fmt::format("{} {} axis {}", info.name, NameOf(axes.type), k + 1);
       if (k < m.uncertainty[j].size()) {
         const AxisUncertainty& u = m.uncertainty[j][k];
-        const double theta = u.direction_deg_95 * kRadPerDeg;
-        const Eigen::Vector2d along = (a.b - a.centre);
-        if (along.norm() > 1e-9 && std::isfinite(theta)) {
-          a.has_cone = true;
-          a.cone = {a.centre + Turned(along, theta), a.centre + Turned(along, -theta),
-                    a.centre - Turned(along, theta), a.centre - Turned(along, -theta)};
+        // A cone wider than 85 deg says "direction unknown": drawn at 85 deg.
+        const double theta = std::min(u.direction_deg_95, 85.0) * kRadPerDeg;
+        if (std::isfinite(theta) && theta > 0) {
+          for (const double sign : {1.0, -1.0}) {
+            a.cones.push_back(ProjectedCone(view, p, sign * dir, theta, half));
+            for (const Eigen::Vector2d& q : a.cones.back()) d->Grow(q);
+          }
         }
         a.radius_mm = std::isfinite(u.position_mm_95) ? u.position_mm_95 : 0;
         a.note += fmt::format(": 95 % within {:.1f} deg, {:.1f} mm", u.direction_deg_95,
@@ -290,16 +319,16 @@ std::string Svg(const std::array<Drawing, 2>& drawings, const std::array<View, 2
     }
     for (const Drawing::Axis2& a : d.axes) {
       const char* colour = JointTypeColour(a.type);
-      if (a.has_cone) {  // a bow tie: the cone's two halves meeting at the axis point
-        const Eigen::Vector2d c = px(a.centre);
-        std::string wedge;
-        for (size_t i = 0; i < 4; i += 2) {
-          const Eigen::Vector2d e = px(a.cone[i]), f = px(a.cone[i + 1]);
-          wedge += fmt::format("M{:.1f} {:.1f}L{:.1f} {:.1f}L{:.1f} {:.1f}Z", c.x(), c.y(), e.x(),
-                               e.y(), f.x(), f.y());
-        }
-        body += fmt::format("<path d='{}' fill='{}' fill-opacity='0.18' stroke='none'/>", wedge,
-                            colour);
+      if (!a.cones.empty()) {
+        std::string cone;
+        for (const auto& half : a.cones)
+          for (size_t i = 0; i < half.size(); ++i) {
+            const Eigen::Vector2d q = px(half[i]);
+            cone += fmt::format("{}{:.1f} {:.1f}{}", i == 0 ? "M" : "L", q.x(), q.y(),
+                                i + 1 == half.size() ? "Z" : "");
+          }
+        body +=
+            fmt::format("<path d='{}' fill='{}' fill-opacity='0.18' stroke='none'/>", cone, colour);
       }
       const Eigen::Vector2d p = px(a.a), q = px(a.b), c = px(a.centre);
       body += fmt::format(
@@ -319,7 +348,8 @@ std::string Svg(const std::array<Drawing, 2>& drawings, const std::array<View, 2
     }
     x0 += w + gap;
   }
-  const double width = x0 - gap + margin;
+  // Room for the last view's axis names, and for the legend's eight types.
+  const double width = std::max(x0 - gap + margin + 30, 8 * 52.0 + 2 * margin);
   const double legend_y = margin + title + view_h + 16;
   std::string legend_text;
   double lx = margin;
@@ -341,15 +371,16 @@ std::string Svg(const std::array<Drawing, 2>& drawings, const std::array<View, 2
 }  // namespace
 
 bool HandFigureOptions::IsValid(std::string* why) const {
-  auto fail = [why](const char* what) {
-    if (why) *why = what;
+  auto fail = [why](std::string what) {
+    if (why) *why = std::move(what);
     return false;
   };
-  if (!(pixel_mm >= 0.05 && pixel_mm <= 10)) return fail("pixel_mm must be in [0.05, 10]");
+  if (!(pixel_mm >= 0.05 && pixel_mm <= 10))
+    return fail(fmt::format("pixel_mm {} is not in [0.05, 10]", pixel_mm));
   if (!(axis_half_length_mm > 0 && axis_half_length_mm <= 200))
-    return fail("axis_half_length_mm must be in (0, 200]");
+    return fail(fmt::format("axis_half_length_mm {} is not in (0, 200]", axis_half_length_mm));
   if (view_width_px < 50 || view_width_px > 4000)
-    return fail("view_width_px must be in [50, 4000]");
+    return fail(fmt::format("view_width_px {} is not in [50, 4000]", view_width_px));
   return true;
 }
 
@@ -366,15 +397,20 @@ StatusOr<std::string> HandFigureSvg(const LabelVolume& labels, const ModelKinema
   const std::array<View, 2> views = ViewsOf(model.frame);
   const Grid& g = labels.grid;
   const std::array<IndexBox, kBoneCount> boxes = BoneBoxes(labels);
-  // The raster: as asked, never finer than the grid's coarsest step, and at most
-  // kMaxRasterSide pixels across the largest bone, so that a label map of any size gets
-  // rasters of bounded memory.
-  double pixel = std::max(options.pixel_mm, g.Spacing().maxCoeff());
-  for (const IndexBox& box : boxes) {
-    if (box.Empty()) continue;
-    for (const View& view : views) {
-      const auto [lo, hi] = Projected(box, g, view);
-      pixel = std::max(pixel, (hi - lo).maxCoeff() / kMaxRasterSide);
+  // Each view's raster: as asked, never finer than the grid's longest step as the view sees
+  // it (so that the projected voxel centres leave no gaps; the closing mends an oblique
+  // grid's), and at most kMaxRasterSide pixels across the largest bone, so that a label map of
+  // any size gets rasters of bounded memory.
+  std::array<double, 2> pixel{};
+  for (size_t v = 0; v < views.size(); ++v) {
+    const Eigen::Matrix3d d3 = g.Directions();
+    pixel[v] = options.pixel_mm;
+    for (int k = 0; k < 3; ++k)
+      pixel[v] = std::max(pixel[v], views[v].Project(d3.col(k)).cwiseAbs().maxCoeff());
+    for (const IndexBox& box : boxes) {
+      if (box.Empty()) continue;
+      const auto [lo, hi] = Projected(box, g, views[v]);
+      pixel[v] = std::max(pixel[v], (hi - lo).maxCoeff() / kMaxRasterSide);
     }
   }
   std::array<std::vector<std::pair<Bone, Outline>>, 2> outlines;
@@ -386,7 +422,7 @@ StatusOr<std::string> HandFigureSvg(const LabelVolume& labels, const ModelKinema
     slot[LabelVolume::CodeOf(info.bone)] = static_cast<int>(outlines[0].size());
     for (size_t v = 0; v < views.size(); ++v) {
       const auto [lo, hi] = Projected(box, g, views[v]);
-      outlines[v].emplace_back(info.bone, Outline(lo, hi, pixel));
+      outlines[v].emplace_back(info.bone, Outline(lo, hi, pixel[v]));
     }
   }
   if (outlines[0].empty())

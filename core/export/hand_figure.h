@@ -10,8 +10,8 @@
 // the axis carries its 95 % direction cone (a wedge) and position radius (a circle): the
 // error bars of the axes. Each axis's line has a tooltip with its joint, type and figures.
 //
-// The views come from the model's hand frame, so a left hand is drawn as its mirror image of
-// a right one is: the thumb on the left of the back view of a right hand, on the right of a
+// The views come from the model's hand frame, so a left hand comes out as the mirror image
+// of a right one: the thumb on the left in the back view of a right hand, on the right in a
 // left hand's.
 #pragma once
 
@@ -32,7 +32,8 @@ struct HandFigureOptions {
   bool IsValid(std::string* why) const;
 };
 
-// kInvalidArgument for bad options; kFailedPrecondition "figure-no-bones" when the label map
+// kInvalidArgument "figure-options-invalid" for bad options, "figure-labels-invalid" for a
+// label map whose data do not fill its grid; kFailedPrecondition "figure-no-bones" when it
 // holds no bone.
 StatusOr<std::string> HandFigureSvg(const LabelVolume& reference_labels,
                                     const ModelKinematics& model,

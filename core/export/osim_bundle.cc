@@ -129,8 +129,11 @@ StatusOr<OsimBundleSummary> WriteOsimBundle(const ModelKinematics& kinematics,
   HANDKIN_ASSIGN_OR_RETURN(std::string xml, OsimModelXml(kinematics, osim));
   HANDKIN_RETURN_IF_ERROR(zip.Add(folder + options.name + ".osim", std::move(xml)));
   // The picture needs a bone: a label map without any gives a bundle without it.
-  if (StatusOr<std::string> preview = HandFigureSvg(reference_labels, kinematics); preview.ok())
+  StatusOr<std::string> preview = HandFigureSvg(reference_labels, kinematics);
+  if (preview.ok())
     HANDKIN_RETURN_IF_ERROR(zip.Add(folder + "preview.svg", std::move(*preview)));
+  else if (preview.status().reason() != "figure-no-bones")
+    return preview.status();
   HANDKIN_RETURN_IF_ERROR(zip.Close());
   for (bool c : kinematics.has_centroid) summary.bodies += c ? 1 : 0;
   summary.zip_bytes = static_cast<int64_t>(std::filesystem::file_size(zip_path));

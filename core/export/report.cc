@@ -117,12 +117,9 @@ Report BuildReport(Model model, std::vector<PoseRecord> poses) {
   return r;
 }
 
-const char* PresetNameOf(const Report& report) {
-  for (const Preset& p : kPresets) {
-    if (p.limits.rot_deg == report.model.limits.rot_deg &&
-        p.limits.trans_mm == report.model.limits.trans_mm)
-      return p.name;
-  }
+const char* PresetNameOf(const ModelLimits& limits) {
+  for (const Preset& p : kPresets)
+    if (p.limits.rot_deg == limits.rot_deg && p.limits.trans_mm == limits.trans_mm) return p.name;
   return nullptr;
 }
 

@@ -70,8 +70,8 @@ struct Report {
   std::string figure_svg;
 };
 
-// The preset whose limits the model was fitted at ("intermediate"), or nullptr.
-const char* PresetNameOf(const Report& report);
+// The preset whose limits these are ("intermediate"), or nullptr.
+const char* PresetNameOf(const ModelLimits& limits);
 
 Report BuildReport(Model model, std::vector<PoseRecord> poses);
 

@@ -22,6 +22,7 @@ std::string Escape(const std::string& s) {
       case '>': out += "&gt;"; break;
       case '&': out += "&amp;"; break;
       case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
       default: out += c;
     }
   }
@@ -80,15 +81,19 @@ double TransMean(const Discrepancy& d) {
 // type's value printed over its joint.
 std::string CandidateBars(const Report& r, Measure measure, const char* field, const char* unit,
                           double limit) {
-  const int w = 900, h = 260, left = 50, bottom = 40, top = 22;
-  double lo = 0.01, hi = limit;
+  const int w = 900, h = 270, left = 50, bottom = 40, top = 32;
+  // Decades from a hundredth of a unit (or a tenth of the limit, if smaller) up past the
+  // largest value and the limit.
+  const double lo = std::pow(10.0, std::floor(std::log10(std::min(0.01, limit / 10))));
+  double hi = std::max(limit, 10 * lo);
   for (const ReportJoint& j : r.joints)
     for (const ModelCandidate& c : r.model.joint(j.joint).candidates)
       if (std::isfinite(measure(c.discrepancy))) hi = std::max(hi, measure(c.discrepancy));
   const double log_lo = std::log10(lo), log_hi = std::ceil(std::log10(hi) + 1e-9);
   auto y = [&](double v) {
-    const double t =
-        (std::log10(std::clamp(v, lo, std::pow(10.0, log_hi))) - log_lo) / (log_hi - log_lo);
+    // A value not computed (NaN) sits on the floor, as values below it do.
+    const double clamped = std::isfinite(v) ? std::clamp(v, lo, std::pow(10.0, log_hi)) : lo;
+    const double t = (std::log10(clamped) - log_lo) / (log_hi - log_lo);
     return (h - bottom) - t * (h - bottom - top);
   };
   const double slot = static_cast<double>(w - left - 10) / std::max<size_t>(1, r.joints.size());
@@ -125,7 +130,7 @@ std::string CandidateBars(const Report& r, Measure measure, const char* field, c
     svg += fmt::format(
         "<text x='{:.1f}' y='{}' font-size='8' text-anchor='middle'>{}</text>"
         "<text x='{:.1f}' y='{}' font-size='9' transform='rotate(45 {:.1f} {})'>{}</text>",
-        left + (i + 0.5) * slot, top - 6, Num(measure(mj.discrepancy)), left + i * slot,
+        left + (i + 0.5) * slot, top - 4, Num(measure(mj.discrepancy)), left + i * slot,
         h - bottom + 12, left + i * slot, h - bottom + 12, NameOf(joint));
   }
   svg += fmt::format(
@@ -261,7 +266,7 @@ std::string SigmaHistogram(const std::vector<PoseRecord>& poses) {
 
 std::string ReportHtml(const Report& r) {
   const Model& m = r.model;
-  const char* preset = PresetNameOf(r);
+  const char* preset = PresetNameOf(m.limits);
   const std::string hand = r.hand_name.empty() ? m.hand.value_or("-") : r.hand_name;
   std::string html = fmt::format(
       "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>handkin: hand {}, "

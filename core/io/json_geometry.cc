@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "core/geometry/rotation.h"
 
 namespace handkin {
@@ -90,6 +92,25 @@ StatusOr<RigidTransform> MotionFromBonePoseJson(const nlohmann::json& pose) {
   HANDKIN_ASSIGN_OR_RETURN(const Eigen::Vector3d c, Vector3FromJson(pose["centroid_mm"]));
   if (!IsRotation(r, 1e-6)) return JsonError("a pose's rotation is not a rotation matrix");
   return RigidTransform::FromCentroidDisplacement(ProjectToRotation(r), t, c);
+}
+
+nlohmann::json BoneMeshesJson(const std::array<std::optional<TriangleMesh>, kBoneCount>& meshes) {
+  nlohmann::json bones = nlohmann::json::array();
+  for (const BoneInfo& b : AllBones()) {
+    const std::optional<TriangleMesh>& m = meshes[Index(b.bone)];
+    if (!m) continue;
+    std::vector<double> vertices;
+    vertices.reserve(3 * m->vertices.size());
+    for (const Eigen::Vector3d& v : m->vertices)
+      for (int k = 0; k < 3; ++k) vertices.push_back(std::round(v[k] * 1000) / 1000);
+    std::vector<int32_t> triangles;
+    triangles.reserve(3 * m->triangles.size());
+    for (const auto& t : m->triangles) triangles.insert(triangles.end(), t.begin(), t.end());
+    bones.push_back({{"bone", std::string(b.name)},
+                     {"vertices_mm", std::move(vertices)},
+                     {"triangles", std::move(triangles)}});
+  }
+  return {{"bones", std::move(bones)}};
 }
 
 }  // namespace handkin

@@ -4,10 +4,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "core/geometry/rigid_transform.h"
+#include "core/geometry/triangle_mesh.h"
 #include "core/hand/topology.h"
 #include "core/util/status.h"
 #include "core/volume/grid.h"
@@ -28,5 +31,10 @@ nlohmann::json BonePoseJson(const std::string& posture, Bone bone, const RigidTr
                             const Eigen::Vector3d& centroid);
 // The motion back from a bone pose's rotation, translation_mm and centroid_mm.
 StatusOr<RigidTransform> MotionFromBonePoseJson(const nlohmann::json& pose);
+
+// The model viewer's bone surfaces: {"bones": [{"bone": "MC2", "vertices_mm": [x, y, z, ...],
+// "triangles": [a, b, c, ...]}]}, flat arrays (what WebGL buffers take), coordinates to the
+// micrometre; bones without a mesh are left out.
+nlohmann::json BoneMeshesJson(const std::array<std::optional<TriangleMesh>, kBoneCount>& meshes);
 
 }  // namespace handkin

@@ -893,12 +893,6 @@ StatusOr<Report> SqliteBackend::GetReport(const api::Principal& who, const std::
   if (const StatusOr<Hand> hand = HandStore(*db).Visible(m->hand.value_or(""), ViewerOf(who));
       hand.ok())
     report.hand_name = hand->name;
-  // The picture is a convenience of the page: a model whose label map is gone (or MoCap's)
-  // is reported without it.
-  if (StatusOr<std::string> figure = FigureOf(*db, model, *m); figure.ok())
-    report.figure_svg = std::move(*figure);
-  else if (figure.status().reason() != "reference-posture-missing")
-    spdlog::warn("report of model {}: no figure: {}", model, figure.status().ToString());
   if (mocap_model) {
     HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> other,
                              VisibleModel(who, *mocap_model));
@@ -942,7 +936,15 @@ StatusOr<std::string> ReferencePostureOf(Database& db, const Model& model) {
 struct ReferenceLabelMap {
   std::string posture;
   std::string sha256;
+  std::string mapping;  // the posture's label specification, "" for the default
   LabelReadOptions read;
+
+  // A file made from this map for `model` under exports/: named by the map's bytes and how
+  // they are read, so that a map uploaded again, or read with another mapping, makes anew.
+  std::string ExportName(const std::string& model, const char* what) const {
+    return fmt::format("{}-{}-{:08x}.{}", model, sha256.substr(0, 16),
+                       std::hash<std::string>{}(mapping)&0xffffffffu, what);
+  }
 };
 
 // `limits`: the server's upload limits (a stored file came from a client).
@@ -955,7 +957,8 @@ StatusOr<ReferenceLabelMap> ReferenceLabelMapOf(Database& db, const Model& model
         "reference-posture-missing",
         fmt::format("the reference posture {} has no label map any more", reference));
   }
-  ReferenceLabelMap out{reference, posture->labels->sha256, {}};
+  ReferenceLabelMap out{
+      reference, posture->labels->sha256, posture->label_mapping.value_or(""), {}};
   out.read.require_all_bones = false;
   out.read.limits = limits;
   if (posture->label_mapping) {
@@ -972,8 +975,12 @@ Status WriteAtomically(const std::string& path, const std::string& bytes) {
   {
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out.flush())
+    if (!out.flush()) {
+      std::error_code ec;
+      out.close();
+      std::filesystem::remove(temp, ec);
       return InternalError("cannot write " + std::filesystem::path(path).filename().string());
+    }
   }
   std::error_code ec;
   std::filesystem::rename(temp, path, ec);
@@ -987,26 +994,80 @@ Status WriteAtomically(const std::string& path, const std::string& bytes) {
 
 }  // namespace
 
-StatusOr<std::string> SqliteBackend::FigureOf(Database& db, const std::string& model_id,
-                                              const Model& model) {
-  if (model.source.value_or("mri") == "mocap")
-    return FailedPreconditionError("reference-posture-missing", "a MoCap model has no label map");
-  HANDKIN_ASSIGN_OR_RETURN(const ReferenceLabelMap map,
-                           ReferenceLabelMapOf(db, model, UploadLimits()));
-  // Kept per model and reference label map, as the bundle is.
-  const std::string path =
-      fmt::format("{}/exports/{}-{}.figure.svg", data_dir_, model_id, map.sha256.substr(0, 16));
-  if (std::ifstream in(path, std::ios::binary); in) {
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+StatusOr<std::string> SqliteBackend::MadeOnce(const std::string& path,
+                                              const std::function<StatusOr<std::string>()>& make) {
+  // One maker at a time: a page and its report asking at once read the label map once, and
+  // a burst of requests cannot each hold a label map in memory.
+  std::lock_guard<std::mutex> lock(exports_mutex_);
+  if (std::filesystem::exists(path)) return path;
+  // A failure is kept too: a label map that cannot be drawn is not read again on every view.
+  const std::string failed = path + ".failed";
+  if (std::ifstream in(failed); in) {
+    const std::string why((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return FailedPreconditionError("export-failed", why);
   }
-  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
-                           ReadLabelVolume(FilePath(map.sha256), map.read));
-  HANDKIN_ASSIGN_OR_RETURN(std::string svg, HandFigureSvg(labels, KinematicsOf(model)));
+  StatusOr<std::string> made = InternalError("not made");
+  try {
+    made = make();
+  } catch (const std::exception& e) {  // std::bad_alloc from a label map too large to hold
+    made = InternalError(
+        fmt::format("{}: {}", std::filesystem::path(path).filename().string(), e.what()));
+  }
   std::error_code ec;
   std::filesystem::create_directories(data_dir_ + "/exports", ec);
-  if (Status kept = WriteAtomically(path, svg); !kept.ok())
-    spdlog::warn("figure of model {} not kept: {}", model_id, kept.ToString());
-  return svg;
+  if (!made.ok()) {
+    spdlog::warn("{}: {}", std::filesystem::path(path).filename().string(),
+                 made.status().ToString());
+    // Kept unless the map is merely gone (a new upload makes a new name anyway).
+    if (made.status().reason() != "reference-posture-missing")
+      (void)WriteAtomically(failed, made.status().message());
+    return made.status();
+  }
+  HANDKIN_RETURN_IF_ERROR(WriteAtomically(path, *made));
+  return path;
+}
+
+StatusOr<std::string> SqliteBackend::ReportFigure(const api::Principal& who,
+                                                  const std::string& model_id) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> model, VisibleModel(who, model_id));
+  if (model->source.value_or("mri") == "mocap")
+    return FailedPreconditionError("figure-needs-mri", "a MoCap model has no label map to draw");
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_ASSIGN_OR_RETURN(const ReferenceLabelMap map,
+                           ReferenceLabelMapOf(*db, *model, UploadLimits()));
+  const std::string path =
+      fmt::format("{}/exports/{}", data_dir_, map.ExportName(model_id, "figure-v1.svg"));
+  HANDKIN_ASSIGN_OR_RETURN(const std::string file, MadeOnce(path, [&]() -> StatusOr<std::string> {
+                             HANDKIN_ASSIGN_OR_RETURN(
+                                 const LabelVolume labels,
+                                 ReadLabelVolume(FilePath(map.sha256), map.read));
+                             return HandFigureSvg(labels, KinematicsOf(*model));
+                           }));
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+StatusOr<std::string> SqliteBackend::ModelMeshesFile(const api::Principal& who,
+                                                     const std::string& model_id) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> model, VisibleModel(who, model_id));
+  if (model->source.value_or("mri") == "mocap") {
+    return FailedPreconditionError("meshes-need-mri",
+                                   "a model fitted to motion capture has no segmentation to mesh");
+  }
+  HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  HANDKIN_ASSIGN_OR_RETURN(const ReferenceLabelMap map,
+                           ReferenceLabelMapOf(*db, *model, UploadLimits()));
+  const std::string path =
+      fmt::format("{}/exports/{}", data_dir_, map.ExportName(model_id, "meshes-v1.json"));
+  return MadeOnce(path, [&]() -> StatusOr<std::string> {
+    HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
+                             ReadLabelVolume(FilePath(map.sha256), map.read));
+    // Lighter than the bundle's: a page draws all nineteen at every frame.
+    BoneMeshOptions options;
+    options.max_triangles = 2000;
+    options.max_error_mm = 0.4;
+    return BoneMeshesJson(BoneSurfaceMeshes(labels, options)).dump();
+  });
 }
 
 StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,

@@ -11,6 +11,7 @@
 // Each thread that calls in gets its own SQLite connection.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -101,13 +102,17 @@ class SqliteBackend : public api::Backend {
   StatusOr<nlohmann::json> GetMocap(const api::Principal& who, const std::string& hand) override;
   StatusOr<std::string> OsimBundleFile(const api::Principal& who,
                                        const std::string& model) override;
+  StatusOr<std::string> ModelMeshesFile(const api::Principal& who,
+                                        const std::string& model) override;
+  StatusOr<std::string> ReportFigure(const api::Principal& who, const std::string& model) override;
   StatusOr<Job> GetJob(const api::Principal& who, const std::string& job) override;
   StatusOr<Job> CancelJob(const api::Principal& who, const std::string& job) override;
 
  private:
-  // The report's picture of the hand (core/export/hand_figure.h), from the model's reference
-  // label map; made once per model and map and kept under exports/.
-  StatusOr<std::string> FigureOf(Database& db, const std::string& model_id, const Model& model);
+  // The file at `path` (under exports/), made by `make` (its bytes) if it is not there yet,
+  // one at a time; a failure is kept beside it (path.failed) and answered from there.
+  StatusOr<std::string> MadeOnce(const std::string& path,
+                                 const std::function<StatusOr<std::string>()>& make);
   SqliteBackend(std::string data_dir, BackendOptions options)
       : data_dir_(std::move(data_dir)), options_(options) {}
   // An uploaded volume, read and checked as the pipeline will read it; not yet stored.
@@ -157,6 +162,7 @@ class SqliteBackend : public api::Backend {
   // Held from a file's rename into files/ to its row's commit, and from the collection of
   // unreferenced files to their removal.
   std::mutex files_mutex_;
+  std::mutex exports_mutex_;  // MadeOnce's
   ModelCache models_;
 };
 

@@ -187,12 +187,14 @@ TEST_F(Service, UploadRegisterFitDownload) {
   EXPECT_NE(html.body.find("<figure><svg"), std::string::npos);
   EXPECT_NE(html.body.find("<title>PD3</title>"), std::string::npos);
   EXPECT_EQ(html.body.find("<title>PP2</title>"), std::string::npos);
-  bool kept = false;
+  std::filesystem::path kept;
   for (const auto& e : std::filesystem::directory_iterator(data_ + "/exports"))
-    kept = kept || e.path().string().find(".figure.svg") != std::string::npos;
-  EXPECT_TRUE(kept);
+    if (e.path().string().find(".figure-v1.svg") != std::string::npos) kept = e.path();
+  ASSERT_FALSE(kept.empty());
+  const auto made = std::filesystem::last_write_time(kept);
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/report?format=html", alice_).body,
             html.body);
+  EXPECT_EQ(std::filesystem::last_write_time(kept), made);  // served from the file
   EXPECT_EQ(server_->Request("GET", "/v1/models/" + model_id + "/report?format=xml", alice_).status,
             400);
   // The .osim bundle: a zip with the model, which passes the structural checks, and a mesh

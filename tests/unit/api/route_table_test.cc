@@ -64,6 +64,10 @@ class FakeBackend final : public api::Backend {
       HANDKIN_NOT_FOUND();
   StatusOr<std::string> OsimBundleFile(const api::Principal&, const std::string&)
       HANDKIN_NOT_FOUND();
+  StatusOr<std::string> ModelMeshesFile(const api::Principal&, const std::string&)
+      HANDKIN_NOT_FOUND();
+  StatusOr<std::string> ReportFigure(const api::Principal&, const std::string&)
+      HANDKIN_NOT_FOUND();
   StatusOr<Job> GetJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
   StatusOr<Job> CancelJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
 #undef HANDKIN_NOT_FOUND
@@ -135,7 +139,8 @@ TEST_F(RouteTableTest, EveryDescribedPathAnswersWithItsOwnHandler) {
       r.principal = authed.principal;
       const api::Response res = router_.Route(r);
       EXPECT_NE(res.status, 405) << r.method << " " << r.path;
-      if (res.status == 404) {
+      // (The viewer's files are the route's own: a made-up name is its 404.)
+      if (res.status == 404 && r.path.rfind("/v1/viewer/", 0) != 0) {
         EXPECT_NE(res.body.find("fake-backend"), std::string::npos)
             << r.method << " " << r.path << ": " << res.body;
       }
@@ -151,7 +156,7 @@ TEST_F(RouteTableTest, OpenApiJsonServesTheDocumentOfTheWholeTable) {
   ASSERT_EQ(res.status, 200);
   const nlohmann::json served = nlohmann::json::parse(res.body);
   EXPECT_EQ(served, api::OpenApiDocument(table_));
-  EXPECT_EQ(served["paths"].size(), 22u) << served["paths"].dump(1);
+  EXPECT_EQ(served["paths"].size(), 25u) << served["paths"].dump(1);
   EXPECT_TRUE(
       served["paths"]["/v1/hands/{hand}/postures"]["post"]["requestBody"]["content"].contains(
           "multipart/form-data"));

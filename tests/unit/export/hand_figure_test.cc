@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <pugixml.hpp>
 #include <regex>
 #include <sstream>
@@ -143,6 +144,9 @@ TEST(HandFigure, DrawsAxesThroughThePointNearestTheJointInTheirDirection) {
   // (The outline is the voxels' pixels: it reaches up to a pixel, 0.5 mm, beyond the last
   // voxel centre, as the voxels' faces do by half a voxel.)
   EXPECT_NEAR((mc2.y0 - at(back, "y1")) / scale, 2.0, 0.75);
+  // Centred on the point nearest the joint (x = 0, MC2's edge on the screen), not on the
+  // axis point the fit stored (x = 30).
+  EXPECT_NEAR(((at(back, "x1") + at(back, "x2")) / 2 - mc2.x1) / scale, 0, 0.75);
   // The axis points at the viewer of the thumb-side view: a line of no length.
   EXPECT_NEAR(at(side, "x1"), at(side, "x2"), 0.11);
   EXPECT_NEAR(at(side, "y1"), at(side, "y2"), 0.11);
@@ -150,12 +154,32 @@ TEST(HandFigure, DrawsAxesThroughThePointNearestTheJointInTheirDirection) {
   EXPECT_EQ(svg->find("fill-opacity='0.18'"), std::string::npos);  // no uncertainty, no cone
 }
 
+// The 95 % cone is the projection of the cone itself: across the back view (the axis lies in
+// it) two wedges 2 L sin(theta) high and 2 L cos(theta) long; in the thumb-side view (the axis
+// points at the viewer) a disc of radius L sin(theta).
 TEST(HandFigure, ShowsTheAxesUncertaintyWhereTheModelHasIt) {
-  const auto svg = HandFigureSvg(TwoBones({0.5, 0.5, 0.5}), Hinge(HandFrame{}, true));
+  ModelKinematics m = Hinge(HandFrame{}, true);
+  m.uncertainty[Index(Joint::kMCP2)][0].direction_deg_95 = 20;
+  const auto svg = HandFigureSvg(TwoBones({0.5, 0.5, 0.5}), m);
   ASSERT_TRUE(svg.ok());
-  EXPECT_NE(svg->find("fill-opacity='0.18'"), std::string::npos);  // the cone
-  EXPECT_NE(svg->find("<circle"), std::string::npos);              // the position radius
-  EXPECT_NE(svg->find("95 % within 2.0 deg, 0.5 mm"), std::string::npos);
+  EXPECT_NE(svg->find("<circle"), std::string::npos);  // the position radius
+  EXPECT_NE(svg->find("95 % within 20.0 deg, 0.5 mm"), std::string::npos);
+  Parsed p;
+  Parse(*svg, &p);
+  const double scale = p.bones[0].second.H() / 40.0;
+  std::vector<Box> cones;
+  for (pugi::xml_node n : p.doc.child("svg").children("path")) {
+    if (std::string(n.attribute("fill-opacity").value()) != "0.18") continue;
+    int rings = 0;
+    cones.push_back(PathBox(n.attribute("d").value(), &rings));
+    EXPECT_EQ(rings, 2);  // the two halves
+  }
+  ASSERT_EQ(cones.size(), 2u);  // one per view
+  const double s = 12 * std::sin(20 * M_PI / 180), c = 12 * std::cos(20 * M_PI / 180);
+  EXPECT_NEAR(cones[0].W() / scale, 2 * c, 0.3);
+  EXPECT_NEAR(cones[0].H() / scale, 2 * s, 0.3);
+  EXPECT_NEAR(cones[1].W() / scale, 2 * s, 0.3);
+  EXPECT_NEAR(cones[1].H() / scale, 2 * s, 0.3);
 }
 
 // The thumb is on the left of a right hand's back and on the right of a left hand's: MC2

@@ -147,7 +147,9 @@ TEST(OsimBundle, HoldsTheModelAndEveryMeshItNamesInBoneFrames) {
   for (pugi::xml_node n : preview.child("svg").children("path")) bone_paths += !!n.child("title");
   for (pugi::xml_node n : preview.child("svg").children("line")) axis_lines += !!n.child("title");
   const ModelKinematics kinematics = testing::KinematicsFromJson(model).value();
-  for (const JointInfo& j : AllJoints()) axes += kinematics.axes[Index(j.joint)].axes.size();
+  for (const JointInfo& j : AllJoints())
+    if (kinematics.fitted[Index(j.joint)]) axes += kinematics.axes[Index(j.joint)].axes.size();
+  EXPECT_GT(axes, 0u);
   EXPECT_EQ(bone_paths, 2u * kBoneCount);
   EXPECT_EQ(axis_lines, 2 * axes);
 
