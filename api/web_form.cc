@@ -164,7 +164,7 @@ async function startFit() {
   const url = URL.createObjectURL(new Blob([JSON.stringify(m, null, 1)], {type: 'application/json'}));
   const rep = await fetch('/v1/models/' + m.id + '/report?format=html', {headers: headers()});
   const repUrl = URL.createObjectURL(new Blob([await rep.text()], {type: 'text/html'}));
-  $('model').innerHTML = '<p>' + m.dof + ' DoF. <a download="model.json" href="' + url + '">Download the model JSON</a> · <a target="_blank" href="' + repUrl + '">Open the report</a> · <a href="#" id="osim">Download the OpenSim bundle</a></p><table><tr><th>joint</th><th>type</th><th>rot. deg</th><th>trans. mm</th></tr>' +
+  $('model').innerHTML = '<p>' + m.dof + ' DoF. <a download="model.json" href="' + url + '">Download the model JSON</a> · <a target="_blank" href="' + repUrl + '">Open the report</a> · <a target="_blank" id="viewer" href="/v1/models/' + encodeURIComponent(m.id) + '/viewer">Open the 3D viewer</a> · <a href="#" id="osim">Download the OpenSim bundle</a></p><table><tr><th>joint</th><th>type</th><th>rot. deg</th><th>trans. mm</th></tr>' +
     m.joints.filter(x => x.fitted).map(x => '<tr><td>' + x.name + '</td><td>' + x.type + '</td><td>' +
       x.discrepancy.rot_mean_deg.toFixed(2) + '</td><td>' + x.discrepancy.trans_mean_mm.toFixed(2) + '</td></tr>').join('') + '</table>';
   // The bundle needs the bearer token, so it is fetched, then handed to the browser.

@@ -1511,6 +1511,14 @@ std::vector<Row> BadInputTable::BadRows() const {
        .status = 404, .reason = "model-not-found"},
       {.name = "the report of an unknown model", .method = "GET",
        .target = "/v1/models/nope/report", .status = 404, .reason = "model-not-found"},
+      {.name = "the meshes of an unknown model", .method = "GET",
+       .target = "/v1/models/nope/meshes", .status = 404, .reason = "model-not-found"},
+      // reason from api/routes/viewer_routes.cc: names only, never a path
+      {.name = "a viewer file that is not one", .method = "GET",
+       .target = "/v1/viewer/nothing.js", .status = 404, .reason = "viewer-file-not-found"},
+      {.name = "a viewer file named by a path", .method = "GET",
+       .target = "/v1/viewer/..%2F..%2Fetc%2Fpasswd", .status = 404,
+       .reason = "viewer-file-not-found"},
       // reason from api/routes/report_routes.cc (comparison)
       {.name = "a comparison without mocap=", .method = "GET",
        .target = "/v1/models/nope/comparison", .status = 400, .reason = "query-invalid"},

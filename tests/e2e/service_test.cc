@@ -852,6 +852,8 @@ TEST_F(Service, TheWebFormDrivenInABrowser) {
   EXPECT_NE(model.find("DoF"), std::string::npos) << model;
   EXPECT_NE(model.find("<td>PIP3</td>"), std::string::npos) << model;
   EXPECT_NE(model.find("Download the OpenSim bundle"), std::string::npos);
+  EXPECT_EQ(browser.Evaluate("document.getElementById('viewer').getAttribute('href')"),
+            "/v1/models/" + browser.Evaluate("mriModel").get<std::string>() + "/viewer");
   EXPECT_EQ(browser.Evaluate("fetch('/v1/models/' + mriModel + '/osim', {headers: headers()})"
                              ".then(r => r.status + ' ' + r.headers.get('content-type'))"),
             "200 application/zip");

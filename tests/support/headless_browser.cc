@@ -7,6 +7,7 @@
 
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
+#include <boost/beast/core/detail/base64.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <fstream>
@@ -112,6 +113,20 @@ void HeadlessBrowser::SetFiles(const std::string& selector, const std::vector<st
   const int root = Call("DOM.getDocument", nlohmann::json::object())["root"]["nodeId"];
   const int node = Call("DOM.querySelector", {{"nodeId", root}, {"selector", selector}})["nodeId"];
   Call("DOM.setFileInputFiles", {{"files", paths}, {"nodeId", node}});
+}
+
+void HeadlessBrowser::SetViewport(int width, int height) {
+  Call("Emulation.setDeviceMetricsOverride",
+       {{"width", width}, {"height", height}, {"deviceScaleFactor", 1}, {"mobile", false}});
+}
+
+std::string HeadlessBrowser::Screenshot() {
+  const std::string encoded = Call("Page.captureScreenshot", {{"format", "png"}})["data"];
+  std::string png(beast::detail::base64::decoded_size(encoded.size()), '\0');
+  const auto [written, read] =
+      beast::detail::base64::decode(png.data(), encoded.data(), encoded.size());
+  png.resize(written);
+  return png;
 }
 
 }  // namespace handkin::testing

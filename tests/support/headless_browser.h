@@ -27,6 +27,10 @@ class HeadlessBrowser {
   nlohmann::json Evaluate(const std::string& expression);
   // Sets the files of the <input type=file> matching `selector`.
   void SetFiles(const std::string& selector, const std::vector<std::string>& paths);
+  // The page's size in CSS pixels (at one device pixel each).
+  void SetViewport(int width, int height);
+  // What the page shows now, as PNG bytes.
+  std::string Screenshot();
 
  private:
   nlohmann::json Call(const std::string& method, const nlohmann::json& params);

@@ -1,0 +1,205 @@
+// The model viewer in a real browser (issue 17): headless Chromium (software WebGL) loads
+// GET /v1/models/{id}/viewer for a model fitted through the service to a whole phantom hand.
+// The page shows the bones (pixels of bone colour where the hand projects), its forward
+// kinematics agree with the API's, a slider moves its own finger and no other, a posture shows
+// its measured poses, and nothing is logged as an error. A screenshot of the viewer and of the
+// HTML report is kept in test-artifacts/ (the README's pictures come from there).
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "tests/support/headless_browser.h"
+#include "tests/support/server_process.h"
+#include "tests/support/temp_dir.h"
+
+namespace handkin {
+namespace {
+
+using testing::HttpResult;
+
+class Viewer : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto r = testing::RunHandkin(
+        "phantom --quiet --postures 3 --voxel 0.76 --acq-voxel 0.76 --seed 4 --no-mocap --out " +
+        dir_.File("h"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    data_ = dir_.File("data");
+    alice_ = testing::AddUser(data_, "alice");
+    server_ = std::make_unique<testing::ServerProcess>(data_, "");
+  }
+
+  nlohmann::json Wait(const std::string& job) {
+    nlohmann::json j;
+    for (int i = 0; i < 1500; ++i) {
+      j = server_->Request("GET", "/v1/jobs/" + job, alice_).Json();
+      const std::string state = j.value("state", "");
+      if (state == "succeeded" || state == "failed" || state == "cancelled") return j;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    ADD_FAILURE() << "job " << job << " still " << j.dump();
+    return j;
+  }
+
+  // A hand of 4 postures uploaded, registered and fitted; the model's id.
+  std::string FittedModel() {
+    const HttpResult hand = server_->Request(
+        "POST", "/v1/hands", alice_, R"({"name": "viewer phantom", "reference_posture": "p00"})");
+    EXPECT_EQ(hand.status, 201) << hand.body;
+    const std::string id = hand.Json()["id"];
+    for (const char* p : {"p00", "p01", "p02", "p03"})
+      for (const char* kind : {"labels", "image"}) {
+        const HttpResult r =
+            server_->Upload(fmt::format("/v1/hands/{}/postures/{}/{}", id, p, kind), alice_,
+                            dir_.File(fmt::format("h/{}_{}.nii.gz", p, kind)));
+        EXPECT_EQ(r.status, 200) << r.body;
+      }
+    const HttpResult reg =
+        server_->Request("POST", "/v1/hands/" + id + "/registrations", alice_, "{}");
+    EXPECT_EQ(reg.status, 202) << reg.body;
+    EXPECT_EQ(Wait(reg.Json()["id"])["state"], "succeeded");
+    const HttpResult fit =
+        server_->Request("POST", "/v1/hands/" + id + "/models", alice_, R"({"preset": "complex"})");
+    EXPECT_EQ(fit.status, 202) << fit.body;
+    const nlohmann::json done = Wait(fit.Json()["id"]);
+    EXPECT_EQ(done["state"], "succeeded") << done.dump();
+    return done["result"].value("model", "");
+  }
+
+  // A box of canvas pixels around bones (x0, y0, x1, y1) at their current pose.
+  nlohmann::json BoxOf(testing::HeadlessBrowser& b, const std::vector<std::string>& bones) {
+    return b.Evaluate(
+        fmt::format("(() => {{ const boxes = {}.map(n => handkinViewer.boneScreenBox(n)); return ["
+                    "Math.min(...boxes.map(x => x[0])), Math.min(...boxes.map(x => x[1])), "
+                    "Math.max(...boxes.map(x => x[2])), Math.max(...boxes.map(x => x[3]))]; }})()",
+                    nlohmann::json(bones).dump()));
+  }
+
+  static std::filesystem::path Artifacts() {
+    const std::filesystem::path dir = std::filesystem::current_path() / "test-artifacts";
+    std::filesystem::create_directories(dir);
+    return dir;
+  }
+
+  testing::TempDir dir_;
+  std::string data_, alice_;
+  std::unique_ptr<testing::ServerProcess> server_;
+};
+
+TEST_F(Viewer, DrawsTheModelMovesItByItsOwnKinematicsAndShowsPostures) {
+  const std::string model_id = FittedModel();
+  ASSERT_EQ(model_id.size(), 32u);
+  const nlohmann::json model = server_->Request("GET", "/v1/models/" + model_id, alice_).Json();
+
+  testing::HeadlessBrowser browser(dir_.File("chromium"));
+  browser.SetViewport(1280, 800);
+  const std::string base = fmt::format("http://127.0.0.1:{}", server_->port());
+  browser.Open(base + "/");  // the web form keeps the token for the origin
+  browser.Evaluate(fmt::format("localStorage.setItem('handkin-token', '{}')", alice_));
+  browser.Open(base + "/v1/models/" + model_id + "/viewer");
+  const nlohmann::json ready = browser.Evaluate(
+      "new Promise((resolve, reject) => { const wait = () => window.handkinViewer ? "
+      "handkinViewer.ready.then(() => resolve('ready'), e => resolve('failed: ' + e)) : "
+      "setTimeout(wait, 50); wait(); })");
+  ASSERT_EQ(ready, "ready") << browser.Evaluate("document.getElementById('status').textContent");
+  EXPECT_EQ(browser.Evaluate("JSON.stringify(window.viewerErrors)"), "[]");
+  EXPECT_EQ(browser.Evaluate("Object.keys(handkinViewer.state.bones).length"), 19);
+  EXPECT_NE(browser.Evaluate("document.title").get<std::string>().find("viewer phantom"),
+            std::string::npos);
+
+  // Not blank: the hand's projection holds pixels of bone colour.
+  std::vector<std::string> all;
+  for (const auto& b : model["bones"]) all.push_back(b["name"]);
+  const nlohmann::json hand_box = BoxOf(browser, all);
+  const nlohmann::json whole =
+      browser.Evaluate(fmt::format("handkinViewer.countPixels({})", hand_box.dump()));
+  EXPECT_GT(whole["bone"].get<double>(), 0.05 * whole["total"].get<double>()) << whole.dump();
+  EXPECT_GT(whole["bone"].get<int>(), 5000) << whole.dump();
+
+  // The page's forward kinematics is the API's, to 1e-6 mm, for 10 random coordinate sets
+  // within the fitted ranges.
+  std::mt19937 rng(7);
+  for (int set = 0; set < 10; ++set) {
+    nlohmann::json degrees = nlohmann::json::object();
+    for (const auto& j : model["joints"]) {
+      if (!j["fitted"].get<bool>()) continue;
+      for (const auto& c : j["coordinates"]) {
+        std::uniform_real_distribution<double> in(c["range_deg"][0], c["range_deg"][1]);
+        degrees[c["name"].get<std::string>()] = in(rng);
+      }
+    }
+    const nlohmann::json check =
+        browser.Evaluate(fmt::format("handkinViewer.checkAgainstApi({})", degrees.dump()));
+    EXPECT_EQ(check["bones"], 19) << check.dump();
+    EXPECT_LT(check["translation_mm"].get<double>(), 1e-6) << check.dump();
+    EXPECT_LT(check["rotation"].get<double>(), 1e-9) << check.dump();
+  }
+
+  // PIP2's slider moves the index finger's pixels, not the little finger's.
+  browser.Evaluate("handkinViewer.setCoordinates({})");
+  const nlohmann::json index_box = BoxOf(browser, {"PM2", "PD2"});
+  const nlohmann::json little_box = BoxOf(browser, {"PP5", "PM5", "PD5"});
+  browser.Evaluate("handkinViewer.snapshot('reference')");
+  ASSERT_EQ(browser.Evaluate("!!document.getElementById('coord-PIP2_flexion')"), true);
+  browser.Evaluate(
+      "(s => { s.value = 60; s.dispatchEvent(new Event('input')); })"
+      "(document.getElementById('coord-PIP2_flexion'))");
+  const nlohmann::json index =
+      browser.Evaluate(fmt::format("handkinViewer.countPixels({}, 'reference')", index_box.dump()));
+  const nlohmann::json little = browser.Evaluate(
+      fmt::format("handkinViewer.countPixels({}, 'reference')", little_box.dump()));
+  EXPECT_GT(index["changed"].get<int>(), 500) << index.dump();
+  EXPECT_EQ(little["changed"], 0) << little.dump();
+  EXPECT_EQ(browser.Evaluate("document.getElementById('value-PIP2_flexion').textContent"), "60.0");
+
+  // A posture: its measured poses drawn beside the modelled ones, bones coloured by their
+  // joint's discrepancy there.
+  browser.Evaluate(
+      "(s => { s.value = 'p02'; s.dispatchEvent(new Event('change')); })"
+      "(document.getElementById('posture'))");
+  EXPECT_EQ(browser.Evaluate("handkinViewer.state.bones.PM2.ghost.visible"), true);
+  EXPECT_EQ(browser.Evaluate("handkinViewer.state.bones.PM2.mesh.material.color.getHex() !== "
+                             "0xe8dcc8"),
+            true);
+  for (const auto& j : model["joints"]) {
+    if (j["name"] != "PIP2") continue;
+    EXPECT_NEAR(browser.Evaluate("handkinViewer.state.degrees.PIP2_flexion").get<double>(),
+                j["angles_deg"]["p02"][0].get<double>(), 1e-9);
+  }
+  EXPECT_EQ(browser.Evaluate("JSON.stringify(window.viewerErrors)"), "[]");
+  const std::string png = browser.Screenshot();
+  ASSERT_EQ(png.rfind("\x89PNG", 0), 0u);
+  testing::WriteFile((Artifacts() / "viewer.png").string(), png);
+
+  // The HTML report with its picture of the hand, as a page (a browser sends no token to the
+  // route itself).
+  const HttpResult report =
+      server_->Request("GET", "/v1/models/" + model_id + "/report?format=html", alice_);
+  ASSERT_EQ(report.status, 200);
+  EXPECT_NE(report.body.find("<figure><svg"), std::string::npos);
+  testing::WriteFile(dir_.File("report.html"), report.body);
+  browser.Open("file://" + dir_.File("report.html"));
+  testing::WriteFile((Artifacts() / "report.png").string(), browser.Screenshot());
+}
+
+TEST_F(Viewer, FilesAreServedFromTheBinaryAndMeshesNeedAToken) {
+  const std::string base = "/v1/viewer/";
+  const HttpResult three = server_->Request("GET", base + "three.module.min.js", "");
+  EXPECT_EQ(three.status, 200);
+  EXPECT_EQ(three.headers.at("content-type"), "text/javascript; charset=utf-8");
+  EXPECT_NE(three.body.find("REVISION"), std::string::npos);
+  EXPECT_EQ(server_->Request("GET", base + "LICENSE.three.txt", "").status, 200);
+  for (const char* bad : {"nothing.js", "..%2Fviewer.js", "viewer.html"})
+    EXPECT_EQ(server_->Request("GET", base + bad, "").status, 404) << bad;
+  // The page itself needs no token; the data do.
+  EXPECT_EQ(server_->Request("GET", "/v1/models/x/viewer", "").status, 200);
+  EXPECT_EQ(server_->Request("GET", "/v1/models/x/meshes", "").status, 401);
+  EXPECT_EQ(server_->Request("GET", "/v1/models/x/meshes", alice_).status, 404);
+}
+
+}  // namespace
+}  // namespace handkin
