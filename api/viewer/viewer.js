@@ -105,6 +105,19 @@ export function forwardKinematics(model, degrees) {
   return poses;
 }
 
+function inverse(m) {
+  const R = [0, 1, 2].map((i) => [0, 1, 2].map((j) => m.R[j][i]));
+  const t = [0, 1, 2].map((i) => -(R[i][0] * m.t[0] + R[i][1] * m.t[1] + R[i][2] * m.t[2]));
+  return { R, t };
+}
+
+// A stored pose's motion: its rotation about the reference centroid c, then c's displacement.
+function measuredMotion(p) {
+  const R = p.rotation, c = p.centroid_mm, d = p.translation_mm;
+  const Rc = [0, 1, 2].map((i) => R[i][0] * c[0] + R[i][1] * c[1] + R[i][2] * c[2]);
+  return { R, t: [0, 1, 2].map((i) => c[i] + d[i] - Rc[i]) };
+}
+
 function matrix4(m) {
   const M = new THREE.Matrix4();
   M.set(m.R[0][0], m.R[0][1], m.R[0][2], m.t[0],
@@ -117,7 +130,16 @@ function matrix4(m) {
 // ---- The scene ----
 
 const view = $('view');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+// preserveDrawingBuffer: the pixels stay readable after a frame (countPixels).
+const renderer = makeRenderer();
+function makeRenderer() {
+  try {
+    return new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+  } catch (e) {
+    setStatus('this browser cannot draw WebGL: ' + (e.message || e), true);
+    throw e;
+  }
+}
 renderer.setPixelRatio(1);
 renderer.setClearColor(0xffffff, 1);
 view.appendChild(renderer.domElement);
@@ -140,6 +162,7 @@ const state = {
   model: null,
   hand: null,
   bones: {},      // name -> { group, mesh, ghost, vertices }
+  axisFrames: [], // { joint, k, frame }: the frame each axis is drawn in
   degrees: {},    // coordinate -> degrees
   poses: [],      // the hand's measured poses
   posture: '',
@@ -186,6 +209,18 @@ function addBones(meshes) {
   }
 }
 
+function centroidBalls(model) {
+  const ball = new THREE.IcosahedronGeometry(4, 2);
+  const v = ball.attributes.position.array;
+  const triangles = [];
+  for (let i = 0; i < v.length / 3; i++) triangles.push(i);
+  return { bones: (model.bones || []).filter((b) => b.centroid_mm).map((b) => ({
+    bone: b.name,
+    vertices_mm: Array.from(v, (x, i) => x + b.centroid_mm[i % 3]),
+    triangles,
+  })) };
+}
+
 // The axis point nearest the joint: midway between the parent's and the child's centroids,
 // projected onto the axis (as the fit and its uncertainty take it).
 function pointNearJoint(model, joint, axis) {
@@ -198,11 +233,18 @@ function pointNearJoint(model, joint, axis) {
   return axis.point_mm.map((x, i) => x + s * d[i]);
 }
 
+// Axis k of a joint turns with the joint's motion about the axes before it (Motion = R1 R2 ...
+// in core/kinematics/joint_axes.cc): it is drawn in the frame P_parent R1 ... R(k-1), the
+// first axis in the parent bone, the last in the frame that carries the child.
 function addAxes(model) {
   for (const joint of model.joints) {
     if (!joint.fitted || !state.bones[joint.parent]) continue;
     const colour = new THREE.Color(TYPE_COLOURS[joint.type] || '#000000');
     joint.axes.forEach((axis, k) => {
+      const frame = new THREE.Group();
+      frame.matrixAutoUpdate = false;
+      scene.add(frame);
+      state.axisFrames.push({ joint, k, frame });
       const d = new THREE.Vector3(...unit(axis.direction));
       const p = new THREE.Vector3(...pointNearJoint(model, joint, axis));
       const ends = [p.clone().addScaledVector(d, -AXIS_HALF_LENGTH_MM),
@@ -210,15 +252,14 @@ function addAxes(model) {
       const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints(ends),
                                   new THREE.LineBasicMaterial({ color: colour }));
       line.name = `${joint.name} axis ${k + 1}`;
-      // Fixed in the parent bone: it moves with the parent.
-      state.bones[joint.parent].group.add(line);
+      frame.add(line);
       if (k === 0) {
         const div = document.createElement('div');
         div.className = 'axis-label';
         div.textContent = `${joint.name} ${joint.type}`;
         const label = new CSS2DObject(div);
         label.position.copy(ends[1]);
-        state.bones[joint.parent].group.add(label);
+        frame.add(label);
       }
       const u = axis.uncertainty;
       if (u && u.direction_deg_95 > 0) {
@@ -233,7 +274,7 @@ function addAxes(model) {
           cone.quaternion.setFromUnitVectors(new THREE.Vector3(0, -1, 0), along);
           cone.position.copy(p).addScaledVector(along, AXIS_HALF_LENGTH_MM / 2);
           cone.name = `${joint.name} axis ${k + 1} cone`;
-          state.bones[joint.parent].group.add(cone);
+          frame.add(cone);
         }
       }
     });
@@ -280,20 +321,34 @@ function update() {
     b.group.matrix.copy(matrix4(poses[name] || identity()));
     b.group.matrixWorldNeedsUpdate = true;
   }
-  const measured = new Map(state.poses.filter((p) => p.posture === state.posture)
+  for (const { joint, k, frame } of state.axisFrames) {
+    const q = joint.coordinates.map((c) => ((state.degrees[c.name] || 0) * Math.PI) / 180);
+    const angles = joint.type === '2cia' ? [q[0], joint.coupling * q[0]] : q;
+    let m = poses[joint.parent] || identity();
+    for (let i = 0; i < k; i++) {
+      m = compose(m, rotationAboutLine(joint.axes[i].direction, joint.axes[i].point_mm, angles[i] || 0));
+    }
+    frame.matrix.copy(matrix4(m));
+    frame.matrixWorldNeedsUpdate = true;
+  }
+  // The measured poses as the model sees them: relative to the posture's own MC2 (the scans
+  // move the whole hand; the model holds MC2 still).
+  const measured = new Map(state.poses
+    .filter((p) => p.posture === state.posture && p.status !== 'discarded')
     .map((p) => [p.bone, p]));
+  const root = measured.get('MC2');
+  const toModel = root ? inverse(measuredMotion(root)) : null;
   for (const [name, b] of Object.entries(state.bones)) {
     const p = measured.get(name);
-    b.ghost.visible = Boolean(state.posture && p);
-    if (p) {
-      const R = p.rotation, c = p.centroid_mm, d = p.translation_mm;
-      const Rc = [0, 1, 2].map((i) => R[i][0] * c[0] + R[i][1] * c[1] + R[i][2] * c[2]);
-      b.ghost.matrix.copy(matrix4({ R, t: [0, 1, 2].map((i) => c[i] + d[i] - Rc[i]) }));
+    b.ghost.visible = Boolean(state.posture && p && toModel);
+    if (p && toModel) {
+      b.ghost.matrix.copy(matrix4(compose(toModel, measuredMotion(p))));
       b.ghost.matrixWorldNeedsUpdate = true;
     }
     const joint = state.model.joints.find((j) => j.child === name && j.fitted);
     const error = state.posture && joint && joint.posture_errors && joint.posture_errors[state.posture];
-    b.mesh.material.color.set(error ? discrepancyColour(error.rot_deg) : new THREE.Color(BONE_COLOUR));
+    const known = error && Number.isFinite(error.rot_deg);
+    b.mesh.material.color.set(known ? discrepancyColour(error.rot_deg) : new THREE.Color(BONE_COLOUR));
   }
   for (const [name, value] of Object.entries(state.degrees)) {
     const slider = $(`coord-${name}`);
@@ -319,6 +374,11 @@ function addSliders(model) {
       label.querySelector('span').textContent = `${c.name} (${lo.toFixed(0)} to ${hi.toFixed(0)})`;
       label.querySelector('input').addEventListener('input', (e) => {
         state.degrees[c.name] = Number(e.target.value);
+        if (state.posture) {  // a slider moved: no longer the posture's angles
+          state.posture = '';
+          $('posture').value = '';
+          $('posture-note').textContent = '';
+        }
         update();
       });
       box.appendChild(label);
@@ -422,6 +482,7 @@ async function checkAgainstApi(degrees) {
 function setCoordinates(degrees) {
   $('posture').value = '';
   state.posture = '';
+  $('posture-note').textContent = '';
   for (const name of Object.keys(state.degrees)) state.degrees[name] = degrees[name] || 0;
   update();
 }
@@ -442,11 +503,18 @@ async function start() {
   const model = await api(`/v1/models/${encodeURIComponent(modelId)}`);
   state.model = model;
   const hand = await api(`/v1/hands/${encodeURIComponent(model.hand)}`).catch(() => null);
-  const title = `Hand ${hand ? hand.name : model.hand}: model ${model.id}, ${model.dof} DoF`;
+  const title = `Hand ${hand ? hand.name : (model.hand || '-')}: model ${model.id}, ${model.dof} DoF`;
   $('title').textContent = title;
   document.title = `handkin: ${title}`;
   setStatus('loading the bone surfaces...');
-  addBones(await api(`/v1/models/${encodeURIComponent(modelId)}/meshes`));
+  try {
+    addBones(await api(`/v1/models/${encodeURIComponent(modelId)}/meshes`));
+  } catch (e) {
+    // No surfaces (a model fitted to motion capture, a reference label map deleted): each
+    // bone as a ball at its centroid, so that the axes and the motion still show.
+    state.noMeshes = String(e.message || e);
+    addBones(centroidBalls(model));
+  }
   addAxes(model);
   addSliders(model);
   addLegend();
@@ -465,9 +533,19 @@ async function start() {
   frameCamera();
   update();
   setStatus(`${Object.keys(state.bones).length} bones, ` +
-            `${model.joints.filter((j) => j.fitted).length} joints fitted`);
+            `${model.joints.filter((j) => j.fitted).length} joints fitted` +
+            (state.noMeshes ? ` (no surfaces: ${state.noMeshes}; bones drawn as balls)` : ''));
 }
 
 const ready = start().catch((e) => { setStatus(String(e.message || e), true); throw e; });
+// An axis as drawn now: its direction in the scene (unit) - for the test of the frames.
+function axisDirection(jointName, k) {
+  const a = state.axisFrames.find((f) => f.joint.name === jointName && f.k === k);
+  if (!a) return null;
+  a.frame.updateMatrixWorld(true);
+  const d = new THREE.Vector3(...unit(a.joint.axes[k].direction)).transformDirection(a.frame.matrixWorld);
+  return [d.x, d.y, d.z];
+}
+
 window.handkinViewer = { ready, state, forwardKinematics, setCoordinates, checkAgainstApi,
-                         boneScreenBox, countPixels, snapshot, render, resetView };
+                         boneScreenBox, countPixels, snapshot, render, resetView, axisDirection };

@@ -992,10 +992,19 @@ Status WriteAtomically(const std::string& path, const std::string& bytes) {
   return Status::Ok();
 }
 
+// The reference posture's label map (stored as `file`) as it was uploaded; a problem names
+// no server path.
+StatusOr<LabelVolume> ReadReference(const std::string& file, const ReferenceLabelMap& map) {
+  StatusOr<LabelVolume> labels = ReadLabelVolume(file, map.read);
+  if (!labels.ok()) return HidePath(labels.status(), file, "the reference posture's label map");
+  return labels;
+}
+
 }  // namespace
 
 StatusOr<std::string> SqliteBackend::MadeOnce(const std::string& path,
                                               const std::function<StatusOr<std::string>()>& make) {
+  if (std::filesystem::exists(path)) return path;  // made before: no waiting
   // One maker at a time: a page and its report asking at once read the label map once, and
   // a burst of requests cannot each hold a label map in memory.
   std::lock_guard<std::mutex> lock(exports_mutex_);
@@ -1018,10 +1027,11 @@ StatusOr<std::string> SqliteBackend::MadeOnce(const std::string& path,
   if (!made.ok()) {
     spdlog::warn("{}: {}", std::filesystem::path(path).filename().string(),
                  made.status().ToString());
-    // Kept unless the map is merely gone (a new upload makes a new name anyway).
-    if (made.status().reason() != "reference-posture-missing")
-      (void)WriteAtomically(failed, made.status().message());
-    return made.status();
+    // What the map itself causes comes again on every try (a map that cannot be read or
+    // drawn): kept, answered as one problem. A passing failure (memory, the disk) is not.
+    if (made.status().code() == StatusCode::kInternal) return made.status();
+    (void)WriteAtomically(failed, made.status().message());
+    return FailedPreconditionError("export-failed", made.status().message());
   }
   HANDKIN_RETURN_IF_ERROR(WriteAtomically(path, *made));
   return path;
@@ -1038,9 +1048,8 @@ StatusOr<std::string> SqliteBackend::ReportFigure(const api::Principal& who,
   const std::string path =
       fmt::format("{}/exports/{}", data_dir_, map.ExportName(model_id, "figure-v1.svg"));
   HANDKIN_ASSIGN_OR_RETURN(const std::string file, MadeOnce(path, [&]() -> StatusOr<std::string> {
-                             HANDKIN_ASSIGN_OR_RETURN(
-                                 const LabelVolume labels,
-                                 ReadLabelVolume(FilePath(map.sha256), map.read));
+                             HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
+                                                      ReadReference(FilePath(map.sha256), map));
                              return HandFigureSvg(labels, KinematicsOf(*model));
                            }));
   std::ifstream in(file, std::ios::binary);
@@ -1060,8 +1069,7 @@ StatusOr<std::string> SqliteBackend::ModelMeshesFile(const api::Principal& who,
   const std::string path =
       fmt::format("{}/exports/{}", data_dir_, map.ExportName(model_id, "meshes-v1.json"));
   return MadeOnce(path, [&]() -> StatusOr<std::string> {
-    HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
-                             ReadLabelVolume(FilePath(map.sha256), map.read));
+    HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadReference(FilePath(map.sha256), map));
     // Lighter than the bundle's: a page draws all nineteen at every frame.
     BoneMeshOptions options;
     options.max_triangles = 2000;

@@ -5,4 +5,4 @@ handkin_test(http_edge_e2e_test e2e
   http_edge_test.cc)
 handkin_test(bad_input_e2e_test e2e bad_input_test.cc)
 target_link_libraries(bad_input_e2e_test PRIVATE SQLite::SQLite3)  # writes hostile rows into a store
-handkin_test(viewer_e2e_test e2e viewer_test.cc)
+handkin_test(viewer_e2e_test e2e viewer_test.cc)  # the page against ModelPoseJson too

@@ -12,6 +12,9 @@
 #include <random>
 #include <thread>
 
+#include "core/fitting/model.h"
+#include "core/io/model_json.h"
+#include "core/kinematics/joint_type.h"
 #include "tests/support/headless_browser.h"
 #include "tests/support/server_process.h"
 #include "tests/support/temp_dir.h"
@@ -24,10 +27,6 @@ using testing::HttpResult;
 class Viewer : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto r = testing::RunHandkin(
-        "phantom --quiet --postures 3 --voxel 0.76 --acq-voxel 0.76 --seed 4 --no-mocap --out " +
-        dir_.File("h"));
-    ASSERT_EQ(r.exit_code, 0) << r.err;
     data_ = dir_.File("data");
     alice_ = testing::AddUser(data_, "alice");
     server_ = std::make_unique<testing::ServerProcess>(data_, "");
@@ -45,8 +44,12 @@ class Viewer : public ::testing::Test {
     return j;
   }
 
-  // A hand of 4 postures uploaded, registered and fitted; the model's id.
+  // A whole phantom hand of 4 postures made, uploaded, registered and fitted; the model's id.
   std::string FittedModel() {
+    const auto made = testing::RunHandkin(
+        "phantom --quiet --postures 3 --voxel 0.76 --acq-voxel 0.76 --seed 4 --no-mocap --out " +
+        dir_.File("h"));
+    EXPECT_EQ(made.exit_code, 0) << made.err;
     const HttpResult hand = server_->Request(
         "POST", "/v1/hands", alice_, R"({"name": "viewer phantom", "reference_posture": "p00"})");
     EXPECT_EQ(hand.status, 201) << hand.body;
@@ -101,10 +104,12 @@ TEST_F(Viewer, DrawsTheModelMovesItByItsOwnKinematicsAndShowsPostures) {
   browser.Open(base + "/");  // the web form keeps the token for the origin
   browser.Evaluate(fmt::format("localStorage.setItem('handkin-token', '{}')", alice_));
   browser.Open(base + "/v1/models/" + model_id + "/viewer");
+  // Ready within a minute, or the reason (a module that failed to load never sets the handle).
   const nlohmann::json ready = browser.Evaluate(
-      "new Promise((resolve, reject) => { const wait = () => window.handkinViewer ? "
-      "handkinViewer.ready.then(() => resolve('ready'), e => resolve('failed: ' + e)) : "
-      "setTimeout(wait, 50); wait(); })");
+      "new Promise(resolve => { const until = Date.now() + 60000; const wait = () => "
+      "window.handkinViewer ? handkinViewer.ready.then(() => resolve('ready'), "
+      "e => resolve('failed: ' + e)) : Date.now() > until ? resolve('no viewer: ' + "
+      "JSON.stringify(window.viewerErrors)) : setTimeout(wait, 50); wait(); })");
   ASSERT_EQ(ready, "ready") << browser.Evaluate("document.getElementById('status').textContent");
   EXPECT_EQ(browser.Evaluate("JSON.stringify(window.viewerErrors)"), "[]");
   EXPECT_EQ(browser.Evaluate("Object.keys(handkinViewer.state.bones).length"), 19);
@@ -139,6 +144,48 @@ TEST_F(Viewer, DrawsTheModelMovesItByItsOwnKinematicsAndShowsPostures) {
     EXPECT_LT(check["rotation"].get<double>(), 1e-9) << check.dump();
   }
 
+  // Each axis is drawn in its own frame: the first turns with the parent bone, the last with
+  // the child (Motion = R1 R2 ...), checked against the API's bone poses at the last set.
+  {
+    nlohmann::json degrees = nlohmann::json::object();
+    for (const auto& j : model["joints"])
+      if (j["fitted"].get<bool>())
+        for (const auto& c : j["coordinates"])
+          degrees[c["name"].get<std::string>()] =
+              0.5 * (c["range_deg"][0].get<double>() + c["range_deg"][1].get<double>());
+    browser.Evaluate(fmt::format("handkinViewer.setCoordinates({})", degrees.dump()));
+    const nlohmann::json poses = server_
+                                     ->Request("POST", "/v1/models/" + model_id + "/pose", alice_,
+                                               nlohmann::json{{"coordinates", degrees}}.dump())
+                                     .Json()["poses"];
+    auto rotation_of = [&](const std::string& bone) {
+      Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+      for (const auto& p : poses)
+        if (p["bone"] == bone)
+          for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) r(i, k) = p["rotation"][i][k];
+      return r;
+    };
+    int checked = 0;
+    for (const auto& j : model["joints"]) {
+      if (!j["fitted"].get<bool>() || j["axes"].size() < 2) continue;
+      const size_t last = j["axes"].size() - 1;
+      for (const auto& [k, bone] :
+           {std::pair{size_t{0}, j["parent"]}, std::pair{last, j["child"]}}) {
+        const auto& d = j["axes"][k]["direction"];
+        const Eigen::Vector3d want =
+            rotation_of(bone) * Eigen::Vector3d(d[0], d[1], d[2]).normalized();
+        const nlohmann::json got = browser.Evaluate(
+            fmt::format("handkinViewer.axisDirection('{}', {})", j["name"].get<std::string>(), k));
+        ASSERT_TRUE(got.is_array()) << j["name"];
+        EXPECT_LT((Eigen::Vector3d(got[0], got[1], got[2]) - want).norm(), 1e-5)
+            << j["name"] << " axis " << k;
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 0);
+  }
+
   // PIP2's slider moves the index finger's pixels, not the little finger's.
   browser.Evaluate("handkinViewer.setCoordinates({})");
   const nlohmann::json index_box = BoxOf(browser, {"PM2", "PD2"});
@@ -162,6 +209,10 @@ TEST_F(Viewer, DrawsTheModelMovesItByItsOwnKinematicsAndShowsPostures) {
       "(s => { s.value = 'p02'; s.dispatchEvent(new Event('change')); })"
       "(document.getElementById('posture'))");
   EXPECT_EQ(browser.Evaluate("handkinViewer.state.bones.PM2.ghost.visible"), true);
+  // Relative to the posture's own MC2, as the model is: MC2's wire frame is MC2 itself.
+  const nlohmann::json mc2 =
+      browser.Evaluate("Array.from(handkinViewer.state.bones.MC2.ghost.matrix.elements)");
+  for (int i = 0; i < 16; ++i) EXPECT_NEAR(mc2[i].get<double>(), i % 5 == 0 ? 1.0 : 0.0, 1e-6) << i;
   EXPECT_EQ(browser.Evaluate("handkinViewer.state.bones.PM2.mesh.material.color.getHex() !== "
                              "0xe8dcc8"),
             true);
@@ -184,6 +235,80 @@ TEST_F(Viewer, DrawsTheModelMovesItByItsOwnKinematicsAndShowsPostures) {
   testing::WriteFile(dir_.File("report.html"), report.body);
   browser.Open("file://" + dir_.File("report.html"));
   testing::WriteFile((Artifacts() / "report.png").string(), browser.Screenshot());
+}
+
+// The page's forward kinematics against the C++'s (ModelPoseJson, what POST .../pose answers)
+// on a made-up model holding every joint type - a 2cia with its coupling, an unfitted joint -
+// with random axes and coordinates.
+TEST_F(Viewer, ForwardKinematicsOfEveryJointTypeIsTheServers) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  auto random_vector = [&] { return Eigen::Vector3d(n(rng), n(rng), n(rng)); };
+  ModelKinematics k;
+  nlohmann::json joints = nlohmann::json::array();
+  nlohmann::json degrees = nlohmann::json::object();
+  for (const BoneInfo& b : AllBones()) {
+    k.centroids[Index(b.bone)] = 30 * random_vector();
+    k.has_centroid[Index(b.bone)] = true;
+  }
+  for (const JointInfo& info : AllJoints()) {
+    const int j = Index(info.joint);
+    const bool fitted = info.joint != Joint::kDIP5;
+    const JointTypeInfo& type = InfoOf(static_cast<JointType>(j % kJointTypeCount));
+    JointAxes& axes = k.axes[j];
+    axes.type = fitted ? type.type : JointType::k1a;
+    axes.coupling = axes.type == JointType::k2cia ? 0.4 : 0;
+    nlohmann::json axes_json = nlohmann::json::array(), coordinates = nlohmann::json::array();
+    for (int a = 0; a < InfoOf(axes.type).axes; ++a) {
+      axes.axes.push_back({random_vector().normalized(), 20 * random_vector()});
+      axes_json.push_back(
+          {{"direction",
+            {axes.axes[a].direction.x(), axes.axes[a].direction.y(), axes.axes[a].direction.z()}},
+           {"point_mm", {axes.axes[a].point.x(), axes.axes[a].point.y(), axes.axes[a].point.z()}}});
+    }
+    if (fitted) {
+      k.fitted[j] = true;
+      for (int c = 0; c < type.dof; ++c) {
+        const std::string name = fmt::format("{}_q{}", info.name, c);
+        k.coordinates[name] = {info.joint, c};
+        coordinates.push_back({{"name", name}});
+        degrees[name] = 60 * n(rng);
+      }
+    }
+    joints.push_back({{"name", std::string(info.name)},
+                      {"parent", std::string(NameOf(info.parent))},
+                      {"child", std::string(NameOf(info.child))},
+                      {"fitted", fitted},
+                      {"type", std::string(InfoOf(axes.type).name)},
+                      {"coupling", axes.coupling},
+                      {"axes", axes_json},
+                      {"coordinates", coordinates}});
+  }
+  const nlohmann::json want = ModelPoseJson(k, {{"coordinates", degrees}}).value()["poses"];
+
+  testing::HeadlessBrowser browser(dir_.File("chromium"));
+  const std::string base = fmt::format("http://127.0.0.1:{}", server_->port());
+  browser.Open(base + "/v1/models/none/viewer");  // no token, no model: the functions load
+  const nlohmann::json got = browser.Evaluate(fmt::format(
+      "new Promise(resolve => {{ const until = Date.now() + 60000; const wait = () => "
+      "window.handkinViewer ? resolve(handkinViewer.forwardKinematics({{joints: {}}}, {})) : "
+      "Date.now() > until ? resolve(null) : setTimeout(wait, 50); wait(); }})",
+      joints.dump(), degrees.dump()));
+  ASSERT_TRUE(got.is_object()) << got.dump();
+  ASSERT_EQ(want.size(), size_t{kBoneCount});
+  for (const auto& p : want) {
+    const std::string bone = p["bone"];
+    ASSERT_TRUE(got.contains(bone)) << bone;
+    const auto& m = got[bone];
+    for (int i = 0; i < 3; ++i) {
+      double moved = m["t"][i].get<double>() - p["centroid_mm"][i].get<double>();
+      for (int c = 0; c < 3; ++c) {
+        moved += m["R"][i][c].get<double>() * p["centroid_mm"][c].get<double>();
+        EXPECT_NEAR(m["R"][i][c].get<double>(), p["rotation"][i][c].get<double>(), 1e-12) << bone;
+      }
+      EXPECT_NEAR(moved, p["translation_mm"][i].get<double>(), 1e-9) << bone;
+    }
+  }
 }
 
 TEST_F(Viewer, FilesAreServedFromTheBinaryAndMeshesNeedAToken) {

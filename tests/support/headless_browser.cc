@@ -34,9 +34,11 @@ HeadlessBrowser::HeadlessBrowser(const std::string& profile_dir) {
     const int null_fd = ::open("/dev/null", O_WRONLY);
     dup2(null_fd, 1);
     dup2(null_fd, 2);
+    // WebGL in software (SwiftShader), asked for rather than left to a fallback that
+    // Chromium has been retiring: the model viewer draws with it.
     execlp("chromium", "chromium", "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-           "--remote-debugging-port=0", profile.c_str(), "about:blank",
-           static_cast<char*>(nullptr));
+           "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--remote-debugging-port=0",
+           profile.c_str(), "about:blank", static_cast<char*>(nullptr));
     _exit(127);
   }
   // Chromium writes the port it took (and the browser's WebSocket path) into the profile.
