@@ -203,8 +203,25 @@ bool BoneMeshOptions::IsValid(std::string* why) const {
     *why = "max_error_mm must be in (0, 10]";
     return false;
   }
+  if (max_box_voxels < 1000) {
+    *why = "max_box_voxels must be at least 1000";
+    return false;
+  }
   return true;
 }
+
+namespace {
+
+bool TooLarge(const Box& box, const BoneMeshOptions& options) {
+  int64_t voxels = 1;
+  for (int a = 0; a < 3; ++a) {
+    voxels *= box.hi[a] - box.lo[a] + 1 + 2 * kBand;
+    if (voxels > options.max_box_voxels) return true;
+  }
+  return false;
+}
+
+}  // namespace
 
 StatusOr<TriangleMesh> BoneSurfaceMesh(const LabelVolume& labels, Bone bone,
                                        const BoneMeshOptions& options) {
@@ -214,6 +231,11 @@ StatusOr<TriangleMesh> BoneSurfaceMesh(const LabelVolume& labels, Bone bone,
   const Box box = BoneBoxes(labels)[Index(bone)];
   if (box.empty())
     return NotFoundError("bone-missing", fmt::format("no voxels of {}", NameOf(bone)));
+  if (TooLarge(box, options)) {
+    return InvalidArgumentError(
+        "bone-too-large",
+        fmt::format("{} spans a box of more than {} voxels", NameOf(bone), options.max_box_voxels));
+  }
   return MeshOf(labels, bone, box, options);
 }
 
@@ -223,7 +245,7 @@ std::array<std::optional<TriangleMesh>, kBoneCount> BoneSurfaceMeshes(
   const auto boxes = BoneBoxes(labels);
   std::array<std::optional<TriangleMesh>, kBoneCount> out;
   for (int b = 0; b < kBoneCount; ++b) {
-    if (boxes[b].empty()) continue;
+    if (boxes[b].empty() || TooLarge(boxes[b], options)) continue;
     out[b] = MeshOf(labels, static_cast<Bone>(b), boxes[b], options);
   }
   return out;

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 
 #include "core/geometry/triangle_mesh.h"
@@ -26,16 +27,22 @@ struct BoneMeshOptions {
   int smoothing_steps = 1;     // [1 2 1] filter passes over the distance field
   int max_triangles = 6000;    // decimation target per bone
   double max_error_mm = 0.25;  // decimation stops short of the target rather than move more
+  // A bone whose box in the label map holds more voxels than this is not meshed: the
+  // distance field takes some 40 bytes a voxel of the box, and no bone of a hand at any
+  // scanner's grid comes near (MC1 at 0.2 mm: 4 million). A stray voxel far off, or a hostile
+  // map, would otherwise make it the whole grid.
+  int64_t max_box_voxels = int64_t{32} << 20;
 
   bool IsValid(std::string* why) const;
 };
 
 // Outward-facing triangles, millimetres, scanner frame. kNotFound "bone-missing" when the bone
-// has no voxels.
+// has no voxels; kInvalidArgument "bone-too-large" when its box exceeds max_box_voxels.
 StatusOr<TriangleMesh> BoneSurfaceMesh(const LabelVolume& labels, Bone bone,
                                        const BoneMeshOptions& options = {});
 
-// Every bone present, in one pass over the labels (bones without voxels stay empty).
+// Every bone present, in one pass over the labels (bones without voxels, or too large to
+// mesh, stay empty).
 std::array<std::optional<TriangleMesh>, kBoneCount> BoneSurfaceMeshes(
     const LabelVolume& labels, const BoneMeshOptions& options = {});
 

@@ -282,6 +282,12 @@ std::string ReportHtml(const Report& r) {
       preset ? fmt::format("the {} preset's limits", preset) : std::string("limits"),
       Num(m.limits.rot_deg, 1), Num(m.limits.trans_mm, 1), NameOf(m.selection));
   if (!r.figure_svg.empty()) html += "<figure>" + r.figure_svg + "</figure>";
+  // The model in 3D, where the page came from the service (the link is the server's path).
+  if (m.id) {
+    html +=
+        fmt::format("<p><a href=\"/v1/models/{}/viewer\">Open the model in the 3D viewer</a></p>",
+                    Escape(*m.id));
+  }
   html += "<h2>Discrepancy per joint and joint type</h2>";
   html += CandidateBars(r, RotMean, "rot_mean_deg", "deg", m.limits.rot_deg);
   html += CandidateBars(r, TransMean, "trans_mean_mm", "mm", m.limits.trans_mm);

@@ -65,6 +65,17 @@ TEST(BoneMesh, EnclosesTheSegmentedSolidOnAnAnisotropicGrid) {
   EXPECT_EQ(BoneSurfaceMesh(ball, Bone::kPP3).status().reason(), "bone-missing");
 }
 
+// A bone whose box is too large to mesh (a stray voxel far off, a hostile map) is refused
+// before any memory is taken for it, and left out of the meshes of every bone.
+TEST(BoneMesh, ABoneTooLargeToMeshIsRefused) {
+  LabelVolume ball = Ball(9.0);
+  BoneMeshOptions small;
+  small.max_box_voxels = 20000;  // the ball's box is about 36 x 36 x 23 + the band
+  EXPECT_EQ(BoneSurfaceMesh(ball, Bone::kPP2, small).status().reason(), "bone-too-large");
+  EXPECT_FALSE(BoneSurfaceMeshes(ball, small)[Index(Bone::kPP2)]);
+  EXPECT_TRUE(BoneSurfaceMeshes(ball)[Index(Bone::kPP2)]);
+}
+
 TEST(BoneMesh, DecimatesToTheTriangleBudget) {
   const LabelVolume ball = Ball(11.0);
   BoneMeshOptions fine, coarse;

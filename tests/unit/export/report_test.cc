@@ -146,7 +146,9 @@ TEST(Report, HtmlIsOneSelfContainedPageWithPlotsAndTables) {
   EXPECT_EQ(Count(html, "<tr>"), Count(html, "</tr>"));
   // Nothing fetched from elsewhere (the SVG namespace is a name, not a download).
   EXPECT_EQ(Count(html, "src="), 0u);
-  EXPECT_EQ(Count(html, "href="), 0u);
+  // One link: to the model's viewer on the server the page came from.
+  EXPECT_EQ(Count(html, "href="), 1u);
+  EXPECT_NE(html.find("href=\"/v1/models/m/viewer\""), std::string::npos);
   EXPECT_EQ(Count(html, "http"), Count(html, "http://www.w3.org/2000/svg"));
   for (const JointInfo& j : AllJoints())
     EXPECT_NE(html.find(std::string(j.name)), std::string::npos) << j.name;
