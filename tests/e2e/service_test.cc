@@ -78,16 +78,7 @@ class Service : public ::testing::Test {
 
   // Polls a job until it ends; its last state.
   nlohmann::json Wait(const std::string& job, double seconds = 300) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    nlohmann::json j;
-    while (std::chrono::steady_clock::now() < until) {
-      j = server_->Request("GET", "/v1/jobs/" + job, alice_).Json();
-      const std::string state = j.value("state", "");
-      if (state == "succeeded" || state == "failed" || state == "cancelled") return j;
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    }
-    ADD_FAILURE() << "job " << job << " still " << j.dump();
-    return j;
+    return testing::WaitForJob(*server_, alice_, job, seconds);
   }
 
   // The document as the server sent it, checked against its JSON Schema in docs/schemas/

@@ -32,17 +32,7 @@ class Viewer : public ::testing::Test {
     server_ = std::make_unique<testing::ServerProcess>(data_, "");
   }
 
-  nlohmann::json Wait(const std::string& job) {
-    nlohmann::json j;
-    for (int i = 0; i < 1500; ++i) {
-      j = server_->Request("GET", "/v1/jobs/" + job, alice_).Json();
-      const std::string state = j.value("state", "");
-      if (state == "succeeded" || state == "failed" || state == "cancelled") return j;
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    }
-    ADD_FAILURE() << "job " << job << " still " << j.dump();
-    return j;
-  }
+  nlohmann::json Wait(const std::string& job) { return testing::WaitForJob(*server_, alice_, job); }
 
   // A whole phantom hand of 4 postures made, uploaded, registered and fitted; the model's id.
   std::string FittedModel() {

@@ -1,5 +1,6 @@
 #include "tests/support/server_process.h"
 
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -138,6 +139,20 @@ std::string AddUser(const std::string& data_dir, const std::string& name, bool a
   std::string token = r.out;
   while (!token.empty() && (token.back() == '\n' || token.back() == '\r')) token.pop_back();
   return token;
+}
+
+nlohmann::json WaitForJob(const ServerProcess& server, const std::string& token,
+                          const std::string& job, double seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  nlohmann::json j;
+  while (std::chrono::steady_clock::now() < until) {
+    j = server.Request("GET", "/v1/jobs/" + job, token).Json();
+    const std::string state = j.value("state", "");
+    if (state == "succeeded" || state == "failed" || state == "cancelled") return j;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  ADD_FAILURE() << "job " << job << " still " << j.dump();
+  return j;
 }
 
 }  // namespace handkin::testing

@@ -54,4 +54,9 @@ int64_t PeakRssKb(pid_t pid);
 // `handkin user add NAME --data DIR`: the token.
 std::string AddUser(const std::string& data_dir, const std::string& name, bool admin = false);
 
+// Polls GET /v1/jobs/{job} until the job ends (succeeded, failed, cancelled); its last state.
+// Fails the test (without throwing) when it has not ended within `seconds`.
+nlohmann::json WaitForJob(const ServerProcess& server, const std::string& token,
+                          const std::string& job, double seconds = 300);
+
 }  // namespace handkin::testing
