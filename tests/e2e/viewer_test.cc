@@ -34,29 +34,30 @@ class Viewer : public ::testing::Test {
 
   nlohmann::json Wait(const std::string& job) { return testing::WaitForJob(*server_, alice_, job); }
 
-  // A whole phantom hand of 4 postures made, uploaded, registered and fitted; the model's id.
+  // A whole phantom hand of 9 postures (enough for the axes' uncertainty) made, uploaded,
+  // registered and fitted; the model's id.
   std::string FittedModel() {
     const auto made = testing::RunHandkin(
-        "phantom --quiet --postures 3 --voxel 0.76 --acq-voxel 0.76 --seed 4 --no-mocap --out " +
+        "phantom --quiet --postures 8 --voxel 0.76 --acq-voxel 0.76 --seed 4 --no-mocap --out " +
         dir_.File("h"));
     EXPECT_EQ(made.exit_code, 0) << made.err;
     const HttpResult hand = server_->Request(
         "POST", "/v1/hands", alice_, R"({"name": "viewer phantom", "reference_posture": "p00"})");
     EXPECT_EQ(hand.status, 201) << hand.body;
     const std::string id = hand.Json()["id"];
-    for (const char* p : {"p00", "p01", "p02", "p03"})
+    for (int p = 0; p <= 8; ++p)
       for (const char* kind : {"labels", "image"}) {
         const HttpResult r =
-            server_->Upload(fmt::format("/v1/hands/{}/postures/{}/{}", id, p, kind), alice_,
-                            dir_.File(fmt::format("h/{}_{}.nii.gz", p, kind)));
+            server_->Upload(fmt::format("/v1/hands/{}/postures/p{:02}/{}", id, p, kind), alice_,
+                            dir_.File(fmt::format("h/p{:02}_{}.nii.gz", p, kind)));
         EXPECT_EQ(r.status, 200) << r.body;
       }
     const HttpResult reg =
         server_->Request("POST", "/v1/hands/" + id + "/registrations", alice_, "{}");
     EXPECT_EQ(reg.status, 202) << reg.body;
     EXPECT_EQ(Wait(reg.Json()["id"])["state"], "succeeded");
-    const HttpResult fit =
-        server_->Request("POST", "/v1/hands/" + id + "/models", alice_, R"({"preset": "complex"})");
+    const HttpResult fit = server_->Request("POST", "/v1/hands/" + id + "/models", alice_,
+                                            R"({"preset": "complex", "bootstrap_resamples": 50})");
     EXPECT_EQ(fit.status, 202) << fit.body;
     const nlohmann::json done = Wait(fit.Json()["id"]);
     EXPECT_EQ(done["state"], "succeeded") << done.dump();
@@ -133,6 +134,18 @@ TEST_F(Viewer, DrawsTheModelMovesItByItsOwnKinematicsAndShowsPostures) {
     EXPECT_LT(check["translation_mm"].get<double>(), 1e-6) << check.dump();
     EXPECT_LT(check["rotation"].get<double>(), 1e-9) << check.dump();
   }
+
+  // Every axis with an uncertainty carries its 95 % cone, both halves.
+  int uncertain = 0;
+  for (const auto& j : model["joints"])
+    if (j["fitted"].get<bool>())
+      for (const auto& a : j["axes"])
+        uncertain += a.contains("uncertainty") && a["uncertainty"].is_object() &&
+                     a["uncertainty"]["direction_deg_95"].get<double>() > 0;
+  EXPECT_GT(uncertain, 0);
+  EXPECT_EQ(browser.Evaluate("handkinViewer.state.axisFrames.reduce((n, f) => n + "
+                             "f.frame.children.filter(o => o.name.endsWith(' cone')).length, 0)"),
+            2 * uncertain);
 
   // Each axis is drawn in its own frame: the first turns with the parent bone, the last with
   // the child (Motion = R1 R2 ...), checked against the API's bone poses at the last set.
