@@ -29,8 +29,10 @@ StatusOr<Response> Asset(std::string_view name) {
   Response r;
   r.content_type = ContentTypeOf(name);
   r.body = std::string(it->bytes);
-  // Built into this binary: the same until the server is replaced.
-  r.headers.push_back({"Cache-Control", "public, max-age=3600"});
+  // Built into this binary. The page and its script are asked again each time (a server
+  // upgraded is a page upgraded at once); three.js's files change only with the lock file.
+  const bool ours = name == "viewer.html" || name == "viewer.js";
+  r.headers.push_back({"Cache-Control", ours ? "no-cache" : "public, max-age=3600"});
   return r;
 }
 

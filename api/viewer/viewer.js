@@ -500,7 +500,19 @@ async function start() {
     }));
   }
   setStatus('loading the model...');
-  const model = await api(`/v1/models/${encodeURIComponent(modelId)}`);
+  let model;
+  try {
+    model = await api(`/v1/models/${encodeURIComponent(modelId)}`);
+  } catch (e) {
+    if (e.status !== 401) throw e;
+    // The stored token is wrong or expired: ask for another, then start again.
+    $('token-box').hidden = false;
+    setStatus('the token was refused; paste another', true);
+    await new Promise((resolve) => $('use-token').addEventListener('click', resolve));
+    localStorage.setItem('handkin-token', $('token').value.trim());
+    location.reload();
+    return new Promise(() => {});
+  }
   state.model = model;
   const hand = await api(`/v1/hands/${encodeURIComponent(model.hand)}`).catch(() => null);
   const title = `Hand ${hand ? hand.name : (model.hand || '-')}: model ${model.id}, ${model.dof} DoF`;

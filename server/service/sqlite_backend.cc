@@ -1066,8 +1066,9 @@ StatusOr<std::string> SqliteBackend::ModelMeshesFile(const api::Principal& who,
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   HANDKIN_ASSIGN_OR_RETURN(const ReferenceLabelMap map,
                            ReferenceLabelMapOf(*db, *model, UploadLimits()));
+  // The surfaces are the label map's, whatever model of the hand asks: one file for all.
   const std::string path =
-      fmt::format("{}/exports/{}", data_dir_, map.ExportName(model_id, "meshes-v1.json"));
+      fmt::format("{}/exports/{}", data_dir_, map.ExportName("labels", "meshes-v1.json"));
   return MadeOnce(path, [&]() -> StatusOr<std::string> {
     HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadReference(FilePath(map.sha256), map));
     // Lighter than the bundle's: a page draws all nineteen at every frame.

@@ -321,6 +321,9 @@ TEST_F(Viewer, FilesAreServedFromTheBinaryAndMeshesNeedAToken) {
   EXPECT_EQ(three.headers.at("content-type"), "text/javascript; charset=utf-8");
   EXPECT_NE(three.body.find("REVISION"), std::string::npos);
   EXPECT_EQ(server_->Request("GET", base + "LICENSE.three.txt", "").status, 200);
+  EXPECT_EQ(three.headers.at("cache-control"), "public, max-age=3600");
+  EXPECT_EQ(server_->Request("GET", base + "viewer.js", "").headers.at("cache-control"),
+            "no-cache");
   for (const char* bad : {"nothing.js", "..%2Fviewer.js", "viewer.html"})
     EXPECT_EQ(server_->Request("GET", base + bad, "").status, 404) << bad;
   // The page itself needs no token; the data do.
