@@ -78,6 +78,10 @@ api GET "/v1/models/$model/report?format=html" >"$out/report.html"
 echo "   model $model: $(field "['dof']" <"$out/model.json") DoF -> $out/model.json, $out/report.html"
 curl -sS --fail-with-body -H "$auth" -o "$out/hand.osim.zip" "$url/v1/models/$model/osim"
 osim_summary "$out/hand.osim.zip"
+# What the 3D viewer draws; the page itself is $url/v1/models/$model/viewer while a server runs
+# (scripts/demo.sh stops its own at the end).
+api GET "/v1/models/$model/meshes" >"$out/meshes.json"
+echo "   viewer surfaces -> $out/meshes.json: $(field "['bones'].__len__()" <"$out/meshes.json") bones; page: /v1/models/$model/viewer"
 
 echo "== 6. motion capture of the same postures (the phantom's mocap.trc: 3 markers per segment," \
   "skin artefact 2 mm), Section II-F's MoCap model, and MRI versus MoCap"
