@@ -134,7 +134,7 @@ class Backend {
   // label map is gone.
   virtual StatusOr<std::string> OsimBundleFile(const Principal& who, const std::string& model) = 0;
   // The reference posture's bone surfaces for the model viewer, as a JSON file to send
-  // ({bones: [{bone, vertices_mm, triangles}]}, scanner frame, decimated): made on first
+  // ({bones: [{bone, vertices_mm, triangles}]}, scanner frame, the bundle's decimated surfaces): made on first
   // request, then kept. kFailedPrecondition as for the bundle.
   virtual StatusOr<std::string> ModelMeshesFile(const Principal& who, const std::string& model) = 0;
   // The report's picture of the hand (core/export/hand_figure.h, SVG) from the reference

@@ -65,7 +65,7 @@ void AppendViewerRoutes(Backend& b, RouteTable* table) {
       .method = "GET",
       .path = "/v1/models/{model}/meshes",
       .summary = "The reference posture's bone surfaces for the viewer: {bones: [{bone, "
-                 "vertices_mm, triangles}]}, scanner frame, decimated",
+                 "vertices_mm, triangles}]}, scanner frame, as the .osim bundle has them",
       .offload = true,
       .handler = [&b](const Call& c) -> StatusOr<Response> {
         HANDKIN_ASSIGN_OR_RETURN(const std::string file,

@@ -1071,11 +1071,8 @@ StatusOr<std::string> SqliteBackend::ModelMeshesFile(const api::Principal& who,
       fmt::format("{}/exports/{}", data_dir_, map.ExportName("labels", "meshes-v1.json"));
   return MadeOnce(path, [&]() -> StatusOr<std::string> {
     HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadReference(FilePath(map.sha256), map));
-    // Lighter than the bundle's: a page draws all nineteen at every frame.
-    BoneMeshOptions options;
-    options.max_triangles = 2000;
-    options.max_error_mm = 0.4;
-    return BoneMeshesJson(BoneSurfaceMeshes(labels, options)).dump();
+    // The bundle's surfaces (the same options): what OpenSim shows, the page shows.
+    return BoneMeshesJson(BoneSurfaceMeshes(labels, OsimBundleOptions{}.mesh)).dump();
   });
 }
 
