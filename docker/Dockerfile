@@ -13,7 +13,10 @@ RUN /src/scripts/install-deps.sh
 COPY . /src
 # The commit handkin --version names (the build context has no .git).
 ARG HANDKIN_COMMIT=unknown
-RUN rm -rf /src/build && HANDKIN_COMMIT="$HANDKIN_COMMIT" /src/scripts/build.sh handkin \
+# npm (three.js for the viewer) trusts the system's CA store as apt and curl do: a build
+# behind a TLS-inspecting proxy adds the proxy's CA to /usr/local/share/ca-certificates.
+RUN rm -rf /src/build && NODE_EXTRA_CA_CERTS=/etc/ssl/certs/ca-certificates.crt \
+    HANDKIN_COMMIT="$HANDKIN_COMMIT" /src/scripts/build.sh handkin \
     && strip --strip-debug /src/build/server/handkin
 
 # The runtime libraries only (on the slim image: no documentation or locales), and a user of

@@ -98,10 +98,15 @@ if $full; then
   echo "== container: the whole image (docker/Dockerfile: handkin built in its build stage)"
   started=$(date +%s)
   # As the README builds it: docker/compose.yaml's build section (context, Dockerfile,
-  # HANDKIN_COMMIT), by podman-compose.
+  # HANDKIN_COMMIT), by podman-compose. This machine's own CAs (a TLS-inspecting proxy's, for
+  # npm's registry) are lent to the build as a lab behind such a proxy would add them.
+  host_cas=""
+  if [ -n "$(ls /usr/local/share/ca-certificates/ 2>/dev/null)" ]; then
+    host_cas="--volume /usr/local/share/ca-certificates:/usr/local/share/ca-certificates:ro"
+  fi
   (cd "$root/docker" && HANDKIN_COMMIT="${commit:-unknown}" podman-compose --no-ansi \
     -p handkin-compose-build --podman-args "${pod_args[*]}" \
-    --podman-build-args "--format docker --network host" -f compose.yaml build) \
+    --podman-build-args "--format docker --network host $host_cas" -f compose.yaml build) \
     >"$work/build.log" 2>&1 || { tail -30 "$work/build.log"; exit 1; }
   # podman-compose 1.0 exits 0 whatever podman did: the image is the proof.
   pod image exists localhost/handkin:latest || { tail -30 "$work/build.log"; exit 1; }
