@@ -272,9 +272,10 @@ say "compose's health check passes in $container"
 # The first user, as the README says: compose run --rm -T handkin user add alice --admin.
 compose_raw run --rm -T --no-deps handkin user add alice --admin >"$work/compose.token" 2>>"$work/compose.log" ||
   { tail -30 "$work/compose.log" >&2; echo "compose run user add failed" >&2; exit 1; }
-# The token is the last line of the output (compose run may print a container's name first).
-token=$(tail -1 "$work/compose.token")
-[[ "$token" =~ ^[A-Za-z0-9_.~+/=-]{20,}$ ]] ||
+# The token is the line of the form handkin prints (podman-compose adds lines of its own,
+# before it and after: "exit code: 0").
+token=$(grep -E '^hk_[0-9a-f]{64}$' "$work/compose.token" | tail -1 || true)
+[ -n "$token" ] ||
   { cat "$work/compose.token" >&2; echo "compose run printed no token" >&2; exit 1; }
 auth="Authorization: Bearer $token"
 hand=$(api POST /v1/hands '{"name": "compose check", "reference_posture": "p00"}' | field "['id']")
@@ -283,12 +284,14 @@ say "compose run made user alice; her token made hand $hand with its postures"
 compose stop
 status=$(pod inspect "$container" --format '{{.State.Status}} {{.State.ExitCode}}')
 [ "$status" = "exited 0" ] || { echo "compose stop: the container is $status" >&2; exit 1; }
+# A new container on the same named volume: down keeps the volume (down -v would not).
+compose down
 compose up -d --no-build
 for _ in $(seq 1 100); do curl -sf "$url/healthz" >/dev/null 2>&1 && break; sleep 0.2; done
 curl -sf "$url/healthz" >/dev/null || { tail -30 "$work/compose.log" >&2; echo "compose up again: no answer" >&2; exit 1; }
 n=$(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()")
 [ "$n" -gt 0 ] || { echo "the hand's postures are gone after compose stop / up" >&2; exit 1; }
-say "compose stop (exit 0) and up again on the named volume: hand $hand still has $n postures"
+say "compose stop (exit 0), down, and up again (a new container on the named volume): hand $hand still has $n postures"
 compose down -v
 pod network rm -f "${project}_default" >/dev/null 2>>"$work/podman.log"
 echo "== container: built, served, stopped and started again, and run by compose; removed"
