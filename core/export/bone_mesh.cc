@@ -57,11 +57,9 @@ TriangleMesh Decimate(const TriangleMesh& mesh, const BoneMeshOptions& options) 
   return out;
 }
 
-// The bone's box in the label map, grown by the band the distance field needs.
-struct Box {
-  std::array<int64_t, 3> lo{INT64_MAX, INT64_MAX, INT64_MAX}, hi{-1, -1, -1};
-  bool empty() const { return hi[0] < 0; }
-};
+// A bone's box in the label map (LabelVolume::BoneBoxes), grown by the band the distance
+// field needs.
+using Box = VoxelBox;
 constexpr int kBand = 3;  // voxels of distance field kept around the surface
 
 // Signed distance (voxel units) to the voxels' outer faces: the exact Euclidean distance
@@ -168,26 +166,6 @@ TriangleMesh MeshOf(const LabelVolume& labels, Bone bone, const Box& box,
   return Decimate(mesh, options);
 }
 
-std::array<Box, kBoneCount> BoneBoxes(const LabelVolume& labels) {
-  std::array<Box, kBoneCount> boxes;
-  const auto& dims = labels.grid.dims;
-  for (int64_t k = 0; k < dims[2]; ++k) {
-    for (int64_t j = 0; j < dims[1]; ++j) {
-      for (int64_t i = 0; i < dims[0]; ++i) {
-        const auto bone = LabelVolume::BoneOfCode(labels.bone_codes[labels.grid.Linear(i, j, k)]);
-        if (!bone) continue;
-        Box& b = boxes[Index(*bone)];
-        const std::array<int64_t, 3> at = {i, j, k};
-        for (int a = 0; a < 3; ++a) {
-          b.lo[a] = std::min(b.lo[a], at[a]);
-          b.hi[a] = std::max(b.hi[a], at[a]);
-        }
-      }
-    }
-  }
-  return boxes;
-}
-
 }  // namespace
 
 bool BoneMeshOptions::IsValid(std::string* why) const {
@@ -228,7 +206,7 @@ StatusOr<TriangleMesh> BoneSurfaceMesh(const LabelVolume& labels, Bone bone,
   std::string why;
   if (!options.IsValid(&why)) return InvalidArgumentError("mesh-options-invalid", why);
   InitializeOpenVdb();
-  const Box box = BoneBoxes(labels)[Index(bone)];
+  const Box box = labels.BoneBoxes()[Index(bone)];
   if (box.empty())
     return NotFoundError("bone-missing", fmt::format("no voxels of {}", NameOf(bone)));
   if (TooLarge(box, options)) {
@@ -242,7 +220,7 @@ StatusOr<TriangleMesh> BoneSurfaceMesh(const LabelVolume& labels, Bone bone,
 std::array<std::optional<TriangleMesh>, kBoneCount> BoneSurfaceMeshes(
     const LabelVolume& labels, const BoneMeshOptions& options) {
   InitializeOpenVdb();
-  const auto boxes = BoneBoxes(labels);
+  const auto boxes = labels.BoneBoxes();
   std::array<std::optional<TriangleMesh>, kBoneCount> out;
   for (int b = 0; b < kBoneCount; ++b) {
     if (boxes[b].empty() || TooLarge(boxes[b], options)) continue;

@@ -16,6 +16,8 @@
 #include <limits>
 #include <vector>
 
+#include "core/geometry/rotation.h"
+
 namespace handkin {
 namespace {
 
@@ -25,7 +27,6 @@ using Line2 = bg::model::linestring<Point2>;
 
 constexpr double kMaxRasterSide = 2000;  // pixels
 constexpr size_t kMaxRings = 24;         // per bone and view
-constexpr double kRadPerDeg = 3.14159265358979323846 / 180;
 constexpr const char* kTypeColours[kJointTypeCount] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
                                                        "#66a61e", "#e6ab02", "#a6761d", "#666666"};
 
@@ -154,38 +155,14 @@ class Outline {
   std::vector<uint8_t> inside_;
 };
 
-// A bone's box in voxel indices, from one pass over the labels.
-struct IndexBox {
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  bool Empty() const { return lo.x() > hi.x(); }
-};
-
-std::array<IndexBox, kBoneCount> BoneBoxes(const LabelVolume& labels) {
-  std::array<IndexBox, kBoneCount> boxes;
-  const Grid& g = labels.grid;
-  int64_t n = 0;
-  for (int64_t k = 0; k < g.dims[2]; ++k)
-    for (int64_t j = 0; j < g.dims[1]; ++j)
-      for (int64_t i = 0; i < g.dims[0]; ++i, ++n) {
-        const std::optional<Bone> bone = LabelVolume::BoneOfCode(labels.bone_codes[n]);
-        if (!bone) continue;
-        IndexBox& b = boxes[Index(*bone)];
-        const Eigen::Vector3d ijk(i, j, k);
-        b.lo = b.lo.cwiseMin(ijk);
-        b.hi = b.hi.cwiseMax(ijk);
-      }
-  return boxes;
-}
-
 // The projection of an index box: the box of its eight corners in the view (mm).
-std::pair<Eigen::Vector2d, Eigen::Vector2d> Projected(const IndexBox& box, const Grid& g,
+std::pair<Eigen::Vector2d, Eigen::Vector2d> Projected(const VoxelBox& box, const Grid& g,
                                                       const View& view) {
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector2d hi = -lo;
   for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d ijk((c & 1) ? box.hi.x() : box.lo.x(), (c & 2) ? box.hi.y() : box.lo.y(),
-                              (c & 4) ? box.hi.z() : box.lo.z());
+    Eigen::Vector3d ijk;
+    for (int a = 0; a < 3; ++a) ijk[a] = static_cast<double>((c >> a) & 1 ? box.hi[a] : box.lo[a]);
     const Eigen::Vector2d p = view.Project(g.IndexToScanner(ijk));
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
@@ -232,7 +209,7 @@ std::vector<Eigen::Vector2d> ProjectedCone(const View& view, const Eigen::Vector
   points.push_back(Point2(apex.x(), apex.y()));
   constexpr int kRim = 24;
   for (int i = 0; i < kRim; ++i) {
-    const double phi = 2 * 3.14159265358979323846 * i / kRim;
+    const double phi = DegToRad(360.0 * i / kRim);
     const Eigen::Vector3d b =
         std::cos(theta) * dir + std::sin(theta) * (std::cos(phi) * u + std::sin(phi) * w);
     const Eigen::Vector2d q = view.Project(p + length * b);
@@ -264,7 +241,7 @@ void DrawAxes(const ModelKinematics& m, const View& view, double half, Drawing* 
       if (k < m.uncertainty[j].size()) {
         const AxisUncertainty& u = m.uncertainty[j][k];
         // A cone wider than 85 deg says "direction unknown": drawn at 85 deg.
-        const double theta = std::min(u.direction_deg_95, 85.0) * kRadPerDeg;
+        const double theta = DegToRad(std::min(u.direction_deg_95, 85.0));
         if (std::isfinite(theta) && theta > 0) {
           for (const double sign : {1.0, -1.0}) {
             a.cones.push_back(ProjectedCone(view, p, sign * dir, theta, half));
@@ -396,7 +373,7 @@ StatusOr<std::string> HandFigureSvg(const LabelVolume& labels, const ModelKinema
     return InvalidArgumentError("figure-labels-invalid", "the label map's data and grid differ");
   const std::array<View, 2> views = ViewsOf(model.frame);
   const Grid& g = labels.grid;
-  const std::array<IndexBox, kBoneCount> boxes = BoneBoxes(labels);
+  const std::array<VoxelBox, kBoneCount> boxes = labels.BoneBoxes();
   // Each view's raster: as asked, never finer than the grid's longest step as the view sees
   // it (so that the projected voxel centres leave no gaps; the closing mends an oblique
   // grid's), and at most kMaxRasterSide pixels across the largest bone, so that a label map of
@@ -407,8 +384,8 @@ StatusOr<std::string> HandFigureSvg(const LabelVolume& labels, const ModelKinema
     pixel[v] = options.pixel_mm;
     for (int k = 0; k < 3; ++k)
       pixel[v] = std::max(pixel[v], views[v].Project(d3.col(k)).cwiseAbs().maxCoeff());
-    for (const IndexBox& box : boxes) {
-      if (box.Empty()) continue;
+    for (const VoxelBox& box : boxes) {
+      if (box.empty()) continue;
       const auto [lo, hi] = Projected(box, g, views[v]);
       pixel[v] = std::max(pixel[v], (hi - lo).maxCoeff() / kMaxRasterSide);
     }
@@ -417,8 +394,8 @@ StatusOr<std::string> HandFigureSvg(const LabelVolume& labels, const ModelKinema
   std::array<int, kBoneCount + 1> slot{};  // a bone code's outline, -1 for none
   slot.fill(-1);
   for (const BoneInfo& info : AllBones()) {
-    const IndexBox& box = boxes[Index(info.bone)];
-    if (box.Empty()) continue;
+    const VoxelBox& box = boxes[Index(info.bone)];
+    if (box.empty()) continue;
     slot[LabelVolume::CodeOf(info.bone)] = static_cast<int>(outlines[0].size());
     for (size_t v = 0; v < views.size(); ++v) {
       const auto [lo, hi] = Projected(box, g, views[v]);

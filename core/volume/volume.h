@@ -29,6 +29,7 @@
 #pragma once
 
 #include <array>
+#include <climits>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -106,6 +107,13 @@ struct VolumeHeader {
   int64_t layers = 1;
 };
 
+// The box of a bone's voxels in voxel indices, both corners inclusive; empty for a bone
+// without voxels.
+struct VoxelBox {
+  std::array<int64_t, 3> lo{INT64_MAX, INT64_MAX, INT64_MAX}, hi{-1, -1, -1};
+  bool empty() const { return hi[0] < 0; }
+};
+
 // A label map split into bones: one byte per voxel, 0 for background and Index(bone) + 1
 // for a bone's voxels. Values that stand for no bone are 0 (where allowed).
 struct LabelVolume {
@@ -123,6 +131,8 @@ struct LabelVolume {
     return static_cast<Bone>(code - 1);
   }
   std::vector<Bone> BonesPresent() const;
+  // Every bone's box, from one pass over the codes.
+  std::array<VoxelBox, kBoneCount> BoneBoxes() const;
 };
 
 // Grey values as float, after the file's own scaling (NIfTI scl_slope / scl_inter).

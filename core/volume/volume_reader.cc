@@ -58,6 +58,24 @@ std::vector<Bone> LabelVolume::BonesPresent() const {
   return out;
 }
 
+std::array<VoxelBox, kBoneCount> LabelVolume::BoneBoxes() const {
+  std::array<VoxelBox, kBoneCount> boxes;
+  int64_t n = 0;
+  for (int64_t k = 0; k < grid.dims[2]; ++k)
+    for (int64_t j = 0; j < grid.dims[1]; ++j)
+      for (int64_t i = 0; i < grid.dims[0]; ++i, ++n) {
+        const std::optional<Bone> bone = BoneOfCode(bone_codes[n]);
+        if (!bone) continue;
+        VoxelBox& b = boxes[Index(*bone)];
+        const std::array<int64_t, 3> at = {i, j, k};
+        for (int a = 0; a < 3; ++a) {
+          b.lo[a] = std::min(b.lo[a], at[a]);
+          b.hi[a] = std::max(b.hi[a], at[a]);
+        }
+      }
+  return boxes;
+}
+
 namespace volume_internal {
 
 Status CheckDimensions(const std::array<int64_t, 3>& dims, const VolumeLimits& limits) {
