@@ -20,12 +20,15 @@ const char* ContentTypeOf(std::string_view name) {
   return "text/plain; charset=utf-8";
 }
 
+Status NoSuchFile() {
+  return NotFoundError("viewer-file-not-found", "the viewer has no such file");
+}
+
 StatusOr<Response> Asset(std::string_view name) {
   const auto files = ViewerAssets();
   const auto it = std::find_if(files.begin(), files.end(),
                                [name](const EmbeddedFile& f) { return f.name == name; });
-  if (it == files.end())
-    return NotFoundError("viewer-file-not-found", "the viewer has no such file");
+  if (it == files.end()) return NoSuchFile();
   Response r;
   r.content_type = ContentTypeOf(name);
   r.body = std::string(it->bytes);
@@ -56,8 +59,7 @@ void AppendViewerRoutes(Backend& b, RouteTable* table) {
       .authenticated = false,
       .handler = [](const Call& c) -> StatusOr<Response> {
         // viewer.html is the page's own route; everything else by its name.
-        if (c.Param("file") == "viewer.html")
-          return NotFoundError("viewer-file-not-found", "the viewer has no such file");
+        if (c.Param("file") == "viewer.html") return NoSuchFile();
         return Asset(c.Param("file"));
       },
   });

@@ -77,16 +77,22 @@ function rotationAboutLine(direction, p, q) {
   return { R, t: [p[0] - Rp[0], p[1] - Rp[1], p[2] - Rp[2]] };
 }
 
-// A joint's motion for its coordinates (radians, in the model's order): the product of the
-// rotations about its axes in order; a 2cia's second axis turns by coupling times the first.
-// An unfitted joint does not move.
-function jointMotion(joint, q) {
+// A joint's coordinates (radians, in the model's order) from degrees by name.
+function coordinatesOf(joint, degrees) {
+  return (joint.coordinates || []).map((c) => ((degrees[c.name] || 0) * Math.PI) / 180);
+}
+
+// A joint's motion for its coordinates q: the product of the rotations about its first
+// `axes` axes (all of them unless told), in order; a 2cia's second axis turns by coupling
+// times the first. An unfitted joint does not move.
+function jointMotion(joint, q, axes = joint.axes.length) {
   if (!joint.fitted) return identity();
   const angles = joint.type === '2cia' ? [q[0], joint.coupling * q[0]] : q;
   let m = identity();
-  joint.axes.forEach((axis, k) => {
+  for (let k = 0; k < axes; k++) {
+    const axis = joint.axes[k];
     m = compose(m, rotationAboutLine(axis.direction, axis.point_mm, angles[k] || 0));
-  });
+  }
   return m;
 }
 
@@ -99,8 +105,7 @@ export function forwardKinematics(model, degrees) {
     const i = pending.findIndex((j) => poses[j.parent]);
     if (i < 0) break;
     const joint = pending.splice(i, 1)[0];
-    const q = (joint.coordinates || []).map((c) => ((degrees[c.name] || 0) * Math.PI) / 180);
-    poses[joint.child] = compose(poses[joint.parent], jointMotion(joint, q));
+    poses[joint.child] = compose(poses[joint.parent], jointMotion(joint, coordinatesOf(joint, degrees)));
   }
   return poses;
 }
@@ -322,12 +327,8 @@ function update() {
     b.group.matrixWorldNeedsUpdate = true;
   }
   for (const { joint, k, frame } of state.axisFrames) {
-    const q = joint.coordinates.map((c) => ((state.degrees[c.name] || 0) * Math.PI) / 180);
-    const angles = joint.type === '2cia' ? [q[0], joint.coupling * q[0]] : q;
-    let m = poses[joint.parent] || identity();
-    for (let i = 0; i < k; i++) {
-      m = compose(m, rotationAboutLine(joint.axes[i].direction, joint.axes[i].point_mm, angles[i] || 0));
-    }
+    const m = compose(poses[joint.parent] || identity(),
+                      jointMotion(joint, coordinatesOf(joint, state.degrees), k));
     frame.matrix.copy(matrix4(m));
     frame.matrixWorldNeedsUpdate = true;
   }

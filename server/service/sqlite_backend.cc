@@ -1095,8 +1095,7 @@ StatusOr<std::string> SqliteBackend::OsimBundleFile(const api::Principal& who,
   const std::string path =
       fmt::format("{}/exports/{}-{}.osim.zip", data_dir_, model_id, labels_sha256.substr(0, 16));
   if (std::filesystem::exists(path)) return path;
-  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels,
-                           ReadLabelVolume(FilePath(labels_sha256), map.read));
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadReference(FilePath(labels_sha256), map));
   OsimBundleOptions options;
   options.name = "handkin_" + model_id;
   options.credits = fmt::format("handkin model {} of hand {}, reference posture {}", model_id,
