@@ -26,6 +26,7 @@ add_library(handkin_core STATIC
   util/ids.cc
   util/clock.cc
   util/thread_pool.cc
+  util/files.cc
   geometry/rotation.cc
   geometry/rotation_mean.cc
   geometry/rigid_transform.cc

@@ -24,6 +24,7 @@ add_library(handkin_server STATIC
   store/model_store.cc
   store/mocap_store.cc
   store/file_store.cc
+  store/executor_task_store.cc
   service/sqlite_backend.cc
   service/model_cache.cc
   service/workers.cc
@@ -32,6 +33,9 @@ add_library(handkin_server STATIC
   service/jobs/ingest_job.cc
   service/jobs/registration_job.cc
   service/jobs/fit_job.cc
+  service/executor/command.cc
+  service/executor/local_executor.cc
+  service/executor/slurm_executor.cc
   http/http_server.cc
   "${HANDKIN_MIGRATIONS_CC}"
 )

@@ -1,24 +1,30 @@
 // `handkin register REF_LABELS POSTURE_LABELS`: every bone's motion from the reference posture
-// to the posture, as docs/design.md's pose JSON.
+// to the posture, as docs/design.md's pose JSON. Either side may instead be a point-set file
+// (`--ref-points`, `--points`: what the service stores after an ingest, and what it hands to
+// Slurm array tasks), and `--out` writes the pose JSON to a file atomically.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "core/geometry/rotation.h"
 #include "core/io/pose_json.h"
 #include "core/registration/registration.h"
+#include "core/util/files.h"
 #include "core/util/thread_pool.h"
 #include "core/volume/volume.h"
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/cli/console_progress.h"
+#include "server/store/point_store.h"
 
 namespace handkin::cli {
 namespace {
 
 struct RegisterArgs {
   std::string ref_labels, posture_labels, ref_image, image, bones, posture;
+  std::string ref_points, points, out;
   LabelArgs labels;
   int repeats = 100;
   uint64_t seed = 1;
@@ -46,6 +52,17 @@ std::string PostureNameOf(const std::string& path) {
   return name;
 }
 
+// A point-set file's bones (only `bones` when not empty).
+StatusOr<std::vector<BonePoints>> ReadPointSetsOf(const std::string& path,
+                                                  const std::vector<Bone>& bones) {
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> all, ReadPointSets(path));
+  if (bones.empty()) return all;
+  std::vector<BonePoints> some;
+  for (BonePoints& b : all)
+    if (std::find(bones.begin(), bones.end(), b.bone) != bones.end()) some.push_back(std::move(b));
+  return some;
+}
+
 int RunRegister(const RegisterArgs& a) {
   RegistrationOptions options;
   options.repeats = a.repeats;
@@ -58,24 +75,39 @@ int RunRegister(const RegisterArgs& a) {
   if (!bones.ok()) return ReportError(bones.status());
   const auto read = LabelReadOptionsFrom(a.labels);
   if (!read.ok()) return ReportError(read.status());
+  if (a.ref_labels.empty() == a.ref_points.empty() ||
+      a.posture_labels.empty() == a.points.empty()) {
+    return ReportError(InvalidArgumentError(
+        "register-inputs-invalid",
+        "give the reference as REF_LABELS or --ref-points, and the posture as POSTURE_LABELS or "
+        "--points (one of each)"));
+  }
   ThreadPool pool(a.threads);
-  auto ref = ReadBonePoints(a.ref_labels, a.ref_image, *read, *bones, pool);
+  auto ref = a.ref_points.empty() ? ReadBonePoints(a.ref_labels, a.ref_image, *read, *bones, pool)
+                                  : ReadPointSetsOf(a.ref_points, *bones);
   if (!ref.ok()) return ReportError(ref.status());
-  auto posture = ReadBonePoints(a.posture_labels, a.image, *read, *bones, pool);
+  auto posture = a.points.empty() ? ReadBonePoints(a.posture_labels, a.image, *read, *bones, pool)
+                                  : ReadPointSetsOf(a.points, *bones);
   if (!posture.ok()) return ReportError(posture.status());
   std::vector<ReferenceBone> reference;
   for (BonePoints& b : *ref) reference.push_back(PrepareReferenceBone(std::move(b), options));
 
-  const std::string name = a.posture.empty() ? PostureNameOf(a.posture_labels) : a.posture;
+  const std::string name = !a.posture.empty()
+                               ? a.posture
+                               : PostureNameOf(a.points.empty() ? a.posture_labels : a.points);
   ConsoleProgress progress("register", a.quiet);
   const auto poses = RegisterPosture(reference, *posture, name, options, pool, progress);
   progress.Finish();
 
-  if (a.json) {
+  if (a.json || !a.out.empty()) {
     nlohmann::json out = {{"poses", nlohmann::json::array()}};
     for (const auto& e : poses) out["poses"].push_back(PoseEstimateJson(e));
-    fmt::print("{}\n", out.dump(2));
-    return 0;
+    if (a.out.empty()) {
+      fmt::print("{}\n", out.dump(2));
+      return 0;
+    }
+    const Status written = WriteFileAtomically(a.out, out.dump(2) + "\n");
+    return written.ok() ? 0 : ReportError(written);
   }
   fmt::print("{:<4} {:<9} {:>9} {:>9} {:>7} {:>7} {:>8}  {}\n", "bone", "status", "rot_deg",
              "trans_mm", "sr_deg", "st_mm", "cluster", "flags");
@@ -97,8 +129,14 @@ void RegisterRegisterCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "register",
       "Estimate every bone's motion from the reference posture to a posture (pose JSON)");
-  cmd->add_option("REF_LABELS", a->ref_labels, "the reference posture's label map")->required();
-  cmd->add_option("POSTURE_LABELS", a->posture_labels, "the posture's label map")->required();
+  cmd->add_option("REF_LABELS", a->ref_labels, "the reference posture's label map");
+  cmd->add_option("POSTURE_LABELS", a->posture_labels, "the posture's label map");
+  cmd->add_option("--ref-points", a->ref_points,
+                  "the reference's bone points (a .pts file of the service) instead of REF_LABELS");
+  cmd->add_option("--points", a->points,
+                  "the posture's bone points (a .pts file) instead of POSTURE_LABELS");
+  cmd->add_option("--out", a->out,
+                  "write the pose JSON to this file (a temporary file renamed: all or nothing)");
   cmd->add_option("--ref-image", a->ref_image, "the reference posture's grey image (same grid)");
   cmd->add_option("--image", a->image, "the posture's grey image (same grid)");
   cmd->add_option("--bones", a->bones, "only these bones, e.g. MC2,PP2");

@@ -10,6 +10,7 @@
 #include "server/cli/cli_util.h"
 #include "server/cli/commands.h"
 #include "server/http/http_server.h"
+#include "server/service/executor/slurm_executor.h"
 #include "server/service/sqlite_backend.h"
 #include "server/service/workers.h"
 #include "server/store/user_store.h"
@@ -32,6 +33,8 @@ struct ServeArgs {
   double min_upload_rate_kbps = 64;
   int upload_rate_window_seconds = 30;
   double max_volume_mb = 4096;
+  std::string executor = "local";
+  SlurmOptions slurm;
 };
 
 int RunServe(const ServeArgs& a) {
@@ -48,6 +51,16 @@ int RunServe(const ServeArgs& a) {
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  // Where registrations run: checked before anything starts, so a wrong flag is a message now
+  // and not a failed job later.
+  std::unique_ptr<RegistrationExecutor> executor;
+  if (a.executor == "slurm") {
+    if (Status s = CheckSlurmReady(a.slurm); !s.ok()) return ReportError(s);
+    executor = MakeSlurmExecutor(a.slurm);
+  } else {
+    executor = MakeLocalExecutor();
+  }
 
   BackendOptions b;
   b.full_validation_limit_bytes = static_cast<int64_t>(a.full_validation_limit_mb * 1024 * 1024);
@@ -74,9 +87,12 @@ int RunServe(const ServeArgs& a) {
   WorkerOptions w;
   w.workers = a.workers;
   w.lease_seconds = a.lease_seconds;
+  w.executor = executor.get();
   WorkerPool workers(**backend, w);
   workers.Start();
-  fmt::print("handkin: listening on http://{}:{} (data {})\n", http.address, server.port(), a.data);
+  fmt::print(
+      "handkin: listening on http://{}:{} (data {}{})\n", http.address, server.port(), a.data,
+      a.executor == "slurm" ? ", registrations on Slurm partition " + a.slurm.partition : "");
   std::fflush(stdout);
 
   int signal = 0;
@@ -158,6 +174,31 @@ void RegisterServeCommand(CLI::App& app) {
                   "larger headers are refused before anything is allocated")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1e7));
+  cmd->add_option("--executor", a->executor,
+                  "where registrations run: local (this machine's workers) or slurm (array jobs)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_option("--slurm-partition", a->slurm.partition, "Slurm partition of the array jobs");
+  cmd->add_option("--shared-dir", a->slurm.shared_dir,
+                  "absolute folder the server and every node see at the same path (inputs, "
+                  "results, logs of the tasks; never the database)");
+  cmd->add_option("--slurm-account", a->slurm.account, "sbatch --account");
+  cmd->add_option("--slurm-time", a->slurm.time_limit, "sbatch --time of one task")
+      ->capture_default_str();
+  cmd->add_option("--slurm-cpus-per-task", a->slurm.cpus_per_task,
+                  "sbatch --cpus-per-task (the task's threads)")
+      ->capture_default_str();
+  cmd->add_option("--slurm-max-attempts", a->slurm.max_task_attempts,
+                  "runs of a failing task before its job fails")
+      ->capture_default_str();
+  cmd->add_option("--slurm-poll-seconds", a->slurm.poll_seconds,
+                  "seconds between looks at squeue and the results")
+      ->capture_default_str();
+  cmd->add_option("--slurm-lost-after-seconds", a->slurm.lost_after_seconds,
+                  "a task neither in squeue/sacct nor with a result this long is run again")
+      ->capture_default_str();
+  cmd->add_option("--slurm-handkin", a->slurm.handkin,
+                  "the handkin binary the tasks run, as the nodes see it (default: this one)");
   cmd->callback([a] { ExitCode() = RunServe(*a); });
 
   auto u = std::make_shared<UserArgs>();

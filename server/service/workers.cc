@@ -10,6 +10,7 @@
 #include "api/problem.h"
 #include "core/io/json_parse.h"
 #include "core/util/thread_pool.h"
+#include "server/service/executor/registration_executor.h"
 #include "server/service/jobs/job_kind.h"
 
 namespace handkin {
@@ -29,7 +30,9 @@ void RunJob(SqliteBackend& backend, const Job& job, const std::string& worker,
   StatusOr<nlohmann::json> result = InternalError("the job did not run");
   try {
     if (const JobKindEntry* kind = FindJobKind(job.kind)) {
-      JobContext context{backend, **db, job, progress, pool};
+      static const std::unique_ptr<RegistrationExecutor> local = MakeLocalExecutor();
+      RegistrationExecutor& executor = options.executor ? *options.executor : *local;
+      JobContext context{backend, **db, job, progress, pool, executor};
       const LeaseKeeper keeper(progress);
       result = kind->run(context);
     } else {

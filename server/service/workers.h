@@ -15,6 +15,8 @@
 
 namespace handkin {
 
+class RegistrationExecutor;
+
 struct WorkerOptions {
   // Jobs at once; 0: one per core. Each job's parallel work uses threads_per_worker threads
   // (0: all cores), so a lone registration has the whole machine and several jobs share it.
@@ -22,6 +24,9 @@ struct WorkerOptions {
   int threads_per_worker = 0;
   double lease_seconds = 30;  // renewed with every progress report
   double idle_poll_seconds = 0.2;
+  // Where registrations run (server/service/executor/); null: this process's threads. Not
+  // owned: it outlives the workers.
+  RegistrationExecutor* executor = nullptr;
 };
 
 class WorkerPool {

@@ -48,6 +48,9 @@ class JobProgress : public Progress {
   // Why the job was told to stop (kCancelled, "job-lease-lost", a database failure), or OK.
   // Read it after the runner has returned.
   const Status& stop_status() const { return stop_status_; }
+  // Whether the job's owner asked it to stop (not the server stopping, not a lost lease): work
+  // handed to others (Slurm tasks) is then cancelled too, and otherwise left to run.
+  bool CancelRequested();
   double lease_seconds() const { return lease_; }
 
  private:
@@ -83,14 +86,17 @@ class LeaseKeeper {
   std::thread thread_;  // last: started once the rest is constructed
 };
 
+class RegistrationExecutor;
+
 // What a runner is given: the service, the database (this worker's connection), the job as
-// claimed, where to report progress, and the worker's threads.
+// claimed, where to report progress, the worker's threads and where registrations run.
 struct JobContext {
   SqliteBackend& backend;
   Database& db;
   const Job& job;
   JobProgress& progress;
   ParallelFor& pool;
+  RegistrationExecutor& executor;
 };
 
 struct JobKindEntry {

@@ -51,6 +51,11 @@ void JobProgress::Renew() {
   Stop(db.ok() ? JobStore(**db).RenewLease(job_.id, worker_, lease_) : db.status());
 }
 
+bool JobProgress::CancelRequested() {
+  std::lock_guard lock(report_mutex_);
+  return stop_ && stop_status_.code() == StatusCode::kCancelled;
+}
+
 void JobProgress::Stop(const Status& why) {
   if (why.ok()) return;
   std::lock_guard lock(report_mutex_);

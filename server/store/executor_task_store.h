@@ -1,0 +1,47 @@
+// The executor_tasks table (migrations/0005): the tasks of a job that an external executor
+// (server/service/executor/slurm_executor.h) runs, one row per array task. A row moves
+//   pending -> submitted (-> submitted again, attempts + 1) -> ingested | stale
+// and is the server's memory of what it handed to the cluster: a restarted server reads it to
+// re-attach to running arrays rather than submit them twice, and `ingested` makes taking a
+// task's result into the database happen once however often the result is seen.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/util/status.h"
+#include "server/store/database.h"
+
+namespace handkin {
+
+struct ExecutorTask {
+  int64_t task = 0;  // the array index
+  std::string posture;
+  std::string inputs_key;
+  std::optional<std::string> external_id;  // the array job of the latest submission
+  int64_t attempts = 0;
+  std::string state = "pending";  // pending, submitted, ingested, stale
+
+  bool Finished() const { return state == "ingested" || state == "stale"; }
+};
+
+class ExecutorTaskStore {
+ public:
+  explicit ExecutorTaskStore(Database& db) : db_(db) {}
+
+  // The job's tasks by index; empty when it has none (it was never handed out).
+  StatusOr<std::vector<ExecutorTask>> OfJob(const std::string& job);
+  // New pending rows (inside the caller's transaction when there is one).
+  Status Insert(const std::string& job, const std::vector<ExecutorTask>& tasks, double now);
+  // The tasks were (re)submitted as array job `external_id`: state submitted, attempts + 1.
+  Status MarkSubmitted(const std::string& job, const std::vector<int64_t>& tasks,
+                       const std::string& external_id, double now);
+  // A task's result taken in (ingested) or dropped because its posture changed (stale).
+  Status SetState(const std::string& job, int64_t task, const std::string& state, double now);
+
+ private:
+  Database& db_;
+};
+
+}  // namespace handkin
