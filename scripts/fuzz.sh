@@ -5,7 +5,7 @@
 # written). Fails on any crash, sanitizer report, broken check, leak, timeout (an input over
 # 10 s) or out-of-memory (over 2 GiB), printing the reproducer's path; reproduce with
 # `build-fuzz/<target> <reproducer>`.
-# Usage: scripts/fuzz.sh [TARGET...]   (default: all five)
+# Usage: scripts/fuzz.sh [TARGET...]   (default: all of them)
 #   FUZZ_SECONDS=30 per target; FUZZ_BUILD_JOBS=2; HANDKIN_FUZZ_BUILD_DIR=build-fuzz
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -26,9 +26,10 @@ declare -A max_len=(
   [query_path_fuzzer]=2048
   [marker_file_fuzzer]=8192
   [label_table_fuzzer]=8192
+  [slurm_output_fuzzer]=16384
 )
 targets=(volume_header_fuzzer multipart_fuzzer json_request_fuzzer query_path_fuzzer
-         marker_file_fuzzer label_table_fuzzer)
+         marker_file_fuzzer label_table_fuzzer slurm_output_fuzzer)
 if [ $# -gt 0 ]; then targets=("$@"); fi
 for t in "${targets[@]}"; do
   [ -n "${max_len[$t]:-}" ] || { echo "fuzz: unknown target $t (${!max_len[*]})" >&2; exit 2; }

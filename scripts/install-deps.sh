@@ -16,6 +16,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev python3-nibabel python3-jsonschema
   # the HTML report rendered in a browser, its screenshot read back
   chromium libpng-dev
+  # a one-node Slurm for the tests of --executor slurm (scripts/slurm-local.sh)
+  slurmctld slurmd slurm-client munge
 )
 
 # The libFuzzer build of tests/fuzz (scripts/fuzz.sh) only: the normal build needs no clang.

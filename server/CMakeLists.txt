@@ -36,6 +36,7 @@ add_library(handkin_server STATIC
   service/executor/command.cc
   service/executor/local_executor.cc
   service/executor/slurm_executor.cc
+  service/executor/slurm_text.cc
   http/http_server.cc
   "${HANDKIN_MIGRATIONS_CC}"
 )

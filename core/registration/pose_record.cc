@@ -8,6 +8,25 @@
 
 namespace handkin {
 
+// Here beside the record that carries it (not in registration.cc), so that what reads pose
+// documents need not link the registration.
+std::string_view NameOf(PoseStatus status) {
+  switch (status) {
+    case PoseStatus::kOk: return "ok";
+    case PoseStatus::kFlagged: return "flagged";
+    case PoseStatus::kDiscarded: return "discarded";
+    case PoseStatus::kReviewed: return "reviewed";
+  }
+  return "unknown";
+}
+
+std::optional<PoseStatus> PoseStatusFromName(std::string_view name) {
+  for (PoseStatus s :
+       {PoseStatus::kOk, PoseStatus::kFlagged, PoseStatus::kDiscarded, PoseStatus::kReviewed})
+    if (NameOf(s) == name) return s;
+  return std::nullopt;
+}
+
 bool PoseRecord::HasFlag(std::string_view flag) const {
   return std::find(flags.begin(), flags.end(), flag) != flags.end();
 }

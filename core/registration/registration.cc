@@ -383,23 +383,6 @@ void ClassifyFlags(std::vector<BonePoseEstimate>& estimates) {
   }
 }
 
-std::string_view NameOf(PoseStatus status) {
-  switch (status) {
-    case PoseStatus::kOk: return "ok";
-    case PoseStatus::kFlagged: return "flagged";
-    case PoseStatus::kDiscarded: return "discarded";
-    case PoseStatus::kReviewed: return "reviewed";
-  }
-  return "unknown";
-}
-
-std::optional<PoseStatus> PoseStatusFromName(std::string_view name) {
-  for (PoseStatus s :
-       {PoseStatus::kOk, PoseStatus::kFlagged, PoseStatus::kDiscarded, PoseStatus::kReviewed})
-    if (NameOf(s) == name) return s;
-  return std::nullopt;
-}
-
 bool RegistrationOptions::IsValid(std::string* why) const {
   if (repeats < 1 || repeats > 10000) {
     *why = fmt::format("repeats = {} must lie in [1, 10000]", repeats);

@@ -289,7 +289,7 @@ TEST_F(Slurm, CancellingAJobCancelsItsArray) {
 }
 
 // A wrapper in place of handkin on the nodes: fails the tasks named in control files (once,
-// or always), and runs the real handkin otherwise.
+// always, or after the real handkin wrote the result), and runs the real handkin otherwise.
 std::string FailingWrapper(const testing::TempDir& dir) {
   const std::string path = dir.File("flaky-handkin.sh");
   testing::WriteFile(path,
@@ -303,7 +303,10 @@ std::string FailingWrapper(const testing::TempDir& dir) {
                                  "  rm -f \"$control/once-$task\"\n"
                                  "  echo \"simulated failure, first attempt\" >&2; exit 4\n"
                                  "fi\n"
-                                 "exec {1} \"$@\"\n",
+                                 "if [ -e \"$control/after-$task\" ]; then\n"
+                        "  {1} \"$@\"; echo \"failed after writing its result\" >&2; exit 5\n"
+                        "fi\n"
+                        "exec {1} \"$@\"\n",
                                  dir.File("control"), HANDKIN_BINARY));
   std::filesystem::permissions(path, std::filesystem::perms::owner_all);
   std::filesystem::create_directories(dir.File("control"));
@@ -313,8 +316,10 @@ std::string FailingWrapper(const testing::TempDir& dir) {
 TEST_F(Slurm, AFailedTaskRunsAgainAndFailsTheJobWhenItKeepsFailing) {
   const std::string wrapper = FailingWrapper(dir_);
   StartServer("--slurm-max-attempts 2 --slurm-handkin " + wrapper);
-  // Task 1 fails once: submitted again on its own, and the job succeeds.
+  // Task 1 fails once: submitted again on its own, and the job succeeds. Task 3 fails after
+  // its result is written: the result is taken in once, and the task not run again.
   testing::WriteFile(dir_.File("control/once-1"), "");
+  testing::WriteFile(dir_.File("control/after-3"), "");
   const std::string hand = HandWithPostures(*server_);
   const std::string job = Register(*server_, hand);
   const nlohmann::json done = Wait(job);
@@ -324,7 +329,10 @@ TEST_F(Slurm, AFailedTaskRunsAgainAndFailsTheJobWhenItKeepsFailing) {
   EXPECT_EQ(tasks[1].attempts, 2);
   EXPECT_NE(tasks[1].external_id, tasks[0].external_id);  // a new array of the failed task
   EXPECT_EQ(tasks[0].attempts, 1);
+  EXPECT_EQ(tasks[3].attempts, 1);
+  EXPECT_EQ(tasks[3].state, "ingested");
   EXPECT_EQ(Poses(*server_, hand).size(), 16u);
+  std::filesystem::remove(dir_.File("control/after-3"));
 
   // Task 2 fails every time: after two runs the job fails with what the task said.
   testing::WriteFile(dir_.File("control/always-2"), "");

@@ -101,6 +101,10 @@ add_library(handkin_fuzz_sources STATIC
   ${HANDKIN_ROOT}/core/fitting/joint_refinement.cc
   ${HANDKIN_ROOT}/core/fitting/rotation_fit.cc
   ${HANDKIN_ROOT}/core/fitting/solver_support.cc
+  # what the Slurm executor reads (slurm_output_fuzzer)
+  ${HANDKIN_ROOT}/server/service/executor/slurm_text.cc
+  ${HANDKIN_ROOT}/core/io/pose_json.cc
+  ${HANDKIN_ROOT}/core/registration/pose_record.cc
 )
 target_include_directories(handkin_fuzz_sources PUBLIC "${HANDKIN_ROOT}")
 target_link_libraries(handkin_fuzz_sources
@@ -110,7 +114,7 @@ target_link_libraries(handkin_fuzz_sources
 # handkin_fuzzer(NAME): NAME.cc, whose LLVMFuzzerTestOneInput takes one input.
 set(HANDKIN_FUZZERS
   volume_header_fuzzer multipart_fuzzer json_request_fuzzer query_path_fuzzer marker_file_fuzzer
-  label_table_fuzzer)
+  label_table_fuzzer slurm_output_fuzzer)
 foreach(fuzzer IN LISTS HANDKIN_FUZZERS)
   add_executable(${fuzzer} ${fuzzer}.cc fuzz_checks.h)
   target_link_libraries(${fuzzer} PRIVATE handkin_fuzz_sources)

@@ -8,6 +8,7 @@ known attack (issue 12): libFuzzer mutates from there. Other files in those dire
 Usage: tests/fuzz/make_corpus.py [OUT_DIR]   (default: corpus/ beside this script)
 """
 import gzip
+import json
 import os
 import struct
 import sys
@@ -349,6 +350,22 @@ def label_table_seeds():
             "unterminated.txt": b'1 "PP2\n'}
 
 
+def slurm_seeds():
+    """squeue and sacct lines as Slurm 22.05 prints them, and a task's result file (one pose of
+    posture p01, as `handkin register --out` writes it) with near misses. The first byte picks
+    the reader: 0 squeue, 1 sacct, 2 a result."""
+    pose = {"bone": "MC3", "centroid_mm": [-22.0141169749723, 25.820938932309915, -1.1489199497767844], "chosen_cluster": 0, "clusters": [{"quaternion": [0.9986511744689001, -0.0031042129766529246, -0.03879078297128678, 0.034372529004378226], "sigma_r_deg": 1.2617162473190944, "sigma_t_mm": 0.2488803676573073, "size": 29, "spread_deg": 6.676374831071979, "translation_mm": [2.887959102003444, 1.3042517787950054, -1.1108375015602503]}, {"quaternion": [0.9907137428520045, -0.012519793493772385, 0.13491275183749027, 0.01131741519436498], "sigma_r_deg": 1.7979243356675598, "sigma_t_mm": 0.4491441771205364, "size": 10, "spread_deg": 5.39377300700268, "translation_mm": [2.8910378039388704, 1.1993095593298613, -1.1963267859554505]}], "flags": [], "notes": [], "path": "clusters", "posture": "p01", "quaternion": [0.9990507155028536, -0.009748538729714385, -0.029960497708802592, 0.030083258183121953], "refined": True, "refinement": {"converged": True, "initial_rms_mm": 0.2066964638667415, "iterations": 9, "moved_deg": 1.3591550621381039, "pairs": 2921, "rms_mm": 0.08208899478425205}, "repeats": 60, "review_priority": 0, "rotation": [[0.9963947323082568, -0.05952525908045857, -0.060450648960629995], [0.06069354336956169, 0.9979999271394463, 0.017675950410319365], [0.059277577730573336, -0.021281187961794377, 0.9980146691393522]], "sigma_r_deg": 1.2617162473190944, "sigma_t_mm": 0.2488803676573073, "status": "ok", "translation_mm": [2.677904706181394, 1.591057273357631, -1.1627580849530827]}
+    return {"squeue.txt": b"\x00" + b"12|0|RUNNING\n12|1|PENDING\n12|[2-3]|PENDING\n13|4|FAILED\n",
+            "squeue_error.txt": b"\x00slurm_load_jobs error: Invalid job id specified\n",
+            "sacct.txt": b"\x01" + b"12_0|COMPLETED\n12_1|CANCELLED by 0\n12_2.batch|FAILED\n",
+            "result.json": b"\x02" + json.dumps({"poses": [pose]}).encode(),
+            "result_twice.json": b"\x02" + json.dumps({"poses": [pose, pose]}).encode(),
+            "result_other_posture.json": b"\x02" + json.dumps(
+                {"poses": [dict(pose, posture="p02")]}).encode(),
+            "result_empty.json": b"\x02{\"poses\": []}",
+            "result_deep.json": b"\x02" + b"[" * 100}
+
+
 CORPORA = {
     "volume_header_fuzzer": volume_seeds,
     "multipart_fuzzer": multipart_seeds,
@@ -356,6 +373,7 @@ CORPORA = {
     "query_path_fuzzer": query_seeds,
     "marker_file_fuzzer": marker_seeds,
     "label_table_fuzzer": label_table_seeds,
+    "slurm_output_fuzzer": slurm_seeds,
 }
 
 

@@ -55,7 +55,8 @@ handkin_test(server_store_test unit
   store/job_store_test.cc
   store/worker_test.cc
   store/table_stores_test.cc
-  store/model_cache_test.cc)
+  store/model_cache_test.cc
+  service/slurm_text_test.cc)
 target_link_libraries(server_store_test PRIVATE handkin_server)
 
 handkin_test(core_io_test unit

@@ -2,7 +2,12 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <chrono>
@@ -19,6 +24,7 @@
 #include "core/util/clock.h"
 #include "core/util/files.h"
 #include "server/service/executor/command.h"
+#include "server/service/executor/slurm_text.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/store/executor_task_store.h"
 #include "server/store/point_store.h"
@@ -29,7 +35,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr int64_t kMaxResultBytes = int64_t{16} << 20;  // 19 poses with clusters: ~100 KB
 constexpr size_t kStderrTailBytes = 2000;
 
 // Paths and names go into run.sh between single quotes: nothing that could end the quoting or
@@ -50,57 +55,27 @@ std::string ThisBinary() {
   return ec ? std::string("handkin") : p.string();
 }
 
-// "0-3,5,7-8" for {0,1,2,3,5,7,8}: sbatch --array's list.
-std::string ArraySpec(std::vector<int64_t> tasks) {
-  std::sort(tasks.begin(), tasks.end());
-  std::string out;
-  for (size_t i = 0; i < tasks.size();) {
-    size_t j = i;
-    while (j + 1 < tasks.size() && tasks[j + 1] == tasks[j] + 1) ++j;
-    if (!out.empty()) out += ',';
-    out += j == i ? fmt::format("{}", tasks[i]) : fmt::format("{}-{}", tasks[i], tasks[j]);
-    i = j + 1;
+// A regular file of at most `limit` bytes, read whole; never through a symbolic link, never
+// blocking on a FIFO.
+StatusOr<std::string> ReadSharedFile(const std::string& path, int64_t limit) {
+  const int fd = open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return DataLossError("file-unreadable", std::strerror(errno));
+  std::string text;
+  struct stat st {};
+  bool ok = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size <= limit;
+  if (ok) {
+    text.resize(static_cast<size_t>(st.st_size));
+    size_t got = 0;
+    while (ok && got < text.size()) {
+      const ssize_t n = read(fd, text.data() + got, text.size() - got);
+      if (n < 0 && errno == EINTR) continue;
+      ok = n > 0;
+      if (ok) got += static_cast<size_t>(n);
+    }
   }
-  return out;
-}
-
-// Slurm's job states that end a task without its result: it is run again.
-bool IsFailedState(const std::string& state) {
-  static const std::set<std::string> failed = {
-      "FAILED",   "TIMEOUT",   "NODE_FAIL", "OUT_OF_MEMORY", "BOOT_FAIL",
-      "DEADLINE", "PREEMPTED", "CANCELLED", "REVOKED",       "SPECIAL_EXIT"};
-  // sacct writes "CANCELLED by 0".
-  return failed.count(state.substr(0, state.find(' '))) > 0;
-}
-
-// (array job id, task index) -> state, from lines "ID|TASK|STATE" (squeue) or "ID_TASK|STATE"
-// (sacct). Lines of another shape (a pending range "[2-3]", a job step) are skipped.
-using TaskStates = std::map<std::pair<std::string, int64_t>, std::string>;
-
-void ParseSqueue(const std::string& text, TaskStates& states) {
-  std::istringstream lines(text);
-  std::string line;
-  while (std::getline(lines, line)) {
-    const size_t a = line.find('|'), b = line.find('|', a + 1);
-    if (a == std::string::npos || b == std::string::npos) continue;
-    const std::string task = line.substr(a + 1, b - a - 1);
-    if (task.empty() || !std::all_of(task.begin(), task.end(), ::isdigit) || task.size() > 9)
-      continue;
-    states[{line.substr(0, a), std::stoll(task)}] = line.substr(b + 1);
-  }
-}
-
-void ParseSacct(const std::string& text, TaskStates& states) {
-  std::istringstream lines(text);
-  std::string line;
-  while (std::getline(lines, line)) {
-    const size_t bar = line.find('|'), underscore = line.find('_');
-    if (bar == std::string::npos || underscore == std::string::npos || underscore > bar) continue;
-    const std::string task = line.substr(underscore + 1, bar - underscore - 1);
-    if (task.empty() || !std::all_of(task.begin(), task.end(), ::isdigit) || task.size() > 9)
-      continue;
-    states.try_emplace({line.substr(0, underscore), std::stoll(task)}, line.substr(bar + 1));
-  }
+  close(fd);
+  if (!ok) return DataLossError("file-unreadable", "not a regular file of a result's size");
+  return text;
 }
 
 // The last bytes of a file, printable, for a problem a person reads.
@@ -314,7 +289,7 @@ StatusOr<TaskStates> SlurmRun::QueryStates(bool by_name) {
   }
   HANDKIN_ASSIGN_OR_RETURN(const CommandResult q, RunCommand(argv, run));
   // squeue fails for a list of ids it has all forgotten ("Invalid job id"): sacct may know.
-  if (q.exit_code == 0) ParseSqueue(q.out, states);
+  if (q.exit_code == 0) ParseSqueueStates(q.out, states);
   std::string unknown;
   for (const std::string& id : ids) {
     const bool seen = std::any_of(states.begin(), states.end(),
@@ -326,7 +301,7 @@ StatusOr<TaskStates> SlurmRun::QueryStates(bool by_name) {
         RunCommand({"sacct", "--noheader", "--parsable2", "--allocations", "--jobs=" + unknown,
                     "--format=JobID,State"},
                    run);
-    if (a.ok() && a->exit_code == 0) ParseSacct(a->out, states);
+    if (a.ok() && a->exit_code == 0) ParseSacctStates(a->out, states);
   }
   if (q.exit_code != 0 && by_name) {
     return UnavailableError("slurm-query-failed", fmt::format("squeue failed (exit {}): {}",
@@ -340,34 +315,19 @@ StatusOr<TaskStates> SlurmRun::QueryStates(bool by_name) {
 Status SlurmRun::Ingest(ExecutorTask& task) {
   const std::string path = ResultPath(task.task);
   std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) return NotFoundError("result-missing", "no result yet");
+  if (!fs::exists(fs::symlink_status(path, ec))) return NotFoundError("result-missing", "none yet");
   auto bad = [&](const std::string& why) {
     fs::remove(path, ec);
     return DataLossError("slurm-result-invalid",
                          fmt::format("task {} ({}) wrote a result that is not its poses: {}",
                                      task.task, task.posture, why));
   };
-  if (static_cast<int64_t>(size) > kMaxResultBytes) return bad("larger than 16 MiB");
-  std::ifstream in(path, std::ios::binary);
-  std::string text(static_cast<size_t>(size), '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (!in) return bad("cannot be read");
-  const StatusOr<nlohmann::json> doc = ParseJson(text);
-  if (!doc.ok()) return bad(doc.status().message());
-  if (!doc->is_object() || !doc->contains("poses") || !(*doc)["poses"].is_array())
-    return bad("no \"poses\" array");
-  // Checked as the pose documents they must be, and stored as the task wrote them: the same
-  // bytes a local registration stores (a decoded and re-encoded pose differs in the last bits).
-  std::vector<PoseRow> poses;
-  std::set<Bone> bones;
-  for (const nlohmann::json& p : (*doc)["poses"]) {
-    StatusOr<PoseRecord> pose = PoseRecordFromJson(p);
-    if (!pose.ok()) return bad(pose.status().message());
-    if (pose->posture != task.posture) return bad("a pose of posture " + pose->posture);
-    if (!bones.insert(pose->bone).second) return bad("two poses of one bone");
-    poses.push_back({task.posture, std::string(NameOf(pose->bone)), DumpJson(p)});
-  }
+  // Anybody with the shared folder could have put something there: only a regular file, not
+  // followed through a link, no larger than a result can be.
+  const StatusOr<std::string> text = ReadSharedFile(path, kMaxTaskResultBytes);
+  if (!text.ok()) return bad(text.status().message());
+  const StatusOr<std::vector<PoseRow>> poses = TaskResultPoses(*text, task.posture);
+  if (!poses.ok()) return bad(poses.status().message());
   // The posture as stored now: if its files (or the reference's) changed since the task was
   // submitted, the result describes what is gone.
   const auto current = std::find_if(plan_.stored.begin(), plan_.stored.end(), [&](const auto* p) {
@@ -375,12 +335,12 @@ Status SlurmRun::Ingest(ExecutorTask& task) {
   });
   bool stored = false;
   if (current != plan_.stored.end()) {
-    HANDKIN_ASSIGN_OR_RETURN(stored, store_(**current, poses));
+    HANDKIN_ASSIGN_OR_RETURN(stored, store_(**current, *poses));
   }
   task.state = stored ? "ingested" : "stale";
   if (stored) {
     ++counts_.postures;
-    counts_.poses += static_cast<int64_t>(poses.size());
+    counts_.poses += static_cast<int64_t>(poses->size());
   } else {
     ++counts_.stale;
   }

@@ -5,6 +5,8 @@
 #include <memory>
 
 #include "server/store/database.h"
+#include "server/store/executor_task_store.h"
+#include "server/store/job_store.h"
 #include "server/store/file_store.h"
 #include "server/store/hand_store.h"
 #include "server/store/pose_store.h"
@@ -115,6 +117,36 @@ TEST_F(TableStores, FilesAreSharedByContentAndCollectedWhenNothingRefersToThem) 
   EXPECT_FALSE(std::filesystem::exists(files.PathOf("ee")));
   EXPECT_FALSE(std::filesystem::exists(files.PathOf("cc"))) << "its row was dropped above";
   EXPECT_TRUE(std::filesystem::exists(files.PathOf("ff")));
+}
+
+TEST_F(TableStores, ExecutorTasksRememberTheirArraysAndGoWithTheirJob) {
+  NewJob queued;
+  queued.kind = "registration";
+  queued.owner_id = alice_;
+  const Job job = JobStore(*db_).Enqueue(queued).value();
+  ExecutorTaskStore tasks(*db_);
+  EXPECT_TRUE(tasks.OfJob(job.id).value().empty());
+  ExecutorTask a, b;
+  a.task = 0, a.posture = "p01", a.inputs_key = "r|1";
+  b.task = 1, b.posture = "p02", b.inputs_key = "r|2";
+  ASSERT_TRUE(tasks.Insert(job.id, {a, b}, 1.0).ok());
+  EXPECT_FALSE(tasks.Insert(job.id, {a}, 1.0).ok());  // one row per task
+  ASSERT_TRUE(tasks.MarkSubmitted(job.id, {0, 1}, "41", 2.0).ok());
+  ASSERT_TRUE(tasks.MarkSubmitted(job.id, {1}, "42", 3.0).ok());  // task 1 ran again
+  ASSERT_TRUE(tasks.SetState(job.id, 0, "ingested", 4.0).ok());
+  const std::vector<ExecutorTask> rows = tasks.OfJob(job.id).value();
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].state, "ingested");
+  EXPECT_TRUE(rows[0].Finished());
+  EXPECT_EQ(rows[0].external_id, "41");
+  EXPECT_EQ(rows[0].attempts, 1);
+  EXPECT_EQ(rows[1].state, "submitted");
+  EXPECT_EQ(rows[1].external_id, "42");
+  EXPECT_EQ(rows[1].attempts, 2);
+  EXPECT_EQ(rows[1].posture, "p02");
+  EXPECT_FALSE(tasks.SetState(job.id, 1, "lost", 5.0).ok());  // not a state
+  ASSERT_TRUE(db_->Exec("DELETE FROM jobs").ok());
+  EXPECT_TRUE(tasks.OfJob(job.id).value().empty());
 }
 
 }  // namespace
