@@ -59,3 +59,10 @@ if [ $quick -eq 1 ]; then
 else
   "$build/tests/bench/service_bench" --seconds 10 --upload-mb 1024
 fi
+
+# Registration on Slurm (a one-node cluster on this machine) against the local executor.
+if [ $quick -eq 1 ]; then
+  python3 "$root/tests/bench/slurm_bench.py" --handkin "$handkin" --postures 4
+else
+  python3 "$root/tests/bench/slurm_bench.py" --handkin "$handkin" --postures 12
+fi

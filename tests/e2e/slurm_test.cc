@@ -292,22 +292,22 @@ TEST_F(Slurm, CancellingAJobCancelsItsArray) {
 // always, or after the real handkin wrote the result), and runs the real handkin otherwise.
 std::string FailingWrapper(const testing::TempDir& dir) {
   const std::string path = dir.File("flaky-handkin.sh");
-  testing::WriteFile(path,
-                     fmt::format("#!/bin/sh\n"
-                                 "control={0}\n"
-                                 "task=$SLURM_ARRAY_TASK_ID\n"
-                                 "if [ -e \"$control/always-$task\" ]; then\n"
-                                 "  echo \"simulated node failure in task $task\" >&2; exit 3\n"
-                                 "fi\n"
-                                 "if [ -e \"$control/once-$task\" ]; then\n"
-                                 "  rm -f \"$control/once-$task\"\n"
-                                 "  echo \"simulated failure, first attempt\" >&2; exit 4\n"
-                                 "fi\n"
-                                 "if [ -e \"$control/after-$task\" ]; then\n"
+  testing::WriteFile(
+      path, fmt::format("#!/bin/sh\n"
+                        "control={0}\n"
+                        "task=$SLURM_ARRAY_TASK_ID\n"
+                        "if [ -e \"$control/always-$task\" ]; then\n"
+                        "  echo \"simulated node failure in task $task\" >&2; exit 3\n"
+                        "fi\n"
+                        "if [ -e \"$control/once-$task\" ]; then\n"
+                        "  rm -f \"$control/once-$task\"\n"
+                        "  echo \"simulated failure, first attempt\" >&2; exit 4\n"
+                        "fi\n"
+                        "if [ -e \"$control/after-$task\" ]; then\n"
                         "  {1} \"$@\"; echo \"failed after writing its result\" >&2; exit 5\n"
                         "fi\n"
                         "exec {1} \"$@\"\n",
-                                 dir.File("control"), HANDKIN_BINARY));
+                        dir.File("control"), HANDKIN_BINARY));
   std::filesystem::permissions(path, std::filesystem::perms::owner_all);
   std::filesystem::create_directories(dir.File("control"));
   return path;

@@ -18,8 +18,12 @@ bool Digits(const std::string& s, size_t most) {
   return !s.empty() && s.size() <= most &&
          std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
 }
-bool IsTaskIndex(const std::string& s) { return Digits(s, 9); }
-bool IsJobId(const std::string& s) { return Digits(s, 18); }
+bool IsTaskIndex(const std::string& s) {
+  return Digits(s, 9);
+}
+bool IsJobId(const std::string& s) {
+  return Digits(s, 18);
+}
 
 }  // namespace
 

@@ -47,7 +47,11 @@ TEST(RegisterCommand, BadInputGivesOneErrorLine) {
   testing::WriteFile(dir.File("junk.nii"), std::string(400, 'x'));
   for (const std::string& args : std::vector<std::string>{
            "register " + dir.File("junk.nii") + " " + dir.File("junk.nii"),
-           "register --repeats 0 a.nii b.nii", "register --bones XX a.nii b.nii"}) {
+           "register --repeats 0 a.nii b.nii", "register --bones XX a.nii b.nii",
+           // point sets instead of label maps: one source for each side, and a real file
+           "register --ref-points a.pts", "register a.nii b.nii --ref-points a.pts",
+           "register --ref-points " + dir.File("junk.nii") + " --points " + dir.File("junk.nii"),
+           "register a.nii b.nii --out /nonexistent-dir/poses.json"}) {
     const auto r = testing::RunHandkin(args);
     EXPECT_EQ(r.exit_code, 1) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;

@@ -6,9 +6,9 @@
 
 #include "server/store/database.h"
 #include "server/store/executor_task_store.h"
-#include "server/store/job_store.h"
 #include "server/store/file_store.h"
 #include "server/store/hand_store.h"
+#include "server/store/job_store.h"
 #include "server/store/pose_store.h"
 #include "server/store/posture_store.h"
 #include "server/store/user_store.h"
