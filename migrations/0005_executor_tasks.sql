@@ -8,10 +8,11 @@ CREATE TABLE executor_tasks (
   task          INTEGER NOT NULL,         -- the array index (SLURM_ARRAY_TASK_ID)
   posture       TEXT NOT NULL,
   inputs_key    TEXT NOT NULL,            -- the reference's and the posture's point files
+  bones         TEXT NOT NULL,            -- the bones its result must pose: "MC2,PP2,..."
   external_id   TEXT,                     -- the array job id of the latest submission
   attempts      INTEGER NOT NULL DEFAULT 0,
   state         TEXT NOT NULL DEFAULT 'pending'
-                CHECK (state IN ('pending', 'submitted', 'ingested', 'stale')),
+                CHECK (state IN ('pending', 'submitted', 'ingested', 'stale', 'abandoned')),
   updated_at    REAL NOT NULL,
   PRIMARY KEY (job_id, task)
 ) STRICT;

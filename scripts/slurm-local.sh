@@ -18,6 +18,15 @@ cmd=${1:-}
 dir=${2:-}
 [[ -n $cmd && -n $dir ]] || { echo "usage: $0 start|stop DIR" >&2; exit 2; }
 
+# The socket folder of an earlier start of DIR, removed.
+stop_socket() {
+  if [[ -f $dir/slurm.conf ]]; then
+    local old
+    old=$(sed -n 's|^AuthInfo=socket=\(.*\)/munge.socket$|\1|p' "$dir/slurm.conf")
+    if [[ $old == /tmp/handkin-slurm.* ]]; then rm -rf "$old"; fi
+  fi
+}
+
 stop() {
   for pidfile in "$dir/slurmd.pid" "$dir/slurmctld.pid" "$dir/munge/munged.pid"; do
     [[ -f $pidfile ]] || continue
@@ -31,10 +40,7 @@ stop() {
 
 if [[ $cmd == stop ]]; then
   stop
-  if [[ -f $dir/slurm.conf ]]; then
-    socket=$(sed -n 's|^AuthInfo=socket=\(.*\)/munge.socket$|\1|p' "$dir/slurm.conf")
-    [[ $socket == /tmp/handkin-slurm-* ]] && rm -rf "$socket"
-  fi
+  stop_socket
   exit 0
 fi
 [[ $cmd == start ]] || { echo "usage: $0 start|stop DIR" >&2; exit 2; }
@@ -56,10 +62,11 @@ chmod 700 "$dir/munge"
 
 # Ports from the folder's name, so two clusters (two test runs) on one machine do not meet.
 base=$(( 20000 + $(printf '%s' "$dir" | cksum | cut -d' ' -f1) % 20000 ))
+stop  # daemons of an earlier start of this folder
 # munged insists that everybody can reach its socket, through every folder above it: the
-# socket lives in /tmp, not in a private test folder.
-socket=/tmp/handkin-slurm-$base
-mkdir -p "$socket"
+# socket lives in a fresh folder of /tmp (mktemp: nobody else's), not in a private test folder.
+stop_socket
+socket=$(mktemp -d /tmp/handkin-slurm.XXXXXXXX)
 chmod 755 "$socket"
 host=$(hostname -s)
 cpus=$(nproc)
@@ -97,7 +104,6 @@ NodeName=$host CPUs=$cpus RealMemory=$memory State=UNKNOWN
 PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
 
-stop  # daemons of an earlier start of this folder
 munged --key-file="$dir/munge/munge.key" --socket="$socket/munge.socket" \
   --pid-file="$dir/munge/munged.pid" --log-file="$dir/munge/munged.log" \
   --seed-file="$dir/munge/munged.seed"

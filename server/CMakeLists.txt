@@ -37,6 +37,7 @@ add_library(handkin_server STATIC
   service/executor/local_executor.cc
   service/executor/slurm_executor.cc
   service/executor/slurm_text.cc
+  service/executor/shared_folder.cc
   http/http_server.cc
   "${HANDKIN_MIGRATIONS_CC}"
 )

@@ -56,8 +56,9 @@ int RunServe(const ServeArgs& a) {
   // and not a failed job later.
   std::unique_ptr<RegistrationExecutor> executor;
   if (a.executor == "slurm") {
-    if (Status s = CheckSlurmReady(a.slurm); !s.ok()) return ReportError(s);
-    executor = MakeSlurmExecutor(a.slurm);
+    auto slurm = MakeSlurmExecutor(a.slurm);
+    if (!slurm.ok()) return ReportError(slurm.status());
+    executor = std::move(*slurm);
   } else {
     executor = MakeLocalExecutor();
   }

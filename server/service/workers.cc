@@ -115,6 +115,10 @@ void WorkerPool::Loop(int index) {
       last_collection = now;
       if (Status s = backend_.CollectGarbage(); !s.ok())
         spdlog::warn("worker {}: collecting files: {}", worker, s.ToString());
+      if (options_.executor && db.ok()) {
+        if (Status s = options_.executor->CollectAbandoned(**db); !s.ok())
+          spdlog::warn("worker {}: collecting abandoned tasks: {}", worker, s.ToString());
+      }
     }
     std::this_thread::sleep_for(std::chrono::duration<double>(options_.idle_poll_seconds));
   }

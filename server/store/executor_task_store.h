@@ -1,6 +1,7 @@
 // The executor_tasks table (migrations/0005): the tasks of a job that an external executor
 // (server/service/executor/slurm_executor.h) runs, one row per array task. A row moves
-//   pending -> submitted (-> submitted again, attempts + 1) -> ingested | stale
+//   pending -> submitted (-> pending -> submitted again, attempts + 1) -> ingested | stale
+// or, when its job ended another way (cancelled while queued, failed), -> abandoned
 // and is the server's memory of what it handed to the cluster: a restarted server reads it to
 // re-attach to running arrays rather than submit them twice, and `ingested` makes taking a
 // task's result into the database happen once however often the result is seen.
@@ -19,11 +20,20 @@ struct ExecutorTask {
   int64_t task = 0;  // the array index
   std::string posture;
   std::string inputs_key;
+  std::string bones;                       // the bones its result must pose, "MC2,PP2"
   std::optional<std::string> external_id;  // the array job of the latest submission
   int64_t attempts = 0;
-  std::string state = "pending";  // pending, submitted, ingested, stale
+  std::string state = "pending";  // pending, submitted, ingested, stale, abandoned
 
-  bool Finished() const { return state == "ingested" || state == "stale"; }
+  bool Finished() const { return state == "ingested" || state == "stale" || state == "abandoned"; }
+};
+
+// A job that has ended (succeeded, failed, cancelled) with tasks not finished: their arrays
+// may still run on the cluster.
+struct AbandonedTasks {
+  std::string job;
+  std::string job_state;
+  std::vector<std::string> external_ids;  // distinct
 };
 
 class ExecutorTaskStore {
@@ -37,8 +47,15 @@ class ExecutorTaskStore {
   // The tasks were (re)submitted as array job `external_id`: state submitted, attempts + 1.
   Status MarkSubmitted(const std::string& job, const std::vector<int64_t>& tasks,
                        const std::string& external_id, double now);
+  // The tasks are about to be submitted again: state pending (attempts and the old array
+  // kept), so a server that dies before storing the new array finds it by the job's name.
+  Status MarkPending(const std::string& job, const std::vector<int64_t>& tasks, double now);
   // A task's result taken in (ingested) or dropped because its posture changed (stale).
   Status SetState(const std::string& job, int64_t task, const std::string& state, double now);
+  // Jobs that ended with tasks neither ingested nor stale (at most `limit`).
+  StatusOr<std::vector<AbandonedTasks>> Abandoned(int limit);
+  // Every unfinished task of the job: abandoned.
+  Status MarkAbandoned(const std::string& job, double now);
 
  private:
   Database& db_;

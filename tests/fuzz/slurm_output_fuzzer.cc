@@ -64,7 +64,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       return 0;
     }
     default: {
-      const auto poses = handkin::TaskResultPoses(text, "p01");
+      const auto poses = handkin::TaskResultPoses(text, "p01", "MC3");
       if (!poses.ok()) {
         handkin::fuzz::CheckRefusal(poses.status(), "TaskResultPoses");
         return 0;
@@ -73,6 +73,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       for (const handkin::PoseRow& row : *poses) {
         Check(row.posture == "p01", "every pose is of the task's posture");
         Check(bones.insert(row.bone).second, "no bone twice");
+        Check(row.bone == "MC3", "only the bones the task was given");
         const auto doc = handkin::ParseJson(row.document);
         Check(doc.ok(), "a stored pose document is JSON");
         const auto back = handkin::PoseRecordFromJson(*doc);

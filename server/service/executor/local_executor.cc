@@ -37,7 +37,7 @@ class LocalExecutor : public RegistrationExecutor {
       std::vector<PoseRow> poses;
       for (const BonePoseEstimate& e : estimates)
         poses.push_back({posture.name, std::string(NameOf(e.bone)), DumpJson(PoseEstimateJson(e))});
-      HANDKIN_ASSIGN_OR_RETURN(const bool stored, store(posture, poses));
+      HANDKIN_ASSIGN_OR_RETURN(const bool stored, store(posture, poses, nullptr));
       if (stored) {
         ++counts.postures;
         counts.poses += static_cast<int64_t>(poses.size());

@@ -28,10 +28,12 @@ struct RegistrationPlan {
 };
 
 // Takes one posture's poses - pose documents (core/io/pose_json.h), one per bone, as
-// registration wrote them - into the store (one transaction). Returns false, storing nothing,
+// registration wrote them - into the store in one transaction, with `also` (the executor's
+// own record of it, may be null) in the same transaction. Returns false, storing nothing,
 // when the posture or the reference was uploaded again since `posture` was resolved (stale).
 using StorePosturePoses =
-    std::function<StatusOr<bool>(const PostureFiles& posture, const std::vector<PoseRow>& poses)>;
+    std::function<StatusOr<bool>(const PostureFiles& posture, const std::vector<PoseRow>& poses,
+                                 const std::function<Status()>& also)>;
 
 // What a registration did: postures stored, poses stored, postures found stale.
 struct RegistrationCounts {
@@ -46,6 +48,9 @@ class RegistrationExecutor {
   // and reports progress through the context. Cancelled (CancelledError) when the job is.
   virtual StatusOr<RegistrationCounts> Register(JobContext& context, const RegistrationPlan& plan,
                                                 const StorePosturePoses& store) = 0;
+  // Work handed out for jobs that have ended another way (cancelled while queued, failed,
+  // out of attempts) is stopped and its files removed. Called by an idle worker.
+  virtual Status CollectAbandoned(Database& /*db*/) { return Status::Ok(); }
 };
 
 // Today's registration: posture after posture on the worker's threads.

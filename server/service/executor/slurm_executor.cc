@@ -1,28 +1,22 @@
 #include "server/service/executor/slurm_executor.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <optional>
+#include <regex>
 #include <set>
-#include <sstream>
 #include <thread>
 
-#include "core/io/json_parse.h"
-#include "core/io/pose_json.h"
 #include "core/util/clock.h"
 #include "core/util/files.h"
 #include "server/service/executor/command.h"
+#include "server/service/executor/shared_folder.h"
 #include "server/service/executor/slurm_text.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/store/executor_task_store.h"
@@ -34,10 +28,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr size_t kStderrTailBytes = 2000;
+constexpr int64_t kStderrTailBytes = 2000;
 
-// Paths and names go into run.sh between single quotes: nothing that could end the quoting or
-// a line.
+// Paths go into run.sh between single quotes: nothing that could end the quoting or a line.
 bool ShellSafe(const std::string& s) {
   return std::none_of(s.begin(), s.end(), [](unsigned char c) { return c == '\'' || c < 0x20; });
 }
@@ -48,49 +41,50 @@ bool IsIdentifier(const std::string& s) {
   });
 }
 
-std::string ThisBinary() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("handkin") : p.string();
+std::string JoinedIds(const std::set<std::string>& ids, const char* separator = ",") {
+  std::string out;
+  for (const std::string& id : ids) out += (out.empty() ? "" : separator) + id;
+  return out;
 }
 
-// A regular file of at most `limit` bytes, read whole; never through a symbolic link, never
-// blocking on a FIFO.
-StatusOr<std::string> ReadSharedFile(const std::string& path, int64_t limit) {
-  const int fd = open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) return DataLossError("file-unreadable", std::strerror(errno));
-  std::string text;
-  struct stat st {};
-  bool ok = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size <= limit;
-  if (ok) {
-    text.resize(static_cast<size_t>(st.st_size));
-    size_t got = 0;
-    while (ok && got < text.size()) {
-      const ssize_t n = read(fd, text.data() + got, text.size() - got);
-      if (n < 0 && errno == EINTR) continue;
-      ok = n > 0;
-      if (ok) got += static_cast<size_t>(n);
-    }
+// Lines of text a person reads in a problem: the shared folder's path is the server's
+// business (and the administrator's), not the job owner's.
+std::string WithoutFolder(std::string text, const std::string& folder) {
+  for (size_t at; !folder.empty() && (at = text.find(folder)) != std::string::npos;)
+    text.replace(at, folder.size(), "the shared folder");
+  return text;
+}
+
+StatusOr<CommandResult> RunClusterCommand(const SlurmOptions& o,
+                                          const std::vector<std::string>& argv) {
+  CommandOptions run;
+  run.timeout_seconds = o.command_timeout_seconds;
+  return RunCommand(argv, run);
+}
+
+// Cancels array jobs; failures are logged (a job that is gone already cannot be cancelled).
+void Scancel(const SlurmOptions& o, const std::string& job, const std::set<std::string>& ids) {
+  if (ids.empty()) return;
+  std::vector<std::string> argv = {"scancel"};
+  argv.insert(argv.end(), ids.begin(), ids.end());
+  const StatusOr<CommandResult> r = RunClusterCommand(o, argv);
+  if (!r.ok() || r->exit_code != 0) {
+    spdlog::warn("job {}: scancel {} failed: {}", job, JoinedIds(ids, " "),
+                 r.ok() ? r->err.substr(0, 300) : r.status().ToString());
   }
-  close(fd);
-  if (!ok) return DataLossError("file-unreadable", "not a regular file of a result's size");
-  return text;
 }
 
-// The last bytes of a file, printable, for a problem a person reads.
-std::string TailOf(const std::string& path, size_t bytes) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) return "";
-  const std::streamoff size = in.tellg();
-  const std::streamoff start =
-      std::max<std::streamoff>(0, size - static_cast<std::streamoff>(bytes));
-  in.seekg(start);
-  std::string text(static_cast<size_t>(size - start), '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  for (char& c : text)
-    if ((static_cast<unsigned char>(c) < 0x20 && c != '\n') || c == 0x7f) c = ' ';
-  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-  return text;
+// The folder of a finished job: removed; of a failed one, only its inputs (patients' bone
+// points), so that run.sh and the tasks' logs stay for the administrator.
+void RemoveJobFolder(const std::string& dir, bool keep_logs) {
+  std::error_code ec;
+  if (!keep_logs) {
+    fs::remove_all(dir, ec);
+    return;
+  }
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().extension() == ".pts") fs::remove(it->path(), ec);
+  }
 }
 
 // One registration job on Slurm, from its first submission (or its re-attachment) to its end.
@@ -119,16 +113,14 @@ class SlurmRun {
   }
   Status Prepare();
   Status WriteScript() const;
-  Status Submit(const std::vector<int64_t>& tasks);
-  Status AdoptOrSubmitPending();
-  StatusOr<TaskStates> QueryStates(bool by_name);
+  Status SubmitPending();
+  StatusOr<std::optional<TaskStates>> QueryStates(bool by_name);
   Status Ingest(ExecutorTask& task);
-  Status Poll();
-  void CancelAll();
-  Status Reload() {
-    HANDKIN_ASSIGN_OR_RETURN(tasks_, tasks_db_.OfJob(c_.job.id));
-    return Status::Ok();
-  }
+  Status IngestResults();
+  Status Step();
+  Status Reload();
+  std::set<std::string> Arrays() const;
+  RegistrationCounts Counts();
   void Sleep() const;
 
   const SlurmOptions& o_;
@@ -140,18 +132,32 @@ class SlurmRun {
   std::vector<ExecutorTask> tasks_;
   std::map<int64_t, double> missing_since_;  // task -> when it was first neither queued nor done
   std::set<int64_t> invalid_;                // tasks whose result was not their poses
-  RegistrationCounts counts_;
+  std::optional<double> submit_failing_since_;
+  // Whether pending tasks may already run in an array whose id was never stored (a server
+  // that died between sbatch and storing its answer, an sbatch that timed out): they are
+  // looked for by the job's name before they are submitted.
+  bool adopt_ = false;
+  std::optional<double> query_failing_since_;
 };
 
-// The inputs of every posture to register, the script, one pending row per task.
+Status SlurmRun::Reload() {
+  HANDKIN_ASSIGN_OR_RETURN(tasks_, tasks_db_.OfJob(c_.job.id));
+  return Status::Ok();
+}
+
+// The arrays that may still run tasks of the job.
+std::set<std::string> SlurmRun::Arrays() const {
+  std::set<std::string> ids;
+  for (const ExecutorTask& t : tasks_)
+    if (!t.Finished() && t.external_id) ids.insert(*t.external_id);
+  return ids;
+}
+
+// The job's folder (private to the server's account), the inputs of every posture, the
+// script, one pending row per task.
 Status SlurmRun::Prepare() {
-  std::error_code ec;
-  fs::create_directories(dir_ + "/results", ec);
-  fs::create_directories(dir_ + "/logs", ec);
-  if (ec) {
-    return FailedPreconditionError("shared-dir-unusable",
-                                   fmt::format("cannot make the job's folder: {}", ec.message()));
-  }
+  for (const std::string& folder : {dir_, dir_ + "/results", dir_ + "/logs"})
+    HANDKIN_RETURN_IF_ERROR(MakePrivateFolder(folder));
   const VolumeLimits limits = c_.backend.UploadLimits();
   c_.progress.Report(0, static_cast<int64_t>(plan_.todo.size()) + 1,
                      "writing the inputs of the Slurm tasks");
@@ -162,12 +168,20 @@ Status SlurmRun::Prepare() {
   for (size_t i = 0; i < plan_.todo.size(); ++i) {
     if (c_.progress.IsCancelled()) return CancelledError("registration stopped");
     const PostureFiles& p = *plan_.todo[i];
+    if (!IsIdentifier(p.name))
+      return InvalidArgumentError("posture-name-invalid", "a posture name cannot go to Slurm");
     HANDKIN_ASSIGN_OR_RETURN(const std::vector<BonePoints> points, PointsOf(p, limits, c_.pool));
     HANDKIN_RETURN_IF_ERROR(WritePointSets(fmt::format("{}/task-{}.pts", dir_, i), points));
     ExecutorTask t;
     t.task = static_cast<int64_t>(i);
     t.posture = p.name;
     t.inputs_key = InputsKey(p);
+    // Registration answers every bone in both point sets (RegisterPostures), and only those.
+    for (const BonePoints& r : ref) {
+      const bool both = std::any_of(points.begin(), points.end(),
+                                    [&](const BonePoints& b) { return b.bone == r.bone; });
+      if (both) t.bones += (t.bones.empty() ? "" : ",") + std::string(NameOf(r.bone));
+    }
     tasks.push_back(std::move(t));
   }
   tasks_ = tasks;
@@ -175,7 +189,8 @@ Status SlurmRun::Prepare() {
   WriteTransaction tx(c_.db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_RETURN_IF_ERROR(tasks_db_.Insert(c_.job.id, tasks, WallClock()));
-  return tx.Commit();
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  return Reload();
 }
 
 // run.sh: task i registers task-i.pts against reference.pts, as `handkin register` does on
@@ -187,11 +202,8 @@ Status SlurmRun::WriteScript() const {
       "set -eu\n"
       "case \"${{SLURM_ARRAY_TASK_ID:-}}\" in\n",
       c_.job.id);
-  for (const ExecutorTask& t : tasks_) {
-    if (!IsIdentifier(t.posture))
-      return InvalidArgumentError("posture-name-invalid", "a posture name cannot go to Slurm");
+  for (const ExecutorTask& t : tasks_)
     script += fmt::format("  {}) posture='{}' ;;\n", t.task, t.posture);
-  }
   script += fmt::format(
       "  *) echo \"handkin: this job has no task '${{SLURM_ARRAY_TASK_ID:-}}'\" >&2; exit 2 ;;\n"
       "esac\n"
@@ -199,16 +211,52 @@ Status SlurmRun::WriteScript() const {
       "exec '{}' register --ref-points reference.pts --points \"task-$SLURM_ARRAY_TASK_ID.pts\" "
       "--posture \"$posture\" --repeats {} --seed {} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" "
       "--quiet --out \"results/task-$SLURM_ARRAY_TASK_ID.json\"\n",
-      dir_, o_.handkin.empty() ? ThisBinary() : o_.handkin, plan_.options.repeats,
-      plan_.options.seed);
-  return WriteFileAtomically(dir_ + "/run.sh", script, 0750);
+      dir_, o_.handkin, plan_.options.repeats, plan_.options.seed);
+  return WriteFileAtomically(dir_ + "/run.sh", script, 0700);
 }
 
-Status SlurmRun::Submit(const std::vector<int64_t>& tasks) {
+// Submits the pending tasks as one array. With adopt_, a pending task that an array of this
+// job already runs is taken as submitted to it instead. A failed sbatch is tried again at the
+// next poll, for lost_after_seconds.
+Status SlurmRun::SubmitPending() {
+  std::vector<int64_t> pending;
+  for (const ExecutorTask& t : tasks_)
+    if (t.state == "pending") pending.push_back(t.task);
+  if (pending.empty()) return Status::Ok();
+  if (adopt_) {
+    HANDKIN_ASSIGN_OR_RETURN(const std::optional<TaskStates> known, QueryStates(/*by_name=*/true));
+    if (!known) return Status::Ok();  // no answer: try again at the next poll
+    adopt_ = false;
+    std::map<std::string, std::vector<int64_t>> adopted;
+    std::vector<int64_t> rest;
+    for (const int64_t task : pending) {
+      const ExecutorTask& t = *std::find_if(tasks_.begin(), tasks_.end(),
+                                            [&](const ExecutorTask& x) { return x.task == task; });
+      // An array running the task that is not the one it failed in.
+      const auto it = std::find_if(known->begin(), known->end(), [&](const auto& kv) {
+        return kv.first.second == task && kv.first.first != t.external_id.value_or("") &&
+               !IsFailedState(kv.second);
+      });
+      if (it != known->end()) {
+        adopted[it->first.first].push_back(task);
+      } else {
+        rest.push_back(task);
+      }
+    }
+    for (const auto& [id, list] : adopted) {
+      spdlog::info("job {}: re-attached to Slurm array job {}", c_.job.id, id);
+      WriteTransaction tx(c_.db);
+      HANDKIN_RETURN_IF_ERROR(tx.status());
+      HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkSubmitted(c_.job.id, list, id, WallClock()));
+      HANDKIN_RETURN_IF_ERROR(tx.Commit());
+    }
+    pending = rest;
+    if (pending.empty()) return Reload();
+  }
   std::vector<std::string> argv = {"sbatch",
                                    "--parsable",
                                    "--job-name=handkin-" + c_.job.id,
-                                   "--array=" + ArraySpec(tasks),
+                                   "--array=" + ArraySpec(pending),
                                    "--partition=" + o_.partition,
                                    "--time=" + o_.time_limit,
                                    fmt::format("--cpus-per-task={}", o_.cpus_per_task),
@@ -218,199 +266,184 @@ Status SlurmRun::Submit(const std::vector<int64_t>& tasks) {
                                    "--no-requeue"};
   if (!o_.account.empty()) argv.push_back("--account=" + o_.account);
   argv.push_back(dir_ + "/run.sh");
-  CommandOptions run;
-  run.timeout_seconds = o_.command_timeout_seconds;
-  HANDKIN_ASSIGN_OR_RETURN(const CommandResult r, RunCommand(argv, run));
+  const StatusOr<CommandResult> r = RunClusterCommand(o_, argv);
   // --parsable: "123" or "123;cluster".
-  const std::string id = r.out.substr(0, r.out.find_first_not_of("0123456789"));
-  if (r.exit_code != 0 || id.empty()) {
-    return UnavailableError(
-        "slurm-submit-failed",
-        fmt::format("sbatch refused the job (exit {}): {}", r.exit_code, r.err.substr(0, 500)));
+  std::string id;
+  if (r.ok() && r->exit_code == 0) id = r->out.substr(0, r->out.find_first_not_of("0123456789"));
+  if (id.empty()) {
+    const std::string why = r.ok() ? fmt::format("sbatch refused the tasks (exit {}): {}",
+                                                 r->exit_code, r->err.substr(0, 500))
+                                   : r.status().message();
+    const double now = WallClock();
+    if (!submit_failing_since_) submit_failing_since_ = now;
+    adopt_ = true;  // a timed-out sbatch may have been taken all the same
+    spdlog::warn("job {}: {}", c_.job.id, why);
+    if (now - *submit_failing_since_ < o_.lost_after_seconds) return Status::Ok();
+    return Status(StatusCode::kAborted, "slurm-submit-failed",
+                  WithoutFolder("Slurm did not take the registration's tasks: " + why, dir_));
   }
-  spdlog::info("job {}: tasks {} submitted to Slurm as array job {}", c_.job.id, ArraySpec(tasks),
+  submit_failing_since_.reset();
+  spdlog::info("job {}: tasks {} submitted to Slurm as array job {}", c_.job.id, ArraySpec(pending),
                id);
   WriteTransaction tx(c_.db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkSubmitted(c_.job.id, tasks, id, WallClock()));
+  HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkSubmitted(c_.job.id, pending, id, WallClock()));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return Reload();
 }
 
-// Tasks recorded but not known to be submitted: a server that stopped between sbatch and
-// storing its answer finds its array by the job's name; the others are submitted now.
-Status SlurmRun::AdoptOrSubmitPending() {
-  std::vector<int64_t> pending;
-  for (const ExecutorTask& t : tasks_)
-    if (t.state == "pending") pending.push_back(t.task);
-  if (pending.empty()) return Status::Ok();
-  HANDKIN_ASSIGN_OR_RETURN(const TaskStates known, QueryStates(/*by_name=*/true));
-  std::map<std::string, std::vector<int64_t>> adopted;
-  std::vector<int64_t> submit;
-  for (const int64_t task : pending) {
-    auto it = std::find_if(known.begin(), known.end(),
-                           [&](const auto& kv) { return kv.first.second == task; });
-    if (it != known.end()) {
-      adopted[it->first.first].push_back(task);
-    } else {
-      submit.push_back(task);
-    }
-  }
-  for (const auto& [id, list] : adopted) {
-    spdlog::info("job {}: re-attached to Slurm array job {}", c_.job.id, id);
-    WriteTransaction tx(c_.db);
-    HANDKIN_RETURN_IF_ERROR(tx.status());
-    HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkSubmitted(c_.job.id, list, id, WallClock()));
-    HANDKIN_RETURN_IF_ERROR(tx.Commit());
-  }
-  if (!submit.empty()) HANDKIN_RETURN_IF_ERROR(Submit(submit));
-  return Reload();
-}
-
-// What Slurm says of the job's tasks: squeue (jobs the controller still holds, finished ones
-// for MinJobAge), then sacct for the arrays squeue no longer knows (when accounting is on).
-StatusOr<TaskStates> SlurmRun::QueryStates(bool by_name) {
-  CommandOptions run;
-  run.timeout_seconds = o_.command_timeout_seconds;
+// What Slurm says of the job's tasks - squeue (jobs the controller still holds, finished
+// ones for MinJobAge), then sacct for the arrays squeue no longer knows - or nullopt when it
+// could not be asked (no state is believed from a failed query). By name: every array of the
+// job this account runs, whatever its id.
+StatusOr<std::optional<TaskStates>> SlurmRun::QueryStates(bool by_name) {
   TaskStates states;
-  std::vector<std::string> argv = {"squeue", "--noheader", "--array", "--states=all",
-                                   "--format=%F|%K|%T"};
-  std::set<std::string> ids;
+  std::vector<std::string> argv = {"squeue",       "--noheader", "--array",
+                                   "--states=all", "--me",       "--format=%F|%K|%T"};
+  const std::set<std::string> ids = by_name ? std::set<std::string>{} : Arrays();
   if (by_name) {
     argv.push_back("--name=handkin-" + c_.job.id);
   } else {
-    for (const ExecutorTask& t : tasks_)
-      if (!t.Finished() && t.external_id) ids.insert(*t.external_id);
-    if (ids.empty()) return states;
-    std::string list;
-    for (const std::string& id : ids) list += (list.empty() ? "" : ",") + id;
-    argv.push_back("--jobs=" + list);
+    if (ids.empty()) return std::optional<TaskStates>(states);
+    argv.push_back("--jobs=" + JoinedIds(ids));
   }
-  HANDKIN_ASSIGN_OR_RETURN(const CommandResult q, RunCommand(argv, run));
+  const StatusOr<CommandResult> q = RunClusterCommand(o_, argv);
+  const bool squeue_ok = q.ok() && q->exit_code == 0;
+  if (squeue_ok) ParseSqueueStates(q->out, states);
   // squeue fails for a list of ids it has all forgotten ("Invalid job id"): sacct may know.
-  if (q.exit_code == 0) ParseSqueueStates(q.out, states);
-  std::string unknown;
+  std::set<std::string> unknown;
   for (const std::string& id : ids) {
     const bool seen = std::any_of(states.begin(), states.end(),
                                   [&](const auto& kv) { return kv.first.first == id; });
-    if (!seen) unknown += (unknown.empty() ? "" : ",") + id;
+    if (!seen) unknown.insert(id);
   }
+  bool sacct_ok = unknown.empty();
   if (!unknown.empty()) {
     const StatusOr<CommandResult> a =
-        RunCommand({"sacct", "--noheader", "--parsable2", "--allocations", "--jobs=" + unknown,
-                    "--format=JobID,State"},
-                   run);
-    if (a.ok() && a->exit_code == 0) ParseSacctStates(a->out, states);
+        RunClusterCommand(o_, {"sacct", "--noheader", "--parsable2", "--allocations",
+                               "--jobs=" + JoinedIds(unknown), "--format=JobID,State"});
+    sacct_ok = a.ok() && a->exit_code == 0;
+    if (sacct_ok) ParseSacctStates(a->out, states);
   }
-  if (q.exit_code != 0 && by_name) {
-    return UnavailableError("slurm-query-failed", fmt::format("squeue failed (exit {}): {}",
-                                                              q.exit_code, q.err.substr(0, 500)));
+  // "Invalid job id" from squeue with sacct off (no accounting) is an answer: those arrays
+  // are gone. A controller that does not answer, or a timeout, is not.
+  const bool forgotten = q.ok() && !squeue_ok && q->err.find("Invalid job id") != std::string::npos;
+  if (squeue_ok || sacct_ok || forgotten) {
+    query_failing_since_.reset();
+    return std::optional<TaskStates>(states);
   }
-  return states;
+  const double now = WallClock();
+  if (!query_failing_since_) query_failing_since_ = now;
+  const std::string why = q.ok() ? q->err.substr(0, 300) : q.status().message();
+  spdlog::warn("job {}: squeue failed: {}", c_.job.id, why);
+  if (now - *query_failing_since_ > o_.lost_after_seconds) {
+    return Status(
+        StatusCode::kAborted, "slurm-unavailable",
+        WithoutFolder("Slurm did not answer about the registration's tasks: " + why, dir_));
+  }
+  return std::optional<TaskStates>();
 }
 
-// Takes task's result into the database once. A result that is not the pose JSON of its
-// posture is removed and the task counts as failed (it runs again).
+// Takes a task's result into the database once: its poses and its row's `ingested` in one
+// transaction. A result that is not the pose JSON of its posture's bones is removed and the
+// task run again.
 Status SlurmRun::Ingest(ExecutorTask& task) {
   const std::string path = ResultPath(task.task);
-  std::error_code ec;
-  if (!fs::exists(fs::symlink_status(path, ec))) return NotFoundError("result-missing", "none yet");
-  auto bad = [&](const std::string& why) {
-    fs::remove(path, ec);
+  const StatusOr<std::string> text = ReadOwnFile(path, kMaxTaskResultBytes);
+  if (!text.ok() && text.status().reason() == "file-missing") return text.status();
+  StatusOr<std::vector<PoseRow>> poses =
+      text.ok() ? TaskResultPoses(*text, task.posture, task.bones) : text.status();
+  if (!poses.ok()) {
+    std::error_code ec;
+    fs::remove_all(path, ec);
     return DataLossError("slurm-result-invalid",
-                         fmt::format("task {} ({}) wrote a result that is not its poses: {}",
-                                     task.task, task.posture, why));
-  };
-  // Anybody with the shared folder could have put something there: only a regular file, not
-  // followed through a link, no larger than a result can be.
-  const StatusOr<std::string> text = ReadSharedFile(path, kMaxTaskResultBytes);
-  if (!text.ok()) return bad(text.status().message());
-  const StatusOr<std::vector<PoseRow>> poses = TaskResultPoses(*text, task.posture);
-  if (!poses.ok()) return bad(poses.status().message());
+                         fmt::format("task {} ({}) left a result that is not its poses: {}",
+                                     task.task, task.posture, poses.status().message()));
+  }
   // The posture as stored now: if its files (or the reference's) changed since the task was
   // submitted, the result describes what is gone.
   const auto current = std::find_if(plan_.stored.begin(), plan_.stored.end(), [&](const auto* p) {
     return p->name == task.posture && InputsKey(*p) == task.inputs_key;
   });
+  const double now = WallClock();
   bool stored = false;
   if (current != plan_.stored.end()) {
-    HANDKIN_ASSIGN_OR_RETURN(stored, store_(**current, *poses));
+    HANDKIN_ASSIGN_OR_RETURN(stored, store_(**current, *poses, [&] {
+                               return tasks_db_.SetState(c_.job.id, task.task, "ingested", now);
+                             }));
   }
+  if (!stored) HANDKIN_RETURN_IF_ERROR(tasks_db_.SetState(c_.job.id, task.task, "stale", now));
   task.state = stored ? "ingested" : "stale";
-  if (stored) {
-    ++counts_.postures;
-    counts_.poses += static_cast<int64_t>(poses->size());
-  } else {
-    ++counts_.stale;
-  }
-  return tasks_db_.SetState(c_.job.id, task.task, task.state, WallClock());
+  return Status::Ok();
 }
 
-// One look: results taken in, failed and lost tasks submitted again (or the job failed).
-Status SlurmRun::Poll() {
+Status SlurmRun::IngestResults() {
   for (ExecutorTask& t : tasks_) {
     if (t.Finished()) continue;
-    if (Status s = Ingest(t); !s.ok() && s.reason() != "result-missing") {
-      if (s.reason() != "slurm-result-invalid") return s;
-      spdlog::warn("job {}: {}", c_.job.id, s.message());
-      invalid_.insert(t.task);  // run it again now
-    }
+    const Status s = Ingest(t);
+    if (s.ok() || s.reason() == "file-missing") continue;
+    if (s.reason() != "slurm-result-invalid") return s;
+    spdlog::warn("job {}: {}", c_.job.id, s.message());
+    invalid_.insert(t.task);
   }
+  return Status::Ok();
+}
+
+// One look: results taken in, states asked, failed and lost tasks submitted again (or the
+// job failed), pending ones submitted.
+Status SlurmRun::Step() {
+  HANDKIN_RETURN_IF_ERROR(IngestResults());
+  HANDKIN_RETURN_IF_ERROR(SubmitPending());
   if (std::all_of(tasks_.begin(), tasks_.end(), [](const auto& t) { return t.Finished(); }))
     return Status::Ok();
-  HANDKIN_ASSIGN_OR_RETURN(const TaskStates states, QueryStates(/*by_name=*/false));
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<TaskStates> states, QueryStates(/*by_name=*/false));
+  if (!states) return Status::Ok();  // Slurm did not answer: nothing is concluded
   const double now = WallClock();
   std::vector<int64_t> again;
   for (const ExecutorTask& t : tasks_) {
-    if (t.Finished() || !t.external_id) continue;
-    const auto it = states.find({*t.external_id, t.task});
-    const std::string state = it == states.end() ? "" : it->second;
-    bool failed = invalid_.count(t.task) > 0 || IsFailedState(state);
-    if (!failed && (state.empty() || state == "COMPLETED")) {
+    if (t.Finished() || t.state != "submitted" || !t.external_id) continue;
+    const auto it = states->find({*t.external_id, t.task});
+    const std::string state = it == states->end() ? "" : it->second;
+    const bool active = !state.empty() && state != "COMPLETED" && !IsFailedState(state);
+    bool failed = IsFailedState(state) || (invalid_.count(t.task) > 0 && !active);
+    if (!failed && !active) {
       // Gone from the queue (or done) without a result: a shared folder that is slow to show
       // the file, or a task lost with its node. Given time, then run again.
       const double since = missing_since_.try_emplace(t.task, now).first->second;
       failed = now - since > o_.lost_after_seconds;
-    } else if (!failed) {
+    } else if (active) {
       missing_since_.erase(t.task);
     }
     if (!failed) continue;
-    // A last look: the result may have arrived since.
-    if (fs::exists(ResultPath(t.task))) continue;
+    if (IsRegularFile(ResultPath(t.task))) continue;  // arrived since: taken in next time
     if (t.attempts >= o_.max_task_attempts) {
-      const std::string tail = TailOf(StderrPath(t), kStderrTailBytes);
-      CancelAll();
-      std::string detail =
-          fmt::format("the Slurm task of posture {} failed {} times (last: array job {}, {}){}",
-                      t.posture, t.attempts, *t.external_id, state.empty() ? "lost" : state,
-                      tail.empty() ? "" : "; its stderr ends: " + tail);
-      // The shared folder is the server's business; the owner learns what the task said.
-      for (size_t at; (at = detail.find(o_.shared_dir)) != std::string::npos;)
-        detail.replace(at, o_.shared_dir.size(), "the shared folder");
-      return Status(StatusCode::kAborted, "slurm-task-failed", detail);
+      const std::string tail = TailOfOwnFile(StderrPath(t), kStderrTailBytes);
+      return Status(
+          StatusCode::kAborted, "slurm-task-failed",
+          WithoutFolder(
+              fmt::format("the Slurm task of posture {} failed {} times (last: array "
+                          "job {}, {}){}",
+                          t.posture, t.attempts, *t.external_id, state.empty() ? "lost" : state,
+                          tail.empty() ? "" : "; its stderr ends: " + tail),
+              o_.shared_dir));
     }
     spdlog::warn("job {}: task {} ({}) {} in array job {}: submitting it again", c_.job.id, t.task,
                  t.posture, state.empty() ? "lost" : state, *t.external_id);
     again.push_back(t.task);
   }
+  if (again.empty()) return Status::Ok();
   for (const int64_t task : again) {
     missing_since_.erase(task);
     invalid_.erase(task);
   }
-  if (!again.empty()) HANDKIN_RETURN_IF_ERROR(Submit(again));
-  return Status::Ok();
-}
-
-void SlurmRun::CancelAll() {
-  std::set<std::string> ids;
-  for (const ExecutorTask& t : tasks_)
-    if (!t.Finished() && t.external_id) ids.insert(*t.external_id);
-  CommandOptions run;
-  run.timeout_seconds = o_.command_timeout_seconds;
-  for (const std::string& id : ids) {
-    const StatusOr<CommandResult> r = RunCommand({"scancel", id}, run);
-    if (!r.ok() || r->exit_code != 0) spdlog::warn("job {}: scancel {} failed", c_.job.id, id);
-  }
+  // Pending first, in the database: a server that dies before the new array's id is stored
+  // finds that array by the job's name instead of submitting the tasks a third time.
+  WriteTransaction tx(c_.db);
+  HANDKIN_RETURN_IF_ERROR(tx.status());
+  HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkPending(c_.job.id, again, now));
+  HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  HANDKIN_RETURN_IF_ERROR(Reload());
+  return SubmitPending();
 }
 
 void SlurmRun::Sleep() const {
@@ -420,59 +453,69 @@ void SlurmRun::Sleep() const {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
 }
 
+// Counted over every task: a re-attached run took in only the rest.
+RegistrationCounts SlurmRun::Counts() {
+  RegistrationCounts counts;
+  for (const ExecutorTask& t : tasks_) {
+    if (t.state == "stale") {
+      ++counts.stale;
+      continue;
+    }
+    ++counts.postures;
+    const StatusOr<int64_t> poses = PoseStore(c_.db).CountInPosture(*c_.job.hand_id, t.posture);
+    if (poses.ok()) counts.poses += *poses;
+  }
+  return counts;
+}
+
 StatusOr<RegistrationCounts> SlurmRun::Run() {
   if (!IsIdentifier(c_.job.id))
     return InvalidArgumentError("job-params-invalid", "a job id that cannot name a folder");
   HANDKIN_RETURN_IF_ERROR(Reload());
-  if (tasks_.empty()) {
-    if (plan_.todo.empty()) return counts_;
-    HANDKIN_RETURN_IF_ERROR(Prepare());
-    HANDKIN_RETURN_IF_ERROR(Reload());
+  const bool reattached = !tasks_.empty();
+  if (!reattached) {
+    if (plan_.todo.empty()) return RegistrationCounts{};
+    if (Status s = Prepare(); !s.ok()) {
+      RemoveJobFolder(dir_, /*keep_logs=*/false);
+      return s;
+    }
   } else {
     spdlog::info("job {}: re-attaching to its {} Slurm tasks", c_.job.id, tasks_.size());
   }
-  HANDKIN_RETURN_IF_ERROR(AdoptOrSubmitPending());
+  // Results that arrived while no server watched are taken in before anything is submitted.
+  adopt_ = reattached;
+  Status status = IngestResults();
+  if (status.ok()) status = SubmitPending();
   const int64_t total = static_cast<int64_t>(tasks_.size());
-  while (true) {
+  while (status.ok()) {
     if (c_.progress.IsCancelled()) {
       // The owner's cancel reaches the cluster; a stopping server or a lost lease leaves the
       // tasks running for the server that takes the job next.
-      if (c_.progress.CancelRequested()) {
-        CancelAll();
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-      }
-      return CancelledError("registration stopped");
+      if (!c_.progress.CancelRequested()) return CancelledError("registration handed back");
+      Scancel(o_, c_.job.id, Arrays());
+      (void)tasks_db_.MarkAbandoned(c_.job.id, WallClock());
+      RemoveJobFolder(dir_, /*keep_logs=*/false);
+      return CancelledError("registration cancelled");
     }
-    HANDKIN_RETURN_IF_ERROR(Poll());
+    status = Step();
+    if (!status.ok()) break;
     const int64_t finished =
         std::count_if(tasks_.begin(), tasks_.end(), [](const auto& t) { return t.Finished(); });
-    if (finished == total) break;
-    std::set<std::string> arrays;
-    for (const ExecutorTask& t : tasks_)
-      if (!t.Finished() && t.external_id) arrays.insert(*t.external_id);
-    std::string names;
-    for (const std::string& a : arrays) names += (names.empty() ? "" : ", ") + a;
+    if (finished == total) {
+      RemoveJobFolder(dir_, /*keep_logs=*/false);
+      return Counts();
+    }
     c_.progress.Report(finished + 1, total + 1,
                        fmt::format("{} of {} postures registered on Slurm (array job {})", finished,
-                                   total, names));
+                                   total, JoinedIds(Arrays(), ", ")));
     Sleep();
   }
-  // Counted over every task: a re-attached run took in only the rest.
-  counts_ = {};
-  for (const ExecutorTask& t : tasks_) {
-    if (t.state == "stale") {
-      ++counts_.stale;
-      continue;
-    }
-    ++counts_.postures;
-    HANDKIN_ASSIGN_OR_RETURN(const int64_t poses,
-                             PoseStore(c_.db).CountInPosture(*c_.job.hand_id, t.posture));
-    counts_.poses += poses;
-  }
-  std::error_code ec;
-  fs::remove_all(dir_, ec);
-  return counts_;
+  // The job fails: whatever of it still runs on the cluster is cancelled, the inputs go, the
+  // logs stay.
+  Scancel(o_, c_.job.id, Arrays());
+  (void)tasks_db_.MarkAbandoned(c_.job.id, WallClock());
+  RemoveJobFolder(dir_, /*keep_logs=*/true);
+  return status;
 }
 
 class SlurmExecutor : public RegistrationExecutor {
@@ -483,6 +526,26 @@ class SlurmExecutor : public RegistrationExecutor {
                                         const StorePosturePoses& store) override {
     SlurmRun run(options_, c, plan, store);
     return run.Run();
+  }
+
+  // Jobs that ended while their tasks were out - cancelled while queued (after a server
+  // handed them back), failed or out of attempts at a claim - have their arrays cancelled
+  // and their folders removed (a failed job's logs kept).
+  Status CollectAbandoned(Database& db) override {
+    try {
+      ExecutorTaskStore tasks(db);
+      HANDKIN_ASSIGN_OR_RETURN(const std::vector<AbandonedTasks> abandoned, tasks.Abandoned(20));
+      for (const AbandonedTasks& a : abandoned) {
+        if (!IsIdentifier(a.job)) continue;
+        spdlog::info("job {} ended ({}) with Slurm tasks out: cancelling them", a.job, a.job_state);
+        Scancel(options_, a.job, {a.external_ids.begin(), a.external_ids.end()});
+        RemoveJobFolder(options_.shared_dir + "/handkin-" + a.job, a.job_state == "failed");
+        HANDKIN_RETURN_IF_ERROR(tasks.MarkAbandoned(a.job, WallClock()));
+      }
+      return Status::Ok();
+    } catch (const std::exception& e) {
+      return InternalError(fmt::format("collecting abandoned Slurm tasks: {}", e.what()));
+    }
   }
 
  private:
@@ -504,18 +567,23 @@ bool SlurmOptions::IsValid(std::string* why) const {
     return fail("--shared-dir: an absolute path without quotes or control characters");
   if (!handkin.empty() && (handkin.front() != '/' || !ShellSafe(handkin)))
     return fail("--slurm-handkin: an absolute path without quotes or control characters");
-  if (time_limit.empty() || time_limit.find_first_not_of("0123456789:-") != std::string::npos)
-    return fail("--slurm-time: Slurm's [D-]HH:MM:SS");
+  // Slurm's forms: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS.
+  static const std::regex time_form(R"(^(\d{1,5}-)?\d{1,5}(:\d{1,2}){0,2}$)");
+  if (!std::regex_match(time_limit, time_form))
+    return fail("--slurm-time: Slurm's [D-]HH:MM:SS (or MM, MM:SS, D-HH)");
   if (cpus_per_task < 1 || cpus_per_task > 1024) return fail("--slurm-cpus-per-task: 1 to 1024");
   if (max_task_attempts < 1 || max_task_attempts > 100)
     return fail("--slurm-max-attempts: 1 to 100");
-  if (!(poll_seconds >= 0.05 && poll_seconds <= 3600)) return fail("poll interval: 0.05 to 3600 s");
-  if (!(lost_after_seconds >= 0 && command_timeout_seconds > 0))
-    return fail("timeouts must be positive");
+  if (!(poll_seconds >= 0.05 && poll_seconds <= 3600))
+    return fail("--slurm-poll-seconds: 0.05 to 3600");
+  if (!(lost_after_seconds >= poll_seconds && lost_after_seconds <= 86400))
+    return fail("--slurm-lost-after-seconds: from --slurm-poll-seconds to 86400");
+  if (!(command_timeout_seconds > 0 && command_timeout_seconds <= 3600))
+    return fail("the cluster commands' timeout: up to 3600 s");
   return true;
 }
 
-Status CheckSlurmReady(const SlurmOptions& options) {
+StatusOr<std::unique_ptr<RegistrationExecutor>> MakeSlurmExecutor(SlurmOptions options) {
   std::string why;
   if (!options.IsValid(&why)) return InvalidArgumentError("slurm-options-invalid", why);
   const StatusOr<CommandResult> v = RunCommand({"sbatch", "--version"});
@@ -531,11 +599,14 @@ Status CheckSlurmReady(const SlurmOptions& options) {
         "shared-dir-unusable",
         fmt::format("--shared-dir {} is not a folder this server can write", options.shared_dir));
   }
-  return Status::Ok();
-}
-
-std::unique_ptr<RegistrationExecutor> MakeSlurmExecutor(SlurmOptions options) {
-  return std::make_unique<SlurmExecutor>(std::move(options));
+  if (options.handkin.empty()) options.handkin = fs::read_symlink("/proc/self/exe", ec).string();
+  if (ec || !ShellSafe(options.handkin) || access(options.handkin.c_str(), X_OK) != 0) {
+    return FailedPreconditionError(
+        "slurm-options-invalid",
+        fmt::format("the tasks' handkin binary '{}' cannot be run; give --slurm-handkin",
+                    options.handkin));
+  }
+  return std::unique_ptr<RegistrationExecutor>(std::make_unique<SlurmExecutor>(std::move(options)));
 }
 
 }  // namespace handkin

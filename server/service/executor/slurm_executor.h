@@ -16,7 +16,12 @@
 //      `slurm-task-failed` and the tail of that task's stderr.
 //   4. DELETE /v1/jobs/{id} reaches scancel. A server that stops (SIGTERM) or dies leaves the
 //      tasks running; the next server that claims the job re-attaches to the stored arrays
-//      (squeue, then sacct) instead of submitting them again.
+//      (squeue, then sacct) instead of submitting them again. A job that ends any other way
+//      with tasks out (cancelled while queued, failed, out of attempts) has its arrays
+//      cancelled by CollectAbandoned, which an idle worker calls.
+// The cluster's commands failing for a while (a controller restarting) is waited out for
+// lost_after_seconds: no state is believed from a query that failed, and a submission that
+// failed is tried again at the next poll.
 // The database never leaves the server's local disk: SQLite on a network file system is not
 // safe, and only the server writes it. The shared folder holds files only.
 #pragma once
@@ -44,10 +49,11 @@ struct SlurmOptions {
   bool IsValid(std::string* why) const;
 };
 
-// Checks that the cluster's commands can be run (sbatch --version) and that the shared folder
-// can be written: kFailedPrecondition "slurm-unavailable" / "shared-dir-unusable".
-Status CheckSlurmReady(const SlurmOptions& options);
-
-std::unique_ptr<RegistrationExecutor> MakeSlurmExecutor(SlurmOptions options);
+// The executor, once its options are valid ("slurm-options-invalid"), the cluster's commands
+// run (sbatch --version; "slurm-unavailable"), the shared folder can be written
+// ("shared-dir-unusable") and the binary the tasks run exists (this one unless `handkin` is
+// given; resolved now, as a binary replaced while the server runs is no longer at
+// /proc/self/exe's path).
+StatusOr<std::unique_ptr<RegistrationExecutor>> MakeSlurmExecutor(SlurmOptions options);
 
 }  // namespace handkin

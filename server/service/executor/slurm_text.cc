@@ -74,7 +74,8 @@ void ParseSacctStates(const std::string& text, TaskStates& states) {
   }
 }
 
-StatusOr<std::vector<PoseRow>> TaskResultPoses(std::string_view text, const std::string& posture) {
+StatusOr<std::vector<PoseRow>> TaskResultPoses(std::string_view text, const std::string& posture,
+                                               const std::string& bones) {
   auto bad = [](const std::string& why) {
     return InvalidArgumentError("slurm-result-invalid", why);
   };
@@ -85,15 +86,24 @@ StatusOr<std::vector<PoseRow>> TaskResultPoses(std::string_view text, const std:
     return bad("no \"poses\" array");
   // Checked as the pose documents they must be, and kept as the task wrote them: the bytes a
   // local registration stores (a decoded and encoded again pose differs in the last bits).
+  std::set<std::string> expected;
+  for (size_t at = 0; at < bones.size();) {
+    const size_t comma = std::min(bones.find(',', at), bones.size());
+    expected.insert(bones.substr(at, comma - at));
+    at = comma + 1;
+  }
   std::vector<PoseRow> poses;
-  std::set<Bone> bones;
+  std::set<std::string> seen;
   for (const nlohmann::json& p : (*doc)["poses"]) {
     StatusOr<PoseRecord> pose = PoseRecordFromJson(p);
     if (!pose.ok()) return bad(pose.status().message());
     if (pose->posture != posture) return bad("a pose of another posture");
-    if (!bones.insert(pose->bone).second) return bad("two poses of one bone");
-    poses.push_back({posture, std::string(NameOf(pose->bone)), DumpJson(p)});
+    const std::string bone(NameOf(pose->bone));
+    if (!seen.insert(bone).second) return bad("two poses of one bone");
+    if (!expected.count(bone)) return bad("a pose of " + bone + ", which the task was not given");
+    poses.push_back({posture, bone, DumpJson(p)});
   }
+  if (seen != expected) return bad("not every bone the task was given has a pose");
   return poses;
 }
 

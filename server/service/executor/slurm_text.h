@@ -36,8 +36,10 @@ bool IsFailedState(const std::string& state);
 inline constexpr int64_t kMaxTaskResultBytes = int64_t{16} << 20;  // 19 poses: ~100 KB
 
 // A task's result file (`handkin register --out`: {"poses": [pose document, ...]}) as the pose
-// rows of `posture`: every document a valid pose (core/io/pose_json.h) of that posture, no
-// bone twice, each kept as written. kInvalidArgument "slurm-result-invalid" otherwise.
-StatusOr<std::vector<PoseRow>> TaskResultPoses(std::string_view text, const std::string& posture);
+// rows of `posture`: every document a valid pose (core/io/pose_json.h) of that posture, one
+// per bone of `bones` ("MC2,PP2": the bones in both its point sets, each answered) and no
+// other, each kept as written. kInvalidArgument "slurm-result-invalid" otherwise.
+StatusOr<std::vector<PoseRow>> TaskResultPoses(std::string_view text, const std::string& posture,
+                                               const std::string& bones);
 
 }  // namespace handkin

@@ -19,7 +19,7 @@ namespace {
 // uploaded again while it was registered: then these poses describe files that are gone, the
 // upload dropped the old ones, and the next registration computes them from what is stored.
 StatusOr<bool> StorePoses(JobContext& c, const PostureFiles& reference, const PostureFiles& posture,
-                          const std::vector<PoseRow>& poses) {
+                          const std::vector<PoseRow>& poses, const std::function<Status()>& also) {
   WriteTransaction tx(c.db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_ASSIGN_OR_RETURN(const bool posture_current, posture.StillStored(c.db, *c.job.hand_id));
@@ -29,6 +29,7 @@ StatusOr<bool> StorePoses(JobContext& c, const PostureFiles& reference, const Po
   PoseStore store(c.db);
   for (const PoseRow& row : poses)
     HANDKIN_RETURN_IF_ERROR(store.Put(*c.job.hand_id, row, c.job.id, WallClock()));
+  if (also) HANDKIN_RETURN_IF_ERROR(also());
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   return true;
 }
@@ -67,8 +68,9 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   }
   const PostureFiles& reference = *plan.reference;
   const StorePosturePoses store = [&](const PostureFiles& posture,
-                                      const std::vector<PoseRow>& poses) {
-    return StorePoses(c, reference, posture, poses);
+                                      const std::vector<PoseRow>& poses,
+                                      const std::function<Status()>& also) {
+    return StorePoses(c, reference, posture, poses, also);
   };
   HANDKIN_ASSIGN_OR_RETURN(const RegistrationCounts counts, c.executor.Register(c, plan, store));
   return nlohmann::json{

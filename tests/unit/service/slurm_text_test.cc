@@ -56,7 +56,7 @@ nlohmann::json Pose(const std::string& posture, const std::string& bone) {
 
 TEST(TaskResult, PosesOfTheTasksPostureAreKeptAsWritten) {
   const nlohmann::json doc = {{"poses", {Pose("p01", "MC3"), Pose("p01", "PP3")}}};
-  const auto rows = TaskResultPoses(doc.dump(2), "p01");
+  const auto rows = TaskResultPoses(doc.dump(2), "p01", "MC3,PP3");
   ASSERT_TRUE(rows.ok()) << rows.status().ToString();
   ASSERT_EQ(rows->size(), 2u);
   EXPECT_EQ((*rows)[1].bone, "PP3");
@@ -72,12 +72,14 @@ TEST(TaskResult, AnythingElseIsRefused) {
         nlohmann::json{{"poses", {Pose("p02", "MC3")}}}.dump(),  // another posture's
         nlohmann::json{{"poses", {Pose("p01", "MC3"), Pose("p01", "MC3")}}}.dump(),
         nlohmann::json{{"poses", {Pose("p01", "XX9")}}}.dump(),
-        nlohmann::json{{"poses", {{{"posture", "p01"}}}}}.dump()}) {
-    const auto rows = TaskResultPoses(text, "p01");
+        nlohmann::json{{"poses", {{{"posture", "p01"}}}}}.dump(),
+        std::string(R"({"poses": []})"),                            // a bone not answered
+        nlohmann::json{{"poses", {Pose("p01", "PP3")}}}.dump()}) {  // not a bone it was given
+    const auto rows = TaskResultPoses(text, "p01", "MC3");
     ASSERT_FALSE(rows.ok()) << text.substr(0, 80);
     EXPECT_EQ(rows.status().reason(), "slurm-result-invalid");
   }
-  EXPECT_TRUE(TaskResultPoses(one, "p01").ok());
+  EXPECT_TRUE(TaskResultPoses(one, "p01", "MC3").ok());
 }
 
 TEST(RunCommand, ExitCodeAndBothStreamsWithoutAShell) {
