@@ -303,6 +303,9 @@ std::string FailingWrapper(const testing::TempDir& dir) {
                         "  rm -f \"$control/once-$task\"\n"
                         "  echo \"simulated failure, first attempt\" >&2; exit 4\n"
                         "fi\n"
+                        "if [ -e \"$control/link-$task\" ]; then\n"
+                        "  ln -s {0}/secret \"results/task-$task.json\"; exit 0\n"
+                        "fi\n"
                         "if [ -e \"$control/after-$task\" ]; then\n"
                         "  {1} \"$@\"; echo \"failed after writing its result\" >&2; exit 5\n"
                         "fi\n"
@@ -348,6 +351,52 @@ TEST_F(Slurm, AFailedTaskRunsAgainAndFailsTheJobWhenItKeepsFailing) {
   EXPECT_NE(detail.find("failed 2 times"), std::string::npos) << detail;
   EXPECT_EQ(detail.find(shared_), std::string::npos) << detail;  // no server path
   EXPECT_TRUE(Queued(job2).empty());
+  std::filesystem::remove(dir_.File("control/always-2"));
+
+  // Task 0 leaves a link to a file it should not show in place of its result: not read, run
+  // again, and the job fails without a byte of that file in its problem.
+  testing::WriteFile(dir_.File("control/secret"), "root:x:0:0:secret");
+  testing::WriteFile(dir_.File("control/link-0"), "");
+  const std::string hand3 = HandWithPostures(*server_);
+  const std::string job3 = Register(*server_, hand3);
+  const nlohmann::json linked = Wait(job3);
+  ASSERT_EQ(linked["state"], "failed") << linked.dump();
+  EXPECT_EQ(linked["error"]["reason"], "slurm-task-failed");
+  EXPECT_EQ(linked.dump().find("secret"), std::string::npos) << linked.dump();
+  // A failed job's folder keeps the tasks' logs for the administrator, not the bone points.
+  const std::string folder = shared_ + "/handkin-" + job3;
+  EXPECT_TRUE(std::filesystem::exists(folder + "/logs"));
+  EXPECT_TRUE(std::filesystem::exists(folder + "/run.sh"));
+  EXPECT_FALSE(std::filesystem::exists(folder + "/reference.pts"));
+  EXPECT_FALSE(std::filesystem::exists(folder + "/task-0.pts"));
+}
+
+TEST_F(Slurm, TasksOfAJobCancelledWhileNoServerRanAreCancelledByTheNext) {
+  StartServer();
+  const std::string hand = HandWithPostures(*server_);
+  Block();
+  const std::string job = Register(*server_, hand);
+  ASSERT_TRUE(WaitSubmitted(job));
+  EXPECT_EQ(server_->Terminate(), 0);  // the job handed back: queued, its array still pending
+  // Cancelled while queued: at once, in the database, with no worker to tell the cluster.
+  {
+    auto db = Database::Open(data_ + "/handkin.db").value();
+    ASSERT_TRUE(
+        db->Exec("UPDATE jobs SET state = 'cancelled', finished_at = 1 WHERE id = '" + job + "'")
+            .ok());
+  }
+  ASSERT_FALSE(Queued(job).empty());
+  StartServer();  // its idle worker finds the array of an ended job and cancels it
+  bool gone = false;
+  for (int i = 0; i < 150 && !gone; ++i) {
+    gone = Queued(job).empty();
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(gone) << Queued(job);
+  for (int i = 0; i < 50 && Tasks(job)[0].state != "abandoned"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  for (const ExecutorTask& t : Tasks(job)) EXPECT_EQ(t.state, "abandoned") << t.posture;
+  EXPECT_FALSE(std::filesystem::exists(shared_ + "/handkin-" + job));
 }
 
 TEST_F(Slurm, WrongFlagsAreRefusedAtStart) {
