@@ -111,10 +111,13 @@ void WorkerPool::Loop(int index) {
     }
     // Idle: files replaced or deleted while jobs ran are collected now (at most every 2 s).
     const auto now = std::chrono::steady_clock::now();
-    if (index == 0 && now - last_collection > std::chrono::seconds(2)) {
+    if (now - last_collection > std::chrono::seconds(2)) {
       last_collection = now;
-      if (Status s = backend_.CollectGarbage(); !s.ok())
-        spdlog::warn("worker {}: collecting files: {}", worker, s.ToString());
+      if (index == 0) {
+        if (Status s = backend_.CollectGarbage(); !s.ok())
+          spdlog::warn("worker {}: collecting files: {}", worker, s.ToString());
+      }
+      // Any idle worker (a Slurm job holds its worker for hours): one at a time.
       if (options_.executor && db.ok()) {
         if (Status s = options_.executor->CollectAbandoned(**db); !s.ok())
           spdlog::warn("worker {}: collecting abandoned tasks: {}", worker, s.ToString());

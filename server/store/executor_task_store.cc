@@ -35,7 +35,7 @@ Status ExecutorTaskStore::MarkSubmitted(const std::string& job, const std::vecto
   for (const int64_t task : tasks) {
     Statement s = db_.Prepare(
         "UPDATE executor_tasks SET state = 'submitted', external_id = ?, attempts = attempts + 1, "
-        "updated_at = ? WHERE job_id = ? AND task = ?");
+        "updated_at = ? WHERE job_id = ? AND task = ? AND state = 'pending'");
     s.Bind(1, external_id).Bind(2, now).Bind(3, job).Bind(4, task);
     HANDKIN_RETURN_IF_ERROR(s.Run());
   }
@@ -56,19 +56,16 @@ Status ExecutorTaskStore::MarkPending(const std::string& job, const std::vector<
 
 StatusOr<std::vector<AbandonedTasks>> ExecutorTaskStore::Abandoned(int limit) {
   Statement s = db_.Prepare(
-      "SELECT t.job_id, j.state, t.external_id FROM executor_tasks t JOIN jobs j ON j.id = "
-      "t.job_id "
+      "SELECT DISTINCT t.job_id, j.state FROM executor_tasks t JOIN jobs j ON j.id = t.job_id "
       "WHERE j.state IN ('succeeded', 'failed', 'cancelled') AND t.state IN ('pending', "
       "'submitted') "
-      "GROUP BY t.job_id, t.external_id ORDER BY t.job_id LIMIT ?");
+      "ORDER BY t.job_id LIMIT ?");
   s.Bind(1, limit);
   std::vector<AbandonedTasks> out;
   while (true) {
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
     if (!row) break;
-    if (out.empty() || out.back().job != s.Text(0)) out.push_back({s.Text(0), s.Text(1), {}});
-    if (const std::optional<std::string> id = s.OptionalText(2))
-      out.back().external_ids.push_back(*id);
+    out.push_back({s.Text(0), s.Text(1)});
   }
   return out;
 }
@@ -84,7 +81,8 @@ Status ExecutorTaskStore::MarkAbandoned(const std::string& job, double now) {
 Status ExecutorTaskStore::SetState(const std::string& job, int64_t task, const std::string& state,
                                    double now) {
   Statement s = db_.Prepare(
-      "UPDATE executor_tasks SET state = ?, updated_at = ? WHERE job_id = ? AND task = ?");
+      "UPDATE executor_tasks SET state = ?, updated_at = ? "
+      "WHERE job_id = ? AND task = ? AND state IN ('pending', 'submitted')");
   s.Bind(1, state).Bind(2, now).Bind(3, job).Bind(4, task);
   return s.Run();
 }

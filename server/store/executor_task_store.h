@@ -28,12 +28,11 @@ struct ExecutorTask {
   bool Finished() const { return state == "ingested" || state == "stale" || state == "abandoned"; }
 };
 
-// A job that has ended (succeeded, failed, cancelled) with tasks not finished: their arrays
+// A job that has ended (succeeded, failed, cancelled) with tasks not finished: its arrays
 // may still run on the cluster.
 struct AbandonedTasks {
   std::string job;
   std::string job_state;
-  std::vector<std::string> external_ids;  // distinct
 };
 
 class ExecutorTaskStore {
@@ -44,7 +43,11 @@ class ExecutorTaskStore {
   StatusOr<std::vector<ExecutorTask>> OfJob(const std::string& job);
   // New pending rows (inside the caller's transaction when there is one).
   Status Insert(const std::string& job, const std::vector<ExecutorTask>& tasks, double now);
-  // The tasks were (re)submitted as array job `external_id`: state submitted, attempts + 1.
+  // Every update below changes only rows in the state it expects (a pending task submitted, a
+  // submitted one pending again, an open one ingested, stale or abandoned), so two runs of one
+  // job (a lease that lapsed) cannot undo each other's record.
+  //
+  // The pending tasks were (re)submitted as array job `external_id`: submitted, attempts + 1.
   Status MarkSubmitted(const std::string& job, const std::vector<int64_t>& tasks,
                        const std::string& external_id, double now);
   // The tasks are about to be submitted again: state pending (attempts and the old array
@@ -52,7 +55,7 @@ class ExecutorTaskStore {
   Status MarkPending(const std::string& job, const std::vector<int64_t>& tasks, double now);
   // A task's result taken in (ingested) or dropped because its posture changed (stale).
   Status SetState(const std::string& job, int64_t task, const std::string& state, double now);
-  // Jobs that ended with tasks neither ingested nor stale (at most `limit`).
+  // Jobs that ended with tasks still pending or submitted (at most `limit` jobs).
   StatusOr<std::vector<AbandonedTasks>> Abandoned(int limit);
   // Every unfinished task of the job: abandoned.
   Status MarkAbandoned(const std::string& job, double now);

@@ -55,7 +55,10 @@ StatusOr<CommandResult> RunCommand(const std::vector<std::string>& argv,
   sigfillset(&all);
   posix_spawnattr_setsigmask(&attributes, &none);
   posix_spawnattr_setsigdefault(&attributes, &all);
-  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  // Its own process group, so that a timeout kills what it started too.
+  posix_spawnattr_setpgroup(&attributes, 0);
+  posix_spawnattr_setflags(&attributes,
+                           POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETPGROUP);
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -73,51 +76,59 @@ StatusOr<CommandResult> RunCommand(const std::vector<std::string>& argv,
   CommandResult result;
   std::string* sinks[2] = {&result.out, &result.err};
   pollfd fds[2] = {{out.fd[0], POLLIN, 0}, {err.fd[0], POLLIN, 0}};
+  for (const pollfd& f : fds) fcntl(f.fd, F_SETFL, O_NONBLOCK);
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(options.timeout_seconds);
-  bool timed_out = false;
-  int open_streams = 2;
   char buffer[65536];
-  while (open_streams > 0) {
+  // Reads what is there now; false at the end of both streams.
+  auto drain = [&]() {
+    for (int i = 0; i < 2; ++i) {
+      while (fds[i].fd >= 0) {
+        const ssize_t n = read(fds[i].fd, buffer, sizeof buffer);
+        if (n > 0) {
+          const size_t room =
+              options.max_output_bytes - std::min(options.max_output_bytes, sinks[i]->size());
+          sinks[i]->append(buffer, std::min(room, static_cast<size_t>(n)));
+        } else if (n < 0 && errno == EINTR) {
+          continue;
+        } else {
+          if (n == 0 || errno != EAGAIN) fds[i].fd = -1;  // its end (the Pipe closes it)
+          break;
+        }
+      }
+    }
+    return fds[0].fd >= 0 || fds[1].fd >= 0;
+  };
+  // Until the program ends - not its streams: a child it left behind may hold them open.
+  int status = 0;
+  bool exited = false, timed_out = false;
+  while (!exited) {
+    const pid_t done = waitpid(pid, &status, WNOHANG);
+    if (done == pid) {
+      exited = true;
+    } else if (done < 0 && errno != EINTR) {
+      return InternalError(fmt::format("waiting for {}: {}", argv[0], std::strerror(errno)));
+    }
+    const bool open = drain();
+    if (exited) break;
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       timed_out = true;
       break;
     }
-    const int ready = poll(fds, 2, static_cast<int>(left.count()));
-    if (ready < 0 && errno == EINTR) continue;
-    if (ready < 0) break;
-    for (int i = 0; i < 2; ++i) {
-      if (fds[i].fd < 0 || fds[i].revents == 0) continue;
-      const ssize_t n = read(fds[i].fd, buffer, sizeof buffer);
-      if (n > 0) {
-        const size_t room =
-            options.max_output_bytes - std::min(options.max_output_bytes, sinks[i]->size());
-        sinks[i]->append(buffer, std::min(room, static_cast<size_t>(n)));
-      } else if (n == 0 || errno != EINTR) {
-        fds[i].fd = -1;  // end of the stream (the Pipe closes it)
-        --open_streams;
-      }
+    // Woken by output, or every 20 ms to look at the program.
+    if (open) {
+      poll(fds, 2, static_cast<int>(std::min<int64_t>(left.count(), 20)));
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(std::min<int64_t>(left.count(), 20)));
     }
-  }
-  // Both streams ended (or the time is up): the program itself gets what is left of it.
-  int status = 0;
-  while (!timed_out) {
-    const pid_t done = waitpid(pid, &status, WNOHANG);
-    if (done == pid || (done < 0 && errno != EINTR)) break;
-    if (std::chrono::steady_clock::now() >= deadline) {
-      timed_out = true;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   if (timed_out) {
+    kill(-pid, SIGKILL);  // the program and whatever it started (its own process group)
     kill(pid, SIGKILL);
     while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
-  }
-  if (timed_out) {
     return UnavailableError("command-timeout", fmt::format("{} did not finish within {:.0f} s",
                                                            argv[0], options.timeout_seconds));
   }

@@ -1,13 +1,17 @@
 #include "server/service/executor/slurm_executor.h"
 
 #include <fmt/format.h>
+#include <pwd.h>
 #include <spdlog/spdlog.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <regex>
 #include <set>
@@ -62,21 +66,37 @@ StatusOr<CommandResult> RunClusterCommand(const SlurmOptions& o,
   return RunCommand(argv, run);
 }
 
-// Cancels array jobs; failures are logged (a job that is gone already cannot be cancelled).
-void Scancel(const SlurmOptions& o, const std::string& job, const std::set<std::string>& ids) {
-  if (ids.empty()) return;
-  std::vector<std::string> argv = {"scancel"};
-  argv.insert(argv.end(), ids.begin(), ids.end());
-  const StatusOr<CommandResult> r = RunClusterCommand(o, argv);
-  if (!r.ok() || r->exit_code != 0) {
-    spdlog::warn("job {}: scancel {} failed: {}", job, JoinedIds(ids, " "),
-                 r.ok() ? r->err.substr(0, 300) : r.status().ToString());
-  }
+// This account's name, as scancel --user wants it.
+std::string UserName() {
+  const passwd* pw = getpwuid(geteuid());
+  return pw && pw->pw_name ? pw->pw_name : std::to_string(geteuid());
+}
+
+// Cancels every array of the handkin job this account has - by the job's name, so also an
+// array whose id was never stored (an sbatch that timed out but was taken, a server that died
+// before storing the id). Whether Slurm took the cancel.
+bool ScancelJob(const SlurmOptions& o, const std::string& job) {
+  const StatusOr<CommandResult> r =
+      RunClusterCommand(o, {"scancel", "--name=handkin-" + job, "--user=" + UserName()});
+  if (r.ok() && r->exit_code == 0) return true;
+  spdlog::warn("job {}: scancel failed: {}", job,
+               r.ok() ? r->err.substr(0, 300) : r.status().ToString());
+  return false;
+}
+
+// Seconds on a clock that does not jump (the timers of lost tasks and failing commands).
+double SteadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 // The folder of a finished job: removed; of a failed one, only its inputs (patients' bone
-// points), so that run.sh and the tasks' logs stay for the administrator.
+// points), so that run.sh and the tasks' logs stay for the administrator. Only a folder of
+// this account that nobody else may write (MakePrivateFolder's): never into somebody else's.
 void RemoveJobFolder(const std::string& dir, bool keep_logs) {
+  struct stat st {};
+  if (lstat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != geteuid() ||
+      (st.st_mode & (S_IWGRP | S_IWOTH)) != 0)
+    return;
   std::error_code ec;
   if (!keep_logs) {
     fs::remove_all(dir, ec);
@@ -91,11 +111,12 @@ void RemoveJobFolder(const std::string& dir, bool keep_logs) {
 class SlurmRun {
  public:
   SlurmRun(const SlurmOptions& options, JobContext& c, const RegistrationPlan& plan,
-           const StorePosturePoses& store)
+           const StorePosturePoses& store, std::function<void(Database&)> collect)
       : o_(options),
         c_(c),
         plan_(plan),
         store_(store),
+        collect_(std::move(collect)),
         dir_(options.shared_dir + "/handkin-" + c.job.id),
         tasks_db_(c.db) {}
 
@@ -127,7 +148,10 @@ class SlurmRun {
   JobContext& c_;
   const RegistrationPlan& plan_;
   const StorePosturePoses& store_;
+  std::function<void(Database&)> collect_;  // other jobs' abandoned arrays, now and then
+  double last_collection_ = 0;
   const std::string dir_;
+  bool owns_folder_ = false;  // made (or checked) private: this run may remove it
   ExecutorTaskStore tasks_db_;
   std::vector<ExecutorTask> tasks_;
   std::map<int64_t, double> missing_since_;  // task -> when it was first neither queued nor done
@@ -156,7 +180,9 @@ std::set<std::string> SlurmRun::Arrays() const {
 // The job's folder (private to the server's account), the inputs of every posture, the
 // script, one pending row per task.
 Status SlurmRun::Prepare() {
-  for (const std::string& folder : {dir_, dir_ + "/results", dir_ + "/logs"})
+  HANDKIN_RETURN_IF_ERROR(MakePrivateFolder(dir_));
+  owns_folder_ = true;
+  for (const std::string& folder : {dir_ + "/results", dir_ + "/logs"})
     HANDKIN_RETURN_IF_ERROR(MakePrivateFolder(folder));
   const VolumeLimits limits = c_.backend.UploadLimits();
   c_.progress.Report(0, static_cast<int64_t>(plan_.todo.size()) + 1,
@@ -222,7 +248,11 @@ Status SlurmRun::SubmitPending() {
   std::vector<int64_t> pending;
   for (const ExecutorTask& t : tasks_)
     if (t.state == "pending") pending.push_back(t.task);
-  if (pending.empty()) return Status::Ok();
+  if (pending.empty()) {
+    adopt_ = false;
+    submit_failing_since_.reset();
+    return Status::Ok();
+  }
   if (adopt_) {
     HANDKIN_ASSIGN_OR_RETURN(const std::optional<TaskStates> known, QueryStates(/*by_name=*/true));
     if (!known) return Status::Ok();  // no answer: try again at the next poll
@@ -232,13 +262,18 @@ Status SlurmRun::SubmitPending() {
     for (const int64_t task : pending) {
       const ExecutorTask& t = *std::find_if(tasks_.begin(), tasks_.end(),
                                             [&](const ExecutorTask& x) { return x.task == task; });
-      // An array running the task that is not the one it failed in.
-      const auto it = std::find_if(known->begin(), known->end(), [&](const auto& kv) {
-        return kv.first.second == task && kv.first.first != t.external_id.value_or("") &&
-               !IsFailedState(kv.second);
-      });
-      if (it != known->end()) {
-        adopted[it->first.first].push_back(task);
+      // The newest array that runs the task (pending or running: not done, not failed), and
+      // not the one it was last in.
+      std::optional<std::string> newest;
+      for (const auto& [key, state] : *known) {
+        const bool active = state != "COMPLETED" && state != "COMPLETING" && !IsFailedState(state);
+        if (key.second != task || !active || key.first == t.external_id.value_or("")) continue;
+        if (!newest || key.first.size() > newest->size() ||
+            (key.first.size() == newest->size() && key.first > *newest))
+          newest = key.first;  // ids are decimal numbers: longer is newer
+      }
+      if (newest) {
+        adopted[*newest].push_back(task);
       } else {
         rest.push_back(task);
       }
@@ -250,8 +285,12 @@ Status SlurmRun::SubmitPending() {
       HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkSubmitted(c_.job.id, list, id, WallClock()));
       HANDKIN_RETURN_IF_ERROR(tx.Commit());
     }
+    HANDKIN_RETURN_IF_ERROR(Reload());  // what was adopted is counted once, and only once
     pending = rest;
-    if (pending.empty()) return Reload();
+    if (pending.empty()) {
+      submit_failing_since_.reset();
+      return Status::Ok();
+    }
   }
   std::vector<std::string> argv = {"sbatch",
                                    "--parsable",
@@ -274,7 +313,7 @@ Status SlurmRun::SubmitPending() {
     const std::string why = r.ok() ? fmt::format("sbatch refused the tasks (exit {}): {}",
                                                  r->exit_code, r->err.substr(0, 500))
                                    : r.status().message();
-    const double now = WallClock();
+    const double now = SteadySeconds();
     if (!submit_failing_since_) submit_failing_since_ = now;
     adopt_ = true;  // a timed-out sbatch may have been taken all the same
     spdlog::warn("job {}: {}", c_.job.id, why);
@@ -332,7 +371,7 @@ StatusOr<std::optional<TaskStates>> SlurmRun::QueryStates(bool by_name) {
     query_failing_since_.reset();
     return std::optional<TaskStates>(states);
   }
-  const double now = WallClock();
+  const double now = SteadySeconds();
   if (!query_failing_since_) query_failing_since_ = now;
   const std::string why = q.ok() ? q->err.substr(0, 300) : q.status().message();
   spdlog::warn("job {}: squeue failed: {}", c_.job.id, why);
@@ -398,7 +437,7 @@ Status SlurmRun::Step() {
     return Status::Ok();
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<TaskStates> states, QueryStates(/*by_name=*/false));
   if (!states) return Status::Ok();  // Slurm did not answer: nothing is concluded
-  const double now = WallClock();
+  const double now = SteadySeconds();
   std::vector<int64_t> again;
   for (const ExecutorTask& t : tasks_) {
     if (t.Finished() || t.state != "submitted" || !t.external_id) continue;
@@ -415,7 +454,8 @@ Status SlurmRun::Step() {
       missing_since_.erase(t.task);
     }
     if (!failed) continue;
-    if (IsRegularFile(ResultPath(t.task))) continue;  // arrived since: taken in next time
+    // Arrived since: taken in next time (unless it is the invalid one that could not go).
+    if (!invalid_.count(t.task) && IsRegularFile(ResultPath(t.task))) continue;
     if (t.attempts >= o_.max_task_attempts) {
       const std::string tail = TailOfOwnFile(StderrPath(t), kStderrTailBytes);
       return Status(
@@ -440,7 +480,7 @@ Status SlurmRun::Step() {
   // finds that array by the job's name instead of submitting the tasks a third time.
   WriteTransaction tx(c_.db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
-  HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkPending(c_.job.id, again, now));
+  HANDKIN_RETURN_IF_ERROR(tasks_db_.MarkPending(c_.job.id, again, WallClock()));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   HANDKIN_RETURN_IF_ERROR(Reload());
   return SubmitPending();
@@ -461,6 +501,7 @@ RegistrationCounts SlurmRun::Counts() {
       ++counts.stale;
       continue;
     }
+    if (t.state != "ingested") continue;
     ++counts.postures;
     const StatusOr<int64_t> poses = PoseStore(c_.db).CountInPosture(*c_.job.hand_id, t.posture);
     if (poses.ok()) counts.poses += *poses;
@@ -476,11 +517,12 @@ StatusOr<RegistrationCounts> SlurmRun::Run() {
   if (!reattached) {
     if (plan_.todo.empty()) return RegistrationCounts{};
     if (Status s = Prepare(); !s.ok()) {
-      RemoveJobFolder(dir_, /*keep_logs=*/false);
+      if (owns_folder_) RemoveJobFolder(dir_, /*keep_logs=*/false);
       return s;
     }
   } else {
     spdlog::info("job {}: re-attaching to its {} Slurm tasks", c_.job.id, tasks_.size());
+    owns_folder_ = true;  // RemoveJobFolder checks it is still the server's own
   }
   // Results that arrived while no server watched are taken in before anything is submitted.
   adopt_ = reattached;
@@ -492,8 +534,9 @@ StatusOr<RegistrationCounts> SlurmRun::Run() {
       // The owner's cancel reaches the cluster; a stopping server or a lost lease leaves the
       // tasks running for the server that takes the job next.
       if (!c_.progress.CancelRequested()) return CancelledError("registration handed back");
-      Scancel(o_, c_.job.id, Arrays());
-      (void)tasks_db_.MarkAbandoned(c_.job.id, WallClock());
+      // The rows stay open: once the job is recorded cancelled, CollectAbandoned marks them
+      // (and cancels again what a failed scancel left running).
+      ScancelJob(o_, c_.job.id);
       RemoveJobFolder(dir_, /*keep_logs=*/false);
       return CancelledError("registration cancelled");
     }
@@ -502,18 +545,25 @@ StatusOr<RegistrationCounts> SlurmRun::Run() {
     const int64_t finished =
         std::count_if(tasks_.begin(), tasks_.end(), [](const auto& t) { return t.Finished(); });
     if (finished == total) {
+      // A task run twice (lost, then found) may have a second array still queued.
+      if (std::any_of(tasks_.begin(), tasks_.end(), [](const auto& t) { return t.attempts > 1; }))
+        ScancelJob(o_, c_.job.id);
       RemoveJobFolder(dir_, /*keep_logs=*/false);
       return Counts();
     }
     c_.progress.Report(finished + 1, total + 1,
                        fmt::format("{} of {} postures registered on Slurm (array job {})", finished,
                                    total, JoinedIds(Arrays(), ", ")));
+    if (collect_ && SteadySeconds() - last_collection_ > 10) {
+      last_collection_ = SteadySeconds();
+      collect_(c_.db);
+    }
     Sleep();
   }
   // The job fails: whatever of it still runs on the cluster is cancelled, the inputs go, the
-  // logs stay.
-  Scancel(o_, c_.job.id, Arrays());
-  (void)tasks_db_.MarkAbandoned(c_.job.id, WallClock());
+  // logs stay. The rows stay open (a server stopping now hands the job back, and the next run
+  // resubmits what this one cancelled); CollectAbandoned closes them once it is recorded.
+  ScancelJob(o_, c_.job.id);
   RemoveJobFolder(dir_, /*keep_logs=*/true);
   return status;
 }
@@ -524,21 +574,28 @@ class SlurmExecutor : public RegistrationExecutor {
   std::string_view name() const override { return "slurm"; }
   StatusOr<RegistrationCounts> Register(JobContext& c, const RegistrationPlan& plan,
                                         const StorePosturePoses& store) override {
-    SlurmRun run(options_, c, plan, store);
+    SlurmRun run(options_, c, plan, store, [this](Database& db) {
+      if (Status s = CollectAbandoned(db); !s.ok()) spdlog::warn("{}", s.ToString());
+    });
     return run.Run();
   }
 
   // Jobs that ended while their tasks were out - cancelled while queued (after a server
   // handed them back), failed or out of attempts at a claim - have their arrays cancelled
   // and their folders removed (a failed job's logs kept).
+  // Called by every idle worker and by running Slurm jobs; one at a time, a few jobs a call
+  // (each a scancel that may wait for a slow controller). A job whose scancel failed stays
+  // open and is tried again next time.
   Status CollectAbandoned(Database& db) override {
+    const std::unique_lock lock(collecting_, std::try_to_lock);
+    if (!lock.owns_lock()) return Status::Ok();
     try {
       ExecutorTaskStore tasks(db);
-      HANDKIN_ASSIGN_OR_RETURN(const std::vector<AbandonedTasks> abandoned, tasks.Abandoned(20));
+      HANDKIN_ASSIGN_OR_RETURN(const std::vector<AbandonedTasks> abandoned, tasks.Abandoned(5));
       for (const AbandonedTasks& a : abandoned) {
         if (!IsIdentifier(a.job)) continue;
         spdlog::info("job {} ended ({}) with Slurm tasks out: cancelling them", a.job, a.job_state);
-        Scancel(options_, a.job, {a.external_ids.begin(), a.external_ids.end()});
+        if (!ScancelJob(options_, a.job)) continue;
         RemoveJobFolder(options_.shared_dir + "/handkin-" + a.job, a.job_state == "failed");
         HANDKIN_RETURN_IF_ERROR(tasks.MarkAbandoned(a.job, WallClock()));
       }
@@ -550,6 +607,7 @@ class SlurmExecutor : public RegistrationExecutor {
 
  private:
   SlurmOptions options_;
+  std::mutex collecting_;
 };
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <nlohmann/json.hpp>
 
 #include "server/service/executor/command.h"
@@ -103,6 +104,18 @@ TEST(RunCommand, MissingProgramsAndHangsAreErrors) {
   const auto hang = RunCommand({"sleep", "30"}, quick);
   ASSERT_FALSE(hang.ok());
   EXPECT_EQ(hang.status().reason(), "command-timeout");
+}
+
+TEST(RunCommand, AChildLeftHoldingTheStreamsDoesNotHoldTheAnswer) {
+  // The program exits at once; the background sleep keeps its stdout open for 30 s.
+  CommandOptions o;
+  o.timeout_seconds = 10;
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = RunCommand({"sh", "-c", "echo started; sleep 30 & exit 0"}, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->exit_code, 0);
+  EXPECT_EQ(r->out, "started\n");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
 }
 
 TEST(RunCommand, OutputBeyondTheLimitIsDropped) {

@@ -132,6 +132,8 @@ TEST_F(TableStores, ExecutorTasksRememberTheirArraysAndGoWithTheirJob) {
   ASSERT_TRUE(tasks.Insert(job.id, {a, b}, 1.0).ok());
   EXPECT_FALSE(tasks.Insert(job.id, {a}, 1.0).ok());  // one row per task
   ASSERT_TRUE(tasks.MarkSubmitted(job.id, {0, 1}, "41", 2.0).ok());
+  ASSERT_TRUE(tasks.MarkSubmitted(job.id, {1}, "43", 3.0).ok());  // not pending: unchanged
+  ASSERT_TRUE(tasks.MarkPending(job.id, {1}, 3.0).ok());
   ASSERT_TRUE(tasks.MarkSubmitted(job.id, {1}, "42", 3.0).ok());  // task 1 ran again
   ASSERT_TRUE(tasks.SetState(job.id, 0, "ingested", 4.0).ok());
   const std::vector<ExecutorTask> rows = tasks.OfJob(job.id).value();
@@ -145,6 +147,18 @@ TEST_F(TableStores, ExecutorTasksRememberTheirArraysAndGoWithTheirJob) {
   EXPECT_EQ(rows[1].attempts, 2);
   EXPECT_EQ(rows[1].posture, "p02");
   EXPECT_FALSE(tasks.SetState(job.id, 1, "lost", 5.0).ok());  // not a state
+  // The job ends with task 1 out: found once, then abandoned, then no longer found.
+  EXPECT_TRUE(tasks.Abandoned(10).value().empty());
+  ASSERT_TRUE(db_->Exec("UPDATE jobs SET state = 'failed'").ok());
+  const auto abandoned = tasks.Abandoned(10).value();
+  ASSERT_EQ(abandoned.size(), 1u);
+  EXPECT_EQ(abandoned[0].job, job.id);
+  EXPECT_EQ(abandoned[0].job_state, "failed");
+  ASSERT_TRUE(tasks.MarkAbandoned(job.id, 6.0).ok());
+  EXPECT_TRUE(tasks.Abandoned(10).value().empty());
+  ASSERT_TRUE(tasks.SetState(job.id, 1, "ingested", 7.0).ok());  // abandoned stays abandoned
+  EXPECT_EQ(tasks.OfJob(job.id).value()[1].state, "abandoned");
+  EXPECT_EQ(tasks.OfJob(job.id).value()[0].state, "ingested");
   ASSERT_TRUE(db_->Exec("DELETE FROM jobs").ok());
   EXPECT_TRUE(tasks.OfJob(job.id).value().empty());
 }
