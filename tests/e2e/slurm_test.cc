@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -397,6 +398,80 @@ TEST_F(Slurm, TasksOfAJobCancelledWhileNoServerRanAreCancelledByTheNext) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   for (const ExecutorTask& t : Tasks(job)) EXPECT_EQ(t.state, "abandoned") << t.posture;
   EXPECT_FALSE(std::filesystem::exists(shared_ + "/handkin-" + job));
+}
+
+// Fake sbatch and squeue in front of the real ones on the server's PATH: each fails as its
+// control file says (`sbatch-fail-N`: the next N calls fail; `sbatch-taken-N`: the next N are
+// taken by Slurm but answer as failed, as an sbatch that timed out; `squeue-fail-N`).
+std::string FlakyClusterCommands(const testing::TempDir& dir) {
+  const std::string bin = dir.File("flaky-bin");
+  std::filesystem::create_directories(bin);
+  // take KIND: uses up one call of the first control file COMMAND-KIND-N (N calls left).
+  const std::string script = R"sh(#!/bin/sh
+control=CONTROL
+real=$(PATH=/usr/bin:/bin command -v COMMAND)
+take() {
+  for f in "$control"/COMMAND-$1-*; do
+    [ -e "$f" ] || continue
+    n=${f##*-}
+    rm -f "$f"
+    if [ "$n" -gt 1 ]; then : > "${f%-*}-$((n - 1))"; fi
+    return 0
+  done
+  return 1
+}
+if take fail; then echo "COMMAND: simulated controller outage" >&2; exit 1; fi
+if take taken; then "$real" "$@" >/dev/null; echo "COMMAND: timed out" >&2; exit 1; fi
+exec "$real" "$@"
+)sh";
+  for (const std::string command : {"sbatch", "squeue"}) {
+    std::string text = script;
+    for (size_t at; (at = text.find("CONTROL")) != std::string::npos;)
+      text.replace(at, 7, dir.File("control"));
+    for (size_t at; (at = text.find("COMMAND")) != std::string::npos;) text.replace(at, 7, command);
+    testing::WriteFile(bin + "/" + command, text);
+    std::filesystem::permissions(bin + "/" + command, std::filesystem::perms::owner_all);
+  }
+  std::filesystem::create_directories(dir.File("control"));
+  return bin;
+}
+
+TEST_F(Slurm, AControllerThatDoesNotAnswerForAWhileIsWaitedOut) {
+  const std::string bin = FlakyClusterCommands(dir_);
+  const std::string path = std::getenv("PATH");
+  setenv("PATH", (bin + ":" + path).c_str(), 1);
+  StartServer("--slurm-lost-after-seconds 30");
+  setenv("PATH", path.c_str(), 1);
+  const std::string hand = HandWithPostures(*server_);
+
+  // The first sbatch is taken but answers as failed (a timeout): the next poll finds the array
+  // by the job's name instead of submitting the tasks again. squeue then fails three times.
+  testing::WriteFile(dir_.File("control/sbatch-taken-1"), "");
+  testing::WriteFile(dir_.File("control/squeue-fail-3"), "");
+  const std::string job = Register(*server_, hand);
+  const nlohmann::json done = Wait(job);
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  const std::vector<ExecutorTask> tasks = Tasks(job);
+  ASSERT_EQ(tasks.size(), 4u);
+  // Each task ran once, in the one array that ever ran for the job: adopted when squeue
+  // answered again, or - if its tasks finished first - taken in from their results while
+  // their rows still waited (attempts 0: the server never saw the submission succeed).
+  for (const ExecutorTask& t : tasks) {
+    EXPECT_EQ(t.state, "ingested") << t.posture;
+    EXPECT_LE(t.attempts, 1) << t.posture;
+  }
+  const std::string arrays =
+      Shell("squeue --noheader --states=all --name=handkin-" + job + " --format=%F | sort -u");
+  EXPECT_EQ(std::count(arrays.begin(), arrays.end(), '\n'), 1)
+      << arrays << testing::ReadFile(data_ + ".serve.out");
+  EXPECT_EQ(Poses(*server_, hand).size(), 16u);
+
+  // sbatch refuses twice in a row (a controller restarting): tried again at the next polls.
+  testing::WriteFile(dir_.File("control/sbatch-fail-2"), "");
+  const std::string hand2 = HandWithPostures(*server_);
+  const nlohmann::json again = Wait(Register(*server_, hand2));
+  ASSERT_EQ(again["state"], "succeeded") << again.dump();
+  EXPECT_EQ(Poses(*server_, hand2).size(), 16u);
 }
 
 TEST_F(Slurm, WrongFlagsAreRefusedAtStart) {

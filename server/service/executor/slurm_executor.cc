@@ -356,7 +356,8 @@ StatusOr<std::optional<TaskStates>> SlurmRun::QueryStates(bool by_name) {
                                   [&](const auto& kv) { return kv.first.first == id; });
     if (!seen) unknown.insert(id);
   }
-  bool sacct_ok = unknown.empty();
+  // sacct answers only for the arrays it was asked about: with none, it says nothing.
+  bool sacct_ok = false;
   if (!unknown.empty()) {
     const StatusOr<CommandResult> a =
         RunClusterCommand(o_, {"sacct", "--noheader", "--parsable2", "--allocations",
