@@ -131,6 +131,16 @@ class Slurm : public ::testing::Test {
     }
     return false;
   }
+  // A server, a hand, and its registration submitted while the node is taken (Block()): its
+  // array waits in squeue until Unblock(). {hand, job}.
+  std::pair<std::string, std::string> RegistrationWaitingOnTheCluster() {
+    StartServer();
+    const std::string hand = HandWithPostures(*server_);
+    Block();
+    const std::string job = Register(*server_, hand);
+    EXPECT_TRUE(WaitSubmitted(job));
+    return {hand, job};
+  }
   // Takes every core of the node, so the next arrays stay pending until Unblock().
   void Block() {
     blocker_ =
@@ -219,11 +229,7 @@ TEST_F(Slurm, RegistersAsTheLocalExecutorDoesThenFitsAndDownloads) {
 }
 
 TEST_F(Slurm, AKilledServerReattachesAndStoresEachPoseOnce) {
-  StartServer();
-  const std::string hand = HandWithPostures(*server_);
-  Block();
-  const std::string job = Register(*server_, hand);
-  ASSERT_TRUE(WaitSubmitted(job));
+  const auto [hand, job] = RegistrationWaitingOnTheCluster();
   const std::vector<ExecutorTask> before = Tasks(job);
   ASSERT_EQ(before.size(), 4u);
   ASSERT_TRUE(before[0].external_id.has_value());
@@ -253,11 +259,7 @@ TEST_F(Slurm, AKilledServerReattachesAndStoresEachPoseOnce) {
 }
 
 TEST_F(Slurm, ASigtermLeavesTheTasksRunningForTheNextServer) {
-  StartServer();
-  const std::string hand = HandWithPostures(*server_);
-  Block();
-  const std::string job = Register(*server_, hand);
-  ASSERT_TRUE(WaitSubmitted(job));
+  const auto [hand, job] = RegistrationWaitingOnTheCluster();
   EXPECT_EQ(server_->Terminate(), 0);
   EXPECT_FALSE(Queued(job).empty());  // a stopping server cancels nothing on the cluster
   Unblock();
@@ -269,11 +271,7 @@ TEST_F(Slurm, ASigtermLeavesTheTasksRunningForTheNextServer) {
 }
 
 TEST_F(Slurm, CancellingAJobCancelsItsArray) {
-  StartServer();
-  const std::string hand = HandWithPostures(*server_);
-  Block();
-  const std::string job = Register(*server_, hand);
-  ASSERT_TRUE(WaitSubmitted(job));
+  const auto [hand, job] = RegistrationWaitingOnTheCluster();
   const HttpResult cancel = server_->Request("DELETE", "/v1/jobs/" + job, alice_);
   EXPECT_EQ(cancel.status, 200) << cancel.body;
   EXPECT_EQ(cancel.Json()["cancel_requested"], true);
@@ -373,11 +371,7 @@ TEST_F(Slurm, AFailedTaskRunsAgainAndFailsTheJobWhenItKeepsFailing) {
 }
 
 TEST_F(Slurm, TasksOfAJobCancelledWhileNoServerRanAreCancelledByTheNext) {
-  StartServer();
-  const std::string hand = HandWithPostures(*server_);
-  Block();
-  const std::string job = Register(*server_, hand);
-  ASSERT_TRUE(WaitSubmitted(job));
+  const auto [hand, job] = RegistrationWaitingOnTheCluster();
   EXPECT_EQ(server_->Terminate(), 0);  // the job handed back: queued, its array still pending
   // Cancelled while queued: at once, in the database, with no worker to tell the cluster.
   {
