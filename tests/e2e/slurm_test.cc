@@ -272,6 +272,16 @@ TEST_F(Slurm, ASigtermLeavesTheTasksRunningForTheNextServer) {
 
 TEST_F(Slurm, CancellingAJobCancelsItsArray) {
   const auto [hand, job] = RegistrationWaitingOnTheCluster();
+  // Held (JobHeldAdmin: root holds it here), as an administrator or a limit would keep it:
+  // the job's progress says why it waits.
+  const std::string array = *Tasks(job)[0].external_id;
+  Shell("scontrol hold " + array);
+  std::string message;
+  for (int i = 0; i < 100 && message.find("pending: JobHeld") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    message = server_->Request("GET", "/v1/jobs/" + job, alice_).Json()["progress"]["message"];
+  }
+  EXPECT_NE(message.find("4 pending: JobHeld"), std::string::npos) << message;
   const HttpResult cancel = server_->Request("DELETE", "/v1/jobs/" + job, alice_);
   EXPECT_EQ(cancel.status, 200) << cancel.body;
   EXPECT_EQ(cancel.Json()["cancel_requested"], true);

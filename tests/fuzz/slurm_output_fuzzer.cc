@@ -45,7 +45,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     case 1: {
       handkin::TaskStates states;
       if (data[0] % 3 == 0) {
-        handkin::ParseSqueueStates(text, states);
+        handkin::TaskStates reasons;
+        handkin::ParseSqueueStates(text, states, &reasons);
+        for (const auto& [key, reason] : reasons) {
+          Check(states.count(key) == 1, "a reason only for a task with a state");
+          Check(reason.size() <= 100, "a reason of at most 100 bytes");
+        }
       } else {
         handkin::ParseSacctStates(text, states);
       }

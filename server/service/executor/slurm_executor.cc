@@ -143,6 +143,7 @@ class SlurmRun {
   std::set<std::string> Arrays() const;
   RegistrationCounts Counts();
   void Sleep() const;
+  std::string WaitingFor() const;
 
   const SlurmOptions& o_;
   JobContext& c_;
@@ -156,6 +157,7 @@ class SlurmRun {
   std::vector<ExecutorTask> tasks_;
   std::map<int64_t, double> missing_since_;  // task -> when it was first neither queued nor done
   std::set<int64_t> invalid_;                // tasks whose result was not their poses
+  TaskStates waiting_;                       // why tasks are pending, as squeue last said
   std::optional<double> submit_failing_since_;
   // Whether pending tasks may already run in an array whose id was never stored (a server
   // that died between sbatch and storing its answer, an sbatch that timed out): they are
@@ -337,8 +339,9 @@ Status SlurmRun::SubmitPending() {
 // job this account runs, whatever its id.
 StatusOr<std::optional<TaskStates>> SlurmRun::QueryStates(bool by_name) {
   TaskStates states;
+  if (!by_name) waiting_.clear();
   std::vector<std::string> argv = {"squeue",       "--noheader", "--array",
-                                   "--states=all", "--me",       "--format=%F|%K|%T"};
+                                   "--states=all", "--me",       "--format=%F|%K|%T|%r"};
   const std::set<std::string> ids = by_name ? std::set<std::string>{} : Arrays();
   if (by_name) {
     argv.push_back("--name=handkin-" + c_.job.id);
@@ -348,7 +351,7 @@ StatusOr<std::optional<TaskStates>> SlurmRun::QueryStates(bool by_name) {
   }
   const StatusOr<CommandResult> q = RunClusterCommand(o_, argv);
   const bool squeue_ok = q.ok() && q->exit_code == 0;
-  if (squeue_ok) ParseSqueueStates(q->out, states);
+  if (squeue_ok) ParseSqueueStates(q->out, states, by_name ? nullptr : &waiting_);
   // squeue fails for a list of ids it has all forgotten ("Invalid job id"): sacct may know.
   std::set<std::string> unknown;
   for (const std::string& id : ids) {
@@ -487,6 +490,23 @@ Status SlurmRun::Step() {
   return SubmitPending();
 }
 
+// "; 3 pending: QOSMaxJobsPerUserLimit" when squeue last said open tasks wait for a reason
+// other than their turn: a task that cannot start (a time limit above the partition's, an
+// account's limit) shows in the job's progress instead of the job just running on.
+std::string SlurmRun::WaitingFor() const {
+  std::map<std::string, int> reasons;
+  for (const ExecutorTask& t : tasks_) {
+    if (t.Finished() || !t.external_id) continue;
+    const auto it = waiting_.find({*t.external_id, t.task});
+    if (it != waiting_.end() && it->second != "None" && it->second != "Priority" &&
+        it->second != "Resources")
+      ++reasons[it->second];
+  }
+  std::string out;
+  for (const auto& [reason, n] : reasons) out += fmt::format("; {} pending: {}", n, reason);
+  return out;
+}
+
 void SlurmRun::Sleep() const {
   const auto until =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(o_.poll_seconds);
@@ -553,8 +573,8 @@ StatusOr<RegistrationCounts> SlurmRun::Run() {
       return Counts();
     }
     c_.progress.Report(finished + 1, total + 1,
-                       fmt::format("{} of {} postures registered on Slurm (array job {})", finished,
-                                   total, JoinedIds(Arrays(), ", ")));
+                       fmt::format("{} of {} postures registered on Slurm (array job {}){}",
+                                   finished, total, JoinedIds(Arrays(), ", "), WaitingFor()));
     if (collect_ && SteadySeconds() - last_collection_ > 10) {
       last_collection_ = SteadySeconds();
       collect_(c_.db);

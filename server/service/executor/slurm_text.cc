@@ -50,7 +50,7 @@ bool IsFailedState(const std::string& state) {
   return failed.count(state.substr(0, state.find(' '))) > 0;
 }
 
-void ParseSqueueStates(const std::string& text, TaskStates& states) {
+void ParseSqueueStates(const std::string& text, TaskStates& states, TaskStates* reasons) {
   std::istringstream lines(text);
   std::string line;
   while (std::getline(lines, line)) {
@@ -58,7 +58,11 @@ void ParseSqueueStates(const std::string& text, TaskStates& states) {
     if (a == std::string::npos || b == std::string::npos) continue;
     const std::string task = line.substr(a + 1, b - a - 1);
     if (!IsTaskIndex(task) || !IsJobId(line.substr(0, a))) continue;
-    states[{line.substr(0, a), std::stoll(task)}] = line.substr(b + 1);
+    // STATE, or STATE|REASON (%r: why a task is pending - "Resources", "QOSMaxJobsPerUserLimit").
+    const size_t c = line.find('|', b + 1);
+    const std::pair<std::string, int64_t> key{line.substr(0, a), std::stoll(task)};
+    states[key] = line.substr(b + 1, c == std::string::npos ? std::string::npos : c - b - 1);
+    if (reasons && c != std::string::npos) (*reasons)[key] = line.substr(c + 1, 100);
   }
 }
 

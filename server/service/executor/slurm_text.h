@@ -22,9 +22,10 @@ std::string ArraySpec(std::vector<int64_t> tasks);
 // (array job id, task index) -> Slurm state ("RUNNING", "FAILED", "CANCELLED by 0", ...).
 using TaskStates = std::map<std::pair<std::string, int64_t>, std::string>;
 
-// Adds the tasks of `squeue --array --format=%F|%K|%T` lines ("12|3|RUNNING"). Lines of another
-// shape (a pending range "12|[2-3]|PENDING", an error, a blank) are skipped.
-void ParseSqueueStates(const std::string& text, TaskStates& states);
+// Adds the tasks of `squeue --array --format=%F|%K|%T[|%r]` lines ("12|3|RUNNING",
+// "12|4|PENDING|Resources"), and with `reasons` each task's reason (at most 100 bytes). Lines
+// of another shape (a pending range "12|[2-3]|PENDING", an error, a blank) are skipped.
+void ParseSqueueStates(const std::string& text, TaskStates& states, TaskStates* reasons = nullptr);
 // Adds the tasks of `sacct --parsable2 --format=JobID,State` lines ("12_3|COMPLETED") that
 // squeue did not report; other lines are skipped.
 void ParseSacctStates(const std::string& text, TaskStates& states);

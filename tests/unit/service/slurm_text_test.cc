@@ -30,6 +30,17 @@ TEST(TaskStates, SqueueLinesOnePerTaskAndPendingRangesSkipped) {
   EXPECT_EQ((states[{"13", 4}]), "FAILED");
 }
 
+TEST(TaskStates, SqueueSaysWhyATaskWaits) {
+  TaskStates states, reasons;
+  ParseSqueueStates("12|0|PENDING|QOSMaxJobsPerUserLimit\n12|1|RUNNING|None\n12|2|PENDING\n",
+                    states, &reasons);
+  ASSERT_EQ(states.size(), 3u);
+  EXPECT_EQ((states[{"12", 0}]), "PENDING");
+  EXPECT_EQ((reasons[{"12", 0}]), "QOSMaxJobsPerUserLimit");
+  EXPECT_EQ((states[{"12", 1}]), "RUNNING");
+  EXPECT_EQ(reasons.count({"12", 2}), 0u);
+}
+
 TEST(TaskStates, SacctFillsInOnlyWhatSqueueDidNotSay) {
   TaskStates states;
   states[{"12", 0}] = "RUNNING";
