@@ -48,14 +48,16 @@ struct OwnFile {
 
 }  // namespace
 
+bool IsPrivateFolder(const std::string& path) {
+  struct stat st {};
+  return lstat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode) && st.st_uid == geteuid() &&
+         (st.st_mode & (S_IWGRP | S_IWOTH)) == 0;
+}
+
 Status MakePrivateFolder(const std::string& path) {
   if (mkdir(path.c_str(), 0700) == 0) return Status::Ok();
   const int error = errno;
-  struct stat st {};
-  if (error == EEXIST && lstat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode) &&
-      st.st_uid == geteuid() && (st.st_mode & (S_IWGRP | S_IWOTH)) == 0) {
-    return Status::Ok();
-  }
+  if (error == EEXIST && IsPrivateFolder(path)) return Status::Ok();
   return FailedPreconditionError(
       "shared-dir-unusable",
       error == EEXIST ? std::string("a job's folder exists and is not the server's own")

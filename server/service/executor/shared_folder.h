@@ -12,9 +12,11 @@
 
 namespace handkin {
 
-// Makes `path` (mode 0700), or accepts it if it exists already as a folder of this account
-// that nobody else may write (a folder of an earlier attempt). kFailedPrecondition
-// "shared-dir-unusable" otherwise.
+// Whether `path` is a folder (not a link) of this account that nobody else may write.
+bool IsPrivateFolder(const std::string& path);
+
+// Makes `path` (mode 0700), or accepts it if it exists already as a private folder (one of an
+// earlier attempt). kFailedPrecondition "shared-dir-unusable" otherwise.
 Status MakePrivateFolder(const std::string& path);
 
 // The file whole, at most `limit` bytes. kNotFound "file-missing" when there is none;

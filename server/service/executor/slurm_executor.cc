@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 #include <pwd.h>
 #include <spdlog/spdlog.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -66,6 +65,15 @@ StatusOr<CommandResult> RunClusterCommand(const SlurmOptions& o,
   return RunCommand(argv, run);
 }
 
+// The Slurm job name of every array of a handkin job (what adoption and scancel find them
+// by), and the job's folder in the shared folder.
+std::string SlurmJobName(const std::string& job) {
+  return "handkin-" + job;
+}
+std::string JobFolder(const SlurmOptions& o, const std::string& job) {
+  return o.shared_dir + "/handkin-" + job;
+}
+
 // This account's name, as scancel --user wants it.
 std::string UserName() {
   const passwd* pw = getpwuid(geteuid());
@@ -77,7 +85,7 @@ std::string UserName() {
 // before storing the id). Whether Slurm took the cancel.
 bool ScancelJob(const SlurmOptions& o, const std::string& job) {
   const StatusOr<CommandResult> r =
-      RunClusterCommand(o, {"scancel", "--name=handkin-" + job, "--user=" + UserName()});
+      RunClusterCommand(o, {"scancel", "--name=" + SlurmJobName(job), "--user=" + UserName()});
   if (r.ok() && r->exit_code == 0) return true;
   spdlog::warn("job {}: scancel failed: {}", job,
                r.ok() ? r->err.substr(0, 300) : r.status().ToString());
@@ -93,10 +101,7 @@ double SteadySeconds() {
 // points), so that run.sh and the tasks' logs stay for the administrator. Only a folder of
 // this account that nobody else may write (MakePrivateFolder's): never into somebody else's.
 void RemoveJobFolder(const std::string& dir, bool keep_logs) {
-  struct stat st {};
-  if (lstat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != geteuid() ||
-      (st.st_mode & (S_IWGRP | S_IWOTH)) != 0)
-    return;
+  if (!IsPrivateFolder(dir)) return;
   std::error_code ec;
   if (!keep_logs) {
     fs::remove_all(dir, ec);
@@ -117,7 +122,7 @@ class SlurmRun {
         plan_(plan),
         store_(store),
         collect_(std::move(collect)),
-        dir_(options.shared_dir + "/handkin-" + c.job.id),
+        dir_(JobFolder(options, c.job.id)),
         tasks_db_(c.db) {}
 
   StatusOr<RegistrationCounts> Run();
@@ -152,7 +157,6 @@ class SlurmRun {
   std::function<void(Database&)> collect_;  // other jobs' abandoned arrays, now and then
   double last_collection_ = 0;
   const std::string dir_;
-  bool owns_folder_ = false;  // made (or checked) private: this run may remove it
   ExecutorTaskStore tasks_db_;
   std::vector<ExecutorTask> tasks_;
   std::map<int64_t, double> missing_since_;  // task -> when it was first neither queued nor done
@@ -182,9 +186,7 @@ std::set<std::string> SlurmRun::Arrays() const {
 // The job's folder (private to the server's account), the inputs of every posture, the
 // script, one pending row per task.
 Status SlurmRun::Prepare() {
-  HANDKIN_RETURN_IF_ERROR(MakePrivateFolder(dir_));
-  owns_folder_ = true;
-  for (const std::string& folder : {dir_ + "/results", dir_ + "/logs"})
+  for (const std::string& folder : {dir_, dir_ + "/results", dir_ + "/logs"})
     HANDKIN_RETURN_IF_ERROR(MakePrivateFolder(folder));
   const VolumeLimits limits = c_.backend.UploadLimits();
   c_.progress.Report(0, static_cast<int64_t>(plan_.todo.size()) + 1,
@@ -268,7 +270,7 @@ Status SlurmRun::SubmitPending() {
       // not the one it was last in.
       std::optional<std::string> newest;
       for (const auto& [key, state] : *known) {
-        const bool active = state != "COMPLETED" && state != "COMPLETING" && !IsFailedState(state);
+        const bool active = IsActiveState(state) && state != "COMPLETING";
         if (key.second != task || !active || key.first == t.external_id.value_or("")) continue;
         if (!newest || key.first.size() > newest->size() ||
             (key.first.size() == newest->size() && key.first > *newest))
@@ -296,7 +298,7 @@ Status SlurmRun::SubmitPending() {
   }
   std::vector<std::string> argv = {"sbatch",
                                    "--parsable",
-                                   "--job-name=handkin-" + c_.job.id,
+                                   "--job-name=" + SlurmJobName(c_.job.id),
                                    "--array=" + ArraySpec(pending),
                                    "--partition=" + o_.partition,
                                    "--time=" + o_.time_limit,
@@ -344,7 +346,7 @@ StatusOr<std::optional<TaskStates>> SlurmRun::QueryStates(bool by_name) {
                                    "--states=all", "--me",       "--format=%F|%K|%T|%r"};
   const std::set<std::string> ids = by_name ? std::set<std::string>{} : Arrays();
   if (by_name) {
-    argv.push_back("--name=handkin-" + c_.job.id);
+    argv.push_back("--name=" + SlurmJobName(c_.job.id));
   } else {
     if (ids.empty()) return std::optional<TaskStates>(states);
     argv.push_back("--jobs=" + JoinedIds(ids));
@@ -447,7 +449,7 @@ Status SlurmRun::Step() {
     if (t.Finished() || t.state != "submitted" || !t.external_id) continue;
     const auto it = states->find({*t.external_id, t.task});
     const std::string state = it == states->end() ? "" : it->second;
-    const bool active = !state.empty() && state != "COMPLETED" && !IsFailedState(state);
+    const bool active = IsActiveState(state);
     bool failed = IsFailedState(state) || (invalid_.count(t.task) > 0 && !active);
     if (!failed && !active) {
       // Gone from the queue (or done) without a result: a shared folder that is slow to show
@@ -538,12 +540,11 @@ StatusOr<RegistrationCounts> SlurmRun::Run() {
   if (!reattached) {
     if (plan_.todo.empty()) return RegistrationCounts{};
     if (Status s = Prepare(); !s.ok()) {
-      if (owns_folder_) RemoveJobFolder(dir_, /*keep_logs=*/false);
+      RemoveJobFolder(dir_, /*keep_logs=*/false);  // only if it is the server's own
       return s;
     }
   } else {
     spdlog::info("job {}: re-attaching to its {} Slurm tasks", c_.job.id, tasks_.size());
-    owns_folder_ = true;  // RemoveJobFolder checks it is still the server's own
   }
   // Results that arrived while no server watched are taken in before anything is submitted.
   adopt_ = reattached;
@@ -617,7 +618,7 @@ class SlurmExecutor : public RegistrationExecutor {
         if (!IsIdentifier(a.job)) continue;
         spdlog::info("job {} ended ({}) with Slurm tasks out: cancelling them", a.job, a.job_state);
         if (!ScancelJob(options_, a.job)) continue;
-        RemoveJobFolder(options_.shared_dir + "/handkin-" + a.job, a.job_state == "failed");
+        RemoveJobFolder(JobFolder(options_, a.job), a.job_state == "failed");
         HANDKIN_RETURN_IF_ERROR(tasks.MarkAbandoned(a.job, WallClock()));
       }
       return Status::Ok();

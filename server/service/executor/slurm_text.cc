@@ -50,6 +50,10 @@ bool IsFailedState(const std::string& state) {
   return failed.count(state.substr(0, state.find(' '))) > 0;
 }
 
+bool IsActiveState(const std::string& state) {
+  return !state.empty() && state != "COMPLETED" && !IsFailedState(state);
+}
+
 void ParseSqueueStates(const std::string& text, TaskStates& states, TaskStates* reasons) {
   std::istringstream lines(text);
   std::string line;

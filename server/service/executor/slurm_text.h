@@ -33,6 +33,9 @@ void ParseSacctStates(const std::string& text, TaskStates& states);
 // Whether a state ends a task without its result (FAILED, TIMEOUT, NODE_FAIL, OUT_OF_MEMORY,
 // CANCELLED, PREEMPTED, ...): the task is run again.
 bool IsFailedState(const std::string& state);
+// Whether a task in this state may still run and write its result: known to Slurm ("" is
+// not), not COMPLETED, not failed (PENDING, RUNNING, COMPLETING, SUSPENDED, ...).
+bool IsActiveState(const std::string& state);
 
 inline constexpr int64_t kMaxTaskResultBytes = int64_t{16} << 20;  // 19 poses: ~100 KB
 

@@ -56,6 +56,10 @@ TEST(TaskStates, WhichStatesMeanRunItAgain) {
     EXPECT_TRUE(IsFailedState(s)) << s;
   for (const char* s : {"PENDING", "RUNNING", "COMPLETED", "COMPLETING", "", "FAILEDX"})
     EXPECT_FALSE(IsFailedState(s)) << s;
+  for (const char* s : {"PENDING", "RUNNING", "COMPLETING", "SUSPENDED"})
+    EXPECT_TRUE(IsActiveState(s)) << s;
+  for (const char* s : {"", "COMPLETED", "FAILED", "CANCELLED by 0", "TIMEOUT"})
+    EXPECT_FALSE(IsActiveState(s)) << s;
 }
 
 nlohmann::json Pose(const std::string& posture, const std::string& bone) {
