@@ -2,12 +2,12 @@
 
 #include <fmt/format.h>
 
-#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "core/geometry/rotation.h"
 #include "core/io/json_geometry.h"
+#include "core/util/files.h"
 
 namespace handkin {
 namespace {
@@ -174,15 +174,8 @@ StatusOr<PhantomTruth> PhantomTruthFromJson(const nlohmann::json& j) {
 
 Status WritePhantomTruth(const PhantomTruth& truth, const std::string& path) {
   // Written aside and renamed, so a reader never sees half a file.
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << PhantomTruthJson(truth).dump(1) << '\n';
-    if (!f) return UnavailableError("phantom-write-failed", fmt::format("cannot write {}", tmp));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return UnavailableError("phantom-write-failed", ec.message());
+  if (Status s = WriteFileAtomically(path, PhantomTruthJson(truth).dump(1) + '\n'); !s.ok())
+    return UnavailableError("phantom-write-failed", s.message());
   return Status::Ok();
 }
 

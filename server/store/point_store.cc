@@ -5,7 +5,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
+#include "core/util/files.h"
 #include "server/store/job_store.h"
 
 namespace handkin {
@@ -43,24 +45,20 @@ std::string PointSetPath(const std::string& data_dir, const std::string& labels_
 Status WritePointSets(const std::string& path, const std::vector<BonePoints>& bones) {
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
-  const std::string tmp = path + "." + NewId() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(kMagic, sizeof kMagic);
-    Put(out, static_cast<uint64_t>(bones.size()));
-    for (const BonePoints& b : bones) {
-      Put(out, static_cast<int32_t>(Index(b.bone)));
-      Put(out, static_cast<uint64_t>(b.points.size()));
-      Put(out, b.mask_voxels);
-      Put(out, b.quantile_percent);
-      Put(out, b.centroid);
-      PutVectors(out, b.points);
-      PutVectors(out, b.normals);
-    }
-    if (!out) return UnavailableError("points-write-failed", fmt::format("cannot write {}", tmp));
+  std::ostringstream out(std::ios::binary);
+  out.write(kMagic, sizeof kMagic);
+  Put(out, static_cast<uint64_t>(bones.size()));
+  for (const BonePoints& b : bones) {
+    Put(out, static_cast<int32_t>(Index(b.bone)));
+    Put(out, static_cast<uint64_t>(b.points.size()));
+    Put(out, b.mask_voxels);
+    Put(out, b.quantile_percent);
+    Put(out, b.centroid);
+    PutVectors(out, b.points);
+    PutVectors(out, b.normals);
   }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return UnavailableError("points-write-failed", ec.message());
+  if (Status s = WriteFileAtomically(path, out.view()); !s.ok())
+    return UnavailableError("points-write-failed", s.message());
   return Status::Ok();
 }
 
