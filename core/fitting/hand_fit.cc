@@ -123,6 +123,46 @@ Status BootstrapSelectedTypes(HandFit& fit,
   return Status::Ok();
 }
 
+// The types of a fitted, selected joint whose cross-validation FitHand computes
+// (HandFitOptions::cross_validate_every_type says which).
+std::vector<JointType> TypesToCrossValidate(const JointModel& m, const HandFitOptions& o) {
+  std::vector<JointType> out;
+  const bool every = o.cross_validate_every_type || o.selection == Selection::kLoocv;
+  bool met = false;
+  for (const JointTypeFitResult& c : m.candidates) {
+    if (every || !met || c.type == m.type) out.push_back(c.type);
+    met = met || MeetsLimits(c.discrepancy, o.limits);
+  }
+  return out;
+}
+
+// The cross-validation of every (joint, type) that needs it, one work item each.
+Status CrossValidateTypes(HandFit& fit,
+                          const std::array<JointObservations, kJointCount>& observations,
+                          const HandFitOptions& options, ParallelFor& parallel,
+                          Progress& progress) {
+  std::vector<std::pair<int, JointType>> items;
+  for (const JointModel& m : fit.joints) {
+    if (!m.fitted) continue;
+    for (JointType t : TypesToCrossValidate(m, options)) items.push_back({Index(m.joint), t});
+  }
+  const auto total = static_cast<int64_t>(items.size());
+  std::atomic<int64_t> done{0};
+  progress.Update(0, total, "cross-validating");
+  parallel.Run(total, [&](int64_t i) {
+    const auto [j, type] = items[static_cast<size_t>(i)];
+    if (!progress.IsCancelled())
+      CrossValidate(observations[j], fit.joints[j].candidates[static_cast<int>(type)],
+                    options.joint);
+    const int64_t n = done.fetch_add(1) + 1;
+    progress.Update(
+        n, total,
+        fmt::format("cross-validating {} {}", NameOf(static_cast<Joint>(j)), NameOf(type)));
+  });
+  if (progress.IsCancelled()) return CancelledError("fitting cancelled");
+  return Status::Ok();
+}
+
 }  // namespace
 
 std::vector<Coordinate> JointModel::Coordinates() const {
@@ -198,30 +238,34 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     }
   }
 
-  // One work item per (joint, type): 144 of similar size. Then the outlier test's rounds
+  // One work item per (joint, rotation model): the types that share eq. 11's solution
+  // (joint_fit.h's SameRotationModel) are fitted together. Then the outlier test's rounds
   // (joint_fit.h): the joints where it leaves postures out are fitted again, every type.
+  const std::vector<std::vector<JointType>> groups = RotationModelGroups();
+  const auto group_count = static_cast<int64_t>(groups.size());
   std::array<std::vector<LeftOutPosture>, kJointCount> leave_out;
   std::vector<int> joints;
   for (int j = 0; j < kJointCount; ++j)
     if (fit.joints[j].fitted) joints.push_back(j);
+  // The cross-validation comes after the outlier test's last round, for the types that need it.
+  JointFitOptions per_type = options.joint;
+  per_type.loocv = false;
   for (int round = 0; round < 3 && !joints.empty(); ++round) {
-    const int64_t total = static_cast<int64_t>(joints.size()) * kJointTypeCount;
+    const int64_t total = static_cast<int64_t>(joints.size()) * group_count;
     std::atomic<int64_t> done{0};
     const std::string stage = round == 0 ? "fitting joints" : "fitting joints without outliers";
     progress.Update(0, total, stage);
     parallel.Run(total, [&](int64_t i) {
-      const int j = joints[static_cast<size_t>(i / kJointTypeCount)];
-      const auto type = static_cast<JointType>(i % kJointTypeCount);
+      const int j = joints[static_cast<size_t>(i / group_count)];
+      const std::vector<JointType>& group = groups[static_cast<size_t>(i % group_count)];
       JointModel& m = fit.joints[j];
       if (!progress.IsCancelled()) {
-        JointTypeFitResult r = FitJointType(observations[j], type, options.joint, leave_out[j]);
-        m.roles[static_cast<int>(type)] =
-            OrientAxes(r, JointLongDirection(poses, m.joint, fit.frame),
-                       JointFrame(poses, m.joint, fit.frame));
-        m.candidates[static_cast<int>(type)] = std::move(r);
+        for (JointTypeFitResult& r : FitJointTypes(observations[j], group, per_type, leave_out[j]))
+          m.candidates[static_cast<int>(r.type)] = std::move(r);
       }
       const int64_t n = done.fetch_add(1) + 1;
-      progress.Update(n, total, fmt::format("{} {}", NameOf(static_cast<Joint>(j)), NameOf(type)));
+      progress.Update(n, total,
+                      fmt::format("{} {}", NameOf(static_cast<Joint>(j)), NameOf(group.front())));
     });
     if (progress.IsCancelled()) return CancelledError("fitting cancelled");
     if (!options.joint.outliers.enabled || round == 2) break;
@@ -237,6 +281,18 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
   }
 
   SelectTypes(fit, options.limits, options.pinned, options.selection);
+  if (options.joint.loocv) {
+    HANDKIN_RETURN_IF_ERROR(CrossValidateTypes(fit, observations, options, parallel, progress));
+    SelectTypes(fit, options.limits, options.pinned, options.selection);
+  }
+  // Roles and signs last: the cross-validation starts from the fits as they came.
+  for (JointModel& m : fit.joints) {
+    if (!m.fitted) continue;
+    const Eigen::Vector3d long_direction = JointLongDirection(poses, m.joint, fit.frame);
+    const HandFrame frame = JointFrame(poses, m.joint, fit.frame);
+    for (int t = 0; t < kJointTypeCount; ++t)
+      m.roles[t] = OrientAxes(m.candidates[t], long_direction, frame);
+  }
   HANDKIN_RETURN_IF_ERROR(BootstrapSelectedTypes(fit, observations, options, parallel, progress));
   return fit;
 }

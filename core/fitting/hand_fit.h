@@ -48,6 +48,13 @@ struct HandFitOptions {
   std::array<bool, kJointCount> excluded{};
   // The selected types' axis uncertainty (axis_uncertainty.h); resamples = 0: none.
   BootstrapOptions bootstrap;
+  // With joint.loocv, the cross-validation is computed for the types the rule may choose and
+  // the types before them: under the limits (and bic) rule each type in JointType order up to
+  // the first that meets the limits (every type when none does), and the selected type; under
+  // `loocv`, every type. A type after the first that meets the limits is beaten by a simpler
+  // one whatever its cross-validation says, which is most of the work (3ona alone is 60 % of
+  // it). true: every type is cross-validated (for comparing types at other limits).
+  bool cross_validate_every_type = false;
 
   // `simple` (9 deg, 6 mm), `intermediate` (6 deg, 3 mm), `complex` (3 deg, 2 mm): Fig. 7.
   // `mocap`: Section II-F's joint set for motion capture at the intermediate limits - one joint

@@ -50,7 +50,8 @@ struct FittedMotion {
 };
 
 FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
-                       const RotationFitOptions& o, bool refine, const FittedMotion* warm) {
+                       const RotationFitOptions& o, bool refine, const FittedMotion* warm,
+                       const RotationFit* shared = nullptr) {
   // A frame the rotations leave free (3ona) only the translations decide: such a type is
   // always refined jointly, from each start.
   const bool frame_from_translations = InfoOf(type).frame_from_translations;
@@ -66,15 +67,18 @@ FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
     }
   } else {
     FittedMotion m;
-    m.rotation = FitRotations(obs.rows, type, skip, o, warm ? &warm->rotation : nullptr);
+    m.rotation =
+        shared ? *shared : FitRotations(obs.rows, type, skip, o, warm ? &warm->rotation : nullptr);
     m.points =
         FitAxisPositions(obs, type, m.rotation.axes, m.rotation.coupling, m.rotation.q, skip);
     if (!refine) return m;
     candidates.push_back(std::move(m));
   }
-  // Several starts: each refined roughly, the best one then to the full tolerance.
+  // Several starts: each refined roughly, the best one then to the full tolerance. 20
+  // iterations tell the starts apart as well as 50 did (the chosen start's cost within 1 % in
+  // every joint of the fitting benchmark; 10 were not enough) at half the cost.
   RotationFitOptions rough = o;
-  if (candidates.size() > 1) rough = {.max_iterations = 50, .tolerance = 1e-6};
+  if (candidates.size() > 1) rough = {.max_iterations = 20, .tolerance = 1e-6};
   FittedMotion best;
   double best_cost = INFINITY;
   for (FittedMotion& m : candidates) {
@@ -277,8 +281,8 @@ double Score(const JointObservation& row, double lever_mm, double rot_deg, doubl
 
 // Leave each row of `obs` out in turn: refit (from the full fit) without it, then move the
 // bone as close as the refitted joint allows to the left-out pose.
-Discrepancy CrossValidate(const JointObservations& obs, JointType type, const FittedMotion& full,
-                          const JointFitOptions& o) {
+Discrepancy LeaveEachOut(const JointObservations& obs, JointType type, const FittedMotion& full,
+                         const JointFitOptions& o) {
   std::vector<double> rot, trans;
   for (size_t j = 0; j < obs.rows.size(); ++j) {
     const FittedMotion left =
@@ -295,28 +299,39 @@ Discrepancy CrossValidate(const JointObservations& obs, JointType type, const Fi
   return DiscrepancyOf(obs, all, rot, trans);
 }
 
-}  // namespace
+// The rows of `obs` that `leave_out` keeps, and per row the entry that names its posture.
+struct Kept {
+  std::vector<size_t> rows;
+  std::vector<const LeftOutPosture*> given;
+  JointObservations inliers;
+};
 
-JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
-                                const JointFitOptions& o,
-                                const std::vector<LeftOutPosture>& leave_out) {
+Kept KeptRows(const JointObservations& obs, const std::vector<LeftOutPosture>& leave_out) {
+  Kept k;
+  k.given.assign(obs.rows.size(), nullptr);
+  for (size_t j = 0; j < obs.rows.size(); ++j) {
+    for (const LeftOutPosture& p : leave_out)
+      if (p.posture == obs.rows[j].posture) k.given[j] = &p;
+    if (!k.given[j]) k.rows.push_back(j);
+  }
+  k.inliers = k.rows.size() == obs.rows.size() ? obs : SelectRows(obs, k.rows);
+  return k;
+}
+
+// FitJointType, with eq. 11's solution for the kept rows given when another type with the
+// same rotation model has found it.
+JointTypeFitResult FitKept(const JointObservations& obs, JointType type, const JointFitOptions& o,
+                           const Kept& k, const RotationFit* shared) {
   JointTypeFitResult r;
   r.joint = obs.joint;
   r.type = type;
   for (const auto& row : obs.rows) r.postures.push_back(row.posture);
-  if (obs.rows.empty()) return r;
-
-  // Per row, the entry of `leave_out` that names its posture, if any.
-  std::vector<const LeftOutPosture*> given(obs.rows.size(), nullptr);
-  std::vector<size_t> kept;
-  for (size_t j = 0; j < obs.rows.size(); ++j) {
-    for (const LeftOutPosture& p : leave_out)
-      if (p.posture == obs.rows[j].posture) given[j] = &p;
-    if (!given[j]) kept.push_back(j);
-  }
-  if (kept.empty()) return r;
-  const JointObservations inliers = kept.size() == obs.rows.size() ? obs : SelectRows(obs, kept);
-  const FittedMotion fit = FitMotion(inliers, type, -1, o.rotation, o.refine_jointly, nullptr);
+  if (obs.rows.empty() || k.rows.empty()) return r;
+  const std::vector<size_t>& kept = k.rows;
+  const std::vector<const LeftOutPosture*>& given = k.given;
+  const JointObservations& inliers = k.inliers;
+  const FittedMotion fit =
+      FitMotion(inliers, type, -1, o.rotation, o.refine_jointly, nullptr, shared);
   const Residuals res = ResidualsOf(obs, type, fit, kept, o, &r.axes);
   r.cost = fit.rotation.cost;
   r.converged = fit.rotation.converged;
@@ -332,8 +347,70 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
   r.discrepancy = DiscrepancyOf(obs, kept, res.rot_deg, res.trans_mm);
   const double lever = (obs.child_centroid - obs.parent_centroid).norm();
   for (size_t j : kept) r.chi_square += Score(obs.rows[j], lever, res.rot_deg[j], res.trans_mm[j]);
-  if (o.loocv && inliers.rows.size() >= 3) r.loocv = CrossValidate(inliers, type, fit, o);
+  if (o.loocv) CrossValidate(obs, r, o);
   return r;
+}
+
+}  // namespace
+
+bool SameRotationModel(JointType a, JointType b) {
+  const JointTypeInfo &x = InfoOf(a), &y = InfoOf(b);
+  return x.axes == y.axes && x.orthogonal == y.orthogonal && x.coupled == y.coupled &&
+         x.parametrisation == y.parametrisation && x.starts == y.starts &&
+         !x.frame_from_translations && !y.frame_from_translations;
+}
+
+std::vector<std::vector<JointType>> RotationModelGroups() {
+  std::vector<std::vector<JointType>> groups;
+  for (const JointTypeInfo* info : AllJointTypes()) {
+    auto same = std::find_if(groups.begin(), groups.end(), [&](const auto& g) {
+      return SameRotationModel(g.front(), info->type);
+    });
+    if (same == groups.end()) {
+      groups.push_back({info->type});
+    } else {
+      same->push_back(info->type);
+    }
+  }
+  return groups;
+}
+
+JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
+                                const JointFitOptions& o,
+                                const std::vector<LeftOutPosture>& leave_out) {
+  return FitKept(obs, type, o, KeptRows(obs, leave_out), nullptr);
+}
+
+std::vector<JointTypeFitResult> FitJointTypes(const JointObservations& obs,
+                                              std::span<const JointType> types,
+                                              const JointFitOptions& o,
+                                              const std::vector<LeftOutPosture>& leave_out) {
+  const Kept k = KeptRows(obs, leave_out);
+  std::optional<RotationFit> shared;
+  if (types.size() > 1 && !k.rows.empty())
+    shared = FitRotations(k.inliers.rows, types.front(), -1, o.rotation);
+  std::vector<JointTypeFitResult> out;
+  for (JointType t : types) {
+    const bool alike = shared && SameRotationModel(types.front(), t);
+    out.push_back(FitKept(obs, t, o, k, alike ? &*shared : nullptr));
+  }
+  return out;
+}
+
+void CrossValidate(const JointObservations& obs, JointTypeFitResult& fit,
+                   const JointFitOptions& o) {
+  const std::vector<size_t> kept = InlierRows(fit);
+  if (kept.size() < 3 || fit.angles.size() != obs.rows.size()) return;
+  // The fit as FitMotion left it: its axes, points and the kept rows' angles.
+  FittedMotion full;
+  for (const JointAxis& a : fit.axes.axes) {
+    full.rotation.axes.push_back(a.direction);
+    full.points.push_back(a.point);
+  }
+  full.rotation.coupling = fit.axes.coupling;
+  for (size_t j : kept) full.rotation.q.push_back(fit.angles[j]);
+  const JointObservations inliers = kept.size() == obs.rows.size() ? obs : SelectRows(obs, kept);
+  fit.loocv = LeaveEachOut(inliers, fit.type, full, o);
 }
 
 std::optional<std::vector<LeftOutPosture>> NextOutliers(
@@ -379,15 +456,21 @@ std::vector<JointTypeFitResult> FitEveryType(const JointObservations& obs,
                                              const JointFitOptions& o) {
   std::vector<LeftOutPosture> leave_out;
   std::vector<JointTypeFitResult> out;
+  JointFitOptions round_options = o;
+  round_options.loocv = false;  // once, after the last round
   for (int round = 0; round < 3; ++round) {
-    out.clear();
-    for (int t = 0; t < kJointTypeCount; ++t)
-      out.push_back(FitJointType(obs, static_cast<JointType>(t), o, leave_out));
+    out.assign(kJointTypeCount, {});
+    for (const std::vector<JointType>& group : RotationModelGroups()) {
+      std::vector<JointTypeFitResult> fits = FitJointTypes(obs, group, round_options, leave_out);
+      for (JointTypeFitResult& f : fits) out[static_cast<size_t>(f.type)] = std::move(f);
+    }
     if (!o.outliers.enabled || round == 2) break;
     std::optional<std::vector<LeftOutPosture>> next = NextOutliers(out, o.outliers);
     if (!next) break;
     leave_out = std::move(*next);
   }
+  if (o.loocv)
+    for (JointTypeFitResult& f : out) CrossValidate(obs, f, o);
   return out;
 }
 

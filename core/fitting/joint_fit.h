@@ -33,6 +33,7 @@
 #pragma once
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -145,13 +146,39 @@ JointTypeFitResult FitJointType(const JointObservations& obs, JointType type,
                                 const JointFitOptions& options,
                                 const std::vector<LeftOutPosture>& leave_out = {});
 
+// Whether two types model rotations alike - the same axes, constraints, parametrisation and
+// starts, and a frame the rotations decide: eq. 11 does not see where the axes lie, so 2ona's
+// rotations are 2oia's and 2na's are 2ia's, and one solution serves both.
+bool SameRotationModel(JointType a, JointType b);
+
+// The joint types grouped by SameRotationModel, each group in JointType order.
+std::vector<std::vector<JointType>> RotationModelGroups();
+
+// FitJointType for each of `types`, solving eq. 11 once for those with the rotation model of
+// the first (SameRotationModel); results in the order of `types`, each equal to its own
+// FitJointType.
+std::vector<JointTypeFitResult> FitJointTypes(const JointObservations& obs,
+                                              std::span<const JointType> types,
+                                              const JointFitOptions& options,
+                                              const std::vector<LeftOutPosture>& leave_out = {});
+
+// Leave-one-out cross-validation of a fitted type (Section II-E): each posture `fit` kept is
+// left out in turn, the type refitted without it (warm-started from `fit`, with
+// options.loocv_rotation), and the bone moved as close as the refitted joint allows to the
+// left-out pose; sets fit.loocv to the weighted means and maxima. `obs` is the observation
+// set `fit` was fitted to; nothing happens with fewer than 3 kept postures. FitJointType does
+// this itself when options.loocv; FitHand calls it only for the types that need it.
+void CrossValidate(const JointObservations& obs, JointTypeFitResult& fit,
+                   const JointFitOptions& options);
+
 // One round of the joint's outlier test, given every type fitted with the same postures left
 // out: the postures to leave out next, or none when they are the ones already left out.
 std::optional<std::vector<LeftOutPosture>> NextOutliers(
     const std::vector<JointTypeFitResult>& candidates, const OutlierOptions& options);
 
 // Every type fitted to the joint, in JointType order, with the joint's outlier test (at most
-// three rounds) when options.outliers.enabled.
+// three rounds) when options.outliers.enabled, and every type cross-validated after the last
+// round when options.loocv.
 std::vector<JointTypeFitResult> FitEveryType(const JointObservations& obs,
                                              const JointFitOptions& options);
 

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 #include <ceres/normal_prior.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <memory>
@@ -16,6 +17,7 @@ namespace {
 using fitting_internal::BoundAngles;
 using fitting_internal::FrameQuaternion;
 using fitting_internal::InitialAngles;
+using fitting_internal::ParameterBuffer;
 using fitting_internal::RowMajor;
 using fitting_internal::SolverOptions;
 
@@ -100,53 +102,66 @@ ceres::CostFunction* JointCost(JointType type, const JointObservation& row,
                         : MakeCost<3, true, false, false>(row, centroid);
 }
 
-// The parameter blocks of one joint: axes (a frame's quaternion, or unit vectors), points
-// (one, or one per axis), the coupling.
+// The parameter blocks of one joint - axes (a frame's quaternion, or unit vectors), points
+// (one, or one per axis), the coupling - and the postures' angles after them, in one
+// ParameterBuffer (solver_support.h: why one).
 struct Blocks {
   JointType type;
   bool frame;
-  std::vector<double> axes, points;
-  double coupling = 0;
+  ParameterBuffer buffer;
+  double* axes = nullptr;
+  double* points = nullptr;
+  double* coupling = nullptr;
+  int axes_size = 0, points_size = 0;
 
+  // Room for `angle_values` angles besides.
   Blocks(JointType t, const std::vector<Eigen::Vector3d>& directions,
-         const std::vector<Eigen::Vector3d>& pts, double c)
+         const std::vector<Eigen::Vector3d>& pts, double c, size_t angle_values)
       : type(t),
         frame(InfoOf(t).parametrisation == AxisParametrisation::kOrthonormalFrame),
-        coupling(c) {
+        buffer(4 + 9 + 9 + 1 + angle_values) {
+    std::vector<double> a, p;
     if (frame) {
       const std::array<double, 4> quaternion = FrameQuaternion(directions);
-      axes.assign(quaternion.begin(), quaternion.end());
+      a.assign(quaternion.begin(), quaternion.end());
     } else {
-      for (const auto& a : directions) axes.insert(axes.end(), a.data(), a.data() + 3);
+      for (const auto& d : directions) a.insert(a.end(), d.data(), d.data() + 3);
     }
     const size_t n = InfoOf(t).intersecting ? 1 : pts.size();
-    for (size_t k = 0; k < n; ++k) points.insert(points.end(), pts[k].data(), pts[k].data() + 3);
+    for (size_t k = 0; k < n; ++k) p.insert(p.end(), pts[k].data(), pts[k].data() + 3);
+    axes = buffer.Add(a);
+    points = buffer.Add(p);
+    coupling = buffer.Add(std::span<const double>(&c, 1));
+    axes_size = static_cast<int>(a.size());
+    points_size = static_cast<int>(p.size());
   }
 
   void Add(ceres::Problem& problem) {
-    problem.AddParameterBlock(axes.data(), static_cast<int>(axes.size()));
-    problem.AddParameterBlock(points.data(), static_cast<int>(points.size()));
-    problem.AddParameterBlock(&coupling, 1);
+    problem.AddParameterBlock(axes, axes_size);
+    problem.AddParameterBlock(points, points_size);
+    problem.AddParameterBlock(coupling, 1);
     const int n = InfoOf(type).axes;
     if (frame) {
-      problem.SetManifold(axes.data(), new ceres::QuaternionManifold);
+      problem.SetManifold(axes, new ceres::QuaternionManifold);
     } else if (n == 1) {
-      problem.SetManifold(axes.data(), new ceres::SphereManifold<3>);
+      problem.SetManifold(axes, new ceres::SphereManifold<3>);
     } else {
       problem.SetManifold(
-          axes.data(),
-          new ceres::ProductManifold<ceres::SphereManifold<3>, ceres::SphereManifold<3>>);
+          axes, new ceres::ProductManifold<ceres::SphereManifold<3>, ceres::SphereManifold<3>>);
     }
-    if (!InfoOf(type).coupled) problem.SetParameterBlockConstant(&coupling);
+    if (!InfoOf(type).coupled) problem.SetParameterBlockConstant(coupling);
   }
+
+  // One posture's angles, within half a turn (BoundAngles) once `problem` has them.
+  double* AddAngles(const std::vector<double>& q) { return buffer.Add(q); }
 
   std::vector<Eigen::Vector3d> Directions() const {
     double a[3][3];
     const int n = InfoOf(type).axes;
     if (frame) {
-      jet::AxesOf<true>(axes.data(), n, a);
+      jet::AxesOf<true>(axes, n, a);
     } else {
-      jet::AxesOf<false>(axes.data(), n, a);
+      jet::AxesOf<false>(axes, n, a);
     }
     std::vector<Eigen::Vector3d> out;
     for (int k = 0; k < n; ++k) out.emplace_back(a[k][0], a[k][1], a[k][2]);
@@ -171,16 +186,21 @@ RotationFit RefineJointly(std::span<const JointObservation> rows,
                           const RotationFit& start, std::vector<Eigen::Vector3d>& points,
                           const RotationFitOptions& o, double* combined_cost) {
   RotationFit fit = start;
-  Blocks blocks(type, start.axes, points, start.coupling);
+  size_t angle_values = 0;
+  for (const std::vector<double>& q : fit.q) angle_values += q.size();
+  Blocks blocks(type, start.axes, points, start.coupling, angle_values);
   ceres::Problem problem;
   blocks.Add(problem);
   double total_w_t = 0;
+  std::vector<double*> angles(rows.size(), nullptr);
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (size_t j = 0; j < rows.size(); ++j) {
     if (static_cast<int>(j) == skip || fit.q[j].empty()) continue;
-    problem.AddResidualBlock(JointCost(type, rows[j], child_centroid), nullptr, blocks.axes.data(),
-                             blocks.points.data(), &blocks.coupling, fit.q[j].data());
-    ordering->AddElementToGroup(fit.q[j].data(), 0);
+    angles[j] = blocks.AddAngles(fit.q[j]);
+    problem.AddResidualBlock(JointCost(type, rows[j], child_centroid), nullptr, blocks.axes,
+                             blocks.points, blocks.coupling, angles[j]);
+    BoundAngles(problem, angles[j], static_cast<int>(fit.q[j].size()));
+    ordering->AddElementToGroup(angles[j], 0);
     total_w_t += rows[j].w_t;
   }
   if (problem.NumResidualBlocks() == 0) {
@@ -189,23 +209,24 @@ RotationFit RefineJointly(std::span<const JointObservation> rows,
   }
   // A vanishing pull of the points toward the joint: their places along their own axes
   // move nothing, and without it the normal equations are singular.
-  const int n = static_cast<int>(blocks.points.size());
+  const int n = blocks.points_size;
   Eigen::VectorXd reference(n);
   for (int i = 0; i < n; ++i) reference[i] = reference_point[i % 3];
   const Eigen::MatrixXd pull = Eigen::MatrixXd::Identity(n, n) * std::sqrt(1e-10 * total_w_t);
-  problem.AddResidualBlock(new ceres::NormalPrior(pull, reference), nullptr, blocks.points.data());
-  BoundAngles(problem, fit.q);
+  problem.AddResidualBlock(new ceres::NormalPrior(pull, reference), nullptr, blocks.points);
 
   ceres::Solver::Options options = SolverOptions(o);
-  ordering->AddElementToGroup(blocks.axes.data(), 1);
-  ordering->AddElementToGroup(blocks.points.data(), 1);
-  ordering->AddElementToGroup(&blocks.coupling, 1);
+  ordering->AddElementToGroup(blocks.axes, 1);
+  ordering->AddElementToGroup(blocks.points, 1);
+  ordering->AddElementToGroup(blocks.coupling, 1);
   options.linear_solver_ordering.reset(ordering);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
 
+  for (size_t j = 0; j < rows.size(); ++j)
+    if (angles[j]) std::copy_n(angles[j], fit.q[j].size(), fit.q[j].begin());
   fit.axes = blocks.Directions();
-  fit.coupling = blocks.coupling;
+  fit.coupling = *blocks.coupling;
   points = blocks.Points();
   fit.converged = summary.termination_type == ceres::CONVERGENCE;
   fit.iterations += static_cast<int>(summary.iterations.size());
@@ -219,22 +240,23 @@ std::vector<double> FitAnglesJointly(const JointObservation& row,
                                      const std::vector<Eigen::Vector3d>& points, double coupling,
                                      const std::vector<double>& start,
                                      const RotationFitOptions& options) {
-  std::vector<std::vector<double>> q = {
-      start.empty() ? InitialAngles(row.rotation, type, axes, coupling) : start};
-  Blocks blocks(type, axes, points, coupling);
+  const std::vector<double> q0 =
+      start.empty() ? InitialAngles(row.rotation, type, axes, coupling) : start;
+  Blocks blocks(type, axes, points, coupling, q0.size());
   ceres::Problem problem;
   blocks.Add(problem);
-  problem.AddResidualBlock(JointCost(type, row, child_centroid), nullptr, blocks.axes.data(),
-                           blocks.points.data(), &blocks.coupling, q[0].data());
-  problem.SetParameterBlockConstant(blocks.axes.data());
-  problem.SetParameterBlockConstant(blocks.points.data());
-  problem.SetParameterBlockConstant(&blocks.coupling);
-  BoundAngles(problem, q);
+  double* q = blocks.AddAngles(q0);
+  problem.AddResidualBlock(JointCost(type, row, child_centroid), nullptr, blocks.axes,
+                           blocks.points, blocks.coupling, q);
+  problem.SetParameterBlockConstant(blocks.axes);
+  problem.SetParameterBlockConstant(blocks.points);
+  problem.SetParameterBlockConstant(blocks.coupling);
+  BoundAngles(problem, q, static_cast<int>(q0.size()));
   ceres::Solver::Options s = SolverOptions(options);
   s.linear_solver_type = ceres::DENSE_QR;
   ceres::Solver::Summary summary;
   ceres::Solve(s, &problem, &summary);
-  return q[0];
+  return {q, q + q0.size()};
 }
 
 }  // namespace handkin

@@ -18,6 +18,7 @@ namespace handkin {
 namespace {
 
 using fitting_internal::InitialAngles;
+using fitting_internal::ParameterBuffer;
 using fitting_internal::RowMajor;
 using fitting_internal::SolverOptions;
 using jet::AxesOf;
@@ -96,30 +97,41 @@ RotationFit SolveFrom(std::span<const JointObservation> rows, JointType type, in
   } else {
     for (const auto& a : axes) p.insert(p.end(), a.data(), a.data() + 3);
   }
-  double coupling = start_coupling;
-
   RotationFit fit;
   fit.q.assign(rows.size(), {});
-  ceres::Problem problem;
+  size_t angle_values = 0;
   for (size_t j = 0; j < rows.size(); ++j) {
     if (static_cast<int>(j) == skip) continue;
     fit.q[j] = start_q && !(*start_q)[j].empty()
                    ? (*start_q)[j]
-                   : InitialAngles(rows[j].rotation, type, axes, coupling);
+                   : InitialAngles(rows[j].rotation, type, axes, start_coupling);
+    angle_values += fit.q[j].size();
+  }
+  // The axes, the coupling, then every posture's angles: one buffer (solver_support.h).
+  ParameterBuffer buffer(p.size() + 1 + angle_values);
+  double* axis_block = buffer.Add(p);
+  double* coupling = buffer.Add(std::span<const double>(&start_coupling, 1));
+  std::vector<double*> angles(rows.size(), nullptr);
+  for (size_t j = 0; j < rows.size(); ++j)
+    if (!fit.q[j].empty()) angles[j] = buffer.Add(fit.q[j]);
+
+  ceres::Problem problem;
+  for (size_t j = 0; j < rows.size(); ++j) {
+    if (!angles[j]) continue;
     const double scale = std::sqrt(rows[j].w_r);
-    ceres::CostFunction* cost = nullptr;
     if (info.coupled) {
       // The longitudinal axis stays perpendicular to the hinge (an orthonormal frame).
       auto* f = new CoupledResidual<true>{{}, scale};
       RowMajor(rows[j].rotation, f->measured);
-      cost = new ceres::AutoDiffCostFunction<CoupledResidual<true>, 3, 4, 1, 1>(f);
-      problem.AddResidualBlock(cost, nullptr, p.data(), &coupling, fit.q[j].data());
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<CoupledResidual<true>, 3, 4, 1, 1>(f), nullptr,
+          axis_block, coupling, angles[j]);
       continue;
     }
     auto add = [&](auto* f, auto* c) {
       RowMajor(rows[j].rotation, f->measured);
       f->scale = scale;
-      problem.AddResidualBlock(c, nullptr, p.data(), fit.q[j].data());
+      problem.AddResidualBlock(c, nullptr, axis_block, angles[j]);
     };
     if (frame && info.axes == 2) {
       auto* f = new UncoupledResidual<2, true>{};
@@ -137,32 +149,33 @@ RotationFit SolveFrom(std::span<const JointObservation> rows, JointType type, in
   }
   if (problem.NumResidualBlocks() == 0) return fit;
   if (frame) {
-    problem.SetManifold(p.data(), new ceres::QuaternionManifold);
+    problem.SetManifold(axis_block, new ceres::QuaternionManifold);
   } else if (info.axes == 1) {
-    problem.SetManifold(p.data(), new ceres::SphereManifold<3>);
+    problem.SetManifold(axis_block, new ceres::SphereManifold<3>);
   } else {
     problem.SetManifold(
-        p.data(), new ceres::ProductManifold<ceres::SphereManifold<3>, ceres::SphereManifold<3>>);
+        axis_block, new ceres::ProductManifold<ceres::SphereManifold<3>, ceres::SphereManifold<3>>);
   }
   ceres::Solver::Options options = SolverOptions(o);
   auto* ordering = new ceres::ParameterBlockOrdering;
-  for (size_t j = 0; j < rows.size(); ++j) {
-    if (!fit.q[j].empty()) ordering->AddElementToGroup(fit.q[j].data(), 0);
-  }
-  ordering->AddElementToGroup(p.data(), 1);
-  if (info.coupled) ordering->AddElementToGroup(&coupling, 1);
+  for (double* block : angles)
+    if (block) ordering->AddElementToGroup(block, 0);
+  ordering->AddElementToGroup(axis_block, 1);
+  if (info.coupled) ordering->AddElementToGroup(coupling, 1);
   options.linear_solver_ordering.reset(ordering);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
 
+  for (size_t j = 0; j < rows.size(); ++j)
+    if (angles[j]) std::copy_n(angles[j], fit.q[j].size(), fit.q[j].begin());
   double a[3][3];
   if (frame) {
-    AxesOf<true>(p.data(), info.axes, a);
+    AxesOf<true>(axis_block, info.axes, a);
   } else {
-    AxesOf<false>(p.data(), info.axes, a);
+    AxesOf<false>(axis_block, info.axes, a);
   }
   for (int k = 0; k < info.axes; ++k) fit.axes.emplace_back(a[k][0], a[k][1], a[k][2]);
-  fit.coupling = coupling;
+  fit.coupling = *coupling;
   fit.cost = 2.0 * summary.final_cost;
   fit.converged = summary.termination_type == ceres::CONVERGENCE;
   fit.iterations = static_cast<int>(summary.iterations.size());

@@ -4,6 +4,7 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 
 #include "core/geometry/rotation.h"
@@ -37,14 +38,18 @@ ceres::Solver::Options SolverOptions(const RotationFitOptions& o) {
   return s;
 }
 
-void BoundAngles(ceres::Problem& problem, std::vector<std::vector<double>>& q) {
-  for (std::vector<double>& angles : q) {
-    if (angles.empty() || !problem.HasParameterBlock(angles.data())) continue;
-    for (int k = 0; k < static_cast<int>(angles.size()); ++k) {
-      angles[k] = std::clamp(angles[k], -M_PI, M_PI);
-      problem.SetParameterLowerBound(angles.data(), k, -M_PI);
-      problem.SetParameterUpperBound(angles.data(), k, M_PI);
-    }
+double* ParameterBuffer::Add(std::span<const double> start) {
+  if (values_.size() + start.size() > values_.capacity()) std::abort();
+  double* at = values_.data() + values_.size();
+  values_.insert(values_.end(), start.begin(), start.end());
+  return at;
+}
+
+void BoundAngles(ceres::Problem& problem, double* angles, int count) {
+  for (int k = 0; k < count; ++k) {
+    angles[k] = std::clamp(angles[k], -M_PI, M_PI);
+    problem.SetParameterLowerBound(angles, k, -M_PI);
+    problem.SetParameterUpperBound(angles, k, M_PI);
   }
 }
 

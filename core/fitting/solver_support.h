@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <span>
 #include <vector>
 
 #include "core/fitting/rotation_fit.h"
@@ -17,10 +18,29 @@ namespace handkin::fitting_internal {
 // thread (the fits run in parallel across joints and types), the given tolerances.
 ceres::Solver::Options SolverOptions(const RotationFitOptions& o);
 
+// Every parameter block of one problem in one buffer, in the order they are added. Ceres
+// orders the blocks of an elimination group by their addresses (ParameterBlockOrdering keeps a
+// std::set<double*>), so blocks allocated one by one are eliminated in an order the heap
+// decides, and a fit's last digits then change from run to run and with the number of
+// threads. Blocks in one buffer keep the order they were added in, and the fit is the same
+// to the bit wherever it runs.
+class ParameterBuffer {
+ public:
+  // Room for `capacity` values in all; the addresses Add() returns stay valid.
+  explicit ParameterBuffer(size_t capacity) { values_.reserve(capacity); }
+  // A block with these starting values. Adding beyond the capacity is a programming error
+  // and aborts.
+  double* Add(std::span<const double> start);
+
+ private:
+  std::vector<double> values_;
+};
+
 // A joint angle lies within half a turn of the reference posture. The joint refinement needs
 // the bound: without it, leave-one-out refits of 3ona joints wander off to frames whose
-// angles exceed a half turn (and cross-validate 50 % worse). Clamps the starting values.
-void BoundAngles(ceres::Problem& problem, std::vector<std::vector<double>>& q);
+// angles exceed a half turn (and cross-validate 50 % worse). Clamps the starting values of
+// the block of `count` angles at `angles`, which must be in `problem`.
+void BoundAngles(ceres::Problem& problem, double* angles, int count);
 
 // The unit quaternion whose rotation has the given orthonormal axes as its first two columns.
 std::array<double, 4> FrameQuaternion(const std::vector<Eigen::Vector3d>& axes);

@@ -28,7 +28,8 @@ struct FitArgs {
   std::string selection = "limits";
   double rot_limit = 0, trans_limit = 0;
   std::vector<std::string> pins;
-  bool no_loocv = false, no_chains = false, unweighted = false, keep_outliers = false;
+  bool no_loocv = false, loocv_every_type = false, no_chains = false, unweighted = false,
+       keep_outliers = false;
   std::string truth;  // a phantom's truth.json to compare the model with
   std::string out;    // where to write the model JSON
   double noise_deg = 0, noise_mm = 0;
@@ -62,6 +63,7 @@ StatusOr<HandFitOptions> OptionsOf(const FitArgs& a) {
     o.pinned[Index(*joint)] = *type;
   }
   o.joint.loocv = !a.no_loocv;
+  o.cross_validate_every_type = a.loocv_every_type;
   o.joint.outliers.enabled = !a.keep_outliers;
   const auto rule = SelectionFromName(a.selection);
   if (!rule) {
@@ -212,6 +214,9 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_option("--pin", a->pins, "fix a joint's type, e.g. --pin MCP3=2oia (repeatable)")
       ->allow_extra_args(false);
   cmd->add_flag("--no-loocv", a->no_loocv, "skip the leave-one-out cross-validation");
+  cmd->add_flag("--loocv-every-type", a->loocv_every_type,
+                "cross-validate every type (by default only the types up to the first that "
+                "meets the limits, and the selected one)");
   cmd->add_option("--selection", a->selection,
                   "how each joint's type is chosen: limits (the paper's, default), loocv (the "
                   "limits on the cross-validated discrepancies) or bic (no limits; needs the "

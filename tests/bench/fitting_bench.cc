@@ -3,11 +3,17 @@
 // fitted axes' accuracy against the truth beside the closed-form SARA / SCoRE estimates.
 //
 //   fitting_bench [--postures 50] [--seeds 3] [--noise-deg 1.5] [--noise-mm 0.15] [--threads N]
+//                 [--per-type]
+//
+// Times are wall-clock ("real") and the process's CPU time ("user", both cores together);
+// --per-type adds one thread's time per joint type, summed over the 18 joints, with and
+// without the cross-validation: where the whole-hand time goes.
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 
 #include "core/fitting/chain_fit.h"
 #include "core/fitting/closed_form.h"
@@ -25,6 +31,44 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// Wall-clock and CPU seconds of one piece of work.
+struct Timed {
+  double real = 0, user = 0;
+};
+
+template <typename F>
+Timed Time(F&& work) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu = std::clock();
+  work();
+  return {Seconds(start), static_cast<double>(std::clock() - cpu) / CLOCKS_PER_SEC};
+}
+
+std::string RealUser(const std::vector<Timed>& t) {
+  double real = 0, user = 0;
+  for (const Timed& x : t) real += x.real, user += x.user;
+  const double n = t.empty() ? 1.0 : static_cast<double>(t.size());
+  return fmt::format("{:.2f} s / {:.2f} s", real / n, user / n);
+}
+
+// One thread's time per joint type over every joint, with and without the cross-validation.
+void PrintPerType(const PoseSet& poses) {
+  fmt::print("\nper joint type, 18 joints, one thread: fit / with LOOCV (real seconds)\n");
+  for (int t = 0; t < kJointTypeCount; ++t) {
+    const auto type = static_cast<JointType>(t);
+    JointFitOptions o;
+    double fit = 0, loocv = 0;
+    for (const JointInfo& j : AllJoints()) {
+      const JointObservations obs = ObserveJoint(poses, j.joint);
+      o.loocv = false;
+      fit += Time([&] { (void)FitJointType(obs, type, o); }).real;
+      o.loocv = true;
+      loocv += Time([&] { (void)FitJointType(obs, type, o); }).real;
+    }
+    fmt::print("  {:<5} {:6.2f} s {:6.2f} s\n", NameOf(type), fit, loocv);
+  }
+}
+
 struct Errors {
   std::vector<double> fit_deg, sara_deg, fit_mm, sara_mm;
 };
@@ -38,7 +82,7 @@ std::string MeanMax(const std::vector<double>& v, const char* unit) {
   return fmt::format("{:.2f}/{:.2f} {}", Mean(v), *std::max_element(v.begin(), v.end()), unit);
 }
 
-int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads) {
+int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads, bool per_type) {
   ThreadPool pool(threads);
   Progress& progress = NoProgress();
   PhantomOptions options;
@@ -50,7 +94,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
       "threads\n",
       postures, noise_deg, noise_mm, seeds, pool.concurrency());
 
-  std::vector<double> full_s, no_loocv_s, no_outlier_s, bootstrap_s, chain_s, loocv_ratio;
+  std::vector<Timed> full_s, no_loocv_s, no_outlier_s, loocv_only_s;
+  std::vector<double> bootstrap_s, chain_s, loocv_ratio;
   std::vector<double> left_out;  // (joint, posture) pairs the outlier test left out, per seed
   int axes_judged = 0, axes_in_cone = 0, axes_in_radius = 0;
   Errors hinge, hinge_large, mcp_flexion;
@@ -61,21 +106,17 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
         NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(seed));
     HandFitOptions o;
     o.limits = {3.0, 1.5};
+    HandFit fit;
+    full_s.push_back(Time([&] { fit = FitHand(poses, o, pool, progress).value(); }));
     auto start = std::chrono::steady_clock::now();
-    HandFit fit = FitHand(poses, o, pool, progress).value();
-    full_s.push_back(Seconds(start));
-    start = std::chrono::steady_clock::now();
     const auto chains = FitFingerChains(fit, poses, {}, pool);
     chain_s.push_back(Seconds(start));
-    o.joint.loocv = false;
     o.bootstrap.resamples = 0;
-    start = std::chrono::steady_clock::now();
-    (void)FitHand(poses, o, pool, progress).value();
-    no_loocv_s.push_back(Seconds(start));
+    loocv_only_s.push_back(Time([&] { (void)FitHand(poses, o, pool, progress).value(); }));
+    o.joint.loocv = false;
+    no_loocv_s.push_back(Time([&] { (void)FitHand(poses, o, pool, progress).value(); }));
     o.joint.outliers.enabled = false;
-    start = std::chrono::steady_clock::now();
-    (void)FitHand(poses, o, pool, progress).value();
-    no_outlier_s.push_back(Seconds(start));
+    no_outlier_s.push_back(Time([&] { (void)FitHand(poses, o, pool, progress).value(); }));
     o.joint.outliers.enabled = true;
     int pairs = 0;
     for (const JointModel& m : fit.joints)
@@ -84,7 +125,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
     o.bootstrap.resamples = 200;
     start = std::chrono::steady_clock::now();
     (void)FitHand(poses, o, pool, progress).value();
-    bootstrap_s.push_back(Seconds(start) - no_loocv_s.back());
+    bootstrap_s.push_back(Seconds(start) - no_loocv_s.back().real);
+    if (per_type && seed == 1) PrintPerType(poses);
 
     int matches = 0;
     for (const JointTruth& t : truth.joints) {
@@ -134,10 +176,10 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
     }
   }
 
-  Row("whole hand, 18 joints x 8 types, LOOCV, bootstrap", fmt::format("{:.2f} s", Mean(full_s)),
-      "<= 10 s");
-  Row("whole hand without LOOCV or bootstrap", fmt::format("{:.2f} s", Mean(no_loocv_s)));
-  Row("the same, outlier test off", fmt::format("{:.2f} s", Mean(no_outlier_s)));
+  Row("whole hand, 18 joints x 8 types, LOOCV, bootstrap", RealUser(full_s), "real / user");
+  Row("whole hand, 18 joints x 8 types, LOOCV", RealUser(loocv_only_s), "<= 4 s real");
+  Row("whole hand without LOOCV or bootstrap", RealUser(no_loocv_s));
+  Row("the same, outlier test off", RealUser(no_outlier_s));
   Row("(joint, posture) pairs left out, noise only", fmt::format("{:.1f}", Mean(left_out)));
   Row("axis bootstrap, 200 resamples of the selected types",
       fmt::format("{:.2f} s", Mean(bootstrap_s)), "<= 20 s");
@@ -192,12 +234,14 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads)
 int main(int argc, char** argv) {
   CLI::App app{"fitting benchmark"};
   int postures = 50, seeds = 3, threads = 0;
+  bool per_type = false;
   double noise_deg = 1.5, noise_mm = 0.15;
   app.add_option("--postures", postures);
   app.add_option("--seeds", seeds);
   app.add_option("--noise-deg", noise_deg);
   app.add_option("--noise-mm", noise_mm);
   app.add_option("--threads", threads);
+  app.add_flag("--per-type", per_type, "one thread's time per joint type");
   CLI11_PARSE(app, argc, argv);
-  return handkin::Run(postures, seeds, noise_deg, noise_mm, threads);
+  return handkin::Run(postures, seeds, noise_deg, noise_mm, threads, per_type);
 }

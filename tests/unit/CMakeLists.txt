@@ -46,7 +46,8 @@ handkin_test(core_fitting_test unit
   fitting/axis_uncertainty_test.cc)
 
 handkin_test_suite(core_fitting_phantom_test unit
-  fitting/phantom_fit_test.cc)
+  fitting/phantom_fit_test.cc
+  fitting/cmc1_fit_test.cc)
 
 handkin_test_suite(core_fitting_outlier_test unit
   fitting/outlier_fit_test.cc)

@@ -295,6 +295,36 @@ TEST(TypeSelection, LoocvAppliesTheLimitsToTheCrossValidatedDiscrepancies) {
             ChooseType(plain, Selection::kLimits, {3, 2}).type);
 }
 
+// Eq. 11 does not see where axes lie: the types that differ only in that share one solution.
+TEST(JointFit, TypesThatModelRotationsAlikeShareOneRotationFit) {
+  std::vector<std::vector<std::string_view>> names;
+  for (const auto& group : RotationModelGroups()) {
+    names.emplace_back();
+    for (JointType t : group) names.back().push_back(NameOf(t));
+  }
+  const std::vector<std::vector<std::string_view>> expected = {
+      {"1a"}, {"2cia"}, {"2oia", "2ona"}, {"2ia", "2na"}, {"3oia"}, {"3ona"}};
+  EXPECT_EQ(names, expected);
+  // Fitted together or alone, to the bit.
+  const Synthetic s = Generate(JointType::k2na, DegToRad(1.0), 0.1, 51);
+  JointFitOptions o;
+  o.loocv = false;
+  for (const auto& group : RotationModelGroups()) {
+    const std::vector<JointTypeFitResult> together = FitJointTypes(s.obs, group, o);
+    ASSERT_EQ(together.size(), group.size());
+    for (size_t k = 0; k < group.size(); ++k) {
+      const JointTypeFitResult alone = FitJointType(s.obs, group[k], o);
+      EXPECT_EQ(together[k].type, group[k]);
+      EXPECT_EQ(together[k].cost, alone.cost) << NameOf(group[k]);
+      EXPECT_EQ(together[k].angles, alone.angles) << NameOf(group[k]);
+      for (size_t a = 0; a < alone.axes.axes.size(); ++a) {
+        EXPECT_EQ(together[k].axes.axes[a].direction, alone.axes.axes[a].direction);
+        EXPECT_EQ(together[k].axes.axes[a].point, alone.axes.axes[a].point);
+      }
+    }
+  }
+}
+
 TEST(JointFit, LeavesNothingToFitWithoutObservations) {
   JointObservations empty;
   const JointTypeFitResult fit = FitJointType(empty, JointType::k2oia, JointFitOptions{});

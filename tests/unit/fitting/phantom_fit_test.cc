@@ -57,6 +57,7 @@ const Fixture& F() {
     fx->exact = TruthPoses(fx->truth);
     HandFitOptions o;
     o.limits = kNearNoise;
+    o.cross_validate_every_type = true;
     fx->noisy_fit = FitHand(fx->noisy, o, pool, progress).value();
     o.joint.loocv = false;
     fx->exact_fit = FitHand(fx->exact, o, pool, progress).value();
@@ -240,6 +241,33 @@ TEST(PhantomFit, LeaveOneOutIsNeverBelowTheFullDataErrorOnAverage) {
   }
 }
 
+// By default only the types the rule may choose are cross-validated: each type up to the
+// first that meets the limits, and the selected one; their figures are those of a fit that
+// cross-validates every type.
+TEST(PhantomFit, CrossValidatesTheTypesUpToTheFirstThatMeetsTheLimits) {
+  ThreadPool pool;
+  HandFitOptions o;
+  o.limits = kNearNoise;
+  const HandFit fit = FitHand(F().noisy, o, pool, NoProgress()).value();
+  int skipped = 0;
+  for (const JointModel& m : fit.joints) {
+    const JointModel& every = F().noisy_fit.joints[Index(m.joint)];
+    ASSERT_EQ(m.type, every.type) << NameOf(m.joint);
+    bool met = false;
+    for (const JointTypeFitResult& c : m.candidates) {
+      const JointTypeFitResult& e = every.candidates[static_cast<size_t>(c.type)];
+      const bool expected = !met || c.type == m.type;
+      met = met || MeetsLimits(c.discrepancy, o.limits);
+      ASSERT_EQ(c.loocv.has_value(), expected) << NameOf(m.joint) << " " << NameOf(c.type);
+      skipped += !expected;
+      if (!c.loocv) continue;
+      EXPECT_EQ(c.loocv->rot_mean_deg, e.loocv->rot_mean_deg);
+      EXPECT_EQ(c.loocv->trans_max_mm, e.loocv->trans_max_mm);
+    }
+  }
+  EXPECT_GT(skipped, 18 * 4) << "most of the work is the types after the chosen one";
+}
+
 TEST(PhantomFit, ExactPosesAreExplainedExactly) {
   for (const JointTruth& t : F().truth.joints) {
     const JointModel& m = F().exact_fit.joints[Index(t.joint)];
@@ -385,29 +413,49 @@ TEST(AxisUncertainty, NinetyFivePercentRegionsHoldTheTrueAxes) {
   EXPECT_GT(mean_cone[1], 1.5 * mean_cone[0]) << "more noise, wider cones";
 }
 
-// The bootstrap is the same whatever the number of threads: every resample draws from its own
-// seed. (To the last bits only nearly: Ceres orders its Schur elimination by the parameter
-// blocks' addresses, so two runs of one fit may differ in the 15th digit.)
-TEST(AxisUncertainty, IsTheSameForAnyNumberOfThreads) {
+// A fit is the same to the bit whatever the number of threads: every bootstrap resample draws
+// from its own seed, and every Ceres problem keeps its parameter blocks in one buffer, so
+// their elimination order does not depend on where the heap put them (solver_support.h).
+TEST(FitHand, IsTheSameToTheBitForAnyNumberOfThreads) {
   HandFitOptions o;
   o.limits = kNearNoise;
-  o.joint.loocv = false;
   o.bootstrap.resamples = 40;
   ThreadPool one(1), two(2);
   const HandFit a = FitHand(F().noisy, o, one, NoProgress()).value();
   const HandFit b = FitHand(F().noisy, o, two, NoProgress()).value();
-  int axes = 0;
+  const HandFit c = FitHand(F().noisy, o, two, NoProgress()).value();
+  int axes = 0, cross_validated = 0;
   for (size_t j = 0; j < a.joints.size(); ++j) {
     if (!a.joints[j].fitted) continue;
-    const auto& ua = a.joints[j].selected().uncertainty;
-    const auto& ub = b.joints[j].selected().uncertainty;
-    ASSERT_EQ(ua.size(), ub.size());
-    for (size_t k = 0; k < ua.size(); ++k, ++axes) {
-      EXPECT_NEAR(ua[k].direction_deg_95, ub[k].direction_deg_95, 1e-6 * ua[k].direction_deg_95);
-      EXPECT_NEAR(ua[k].position_mm_95, ub[k].position_mm_95, 1e-6 * ua[k].position_mm_95);
+    for (const HandFit* other : {&b, &c}) {
+      ASSERT_EQ(a.joints[j].type, other->joints[j].type);
+      for (size_t t = 0; t < a.joints[j].candidates.size(); ++t) {
+        const JointTypeFitResult& x = a.joints[j].candidates[t];
+        const JointTypeFitResult& y = other->joints[j].candidates[t];
+        EXPECT_EQ(x.cost, y.cost) << NameOf(x.joint) << " " << NameOf(x.type);
+        EXPECT_EQ(x.chi_square, y.chi_square);
+        EXPECT_EQ(x.angles, y.angles);
+        ASSERT_EQ(x.loocv.has_value(), y.loocv.has_value());
+        if (x.loocv) {
+          EXPECT_EQ(x.loocv->rot_mean_deg, y.loocv->rot_mean_deg);
+          cross_validated += other == &b;
+        }
+        for (size_t k = 0; k < x.axes.axes.size(); ++k) {
+          EXPECT_EQ(x.axes.axes[k].direction, y.axes.axes[k].direction);
+          EXPECT_EQ(x.axes.axes[k].point, y.axes.axes[k].point);
+        }
+      }
+      const auto& ua = a.joints[j].selected().uncertainty;
+      const auto& ub = other->joints[j].selected().uncertainty;
+      ASSERT_EQ(ua.size(), ub.size());
+      for (size_t k = 0; k < ua.size(); ++k, axes += other == &b) {
+        EXPECT_EQ(ua[k].direction_deg_95, ub[k].direction_deg_95);
+        EXPECT_EQ(ua[k].position_mm_95, ub[k].position_mm_95);
+      }
     }
   }
   EXPECT_GT(axes, 18);
+  EXPECT_GE(cross_validated, 18);
 }
 
 }  // namespace
