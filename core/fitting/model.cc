@@ -37,13 +37,15 @@ ModelJoint JointOf(const JointModel& m, const ModelLimits& limits) {
   out.uncertainty = s.uncertainty;
   out.left_out = s.left_out;
   out.indistinguishable_from = m.indistinguishable_from;
+  const double noise_scale = NoiseScale(m.candidates);
   for (const JointTypeFitResult& c : m.candidates) {
-    out.candidates.push_back(
-        {c.type,
-         c.discrepancy.rot_mean_deg <= limits.rot_deg &&
-             c.discrepancy.trans_mean_mm <= limits.trans_mm,
-         c.discrepancy, c.loocv, c.converged, static_cast<int>(c.left_out.size()),
-         std::isfinite(Bic(c)) ? std::optional<double>(Bic(c)) : std::nullopt});
+    const double bic = Bic(c, noise_scale);
+    out.candidates.push_back({c.type,
+                              c.discrepancy.rot_mean_deg <= limits.rot_deg &&
+                                  c.discrepancy.trans_mean_mm <= limits.trans_mm,
+                              c.discrepancy, c.loocv, c.converged,
+                              static_cast<int>(c.left_out.size()),
+                              std::isfinite(bic) ? std::optional<double>(bic) : std::nullopt});
   }
   return out;
 }

@@ -41,13 +41,36 @@ bool Simpler(JointType a, JointType b) {
   return key(a) < key(b);
 }
 
-double Bic(const JointTypeFitResult& fit) {
+namespace {
+
+// n and k of Bic(), or nothing for a fit without postures.
+struct Counts {
+  double n, k;
+};
+
+std::optional<Counts> CountsOf(const JointTypeFitResult& fit) {
   const double kept = static_cast<double>(InlierRows(fit).size());
   if (kept == 0 || fit.inlier.size() != fit.postures.size() || !std::isfinite(fit.chi_square))
-    return INFINITY;  // not fitted
-  const double n = 6.0 * kept;
-  const double k = StructuralParameters(fit.type) + InfoOf(fit.type).dof * kept;
-  return fit.chi_square + k * std::log(n);
+    return std::nullopt;  // not fitted
+  return Counts{6.0 * kept, StructuralParameters(fit.type) + InfoOf(fit.type).dof * kept};
+}
+
+}  // namespace
+
+double NoiseScale(const std::vector<JointTypeFitResult>& candidates) {
+  double least = INFINITY;
+  for (const JointTypeFitResult& c : candidates) {
+    const std::optional<Counts> counts = CountsOf(c);
+    if (counts && counts->n > counts->k)
+      least = std::min(least, c.chi_square / (counts->n - counts->k));
+  }
+  return std::isfinite(least) ? std::max(least, 1.0) : 1.0;
+}
+
+double Bic(const JointTypeFitResult& fit, double noise_scale) {
+  const std::optional<Counts> counts = CountsOf(fit);
+  if (!counts) return INFINITY;
+  return fit.chi_square / noise_scale + counts->k * std::log(counts->n);
 }
 
 namespace {
@@ -91,9 +114,10 @@ TypeChoice ByLimits(const std::vector<JointTypeFitResult>& candidates, const Mod
 TypeChoice ChooseType(const std::vector<JointTypeFitResult>& candidates, Selection rule,
                       const ModelLimits& limits) {
   if (rule == Selection::kBic) {
-    const auto best =
-        std::min_element(candidates.begin(), candidates.end(),
-                         [](const auto& a, const auto& b) { return Bic(a) < Bic(b); });
+    const double scale = NoiseScale(candidates);
+    const auto best = std::min_element(
+        candidates.begin(), candidates.end(),
+        [scale](const auto& a, const auto& b) { return Bic(a, scale) < Bic(b, scale); });
     return {best->type, MeetsLimits(best->discrepancy, limits)};
   }
   const bool cross_validated = std::all_of(candidates.begin(), candidates.end(),
@@ -109,10 +133,11 @@ std::vector<JointType> IndistinguishableSimplerTypes(
   // far below is preferred by the data, not merely not ruled out: not listed.
   constexpr double kStrongEvidence = 6;
   std::vector<JointType> out;
-  const double selected_bic = Bic(candidates[static_cast<size_t>(selected)]);
+  const double scale = NoiseScale(candidates);
+  const double selected_bic = Bic(candidates[static_cast<size_t>(selected)], scale);
   for (size_t t : BySimplicity(candidates)) {
     if (!Simpler(candidates[t].type, selected)) break;
-    if (std::abs(Bic(candidates[t]) - selected_bic) < kStrongEvidence)
+    if (std::abs(Bic(candidates[t], scale) - selected_bic) < kStrongEvidence)
       out.push_back(candidates[t].type);
   }
   return out;

@@ -9,9 +9,10 @@
 //           What a posture the fit has not seen would show; it guards the axes' structure,
 //           not the number of coordinates (a left-out posture's angles are fitted to it, so a
 //           three-axis joint follows any rotation). Needs the cross-validation.
-//   bic     The least Bayesian information criterion chi^2 + k ln n, with the residuals in
-//           their own confidences (JointTypeFitResult::chi_square: the sigmas taken as the
-//           noise they are, so it needs the weights and sigmas that mean it), n = 6 x
+//   bic     The least Bayesian information criterion chi^2 / s + k ln n, with the residuals
+//           in their own confidences (JointTypeFitResult::chi_square; so it needs the
+//           weights and sigmas that mean it) and s the factor by which the joint's residuals
+//           show the sigmas to understate the noise (NoiseScale, at least 1), n = 6 x
 //           kept postures (three rotational and three translational residuals each) and k the
 //           type's structural parameters (axis directions and points, the coupling) plus one
 //           per coordinate and posture: a coordinate must explain more than noise in every
@@ -51,8 +52,18 @@ int StructuralParameters(JointType type);
 // Whether `a` is simpler than `b`: fewer coordinates, then fewer structural parameters.
 bool Simpler(JointType a, JointType b);
 
-// The fit's information criterion (above); +inf for a fit without postures.
-double Bic(const JointTypeFitResult& fit);
+// How far a joint's residuals exceed what its poses' sigmas say, as a variance ratio: the
+// least reduced chi^2, chi^2 / (n - k), over its types that leave degrees of freedom (n, k
+// as for Bic), and at least 1. Registration's sigmas are repeatability, not accuracy - on the
+// demo's distal phalanges they understate the error several times - and a chi^2 in sigmas
+// that are too small makes every coordinate that follows the error look worth its price; the
+// type that explains the joint best shows by how much. Sigmas that overstate the error are
+// left as they are (the richest types would otherwise set the scale by following noise).
+double NoiseScale(const std::vector<JointTypeFitResult>& candidates);
+
+// The fit's information criterion (above), its chi^2 divided by `noise_scale` (NoiseScale of
+// the joint's candidates; 1: the sigmas as they are); +inf for a fit without postures.
+double Bic(const JointTypeFitResult& fit, double noise_scale = 1);
 
 struct TypeChoice {
   JointType type = JointType::k1a;

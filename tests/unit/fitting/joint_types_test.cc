@@ -274,6 +274,33 @@ TEST(TypeSelection, BicChoosesTheGeneratingType) {
   }
 }
 
+// Registration's sigmas are its repeatability and may understate its error several times:
+// BIC then scales the residuals by what the best type shows (NoiseScale) and still finds the
+// type that generated the motions, where taking the sigmas as they are would not.
+TEST(TypeSelection, BicFindsTheGeneratingTypeWhenTheSigmasUnderstateTheError) {
+  int fooled = 0;
+  for (const JointType truth : {JointType::k1a, JointType::k2oia, JointType::k2na}) {
+    Synthetic s = Generate(truth, DegToRad(1.0), 0.1, 500 + static_cast<int>(truth));
+    for (JointObservation& row : s.obs.rows) {
+      row.w_r *= 9;  // sigmas a third of the error
+      row.w_t *= 9;
+    }
+    const std::vector<JointTypeFitResult> all = FitEveryType(s.obs, JointFitOptions{});
+    const double scale = NoiseScale(all);
+    // Not 9: these motions have no parent whose rotational error the displacements inherit,
+    // which Score() allows for, so with true sigmas the reduced chi^2 is below 1.
+    EXPECT_GT(scale, 2) << NameOf(truth);
+    EXPECT_EQ(ChooseType(all, Selection::kBic, {3, 2}).type, truth) << NameOf(truth);
+    const auto as_given = std::min_element(
+        all.begin(), all.end(), [](const auto& a, const auto& b) { return Bic(a) < Bic(b); });
+    std::printf("%s: noise scale %.2f; with the sigmas as given BIC picks %s\n",
+                std::string(NameOf(truth)).c_str(), scale,
+                std::string(NameOf(as_given->type)).c_str());
+    fooled += as_given->type != truth;
+  }
+  EXPECT_GE(fooled, 1) << "the case is one that needs the scale";
+}
+
 // The loocv rule is the limits rule on the cross-validated discrepancies.
 TEST(TypeSelection, LoocvAppliesTheLimitsToTheCrossValidatedDiscrepancies) {
   const Synthetic s = Generate(JointType::k2oia, DegToRad(1.0), 0.1, 41);
