@@ -51,6 +51,44 @@ std::string RealUser(const std::vector<Timed>& t) {
   return fmt::format("{:.2f} s / {:.2f} s", real / n, user / n);
 }
 
+// One joint's axes against the truth, a line each: its own range of motion, the fit's and
+// SARA's errors, the 95 % region and whether the truth lies inside it.
+std::string PerAxisRows(const PhantomTruth& truth, const JointTruth& t, const JointModel& m,
+                        const JointTypeFitResult& r, const JointObservations& obs) {
+  std::string out;
+  const Eigen::Vector3d at = JointReferencePoint(obs);
+  const JointAxis sara = SaraAxis(obs);
+  for (size_t k = 0; k < t.axes.axes.size(); ++k) {
+    double lo = 0, hi = 0;
+    for (const TruthPosture& p : truth.postures) {
+      const std::vector<double>& q = p.coordinates[Index(t.joint)];
+      const double v = RadToDeg(k < q.size() ? q[k] : (q.empty() ? 0.0 : q[0] * t.axes.coupling));
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    const JointAxis& truth_axis = t.axes.axes[k];
+    std::string fit = "-", region = "-", inside = "-";
+    if (m.type == t.axes.type && k < r.axes.axes.size()) {
+      const double deg = RadToDeg(AxisAngle(r.axes.axes[k].direction, truth_axis.direction));
+      const double mm = AxisOffsetNear(r.axes.axes[k], truth_axis, at);
+      fit = fmt::format("{:.2f} / {:.2f}", deg, mm);
+      if (k < r.uncertainty.size()) {
+        const AxisUncertainty& u = r.uncertainty[k];
+        region = fmt::format("{:.2f} / {:.2f}", u.direction_deg_95, u.position_mm_95);
+        inside = deg <= u.direction_deg_95 && mm <= u.position_mm_95 ? "yes" : "no";
+      }
+    }
+    const std::string closed_form =
+        k == 0 ? fmt::format("{:.2f} / {:.2f}",
+                             RadToDeg(AxisAngle(sara.direction, truth_axis.direction)),
+                             AxisOffsetNear(sara, truth_axis, at))
+               : "-";
+    out += fmt::format("{:<6} {:>4} {:>8.0f} {:>16} {:>16} {:>16}  {}\n", NameOf(t.joint), k,
+                       hi - lo, fit, closed_form, region, inside);
+  }
+  return out;
+}
+
 // One thread's time per joint type over every joint, with and without the cross-validation.
 void PrintPerType(const PoseSet& poses) {
   fmt::print("\nper joint type, 18 joints, one thread: fit / with LOOCV (real seconds)\n");
@@ -94,6 +132,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
       "threads\n",
       postures, noise_deg, noise_mm, seeds, pool.concurrency());
 
+  std::string per_axis;  // seed 1's table
   std::vector<Timed> full_s, no_loocv_s, no_outlier_s, loocv_only_s;
   std::vector<double> bootstrap_s, chain_s, loocv_ratio;
   std::vector<double> left_out;  // (joint, posture) pairs the outlier test left out, per seed
@@ -144,6 +183,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
         axes_in_radius +=
             AxisOffsetNear(r.axes.axes[k], t.axes.axes[k], at) <= r.uncertainty[k].position_mm_95;
       }
+      if (seed == 1) per_axis += PerAxisRows(truth, t, m, r, obs);
       const JointAxis sara = SaraAxis(obs);
       const JointAxis& a = r.axes.axes[0];
       const JointAxis& truth_axis = t.axes.axes[0];
@@ -204,6 +244,13 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
   Row("MCP flexion axis offset, fit", MeanMax(mcp_flexion.fit_mm, "mm"), "<= 0.2");
   Row("MCP centre, fit (eq. 13)", MeanMax(centre_fit, "mm"));
   Row("MCP centre, SCoRE", MeanMax(centre_score, "mm"));
+
+  fmt::print(
+      "\nper axis (seed 1; the selected type's axes where it is the true type): own range of "
+      "motion, error of the fit and of SARA (first axes), 95 % cone / radius, truth inside\n"
+      "{:<6} {:>4} {:>8} {:>16} {:>16} {:>16}  {}\n{}",
+      "joint", "axis", "ROM deg", "fit deg / mm", "SARA deg / mm", "cone / radius", "inside",
+      per_axis);
 
   // The joint refinement on rotations and translations (off by default), seed 1.
   const PoseSet poses = NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, 1);
