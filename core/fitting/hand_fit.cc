@@ -264,8 +264,9 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
           m.candidates[static_cast<int>(r.type)] = std::move(r);
       }
       const int64_t n = done.fetch_add(1) + 1;
-      progress.Update(n, total,
-                      fmt::format("{} {}", NameOf(static_cast<Joint>(j)), NameOf(group.front())));
+      std::string types;
+      for (JointType t : group) types += fmt::format("{}{}", types.empty() ? "" : "+", NameOf(t));
+      progress.Update(n, total, fmt::format("{} {}", NameOf(static_cast<Joint>(j)), types));
     });
     if (progress.IsCancelled()) return CancelledError("fitting cancelled");
     if (!options.joint.outliers.enabled || round == 2) break;

@@ -114,6 +114,10 @@ struct Blocks {
   double* coupling = nullptr;
   int axes_size = 0, points_size = 0;
 
+  // The pointers point into `buffer`: not to be copied or moved.
+  Blocks(const Blocks&) = delete;
+  Blocks& operator=(const Blocks&) = delete;
+
   // Room for `angle_values` angles besides.
   Blocks(JointType t, const std::vector<Eigen::Vector3d>& directions,
          const std::vector<Eigen::Vector3d>& pts, double c, size_t angle_values)

@@ -28,6 +28,9 @@ class ParameterBuffer {
  public:
   // Room for `capacity` values in all; the addresses Add() returns stay valid.
   explicit ParameterBuffer(size_t capacity) { values_.reserve(capacity); }
+  // Ceres holds the addresses: the buffer stays where it is.
+  ParameterBuffer(const ParameterBuffer&) = delete;
+  ParameterBuffer& operator=(const ParameterBuffer&) = delete;
   // A block with these starting values. Adding beyond the capacity is a programming error
   // and aborts.
   double* Add(std::span<const double> start);

@@ -172,7 +172,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
       const JointModel& m = fit.joints[Index(t.joint)];
       matches += m.type == t.axes.type;
       const JointTypeFitResult& r = m.candidates[static_cast<int>(t.axes.type)];
-      loocv_ratio.push_back(r.loocv->rot_mean_deg / r.discrepancy.rot_mean_deg);
+      // Cross-validated only where the rule may choose it (a simpler type can meet the limits).
+      if (r.loocv) loocv_ratio.push_back(r.loocv->rot_mean_deg / r.discrepancy.rot_mean_deg);
       const JointObservations obs = ObserveJoint(poses, t.joint);
       const Eigen::Vector3d at = JointReferencePoint(obs);
       // The 95 % regions of the selected type, where it is the true one: do they hold the truth?
