@@ -248,8 +248,8 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
   for (int j = 0; j < kJointCount; ++j)
     if (fit.joints[j].fitted) joints.push_back(j);
   // The cross-validation comes after the outlier test's last round, for the types that need it.
-  JointFitOptions per_type = options.joint;
-  per_type.loocv = false;
+  JointFitOptions without_loocv = options.joint;
+  without_loocv.loocv = false;
   for (int round = 0; round < 3 && !joints.empty(); ++round) {
     const int64_t total = static_cast<int64_t>(joints.size()) * group_count;
     std::atomic<int64_t> done{0};
@@ -260,7 +260,8 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
       const std::vector<JointType>& group = groups[static_cast<size_t>(i % group_count)];
       JointModel& m = fit.joints[j];
       if (!progress.IsCancelled()) {
-        for (JointTypeFitResult& r : FitJointTypes(observations[j], group, per_type, leave_out[j]))
+        for (JointTypeFitResult& r :
+             FitJointTypes(observations[j], group, without_loocv, leave_out[j]))
           m.candidates[static_cast<int>(r.type)] = std::move(r);
       }
       const int64_t n = done.fetch_add(1) + 1;

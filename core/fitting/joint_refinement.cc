@@ -112,7 +112,7 @@ struct Blocks {
   double* axes = nullptr;
   double* points = nullptr;
   double* coupling = nullptr;
-  int axes_size = 0, points_size = 0;
+  const int axes_size, points_size;
 
   // The pointers point into `buffer`: not to be copied or moved.
   Blocks(const Blocks&) = delete;
@@ -123,7 +123,9 @@ struct Blocks {
          const std::vector<Eigen::Vector3d>& pts, double c, size_t angle_values)
       : type(t),
         frame(InfoOf(t).parametrisation == AxisParametrisation::kOrthonormalFrame),
-        buffer(4 + 9 + 9 + 1 + angle_values) {
+        buffer(static_cast<size_t>(AxesSize(t) + PointsSize(t) + 1) + angle_values),
+        axes_size(AxesSize(t)),
+        points_size(PointsSize(t)) {
     std::vector<double> a, p;
     if (frame) {
       const std::array<double, 4> quaternion = FrameQuaternion(directions);
@@ -131,14 +133,19 @@ struct Blocks {
     } else {
       for (const auto& d : directions) a.insert(a.end(), d.data(), d.data() + 3);
     }
-    const size_t n = InfoOf(t).intersecting ? 1 : pts.size();
-    for (size_t k = 0; k < n; ++k) p.insert(p.end(), pts[k].data(), pts[k].data() + 3);
+    for (int k = 0; k < points_size / 3; ++k) p.insert(p.end(), pts[k].data(), pts[k].data() + 3);
     axes = buffer.Add(a);
     points = buffer.Add(p);
     coupling = buffer.Add(std::span<const double>(&c, 1));
-    axes_size = static_cast<int>(a.size());
-    points_size = static_cast<int>(p.size());
   }
+
+  // A frame's quaternion, or three values per unit axis.
+  static int AxesSize(JointType t) {
+    return InfoOf(t).parametrisation == AxisParametrisation::kOrthonormalFrame ? 4
+                                                                               : 3 * InfoOf(t).axes;
+  }
+  // One point for intersecting axes, one per axis otherwise.
+  static int PointsSize(JointType t) { return 3 * (InfoOf(t).intersecting ? 1 : InfoOf(t).axes); }
 
   void Add(ceres::Problem& problem) {
     problem.AddParameterBlock(axes, axes_size);

@@ -54,10 +54,11 @@ bool Simpler(JointType a, JointType b);
 
 // How far a joint's residuals exceed what its poses' sigmas say, as a variance ratio: the
 // least reduced chi^2, chi^2 / (n - k), over its types that leave degrees of freedom (n, k
-// as for Bic), and at least 1. Registration's sigmas are repeatability, not accuracy - on the
-// demo's distal phalanges they understate the error several times - and a chi^2 in sigmas
-// that are too small makes every coordinate that follows the error look worth its price; the
-// type that explains the joint best shows by how much. Sigmas that overstate the error are
+// as for Bic), and at least 1. Registration's sigmas are its repeatability, not its accuracy,
+// and a chi^2 in sigmas that are too small makes every coordinate that follows the error look
+// worth its price; the type that explains the joint best shows by how much. (It cannot help
+// where the error is systematic: the demo's DIP5 poses are off in a way a second axis
+// follows, with every richer type's reduced chi^2 below 1.) Sigmas that overstate the error are
 // left as they are (the richest types would otherwise set the scale by following noise).
 double NoiseScale(const std::vector<JointTypeFitResult>& candidates);
 

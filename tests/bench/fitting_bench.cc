@@ -51,21 +51,26 @@ std::string RealUser(const std::vector<Timed>& t) {
   return fmt::format("{:.2f} s / {:.2f} s", real / n, user / n);
 }
 
+// How far the truth turns about axis k of a joint over the postures (the reference's 0
+// included), in degrees; a coupled axis turns with its coupling times the first's angle.
+double RangeOfMotionDeg(const PhantomTruth& truth, const JointTruth& t, size_t k) {
+  double lo = 0, hi = 0;
+  for (const TruthPosture& p : truth.postures) {
+    const std::vector<double>& q = p.coordinates[Index(t.joint)];
+    const double v = RadToDeg(k < q.size() ? q[k] : (q.empty() ? 0.0 : q[0] * t.axes.coupling));
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  return hi - lo;
+}
+
 // One joint's axes against the truth, a line each: its own range of motion, the fit's and
-// SARA's errors, the 95 % region and whether the truth lies inside it.
+// SARA's (`sara`) errors, the 95 % region and whether the truth lies inside it.
 std::string PerAxisRows(const PhantomTruth& truth, const JointTruth& t, const JointModel& m,
-                        const JointTypeFitResult& r, const JointObservations& obs) {
+                        const JointTypeFitResult& r, const JointAxis& sara,
+                        const Eigen::Vector3d& at) {
   std::string out;
-  const Eigen::Vector3d at = JointReferencePoint(obs);
-  const JointAxis sara = SaraAxis(obs);
   for (size_t k = 0; k < t.axes.axes.size(); ++k) {
-    double lo = 0, hi = 0;
-    for (const TruthPosture& p : truth.postures) {
-      const std::vector<double>& q = p.coordinates[Index(t.joint)];
-      const double v = RadToDeg(k < q.size() ? q[k] : (q.empty() ? 0.0 : q[0] * t.axes.coupling));
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
-    }
     const JointAxis& truth_axis = t.axes.axes[k];
     std::string fit = "-", region = "-", inside = "-";
     if (m.type == t.axes.type && k < r.axes.axes.size()) {
@@ -84,7 +89,7 @@ std::string PerAxisRows(const PhantomTruth& truth, const JointTruth& t, const Jo
                              AxisOffsetNear(sara, truth_axis, at))
                : "-";
     out += fmt::format("{:<6} {:>4} {:>8.0f} {:>16} {:>16} {:>16}  {}\n", NameOf(t.joint), k,
-                       hi - lo, fit, closed_form, region, inside);
+                       RangeOfMotionDeg(truth, t, k), fit, closed_form, region, inside);
   }
   return out;
 }
@@ -184,15 +189,10 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
         axes_in_radius +=
             AxisOffsetNear(r.axes.axes[k], t.axes.axes[k], at) <= r.uncertainty[k].position_mm_95;
       }
-      if (seed == 1) per_axis += PerAxisRows(truth, t, m, r, obs);
       const JointAxis sara = SaraAxis(obs);
+      if (seed == 1) per_axis += PerAxisRows(truth, t, m, r, sara, at);
       const JointAxis& a = r.axes.axes[0];
       const JointAxis& truth_axis = t.axes.axes[0];
-      double lo = 0, hi = 0;
-      for (const TruthPosture& p : truth.postures) {
-        lo = std::min(lo, RadToDeg(p.coordinates[Index(t.joint)][0]));
-        hi = std::max(hi, RadToDeg(p.coordinates[Index(t.joint)][0]));
-      }
       auto add = [&](Errors& e) {
         e.fit_deg.push_back(RadToDeg(AxisAngle(a.direction, truth_axis.direction)));
         e.sara_deg.push_back(RadToDeg(AxisAngle(sara.direction, truth_axis.direction)));
@@ -201,7 +201,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
       };
       if (t.axes.type == JointType::k1a) {
         add(hinge);
-        if (hi - lo > 60) add(hinge_large);
+        if (RangeOfMotionDeg(truth, t, 0) > 60) add(hinge_large);
       }
       if (t.axes.type == JointType::k2oia) {
         add(mcp_flexion);

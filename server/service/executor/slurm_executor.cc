@@ -71,7 +71,7 @@ std::string SlurmJobName(const std::string& job) {
   return "handkin-" + job;
 }
 std::string JobFolder(const SlurmOptions& o, const std::string& job) {
-  return o.shared_dir + "/handkin-" + job;
+  return o.shared_dir + "/" + SlurmJobName(job);
 }
 
 // This account's name, as scancel --user wants it.
