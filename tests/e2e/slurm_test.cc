@@ -123,10 +123,17 @@ class Slurm : public ::testing::Test {
     return Shell("squeue --noheader --array --states=PENDING,RUNNING --name=handkin-" + job +
                  " --format=%i");
   }
-  // Waits until the job's tasks are submitted (the array is known to squeue).
+  // Waits until the job's tasks are submitted: the array is known to squeue and its id is in
+  // every task's row. squeue can list the array before the server has stored what sbatch
+  // answered, so squeue alone does not say that the rows name it.
   bool WaitSubmitted(const std::string& job) const {
     for (int i = 0; i < 300; ++i) {
-      if (!Queued(job).empty()) return true;
+      const std::vector<ExecutorTask> tasks = Tasks(job);
+      const bool stored =
+          !tasks.empty() && std::all_of(tasks.begin(), tasks.end(), [](const ExecutorTask& t) {
+            return t.external_id.has_value();
+          });
+      if (stored && !Queued(job).empty()) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     return false;
@@ -274,7 +281,10 @@ TEST_F(Slurm, CancellingAJobCancelsItsArray) {
   const auto [hand, job] = RegistrationWaitingOnTheCluster();
   // Held (JobHeldAdmin: root holds it here), as an administrator or a limit would keep it:
   // the job's progress says why it waits.
-  const std::string array = *Tasks(job)[0].external_id;
+  const std::vector<ExecutorTask> tasks = Tasks(job);
+  ASSERT_FALSE(tasks.empty());
+  ASSERT_TRUE(tasks[0].external_id.has_value());
+  const std::string array = *tasks[0].external_id;
   Shell("scontrol hold " + array);
   std::string message;
   for (int i = 0; i < 100 && message.find("pending: JobHeld") == std::string::npos; ++i) {
@@ -398,9 +408,15 @@ TEST_F(Slurm, TasksOfAJobCancelledWhileNoServerRanAreCancelledByTheNext) {
     if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_TRUE(gone) << Queued(job);
-  for (int i = 0; i < 50 && Tasks(job)[0].state != "abandoned"; ++i)
+  const auto abandoned = [&] {
+    const std::vector<ExecutorTask> tasks = Tasks(job);
+    return !tasks.empty() && tasks[0].state == "abandoned";
+  };
+  for (int i = 0; i < 50 && !abandoned(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  for (const ExecutorTask& t : Tasks(job)) EXPECT_EQ(t.state, "abandoned") << t.posture;
+  const std::vector<ExecutorTask> tasks = Tasks(job);
+  EXPECT_EQ(tasks.size(), 4u);
+  for (const ExecutorTask& t : tasks) EXPECT_EQ(t.state, "abandoned") << t.posture;
   EXPECT_FALSE(std::filesystem::exists(shared_ + "/handkin-" + job));
 }
 
