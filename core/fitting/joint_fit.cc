@@ -3,7 +3,10 @@
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -50,27 +53,28 @@ struct FittedMotion {
 };
 
 FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
-                       const RotationFitOptions& o, bool refine, const FittedMotion* warm,
-                       const RotationFit* shared = nullptr) {
+                       const RotationFitOptions& o, const JointFitOptions& jo,
+                       const FittedMotion* warm, const RotationFit* shared = nullptr) {
   // A frame the rotations leave free (3ona) only the translations decide: such a type is
   // always refined jointly, from each start.
   const bool frame_from_translations = InfoOf(type).frame_from_translations;
-  refine = refine || frame_from_translations;
+  const bool refine = jo.refine_jointly || frame_from_translations;
   std::vector<FittedMotion> candidates;
   if (warm && refine) {
     candidates.push_back(*warm);
   } else if (frame_from_translations) {
     for (RotationFit& fit : FitRotationsFromEachStart(obs.rows, type, skip, o)) {
       FittedMotion m{std::move(fit), {}};
-      m.points = FitAxisPositions(obs, type, m.rotation.axes, 0.0, m.rotation.q, skip);
+      m.points =
+          FitAxisPositions(obs, type, m.rotation.axes, 0.0, m.rotation.q, skip, jo.positions);
       candidates.push_back(std::move(m));
     }
   } else {
     FittedMotion m;
     m.rotation =
         shared ? *shared : FitRotations(obs.rows, type, skip, o, warm ? &warm->rotation : nullptr);
-    m.points =
-        FitAxisPositions(obs, type, m.rotation.axes, m.rotation.coupling, m.rotation.q, skip);
+    m.points = FitAxisPositions(obs, type, m.rotation.axes, m.rotation.coupling, m.rotation.q, skip,
+                                jo.positions);
     if (!refine) return m;
     candidates.push_back(std::move(m));
   }
@@ -111,46 +115,152 @@ Eigen::Vector3d JointReferencePoint(const JointObservations& obs) {
   return 0.5 * (obs.parent_centroid + obs.child_centroid);
 }
 
+namespace {
+
+constexpr int kMaxAxes = 3;
+using Design3 = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3 * kMaxAxes>;
+using Square = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3 * kMaxAxes, 3 * kMaxAxes>;
+
+// One posture's design matrix of eq. 13 at coordinates q - t_m - (P_n - I) c_d = A p, with
+// A = I - P_n (eq. 14, intersecting axes) or [P_k-1 - P_k]_k (eq. 15, one point per axis) -
+// and, when `excess` is given, E[dA^T dA]: what the error of the fitted angles adds to A^T A.
+//
+// The angles of eq. 11 carry the rotation's error: with rotation noise of variance
+// sigma_r^2 / 3 per component (eq. 12's w_r = 1 / sigma_r^2) they vary as
+// C = sigma_r^2 / 3 (J^T J)^-1, J's columns the axes each coordinate turns about (in the
+// parent's frame, w_k = P_k a_k), and dA = sum_i dq_i dA/dq_i, dP_m/dq_i = [w_i]x P_m.
+// `rotation` receives the modelled rotation P_n.
+Design3 Design(JointType type, const std::vector<Eigen::Vector3d>& directions, double coupling,
+               const std::vector<double>& coordinates, double w_r, Square* excess,
+               Eigen::Matrix3d* rotation) {
+  const JointTypeInfo& info = InfoOf(type);
+  const int n = info.axes;
+  const std::vector<double> q = PerAxis(type, coupling, coordinates);
+  std::array<Eigen::Matrix3d, kMaxAxes + 1> prefix;
+  std::array<Eigen::Vector3d, kMaxAxes> turn_about;  // w_k
+  prefix[0].setIdentity();
+  for (int k = 0; k < n; ++k) {
+    turn_about[k] = prefix[k] * directions[k];
+    prefix[k + 1] = prefix[k] * Rot(directions[k], q[k]);
+  }
+  // A from the prefix products (or their derivatives): eq. 14 or eq. 15.
+  const auto assemble = [&](const auto& p, const Eigen::Matrix3d& eye) {
+    Design3 a(3, info.intersecting ? 3 : 3 * n);
+    if (info.intersecting) {
+      a = eye - p[n];
+    } else {
+      for (int k = 0; k < n; ++k) a.template block<3, 3>(0, 3 * k) = p[k] - p[k + 1];
+    }
+    return a;
+  };
+  const Design3 a = assemble(prefix, Eigen::Matrix3d::Identity());
+  if (rotation) *rotation = prefix[n];
+  if (!excess) return a;
+  // Per coordinate: how much of each axis it turns (a coupled type's one coordinate turns
+  // the second axis by `coupling` times the first).
+  const int dof = static_cast<int>(coordinates.size());
+  Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxAxes> jac(3, dof);
+  std::array<Design3, kMaxAxes> d_design;
+  for (int i = 0; i < dof; ++i) {
+    Eigen::Vector3d w = Eigen::Vector3d::Zero();
+    std::array<Eigen::Matrix3d, kMaxAxes + 1> d_prefix;
+    d_prefix[0].setZero();
+    for (int k = 0; k < n; ++k) {
+      const double share = info.coupled ? (k == 0 ? 1.0 : coupling) : (k == i ? 1.0 : 0.0);
+      w += share * turn_about[k];
+      d_prefix[k + 1] = Skew(w) * prefix[k + 1];
+    }
+    jac.col(i) = w;
+    d_design[i] = assemble(d_prefix, Eigen::Matrix3d::Zero());
+  }
+  const Square jtj = jac.transpose() * jac;
+  const Square cov = jtj.inverse() / (3 * w_r);
+  excess->setZero(a.cols(), a.cols());
+  for (int i = 0; i < dof; ++i)
+    for (int l = 0; l < dof; ++l) *excess += cov(i, l) * d_design[i].transpose() * d_design[l];
+  return a;
+}
+
+}  // namespace
+
 std::vector<Eigen::Vector3d> FitAxisPositions(const JointObservations& obs, JointType type,
                                               const std::vector<Eigen::Vector3d>& directions,
                                               double coupling,
                                               const std::vector<std::vector<double>>& angles,
-                                              int skip) {
+                                              int skip, const AxisPositionOptions& o) {
   const JointTypeInfo& info = InfoOf(type);
   const int n = info.axes;
   const int unknowns = info.intersecting ? 3 : 3 * n;
-  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(unknowns, unknowns);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
+  // Solved for y = p - c_d (c_d once per point), in which t_m = A y.
+  Square normal = Square::Zero(unknowns, unknowns);
+  Square excess = Square::Zero(unknowns, unknowns), row_excess;
+  double rotation_chi = 0;  // sum of w_r angdist^2 over the rows
+  int rows = 0;
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1> rhs =
+      Eigen::VectorXd::Zero(unknowns);
   const Eigen::Vector3d& cd = obs.child_centroid;
   for (size_t j = 0; j < obs.rows.size(); ++j) {
     if (static_cast<int>(j) == skip || angles[j].empty()) continue;
-    const std::vector<double> q = PerAxis(type, coupling, angles[j]);
-    std::vector<Eigen::Matrix3d> prefix = {Eigen::Matrix3d::Identity()};
-    for (int k = 0; k < n; ++k) prefix.push_back(prefix.back() * Rot(directions[k], q[k]));
-    const Eigen::Matrix3d& rn = prefix.back();
-    // t_m = (P_n - I) c_d + A p: eq. 14 with A = I - P_n, eq. 15 with A = [P_k-1 - P_k]_k.
-    const Eigen::Vector3d b = obs.rows[j].displacement - (rn - Eigen::Matrix3d::Identity()) * cd;
-    Eigen::MatrixXd a(3, unknowns);
-    if (info.intersecting) {
-      a = Eigen::Matrix3d::Identity() - rn;
-    } else {
-      for (int k = 0; k < n; ++k) a.block<3, 3>(0, 3 * k) = prefix[k] - prefix[k + 1];
+    const JointObservation& row = obs.rows[j];
+    Eigen::Matrix3d modelled;
+    const Design3 a = Design(type, directions, coupling, angles[j], row.w_r,
+                             o.correct_angle_error ? &row_excess : nullptr, &modelled);
+    normal += row.w_t * a.transpose() * a;
+    rhs += row.w_t * a.transpose() * row.displacement;
+    if (o.correct_angle_error) {
+      excess += row.w_t * row_excess;
+      const double angle = AngDist(modelled, row.rotation);
+      rotation_chi += row.w_r * angle * angle;
+      ++rows;
     }
-    normal += obs.rows[j].w_t * a.transpose() * a;
-    rhs += obs.rows[j].w_t * a.transpose() * b;
   }
+  // The angles' error is as large as the rotations' residuals say, not as the sigmas: eq. 12's
+  // sigma_r may be a floor or registration's guess. Each residual keeps 3 - dof of a rotation
+  // error's components (each of variance sigma_r^2 / 3), less the axes' own parameters. A
+  // three-axis joint's angles follow every rotation and leave no residual to tell: uncorrected.
+  const int residual_components = (3 - info.dof) * rows - 2 * n - (info.coupled ? 1 : 0);
+  const double noise_scale = residual_components > 0 ? 3 * rotation_chi / residual_components : 0.0;
+  excess *= noise_scale;
   // What the data cannot see (a point's place along its own axis) is pinned to the joint's
   // reference point; the term is far too small to move anything the data do see.
-  const Eigen::Vector3d j0 = JointReferencePoint(obs);
+  const Eigen::Vector3d j0 = JointReferencePoint(obs) - cd;
   const double lambda = 1e-9 * std::max(normal.trace() / unknowns, 1e-12) + 1e-15;
   for (int u = 0; u < unknowns; ++u) {
     normal(u, u) += lambda;
     rhs(u) += lambda * j0[u % 3];
   }
-  const Eigen::VectorXd p = normal.ldlt().solve(rhs);
+  if (o.correct_angle_error && noise_scale > 0) {
+    // Corrected least squares. The correction may take no more than half of any direction's
+    // information: where the angles' error is as large as their spread, the moments say too
+    // little to correct by.
+    const Eigen::LLT<Square> llt(normal);
+    const Square l_inv = llt.matrixL().solve(Square::Identity(unknowns, unknowns));
+    const double largest = Eigen::SelfAdjointEigenSolver<Square>(l_inv * excess * l_inv.transpose(),
+                                                                 Eigen::EigenvaluesOnly)
+                               .eigenvalues()
+                               .maxCoeff();
+    const double share = largest > o.max_correction ? o.max_correction / largest : 1.0;
+    normal -= share * excess;
+    // Half of the angles' error is the parent's (eq. 12's weight counts the two bones alike),
+    // and a parent's rotational error turns the child about the parent's centroid, not about
+    // its own: that half draws the axis towards the parent's centroid, and is given back so.
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1> towards_parent(unknowns);
+    for (int u = 0; u < unknowns; ++u) towards_parent(u) = (obs.parent_centroid - cd)[u % 3];
+    rhs -= share * 0.5 * excess * towards_parent;
+  }
+  const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1> y = normal.ldlt().solve(rhs);
   std::vector<Eigen::Vector3d> points;
-  for (int k = 0; k < n; ++k)
-    points.push_back(info.intersecting ? p.head<3>() : p.segment<3>(3 * k));
+  for (int k = 0; k < n; ++k) {
+    Eigen::Vector3d p = cd + (info.intersecting ? y.head<3>() : y.segment<3>(3 * k));
+    // A point of its own (one axis, or one point per axis) slides along its axis unseen: put
+    // it exactly at the foot of the perpendicular from the reference point, which the
+    // vanishing term above reaches only to its rounding.
+    if (!info.intersecting || n == 1) {
+      const Eigen::Vector3d a = directions[static_cast<size_t>(k)].normalized();
+      p -= a * a.dot(p - (j0 + cd));
+    }
+    points.push_back(p);
+  }
   return points;
 }
 
@@ -285,8 +395,7 @@ Discrepancy LeaveEachOut(const JointObservations& obs, JointType type, const Fit
                          const JointFitOptions& o) {
   std::vector<double> rot, trans;
   for (size_t j = 0; j < obs.rows.size(); ++j) {
-    const FittedMotion left =
-        FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, o.refine_jointly, &full);
+    const FittedMotion left = FitMotion(obs, type, static_cast<int>(j), o.loocv_rotation, o, &full);
     const JointAxes axes = AxesOf(type, left.rotation.axes, left.points, left.rotation.coupling);
     const std::vector<double> q =
         AnglesFor(obs, j, type, left, full.rotation.q[j], o, o.loocv_rotation);
@@ -330,8 +439,7 @@ JointTypeFitResult FitKept(const JointObservations& obs, JointType type, const J
   const std::vector<size_t>& kept = k.rows;
   const std::vector<const LeftOutPosture*>& given = k.given;
   const JointObservations& inliers = k.inliers;
-  const FittedMotion fit =
-      FitMotion(inliers, type, -1, o.rotation, o.refine_jointly, nullptr, shared);
+  const FittedMotion fit = FitMotion(inliers, type, -1, o.rotation, o, nullptr, shared);
   const Residuals res = ResidualsOf(obs, type, fit, kept, o, &r.axes);
   r.cost = fit.rotation.cost;
   r.converged = fit.rotation.converged;

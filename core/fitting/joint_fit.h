@@ -69,6 +69,21 @@ struct OutlierOptions {
   bool IsValid(std::string* why) const;
 };
 
+// How eq. 13 places the axes (FitAxisPositions).
+struct AxisPositionOptions {
+  // Eq. 13 is linear in the axis points, but its regressors (the rotations by the angles of
+  // eq. 11) carry the angles' error, and least squares on regressors with error is biased
+  // towards zero (regression dilution): where a joint turns little against that error, its
+  // axis is drawn towards the bones' centroids - on the phantom IMC3 (6 degrees of motion at
+  // 1.5 degrees of error per pose) by 7.7 mm, three times its bootstrap radius, which cannot
+  // see a bias every resample shares. On: corrected least squares, the angles' expected share
+  // of A^T A subtracted (from eq. 12's sigma_r) and the parent's rotational error's pull
+  // towards its centroid given back. Off: eq. 13 as the paper writes it.
+  bool correct_angle_error = true;
+  // The correction takes at most this share of any direction's information.
+  double max_correction = 0.5;
+};
+
 struct JointFitOptions {
   RotationFitOptions rotation;
   OutlierOptions outliers;
@@ -79,6 +94,7 @@ struct JointFitOptions {
   // error over the distance between the centroids, which eq. 16's weights do not count; see
   // the fitting benchmark. 3ona joints are always refined so (they need it).
   bool refine_jointly = false;
+  AxisPositionOptions positions;
   bool loocv = true;
   // The leave-one-out refits start from the full-data fit, a posture's worth away from their
   // optimum; a looser tolerance there changes the cross-validation figures by far less than
@@ -135,7 +151,7 @@ std::vector<Eigen::Vector3d> FitAxisPositions(const JointObservations& obs, Join
                                               const std::vector<Eigen::Vector3d>& directions,
                                               double coupling,
                                               const std::vector<std::vector<double>>& angles,
-                                              int skip);
+                                              int skip, const AxisPositionOptions& options = {});
 
 // The rows of `obs` that `fit` kept (all of them when it left none out).
 std::vector<size_t> InlierRows(const JointTypeFitResult& fit);

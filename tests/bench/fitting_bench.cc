@@ -3,17 +3,20 @@
 // fitted axes' accuracy against the truth beside the closed-form SARA / SCoRE estimates.
 //
 //   fitting_bench [--postures 50] [--seeds 3] [--noise-deg 1.5] [--noise-mm 0.15] [--threads N]
-//                 [--per-type]
+//                 [--per-type] [--coverage N]
 //
 // Times are wall-clock ("real") and the process's CPU time ("user", both cores together);
 // --per-type adds one thread's time per joint type, summed over the 18 joints, with and
-// without the cross-validation: where the whole-hand time goes.
+// without the cross-validation: where the whole-hand time goes. --coverage N instead fits
+// seeds 1..N with every type pinned to the truth and prints, per axis, how often the truth
+// lies inside its 95 % bootstrap region, and how far out (error over the region's size).
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <map>
 
 #include "core/fitting/chain_fit.h"
 #include "core/fitting/closed_form.h"
@@ -123,6 +126,63 @@ void Row(const std::string& figure, const std::string& value, const std::string&
 std::string MeanMax(const std::vector<double>& v, const char* unit) {
   if (v.empty()) return "-";
   return fmt::format("{:.2f}/{:.2f} {}", Mean(v), *std::max_element(v.begin(), v.end()), unit);
+}
+
+// The calibration of the axis bootstrap over `seeds` noise draws, the types pinned to the
+// truth (so that selection does not decide which axes are judged): per axis the share of
+// seeds whose truth lies inside its 95 % cone and radius, and the 95th percentile over seeds
+// of error / region size (1 where calibrated).
+int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int threads) {
+  ThreadPool pool(threads);
+  PhantomOptions options;
+  options.postures.count = postures;
+  options.model.sdf_spacing_mm = 1.0;
+  const PhantomTruth truth = SimulateTruth(options, pool).value();
+  HandFitOptions o;
+  o.limits = {3.0, 1.5};
+  o.joint.loocv = false;
+  o.bootstrap.resamples = 200;
+  for (const JointTruth& t : truth.joints) o.pinned[Index(t.joint)] = t.axes.type;
+  struct Judged {
+    std::vector<double> cone, radius;  // error / region size, per seed
+  };
+  std::map<std::pair<Joint, size_t>, Judged> judged;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const PoseSet poses =
+        NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(seed));
+    const HandFit fit = FitHand(poses, o, pool, NoProgress()).value();
+    for (const JointTruth& t : truth.joints) {
+      const JointTypeFitResult& r = fit.joints[Index(t.joint)].selected();
+      const Eigen::Vector3d at = JointReferencePoint(ObserveJoint(poses, t.joint));
+      for (size_t k = 0; k < r.uncertainty.size(); ++k) {
+        const double deg = RadToDeg(AxisAngle(r.axes.axes[k].direction, t.axes.axes[k].direction));
+        const double mm = AxisOffsetNear(r.axes.axes[k], t.axes.axes[k], at);
+        Judged& j = judged[{t.joint, k}];
+        j.cone.push_back(deg / r.uncertainty[k].direction_deg_95);
+        j.radius.push_back(mm / r.uncertainty[k].position_mm_95);
+      }
+    }
+  }
+  fmt::print(
+      "axis bootstrap calibration: {} postures, {:.2f} deg / {:.2f} mm, {} seeds, types "
+      "pinned\n{:<6} {:>4} {:>12} {:>12} {:>14} {:>14}\n",
+      postures, noise_deg, noise_mm, seeds, "joint", "axis", "in cone", "in radius", "p95 err/cone",
+      "p95 err/radius");
+  int all = 0, in_cone = 0, in_radius = 0;
+  for (const auto& [key, j] : judged) {
+    const auto inside = [](const std::vector<double>& v) {
+      return static_cast<int>(std::count_if(v.begin(), v.end(), [](double x) { return x <= 1; }));
+    };
+    all += static_cast<int>(j.cone.size());
+    in_cone += inside(j.cone);
+    in_radius += inside(j.radius);
+    fmt::print("{:<6} {:>4} {:>9} / {} {:>9} / {} {:>14.2f} {:>14.2f}\n", NameOf(key.first),
+               key.second, inside(j.cone), j.cone.size(), inside(j.radius), j.radius.size(),
+               Percentile(j.cone, 0.95), Percentile(j.radius, 0.95));
+  }
+  Row("true axes inside their 95 % cone / radius",
+      fmt::format("{} / {} of {}", in_cone, in_radius, all), ">= 90 %");
+  return 0;
 }
 
 int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads, bool per_type) {
@@ -281,7 +341,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
 
 int main(int argc, char** argv) {
   CLI::App app{"fitting benchmark"};
-  int postures = 50, seeds = 3, threads = 0;
+  int postures = 50, seeds = 3, threads = 0, coverage = 0;
   bool per_type = false;
   double noise_deg = 1.5, noise_mm = 0.15;
   app.add_option("--postures", postures);
@@ -290,6 +350,8 @@ int main(int argc, char** argv) {
   app.add_option("--noise-mm", noise_mm);
   app.add_option("--threads", threads);
   app.add_flag("--per-type", per_type, "one thread's time per joint type");
+  app.add_option("--coverage", coverage, "the bootstrap's calibration over N seeds instead");
   CLI11_PARSE(app, argc, argv);
+  if (coverage > 0) return handkin::Coverage(postures, coverage, noise_deg, noise_mm, threads);
   return handkin::Run(postures, seeds, noise_deg, noise_mm, threads, per_type);
 }

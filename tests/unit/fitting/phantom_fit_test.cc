@@ -366,6 +366,38 @@ TEST(PhantomFit, ALeftHandIsFittedWithTheRightHandsConventions) {
 // Every axis says how well it is known (a bootstrap over the postures), and the 95 % regions
 // are calibrated: over noise seeds and two noise levels the true axis lies inside its fitted
 // axis's direction cone, and passes within its position radius, for at least 90 % of axes.
+// Eq. 13 on rotations by angles that carry the rotations' error is least squares on
+// regressors with error, which draws an axis towards the bones by as much as the joint turns
+// little against that error (regression dilution). The corrected least squares
+// (AxisPositionOptions) places the hinges that turn least - the intermetacarpal joints - as
+// far from the truth as the noise allows, not further.
+TEST(AxisPositions, AJointThatTurnsLittleIsNotDrawnTowardsItsBones) {
+  JointFitOptions corrected, plain;
+  corrected.loocv = plain.loocv = false;
+  plain.positions.correct_angle_error = false;
+  double error[2] = {0, 0};  // mm, summed: corrected, plain
+  int fits = 0;
+  for (const JointTruth& t : F().truth.joints) {
+    const std::array<double, 2> range = CoveredRangeDeg(F().truth, t.joint, 0);
+    if (t.axes.type != JointType::k1a || range[1] - range[0] > 30) continue;
+    for (uint64_t seed = 1; seed <= 10; ++seed) {
+      const PoseSet poses = NoisyTruthPoses(F().truth, DegToRad(kNoiseDeg), kNoiseMm, 100 + seed);
+      const JointObservations obs = ObserveJoint(poses, t.joint);
+      const Eigen::Vector3d at = JointReferencePoint(obs);
+      int k = 0;
+      for (const JointFitOptions* o : {&corrected, &plain}) {
+        const JointAxis a = FitJointType(obs, JointType::k1a, *o).axes.axes[0];
+        error[k++] += AxisOffsetNear(a, t.axes.axes[0], at);
+      }
+      ++fits;
+    }
+  }
+  ASSERT_GE(fits, 20);  // IMC3, IMC4, IMC5
+  std::printf("hinges of <= 30 deg: axis offset %.2f mm corrected, %.2f mm as eq. 13 writes it\n",
+              error[0] / fits, error[1] / fits);
+  EXPECT_LT(error[0], 0.6 * error[1]);
+}
+
 TEST(AxisUncertainty, NinetyFivePercentRegionsHoldTheTrueAxes) {
   ThreadPool pool;
   HandFitOptions o;
