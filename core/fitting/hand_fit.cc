@@ -70,7 +70,7 @@ bool HandFitOptions::IsValid(std::string* why) const {
     *why = "selection by loocv needs the cross-validation";
     return false;
   }
-  return joint.outliers.IsValid(why) && bootstrap.IsValid(why);
+  return joint.outliers.IsValid(why) && joint.positions.IsValid(why) && bootstrap.IsValid(why);
 }
 
 namespace {

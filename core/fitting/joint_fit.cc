@@ -120,19 +120,32 @@ namespace {
 constexpr int kMaxAxes = 3;
 using Design3 = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3 * kMaxAxes>;
 using Square = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3 * kMaxAxes, 3 * kMaxAxes>;
+using Unknowns = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1>;
+
+// What the error of a posture's fitted angles does to eq. 13's normal equations, per unit of
+// rotation variance (sigma_r^2 = 1 / w_r): `excess` = E[dA^T dA] (what it adds to A^T A) and
+// `with_parent` = E[dA^T dt] for an error that is all the parent's (what it adds to A^T t).
+// False where the angles do not tell the axes apart (J^T J singular) or w_r is not finite.
+struct AngleErrorMoments {
+  Square excess;
+  Unknowns with_parent;
+};
 
 // One posture's design matrix of eq. 13 at coordinates q - t_m - (P_n - I) c_d = A p, with
 // A = I - P_n (eq. 14, intersecting axes) or [P_k-1 - P_k]_k (eq. 15, one point per axis) -
-// and, when `excess` is given, E[dA^T dA]: what the error of the fitted angles adds to A^T A.
+// and, when `moments` is given, what the error of the fitted angles does to it.
 //
-// The angles of eq. 11 carry the rotation's error: with rotation noise of variance
-// sigma_r^2 / 3 per component (eq. 12's w_r = 1 / sigma_r^2) they vary as
-// C = sigma_r^2 / 3 (J^T J)^-1, J's columns the axes each coordinate turns about (in the
-// parent's frame, w_k = P_k a_k), and dA = sum_i dq_i dA/dq_i, dP_m/dq_i = [w_i]x P_m.
-// `rotation` receives the modelled rotation P_n.
+// A bone's rotational error delta turns it about its own centroid (registration estimates
+// each bone's pose so), which in the parent's frame is R_r -> exp(delta) R_r (eq. 7) and, for
+// the parent's error, t_r -> t_r + delta x (c_d + t_r - c_p): the child is turned about the
+// parent's centroid (`lever` = c_d + t_r - c_p); the child's own error leaves t_r as it is.
+// The angles of eq. 11 take delta's share along their axes: dq = (J^T J)^-1 J^T delta, J's
+// columns the axes each coordinate turns about (w_k = P_k a_k, in the parent's frame), so with
+// variance sigma_r^2 / 3 per component of delta, cov(dq) = sigma_r^2 / 3 (J^T J)^-1, and
+// dA = sum_i dq_i dA/dq_i with dP_m/dq_i = [w_i]x P_m. `rotation` receives P_n.
 Design3 Design(JointType type, const std::vector<Eigen::Vector3d>& directions, double coupling,
-               const std::vector<double>& coordinates, double w_r, Square* excess,
-               Eigen::Matrix3d* rotation) {
+               const std::vector<double>& coordinates, double w_r, const Eigen::Vector3d& lever,
+               AngleErrorMoments* moments, Eigen::Matrix3d* rotation) {
   const JointTypeInfo& info = InfoOf(type);
   const int n = info.axes;
   const std::vector<double> q = PerAxis(type, coupling, coordinates);
@@ -155,7 +168,7 @@ Design3 Design(JointType type, const std::vector<Eigen::Vector3d>& directions, d
   };
   const Design3 a = assemble(prefix, Eigen::Matrix3d::Identity());
   if (rotation) *rotation = prefix[n];
-  if (!excess) return a;
+  if (!moments) return a;
   // Per coordinate: how much of each axis it turns (a coupled type's one coordinate turns
   // the second axis by `coupling` times the first).
   const int dof = static_cast<int>(coordinates.size());
@@ -174,10 +187,23 @@ Design3 Design(JointType type, const std::vector<Eigen::Vector3d>& directions, d
     d_design[i] = assemble(d_prefix, Eigen::Matrix3d::Zero());
   }
   const Square jtj = jac.transpose() * jac;
-  const Square cov = jtj.inverse() / (3 * w_r);
-  excess->setZero(a.cols(), a.cols());
-  for (int i = 0; i < dof; ++i)
-    for (int l = 0; l < dof; ++l) *excess += cov(i, l) * d_design[i].transpose() * d_design[l];
+  if (!(std::isfinite(w_r) && w_r > 0) || jtj.determinant() < 1e-9) {
+    moments->excess.setZero(a.cols(), a.cols());
+    moments->with_parent.setZero(a.cols());
+    return a;
+  }
+  const Square jtj_inv = jtj.inverse();
+  const Square cov = jtj_inv / (3 * w_r);
+  // E[dq_i delta] = sigma_r^2 / 3 (J (J^T J)^-1)_i, and dt = delta x lever = -[lever]x delta.
+  const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxAxes> with_delta =
+      jac * jtj_inv / (3 * w_r);
+  moments->excess.setZero(a.cols(), a.cols());
+  moments->with_parent.setZero(a.cols());
+  for (int i = 0; i < dof; ++i) {
+    for (int l = 0; l < dof; ++l)
+      moments->excess += cov(i, l) * d_design[i].transpose() * d_design[l];
+    moments->with_parent -= d_design[i].transpose() * (Skew(lever) * with_delta.col(i));
+  }
   return a;
 }
 
@@ -193,34 +219,43 @@ std::vector<Eigen::Vector3d> FitAxisPositions(const JointObservations& obs, Join
   const int unknowns = info.intersecting ? 3 : 3 * n;
   // Solved for y = p - c_d (c_d once per point), in which t_m = A y.
   Square normal = Square::Zero(unknowns, unknowns);
-  Square excess = Square::Zero(unknowns, unknowns), row_excess;
+  Square excess = Square::Zero(unknowns, unknowns);
+  Unknowns with_parent = Unknowns::Zero(unknowns);
+  AngleErrorMoments row_moments;
   double rotation_chi = 0;  // sum of w_r angdist^2 over the rows
   int rows = 0;
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1> rhs =
-      Eigen::VectorXd::Zero(unknowns);
+  Unknowns rhs = Unknowns::Zero(unknowns);
   const Eigen::Vector3d& cd = obs.child_centroid;
   for (size_t j = 0; j < obs.rows.size(); ++j) {
     if (static_cast<int>(j) == skip || angles[j].empty()) continue;
     const JointObservation& row = obs.rows[j];
     Eigen::Matrix3d modelled;
-    const Design3 a = Design(type, directions, coupling, angles[j], row.w_r,
-                             o.correct_angle_error ? &row_excess : nullptr, &modelled);
+    const Eigen::Vector3d lever = cd + row.displacement - obs.parent_centroid;
+    const Design3 a = Design(type, directions, coupling, angles[j], row.w_r, lever,
+                             o.correct_angle_error ? &row_moments : nullptr, &modelled);
     normal += row.w_t * a.transpose() * a;
     rhs += row.w_t * a.transpose() * row.displacement;
     if (o.correct_angle_error) {
-      excess += row.w_t * row_excess;
+      excess += row.w_t * row_moments.excess;
+      with_parent += row.w_t * row.parent_share_r * row_moments.with_parent;
       const double angle = AngDist(modelled, row.rotation);
       rotation_chi += row.w_r * angle * angle;
       ++rows;
     }
   }
   // The angles' error is as large as the rotations' residuals say, not as the sigmas: eq. 12's
-  // sigma_r may be a floor or registration's guess. Each residual keeps 3 - dof of a rotation
-  // error's components (each of variance sigma_r^2 / 3), less the axes' own parameters. A
-  // three-axis joint's angles follow every rotation and leave no residual to tell: uncorrected.
+  // sigma_r may be a floor or registration's guess, and sets only each row's share. Each
+  // residual keeps 3 - dof of a rotation error's components (each of variance sigma_r^2 / 3),
+  // less (at most) the axes' own parameters. A three-axis joint's angles follow every
+  // rotation and leave no residual to tell: uncorrected. Residuals far above the sigmas are
+  // a type too simple for the joint, not noise: the scale is held to kMaxNoiseScale.
+  constexpr double kMaxNoiseScale = 4;
   const int residual_components = (3 - info.dof) * rows - 2 * n - (info.coupled ? 1 : 0);
-  const double noise_scale = residual_components > 0 ? 3 * rotation_chi / residual_components : 0.0;
+  const double noise_scale = residual_components > 0 && std::isfinite(rotation_chi)
+                                 ? std::min(3 * rotation_chi / residual_components, kMaxNoiseScale)
+                                 : 0.0;
   excess *= noise_scale;
+  with_parent *= noise_scale;
   // What the data cannot see (a point's place along its own axis) is pinned to the joint's
   // reference point; the term is far too small to move anything the data do see.
   const Eigen::Vector3d j0 = JointReferencePoint(obs) - cd;
@@ -230,25 +265,32 @@ std::vector<Eigen::Vector3d> FitAxisPositions(const JointObservations& obs, Join
     rhs(u) += lambda * j0[u % 3];
   }
   if (o.correct_angle_error && noise_scale > 0) {
-    // Corrected least squares. The correction may take no more than half of any direction's
-    // information: where the angles' error is as large as their spread, the moments say too
-    // little to correct by.
+    // Corrected least squares, direction by direction in the data's own metric
+    // (N = L L^T, L^-1 X L^-T = V diag(l) V^T): a direction may lose at most max_correction
+    // of its information - where the angles' error is as large as their spread, the moments
+    // say too little to correct by - while the others are corrected in full.
     const Eigen::LLT<Square> llt(normal);
-    const Square l_inv = llt.matrixL().solve(Square::Identity(unknowns, unknowns));
-    const double largest = Eigen::SelfAdjointEigenSolver<Square>(l_inv * excess * l_inv.transpose(),
-                                                                 Eigen::EigenvaluesOnly)
-                               .eigenvalues()
-                               .maxCoeff();
-    const double share = largest > o.max_correction ? o.max_correction / largest : 1.0;
-    normal -= share * excess;
-    // Half of the angles' error is the parent's (eq. 12's weight counts the two bones alike),
-    // and a parent's rotational error turns the child about the parent's centroid, not about
-    // its own: that half draws the axis towards the parent's centroid, and is given back so.
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1> towards_parent(unknowns);
-    for (int u = 0; u < unknowns; ++u) towards_parent(u) = (obs.parent_centroid - cd)[u % 3];
-    rhs -= share * 0.5 * excess * towards_parent;
+    if (llt.info() == Eigen::Success) {
+      const Square l = llt.matrixL();
+      const Square l_inv =
+          l.triangularView<Eigen::Lower>().solve(Square::Identity(unknowns, unknowns));
+      const Eigen::SelfAdjointEigenSolver<Square> eig(l_inv * excess * l_inv.transpose());
+      if (eig.info() == Eigen::Success && eig.eigenvalues().allFinite() &&
+          with_parent.allFinite()) {
+        Unknowns kept = eig.eigenvalues();  // the share of each direction's correction kept
+        for (int u = 0; u < unknowns; ++u)
+          kept(u) = kept(u) > o.max_correction ? o.max_correction / kept(u) : 1.0;
+        const Square shrink =
+            l * eig.eigenvectors() * kept.asDiagonal() * eig.eigenvectors().transpose() * l_inv;
+        normal -= shrink * excess;
+        normal = 0.5 * (normal + normal.transpose()).eval();
+        // The parent's share of the rotations' error moves t_r with the angles: towards the
+        // parent's centroid.
+        rhs -= shrink * with_parent;
+      }
+    }
   }
-  const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1> y = normal.ldlt().solve(rhs);
+  const Unknowns y = normal.ldlt().solve(rhs);
   std::vector<Eigen::Vector3d> points;
   for (int k = 0; k < n; ++k) {
     Eigen::Vector3d p = cd + (info.intersecting ? y.head<3>() : y.segment<3>(3 * k));
@@ -262,6 +304,14 @@ std::vector<Eigen::Vector3d> FitAxisPositions(const JointObservations& obs, Join
     points.push_back(p);
   }
   return points;
+}
+
+bool AxisPositionOptions::IsValid(std::string* why) const {
+  if (!(max_correction >= 0 && max_correction < 1)) {
+    *why = "the axis positions' max_correction must lie in [0, 1)";
+    return false;
+  }
+  return true;
 }
 
 bool OutlierOptions::IsValid(std::string* why) const {

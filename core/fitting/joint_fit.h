@@ -76,12 +76,14 @@ struct AxisPositionOptions {
   // towards zero (regression dilution): where a joint turns little against that error, its
   // axis is drawn towards the bones' centroids - on the phantom IMC3 (6 degrees of motion at
   // 1.5 degrees of error per pose) by 7.7 mm, three times its bootstrap radius, which cannot
-  // see a bias every resample shares. On: corrected least squares, the angles' expected share
-  // of A^T A subtracted (from eq. 12's sigma_r) and the parent's rotational error's pull
-  // towards its centroid given back. Off: eq. 13 as the paper writes it.
+  // see a bias every resample shares. On: corrected least squares - the angles' expected
+  // share of A^T A subtracted, their error as large as the rotation residuals show (eq. 12's
+  // sigma_r gives each row's share), and the proximal bone's rotational error's pull towards
+  // its centroid given back. Off: eq. 13 as the paper writes it.
   bool correct_angle_error = true;
-  // The correction takes at most this share of any direction's information.
+  // The correction takes at most this share of any direction's information, in [0, 1).
   double max_correction = 0.5;
+  bool IsValid(std::string* why) const;
 };
 
 struct JointFitOptions {

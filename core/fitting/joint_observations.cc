@@ -29,6 +29,7 @@ JointObservations ObserveJoint(const PoseSet& poses, Joint joint, const WeightOp
                    st_d = std::max(d->sigma_t, o.min_sigma_t);
       row.w_r = 1.0 / (sr_p * sr_p + sr_d * sr_d);
       row.w_t = 1.0 / (st_p * st_p + st_d * st_d);
+      row.parent_share_r = sr_p * sr_p * row.w_r;
     } else {
       row.w_r = std::pow(180.0 / M_PI, 2);
       row.w_t = 1.0;

@@ -25,6 +25,9 @@ struct JointObservation {
   Eigen::Vector3d displacement;  // t_r, eq. 8: of the distal centroid, in the parent's frame
   double w_r = 1;                // eq. 12 (1/rad^2)
   double w_t = 1;                // eq. 16 (1/mm^2)
+  // The proximal bone's share of the rotation's error variance (sigma_rp^2 w_r): its error
+  // turns the distal bone about the proximal centroid, and so moves t_r with R_r.
+  double parent_share_r = 0.5;
 };
 
 struct JointObservations {

@@ -118,10 +118,20 @@ class Slurm : public ::testing::Test {
     auto tasks = ExecutorTaskStore(**db).OfJob(job);
     return tasks.ok() ? *tasks : std::vector<ExecutorTask>{};
   }
-  // The array tasks squeue still lists as pending or running for the handkin job.
+  // The array tasks squeue still lists as pending or running for the handkin job. A squeue
+  // that fails is asked again (an empty answer from a failed call is not an empty queue);
+  // one that keeps failing answers "squeue failed", which no caller takes for empty.
   std::string Queued(const std::string& job) const {
-    return Shell("squeue --noheader --array --states=PENDING,RUNNING --name=handkin-" + job +
-                 " --format=%i");
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      int exit_code = -1;
+      const std::string out =
+          Shell("squeue --noheader --array --states=PENDING,RUNNING --name=handkin-" + job +
+                    " --format=%i",
+                &exit_code);
+      if (exit_code == 0) return out;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    return "squeue failed";
   }
   // Waits until the job's tasks are submitted: the array is known to squeue and its id is in
   // every task's row. squeue can list the array before the server has stored what sbatch
@@ -143,26 +153,27 @@ class Slurm : public ::testing::Test {
   std::pair<std::string, std::string> RegistrationWaitingOnTheCluster() {
     StartServer();
     const std::string hand = HandWithPostures(*server_);
-    Block();
+    EXPECT_TRUE(Block()) << "the blocking job did not start: the tasks may run at once";
     const std::string job = Register(*server_, hand);
     EXPECT_TRUE(WaitSubmitted(job));
     return {hand, job};
   }
-  // Takes every core of the node, so the next arrays stay pending until Unblock().
-  void Block() {
+  // Takes every core of the node, so the next arrays stay pending until Unblock(). Whether
+  // the blocking job runs.
+  bool Block() {
     blocker_ =
         Shell(fmt::format("sbatch --parsable --cpus-per-task={} --output=/dev/null "
                           "--wrap 'sleep 600'",
                           sysconf(_SC_NPROCESSORS_ONLN)));
     while (!blocker_.empty() && (blocker_.back() == '\n')) blocker_.pop_back();
-    ASSERT_FALSE(blocker_.empty());
+    if (blocker_.empty()) return false;
     for (int i = 0; i < 100; ++i) {
       if (Shell("squeue --noheader --states=RUNNING --jobs=" + blocker_ + " --format=%i")
               .find(blocker_) != std::string::npos)
-        return;
+        return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    FAIL() << "the blocking job did not start";
+    return false;
   }
   void Unblock() {
     Shell("scancel " + blocker_);
@@ -253,7 +264,9 @@ TEST_F(Slurm, AKilledServerReattachesAndStoresEachPoseOnce) {
   ASSERT_EQ(done["state"], "succeeded") << done.dump();
   EXPECT_EQ(done["attempts"], 2);
   EXPECT_EQ(done["result"]["poses"], 16);
-  for (const ExecutorTask& t : Tasks(job)) {
+  const std::vector<ExecutorTask> after = Tasks(job);
+  EXPECT_EQ(after.size(), 4u);
+  for (const ExecutorTask& t : after) {
     EXPECT_EQ(t.state, "ingested") << t.posture;
     EXPECT_EQ(t.attempts, 1) << t.posture;
     EXPECT_EQ(t.external_id, before[0].external_id) << t.posture;
@@ -273,7 +286,9 @@ TEST_F(Slurm, ASigtermLeavesTheTasksRunningForTheNextServer) {
   StartServer();
   const nlohmann::json done = Wait(job);
   ASSERT_EQ(done["state"], "succeeded") << done.dump();
-  for (const ExecutorTask& t : Tasks(job)) EXPECT_EQ(t.attempts, 1) << t.posture;
+  const std::vector<ExecutorTask> tasks = Tasks(job);
+  EXPECT_EQ(tasks.size(), 4u);
+  for (const ExecutorTask& t : tasks) EXPECT_EQ(t.attempts, 1) << t.posture;
   EXPECT_EQ(Poses(*server_, hand).size(), 16u);
 }
 
@@ -458,7 +473,8 @@ exec "$real" "$@"
 
 TEST_F(Slurm, AControllerThatDoesNotAnswerForAWhileIsWaitedOut) {
   const std::string bin = FlakyClusterCommands(dir_);
-  const std::string path = std::getenv("PATH");
+  const char* env_path = std::getenv("PATH");
+  const std::string path = env_path ? env_path : "/usr/bin:/bin";
   setenv("PATH", (bin + ":" + path).c_str(), 1);
   StartServer("--slurm-lost-after-seconds 30");
   setenv("PATH", path.c_str(), 1);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/fitting/joint_fit.h"
 #include "core/fitting/type_selection.h"
@@ -182,6 +183,28 @@ TEST(AxisPositions, PinTheUnseenComponentToThePointNearestTheJoint) {
   const JointAxis& a = fit.axes.axes[0];
   // The point is the foot of the perpendicular from the joint's reference point.
   EXPECT_LT(std::abs(a.direction.dot(a.point - JointReferencePoint(s.obs))), 1e-6);
+}
+
+// The corrected least squares of eq. 13 needs the angles' covariance: where two axes are one
+// (their angles cannot be told apart) or a row's weight is infinite, it leaves the row
+// uncorrected rather than turning the points into NaN.
+TEST(AxisPositions, StayFiniteWhereTheAnglesCannotBeToldApart) {
+  Synthetic s = Generate(JointType::k2ia, DegToRad(1.0), 0.1, 9);
+  const Eigen::Vector3d a = s.truth.axes[0].direction;
+  std::vector<std::vector<double>> angles;
+  for (size_t j = 0; j < s.obs.rows.size(); ++j) angles.push_back({0.3, 0.1 * (j % 5)});
+  for (const auto& points : {FitAxisPositions(s.obs, JointType::k2ia, {a, a}, 0, angles, -1),
+                             FitAxisPositions(s.obs, JointType::k2na, {a, a}, 0, angles, -1)})
+    for (const Eigen::Vector3d& p : points) EXPECT_TRUE(p.allFinite()) << p.transpose();
+  s.obs.rows[3].w_r = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& p :
+       FitAxisPositions(s.obs, JointType::k2ia, {a, s.truth.axes[1].direction}, 0, angles, -1))
+    EXPECT_TRUE(p.allFinite()) << p.transpose();
+  AxisPositionOptions o;
+  std::string why;
+  o.max_correction = 1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("max_correction"), std::string::npos);
 }
 
 // Rows `bad` of `obs` turned 30 degrees further about a random axis: registration's gross errors.

@@ -363,9 +363,6 @@ TEST(PhantomFit, ALeftHandIsFittedWithTheRightHandsConventions) {
   ExpectTheTruthsCoordinates(left, fit, 1e-3);
 }
 
-// Every axis says how well it is known (a bootstrap over the postures), and the 95 % regions
-// are calibrated: over noise seeds and two noise levels the true axis lies inside its fitted
-// axis's direction cone, and passes within its position radius, for at least 90 % of axes.
 // Eq. 13 on rotations by angles that carry the rotations' error is least squares on
 // regressors with error, which draws an axis towards the bones by as much as the joint turns
 // little against that error (regression dilution). The corrected least squares
@@ -398,6 +395,9 @@ TEST(AxisPositions, AJointThatTurnsLittleIsNotDrawnTowardsItsBones) {
   EXPECT_LT(error[0], 0.6 * error[1]);
 }
 
+// Every axis says how well it is known (a bootstrap over the postures), and the 95 % regions
+// are calibrated: over noise seeds and two noise levels the true axis lies inside its fitted
+// axis's direction cone, and passes within its position radius, for at least 90 % of axes.
 TEST(AxisUncertainty, NinetyFivePercentRegionsHoldTheTrueAxes) {
   ThreadPool pool;
   HandFitOptions o;
