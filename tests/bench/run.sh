@@ -51,6 +51,8 @@ if [ $quick -eq 1 ]; then
   "$build/tests/bench/fitting_bench" --seeds 1
 else
   "$build/tests/bench/fitting_bench" --seeds 3
+  # The axis bootstrap's calibration per axis, the types pinned to the truth.
+  "$build/tests/bench/fitting_bench" --coverage 12
 fi
 
 # The service: job polling at 64 connections and upload throughput, on loopback.
