@@ -125,7 +125,7 @@ using Unknowns = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxAxes, 1>;
 // What the error of a posture's fitted angles does to eq. 13's normal equations, per unit of
 // rotation variance (sigma_r^2 = 1 / w_r): `excess` = E[dA^T dA] (what it adds to A^T A) and
 // `with_parent` = E[dA^T dt] for an error that is all the parent's (what it adds to A^T t).
-// False where the angles do not tell the axes apart (J^T J singular) or w_r is not finite.
+// Both zero where the angles do not tell the axes apart (J^T J singular) or w_r is not finite.
 struct AngleErrorMoments {
   Square excess;
   Unknowns with_parent;
@@ -169,8 +169,9 @@ Design3 Design(JointType type, const std::vector<Eigen::Vector3d>& directions, d
   const Design3 a = assemble(prefix, Eigen::Matrix3d::Identity());
   if (rotation) *rotation = prefix[n];
   if (!moments) return a;
-  // Per coordinate: how much of each axis it turns (a coupled type's one coordinate turns
-  // the second axis by `coupling` times the first).
+  // Per coordinate: how much of each axis it turns, as PerAxis maps them (a coupled type's one
+  // coordinate turns the second axis by `coupling` times the first) - written out here, since
+  // PerAxis's vectors per row and coordinate cost a quarter of the whole fit's time.
   const int dof = static_cast<int>(coordinates.size());
   Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxAxes> jac(3, dof);
   std::array<Design3, kMaxAxes> d_design;
@@ -186,19 +187,15 @@ Design3 Design(JointType type, const std::vector<Eigen::Vector3d>& directions, d
     jac.col(i) = w;
     d_design[i] = assemble(d_prefix, Eigen::Matrix3d::Zero());
   }
+  moments->excess.setZero(a.cols(), a.cols());
+  moments->with_parent.setZero(a.cols());
   const Square jtj = jac.transpose() * jac;
-  if (!(std::isfinite(w_r) && w_r > 0) || jtj.determinant() < 1e-9) {
-    moments->excess.setZero(a.cols(), a.cols());
-    moments->with_parent.setZero(a.cols());
-    return a;
-  }
+  if (!(std::isfinite(w_r) && w_r > 0) || jtj.determinant() < 1e-9) return a;
   const Square jtj_inv = jtj.inverse();
   const Square cov = jtj_inv / (3 * w_r);
   // E[dq_i delta] = sigma_r^2 / 3 (J (J^T J)^-1)_i, and dt = delta x lever = -[lever]x delta.
   const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxAxes> with_delta =
       jac * jtj_inv / (3 * w_r);
-  moments->excess.setZero(a.cols(), a.cols());
-  moments->with_parent.setZero(a.cols());
   for (int i = 0; i < dof; ++i) {
     for (int l = 0; l < dof; ++l)
       moments->excess += cov(i, l) * d_design[i].transpose() * d_design[l];

@@ -54,6 +54,25 @@ std::string RealUser(const std::vector<Timed>& t) {
   return fmt::format("{:.2f} s / {:.2f} s", real / n, user / n);
 }
 
+// The phantom's true kinematics for `postures` postures (the poses do not depend on the
+// surfaces' sampling, so a coarse one).
+PhantomTruth BenchTruth(int postures, ThreadPool& pool) {
+  PhantomOptions options;
+  options.postures.count = postures;
+  options.model.sdf_spacing_mm = 1.0;
+  return SimulateTruth(options, pool).value();
+}
+
+// How far a fitted axis is from the true one: direction (deg) and line offset at the true
+// axis's point nearest `at` (mm).
+struct AxisError {
+  double deg, mm;
+};
+AxisError ErrorOf(const JointAxis& fitted, const JointAxis& truth, const Eigen::Vector3d& at) {
+  return {RadToDeg(AxisAngle(fitted.direction, truth.direction)),
+          AxisOffsetNear(fitted, truth, at)};
+}
+
 // How far the truth turns about axis k of a joint over the postures (the reference's 0
 // included), in degrees; a coupled axis turns with its coupling times the first's angle.
 double RangeOfMotionDeg(const PhantomTruth& truth, const JointTruth& t, size_t k) {
@@ -77,8 +96,7 @@ std::string PerAxisRows(const PhantomTruth& truth, const JointTruth& t, const Jo
     const JointAxis& truth_axis = t.axes.axes[k];
     std::string fit = "-", region = "-", inside = "-";
     if (m.type == t.axes.type && k < r.axes.axes.size()) {
-      const double deg = RadToDeg(AxisAngle(r.axes.axes[k].direction, truth_axis.direction));
-      const double mm = AxisOffsetNear(r.axes.axes[k], truth_axis, at);
+      const auto [deg, mm] = ErrorOf(r.axes.axes[k], truth_axis, at);
       fit = fmt::format("{:.2f} / {:.2f}", deg, mm);
       if (k < r.uncertainty.size()) {
         const AxisUncertainty& u = r.uncertainty[k];
@@ -86,11 +104,9 @@ std::string PerAxisRows(const PhantomTruth& truth, const JointTruth& t, const Jo
         inside = deg <= u.direction_deg_95 && mm <= u.position_mm_95 ? "yes" : "no";
       }
     }
+    const AxisError closed = ErrorOf(sara, truth_axis, at);
     const std::string closed_form =
-        k == 0 ? fmt::format("{:.2f} / {:.2f}",
-                             RadToDeg(AxisAngle(sara.direction, truth_axis.direction)),
-                             AxisOffsetNear(sara, truth_axis, at))
-               : "-";
+        k == 0 ? fmt::format("{:.2f} / {:.2f}", closed.deg, closed.mm) : "-";
     out += fmt::format("{:<6} {:>4} {:>8.0f} {:>16} {:>16} {:>16}  {}\n", NameOf(t.joint), k,
                        RangeOfMotionDeg(truth, t, k), fit, closed_form, region, inside);
   }
@@ -134,10 +150,7 @@ std::string MeanMax(const std::vector<double>& v, const char* unit) {
 // of error / region size (1 where calibrated).
 int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int threads) {
   ThreadPool pool(threads);
-  PhantomOptions options;
-  options.postures.count = postures;
-  options.model.sdf_spacing_mm = 1.0;
-  const PhantomTruth truth = SimulateTruth(options, pool).value();
+  const PhantomTruth truth = BenchTruth(postures, pool);
   HandFitOptions o;
   o.limits = {3.0, 1.5};
   o.joint.loocv = false;
@@ -155,8 +168,7 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
       const JointTypeFitResult& r = fit.joints[Index(t.joint)].selected();
       const Eigen::Vector3d at = JointReferencePoint(ObserveJoint(poses, t.joint));
       for (size_t k = 0; k < r.uncertainty.size(); ++k) {
-        const double deg = RadToDeg(AxisAngle(r.axes.axes[k].direction, t.axes.axes[k].direction));
-        const double mm = AxisOffsetNear(r.axes.axes[k], t.axes.axes[k], at);
+        const auto [deg, mm] = ErrorOf(r.axes.axes[k], t.axes.axes[k], at);
         Judged& j = judged[{t.joint, k}];
         j.cone.push_back(deg / r.uncertainty[k].direction_deg_95);
         j.radius.push_back(mm / r.uncertainty[k].position_mm_95);
@@ -188,10 +200,7 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
 int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads, bool per_type) {
   ThreadPool pool(threads);
   Progress& progress = NoProgress();
-  PhantomOptions options;
-  options.postures.count = postures;
-  options.model.sdf_spacing_mm = 1.0;
-  const PhantomTruth truth = SimulateTruth(options, pool).value();
+  const PhantomTruth truth = BenchTruth(postures, pool);
   fmt::print(
       "fitting: {} postures, error per pose {:.2f} deg / {:.2f} mm RMS, {} seeds, {} "
       "threads\n",
@@ -244,20 +253,21 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
       // The 95 % regions of the selected type, where it is the true one: do they hold the truth?
       for (size_t k = 0; m.type == t.axes.type && k < r.uncertainty.size(); ++k) {
         ++axes_judged;
-        axes_in_cone += RadToDeg(AxisAngle(r.axes.axes[k].direction, t.axes.axes[k].direction)) <=
-                        r.uncertainty[k].direction_deg_95;
-        axes_in_radius +=
-            AxisOffsetNear(r.axes.axes[k], t.axes.axes[k], at) <= r.uncertainty[k].position_mm_95;
+        const auto [deg, mm] = ErrorOf(r.axes.axes[k], t.axes.axes[k], at);
+        axes_in_cone += deg <= r.uncertainty[k].direction_deg_95;
+        axes_in_radius += mm <= r.uncertainty[k].position_mm_95;
       }
       const JointAxis sara = SaraAxis(obs);
       if (seed == 1) per_axis += PerAxisRows(truth, t, m, r, sara, at);
       const JointAxis& a = r.axes.axes[0];
       const JointAxis& truth_axis = t.axes.axes[0];
+      const AxisError fit_error = ErrorOf(a, truth_axis, at),
+                      sara_error = ErrorOf(sara, truth_axis, at);
       auto add = [&](Errors& e) {
-        e.fit_deg.push_back(RadToDeg(AxisAngle(a.direction, truth_axis.direction)));
-        e.sara_deg.push_back(RadToDeg(AxisAngle(sara.direction, truth_axis.direction)));
-        e.fit_mm.push_back(AxisOffsetNear(a, truth_axis, at));
-        e.sara_mm.push_back(AxisOffsetNear(sara, truth_axis, at));
+        e.fit_deg.push_back(fit_error.deg);
+        e.sara_deg.push_back(sara_error.deg);
+        e.fit_mm.push_back(fit_error.mm);
+        e.sara_mm.push_back(sara_error.mm);
       };
       if (t.axes.type == JointType::k1a) {
         add(hinge);
@@ -327,8 +337,9 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
     if (t.axes.type != JointType::k1a) continue;
     const JointObservations obs = ObserveJoint(poses, t.joint);
     const JointAxis& a = joint.joints[Index(t.joint)].candidates[0].axes.axes[0];
-    deg.push_back(RadToDeg(AxisAngle(a.direction, t.axes.axes[0].direction)));
-    mm.push_back(AxisOffsetNear(a, t.axes.axes[0], JointReferencePoint(obs)));
+    const AxisError e = ErrorOf(a, t.axes.axes[0], JointReferencePoint(obs));
+    deg.push_back(e.deg);
+    mm.push_back(e.mm);
   }
   Row("joint refinement (seed 1): hinge direction", MeanMax(deg, "deg"), "two-stage: above");
   Row("joint refinement (seed 1): hinge offset", MeanMax(mm, "mm"));
