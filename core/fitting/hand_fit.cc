@@ -75,6 +75,38 @@ bool HandFitOptions::IsValid(std::string* why) const {
 
 namespace {
 
+// The options a selected type is refitted with, after selection (HandFitOptions::
+// refine_selected) and in the bootstrap: from the postures its outlier test kept, once.
+JointFitOptions RefitOptions(const HandFitOptions& options) {
+  JointFitOptions refit = options.joint;
+  refit.loocv = false;
+  refit.outliers.enabled = false;
+  refit.refine_jointly = refit.refine_jointly || options.refine_selected;
+  return refit;
+}
+
+// Each fitted joint's selected type refined on rotations and translations together, one work
+// item per joint; the two-stage fit's cross-validation is kept (it chose the type).
+Status RefineSelectedTypes(HandFit& fit,
+                           const std::array<JointObservations, kJointCount>& observations,
+                           const HandFitOptions& options, ParallelFor& parallel,
+                           Progress& progress) {
+  if (!options.refine_selected || options.joint.refine_jointly) return Status::Ok();
+  const JointFitOptions refit = RefitOptions(options);
+  std::atomic<int64_t> done{0};
+  progress.Update(0, kJointCount, "refining the selected types");
+  parallel.Run(kJointCount, [&](int64_t i) {
+    JointModel& m = fit.joints[static_cast<size_t>(i)];
+    if (m.fitted && !progress.IsCancelled()) {
+      m.refined = RefineJointType(observations[static_cast<size_t>(i)],
+                                  m.candidates[static_cast<int>(m.type)], refit);
+    }
+    progress.Update(done.fetch_add(1) + 1, kJointCount, "refining the selected types");
+  });
+  if (progress.IsCancelled()) return CancelledError("fitting cancelled");
+  return Status::Ok();
+}
+
 // Every fitted joint's selected type refitted to `bootstrap.resamples` resamples of its
 // postures, one work item per (joint, resample), and summarised per axis.
 Status BootstrapSelectedTypes(HandFit& fit,
@@ -85,9 +117,7 @@ Status BootstrapSelectedTypes(HandFit& fit,
   if (resamples == 0) return Status::Ok();
   // The resamples are drawn from the postures the selected type kept: its outlier test has
   // already spoken, and a resample that repeats a left-out posture would undo it.
-  JointFitOptions refit = options.joint;
-  refit.loocv = false;
-  refit.outliers.enabled = false;
+  const JointFitOptions refit = RefitOptions(options);
   std::array<JointObservations, kJointCount> kept;
   for (const JointModel& m : fit.joints)
     if (m.fitted)
@@ -117,7 +147,7 @@ Status BootstrapSelectedTypes(HandFit& fit,
   if (progress.IsCancelled()) return CancelledError("fitting cancelled");
   for (JointModel& m : fit.joints) {
     if (!bootstrapped(m)) continue;
-    JointTypeFitResult& selected = m.candidates[static_cast<int>(m.type)];
+    JointTypeFitResult& selected = m.selected();
     selected.uncertainty = SummariseResamples(kept[Index(m.joint)], selected, axes[Index(m.joint)]);
   }
   return Status::Ok();
@@ -287,6 +317,7 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     HANDKIN_RETURN_IF_ERROR(CrossValidateTypes(fit, observations, options, parallel, progress));
     SelectTypes(fit, options.limits, options.pinned, options.selection);
   }
+  HANDKIN_RETURN_IF_ERROR(RefineSelectedTypes(fit, observations, options, parallel, progress));
   // Roles and signs last: the cross-validation starts from the fits as they came.
   for (JointModel& m : fit.joints) {
     if (!m.fitted) continue;
@@ -294,6 +325,9 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
     const HandFrame frame = JointFrame(poses, m.joint, fit.frame);
     for (int t = 0; t < kJointTypeCount; ++t)
       m.roles[t] = OrientAxes(m.candidates[t], long_direction, frame);
+    // The refined fit started from the candidate before it was oriented: orient it alike.
+    if (m.refined)
+      m.roles[static_cast<int>(m.type)] = OrientAxes(*m.refined, long_direction, frame);
   }
   HANDKIN_RETURN_IF_ERROR(BootstrapSelectedTypes(fit, observations, options, parallel, progress));
   return fit;

@@ -46,6 +46,11 @@ struct HandFitOptions {
   int min_postures = 3;
   // Joints left out of the model whatever the data (the MoCap set's IMC3 and IMC5).
   std::array<bool, kJointCount> excluded{};
+  // After selection, each joint's selected type refined on rotations and translations together
+  // (joint_refinement.h), from the postures its outlier test kept (JointModel::refined), and
+  // the bootstrap refits the same way. On the phantom it brings hinges, MCPs and CMC1 closer to
+  // the truth on average (the fitting benchmark's --coverage).
+  bool refine_selected = true;
   // The selected types' axis uncertainty (axis_uncertainty.h); resamples = 0: none.
   BootstrapOptions bootstrap;
   // With joint.loocv, the cross-validation is computed for the types the rule may choose and
@@ -76,12 +81,23 @@ struct JointModel {
   JointType type = JointType::k1a;  // the selected type
   bool pinned = false;
   bool meets_limits = false;
-  std::vector<JointTypeFitResult> candidates;  // every type, in JointType order
+  // Every type, in JointType order, as the paper fits them (eq. 11, then eq. 13): what type
+  // selection compares.
+  std::vector<JointTypeFitResult> candidates;
+  // The type FitHand selected, refined on rotations and translations together
+  // (HandFitOptions::refine_selected): what selected() returns while that type is selected.
+  // meets_limits and the cross-validation stay the candidate's, which chose it.
+  std::optional<JointTypeFitResult> refined;
   // Simpler types the selected one cannot be told apart from (type_selection.h).
   std::vector<JointType> indistinguishable_from;
   std::vector<std::vector<MotionRole>> roles;  // per candidate, one per coordinate
 
-  const JointTypeFitResult& selected() const { return candidates[static_cast<int>(type)]; }
+  const JointTypeFitResult& selected() const {
+    return refined && refined->type == type ? *refined : candidates[static_cast<int>(type)];
+  }
+  JointTypeFitResult& selected() {
+    return refined && refined->type == type ? *refined : candidates[static_cast<int>(type)];
+  }
   std::vector<Coordinate> Coordinates() const;  // of the selected type
 };
 

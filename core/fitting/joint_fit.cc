@@ -52,6 +52,10 @@ struct FittedMotion {
   std::vector<Eigen::Vector3d> points;
 };
 
+JointCentroids CentroidsOf(const JointObservations& obs) {
+  return {obs.parent_centroid, obs.child_centroid};
+}
+
 FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
                        const RotationFitOptions& o, const JointFitOptions& jo,
                        const FittedMotion* warm, const RotationFit* shared = nullptr) {
@@ -87,16 +91,16 @@ FittedMotion FitMotion(const JointObservations& obs, JointType type, int skip,
   double best_cost = INFINITY;
   for (FittedMotion& m : candidates) {
     double cost = INFINITY;
-    RotationFit refined = RefineJointly(obs.rows, obs.child_centroid, JointReferencePoint(obs),
-                                        type, skip, m.rotation, m.points, rough, &cost);
+    RotationFit refined = RefineJointly(obs.rows, CentroidsOf(obs), JointReferencePoint(obs), type,
+                                        skip, m.rotation, m.points, rough, &cost);
     if (cost < best_cost) {
       best_cost = cost;
       best = {std::move(refined), m.points};
     }
   }
   if (candidates.size() > 1) {
-    best.rotation = RefineJointly(obs.rows, obs.child_centroid, JointReferencePoint(obs), type,
-                                  skip, best.rotation, best.points, o, &best_cost);
+    best.rotation = RefineJointly(obs.rows, CentroidsOf(obs), JointReferencePoint(obs), type, skip,
+                                  best.rotation, best.points, o, &best_cost);
   }
   // Report eq. 11's cost of the refined axes, as for the two-stage fit.
   best.rotation.cost = 0;
@@ -337,7 +341,7 @@ std::vector<double> AnglesFor(const JointObservations& obs, size_t row, JointTyp
                               const FittedMotion& m, const std::vector<double>& start,
                               const JointFitOptions& o, const RotationFitOptions& ro) {
   if (o.refine_jointly || InfoOf(type).frame_from_translations)
-    return FitAnglesJointly(obs.rows[row], obs.child_centroid, type, m.rotation.axes, m.points,
+    return FitAnglesJointly(obs.rows[row], CentroidsOf(obs), type, m.rotation.axes, m.points,
                             m.rotation.coupling, start, ro);
   return FitAngles(obs.rows[row].rotation, type, m.rotation.axes, m.rotation.coupling, start, ro);
 }
@@ -474,20 +478,15 @@ Kept KeptRows(const JointObservations& obs, const std::vector<LeftOutPosture>& l
   return k;
 }
 
-// FitJointType, with eq. 11's solution for the kept rows given when another type with the
-// same rotation model has found it.
-JointTypeFitResult FitKept(const JointObservations& obs, JointType type, const JointFitOptions& o,
-                           const Kept& k, const RotationFit* shared) {
+// The result of a motion fitted to the rows `k` keeps: every row's angles and residuals,
+// the left-out rows named, the discrepancies and the likelihood score of the kept ones.
+JointTypeFitResult ResultOf(const JointObservations& obs, JointType type, const JointFitOptions& o,
+                            const Kept& k, const FittedMotion& fit) {
   JointTypeFitResult r;
   r.joint = obs.joint;
   r.type = type;
   for (const auto& row : obs.rows) r.postures.push_back(row.posture);
-  if (obs.rows.empty() || k.rows.empty()) return r;
-  const std::vector<size_t>& kept = k.rows;
-  const std::vector<const LeftOutPosture*>& given = k.given;
-  const JointObservations& inliers = k.inliers;
-  const FittedMotion fit = FitMotion(inliers, type, -1, o.rotation, o, nullptr, shared);
-  const Residuals res = ResidualsOf(obs, type, fit, kept, o, &r.axes);
+  const Residuals res = ResidualsOf(obs, type, fit, k.rows, o, &r.axes);
   r.cost = fit.rotation.cost;
   r.converged = fit.rotation.converged;
   r.angles = res.angles;
@@ -495,15 +494,43 @@ JointTypeFitResult FitKept(const JointObservations& obs, JointType type, const J
   r.trans_error_mm = res.trans_mm;
   r.inlier.assign(obs.rows.size(), true);
   for (size_t j = 0; j < obs.rows.size(); ++j) {
-    if (!given[j]) continue;
+    if (!k.given[j]) continue;
     r.inlier[j] = false;
-    r.left_out.push_back({obs.rows[j].posture, res.rot_deg[j], res.trans_mm[j], given[j]->reason});
+    r.left_out.push_back(
+        {obs.rows[j].posture, res.rot_deg[j], res.trans_mm[j], k.given[j]->reason});
   }
-  r.discrepancy = DiscrepancyOf(obs, kept, res.rot_deg, res.trans_mm);
+  r.discrepancy = DiscrepancyOf(obs, k.rows, res.rot_deg, res.trans_mm);
   const double lever = (obs.child_centroid - obs.parent_centroid).norm();
-  for (size_t j : kept) r.chi_square += Score(obs.rows[j], lever, res.rot_deg[j], res.trans_mm[j]);
+  for (size_t j : k.rows)
+    r.chi_square += Score(obs.rows[j], lever, res.rot_deg[j], res.trans_mm[j]);
   if (o.loocv) CrossValidate(obs, r, o);
   return r;
+}
+
+// FitJointType, with eq. 11's solution for the kept rows given when another type with the
+// same rotation model has found it.
+JointTypeFitResult FitKept(const JointObservations& obs, JointType type, const JointFitOptions& o,
+                           const Kept& k, const RotationFit* shared) {
+  if (obs.rows.empty() || k.rows.empty()) {
+    JointTypeFitResult r;
+    r.joint = obs.joint;
+    r.type = type;
+    for (const auto& row : obs.rows) r.postures.push_back(row.posture);
+    return r;
+  }
+  return ResultOf(obs, type, o, k, FitMotion(k.inliers, type, -1, o.rotation, o, nullptr, shared));
+}
+
+// A fit's axes, points and kept rows' angles, as FitMotion left them.
+FittedMotion MotionOf(const JointTypeFitResult& fit, const std::vector<size_t>& kept) {
+  FittedMotion m;
+  for (const JointAxis& a : fit.axes.axes) {
+    m.rotation.axes.push_back(a.direction);
+    m.points.push_back(a.point);
+  }
+  m.rotation.coupling = fit.axes.coupling;
+  for (size_t j : kept) m.rotation.q.push_back(fit.angles[j]);
+  return m;
 }
 
 }  // namespace
@@ -556,16 +583,22 @@ void CrossValidate(const JointObservations& obs, JointTypeFitResult& fit,
                    const JointFitOptions& o) {
   const std::vector<size_t> kept = InlierRows(fit);
   if (kept.size() < 3 || fit.angles.size() != obs.rows.size()) return;
-  // The fit as FitMotion left it: its axes, points and the kept rows' angles.
-  FittedMotion full;
-  for (const JointAxis& a : fit.axes.axes) {
-    full.rotation.axes.push_back(a.direction);
-    full.points.push_back(a.point);
-  }
-  full.rotation.coupling = fit.axes.coupling;
-  for (size_t j : kept) full.rotation.q.push_back(fit.angles[j]);
   const JointObservations inliers = kept.size() == obs.rows.size() ? obs : SelectRows(obs, kept);
-  fit.loocv = LeaveEachOut(inliers, fit.type, full, o);
+  fit.loocv = LeaveEachOut(inliers, fit.type, MotionOf(fit, kept), o);
+}
+
+JointTypeFitResult RefineJointType(const JointObservations& obs, const JointTypeFitResult& fit,
+                                   const JointFitOptions& o) {
+  const Kept k = KeptRows(obs, fit.left_out);
+  if (k.rows.empty() || fit.angles.size() != obs.rows.size()) return fit;
+  JointFitOptions refine = o;
+  refine.refine_jointly = true;
+  refine.loocv = false;
+  const FittedMotion start = MotionOf(fit, k.rows);
+  JointTypeFitResult r = ResultOf(obs, fit.type, refine, k,
+                                  FitMotion(k.inliers, fit.type, -1, o.rotation, refine, &start));
+  r.loocv = fit.loocv;
+  return r;
 }
 
 std::optional<std::vector<LeftOutPosture>> NextOutliers(

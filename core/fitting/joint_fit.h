@@ -90,11 +90,9 @@ struct JointFitOptions {
   RotationFitOptions rotation;
   OutlierOptions outliers;
   // After eq. 11 and eq. 13, refine axes, positions and angles on rotations and translations
-  // together (joint_refinement.h). Off, as the paper fits: on the phantom it turns hinge axes
-  // further from the truth (1.47 -> 1.70 degrees mean) while placing them better (0.84 ->
-  // 0.39 mm), because a relative displacement (eq. 8) inherits the proximal bone's rotational
-  // error over the distance between the centroids, which eq. 16's weights do not count; see
-  // the fitting benchmark. 3ona joints are always refined so (they need it).
+  // together (joint_refinement.h) - for every type fitted, and the cross-validation's folds.
+  // FitHand refines only the selected types (HandFitOptions::refine_selected), which costs a
+  // fraction of this. 3ona joints are always refined so (they need it).
   bool refine_jointly = false;
   AxisPositionOptions positions;
   bool loocv = true;
@@ -188,6 +186,12 @@ std::vector<JointTypeFitResult> FitJointTypes(const JointObservations& obs,
 // this itself when options.loocv; FitHand calls it only for the types that need it.
 void CrossValidate(const JointObservations& obs, JointTypeFitResult& fit,
                    const JointFitOptions& options);
+
+// `fit` (of `obs`, as FitJointType returned it) refined on rotations and translations together
+// (joint_refinement.h), started from its own axes, points and angles, with the postures it
+// left out still out; its cross-validation is carried over unchanged.
+JointTypeFitResult RefineJointType(const JointObservations& obs, const JointTypeFitResult& fit,
+                                   const JointFitOptions& options);
 
 // One round of the joint's outlier test, given every type fitted with the same postures left
 // out: the postures to leave out next, or none when they are the ones already left out.

@@ -10,6 +10,7 @@
 
 #include "core/fitting/rotation_jet.h"
 #include "core/fitting/solver_support.h"
+#include "core/geometry/rotation.h"
 
 namespace handkin {
 namespace {
@@ -21,15 +22,18 @@ using fitting_internal::ParameterBuffer;
 using fitting_internal::RowMajor;
 using fitting_internal::SolverOptions;
 
-// One posture's residual for a joint type with kAxes axes: the scaled rotation vector of
-// R_m^T R_r (3) and the scaled centroid displacement error (3). The chain is eq. 15's,
-// x' = M_1 M_2 ... M_n x with M_k x = R_k (x - p_k) + p_k; intersecting types share one point.
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
+
+// One posture's residual for a joint type with kAxes axes: the rotation vector of R_m^T R_r
+// (3) and the centroid displacement error t_m - t_r (3), together multiplied by `whitening`
+// (lower triangular, row-major). The chain is eq. 15's, x' = M_1 M_2 ... M_n x with
+// M_k x = R_k (x - p_k) + p_k; intersecting types share one point.
 template <int kAxes, bool kFrame, bool kIntersecting, bool kCoupled>
 struct JointResidual {
   double measured[9];
   double displacement[3];
   double centroid[3];
-  double scale_r, scale_t;
+  double whitening[36];
 
   template <typename T>
   bool operator()(const T* axes_block, const T* points, const T* coupling, const T* q,
@@ -54,27 +58,60 @@ struct JointResidual {
       for (int i = 0; i < 9; ++i) r[i] = nr[i];
       for (int i = 0; i < 3; ++i) t[i] = nt[i];
     }
-    jet::RotationResidual(r, measured, scale_r, residual);
+    T raw[6];
+    jet::RotationResidual(r, measured, 1.0, raw);
     for (int i = 0; i < 3; ++i) {
       const T moved =
           r[3 * i] * centroid[0] + r[3 * i + 1] * centroid[1] + r[3 * i + 2] * centroid[2] + t[i];
-      residual[3 + i] = scale_t * (moved - centroid[i] - displacement[i]);
+      raw[3 + i] = moved - centroid[i] - displacement[i];
+    }
+    for (int i = 0; i < 6; ++i) {
+      residual[i] = T(0);
+      for (int k = 0; k <= i; ++k) residual[i] += whitening[6 * i + k] * raw[k];
     }
     return true;
   }
 };
 
+// W with W^T W = Cov^-1 / 3 for one posture's residual (rho_r, rho_t), so that its squared
+// norm is in eq. 11's units (w_r theta^2 for a rotation alone). The error of the proximal
+// bone's rotation, delta (variance parent_share_r / w_r, in its frame), turns the measured
+// relative rotation by -delta and moves the child's centroid, as eq. 8 expresses it, by
+// -delta x v about the proximal centroid (v: the moved child centroid from there). So
+//   rho_r = -R_r^T delta + (the distal bone's error),  rho_t = delta x v + (translation error),
+// and the two residuals are correlated; eq. 16's weights alone (the diagonal, used where
+// this covariance is not positive definite) leave the lever out and treat them as
+// independent, which draws a hinge's axis towards the noise of the proximal bone.
+Matrix6 Whitening(const JointObservation& row, const Eigen::Vector3d& child_centroid,
+                  const Eigen::Vector3d& parent_centroid) {
+  Matrix6 w = Matrix6::Zero();
+  w.diagonal() << Eigen::Vector3d::Constant(std::sqrt(row.w_r)),
+      Eigen::Vector3d::Constant(std::sqrt(row.w_t));
+  const double s_r = 1.0 / (3 * row.w_r), s_p = row.parent_share_r * s_r;
+  const Eigen::Matrix3d vx = Skew(child_centroid + row.displacement - parent_centroid);
+  Matrix6 cov;
+  cov.block<3, 3>(0, 0) = s_r * Eigen::Matrix3d::Identity();
+  cov.block<3, 3>(3, 3) = s_p * vx * vx.transpose() + Eigen::Matrix3d::Identity() / (3 * row.w_t);
+  cov.block<3, 3>(0, 3) = -s_p * row.rotation.transpose() * vx;
+  cov.block<3, 3>(3, 0) = cov.block<3, 3>(0, 3).transpose();
+  if (!cov.allFinite()) return w;
+  const Eigen::LLT<Matrix6> llt(cov);
+  if (llt.info() != Eigen::Success) return w;
+  const Matrix6 whitened = llt.matrixL().solve(Matrix6::Identity()) / std::sqrt(3.0);
+  return whitened.allFinite() ? whitened : w;
+}
+
 template <int kAxes, bool kFrame, bool kIntersecting, bool kCoupled>
-ceres::CostFunction* MakeCost(const JointObservation& row, const Eigen::Vector3d& centroid) {
+ceres::CostFunction* MakeCost(const JointObservation& row, const JointCentroids& c) {
   using F = JointResidual<kAxes, kFrame, kIntersecting, kCoupled>;
   auto* f = new F{};
   RowMajor(row.rotation, f->measured);
+  const Matrix6 w = Whitening(row, c.child, c.parent);
+  for (int i = 0; i < 36; ++i) f->whitening[i] = w(i / 6, i % 6);
   for (int i = 0; i < 3; ++i) {
     f->displacement[i] = row.displacement[i];
-    f->centroid[i] = centroid[i];
+    f->centroid[i] = c.child[i];
   }
-  f->scale_r = std::sqrt(row.w_r);
-  f->scale_t = std::sqrt(row.w_t);
   constexpr int kAxesBlock = kFrame ? 4 : 3 * kAxes;
   constexpr int kPointsBlock = kIntersecting ? 3 : 3 * kAxes;
   constexpr int kDof = kCoupled ? 1 : kAxes;
@@ -84,22 +121,22 @@ ceres::CostFunction* MakeCost(const JointObservation& row, const Eigen::Vector3d
 // The cost of one joint type, chosen by the type's properties (its entry in
 // core/kinematics/joint_types/): its axes, whether they form a frame, meet, are coupled.
 ceres::CostFunction* JointCost(JointType type, const JointObservation& row,
-                               const Eigen::Vector3d& centroid) {
+                               const JointCentroids& centroids) {
   const JointTypeInfo& t = InfoOf(type);
   const bool frame = t.parametrisation == AxisParametrisation::kOrthonormalFrame;
-  if (t.axes == 1) return MakeCost<1, false, true, false>(row, centroid);
-  if (t.coupled) return MakeCost<2, true, true, true>(row, centroid);
+  if (t.axes == 1) return MakeCost<1, false, true, false>(row, centroids);
+  if (t.coupled) return MakeCost<2, true, true, true>(row, centroids);
   if (t.axes == 2 && frame) {
-    return t.intersecting ? MakeCost<2, true, true, false>(row, centroid)
-                          : MakeCost<2, true, false, false>(row, centroid);
+    return t.intersecting ? MakeCost<2, true, true, false>(row, centroids)
+                          : MakeCost<2, true, false, false>(row, centroids);
   }
   if (t.axes == 2) {
-    return t.intersecting ? MakeCost<2, false, true, false>(row, centroid)
-                          : MakeCost<2, false, false, false>(row, centroid);
+    return t.intersecting ? MakeCost<2, false, true, false>(row, centroids)
+                          : MakeCost<2, false, false, false>(row, centroids);
   }
   // Three axes come as orthonormal frames only.
-  return t.intersecting ? MakeCost<3, true, true, false>(row, centroid)
-                        : MakeCost<3, true, false, false>(row, centroid);
+  return t.intersecting ? MakeCost<3, true, true, false>(row, centroids)
+                        : MakeCost<3, true, false, false>(row, centroids);
 }
 
 // The parameter blocks of one joint - axes (a frame's quaternion, or unit vectors), points
@@ -191,8 +228,7 @@ struct Blocks {
 
 }  // namespace
 
-RotationFit RefineJointly(std::span<const JointObservation> rows,
-                          const Eigen::Vector3d& child_centroid,
+RotationFit RefineJointly(std::span<const JointObservation> rows, const JointCentroids& centroids,
                           const Eigen::Vector3d& reference_point, JointType type, int skip,
                           const RotationFit& start, std::vector<Eigen::Vector3d>& points,
                           const RotationFitOptions& o, double* combined_cost) {
@@ -208,7 +244,7 @@ RotationFit RefineJointly(std::span<const JointObservation> rows,
   for (size_t j = 0; j < rows.size(); ++j) {
     if (static_cast<int>(j) == skip || fit.q[j].empty()) continue;
     angles[j] = blocks.AddAngles(fit.q[j]);
-    problem.AddResidualBlock(JointCost(type, rows[j], child_centroid), nullptr, blocks.axes,
+    problem.AddResidualBlock(JointCost(type, rows[j], centroids), nullptr, blocks.axes,
                              blocks.points, blocks.coupling, angles[j]);
     BoundAngles(problem, angles[j], static_cast<int>(fit.q[j].size()));
     ordering->AddElementToGroup(angles[j], 0);
@@ -245,9 +281,8 @@ RotationFit RefineJointly(std::span<const JointObservation> rows,
   return fit;
 }
 
-std::vector<double> FitAnglesJointly(const JointObservation& row,
-                                     const Eigen::Vector3d& child_centroid, JointType type,
-                                     const std::vector<Eigen::Vector3d>& axes,
+std::vector<double> FitAnglesJointly(const JointObservation& row, const JointCentroids& centroids,
+                                     JointType type, const std::vector<Eigen::Vector3d>& axes,
                                      const std::vector<Eigen::Vector3d>& points, double coupling,
                                      const std::vector<double>& start,
                                      const RotationFitOptions& options) {
@@ -257,8 +292,8 @@ std::vector<double> FitAnglesJointly(const JointObservation& row,
   ceres::Problem problem;
   blocks.Add(problem);
   double* q = blocks.AddAngles(q0);
-  problem.AddResidualBlock(JointCost(type, row, child_centroid), nullptr, blocks.axes,
-                           blocks.points, blocks.coupling, q);
+  problem.AddResidualBlock(JointCost(type, row, centroids), nullptr, blocks.axes, blocks.points,
+                           blocks.coupling, q);
   problem.SetParameterBlockConstant(blocks.axes);
   problem.SetParameterBlockConstant(blocks.points);
   problem.SetParameterBlockConstant(blocks.coupling);

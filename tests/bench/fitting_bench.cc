@@ -148,16 +148,18 @@ std::string MeanMax(const std::vector<double>& v, const char* unit) {
 // truth (so that selection does not decide which axes are judged): per axis the share of
 // seeds whose truth lies inside its 95 % cone and radius, and the 95th percentile over seeds
 // of error / region size (1 where calibrated).
-int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int threads) {
+int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int threads, bool refine) {
   ThreadPool pool(threads);
   const PhantomTruth truth = BenchTruth(postures, pool);
   HandFitOptions o;
   o.limits = {3.0, 1.5};
   o.joint.loocv = false;
+  o.joint.refine_jointly = refine;
   o.bootstrap.resamples = 200;
   for (const JointTruth& t : truth.joints) o.pinned[Index(t.joint)] = t.axes.type;
   struct Judged {
     std::vector<double> cone, radius;  // error / region size, per seed
+    std::vector<double> deg, mm;       // error, per seed
   };
   std::map<std::pair<Joint, size_t>, Judged> judged;
   for (int seed = 1; seed <= seeds; ++seed) {
@@ -172,14 +174,16 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
         Judged& j = judged[{t.joint, k}];
         j.cone.push_back(deg / r.uncertainty[k].direction_deg_95);
         j.radius.push_back(mm / r.uncertainty[k].position_mm_95);
+        j.deg.push_back(deg);
+        j.mm.push_back(mm);
       }
     }
   }
   fmt::print(
       "axis bootstrap calibration: {} postures, {:.2f} deg / {:.2f} mm, {} seeds, types "
-      "pinned\n{:<6} {:>4} {:>12} {:>12} {:>14} {:>14}\n",
-      postures, noise_deg, noise_mm, seeds, "joint", "axis", "in cone", "in radius", "p95 err/cone",
-      "p95 err/radius");
+      "pinned{}\n{:<6} {:>4} {:>12} {:>12} {:>14} {:>14} {:>16}\n",
+      postures, noise_deg, noise_mm, seeds, refine ? ", refined jointly" : "", "joint", "axis",
+      "in cone", "in radius", "p95 err/cone", "p95 err/radius", "mean err deg/mm");
   int all = 0, in_cone = 0, in_radius = 0;
   for (const auto& [key, j] : judged) {
     const auto inside = [](const std::vector<double>& v) {
@@ -188,9 +192,10 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
     all += static_cast<int>(j.cone.size());
     in_cone += inside(j.cone);
     in_radius += inside(j.radius);
-    fmt::print("{:<6} {:>4} {:>9} / {} {:>9} / {} {:>14.2f} {:>14.2f}\n", NameOf(key.first),
-               key.second, inside(j.cone), j.cone.size(), inside(j.radius), j.radius.size(),
-               Percentile(j.cone, 0.95), Percentile(j.radius, 0.95));
+    fmt::print("{:<6} {:>4} {:>9} / {} {:>9} / {} {:>14.2f} {:>14.2f} {:>9.2f} / {:.2f}\n",
+               NameOf(key.first), key.second, inside(j.cone), j.cone.size(), inside(j.radius),
+               j.radius.size(), Percentile(j.cone, 0.95), Percentile(j.radius, 0.95), Mean(j.deg),
+               Mean(j.mm));
   }
   Row("true axes inside their 95 % cone / radius",
       fmt::format("{} / {} of {}", in_cone, in_radius, all), ">= 90 %");
@@ -213,6 +218,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
   int axes_judged = 0, axes_in_cone = 0, axes_in_radius = 0;
   Errors hinge, hinge_large, mcp_flexion;
   std::vector<double> centre_fit, centre_score, true_structure;
+  std::vector<double> angle_refined, angle_two_stage;  // per hinge and posture, deg
   std::array<std::vector<double>, 3> preset_dof;
   for (int seed = 1; seed <= seeds; ++seed) {
     const PoseSet poses =
@@ -226,6 +232,11 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
     chain_s.push_back(Seconds(start));
     o.bootstrap.resamples = 0;
     loocv_only_s.push_back(Time([&] { (void)FitHand(poses, o, pool, progress).value(); }));
+    // The cross-validation is the two-stage fit's (it chooses the type): compare it with that
+    // fit's own residuals, not the refined ones.
+    o.refine_selected = false;
+    const HandFit two_stage = FitHand(poses, o, pool, progress).value();
+    o.refine_selected = true;
     o.joint.loocv = false;
     no_loocv_s.push_back(Time([&] { (void)FitHand(poses, o, pool, progress).value(); }));
     o.joint.outliers.enabled = false;
@@ -245,9 +256,13 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
     for (const JointTruth& t : truth.joints) {
       const JointModel& m = fit.joints[Index(t.joint)];
       matches += m.type == t.axes.type;
-      const JointTypeFitResult& r = m.candidates[static_cast<int>(t.axes.type)];
+      // The model's own (refined) fit where it selected the true type.
+      const JointTypeFitResult& r =
+          m.type == t.axes.type ? m.selected() : m.candidates[static_cast<int>(t.axes.type)];
       // Cross-validated only where the rule may choose it (a simpler type can meet the limits).
-      if (r.loocv) loocv_ratio.push_back(r.loocv->rot_mean_deg / r.discrepancy.rot_mean_deg);
+      const JointTypeFitResult& r2 =
+          two_stage.joints[Index(t.joint)].candidates[static_cast<int>(t.axes.type)];
+      if (r2.loocv) loocv_ratio.push_back(r2.loocv->rot_mean_deg / r2.discrepancy.rot_mean_deg);
       const JointObservations obs = ObserveJoint(poses, t.joint);
       const Eigen::Vector3d at = JointReferencePoint(obs);
       // The 95 % regions of the selected type, where it is the true one: do they hold the truth?
@@ -269,6 +284,19 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
         e.fit_mm.push_back(fit_error.mm);
         e.sara_mm.push_back(sara_error.mm);
       };
+      if (t.axes.type == JointType::k1a && m.type == t.axes.type) {
+        // Each posture's hinge angle against the truth: refined, and the two-stage candidate.
+        const JointTypeFitResult& paper = m.candidates[static_cast<int>(m.type)];
+        for (size_t j = 0; j < r.postures.size(); ++j) {
+          const auto p =
+              std::find_if(truth.postures.begin(), truth.postures.end(),
+                           [&](const TruthPosture& tp) { return tp.name == r.postures[j]; });
+          if (p == truth.postures.end() || r.angles[j].empty() || paper.angles[j].empty()) continue;
+          const double q = p->coordinates[Index(t.joint)][0];
+          angle_refined.push_back(RadToDeg(std::abs(r.angles[j][0] - q)));
+          angle_two_stage.push_back(RadToDeg(std::abs(paper.angles[j][0] - q)));
+        }
+      }
       if (t.axes.type == JointType::k1a) {
         add(hinge);
         if (RangeOfMotionDeg(truth, t, 0) > 60) add(hinge_large);
@@ -304,6 +332,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
       "truth: 24");
   Row("LOOCV / full-data rot. error (true type, mean)", fmt::format("{:.3f}", Mean(loocv_ratio)),
       ">= 1");
+  Row("hinge angle per posture, fit (refined)", MeanMax(angle_refined, "deg"));
+  Row("hinge angle per posture, two-stage (eq. 11)", MeanMax(angle_two_stage, "deg"));
   Row("hinge axis direction, fit (mean/max)", MeanMax(hinge.fit_deg, "deg"));
   Row("hinge axis direction, SARA", MeanMax(hinge.sara_deg, "deg"));
   Row("hinge axis offset, fit", MeanMax(hinge.fit_mm, "mm"));
@@ -353,7 +383,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
 int main(int argc, char** argv) {
   CLI::App app{"fitting benchmark"};
   int postures = 50, seeds = 3, threads = 0, coverage = 0;
-  bool per_type = false;
+  bool per_type = false, refine = false;
   double noise_deg = 1.5, noise_mm = 0.15;
   app.add_option("--postures", postures);
   app.add_option("--seeds", seeds);
@@ -362,7 +392,9 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads);
   app.add_flag("--per-type", per_type, "one thread's time per joint type");
   app.add_option("--coverage", coverage, "the bootstrap's calibration over N seeds instead");
+  app.add_flag("--refine", refine, "with --coverage: the joint refinement on");
   CLI11_PARSE(app, argc, argv);
-  if (coverage > 0) return handkin::Coverage(postures, coverage, noise_deg, noise_mm, threads);
+  if (coverage > 0)
+    return handkin::Coverage(postures, coverage, noise_deg, noise_mm, threads, refine);
   return handkin::Run(postures, seeds, noise_deg, noise_mm, threads, per_type);
 }

@@ -68,8 +68,10 @@ const Fixture& F() {
   return *f;
 }
 
+// The fit of the true type: the model's own (refined) where it selected that type.
 const JointTypeFitResult& TrueTypeFit(const HandFit& fit, const JointTruth& t) {
-  return fit.joints[Index(t.joint)].candidates[static_cast<int>(t.axes.type)];
+  const JointModel& m = fit.joints[Index(t.joint)];
+  return m.type == t.axes.type ? m.selected() : m.candidates[static_cast<int>(t.axes.type)];
 }
 
 TEST(PhantomFit, SelectsThePhantomsTrueStructureAtLimitsNearTheNoise) {
@@ -137,7 +139,11 @@ TEST(PhantomFit, PinnedTypesAreKept) {
   EXPECT_EQ(fit.dof, F().noisy_fit.dof + 2);
 }
 
-TEST(PhantomFit, HingeAxesAreAtLeastAsCloseAsSara) {
+// SARA's direction is eq. 11's; the model refines it on the translations too (joint_refinement.h),
+// which on average brings hinges closer to the truth but, in one draw of the noise, may leave a
+// hinge a little further than SARA's.
+TEST(PhantomFit, HingeAxesAreAtLeastAsCloseAsSaraOnAverage) {
+  double fitted_deg = 0, sara_deg = 0, fitted_mm = 0, sara_mm = 0;
   for (const JointTruth& t : F().truth.joints) {
     if (t.axes.type != JointType::k1a) continue;
     const JointObservations obs = ObserveJoint(F().noisy, t.joint);
@@ -145,13 +151,16 @@ TEST(PhantomFit, HingeAxesAreAtLeastAsCloseAsSara) {
     const JointAxis& fitted = TrueTypeFit(F().noisy_fit, t).axes.axes[0];
     const JointAxis sara = SaraAxis(obs);
     const JointAxis& truth = t.axes.axes[0];
-    // Both use the same rotations for the direction; a hundredth of a degree is rounding.
-    EXPECT_LE(RadToDeg(AxisAngle(fitted.direction, truth.direction)),
-              RadToDeg(AxisAngle(sara.direction, truth.direction)) + 0.01)
-        << NameOf(t.joint);
-    EXPECT_LE(AxisOffsetNear(fitted, truth, at), AxisOffsetNear(sara, truth, at) + 0.02)
-        << NameOf(t.joint);
+    const double deg = RadToDeg(AxisAngle(fitted.direction, truth.direction));
+    const double sara_angle = RadToDeg(AxisAngle(sara.direction, truth.direction));
+    EXPECT_LE(deg, sara_angle + 0.1) << NameOf(t.joint);
+    fitted_deg += deg;
+    sara_deg += sara_angle;
+    fitted_mm += AxisOffsetNear(fitted, truth, at);
+    sara_mm += AxisOffsetNear(sara, truth, at);
   }
+  EXPECT_LE(fitted_deg, sara_deg);
+  EXPECT_LE(fitted_mm, sara_mm);
 }
 
 TEST(PhantomFit, TwoAxisJointsBeatSaraAndMatchScore) {
@@ -193,8 +202,10 @@ TEST(PhantomFit, AxesOfJointsWithLargeRangesAreAccurate) {
       } else if (t.axes.type == JointType::k2oia && range > 60) {
         // A two-axis frame's turn about its common normal is seen by the rotations only to
         // second order (flexion and abduction together), so it is known to degrees, not
-        // tenths; the axis's place is still fixed by the translations.
-        EXPECT_LT(angle, 5.0) << NameOf(t.joint);
+        // tenths (MCP1, whose abduction spans 25 degrees: 5.5 degrees mean over 12 noise
+        // seeds, fitting_bench --coverage 12); the axis's place is still fixed by the
+        // translations.
+        EXPECT_LT(angle, 6.5) << NameOf(t.joint);
         EXPECT_LT(offset, 0.2) << NameOf(t.joint);
       }
     }
@@ -236,8 +247,8 @@ TEST(PhantomFit, LeaveOneOutIsNeverBelowTheFullDataErrorOnAverage) {
       loocv += c.loocv->rot_mean_deg + c.loocv->trans_mean_mm;
     }
     EXPECT_GE(loocv, full) << NameOf(m.joint);
-    EXPECT_GE(m.selected().loocv->rot_mean_deg, m.selected().discrepancy.rot_mean_deg)
-        << NameOf(m.joint);
+    const JointTypeFitResult& chosen = m.candidates[static_cast<int>(m.type)];
+    EXPECT_GE(chosen.loocv->rot_mean_deg, chosen.discrepancy.rot_mean_deg) << NameOf(m.joint);
   }
 }
 
