@@ -86,6 +86,23 @@ double RangeOfMotionDeg(const PhantomTruth& truth, const JointTruth& t, size_t k
   return hi - lo;
 }
 
+// The Cramer-Rao bound of a hinge's direction from its rotations alone (what eq. 11 and SARA
+// see): a tilt e of the axis turns posture j's modelled rotation by |e| 2 sin(theta_j / 2)
+// across it, each of whose two components has variance 1 / (3 w_rj), so the tilt's two
+// components have variance 1 / sum_j 3 w_rj (2 - 2 cos theta_j) each - the returned sigma, in
+// degrees. The error's length is then Rayleigh: mean 1.25 sigma, 95th percentile 2.45 sigma.
+double HingeRotationBoundDeg(const PhantomTruth& truth, const JointTruth& t,
+                             const JointObservations& obs) {
+  double information = 0;
+  for (const JointObservation& row : obs.rows) {
+    const auto p = std::find_if(truth.postures.begin(), truth.postures.end(),
+                                [&](const TruthPosture& tp) { return tp.name == row.posture; });
+    if (p == truth.postures.end()) continue;
+    information += 3 * row.w_r * (2 - 2 * std::cos(p->coordinates[Index(t.joint)][0]));
+  }
+  return RadToDeg(1 / std::sqrt(information));
+}
+
 // One joint's axes against the truth, a line each: its own range of motion, the fit's and
 // SARA's (`sara`) errors, the 95 % region and whether the truth lies inside it.
 std::string PerAxisRows(const PhantomTruth& truth, const JointTruth& t, const JointModel& m,
@@ -148,30 +165,53 @@ std::string MeanMax(const std::vector<double>& v, const char* unit) {
 // truth (so that selection does not decide which axes are judged): per axis the share of
 // seeds whose truth lies inside its 95 % cone and radius, and the 95th percentile over seeds
 // of error / region size (1 where calibrated).
-int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int threads, bool refine) {
+int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int threads) {
   ThreadPool pool(threads);
   const PhantomTruth truth = BenchTruth(postures, pool);
   HandFitOptions o;
   o.limits = {3.0, 1.5};
   o.joint.loocv = false;
-  o.joint.refine_jointly = refine;
   o.bootstrap.resamples = 200;
   for (const JointTruth& t : truth.joints) o.pinned[Index(t.joint)] = t.axes.type;
   struct Judged {
-    std::vector<double> cone, radius;  // error / region size, per seed
-    std::vector<double> deg, mm;       // error, per seed
+    std::vector<double> cone, radius;                            // error / region size, per seed
+    std::vector<double> deg, mm;                                 // error, per seed
+    std::vector<double> paper_deg, paper_mm, sara_deg, sara_mm;  // two-stage and SARA errors
   };
   std::map<std::pair<Joint, size_t>, Judged> judged;
+  std::vector<double> long_deg, long_mm;           // hinges whose range exceeds 60 deg, every seed
+  std::vector<double> long_bound;                  // their HingeRotationBoundDeg
+  std::vector<double> centre_model, centre_score;  // intersecting two-axis joints, every seed
   for (int seed = 1; seed <= seeds; ++seed) {
     const PoseSet poses =
         NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(seed));
     const HandFit fit = FitHand(poses, o, pool, NoProgress()).value();
     for (const JointTruth& t : truth.joints) {
-      const JointTypeFitResult& r = fit.joints[Index(t.joint)].selected();
-      const Eigen::Vector3d at = JointReferencePoint(ObserveJoint(poses, t.joint));
+      const JointModel& m = fit.joints[Index(t.joint)];
+      const JointTypeFitResult& r = m.selected();
+      const JointTypeFitResult& paper = m.candidates[static_cast<int>(m.type)];
+      const JointObservations obs = ObserveJoint(poses, t.joint);
+      const Eigen::Vector3d at = JointReferencePoint(obs);
+      if (InfoOf(t.axes.type).axes == 2 && InfoOf(t.axes.type).intersecting) {
+        centre_model.push_back((r.axes.axes[0].point - t.axes.axes[0].point).norm());
+        centre_score.push_back((ScoreCentre(obs) - t.axes.axes[0].point).norm());
+      }
       for (size_t k = 0; k < r.uncertainty.size(); ++k) {
         const auto [deg, mm] = ErrorOf(r.axes.axes[k], t.axes.axes[k], at);
         Judged& j = judged[{t.joint, k}];
+        const AxisError two_stage = ErrorOf(paper.axes.axes[k], t.axes.axes[k], at);
+        j.paper_deg.push_back(two_stage.deg);
+        j.paper_mm.push_back(two_stage.mm);
+        if (t.axes.type == JointType::k1a && RangeOfMotionDeg(truth, t, 0) > 60) {
+          long_deg.push_back(deg);
+          long_mm.push_back(mm);
+          long_bound.push_back(HingeRotationBoundDeg(truth, t, obs));
+        }
+        if (k == 0) {
+          const AxisError sara = ErrorOf(SaraAxis(obs), t.axes.axes[0], at);
+          j.sara_deg.push_back(sara.deg);
+          j.sara_mm.push_back(sara.mm);
+        }
         j.cone.push_back(deg / r.uncertainty[k].direction_deg_95);
         j.radius.push_back(mm / r.uncertainty[k].position_mm_95);
         j.deg.push_back(deg);
@@ -181,24 +221,65 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
   }
   fmt::print(
       "axis bootstrap calibration: {} postures, {:.2f} deg / {:.2f} mm, {} seeds, types "
-      "pinned{}\n{:<6} {:>4} {:>12} {:>12} {:>14} {:>14} {:>16}\n",
-      postures, noise_deg, noise_mm, seeds, refine ? ", refined jointly" : "", "joint", "axis",
-      "in cone", "in radius", "p95 err/cone", "p95 err/radius", "mean err deg/mm");
-  int all = 0, in_cone = 0, in_radius = 0;
+      "pinned; mean errors deg / mm of the model (refined), the two-stage fit and SARA\n"
+      "{:<6} {:>4} {:>12} {:>12} {:>14} {:>14} {:>13} {:>13} {:>13}\n",
+      postures, noise_deg, noise_mm, seeds, "joint", "axis", "in cone", "in radius", "p95 err/cone",
+      "p95 err/radius", "model", "two-stage", "SARA");
+  int all = 0, in_cone = 0, in_radius = 0, first_axes = 0, worse_than_sara = 0;
+  // Further than SARA: the mean paired difference over seeds above twice its standard error.
+  const auto further = [](const std::vector<double>& a, const std::vector<double>& b) {
+    std::vector<double> d;
+    for (size_t i = 0; i < a.size(); ++i) d.push_back(a[i] - b[i]);
+    const double mean = Mean(d);
+    double var = 0;
+    for (double x : d) var += (x - mean) * (x - mean);
+    const double se = std::sqrt(var / static_cast<double>(d.size() * (d.size() - 1)));
+    return d.size() > 1 && mean > 2 * se;
+  };
   for (const auto& [key, j] : judged) {
+    if (!j.sara_deg.empty()) {
+      ++first_axes;
+      worse_than_sara += further(j.deg, j.sara_deg) || further(j.mm, j.sara_mm);
+    }
     const auto inside = [](const std::vector<double>& v) {
       return static_cast<int>(std::count_if(v.begin(), v.end(), [](double x) { return x <= 1; }));
     };
     all += static_cast<int>(j.cone.size());
     in_cone += inside(j.cone);
     in_radius += inside(j.radius);
-    fmt::print("{:<6} {:>4} {:>9} / {} {:>9} / {} {:>14.2f} {:>14.2f} {:>9.2f} / {:.2f}\n",
+    const auto pair = [](const std::vector<double>& deg, const std::vector<double>& mm) {
+      return deg.empty() ? std::string("-") : fmt::format("{:.2f} / {:.2f}", Mean(deg), Mean(mm));
+    };
+    fmt::print("{:<6} {:>4} {:>9} / {} {:>9} / {} {:>14.2f} {:>14.2f} {:>13} {:>13} {:>13}\n",
                NameOf(key.first), key.second, inside(j.cone), j.cone.size(), inside(j.radius),
-               j.radius.size(), Percentile(j.cone, 0.95), Percentile(j.radius, 0.95), Mean(j.deg),
-               Mean(j.mm));
+               j.radius.size(), Percentile(j.cone, 0.95), Percentile(j.radius, 0.95),
+               pair(j.deg, j.mm), pair(j.paper_deg, j.paper_mm), pair(j.sara_deg, j.sara_mm));
   }
   Row("true axes inside their 95 % cone / radius",
       fmt::format("{} / {} of {}", in_cone, in_radius, all), ">= 90 %");
+  Row("first axes further than SARA (paired, > 2 s.e.)",
+      fmt::format("{} of {}", worse_than_sara, first_axes), "0");
+  if (!centre_model.empty()) {
+    Row("MCP centres, model / SCoRE (mean mm)",
+        fmt::format("{:.3f} / {:.3f}", Mean(centre_model), Mean(centre_score)),
+        further(centre_model, centre_score) ? "further (paired, > 2 s.e.)" : "not further");
+  }
+  const auto spread = [](const std::vector<double>& v, const char* unit) {
+    return fmt::format("{:.2f}/{:.2f}/{:.2f} {}", Mean(v), Percentile(v, 0.95),
+                       *std::max_element(v.begin(), v.end()), unit);
+  };
+  if (!long_deg.empty()) {
+    Row("hinges with ROM > 60 deg: direction mean/p95/max", spread(long_deg, "deg"), "<= 0.5");
+    Row("hinges with ROM > 60 deg: offset mean/p95/max", spread(long_mm, "mm"), "<= 0.2");
+    double sum = 0, squares = 0;
+    for (double b : long_bound) {
+      sum += b;
+      squares += b * b;
+    }
+    const double n = static_cast<double>(long_bound.size());
+    Row("  their Cramer-Rao bound from rotations: mean/p95",
+        fmt::format("{:.2f}/{:.2f} deg", 1.2533 * sum / n, 2.4477 * std::sqrt(squares / n)));
+  }
   return 0;
 }
 
@@ -383,7 +464,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
 int main(int argc, char** argv) {
   CLI::App app{"fitting benchmark"};
   int postures = 50, seeds = 3, threads = 0, coverage = 0;
-  bool per_type = false, refine = false;
+  bool per_type = false;
   double noise_deg = 1.5, noise_mm = 0.15;
   app.add_option("--postures", postures);
   app.add_option("--seeds", seeds);
@@ -392,9 +473,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads);
   app.add_flag("--per-type", per_type, "one thread's time per joint type");
   app.add_option("--coverage", coverage, "the bootstrap's calibration over N seeds instead");
-  app.add_flag("--refine", refine, "with --coverage: the joint refinement on");
   CLI11_PARSE(app, argc, argv);
-  if (coverage > 0)
-    return handkin::Coverage(postures, coverage, noise_deg, noise_mm, threads, refine);
+  if (coverage > 0) return handkin::Coverage(postures, coverage, noise_deg, noise_mm, threads);
   return handkin::Run(postures, seeds, noise_deg, noise_mm, threads, per_type);
 }
