@@ -13,7 +13,7 @@ void AppendModelRoutes(Backend& b, RouteTable* table) {
       .path = "/v1/hands/{hand}/models",
       .summary = "Fit a model {source? (mri|mocap), preset? (simple|intermediate|complex|mocap) "
                  "| rot_limit_deg, trans_limit_mm; joint_types?; bootstrap_resamples?; "
-                 "outlier_test?; selection? (limits|loocv|bic)}: a job",
+                 "outlier_test?; refine?; selection? (limits|loocv|bic)}: a job",
       .success = 202,
       .body = BodyKind::kJson,
       .handler = [&b](const Call& c) -> StatusOr<Response> {

@@ -40,6 +40,10 @@ StatusOr<HandFitOptions> HandFitOptions::Preset(std::string_view name) {
     }
     o.pinned[Index(Joint::kCMC1)] = JointType::k2na;
     o.excluded[Index(Joint::kIMC3)] = o.excluded[Index(Joint::kIMC5)] = true;
+    // Markers on skin move against the bone by millimetres, which a MoCap pose's sigma_t does
+    // not hold: its translations are not to be trusted with the axes (refine_selected), and
+    // the MRI-vs-MoCap comparison weighs both sources' residuals as the paper does (eq. 11).
+    o.refine_selected = false;
   } else {
     return InvalidArgumentError(
         "preset-unknown",

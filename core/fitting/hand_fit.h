@@ -64,7 +64,7 @@ struct HandFitOptions {
   // `simple` (9 deg, 6 mm), `intermediate` (6 deg, 3 mm), `complex` (3 deg, 2 mm): Fig. 7.
   // `mocap`: Section II-F's joint set for motion capture at the intermediate limits - one joint
   // for the palm (IMC4, a hinge, between MC2 and the palm segment; IMC3 and IMC5 excluded),
-  // CMC1 2na, the MCPs 2oia, every other joint 1a.
+  // CMC1 2na, the MCPs 2oia, every other joint 1a; the two-stage fit (refine_selected off).
   static StatusOr<HandFitOptions> Preset(std::string_view name);
   bool IsValid(std::string* why) const;
 };

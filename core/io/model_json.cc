@@ -606,6 +606,12 @@ StatusOr<HandFitOptions> FitOptionsFromJson(const nlohmann::json& body,
     o.joint.outliers.enabled = body["outlier_test"].get<bool>();
     params["outlier_test"] = o.joint.outliers.enabled;
   }
+  if (body.contains("refine")) {
+    // false: the paper's two-stage fit only (hand_fit.h's refine_selected).
+    if (!body["refine"].is_boolean()) return invalid("refine must be true or false");
+    o.refine_selected = body["refine"].get<bool>();
+    params["refine"] = o.refine_selected;
+  }
   std::string why;
   if (!o.IsValid(&why)) return invalid(why);
   if (normalized) *normalized = std::move(params);

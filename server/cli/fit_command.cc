@@ -29,7 +29,7 @@ struct FitArgs {
   double rot_limit = 0, trans_limit = 0;
   std::vector<std::string> pins;
   bool no_loocv = false, loocv_every_type = false, no_chains = false, unweighted = false,
-       keep_outliers = false;
+       keep_outliers = false, two_stage = false;
   std::string truth;  // a phantom's truth.json to compare the model with
   std::string out;    // where to write the model JSON
   double noise_deg = 0, noise_mm = 0;
@@ -65,6 +65,7 @@ StatusOr<HandFitOptions> OptionsOf(const FitArgs& a) {
   o.joint.loocv = !a.no_loocv;
   o.cross_validate_every_type = a.loocv_every_type;
   o.joint.outliers.enabled = !a.keep_outliers;
+  if (a.two_stage) o.refine_selected = false;
   const auto rule = SelectionFromName(a.selection);
   if (!rule) {
     return InvalidArgumentError("fit-options-invalid", "--selection must be limits, loocv or bic");
@@ -224,6 +225,9 @@ void RegisterFitCommand(CLI::App& app) {
   cmd->add_flag("--keep-outliers", a->keep_outliers,
                 "fit every posture: no posture is left out for a residual far above the "
                 "joint's median");
+  cmd->add_flag("--two-stage", a->two_stage,
+                "the paper's fit only (eq. 11, then eq. 13): the selected types are not refined "
+                "on rotations and translations together (the mocap preset's default)");
   cmd->add_flag("--no-chains", a->no_chains, "skip the whole-finger chain fits");
   cmd->add_option("--bootstrap", a->bootstrap,
                   "resamples of the postures for every axis's 95 % cone and radius (0: none)")

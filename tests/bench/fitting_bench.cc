@@ -434,27 +434,6 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
       "joint", "axis", "ROM deg", "fit deg / mm", "SARA deg / mm", "cone / radius", "inside",
       per_axis);
 
-  // The joint refinement on rotations and translations (off by default), seed 1.
-  const PoseSet poses = NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, 1);
-  HandFitOptions o;
-  o.limits = {3.0, 1.5};
-  o.joint.loocv = false;
-  o.joint.refine_jointly = true;
-  auto start = std::chrono::steady_clock::now();
-  const HandFit joint = FitHand(poses, o, pool, progress).value();
-  const double joint_s = Seconds(start);
-  std::vector<double> deg, mm;
-  for (const JointTruth& t : truth.joints) {
-    if (t.axes.type != JointType::k1a) continue;
-    const JointObservations obs = ObserveJoint(poses, t.joint);
-    const JointAxis& a = joint.joints[Index(t.joint)].candidates[0].axes.axes[0];
-    const AxisError e = ErrorOf(a, t.axes.axes[0], JointReferencePoint(obs));
-    deg.push_back(e.deg);
-    mm.push_back(e.mm);
-  }
-  Row("joint refinement (seed 1): hinge direction", MeanMax(deg, "deg"), "two-stage: above");
-  Row("joint refinement (seed 1): hinge offset", MeanMax(mm, "mm"));
-  Row("joint refinement (seed 1): whole hand, no LOOCV", fmt::format("{:.2f} s", joint_s));
   return 0;
 }
 

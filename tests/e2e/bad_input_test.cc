@@ -1055,6 +1055,8 @@ std::vector<Row> BadInputTable::BadRows() const {
        .body = R"({"selection": "aic"})", .status = 400, .reason = "fit-options-invalid"},
       {.name = "an outlier test of text", .method = "POST", .target = models,
        .body = R"({"outlier_test": "yes"})", .status = 400, .reason = "fit-options-invalid"},
+      {.name = "refine not a boolean", .method = "POST", .target = models,
+       .body = R"({"refine": 1})", .status = 400, .reason = "fit-options-invalid"},
       {.name = "a source that is a number", .method = "POST", .target = models,
        .body = R"({"source": 5})", .status = 400, .reason = "fit-options-invalid"},
       {.name = "a fit without poses", .method = "POST", .target = models, .body = "{}",

@@ -244,6 +244,8 @@ def json_seeds():
         "fit_selection.json": b'{"selection": "loocv", "preset": "complex"}',
         "fit_selection_bad.json": b'{"selection": ["bic"]}',
         "fit_outlier_test_text.json": b'{"outlier_test": "off", "bootstrap_resamples": 0}',
+        "fit_refine.json": b'{"preset": "complex", "refine": false}',
+        "fit_refine_number.json": b'{"refine": 0, "selection": "bic"}',
         "fit_unknown_joint_not_utf8.json": b'{"joint_types": {"XYZ\xff": "2oia", '
                                            b'"MCP2": "\xc0\xaf"}}',
         "fit_joint_type_deep.json": b'{"joint_types": {"XYZ": ' + deep.encode() + b"}}",

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -161,6 +162,52 @@ TEST(PhantomFit, HingeAxesAreAtLeastAsCloseAsSaraOnAverage) {
   }
   EXPECT_LE(fitted_deg, sara_deg);
   EXPECT_LE(fitted_mm, sara_mm);
+}
+
+// The model is each joint's selected type refined on rotations and translations together; the
+// candidates stay the paper's two-stage fits. The refinement takes each posture's angle from
+// its translation too, so the angles come closer to the truth (and the rotation residuals grow).
+TEST(PhantomFit, TheSelectedTypeIsRefinedAndItsAnglesComeCloserToTheTruth) {
+  double refined = 0, two_stage = 0;
+  int n = 0;
+  for (const JointTruth& t : F().truth.joints) {
+    const JointModel& m = F().noisy_fit.joints[Index(t.joint)];
+    ASSERT_TRUE(m.refined.has_value()) << NameOf(t.joint);
+    EXPECT_EQ(&m.selected(), &*m.refined);
+    EXPECT_EQ(m.refined->type, m.type);
+    EXPECT_EQ(m.refined->loocv.has_value(),
+              m.candidates[static_cast<int>(m.type)].loocv.has_value());
+    if (t.axes.type != JointType::k1a || m.type != JointType::k1a) continue;
+    const JointTypeFitResult& paper = m.candidates[static_cast<int>(m.type)];
+    for (size_t j = 0; j < paper.postures.size(); ++j) {
+      const auto p =
+          std::find_if(F().truth.postures.begin(), F().truth.postures.end(),
+                       [&](const TruthPosture& tp) { return tp.name == paper.postures[j]; });
+      ASSERT_NE(p, F().truth.postures.end());
+      const double q = p->coordinates[Index(t.joint)][0];
+      refined += std::abs(m.refined->angles[j][0] - q);
+      two_stage += std::abs(paper.angles[j][0] - q);
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 0);
+  EXPECT_LT(refined, 0.9 * two_stage);
+}
+
+TEST(PhantomFit, TheTwoStageFitAloneIsTheMocapPresetsAndAnOption) {
+  EXPECT_FALSE(HandFitOptions::Preset("mocap")->refine_selected);
+  EXPECT_TRUE(HandFitOptions::Preset("intermediate")->refine_selected);
+  ThreadPool pool;
+  HandFitOptions o;
+  o.limits = kNearNoise;
+  o.joint.loocv = false;
+  o.bootstrap.resamples = 0;
+  o.refine_selected = false;
+  const HandFit fit = FitHand(F().noisy, o, pool, NoProgress()).value();
+  for (const JointModel& m : fit.joints) {
+    EXPECT_FALSE(m.refined.has_value()) << NameOf(m.joint);
+    EXPECT_EQ(&m.selected(), &m.candidates[static_cast<int>(m.type)]);
+  }
 }
 
 TEST(PhantomFit, TwoAxisJointsBeatSaraAndMatchScore) {
