@@ -119,8 +119,10 @@ StatusOr<HandFit> FitHand(const PoseSet& poses, const HandFitOptions& options,
                           ParallelFor& parallel, Progress& progress);
 
 // Selects every joint's type again for other limits, pins or rule, from the candidates already
-// fitted (no refitting: a model at another preset costs nothing). A newly selected type has
-// no axis uncertainty (FitHand computes it for the types it selects), and may have no
+// fitted (no refitting: a model at another preset costs nothing). A newly selected type is
+// its two-stage fit, with no axis uncertainty (FitHand refines, and computes the uncertainty
+// of, only the types it selects itself; JointModel::refined returns when that type is
+// selected again), and may have no
 // cross-validation (FitHand computes it for the types its own rule may choose; fit with
 // cross_validate_every_type to re-select at stricter limits or by `loocv` - without every
 // type's cross-validation `loocv` falls back to the full-data discrepancies).

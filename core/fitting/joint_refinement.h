@@ -7,7 +7,7 @@
 // centroid over the lever between the centroids, in step with the rotation's own error. With
 // eq. 16's weights alone (that term left out, rotation and translation independent) the
 // refinement placed hinge axes better but turned them worse than the two-stage fit; with it,
-// both better (the fitting benchmark's --coverage --refine prints the figures).
+// both better (the fitting benchmark's --coverage prints model, two-stage and SARA per axis).
 //
 // It is what fixes a 3ona joint's frame at all (rotations alone leave three orthogonal axes
 // free); the selected type of every joint is refined so (HandFitOptions::refine_selected), and

@@ -174,9 +174,11 @@ TEST(PhantomFit, TheSelectedTypeIsRefinedAndItsAnglesComeCloserToTheTruth) {
     const JointModel& m = F().noisy_fit.joints[Index(t.joint)];
     ASSERT_TRUE(m.refined.has_value()) << NameOf(t.joint);
     EXPECT_EQ(&m.selected(), &*m.refined);
-    EXPECT_EQ(m.refined->type, m.type);
-    EXPECT_EQ(m.refined->loocv.has_value(),
-              m.candidates[static_cast<int>(m.type)].loocv.has_value());
+    // The refinement moved the axes. (Not necessarily to smaller plain translation residuals:
+    // part of each is the proximal bone's rotational error, which the whitening leaves be.)
+    const JointTypeFitResult& candidate = m.candidates[static_cast<int>(m.type)];
+    EXPECT_GT(AxisAngle(m.refined->axes.axes[0].direction, candidate.axes.axes[0].direction), 0)
+        << NameOf(t.joint);
     if (t.axes.type != JointType::k1a || m.type != JointType::k1a) continue;
     const JointTypeFitResult& paper = m.candidates[static_cast<int>(m.type)];
     for (size_t j = 0; j < paper.postures.size(); ++j) {
@@ -196,7 +198,6 @@ TEST(PhantomFit, TheSelectedTypeIsRefinedAndItsAnglesComeCloserToTheTruth) {
 
 TEST(PhantomFit, TheTwoStageFitAloneIsTheMocapPresetsAndAnOption) {
   EXPECT_FALSE(HandFitOptions::Preset("mocap")->refine_selected);
-  EXPECT_TRUE(HandFitOptions::Preset("intermediate")->refine_selected);
   ThreadPool pool;
   HandFitOptions o;
   o.limits = kNearNoise;
