@@ -478,14 +478,20 @@ Kept KeptRows(const JointObservations& obs, const std::vector<LeftOutPosture>& l
   return k;
 }
 
-// The result of a motion fitted to the rows `k` keeps: every row's angles and residuals,
-// the left-out rows named, the discrepancies and the likelihood score of the kept ones.
-JointTypeFitResult ResultOf(const JointObservations& obs, JointType type, const JointFitOptions& o,
-                            const Kept& k, const FittedMotion& fit) {
+// A type's result before any fit: its joint, type and the observations' postures.
+JointTypeFitResult Unfitted(const JointObservations& obs, JointType type) {
   JointTypeFitResult r;
   r.joint = obs.joint;
   r.type = type;
   for (const auto& row : obs.rows) r.postures.push_back(row.posture);
+  return r;
+}
+
+// The result of a motion fitted to the rows `k` keeps: every row's angles and residuals,
+// the left-out rows named, the discrepancies and the likelihood score of the kept ones.
+JointTypeFitResult ResultOf(const JointObservations& obs, JointType type, const JointFitOptions& o,
+                            const Kept& k, const FittedMotion& fit) {
+  JointTypeFitResult r = Unfitted(obs, type);
   const Residuals res = ResidualsOf(obs, type, fit, k.rows, o, &r.axes);
   r.cost = fit.rotation.cost;
   r.converged = fit.rotation.converged;
@@ -511,13 +517,7 @@ JointTypeFitResult ResultOf(const JointObservations& obs, JointType type, const 
 // same rotation model has found it.
 JointTypeFitResult FitKept(const JointObservations& obs, JointType type, const JointFitOptions& o,
                            const Kept& k, const RotationFit* shared) {
-  if (obs.rows.empty() || k.rows.empty()) {
-    JointTypeFitResult r;
-    r.joint = obs.joint;
-    r.type = type;
-    for (const auto& row : obs.rows) r.postures.push_back(row.posture);
-    return r;
-  }
+  if (obs.rows.empty() || k.rows.empty()) return Unfitted(obs, type);
   return ResultOf(obs, type, o, k, FitMotion(k.inliers, type, -1, o.rotation, o, nullptr, shared));
 }
 

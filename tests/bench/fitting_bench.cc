@@ -86,6 +86,13 @@ double RangeOfMotionDeg(const PhantomTruth& truth, const JointTruth& t, size_t k
   return hi - lo;
 }
 
+// The truth's posture named `name`; null where the truth has none.
+const TruthPosture* TruthPostureNamed(const PhantomTruth& truth, const std::string& name) {
+  const auto p = std::find_if(truth.postures.begin(), truth.postures.end(),
+                              [&](const TruthPosture& tp) { return tp.name == name; });
+  return p == truth.postures.end() ? nullptr : &*p;
+}
+
 // The Cramer-Rao bound of a hinge's direction from its rotations alone (what eq. 11 and SARA
 // see): a tilt e of the axis turns posture j's modelled rotation by |e| 2 sin(theta_j / 2)
 // across it, each of whose two components has variance 1 / (3 w_rj), so the tilt's two
@@ -95,9 +102,8 @@ double HingeRotationBoundDeg(const PhantomTruth& truth, const JointTruth& t,
                              const JointObservations& obs) {
   double information = 0;
   for (const JointObservation& row : obs.rows) {
-    const auto p = std::find_if(truth.postures.begin(), truth.postures.end(),
-                                [&](const TruthPosture& tp) { return tp.name == row.posture; });
-    if (p == truth.postures.end()) continue;
+    const TruthPosture* p = TruthPostureNamed(truth, row.posture);
+    if (!p) continue;
     information += 3 * row.w_r * (2 - 2 * std::cos(p->coordinates[Index(t.joint)][0]));
   }
   return RadToDeg(1 / std::sqrt(information));
@@ -313,11 +319,6 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
     chain_s.push_back(Seconds(start));
     o.bootstrap.resamples = 0;
     loocv_only_s.push_back(Time([&] { (void)FitHand(poses, o, pool, progress).value(); }));
-    // The cross-validation is the two-stage fit's (it chooses the type): compare it with that
-    // fit's own residuals, not the refined ones.
-    o.refine_selected = false;
-    const HandFit two_stage = FitHand(poses, o, pool, progress).value();
-    o.refine_selected = true;
     o.joint.loocv = false;
     no_loocv_s.push_back(Time([&] { (void)FitHand(poses, o, pool, progress).value(); }));
     o.joint.outliers.enabled = false;
@@ -340,10 +341,11 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
       // The model's own (refined) fit where it selected the true type.
       const JointTypeFitResult& r =
           m.type == t.axes.type ? m.selected() : m.candidates[static_cast<int>(t.axes.type)];
-      // Cross-validated only where the rule may choose it (a simpler type can meet the limits).
-      const JointTypeFitResult& r2 =
-          two_stage.joints[Index(t.joint)].candidates[static_cast<int>(t.axes.type)];
-      if (r2.loocv) loocv_ratio.push_back(r2.loocv->rot_mean_deg / r2.discrepancy.rot_mean_deg);
+      // Cross-validated only where the rule may choose it (a simpler type can meet the limits);
+      // the candidate, the two-stage fit whose residuals the cross-validation is of.
+      const JointTypeFitResult& paper_fit = m.candidates[static_cast<int>(t.axes.type)];
+      if (paper_fit.loocv)
+        loocv_ratio.push_back(paper_fit.loocv->rot_mean_deg / paper_fit.discrepancy.rot_mean_deg);
       const JointObservations obs = ObserveJoint(poses, t.joint);
       const Eigen::Vector3d at = JointReferencePoint(obs);
       // The 95 % regions of the selected type, where it is the true one: do they hold the truth?
@@ -369,10 +371,8 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
         // Each posture's hinge angle against the truth: refined, and the two-stage candidate.
         const JointTypeFitResult& paper = m.candidates[static_cast<int>(m.type)];
         for (size_t j = 0; j < r.postures.size(); ++j) {
-          const auto p =
-              std::find_if(truth.postures.begin(), truth.postures.end(),
-                           [&](const TruthPosture& tp) { return tp.name == r.postures[j]; });
-          if (p == truth.postures.end() || r.angles[j].empty() || paper.angles[j].empty()) continue;
+          const TruthPosture* p = TruthPostureNamed(truth, r.postures[j]);
+          if (!p || r.angles[j].empty() || paper.angles[j].empty()) continue;
           const double q = p->coordinates[Index(t.joint)][0];
           angle_refined.push_back(RadToDeg(std::abs(r.angles[j][0] - q)));
           angle_two_stage.push_back(RadToDeg(std::abs(paper.angles[j][0] - q)));
