@@ -39,6 +39,7 @@ add_library(handkin_core STATIC
   hand/bone_names.cc
   hand/label_table.cc
   volume/grid.cc
+  volume/interpolation.cc
   volume/nifti_io.cc
   volume/nrrd_io.cc
   volume/volume_reader.cc
@@ -75,6 +76,9 @@ add_library(handkin_core STATIC
   registration/pose_record.cc
   registration/point_distance_grid.cc
   registration/icp.cc
+  registration/label_propagation.cc
+  registration/image_search.cc
+  registration/image_registration.cc
   registration/registration.cc
   registration/repeatability.cc
   fitting/pose_set.cc

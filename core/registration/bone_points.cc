@@ -10,6 +10,8 @@
 #include <map>
 #include <optional>
 
+#include "core/volume/interpolation.h"
+
 namespace handkin {
 namespace {
 
@@ -41,36 +43,6 @@ std::array<Box, kBoneCount> BoneBoxes(const LabelVolume& labels) {
   return boxes;
 }
 
-// Tricubic (Catmull-Rom) interpolation of the image at continuous voxel coordinates, clamped
-// at the grid's faces. On coarse grids trilinear interpolation bends an edge toward the voxel
-// lattice, which lies differently against the bone in every scan; the cubic keeps it where it
-// is (the reason the phantom's scanner interpolates so, too).
-double SampleImageCubic(const GreyVolume& image, const Eigen::Vector3d& ijk) {
-  const auto& d = image.grid.dims;
-  std::array<std::array<int64_t, 4>, 3> idx;
-  std::array<std::array<double, 4>, 3> w;
-  for (int a = 0; a < 3; ++a) {
-    const double u = std::clamp(ijk[a], 0.0, static_cast<double>(d[a] - 1));
-    const double f = std::floor(u);
-    const double t = u - f;
-    const int64_t i0 = static_cast<int64_t>(f);
-    w[a] = {((-0.5 * t + 1.0) * t - 0.5) * t, (1.5 * t - 2.5) * t * t + 1.0,
-            ((-1.5 * t + 2.0) * t + 0.5) * t, (0.5 * t - 0.5) * t * t};
-    for (int k = 0; k < 4; ++k) idx[a][k] = std::clamp<int64_t>(i0 - 1 + k, 0, d[a] - 1);
-  }
-  double sum = 0;
-  for (int z = 0; z < 4; ++z) {
-    for (int y = 0; y < 4; ++y) {
-      const float* row =
-          &image.values[static_cast<size_t>(image.grid.Linear(0, idx[1][y], idx[2][z]))];
-      const double r = w[0][0] * row[idx[0][0]] + w[0][1] * row[idx[0][1]] +
-                       w[0][2] * row[idx[0][2]] + w[0][3] * row[idx[0][3]];
-      sum += w[2][z] * w[1][y] * r;
-    }
-  }
-  return sum;
-}
-
 // Where the image itself has its edge near a point: along the dipole's direction within
 // `reach` mm, the steepest rise locates the edge, and the point goes to where the intensity
 // crosses a level (first half the bright level inside the edge, then half that of the edges
@@ -95,7 +67,7 @@ class EdgeProfile {
     const Eigen::Vector3d origin_index = image.grid.ScannerToIndex(x);
     const Eigen::Vector3d step_index = to_index * (normal * kStep);
     for (int s = -e.m_; s <= e.m_; ++s)
-      e.v_[static_cast<size_t>(s + e.m_)] = SampleImageCubic(image, origin_index + s * step_index);
+      e.v_[static_cast<size_t>(s + e.m_)] = SampleCubic(image, origin_index + s * step_index);
     double best = 0;
     for (int s = -n; s <= n; ++s) {
       const double g = e.at(s + 1) - e.at(s - 1);  // positive: brighter along the normal

@@ -84,3 +84,6 @@ handkin_test(core_mocap_test unit
   mocap/marker_trajectories_test.cc
   mocap/mocap_test.cc)
 target_link_libraries(core_mocap_test PRIVATE handkin_api)
+
+# Registration into unsegmented images: one fixture (a phantom registered from its images).
+handkin_test_suite(core_image_registration_test unit registration/image_registration_test.cc)

@@ -1,0 +1,103 @@
+#include "core/registration/image_registration.h"
+
+#include <fmt/format.h>
+
+#include <atomic>
+
+namespace handkin {
+namespace {
+
+// The motions a pass guides the next with: the registered ones, and the search's where a bone
+// was discarded.
+BoneMotions GuideOf(const std::vector<BonePoseEstimate>& poses, const BoneMotions& search) {
+  BoneMotions guide = search;
+  for (const BonePoseEstimate& e : poses) {
+    if (e.status != PoseStatus::kDiscarded) guide[Index(e.bone)] = e.motion;
+  }
+  return guide;
+}
+
+std::vector<Bone> BonesOf(const ImageReference& reference) {
+  std::vector<Bone> bones;
+  for (const ReferenceBone& b : reference.bones) bones.push_back(b.points.bone);
+  return bones;
+}
+
+}  // namespace
+
+bool ImageRegistrationOptions::IsValid(std::string* why) const {
+  if (!search.IsValid(why) || !points.IsValid(why) || !registration.IsValid(why)) return false;
+  if (passes < 1 || passes > 5) {
+    *why = fmt::format("passes {} must lie in [1, 5]", passes);
+    return false;
+  }
+  return true;
+}
+
+StatusOr<ImageReference> PrepareImageReference(LabelVolume labels, const GreyVolume& image,
+                                               const ImageRegistrationOptions& o,
+                                               ParallelFor& parallel) {
+  std::string why;
+  if (!o.IsValid(&why)) return InvalidArgumentError("image-registration-options-invalid", why);
+  ImageReference r;
+  HANDKIN_ASSIGN_OR_RETURN(r.templates, MakeBoneTemplates(labels, image, o.search, parallel));
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> points,
+                           ExtractBonePoints(labels, &image, {}, o.points, parallel));
+  for (BonePoints& b : points)
+    r.bones.push_back(PrepareReferenceBone(std::move(b), o.registration));
+  r.labels = std::move(labels);
+  return r;
+}
+
+StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
+    const ImageReference& reference, const std::vector<ImagePosture>& postures,
+    const ImageRegistrationOptions& o, ParallelFor& parallel, Progress& progress) {
+  std::string why;
+  if (!o.IsValid(&why)) return InvalidArgumentError("image-registration-options-invalid", why);
+  for (const ImagePosture& p : postures) {
+    if (!p.image || p.image->values.empty())
+      return InvalidArgumentError("image-missing", fmt::format("posture {} has no image", p.name));
+  }
+  const std::vector<Bone> bones = BonesOf(reference);
+  const int64_t total = static_cast<int64_t>(postures.size()) * (1 + o.passes);
+  std::atomic<int64_t> done{0};
+  std::vector<ImagePostureResult> out(postures.size());
+  parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
+    out[p].search = SearchBonesInImage(reference.templates, *postures[p].image, o.search);
+    progress.Update(++done, total, fmt::format("{} found in its image", postures[p].name));
+  });
+  for (int pass = 0; pass < o.passes; ++pass) {
+    // Each posture's points from its image, guided by the last motions ...
+    std::vector<PosturePoints> points(postures.size());
+    std::vector<Status> failed(postures.size());
+    parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
+      const GreyVolume& image = *postures[p].image;
+      const BoneMotions guide =
+          pass == 0 ? out[p].search.motions : GuideOf(out[p].poses, out[p].search.motions);
+      const LabelVolume guide_labels =
+          PropagateLabels(reference.labels, guide, image.grid, Serial());
+      auto extracted = ExtractBonePoints(guide_labels, &image, bones, o.points, Serial());
+      if (!extracted.ok()) {
+        failed[p] = extracted.status();
+        return;
+      }
+      points[p].name = postures[p].name;
+      points[p].points = std::move(*extracted);
+    });
+    for (const Status& s : failed) HANDKIN_RETURN_IF_ERROR(s);
+    // ... registered as segmented postures are.
+    auto poses = RegisterPostures(reference.bones, points, o.registration, parallel);
+    for (size_t p = 0; p < postures.size(); ++p) {
+      out[p].poses = std::move(poses[p]);
+      progress.Update(++done, total, fmt::format("{} pass {}", postures[p].name, pass + 1));
+    }
+  }
+  parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
+    const BoneMotions last = GuideOf(out[p].poses, out[p].search.motions);
+    out[p].propagated = PropagateLabels(reference.labels, last, postures[p].image->grid, Serial());
+    for (BonePoseEstimate& e : out[p].poses) e.notes.push_back("from-image");
+  });
+  return out;
+}
+
+}  // namespace handkin

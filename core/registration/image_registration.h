@@ -1,0 +1,70 @@
+// Registration of reference bones straight into unsegmented posture images (issue 18): the
+// lab segments the reference posture only.
+//
+// For every posture:
+//  1. SearchBonesInImage (image_search.h) finds each bone along the hand's tree by the
+//     reference image's grey values: a start within a millimetre or so.
+//  2. The reference label map is carried by those motions onto the posture's grid
+//     (PropagateLabels), and each bone's points are extracted from the posture image with that
+//     propagated mask as the guide, exactly as from a lab's segmentation (bone_points.h): the
+//     dipolarity points near the mask's boundary moved to the image's own edge, so where the
+//     guide is a little off the points still lie on the bone.
+//  3. RegisterPostures (registration.h) registers the reference points to those points:
+//     parameter clustering, ICP, the anatomy checks, flags - the confidences (eqs. 5, 6),
+//     clusters and review API of segmented postures.
+//  4. Steps 2 and 3 are repeated `passes` times from the registered motions (a bone discarded
+//     keeps its search motion as the guide), and the last motions give the propagated
+//     segmentation that is returned.
+// Each estimate carries the note "from-image".
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/registration/bone_points.h"
+#include "core/registration/image_search.h"
+#include "core/registration/label_propagation.h"
+#include "core/registration/registration.h"
+#include "core/util/parallel.h"
+#include "core/util/progress.h"
+#include "core/util/status.h"
+#include "core/volume/volume.h"
+
+namespace handkin {
+
+struct ImageRegistrationOptions {
+  ImageSearchOptions search;
+  PointExtractionOptions points;
+  RegistrationOptions registration;
+  int passes = 2;  // propagate, extract and register this often
+  bool IsValid(std::string* why) const;
+};
+
+// The reference posture, prepared once: its label map, its image's templates and its points.
+struct ImageReference {
+  LabelVolume labels;
+  std::vector<BoneTemplate> templates;
+  std::vector<ReferenceBone> bones;
+};
+StatusOr<ImageReference> PrepareImageReference(LabelVolume labels, const GreyVolume& image,
+                                               const ImageRegistrationOptions& options,
+                                               ParallelFor& parallel);
+
+struct ImagePosture {
+  std::string name;
+  const GreyVolume* image = nullptr;  // not owned
+};
+
+struct ImagePostureResult {
+  std::vector<BonePoseEstimate> poses;  // every reference bone
+  LabelVolume propagated;               // on the posture image's grid
+  ImageSearchResult search;
+};
+
+// Every posture; postures run in parallel. Progress counts postures and passes.
+StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
+    const ImageReference& reference, const std::vector<ImagePosture>& postures,
+    const ImageRegistrationOptions& options, ParallelFor& parallel,
+    Progress& progress = NoProgress());
+
+}  // namespace handkin

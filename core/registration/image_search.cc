@@ -1,0 +1,480 @@
+#include "core/registration/image_search.h"
+
+#include <ceres/ceres.h>
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "core/geometry/distance_transform.h"
+#include "core/geometry/rotation.h"
+#include "core/util/random.h"
+#include "core/volume/interpolation.h"
+
+namespace handkin {
+namespace {
+
+// A bone's template with the extent of its mask along the long axis (mm from the centroid;
+// the axis's sign is settled once all bones are known).
+struct Draft {
+  BoneTemplate t;
+  double lo = 0, hi = 0;
+};
+
+Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, Bone bone, const VoxelBox& box,
+              const ImageSearchOptions& o) {
+  Draft d;
+  d.t.bone = bone;
+  const Eigen::Vector3d spacing = labels.grid.Spacing();
+  const double voxel = spacing.mean();
+  const int pad = static_cast<int>(std::ceil(o.neighbourhood_mm / spacing.minCoeff())) + 1;
+  std::array<int64_t, 3> origin;
+  std::array<int, 3> n;
+  for (int a = 0; a < 3; ++a) {
+    origin[a] = box.lo[a] - pad;
+    n[a] = static_cast<int>(box.hi[a] - box.lo[a] + 1 + 2 * pad);
+  }
+  const uint8_t code = LabelVolume::CodeOf(bone);
+  const size_t count = static_cast<size_t>(n[0]) * n[1] * n[2];
+  std::vector<uint8_t> mask(count, 0), other(count, 0);
+  for (int k = 0; k < n[2]; ++k) {
+    for (int j = 0; j < n[1]; ++j) {
+      for (int i = 0; i < n[0]; ++i) {
+        const int64_t gi = origin[0] + i, gj = origin[1] + j, gk = origin[2] + k;
+        const size_t p = static_cast<size_t>(i + n[0] * (j + static_cast<int64_t>(n[1]) * k));
+        if (!labels.grid.Contains(gi, gj, gk)) {
+          other[p] = 1;  // outside the scan: nothing to compare
+          continue;
+        }
+        const uint8_t c = labels.bone_codes[static_cast<size_t>(labels.grid.Linear(gi, gj, gk))];
+        mask[p] = c == code;
+        other[p] = c != 0 && c != code;
+      }
+    }
+  }
+  const std::vector<double> d2 = SquaredDistanceTransform(mask, n);
+  const double reach2 = std::pow(o.neighbourhood_mm / voxel, 2);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  int64_t inside = 0;
+  std::vector<Eigen::Vector3d> positions;
+  std::vector<float> values;
+  for (int k = 0; k < n[2]; ++k) {
+    for (int j = 0; j < n[1]; ++j) {
+      for (int i = 0; i < n[0]; ++i) {
+        const size_t p = static_cast<size_t>(i + n[0] * (j + static_cast<int64_t>(n[1]) * k));
+        if (other[p] || d2[p] > reach2) continue;
+        const Eigen::Vector3d ijk(static_cast<double>(origin[0] + i),
+                                  static_cast<double>(origin[1] + j),
+                                  static_cast<double>(origin[2] + k));
+        const Eigen::Vector3d x = labels.grid.IndexToScanner(ijk);
+        positions.push_back(x);
+        values.push_back(image.values[static_cast<size_t>(
+            labels.grid.Linear(origin[0] + i, origin[1] + j, origin[2] + k))]);
+        if (mask[p]) {
+          sum += x;
+          outer += x * x.transpose();
+          ++inside;
+        }
+      }
+    }
+  }
+  if (inside == 0) return d;
+  d.t.centroid = sum / static_cast<double>(inside);
+  const Eigen::Matrix3d cov =
+      outer / static_cast<double>(inside) - d.t.centroid * d.t.centroid.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  d.t.long_axis = eig.eigenvectors().col(2).normalized();
+  // A fixed random order, so that the first k positions are an even sample of the template.
+  std::vector<size_t> order(positions.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  Rng rng(MixSeed(o.seed, static_cast<uint64_t>(Index(bone))));
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(i)]);
+  const size_t keep =
+      std::min(order.size(), static_cast<size_t>(std::max(o.template_samples, o.search_samples)));
+  d.t.positions.reserve(keep);
+  d.t.values.reserve(keep);
+  for (size_t q = 0; q < keep; ++q) {
+    d.t.positions.push_back(positions[order[q]]);
+    d.t.values.push_back(values[order[q]]);
+  }
+  // The mask's extent along the long axis, from its voxels (the template's first positions
+  // would do too, but the ends are what the pivots need).
+  for (int k = 0; k < n[2]; ++k) {
+    for (int j = 0; j < n[1]; ++j) {
+      for (int i = 0; i < n[0]; ++i) {
+        if (!mask[static_cast<size_t>(i + n[0] * (j + static_cast<int64_t>(n[1]) * k))]) continue;
+        const Eigen::Vector3d x = labels.grid.IndexToScanner(
+            Eigen::Vector3d(static_cast<double>(origin[0] + i), static_cast<double>(origin[1] + j),
+                            static_cast<double>(origin[2] + k)));
+        const double s = (x - d.t.centroid).dot(d.t.long_axis);
+        d.lo = std::min(d.lo, s);
+        d.hi = std::max(d.hi, s);
+      }
+    }
+  }
+  return d;
+}
+
+// Points the long axis of `d` toward `toward` (its extents follow).
+void OrientToward(Draft& d, const Eigen::Vector3d& toward) {
+  if (d.t.long_axis.dot(toward - d.t.centroid) >= 0) return;
+  d.t.long_axis = -d.t.long_axis;
+  std::swap(d.lo, d.hi);
+  d.lo = -d.lo;
+  d.hi = -d.hi;
+}
+
+// Sets every bone's long axis to point away from its parent (a metacarpal: toward its
+// phalanx) and its pivot: for a phalanx, the gap between its base and its parent's head moved
+// into the head by a fifth of the parent's half-length (about the head's radius, where the
+// joint's axes pass); for a metacarpal, its base.
+void SetPivots(std::vector<Draft>& drafts) {
+  std::array<Draft*, kBoneCount> of{};
+  for (Draft& d : drafts) of[Index(d.t.bone)] = &d;
+  for (const JointInfo& j : AllJoints()) {
+    Draft* child = of[Index(j.child)];
+    if (!child) continue;
+    const bool phalanx = j.kind == JointKind::kMCP || j.kind == JointKind::kPIP ||
+                         j.kind == JointKind::kDIP || j.kind == JointKind::kIP;
+    if (phalanx) {
+      Draft* parent = of[Index(j.parent)];
+      if (!parent) continue;
+      OrientToward(*child, child->t.centroid + (child->t.centroid - parent->t.centroid));
+      OrientToward(*parent, child->t.centroid);
+      const Eigen::Vector3d base = child->t.centroid + child->lo * child->t.long_axis;
+      const Eigen::Vector3d head = parent->t.centroid + parent->hi * parent->t.long_axis;
+      child->t.pivot = 0.5 * (base + head) - 0.2 * parent->hi * parent->t.long_axis;
+    }
+  }
+  for (Draft& d : drafts) {
+    if (InfoOf(d.t.bone).kind != BoneKind::kMetacarpal) continue;
+    const std::vector<Joint> children = ChildJointsOf(d.t.bone);
+    for (Joint c : children) {
+      const Draft* phalanx = of[Index(InfoOf(c).child)];
+      if (phalanx && InfoOf(c).kind == JointKind::kMCP) OrientToward(d, phalanx->t.centroid);
+    }
+    d.t.pivot = d.t.centroid + d.lo * d.t.long_axis;
+  }
+}
+
+// The range a joint kind's distal bone is looked for in: its long axis within a cone about
+// where it pointed in the reference posture, and a few twists about itself. Generous: the
+// reference posture may be flexed already, and wrong candidates lose on the image anyway.
+struct Range {
+  double cone_deg;
+  std::vector<double> twists_deg;
+};
+Range RangeOf(JointKind kind) {
+  switch (kind) {
+    case JointKind::kCMC:  // the thumb's base: flexion, abduction and axial turn of 60-80 deg
+      return {80, {-30, -20, -10, 0, 10, 20, 30}};
+    case JointKind::kIMC: return {12, {-6, 0, 6}};
+    case JointKind::kMCP:  // hyperextension to full flexion, with some axial turn
+      return {110, {-20, -10, 0, 10, 20}};
+    case JointKind::kPIP: return {125, {-10, 0, 10}};
+    case JointKind::kDIP:
+    case JointKind::kIP: return {100, {-10, 0, 10}};
+  }
+  return {90, {0}};
+}
+
+// Evenly spread unit vectors within `cone_deg` of `axis`, about `step_deg` apart (a Fibonacci
+// lattice on the sphere, the cap kept).
+std::vector<Eigen::Vector3d> ConeDirections(const Eigen::Vector3d& axis, double cone_deg,
+                                            double step_deg) {
+  const double step = DegToRad(step_deg);
+  const int total = std::max(8, static_cast<int>(std::ceil(4 * M_PI / (step * step))));
+  const double min_cos = std::cos(DegToRad(cone_deg));
+  const Eigen::Quaterniond to_axis =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis);
+  std::vector<Eigen::Vector3d> out{axis};
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < total; ++i) {
+    const double z = 1.0 - (i + 0.5) * 2.0 / total;
+    if (z < min_cos) break;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    out.push_back(to_axis * Eigen::Vector3d(r * std::cos(golden * i), r * std::sin(golden * i), z));
+  }
+  return out;
+}
+
+// The motion that turns by `r` about `pivot` (reference frame), then moves as `then`.
+RigidTransform TurnAbout(const Eigen::Matrix3d& r, const Eigen::Vector3d& pivot,
+                         const RigidTransform& then) {
+  return then * RigidTransform{r, pivot - r * pivot};
+}
+
+// The NCC with trilinear samples, for the grid's many candidates.
+double QuickNcc(const BoneTemplate& t, const RigidTransform& motion, const GreyVolume& image,
+                int samples) {
+  const Eigen::Matrix4d to_index = image.grid.index_to_scanner.inverse() * motion.ToMatrix();
+  const Eigen::Matrix3d m = to_index.topLeftCorner<3, 3>();
+  const Eigen::Vector3d c = to_index.topRightCorner<3, 1>();
+  const auto& d = image.grid.dims;
+  const int n = std::min<int>(samples, static_cast<int>(t.positions.size()));
+  double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  int used = 0;
+  for (int q = 0; q < n; ++q) {
+    const Eigen::Vector3d u = m * t.positions[q] + c;
+    if (u.x() < 0 || u.y() < 0 || u.z() < 0 || u.x() > d[0] - 1 || u.y() > d[1] - 1 ||
+        u.z() > d[2] - 1)
+      continue;
+    const double a = SampleLinear(image, u), b = t.values[q];
+    sa += a;
+    sb += b;
+    saa += a * a;
+    sbb += b * b;
+    sab += a * b;
+    ++used;
+  }
+  if (used < std::max(8, n / 2)) return -1;
+  const double k = used;
+  const double va = saa - sa * sa / k, vb = sbb - sb * sb / k;
+  if (va <= 0 || vb <= 0) return 0;
+  return (sab - sa * sb / k) / std::sqrt(va * vb);
+}
+
+// 1 - NCC in least-squares form: r_q = a_q - b_q with a, b the centred image and template
+// values scaled to unit norm, so that sum r_q^2 = 2 (1 - NCC). Parameters: a rotation vector
+// about the bone's centroid (where `start` puts it) and a shift (mm), applied after `start`.
+class NccResiduals {
+ public:
+  NccResiduals(const BoneTemplate& t, const GreyVolume& image, const RigidTransform& start,
+               int samples)
+      : t_(t), image_(image), start_(start), n_(std::min<int>(samples, t.positions.size())) {
+    centre_ = start * t.centroid;
+    to_index_ = image.grid.index_to_scanner.inverse();
+    double mean = 0;
+    for (int q = 0; q < n_; ++q) mean += t.values[q];
+    mean /= n_;
+    b_.resize(n_);
+    double norm = 0;
+    for (int q = 0; q < n_; ++q) {
+      b_[q] = t.values[q] - mean;
+      norm += b_[q] * b_[q];
+    }
+    norm = std::sqrt(std::max(norm, 1e-30));
+    for (double& b : b_) b /= norm;
+  }
+  int size() const { return n_; }
+
+  RigidTransform MotionAt(const double* p) const {
+    const Eigen::Matrix3d r = MatrixFromRotationVector(Eigen::Vector3d(p[0], p[1], p[2]));
+    const RigidTransform delta{r, centre_ - r * centre_ + Eigen::Vector3d(p[3], p[4], p[5])};
+    return delta * start_;
+  }
+
+  bool operator()(double const* const* p, double* residuals) const {
+    const RigidTransform m = MotionAt(p[0]);
+    const Eigen::Matrix4d to_index = to_index_ * m.ToMatrix();
+    const Eigen::Matrix3d a = to_index.topLeftCorner<3, 3>();
+    const Eigen::Vector3d c = to_index.topRightCorner<3, 1>();
+    double mean = 0;
+    for (int q = 0; q < n_; ++q) {
+      residuals[q] = SampleCubic(image_, a * t_.positions[q] + c);
+      mean += residuals[q];
+    }
+    mean /= n_;
+    double norm = 0;
+    for (int q = 0; q < n_; ++q) {
+      residuals[q] -= mean;
+      norm += residuals[q] * residuals[q];
+    }
+    norm = std::sqrt(std::max(norm, 1e-30));
+    for (int q = 0; q < n_; ++q) residuals[q] = residuals[q] / norm - b_[q];
+    return true;
+  }
+
+ private:
+  const BoneTemplate& t_;
+  const GreyVolume& image_;
+  RigidTransform start_;
+  int n_;
+  Eigen::Vector3d centre_;
+  Eigen::Matrix4d to_index_;
+  std::vector<double> b_;
+};
+
+// Levenberg-Marquardt on the NCC from `start`; returns the motion and its NCC.
+std::pair<RigidTransform, double> RefineOnImage(const BoneTemplate& t, const GreyVolume& image,
+                                                const RigidTransform& start,
+                                                const ImageSearchOptions& o) {
+  auto* residuals = new NccResiduals(t, image, start, o.template_samples);
+  const NccResiduals& view = *residuals;
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<NccResiduals, ceres::CENTRAL>(residuals);
+  cost->AddParameterBlock(6);
+  cost->SetNumResiduals(view.size());
+  std::array<double, 6> p{};
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, p.data());
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = o.max_iterations;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  const RigidTransform m = view.MotionAt(p.data());
+  // sum r^2 = 2 (1 - NCC); Ceres reports half of it.
+  return {m, 1.0 - summary.final_cost};
+}
+
+struct Candidate {
+  RigidTransform motion;
+  double score;
+};
+
+// The best distinct candidates, refined; the best refined one.
+std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume& image,
+                                         std::vector<Candidate> candidates, double distinct_deg,
+                                         double distinct_mm, const ImageSearchOptions& o) {
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  std::vector<const Candidate*> picked;
+  for (const Candidate& c : candidates) {
+    if (static_cast<int>(picked.size()) >= o.refine_candidates) break;
+    const bool distinct = std::all_of(picked.begin(), picked.end(), [&](const Candidate* p) {
+      return RadToDeg(AngDist(p->motion.rotation, c.motion.rotation)) > distinct_deg ||
+             (p->motion * t.centroid - c.motion * t.centroid).norm() > distinct_mm;
+    });
+    if (distinct) picked.push_back(&c);
+  }
+  std::pair<RigidTransform, double> best{RigidTransform::Identity(), -2.0};
+  for (const Candidate* c : picked) {
+    auto refined = RefineOnImage(t, image, c->motion, o);
+    if (refined.second > best.second) best = refined;
+  }
+  return best;
+}
+
+}  // namespace
+
+bool ImageSearchOptions::IsValid(std::string* why) const {
+  if (!(neighbourhood_mm > 0 && neighbourhood_mm <= 10)) {
+    *why = fmt::format("neighbourhood_mm {} must lie in (0, 10]", neighbourhood_mm);
+    return false;
+  }
+  if (template_samples < 50 || search_samples < 50 || template_samples > 100000 ||
+      search_samples > 100000) {
+    *why = "template_samples and search_samples must lie in [50, 100000]";
+    return false;
+  }
+  if (!(swing_step_deg >= 1 && swing_step_deg <= 30) || !(root_shift_step_mm > 0) ||
+      !(root_shift_mm >= 0 && root_shift_mm <= 50) ||
+      !(root_turn_deg >= 0 && root_turn_deg <= 45)) {
+    *why = "the search grid's steps must be positive and its ranges bounded";
+    return false;
+  }
+  if (refine_candidates < 1 || refine_candidates > 20 || max_iterations < 1) {
+    *why = "refine_candidates must lie in [1, 20] and max_iterations be positive";
+    return false;
+  }
+  return true;
+}
+
+StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
+                                                      const GreyVolume& image,
+                                                      const ImageSearchOptions& o,
+                                                      ParallelFor& parallel) {
+  std::string why;
+  if (!o.IsValid(&why)) return InvalidArgumentError("image-search-options-invalid", why);
+  HANDKIN_RETURN_IF_ERROR(CheckSameGrid(labels.grid, image.grid));
+  const auto boxes = labels.BoneBoxes();
+  std::vector<Bone> bones;
+  for (const auto& info : AllBones()) {
+    if (!boxes[Index(info.bone)].empty()) bones.push_back(info.bone);
+  }
+  std::vector<Draft> drafts(bones.size());
+  parallel.Run(static_cast<int64_t>(bones.size()), [&](int64_t i) {
+    const Bone b = bones[static_cast<size_t>(i)];
+    drafts[static_cast<size_t>(i)] = MakeOne(labels, image, b, boxes[Index(b)], o);
+  });
+  SetPivots(drafts);
+  std::vector<BoneTemplate> out;
+  for (Draft& d : drafts) out.push_back(std::move(d.t));
+  return out;
+}
+
+double TemplateNcc(const BoneTemplate& t, const RigidTransform& motion, const GreyVolume& image,
+                   int samples) {
+  const NccResiduals r(t, image, motion, samples);
+  std::vector<double> residuals(static_cast<size_t>(r.size()));
+  const std::array<double, 6> zero{};
+  const double* p = zero.data();
+  r(&p, residuals.data());
+  double sum = 0;
+  for (double v : residuals) sum += v * v;
+  return 1.0 - 0.5 * sum;
+}
+
+ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
+                                     const GreyVolume& image, const ImageSearchOptions& o) {
+  ImageSearchResult result;
+  std::array<const BoneTemplate*, kBoneCount> of{};
+  for (const BoneTemplate& t : templates) of[Index(t.bone)] = &t;
+
+  auto search_root = [&](const BoneTemplate& t) {
+    std::vector<Candidate> candidates;
+    const int steps = static_cast<int>(std::floor(o.root_shift_mm / o.root_shift_step_mm));
+    std::vector<Eigen::Matrix3d> turns{Eigen::Matrix3d::Identity()};
+    if (o.root_turn_deg > 0) {
+      for (int a = 0; a < 3; ++a) {
+        for (double s : {-1.0, 1.0})
+          turns.push_back(Rot(Eigen::Vector3d::Unit(a), s * DegToRad(o.root_turn_deg)));
+      }
+    }
+    for (const Eigen::Matrix3d& r : turns) {
+      for (int x = -steps; x <= steps; ++x) {
+        for (int y = -steps; y <= steps; ++y) {
+          for (int z = -steps; z <= steps; ++z) {
+            const RigidTransform m{
+                r, t.centroid - r * t.centroid + o.root_shift_step_mm * Eigen::Vector3d(x, y, z)};
+            candidates.push_back({m, QuickNcc(t, m, image, o.search_samples)});
+          }
+        }
+      }
+    }
+    result.candidates[Index(t.bone)] = static_cast<int>(candidates.size());
+    return Settle(t, image, std::move(candidates), 0.5 * o.root_turn_deg,
+                  1.5 * o.root_shift_step_mm, o);
+  };
+
+  auto search_child = [&](const BoneTemplate& t, JointKind kind, const RigidTransform& parent) {
+    const Range range = RangeOf(kind);
+    std::vector<Candidate> candidates;
+    for (const Eigen::Vector3d& d : ConeDirections(t.long_axis, range.cone_deg, o.swing_step_deg)) {
+      const Eigen::Matrix3d swing =
+          Eigen::Quaterniond::FromTwoVectors(t.long_axis, d).toRotationMatrix();
+      for (double twist : range.twists_deg) {
+        const Eigen::Matrix3d r = Rot(d, DegToRad(twist)) * swing;
+        const RigidTransform m = TurnAbout(r, t.pivot, parent);
+        candidates.push_back({m, QuickNcc(t, m, image, o.search_samples)});
+      }
+    }
+    result.candidates[Index(t.bone)] = static_cast<int>(candidates.size());
+    return Settle(t, image, std::move(candidates), 2 * o.swing_step_deg, 3.0, o);
+  };
+
+  if (of[Index(kRootBone)]) {
+    const auto [m, ncc] = search_root(*of[Index(kRootBone)]);
+    result.motions[Index(kRootBone)] = m;
+    result.ncc[Index(kRootBone)] = ncc;
+  }
+  for (Joint j : JointsInTreeOrder()) {
+    const JointInfo& info = InfoOf(j);
+    const BoneTemplate* t = of[Index(info.child)];
+    if (!t) continue;
+    const auto& parent = result.motions[Index(info.parent)];
+    const auto [m, ncc] = parent ? search_child(*t, info.kind, *parent) : search_root(*t);
+    result.motions[Index(info.child)] = m;
+    result.ncc[Index(info.child)] = ncc;
+  }
+  return result;
+}
+
+}  // namespace handkin

@@ -1,0 +1,82 @@
+// Where each reference bone lies in an unsegmented posture image: the first step of
+// registering bones straight into grey values (issue 18), before the paper's parameter
+// clustering takes over on the image's own edges (image_registration.h).
+//
+// Each bone's template is the reference image inside the bone's mask dilated by
+// `neighbourhood_mm` (the marrow, the dark cortical rim and the tissue against it), without
+// the voxels of other bones. A motion is scored by the normalised cross-correlation (NCC) of
+// the template with the posture image at the template's positions carried by that motion.
+//
+// The bones are found along the hand's tree (MC2 first, then every joint's distal bone from
+// its proximal bone's motion), so that a phalanx is looked for only where its joint lets it
+// be, never on the neighbouring finger:
+//  - MC2, the root, is looked for over a grid of shifts and small turns about its centroid:
+//    between scans the whole hand moves a few millimetres and degrees.
+//  - Every other bone starts from its parent's motion and is turned about its joint's pivot
+//    (reference posture: the gap between the two bones, moved into the proximal bone's head)
+//    over the joint kind's plausible range: its long axis swung anywhere within a cone
+//    (evenly spaced directions), and twisted about itself by a few steps.
+//  - The best `refine_candidates` distinct candidates are each refined over all six degrees
+//    of freedom by Ceres (Levenberg-Marquardt on the NCC's residual form, tricubic image), and
+//    the best NCC wins.
+// The result is a start within about a millimetre and a degree or two, not a pose to report.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/registration/label_propagation.h"
+#include "core/util/parallel.h"
+#include "core/util/status.h"
+#include "core/volume/volume.h"
+
+namespace handkin {
+
+struct ImageSearchOptions {
+  double neighbourhood_mm = 1.5;  // the template: the bone's mask dilated by this
+  int template_samples = 2500;    // template voxels used when refining (evenly drawn)
+  int search_samples = 600;       // ... and when scoring the grid's candidates
+  double swing_step_deg = 6.0;    // spacing of the long axis's directions in a joint's cone
+  double root_shift_mm = 8.0;     // MC2 is looked for within this shift of where it was ...
+  double root_shift_step_mm = 4.0;
+  double root_turn_deg = 8.0;  // ... and these turns about each axis
+  int refine_candidates = 3;
+  int max_iterations = 30;
+  uint64_t seed = 1;
+  bool IsValid(std::string* why) const;
+};
+
+// A reference bone's grey values around it, and where it turns against its parent.
+struct BoneTemplate {
+  Bone bone = Bone::kMC2;
+  std::vector<Eigen::Vector3d> positions;  // mm, reference scanner frame, in a random order
+  std::vector<float> values;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();    // of the mask's voxels
+  Eigen::Vector3d long_axis = Eigen::Vector3d::UnitZ();  // unit, from the pivot outward
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();       // joint centre against the parent
+};
+
+// The templates of every bone in the label map (kInvalidArgument "image-grid-mismatch" if
+// the image is not on the label map's grid). Bones run in parallel.
+StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
+                                                      const GreyVolume& image,
+                                                      const ImageSearchOptions& options,
+                                                      ParallelFor& parallel);
+
+struct ImageSearchResult {
+  BoneMotions motions;                       // reference -> posture; nullopt: no template
+  std::array<double, kBoneCount> ncc{};      // of the chosen motion, on the refinement's samples
+  std::array<int, kBoneCount> candidates{};  // grid candidates scored
+};
+
+// Every template's bone found in `image`, along the tree; a bone whose parent has no
+// template starts from MC2's search. Serial: callers run postures in parallel.
+ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
+                                     const GreyVolume& image, const ImageSearchOptions& options);
+
+// The NCC of a template carried by `motion` with `image` (tricubic), over its first `samples`
+// positions; -1 where fewer than half of them fall inside the image.
+double TemplateNcc(const BoneTemplate& bone, const RigidTransform& motion, const GreyVolume& image,
+                   int samples);
+
+}  // namespace handkin
