@@ -40,6 +40,7 @@ add_library(handkin_core STATIC
   hand/label_table.cc
   volume/grid.cc
   volume/interpolation.cc
+  volume/resampling.cc
   volume/nifti_io.cc
   volume/nrrd_io.cc
   volume/volume_reader.cc

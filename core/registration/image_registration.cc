@@ -7,14 +7,22 @@
 namespace handkin {
 namespace {
 
-// The motions a pass guides the next with: the registered ones, and the search's where a bone
-// was discarded.
+// The last motions: the registered ones, and the search's where a bone was discarded.
 BoneMotions GuideOf(const std::vector<BonePoseEstimate>& poses, const BoneMotions& search) {
   BoneMotions guide = search;
   for (const BonePoseEstimate& e : poses) {
     if (e.status != PoseStatus::kDiscarded) guide[Index(e.bone)] = e.motion;
   }
   return guide;
+}
+
+// The registered motions of the bones registration passed as fine.
+BoneMotions TrustedOf(const std::vector<BonePoseEstimate>& poses) {
+  BoneMotions trusted;
+  for (const BonePoseEstimate& e : poses) {
+    if (e.status == PoseStatus::kOk) trusted[Index(e.bone)] = e.motion;
+  }
+  return trusted;
 }
 
 std::vector<Bone> BonesOf(const ImageReference& reference) {
@@ -64,6 +72,7 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
   std::vector<ImagePostureResult> out(postures.size());
   parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
     out[p].search = SearchBonesInImage(reference.templates, *postures[p].image, o.search);
+    out[p].searched = out[p].search.motions;
     progress.Update(++done, total, fmt::format("{} found in its image", postures[p].name));
   });
   for (int pass = 0; pass < o.passes; ++pass) {
@@ -72,8 +81,12 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     std::vector<Status> failed(postures.size());
     parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
       const GreyVolume& image = *postures[p].image;
-      const BoneMotions guide =
-          pass == 0 ? out[p].search.motions : GuideOf(out[p].poses, out[p].search.motions);
+      if (pass > 0) {
+        // The bones registration did not pass looked for again from their parents' poses.
+        const BoneMotions trusted = TrustedOf(out[p].poses);
+        out[p].search = SearchBonesInImage(reference.templates, image, o.search, &trusted);
+      }
+      const BoneMotions& guide = out[p].search.motions;
       const LabelVolume guide_labels =
           PropagateLabels(reference.labels, guide, image.grid, Serial());
       auto extracted = ExtractBonePoints(guide_labels, &image, bones, o.points, Serial());

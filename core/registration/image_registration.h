@@ -12,9 +12,11 @@
 //  3. RegisterPostures (registration.h) registers the reference points to those points:
 //     parameter clustering, ICP, the anatomy checks, flags - the confidences (eqs. 5, 6),
 //     clusters and review API of segmented postures.
-//  4. Steps 2 and 3 are repeated `passes` times from the registered motions (a bone discarded
-//     keeps its search motion as the guide), and the last motions give the propagated
-//     segmentation that is returned.
+//  4. Between passes, the bones registration did not pass as fine (flagged or discarded) are
+//     looked for again, each from its parent's registered motion (a wrong search of one bone
+//     would otherwise mislead every bone distal to it), the others keeping their registered
+//     motions; steps 2 and 3 then run again. After `passes` passes, the last motions (a
+//     discarded bone: its search's) give the propagated segmentation that is returned.
 // Each estimate carries the note "from-image".
 #pragma once
 
@@ -58,7 +60,8 @@ struct ImagePosture {
 struct ImagePostureResult {
   std::vector<BonePoseEstimate> poses;  // every reference bone
   LabelVolume propagated;               // on the posture image's grid
-  ImageSearchResult search;
+  ImageSearchResult search;             // the last pass's guide (registered bones kept)
+  BoneMotions searched;                 // what the first search alone found
 };
 
 // Every posture; postures run in parallel. Progress counts postures and passes.

@@ -13,6 +13,7 @@
 #include "core/geometry/rotation.h"
 #include "core/util/random.h"
 #include "core/volume/interpolation.h"
+#include "core/volume/resampling.h"
 
 namespace handkin {
 namespace {
@@ -24,13 +25,31 @@ struct Draft {
   double lo = 0, hi = 0;
 };
 
-Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, Bone bone, const VoxelBox& box,
-              const ImageSearchOptions& o) {
+// Up to `keep` of the positions and values, in a fixed random order.
+TemplateSamples Shuffled(std::vector<Eigen::Vector3d> positions, std::vector<float> values,
+                         size_t keep, Rng& rng) {
+  std::vector<size_t> order(positions.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(i)]);
+  keep = std::min(keep, order.size());
+  TemplateSamples out;
+  out.positions.reserve(keep);
+  out.values.reserve(keep);
+  for (size_t q = 0; q < keep; ++q) {
+    out.positions.push_back(positions[order[q]]);
+    out.values.push_back(values[order[q]]);
+  }
+  return out;
+}
+
+Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, const GreyVolume& coarse,
+              Bone bone, const VoxelBox& box, const ImageSearchOptions& o) {
   Draft d;
   d.t.bone = bone;
   const Eigen::Vector3d spacing = labels.grid.Spacing();
   const double voxel = spacing.mean();
-  const int pad = static_cast<int>(std::ceil(o.neighbourhood_mm / spacing.minCoeff())) + 1;
+  const double widest = std::max(o.neighbourhood_mm, o.coarse_neighbourhood_mm);
+  const int pad = static_cast<int>(std::ceil(widest / spacing.minCoeff())) + 1;
   std::array<int64_t, 3> origin;
   std::array<int, 3> n;
   for (int a = 0; a < 3; ++a) {
@@ -57,20 +76,29 @@ Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, Bone bone, con
   }
   const std::vector<double> d2 = SquaredDistanceTransform(mask, n);
   const double reach2 = std::pow(o.neighbourhood_mm / voxel, 2);
+  const double coarse_reach2 = std::pow(o.coarse_neighbourhood_mm / voxel, 2);
+  const Eigen::Matrix3d to_coarse = coarse.grid.index_to_scanner.inverse().topLeftCorner<3, 3>();
+  const Eigen::Vector3d coarse_origin = coarse.grid.index_to_scanner.inverse().topRightCorner<3, 1>();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   int64_t inside = 0;
-  std::vector<Eigen::Vector3d> positions;
-  std::vector<float> values;
+  std::vector<Eigen::Vector3d> positions, coarse_positions;
+  std::vector<float> values, coarse_values;
   for (int k = 0; k < n[2]; ++k) {
     for (int j = 0; j < n[1]; ++j) {
       for (int i = 0; i < n[0]; ++i) {
         const size_t p = static_cast<size_t>(i + n[0] * (j + static_cast<int64_t>(n[1]) * k));
-        if (other[p] || d2[p] > reach2) continue;
+        if (other[p] || (d2[p] > reach2 && d2[p] > coarse_reach2)) continue;
         const Eigen::Vector3d ijk(static_cast<double>(origin[0] + i),
                                   static_cast<double>(origin[1] + j),
                                   static_cast<double>(origin[2] + k));
         const Eigen::Vector3d x = labels.grid.IndexToScanner(ijk);
+        if (d2[p] <= coarse_reach2) {
+          coarse_positions.push_back(x);
+          coarse_values.push_back(
+              static_cast<float>(SampleLinear(coarse, to_coarse * x + coarse_origin)));
+        }
+        if (d2[p] > reach2) continue;
         positions.push_back(x);
         values.push_back(image.values[static_cast<size_t>(
             labels.grid.Linear(origin[0] + i, origin[1] + j, origin[2] + k))]);
@@ -88,19 +116,10 @@ Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, Bone bone, con
       outer / static_cast<double>(inside) - d.t.centroid * d.t.centroid.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   d.t.long_axis = eig.eigenvectors().col(2).normalized();
-  // A fixed random order, so that the first k positions are an even sample of the template.
-  std::vector<size_t> order(positions.size());
-  std::iota(order.begin(), order.end(), size_t{0});
   Rng rng(MixSeed(o.seed, static_cast<uint64_t>(Index(bone))));
-  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.UniformInt(i)]);
-  const size_t keep =
-      std::min(order.size(), static_cast<size_t>(std::max(o.template_samples, o.search_samples)));
-  d.t.positions.reserve(keep);
-  d.t.values.reserve(keep);
-  for (size_t q = 0; q < keep; ++q) {
-    d.t.positions.push_back(positions[order[q]]);
-    d.t.values.push_back(values[order[q]]);
-  }
+  const size_t keep = static_cast<size_t>(std::max(o.template_samples, o.search_samples));
+  d.t.fine = Shuffled(std::move(positions), std::move(values), keep, rng);
+  d.t.coarse = Shuffled(std::move(coarse_positions), std::move(coarse_values), keep, rng);
   // The mask's extent along the long axis, from its voxels (the template's first positions
   // would do too, but the ends are what the pivots need).
   for (int k = 0; k < n[2]; ++k) {
@@ -209,7 +228,7 @@ RigidTransform TurnAbout(const Eigen::Matrix3d& r, const Eigen::Vector3d& pivot,
 }
 
 // The NCC with trilinear samples, for the grid's many candidates.
-double QuickNcc(const BoneTemplate& t, const RigidTransform& motion, const GreyVolume& image,
+double QuickNcc(const TemplateSamples& t, const RigidTransform& motion, const GreyVolume& image,
                 int samples) {
   const Eigen::Matrix4d to_index = image.grid.index_to_scanner.inverse() * motion.ToMatrix();
   const Eigen::Matrix3d m = to_index.topLeftCorner<3, 3>();
@@ -243,10 +262,10 @@ double QuickNcc(const BoneTemplate& t, const RigidTransform& motion, const GreyV
 // about the bone's centroid (where `start` puts it) and a shift (mm), applied after `start`.
 class NccResiduals {
  public:
-  NccResiduals(const BoneTemplate& t, const GreyVolume& image, const RigidTransform& start,
-               int samples)
+  NccResiduals(const TemplateSamples& t, const Eigen::Vector3d& centroid, const GreyVolume& image,
+               const RigidTransform& start, int samples)
       : t_(t), image_(image), start_(start), n_(std::min<int>(samples, t.positions.size())) {
-    centre_ = start * t.centroid;
+    centre_ = start * centroid;
     to_index_ = image.grid.index_to_scanner.inverse();
     double mean = 0;
     for (int q = 0; q < n_; ++q) mean += t.values[q];
@@ -290,7 +309,7 @@ class NccResiduals {
   }
 
  private:
-  const BoneTemplate& t_;
+  const TemplateSamples& t_;
   const GreyVolume& image_;
   RigidTransform start_;
   int n_;
@@ -300,10 +319,12 @@ class NccResiduals {
 };
 
 // Levenberg-Marquardt on the NCC from `start`; returns the motion and its NCC.
-std::pair<RigidTransform, double> RefineOnImage(const BoneTemplate& t, const GreyVolume& image,
+std::pair<RigidTransform, double> RefineOnImage(const TemplateSamples& t,
+                                                const Eigen::Vector3d& centroid,
+                                                const GreyVolume& image,
                                                 const RigidTransform& start,
                                                 const ImageSearchOptions& o) {
-  auto* residuals = new NccResiduals(t, image, start, o.template_samples);
+  auto* residuals = new NccResiduals(t, centroid, image, start, o.template_samples);
   const NccResiduals& view = *residuals;
   auto* cost = new ceres::DynamicNumericDiffCostFunction<NccResiduals, ceres::CENTRAL>(residuals);
   cost->AddParameterBlock(6);
@@ -329,8 +350,10 @@ struct Candidate {
   double score;
 };
 
-// The best distinct candidates, refined; the best refined one.
+// The best distinct candidates refined on the coarse level, the two best of those on the full
+// image; the best there.
 std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume& image,
+                                         const GreyVolume& coarse,
                                          std::vector<Candidate> candidates, double distinct_deg,
                                          double distinct_mm, const ImageSearchOptions& o) {
   std::sort(candidates.begin(), candidates.end(),
@@ -344,10 +367,14 @@ std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume
     });
     if (distinct) picked.push_back(&c);
   }
+  std::vector<std::pair<RigidTransform, double>> rough;
+  for (const Candidate* c : picked) rough.push_back(RefineOnImage(t.coarse, t.centroid, coarse, c->motion, o));
+  std::sort(rough.begin(), rough.end(),
+            [](const auto& a, const auto& b) { return a.second > b.second; });
   std::pair<RigidTransform, double> best{RigidTransform::Identity(), -2.0};
-  for (const Candidate* c : picked) {
-    auto refined = RefineOnImage(t, image, c->motion, o);
-    if (refined.second > best.second) best = refined;
+  for (size_t k = 0; k < std::min<size_t>(2, rough.size()); ++k) {
+    auto sharp = RefineOnImage(t.fine, t.centroid, image, rough[k].first, o);
+    if (sharp.second > best.second) best = sharp;
   }
   return best;
 }
@@ -355,8 +382,14 @@ std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume
 }  // namespace
 
 bool ImageSearchOptions::IsValid(std::string* why) const {
-  if (!(neighbourhood_mm > 0 && neighbourhood_mm <= 10)) {
-    *why = fmt::format("neighbourhood_mm {} must lie in (0, 10]", neighbourhood_mm);
+  if (!(neighbourhood_mm > 0 && neighbourhood_mm <= 10) ||
+      !(coarse_neighbourhood_mm > 0 && coarse_neighbourhood_mm <= 10)) {
+    *why = fmt::format("neighbourhoods {} and {} mm must lie in (0, 10]", neighbourhood_mm,
+                       coarse_neighbourhood_mm);
+    return false;
+  }
+  if (!(coarse_voxel_mm > 0 && coarse_voxel_mm <= 10)) {
+    *why = fmt::format("coarse_voxel_mm {} must lie in (0, 10]", coarse_voxel_mm);
     return false;
   }
   if (template_samples < 50 || search_samples < 50 || template_samples > 100000 ||
@@ -389,10 +422,11 @@ StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
   for (const auto& info : AllBones()) {
     if (!boxes[Index(info.bone)].empty()) bones.push_back(info.bone);
   }
+  const GreyVolume coarse = Coarsened(image, o.coarse_voxel_mm);
   std::vector<Draft> drafts(bones.size());
   parallel.Run(static_cast<int64_t>(bones.size()), [&](int64_t i) {
     const Bone b = bones[static_cast<size_t>(i)];
-    drafts[static_cast<size_t>(i)] = MakeOne(labels, image, b, boxes[Index(b)], o);
+    drafts[static_cast<size_t>(i)] = MakeOne(labels, image, coarse, b, boxes[Index(b)], o);
   });
   SetPivots(drafts);
   std::vector<BoneTemplate> out;
@@ -400,9 +434,9 @@ StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
   return out;
 }
 
-double TemplateNcc(const BoneTemplate& t, const RigidTransform& motion, const GreyVolume& image,
-                   int samples) {
-  const NccResiduals r(t, image, motion, samples);
+double TemplateNcc(const TemplateSamples& t, const RigidTransform& motion,
+                   const GreyVolume& image, int samples) {
+  const NccResiduals r(t, Eigen::Vector3d::Zero(), image, motion, samples);
   std::vector<double> residuals(static_cast<size_t>(r.size()));
   const std::array<double, 6> zero{};
   const double* p = zero.data();
@@ -413,8 +447,10 @@ double TemplateNcc(const BoneTemplate& t, const RigidTransform& motion, const Gr
 }
 
 ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
-                                     const GreyVolume& image, const ImageSearchOptions& o) {
+                                     const GreyVolume& image, const ImageSearchOptions& o,
+                                     const BoneMotions* known) {
   ImageSearchResult result;
+  const GreyVolume coarse = Coarsened(image, o.coarse_voxel_mm);
   std::array<const BoneTemplate*, kBoneCount> of{};
   for (const BoneTemplate& t : templates) of[Index(t.bone)] = &t;
 
@@ -434,13 +470,13 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
           for (int z = -steps; z <= steps; ++z) {
             const RigidTransform m{
                 r, t.centroid - r * t.centroid + o.root_shift_step_mm * Eigen::Vector3d(x, y, z)};
-            candidates.push_back({m, QuickNcc(t, m, image, o.search_samples)});
+            candidates.push_back({m, QuickNcc(t.coarse, m, coarse, o.search_samples)});
           }
         }
       }
     }
     result.candidates[Index(t.bone)] = static_cast<int>(candidates.size());
-    return Settle(t, image, std::move(candidates), 0.5 * o.root_turn_deg,
+    return Settle(t, image, coarse, std::move(candidates), 0.5 * o.root_turn_deg,
                   1.5 * o.root_shift_step_mm, o);
   };
 
@@ -453,22 +489,30 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
       for (double twist : range.twists_deg) {
         const Eigen::Matrix3d r = Rot(d, DegToRad(twist)) * swing;
         const RigidTransform m = TurnAbout(r, t.pivot, parent);
-        candidates.push_back({m, QuickNcc(t, m, image, o.search_samples)});
+        candidates.push_back({m, QuickNcc(t.coarse, m, coarse, o.search_samples)});
       }
     }
     result.candidates[Index(t.bone)] = static_cast<int>(candidates.size());
-    return Settle(t, image, std::move(candidates), 2 * o.swing_step_deg, 3.0, o);
+    return Settle(t, image, coarse, std::move(candidates), 2 * o.swing_step_deg, 3.0, o);
   };
 
-  if (of[Index(kRootBone)]) {
-    const auto [m, ncc] = search_root(*of[Index(kRootBone)]);
+  // A known motion is taken as it is, with its NCC for the record.
+  auto take_known = [&](const BoneTemplate& t) {
+    if (!known || !(*known)[Index(t.bone)]) return false;
+    result.motions[Index(t.bone)] = (*known)[Index(t.bone)];
+    result.ncc[Index(t.bone)] =
+        TemplateNcc(t.fine, *result.motions[Index(t.bone)], image, o.template_samples);
+    return true;
+  };
+  if (const BoneTemplate* root = of[Index(kRootBone)]; root && !take_known(*root)) {
+    const auto [m, ncc] = search_root(*root);
     result.motions[Index(kRootBone)] = m;
     result.ncc[Index(kRootBone)] = ncc;
   }
   for (Joint j : JointsInTreeOrder()) {
     const JointInfo& info = InfoOf(j);
     const BoneTemplate* t = of[Index(info.child)];
-    if (!t) continue;
+    if (!t || take_known(*t)) continue;
     const auto& parent = result.motions[Index(info.parent)];
     const auto [m, ncc] = parent ? search_child(*t, info.kind, *parent) : search_root(*t);
     result.motions[Index(info.child)] = m;

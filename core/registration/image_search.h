@@ -6,6 +6,10 @@
 // `neighbourhood_mm` (the marrow, the dark cortical rim and the tissue against it), without
 // the voxels of other bones. A motion is scored by the normalised cross-correlation (NCC) of
 // the template with the posture image at the template's positions carried by that motion.
+// The marrow's texture makes that score sharp but its basin narrow (a millimetre), so every
+// search runs first on a coarse pyramid level (Coarsened to `coarse_voxel_mm`, with a template
+// dilated by `coarse_neighbourhood_mm`), whose basin is as wide as the bone, and is then
+// sharpened on the full image.
 //
 // The bones are found along the hand's tree (MC2 first, then every joint's distal bone from
 // its proximal bone's motion), so that a phalanx is looked for only where its joint lets it
@@ -16,9 +20,10 @@
 //    (reference posture: the gap between the two bones, moved into the proximal bone's head)
 //    over the joint kind's plausible range: its long axis swung anywhere within a cone
 //    (evenly spaced directions), and twisted about itself by a few steps.
-//  - The best `refine_candidates` distinct candidates are each refined over all six degrees
-//    of freedom by Ceres (Levenberg-Marquardt on the NCC's residual form, tricubic image), and
-//    the best NCC wins.
+//  - The best `refine_candidates` distinct candidates (scored on the coarse level) are each
+//    refined over all six degrees of freedom by Ceres (Levenberg-Marquardt on the NCC's
+//    residual form, tricubic interpolation) on the coarse level; the two best are refined on
+//    the full image, and the best NCC there wins.
 // The result is a start within about a millimetre and a degree or two, not a pose to report.
 #pragma once
 
@@ -33,12 +38,14 @@
 namespace handkin {
 
 struct ImageSearchOptions {
-  double neighbourhood_mm = 1.5;  // the template: the bone's mask dilated by this
+  double neighbourhood_mm = 1.5;         // the template: the bone's mask dilated by this
+  double coarse_neighbourhood_mm = 3.0;  // ... on the coarse level
+  double coarse_voxel_mm = 1.5;          // the coarse level's voxels
   int template_samples = 2500;    // template voxels used when refining (evenly drawn)
   int search_samples = 600;       // ... and when scoring the grid's candidates
   double swing_step_deg = 6.0;    // spacing of the long axis's directions in a joint's cone
   double root_shift_mm = 8.0;     // MC2 is looked for within this shift of where it was ...
-  double root_shift_step_mm = 4.0;
+  double root_shift_step_mm = 2.0;
   double root_turn_deg = 8.0;  // ... and these turns about each axis
   int refine_candidates = 3;
   int max_iterations = 30;
@@ -46,11 +53,19 @@ struct ImageSearchOptions {
   bool IsValid(std::string* why) const;
 };
 
-// A reference bone's grey values around it, and where it turns against its parent.
+// Grey values at positions (mm, reference scanner frame), in a random order: the first k are
+// an even sample of all.
+struct TemplateSamples {
+  std::vector<Eigen::Vector3d> positions;
+  std::vector<float> values;
+};
+
+// A reference bone's grey values around it, on both levels, and where it turns against its
+// parent.
 struct BoneTemplate {
   Bone bone = Bone::kMC2;
-  std::vector<Eigen::Vector3d> positions;  // mm, reference scanner frame, in a random order
-  std::vector<float> values;
+  TemplateSamples fine;    // the reference image
+  TemplateSamples coarse;  // its coarse level, in the wider neighbourhood
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();    // of the mask's voxels
   Eigen::Vector3d long_axis = Eigen::Vector3d::UnitZ();  // unit, from the pivot outward
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();       // joint centre against the parent
@@ -69,14 +84,17 @@ struct ImageSearchResult {
   std::array<int, kBoneCount> candidates{};  // grid candidates scored
 };
 
-// Every template's bone found in `image`, along the tree; a bone whose parent has no
-// template starts from MC2's search. Serial: callers run postures in parallel.
+// Every template's bone found in `image`, along the tree; a bone whose parent has no motion is
+// looked for as the root is. Bones with a motion in `known` (if given) are not looked for:
+// their known motion is taken, and their children start from it. Serial: callers run postures
+// in parallel.
 ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
-                                     const GreyVolume& image, const ImageSearchOptions& options);
+                                     const GreyVolume& image, const ImageSearchOptions& options,
+                                     const BoneMotions* known = nullptr);
 
-// The NCC of a template carried by `motion` with `image` (tricubic), over its first `samples`
-// positions; -1 where fewer than half of them fall inside the image.
-double TemplateNcc(const BoneTemplate& bone, const RigidTransform& motion, const GreyVolume& image,
-                   int samples);
+// The NCC of template samples carried by `motion` with `image` (tricubic), over the first
+// `count` positions.
+double TemplateNcc(const TemplateSamples& samples, const RigidTransform& motion,
+                   const GreyVolume& image, int count);
 
 }  // namespace handkin

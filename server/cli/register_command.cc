@@ -1,7 +1,10 @@
 // `handkin register REF_LABELS POSTURE_LABELS`: every bone's motion from the reference posture
 // to the posture, as docs/design.md's pose JSON. Either side may instead be a point-set file
 // (`--ref-points`, `--points`: what the service stores after an ingest, and what it hands to
-// Slurm array tasks), and `--out` writes the pose JSON to a file atomically.
+// Slurm array tasks), and `--out` writes the pose JSON to a file atomically. With no posture
+// labels but `--image`, the bones are registered straight into the posture's grey image
+// (image_registration.h: only the reference posture segmented), and `--propagated` writes the
+// reference's label map carried onto the posture by the poses.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -10,6 +13,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/io/pose_json.h"
+#include "core/registration/image_registration.h"
 #include "core/registration/registration.h"
 #include "core/util/files.h"
 #include "core/util/thread_pool.h"
@@ -24,7 +28,7 @@ namespace {
 
 struct RegisterArgs {
   std::string ref_labels, posture_labels, ref_image, image, bones, posture;
-  std::string ref_points, points, out;
+  std::string ref_points, points, out, propagated;
   LabelArgs labels;
   int repeats = 100;
   uint64_t seed = 1;
@@ -63,42 +67,8 @@ StatusOr<std::vector<BonePoints>> ReadPointSetsOf(const std::string& path,
   return some;
 }
 
-int RunRegister(const RegisterArgs& a) {
-  RegistrationOptions options;
-  options.repeats = a.repeats;
-  options.seed = a.seed;
-  options.refine = !a.no_refine;
-  std::string why;
-  if (!options.IsValid(&why))
-    return ReportError(InvalidArgumentError("registration-options-invalid", why));
-  auto bones = ParseBoneList(a.bones);
-  if (!bones.ok()) return ReportError(bones.status());
-  const auto read = LabelReadOptionsFrom(a.labels);
-  if (!read.ok()) return ReportError(read.status());
-  if (a.ref_labels.empty() == a.ref_points.empty() ||
-      a.posture_labels.empty() == a.points.empty()) {
-    return ReportError(InvalidArgumentError(
-        "register-inputs-invalid",
-        "give the reference as REF_LABELS or --ref-points, and the posture as POSTURE_LABELS or "
-        "--points (one of each)"));
-  }
-  ThreadPool pool(a.threads);
-  auto ref = a.ref_points.empty() ? ReadBonePoints(a.ref_labels, a.ref_image, *read, *bones, pool)
-                                  : ReadPointSetsOf(a.ref_points, *bones);
-  if (!ref.ok()) return ReportError(ref.status());
-  auto posture = a.points.empty() ? ReadBonePoints(a.posture_labels, a.image, *read, *bones, pool)
-                                  : ReadPointSetsOf(a.points, *bones);
-  if (!posture.ok()) return ReportError(posture.status());
-  std::vector<ReferenceBone> reference;
-  for (BonePoints& b : *ref) reference.push_back(PrepareReferenceBone(std::move(b), options));
-
-  const std::string name = !a.posture.empty()
-                               ? a.posture
-                               : PostureNameOf(a.points.empty() ? a.posture_labels : a.points);
-  ConsoleProgress progress("register", a.quiet);
-  const auto poses = RegisterPosture(reference, *posture, name, options, pool, progress);
-  progress.Finish();
-
+// Prints the poses as a table, or writes them as pose JSON (to stdout with --json).
+int ReportPoses(const RegisterArgs& a, const std::vector<BonePoseEstimate>& poses) {
   if (a.json || !a.out.empty()) {
     nlohmann::json out = {{"poses", nlohmann::json::array()}};
     for (const auto& e : poses) out["poses"].push_back(PoseEstimateJson(e));
@@ -122,6 +92,90 @@ int RunRegister(const RegisterArgs& a) {
   return 0;
 }
 
+// Only the reference posture segmented: the bones found in the posture's grey image.
+int RunRegisterIntoImage(const RegisterArgs& a, const RegistrationOptions& registration,
+                         const LabelReadOptions& read) {
+  if (a.ref_labels.empty() || a.ref_image.empty()) {
+    return ReportError(InvalidArgumentError(
+        "register-inputs-invalid",
+        "registering into an unsegmented image needs REF_LABELS and --ref-image"));
+  }
+  if (!a.bones.empty()) {
+    // The bones are found along the hand's tree, each from its parent: all of them.
+    return ReportError(InvalidArgumentError(
+        "register-inputs-invalid", "--bones cannot be used when registering into an image"));
+  }
+  ImageRegistrationOptions options;
+  options.registration = registration;
+  options.search.seed = registration.seed;
+  auto labels = ReadLabelVolume(a.ref_labels, read);
+  if (!labels.ok()) return ReportError(labels.status().WithContext(a.ref_labels));
+  auto ref_image = ReadGreyVolume(a.ref_image, read.limits);
+  if (!ref_image.ok()) return ReportError(ref_image.status().WithContext(a.ref_image));
+  auto image = ReadGreyVolume(a.image, read.limits);
+  if (!image.ok()) return ReportError(image.status().WithContext(a.image));
+  ThreadPool pool(a.threads);
+  auto reference = PrepareImageReference(std::move(*labels), *ref_image, options, pool);
+  if (!reference.ok()) return ReportError(reference.status());
+  const std::string name = !a.posture.empty() ? a.posture : PostureNameOf(a.image);
+  ConsoleProgress progress("register", a.quiet);
+  auto results = RegisterIntoImages(*reference, {{name, &*image}}, options, pool, progress);
+  progress.Finish();
+  if (!results.ok()) return ReportError(results.status());
+  ImagePostureResult& r = (*results)[0];
+  for (int k = 0; k < kBoneCount; ++k) fmt::print(stderr, "DEBUG {} ncc {:.3f} cand {}\n", k, r.search.ncc[k], r.search.candidates[k]);
+  if (!a.propagated.empty()) {
+    const Status written =
+        WriteLabelVolumeNifti(a.propagated, r.propagated, reference->labels.mapping);
+    if (!written.ok()) return ReportError(written.WithContext(a.propagated));
+  }
+  return ReportPoses(a, r.poses);
+}
+
+int RunRegister(const RegisterArgs& a) {
+  RegistrationOptions options;
+  options.repeats = a.repeats;
+  options.seed = a.seed;
+  options.refine = !a.no_refine;
+  std::string why;
+  if (!options.IsValid(&why))
+    return ReportError(InvalidArgumentError("registration-options-invalid", why));
+  auto bones = ParseBoneList(a.bones);
+  if (!bones.ok()) return ReportError(bones.status());
+  const auto read = LabelReadOptionsFrom(a.labels);
+  if (!read.ok()) return ReportError(read.status());
+  if (a.posture_labels.empty() && a.points.empty() && !a.image.empty())
+    return RunRegisterIntoImage(a, options, *read);
+  if (!a.propagated.empty()) {
+    return ReportError(InvalidArgumentError(
+        "register-inputs-invalid", "--propagated needs a posture given by its image alone"));
+  }
+  if (a.ref_labels.empty() == a.ref_points.empty() ||
+      a.posture_labels.empty() == a.points.empty()) {
+    return ReportError(InvalidArgumentError(
+        "register-inputs-invalid",
+        "give the reference as REF_LABELS or --ref-points, and the posture as POSTURE_LABELS, "
+        "--points or (unsegmented) --image alone (one of each)"));
+  }
+  ThreadPool pool(a.threads);
+  auto ref = a.ref_points.empty() ? ReadBonePoints(a.ref_labels, a.ref_image, *read, *bones, pool)
+                                  : ReadPointSetsOf(a.ref_points, *bones);
+  if (!ref.ok()) return ReportError(ref.status());
+  auto posture = a.points.empty() ? ReadBonePoints(a.posture_labels, a.image, *read, *bones, pool)
+                                  : ReadPointSetsOf(a.points, *bones);
+  if (!posture.ok()) return ReportError(posture.status());
+  std::vector<ReferenceBone> reference;
+  for (BonePoints& b : *ref) reference.push_back(PrepareReferenceBone(std::move(b), options));
+
+  const std::string name = !a.posture.empty()
+                               ? a.posture
+                               : PostureNameOf(a.points.empty() ? a.posture_labels : a.points);
+  ConsoleProgress progress("register", a.quiet);
+  const auto poses = RegisterPosture(reference, *posture, name, options, pool, progress);
+  progress.Finish();
+  return ReportPoses(a, poses);
+}
+
 }  // namespace
 
 void RegisterRegisterCommand(CLI::App& app) {
@@ -138,7 +192,12 @@ void RegisterRegisterCommand(CLI::App& app) {
   cmd->add_option("--out", a->out,
                   "write the pose JSON to this file (a temporary file renamed: all or nothing)");
   cmd->add_option("--ref-image", a->ref_image, "the reference posture's grey image (same grid)");
-  cmd->add_option("--image", a->image, "the posture's grey image (same grid)");
+  cmd->add_option("--image", a->image,
+                  "the posture's grey image (same grid); alone, without POSTURE_LABELS: the "
+                  "bones are found in it (only the reference segmented; needs --ref-image)");
+  cmd->add_option("--propagated", a->propagated,
+                  "with --image alone: write the reference's labels carried onto the posture "
+                  "(NIfTI)");
   cmd->add_option("--bones", a->bones, "only these bones, e.g. MC2,PP2");
   AddLabelOptions(cmd, &a->labels);
   cmd->add_option("--posture", a->posture,

@@ -1,6 +1,13 @@
 # Benchmarks: programs that print their figures (tests/bench/run.sh runs them). Not tests.
+add_library(handkin_bench_support STATIC bench_settings.cc)
+target_include_directories(handkin_bench_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(handkin_bench_support PUBLIC handkin_core PRIVATE handkin_warnings)
+
 add_executable(registration_bench registration_bench.cc)
-target_link_libraries(registration_bench PRIVATE handkin_core handkin_warnings)
+target_link_libraries(registration_bench PRIVATE handkin_bench_support handkin_warnings)
+
+add_executable(image_registration_bench image_registration_bench.cc)
+target_link_libraries(image_registration_bench PRIVATE handkin_bench_support handkin_warnings)
 
 # The peer baseline is built only where Open3D 0.16 is installed (tests/bench/run.sh installs
 # libopen3d-dev).

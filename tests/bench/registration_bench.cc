@@ -26,6 +26,7 @@
 #include "core/util/statistics.h"
 #include "core/util/thread_pool.h"
 #include "core/volume/volume.h"
+#include "tests/bench/bench_settings.h"
 
 #ifdef HANDKIN_HAVE_OPEN3D
 #include <open3d/geometry/PointCloud.h>
@@ -36,9 +37,10 @@
 namespace handkin {
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using bench::ApplyPhantomSettings;
+using bench::ForEachSetting;
+using bench::Machine;
+using bench::Now;
 
 struct Errors {
   std::vector<double> rot_deg, trans_mm;
@@ -56,39 +58,6 @@ struct Errors {
     flips += r > 90;
   }
 };
-
-std::string Machine() {
-  const unsigned cores = std::thread::hardware_concurrency();
-  std::string model = "unknown CPU";
-  if (FILE* f = std::fopen("/proc/cpuinfo", "r")) {
-    char line[512];
-    while (std::fgets(line, sizeof line, f)) {
-      if (std::string(line).rfind("model name", 0) == 0) {
-        model = std::string(line).substr(std::string(line).find(':') + 2);
-        model.erase(model.find_last_not_of(" \n") + 1);
-        break;
-      }
-    }
-    std::fclose(f);
-  }
-  return fmt::format("{} cores, {}", cores, model);
-}
-
-// Calls f(key, value) for each "key=value" of the comma-separated list in the environment
-// variable, if it is set: the benchmark's experiment switches.
-void ForEachSetting(const char* variable,
-                    const std::function<void(const std::string&, double)>& f) {
-  const char* set = std::getenv(variable);
-  if (!set) return;
-  const std::string text = set;
-  for (size_t pos = 0; pos < text.size();) {
-    const size_t comma = std::min(text.find(',', pos), text.size());
-    const std::string item = text.substr(pos, comma - pos);
-    const size_t eq = item.find('=');
-    f(item.substr(0, eq), std::atof(item.substr(eq + 1).c_str()));
-    pos = comma + 1;
-  }
-}
 
 #ifdef HANDKIN_HAVE_OPEN3D
 // Open3D's global registration tutorial pipeline at a voxel size suited to bones.
@@ -145,26 +114,7 @@ int Main(int argc, char** argv) {
     dir = tmp.string();
     PhantomOptions p;
     p.postures.count = postures;
-    // Experiments: HANDKIN_BENCH_PHANTOM="jitter=0,slice=0,threshold=0,slab=0,banding=0,
-    // noise=0,voxel=0.76,acq=0.76,seed=3,voxel_z=0.8,offset=-0.1,scale=0.8,PD5=0.7" changes the
-    // generated phantom.
-    ForEachSetting("HANDKIN_BENCH_PHANTOM", [&](const std::string& k, double v) {
-      if (k == "jitter") p.scan.boundary_jitter_mm = v;
-      if (k == "slice") p.scan.slice_jitter_mm = v;
-      if (k == "threshold") p.scan.threshold_spread_mm = v;
-      if (k == "slab") p.scan.missing_slab_probability = v;
-      if (k == "banding") p.scan.banding_depth = v;
-      if (k == "noise") p.scan.noise_sigma = v;
-      if (k == "tilt") p.scan.max_tilt_deg = v;
-      if (k == "voxel") p.scan.voxel_mm.setConstant(v);
-      if (k == "acq") p.scan.acquisition_voxel_mm.setConstant(v);
-      if (k == "seed") p.seed = static_cast<uint64_t>(v);
-      if (k == "voxel_z") p.scan.voxel_mm.z() = v;  // after voxel=: anisotropic grids
-      if (k == "acq_z") p.scan.acquisition_voxel_mm.z() = v;
-      if (k == "offset") p.scan.segmentation_offset_mm = v;
-      if (k == "scale") p.model.bone_scale.fill(v);  // a smaller or larger hand
-      if (const auto bone = BoneFromName(k)) p.model.bone_scale[Index(*bone)] = v;  // PD5=0.7
-    });
+    ApplyPhantomSettings(p);  // HANDKIN_BENCH_PHANTOM: experiments (bench_settings.h)
     std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
     auto t = WritePhantom(p, dir, pool, NoProgress());
     if (!t.ok()) {

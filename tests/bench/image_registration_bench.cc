@@ -1,0 +1,268 @@
+// Registration straight into unsegmented images (issue 18) on the phantom, beside the
+// registration of fully segmented postures on the same scans: accuracy per bone class against
+// the truth, flags, Dice of the propagated label maps, whole-hand time, and the joint model
+// fitted from either set of poses, axis by axis.
+//
+//   image_registration_bench [--postures N] [--threads T] [--no-fit]
+//
+// A phantom of N postures (default 50) is generated in a temporary directory first (not timed);
+// HANDKIN_BENCH_PHANTOM changes it (bench_settings.h). Only the reference posture's label map
+// is read by the image path; the others' label maps serve as the segmented baseline and for
+// Dice.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/fitting/hand_fit.h"
+#include "core/geometry/rotation.h"
+#include "core/kinematics/joint_axes.h"
+#include "core/phantom/phantom.h"
+#include "core/registration/image_registration.h"
+#include "core/util/statistics.h"
+#include "core/util/thread_pool.h"
+#include "core/volume/volume.h"
+#include "tests/bench/bench_settings.h"
+
+namespace handkin {
+namespace {
+
+using bench::Now;
+
+const char* ClassOf(Bone b) {
+  switch (InfoOf(b).kind) {
+    case BoneKind::kMetacarpal:
+      return "metacarpals";
+    case BoneKind::kProximalPhalanx:
+      return "proximal phalanges";
+    case BoneKind::kMiddlePhalanx:
+      return "middle phalanges";
+    case BoneKind::kDistalPhalanx:
+      return "distal phalanges";
+  }
+  return "?";
+}
+
+struct Tally {
+  std::vector<double> rot_deg, trans_mm;
+  int wrong = 0, wrong_unflagged = 0, flagged = 0, discarded = 0;
+  void Add(const BonePoseEstimate& e, const RigidTransform& truth) {
+    if (e.status == PoseStatus::kDiscarded) {
+      ++discarded;
+      return;
+    }
+    const double r = RadToDeg(AngDist(e.motion.rotation, truth.rotation));
+    rot_deg.push_back(r);
+    trans_mm.push_back(
+        (e.motion.CentroidDisplacement(e.centroid) - truth.CentroidDisplacement(e.centroid))
+            .norm());
+    flagged += e.status != PoseStatus::kOk;
+    if (r > 5) {
+      ++wrong;
+      wrong_unflagged += e.status == PoseStatus::kOk;
+    }
+  }
+};
+
+void PrintTallies(const std::string& title, const std::map<std::string, Tally>& by_class) {
+  fmt::print("\n{}\n", title);
+  fmt::print("  {:<20} {:>6} {:>8} {:>8} {:>8} {:>9} {:>7} {:>9} {:>9}\n", "bones", "poses",
+             "med deg", "p90 deg", "max deg", "med mm", ">5 deg", "unflagged", "flagged");
+  for (const auto& [name, t] : by_class) {
+    if (t.rot_deg.empty()) continue;
+    fmt::print("  {:<20} {:>6} {:>8.3f} {:>8.3f} {:>8.2f} {:>9.3f} {:>7} {:>9} {:>9}\n", name,
+               t.rot_deg.size(), Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9),
+               *std::max_element(t.rot_deg.begin(), t.rot_deg.end()),
+               Percentile(t.trans_mm, 0.5), t.wrong, t.wrong_unflagged, t.flagged);
+  }
+}
+
+PoseSet PoseSetOf(const std::vector<std::vector<BonePoseEstimate>>& postures) {
+  PoseSet set;
+  for (const auto& poses : postures) {
+    for (const BonePoseEstimate& e : poses) {
+      set.Add(e.posture, e.bone,
+              {e.motion, e.centroid, e.sigma_r, e.sigma_t, e.status == PoseStatus::kDiscarded});
+    }
+  }
+  return set;
+}
+
+int Main(int argc, char** argv) {
+  int postures = 50, threads = 0;
+  bool fit = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--postures" && i + 1 < argc) postures = std::atoi(argv[++i]);
+    if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    if (a == "--no-fit") fit = false;
+  }
+  ThreadPool pool(threads);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / fmt::format("handkin-image-bench-{}", ::getpid());
+  PhantomOptions p;
+  p.postures.count = postures;
+  bench::ApplyPhantomSettings(p);
+  std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
+  auto written = WritePhantom(p, dir.string(), pool, NoProgress());
+  if (!written.ok()) {
+    std::fprintf(stderr, "%s\n", written.status().ToString().c_str());
+    return 1;
+  }
+  const PhantomTruth& truth = *written;
+  const auto path = [&](const std::string& f) { return (dir / f).string(); };
+
+  // The images and label maps, read before anything is timed.
+  std::vector<GreyVolume> images;
+  std::vector<LabelVolume> labels;
+  for (const TruthPosture& tp : truth.postures) {
+    images.push_back(*ReadGreyVolume(path(tp.image_file)));
+    labels.push_back(*ReadLabelVolume(path(tp.labels_file)));
+  }
+
+  // Segmented: every posture's own label map and image, as today.
+  ImageRegistrationOptions o;
+  double t0 = Now();
+  std::vector<ReferenceBone> reference;
+  std::vector<BonePoints> reference_points =
+      ExtractBonePoints(labels[0], &images[0], {}, o.points, pool).value();
+  for (BonePoints& b : reference_points)
+    reference.push_back(PrepareReferenceBone(std::move(b), o.registration));
+  std::vector<PosturePoints> segmented_points;
+  for (size_t i = 1; i < truth.postures.size(); ++i) {
+    segmented_points.push_back(
+        {truth.postures[i].name, *ExtractBonePoints(labels[i], &images[i], {}, o.points, pool)});
+  }
+  const auto segmented = RegisterPostures(reference, segmented_points, o.registration, pool);
+  const double t_segmented = Now() - t0;
+
+  // From images: the reference's label map and image, the others' images alone.
+  t0 = Now();
+  auto image_reference = PrepareImageReference(labels[0], images[0], o, pool);
+  if (!image_reference.ok()) {
+    std::fprintf(stderr, "%s\n", image_reference.status().ToString().c_str());
+    return 1;
+  }
+  std::vector<ImagePosture> image_postures;
+  for (size_t i = 1; i < truth.postures.size(); ++i)
+    image_postures.push_back({truth.postures[i].name, &images[i]});
+  auto results = RegisterIntoImages(*image_reference, image_postures, o, pool);
+  if (!results.ok()) {
+    std::fprintf(stderr, "%s\n", results.status().ToString().c_str());
+    return 1;
+  }
+  const double t_images = Now() - t0;
+
+  std::map<std::string, Tally> seg_tally, image_tally, search_tally;
+  std::map<std::string, std::vector<double>> dice_labels, dice_truth, dice_ceiling;
+  std::vector<std::vector<BonePoseEstimate>> from_images;
+  for (size_t i = 1; i < truth.postures.size(); ++i) {
+    const TruthPosture& tp = truth.postures[i];
+    const ImagePostureResult& r = (*results)[i - 1];
+    from_images.push_back(r.poses);
+    for (const BonePoseEstimate& e : segmented[i - 1])
+      seg_tally[ClassOf(e.bone)].Add(e, tp.poses[Index(e.bone)]);
+    for (const BonePoseEstimate& e : r.poses) {
+      image_tally[ClassOf(e.bone)].Add(e, tp.poses[Index(e.bone)]);
+      if (std::getenv("HANDKIN_BENCH_DUMP")) {
+        const auto& s = r.searched[Index(e.bone)];
+        const RigidTransform& t = tp.poses[Index(e.bone)];
+        double true_ncc = 0;
+        for (const BoneTemplate& bt : image_reference->templates)
+          if (bt.bone == e.bone) true_ncc = TemplateNcc(bt.fine, t, images[i], 2500);
+        std::fprintf(stderr, "DUMP %s %s truth %.2f deg %.2f mm (ncc %.3f), search off %.2f deg ncc %.3f, "
+                     "registered off %.2f deg %s\n",
+                     tp.name.c_str(), std::string(NameOf(e.bone)).c_str(),
+                     RadToDeg(RotationAngle(t.rotation)), t.CentroidDisplacement(e.centroid).norm(),
+                     true_ncc, s ? RadToDeg(AngDist(s->rotation, t.rotation)) : -1.0,
+                     r.search.ncc[Index(e.bone)], RadToDeg(AngDist(e.motion.rotation, t.rotation)),
+                     std::string(NameOf(e.status)).c_str());
+      }
+      if (const auto& s = r.searched[Index(e.bone)]) {
+        BonePoseEstimate searched = e;
+        searched.motion = *s;
+        searched.status = PoseStatus::kOk;
+        search_tally[ClassOf(e.bone)].Add(searched, tp.poses[Index(e.bone)]);
+      }
+    }
+    // Dice against the posture's own (simulated manual) segmentation, against the reference
+    // carried by the true poses, and between those two: what no registration can beat.
+    BoneMotions true_motions;
+    for (const BonePoseEstimate& e : r.poses) true_motions[Index(e.bone)] = tp.poses[Index(e.bone)];
+    const LabelVolume by_truth = PropagateLabels(labels[0], true_motions, images[i].grid, pool);
+    const auto d_labels = DiceByBone(r.propagated, labels[i]);
+    const auto d_truth = DiceByBone(r.propagated, by_truth);
+    const auto d_ceiling = DiceByBone(by_truth, labels[i]);
+    for (const auto& b : AllBones()) {
+      const int k = Index(b.bone);
+      if (d_labels[k]) dice_labels[ClassOf(b.bone)].push_back(*d_labels[k]);
+      if (d_truth[k]) dice_truth[ClassOf(b.bone)].push_back(*d_truth[k]);
+      if (d_ceiling[k]) dice_ceiling[ClassOf(b.bone)].push_back(*d_ceiling[k]);
+    }
+  }
+
+  fmt::print("image registration benchmark: {} postures, {}, {}\n", postures, bench::Machine(),
+             images[1].grid.Describe());
+  fmt::print("whole hand, {} postures: segmented {:.1f} s (points and registration), from images "
+             "{:.1f} s (target <= 600 s for 50)\n",
+             postures, t_segmented, t_images);
+  PrintTallies("segmented postures (every posture's label map)", seg_tally);
+  PrintTallies("from images: the first NCC search alone", search_tally);
+  PrintTallies("from images (targets: median <= 0.5, p90 <= 2, no unflagged > 5 deg)", image_tally);
+  fmt::print("\nDice of the propagated label maps (targets: >= 0.90, distal >= 0.80)\n");
+  fmt::print("  {:<20} {:>22} {:>22} {:>22}\n", "bones", "vs posture's labels", "vs truth-carried",
+             "ceiling (truth vs labels)");
+  for (const auto& [name, d] : dice_labels) {
+    auto fmtd = [](const std::vector<double>& v) {
+      return fmt::format("{:.3f} (min {:.3f})", Mean(v), *std::min_element(v.begin(), v.end()));
+    };
+    fmt::print("  {:<20} {:>22} {:>22} {:>22}\n", name, fmtd(d), fmtd(dice_truth[name]),
+               fmtd(dice_ceiling[name]));
+  }
+
+  if (fit) {
+    HandFitOptions fo;
+    auto seg_fit = FitHand(PoseSetOf(segmented), fo, pool, NoProgress());
+    auto image_fit = FitHand(PoseSetOf(from_images), fo, pool, NoProgress());
+    if (!seg_fit.ok() || !image_fit.ok()) {
+      std::fprintf(stderr, "fit failed\n");
+      return 1;
+    }
+    const auto a = seg_fit->SelectedAxes(), b = image_fit->SelectedAxes();
+    fmt::print("\nmodel from images vs model from segmented postures (target: 1 deg / 0.5 mm)\n");
+    fmt::print("  {:<6} {:>5} {:>5} {:>10} {:>10}\n", "joint", "seg", "img", "axis deg", "offset mm");
+    int within = 0, compared = 0, differ = 0;
+    double worst_deg = 0, worst_mm = 0;
+    for (const auto& j : AllJoints()) {
+      const int k = Index(j.joint);
+      const std::string ta(NameOf(a[k].type)), tb(NameOf(b[k].type));
+      if (a[k].type != b[k].type) {
+        ++differ;
+        fmt::print("  {:<6} {:>5} {:>5}   (types differ)\n", j.name, ta, tb);
+        continue;
+      }
+      for (size_t x = 0; x < a[k].axes.size(); ++x) {
+        const double deg = RadToDeg(AxisAngle(a[k].axes[x].direction, b[k].axes[x].direction));
+        const double mm = AxisOffsetNear(b[k].axes[x], a[k].axes[x], a[k].axes[x].point);
+        fmt::print("  {:<6} {:>5} {:>5} {:>10.3f} {:>10.3f}\n", x == 0 ? std::string(j.name) : "",
+                   x == 0 ? ta : "", x == 0 ? tb : "", deg, mm);
+        ++compared;
+        within += deg <= 1.0 && mm <= 0.5;
+        worst_deg = std::max(worst_deg, deg);
+        worst_mm = std::max(worst_mm, mm);
+      }
+    }
+    fmt::print("  {} of {} axes within 1 deg and 0.5 mm (worst {:.2f} deg, {:.2f} mm); {} joints "
+               "chose another type\n",
+               within, compared, worst_deg, worst_mm, differ);
+  }
+  std::filesystem::remove_all(dir);
+  return 0;
+}
+
+}  // namespace
+}  // namespace handkin
+
+int main(int argc, char** argv) { return handkin::Main(argc, argv); }
