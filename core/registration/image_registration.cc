@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 
 namespace handkin {
@@ -25,6 +26,30 @@ BoneMotions TrustedOf(const std::vector<BonePoseEstimate>& poses) {
   return trusted;
 }
 
+// Each pose's template NCC with the image; poses far below the posture's median flagged.
+void FlagImageMismatches(const ImageReference& reference, const GreyVolume& image,
+                         const ImageRegistrationOptions& o, ImagePostureResult& r) {
+  std::vector<double> values;
+  for (const BonePoseEstimate& e : r.poses) {
+    if (e.status == PoseStatus::kDiscarded) continue;
+    for (const BoneTemplate& t : reference.templates) {
+      if (t.bone != e.bone) continue;
+      r.ncc[Index(e.bone)] = TemplateNcc(t.fine, e.motion, image, o.search.template_samples);
+      values.push_back(r.ncc[Index(e.bone)]);
+    }
+  }
+  if (values.size() < 3) return;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  const double limit = o.min_ncc_share * values[values.size() / 2];
+  for (BonePoseEstimate& e : r.poses) {
+    if (e.status == PoseStatus::kDiscarded || r.ncc[Index(e.bone)] >= limit) continue;
+    if (std::find(e.flags.begin(), e.flags.end(), "image-mismatch") == e.flags.end())
+      e.flags.push_back("image-mismatch");
+    if (e.status == PoseStatus::kOk) e.status = PoseStatus::kFlagged;
+    e.review_priority = e.review_priority == 0 ? 1 : std::min(e.review_priority, 1);
+  }
+}
+
 std::vector<Bone> BonesOf(const ImageReference& reference) {
   std::vector<Bone> bones;
   for (const ReferenceBone& b : reference.bones) bones.push_back(b.points.bone);
@@ -37,6 +62,13 @@ bool ImageRegistrationOptions::IsValid(std::string* why) const {
   if (!search.IsValid(why) || !points.IsValid(why) || !registration.IsValid(why)) return false;
   if (passes < 1 || passes > 5) {
     *why = fmt::format("passes {} must lie in [1, 5]", passes);
+    return false;
+  }
+  if (!(min_ncc_share >= 0 && min_ncc_share <= 1) || research_candidate_factor < 1 ||
+      research_candidate_factor * search.refine_candidates > 40) {
+    *why =
+        "min_ncc_share must lie in [0, 1] and research_candidate_factor in [1, 40 / "
+        "refine_candidates]";
     return false;
   }
   return true;
@@ -82,9 +114,12 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
       const GreyVolume& image = *postures[p].image;
       if (pass > 0) {
-        // The bones registration did not pass looked for again from their parents' poses.
+        // The bones registration did not pass looked for again from their parents' poses,
+        // harder.
         const BoneMotions trusted = TrustedOf(out[p].poses);
-        out[p].search = SearchBonesInImage(reference.templates, image, o.search, &trusted);
+        ImageSearchOptions harder = o.search;
+        harder.refine_candidates *= o.research_candidate_factor;
+        out[p].search = SearchBonesInImage(reference.templates, image, harder, &trusted);
       }
       const BoneMotions& guide = out[p].search.motions;
       const LabelVolume guide_labels =
@@ -100,10 +135,11 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     for (const Status& s : failed) HANDKIN_RETURN_IF_ERROR(s);
     // ... registered as segmented postures are.
     auto poses = RegisterPostures(reference.bones, points, o.registration, parallel);
-    for (size_t p = 0; p < postures.size(); ++p) {
-      out[p].poses = std::move(poses[p]);
+    for (size_t p = 0; p < postures.size(); ++p) out[p].poses = std::move(poses[p]);
+    parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
+      FlagImageMismatches(reference, *postures[p].image, o, out[p]);
       progress.Update(++done, total, fmt::format("{} pass {}", postures[p].name, pass + 1));
-    }
+    });
   }
   parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
     const BoneMotions last = GuideOf(out[p].poses, out[p].search.motions);

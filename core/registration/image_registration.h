@@ -12,6 +12,9 @@
 //  3. RegisterPostures (registration.h) registers the reference points to those points:
 //     parameter clustering, ICP, the anatomy checks, flags - the confidences (eqs. 5, 6),
 //     clusters and review API of segmented postures.
+//     A pose whose template's NCC with the posture image falls below `min_ncc_share` of the
+//     median over the posture's bones is flagged "image-mismatch" (priority 1): the image does
+//     not show that bone there, whatever the points agreed on (a guide on the wrong edges).
 //  4. Between passes, the bones registration did not pass as fine (flagged or discarded) are
 //     looked for again, each from its parent's registered motion (a wrong search of one bone
 //     would otherwise mislead every bone distal to it), the others keeping their registered
@@ -39,6 +42,9 @@ struct ImageRegistrationOptions {
   PointExtractionOptions points;
   RegistrationOptions registration;
   int passes = 2;  // propagate, extract and register this often
+  double min_ncc_share = 0.7;
+  // Bones looked for again between passes try this many times the candidates.
+  int research_candidate_factor = 2;
   bool IsValid(std::string* why) const;
 };
 
@@ -58,10 +64,11 @@ struct ImagePosture {
 };
 
 struct ImagePostureResult {
-  std::vector<BonePoseEstimate> poses;  // every reference bone
-  LabelVolume propagated;               // on the posture image's grid
-  ImageSearchResult search;             // the last pass's guide (registered bones kept)
-  BoneMotions searched;                 // what the first search alone found
+  std::vector<BonePoseEstimate> poses;   // every reference bone
+  LabelVolume propagated;                // on the posture image's grid
+  ImageSearchResult search;              // the last pass's guide (registered bones kept)
+  BoneMotions searched;                  // what the first search alone found
+  std::array<double, kBoneCount> ncc{};  // of each pose's template with the image
 };
 
 // Every posture; postures run in parallel. Progress counts postures and passes.

@@ -78,7 +78,8 @@ Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, const GreyVolu
   const double reach2 = std::pow(o.neighbourhood_mm / voxel, 2);
   const double coarse_reach2 = std::pow(o.coarse_neighbourhood_mm / voxel, 2);
   const Eigen::Matrix3d to_coarse = coarse.grid.index_to_scanner.inverse().topLeftCorner<3, 3>();
-  const Eigen::Vector3d coarse_origin = coarse.grid.index_to_scanner.inverse().topRightCorner<3, 1>();
+  const Eigen::Vector3d coarse_origin =
+      coarse.grid.index_to_scanner.inverse().topRightCorner<3, 1>();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   int64_t inside = 0;
@@ -368,7 +369,8 @@ std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume
     if (distinct) picked.push_back(&c);
   }
   std::vector<std::pair<RigidTransform, double>> rough;
-  for (const Candidate* c : picked) rough.push_back(RefineOnImage(t.coarse, t.centroid, coarse, c->motion, o));
+  for (const Candidate* c : picked)
+    rough.push_back(RefineOnImage(t.coarse, t.centroid, coarse, c->motion, o));
   std::sort(rough.begin(), rough.end(),
             [](const auto& a, const auto& b) { return a.second > b.second; });
   std::pair<RigidTransform, double> best{RigidTransform::Identity(), -2.0};
@@ -434,8 +436,8 @@ StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
   return out;
 }
 
-double TemplateNcc(const TemplateSamples& t, const RigidTransform& motion,
-                   const GreyVolume& image, int samples) {
+double TemplateNcc(const TemplateSamples& t, const RigidTransform& motion, const GreyVolume& image,
+                   int samples) {
   const NccResiduals r(t, Eigen::Vector3d::Zero(), image, motion, samples);
   std::vector<double> residuals(static_cast<size_t>(r.size()));
   const std::array<double, 6> zero{};

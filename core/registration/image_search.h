@@ -41,10 +41,10 @@ struct ImageSearchOptions {
   double neighbourhood_mm = 1.5;         // the template: the bone's mask dilated by this
   double coarse_neighbourhood_mm = 3.0;  // ... on the coarse level
   double coarse_voxel_mm = 1.5;          // the coarse level's voxels
-  int template_samples = 2500;    // template voxels used when refining (evenly drawn)
-  int search_samples = 600;       // ... and when scoring the grid's candidates
-  double swing_step_deg = 6.0;    // spacing of the long axis's directions in a joint's cone
-  double root_shift_mm = 8.0;     // MC2 is looked for within this shift of where it was ...
+  int template_samples = 2500;           // template voxels used when refining (evenly drawn)
+  int search_samples = 600;              // ... and when scoring the grid's candidates
+  double swing_step_deg = 6.0;           // spacing of the long axis's directions in a joint's cone
+  double root_shift_mm = 8.0;            // MC2 is looked for within this shift of where it was ...
   double root_shift_step_mm = 2.0;
   double root_turn_deg = 8.0;  // ... and these turns about each axis
   int refine_candidates = 3;

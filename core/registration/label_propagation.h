@@ -5,8 +5,10 @@
 // Every voxel of the target grid is mapped back into the reference posture by the inverse of
 // each bone's motion, and the bone's mask is interpolated there (trilinearly, its voxels 1 and
 // the rest 0). A voxel belongs to a bone whose value reaches one half; where two bones reach
-// it (their motions make them overlap), the one the voxel lies deeper in wins. Voxels no bone
-// reaches are background: the gaps between bones stay what the reference posture had.
+// it (their motions make them overlap: a squeezed joint, or a wrong pose), the one with the
+// higher value wins - at a boundary, the bone that covers more of the voxel - and a tie goes
+// to the bone first in the enum order. Voxels no bone reaches are background: the gaps between
+// bones stay what the reference posture had.
 #pragma once
 
 #include <array>

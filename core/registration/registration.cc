@@ -326,6 +326,7 @@ constexpr FlagRule kFlagRules[] = {
     {"cluster-too-small", 1},
     {"implausible", 1},
     {"fallback", 1},
+    {"image-mismatch", 1},  // registration into an image: image_registration.h
     {"poor-fit", 2},
     {"few-repeats", 2},
     {"ambiguous", 2},

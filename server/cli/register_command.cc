@@ -123,7 +123,6 @@ int RunRegisterIntoImage(const RegisterArgs& a, const RegistrationOptions& regis
   progress.Finish();
   if (!results.ok()) return ReportError(results.status());
   ImagePostureResult& r = (*results)[0];
-  for (int k = 0; k < kBoneCount; ++k) fmt::print(stderr, "DEBUG {} ncc {:.3f} cand {}\n", k, r.search.ncc[k], r.search.candidates[k]);
   if (!a.propagated.empty()) {
     const Status written =
         WriteLabelVolumeNifti(a.propagated, r.propagated, reference->labels.mapping);

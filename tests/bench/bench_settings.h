@@ -16,8 +16,7 @@ std::string Machine();
 
 // Calls f(key, value) for each "key=value" of the comma-separated list in the environment
 // variable, if it is set: the benchmarks' experiment switches.
-void ForEachSetting(const char* variable,
-                    const std::function<void(const std::string&, double)>& f);
+void ForEachSetting(const char* variable, const std::function<void(const std::string&, double)>& f);
 
 // Applies HANDKIN_BENCH_PHANTOM="jitter=0,slice=0,threshold=0,slab=0,banding=0,noise=0,
 // voxel=0.76,acq=0.76,seed=3,voxel_z=0.8,offset=-0.1,scale=0.8,PD5=0.7" to `p`.

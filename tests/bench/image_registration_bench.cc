@@ -33,14 +33,10 @@ using bench::Now;
 
 const char* ClassOf(Bone b) {
   switch (InfoOf(b).kind) {
-    case BoneKind::kMetacarpal:
-      return "metacarpals";
-    case BoneKind::kProximalPhalanx:
-      return "proximal phalanges";
-    case BoneKind::kMiddlePhalanx:
-      return "middle phalanges";
-    case BoneKind::kDistalPhalanx:
-      return "distal phalanges";
+    case BoneKind::kMetacarpal: return "metacarpals";
+    case BoneKind::kProximalPhalanx: return "proximal phalanges";
+    case BoneKind::kMiddlePhalanx: return "middle phalanges";
+    case BoneKind::kDistalPhalanx: return "distal phalanges";
   }
   return "?";
 }
@@ -74,8 +70,8 @@ void PrintTallies(const std::string& title, const std::map<std::string, Tally>& 
     if (t.rot_deg.empty()) continue;
     fmt::print("  {:<20} {:>6} {:>8.3f} {:>8.3f} {:>8.2f} {:>9.3f} {:>7} {:>9} {:>9}\n", name,
                t.rot_deg.size(), Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9),
-               *std::max_element(t.rot_deg.begin(), t.rot_deg.end()),
-               Percentile(t.trans_mm, 0.5), t.wrong, t.wrong_unflagged, t.flagged);
+               *std::max_element(t.rot_deg.begin(), t.rot_deg.end()), Percentile(t.trans_mm, 0.5),
+               t.wrong, t.wrong_unflagged, t.flagged);
   }
 }
 
@@ -156,6 +152,7 @@ int Main(int argc, char** argv) {
   const double t_images = Now() - t0;
 
   std::map<std::string, Tally> seg_tally, image_tally, search_tally;
+  int mismatch = 0, mismatch_wrong = 0;  // "image-mismatch" flags, and how many are > 2 deg off
   std::map<std::string, std::vector<double>> dice_labels, dice_truth, dice_ceiling;
   std::vector<std::vector<BonePoseEstimate>> from_images;
   for (size_t i = 1; i < truth.postures.size(); ++i) {
@@ -166,19 +163,28 @@ int Main(int argc, char** argv) {
       seg_tally[ClassOf(e.bone)].Add(e, tp.poses[Index(e.bone)]);
     for (const BonePoseEstimate& e : r.poses) {
       image_tally[ClassOf(e.bone)].Add(e, tp.poses[Index(e.bone)]);
+      if (std::find(e.flags.begin(), e.flags.end(), "image-mismatch") != e.flags.end()) {
+        ++mismatch;
+        mismatch_wrong +=
+            RadToDeg(AngDist(e.motion.rotation, tp.poses[Index(e.bone)].rotation)) > 2;
+      }
       if (std::getenv("HANDKIN_BENCH_DUMP")) {
         const auto& s = r.searched[Index(e.bone)];
         const RigidTransform& t = tp.poses[Index(e.bone)];
-        double true_ncc = 0;
-        for (const BoneTemplate& bt : image_reference->templates)
-          if (bt.bone == e.bone) true_ncc = TemplateNcc(bt.fine, t, images[i], 2500);
-        std::fprintf(stderr, "DUMP %s %s truth %.2f deg %.2f mm (ncc %.3f), search off %.2f deg ncc %.3f, "
-                     "registered off %.2f deg %s\n",
+        double true_ncc = 0, final_ncc = 0;
+        for (const BoneTemplate& bt : image_reference->templates) {
+          if (bt.bone != e.bone) continue;
+          true_ncc = TemplateNcc(bt.fine, t, images[i], 2500);
+          final_ncc = TemplateNcc(bt.fine, e.motion, images[i], 2500);
+        }
+        std::fprintf(stderr,
+                     "DUMP %s %s truth %.2f deg %.2f mm (ncc %.3f), search off %.2f deg ncc %.3f, "
+                     "registered off %.2f deg %s final ncc %.3f\n",
                      tp.name.c_str(), std::string(NameOf(e.bone)).c_str(),
                      RadToDeg(RotationAngle(t.rotation)), t.CentroidDisplacement(e.centroid).norm(),
                      true_ncc, s ? RadToDeg(AngDist(s->rotation, t.rotation)) : -1.0,
                      r.search.ncc[Index(e.bone)], RadToDeg(AngDist(e.motion.rotation, t.rotation)),
-                     std::string(NameOf(e.status)).c_str());
+                     std::string(NameOf(e.status)).c_str(), final_ncc);
       }
       if (const auto& s = r.searched[Index(e.bone)]) {
         BonePoseEstimate searched = e;
@@ -205,12 +211,14 @@ int Main(int argc, char** argv) {
 
   fmt::print("image registration benchmark: {} postures, {}, {}\n", postures, bench::Machine(),
              images[1].grid.Describe());
-  fmt::print("whole hand, {} postures: segmented {:.1f} s (points and registration), from images "
-             "{:.1f} s (target <= 600 s for 50)\n",
-             postures, t_segmented, t_images);
+  fmt::print(
+      "whole hand, {} postures: segmented {:.1f} s (points and registration), from images "
+      "{:.1f} s (target <= 600 s for 50)\n",
+      postures, t_segmented, t_images);
   PrintTallies("segmented postures (every posture's label map)", seg_tally);
   PrintTallies("from images: the first NCC search alone", search_tally);
   PrintTallies("from images (targets: median <= 0.5, p90 <= 2, no unflagged > 5 deg)", image_tally);
+  fmt::print("  image-mismatch flags: {}, of them off by > 2 deg: {}\n", mismatch, mismatch_wrong);
   fmt::print("\nDice of the propagated label maps (targets: >= 0.90, distal >= 0.80)\n");
   fmt::print("  {:<20} {:>22} {:>22} {:>22}\n", "bones", "vs posture's labels", "vs truth-carried",
              "ceiling (truth vs labels)");
@@ -232,7 +240,8 @@ int Main(int argc, char** argv) {
     }
     const auto a = seg_fit->SelectedAxes(), b = image_fit->SelectedAxes();
     fmt::print("\nmodel from images vs model from segmented postures (target: 1 deg / 0.5 mm)\n");
-    fmt::print("  {:<6} {:>5} {:>5} {:>10} {:>10}\n", "joint", "seg", "img", "axis deg", "offset mm");
+    fmt::print("  {:<6} {:>5} {:>5} {:>10} {:>10}\n", "joint", "seg", "img", "axis deg",
+               "offset mm");
     int within = 0, compared = 0, differ = 0;
     double worst_deg = 0, worst_mm = 0;
     for (const auto& j : AllJoints()) {
@@ -254,9 +263,10 @@ int Main(int argc, char** argv) {
         worst_mm = std::max(worst_mm, mm);
       }
     }
-    fmt::print("  {} of {} axes within 1 deg and 0.5 mm (worst {:.2f} deg, {:.2f} mm); {} joints "
-               "chose another type\n",
-               within, compared, worst_deg, worst_mm, differ);
+    fmt::print(
+        "  {} of {} axes within 1 deg and 0.5 mm (worst {:.2f} deg, {:.2f} mm); {} joints "
+        "chose another type\n",
+        within, compared, worst_deg, worst_mm, differ);
   }
   std::filesystem::remove_all(dir);
   return 0;
@@ -265,4 +275,6 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace handkin
 
-int main(int argc, char** argv) { return handkin::Main(argc, argv); }
+int main(int argc, char** argv) {
+  return handkin::Main(argc, argv);
+}

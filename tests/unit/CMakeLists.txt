@@ -37,7 +37,8 @@ handkin_test(core_registration_test unit
   registration/registration_test.cc
   registration/phantom_registration_test.cc
   registration/coarse_grid_registration_test.cc
-  registration/register_command_test.cc)
+  registration/register_command_test.cc
+  registration/label_propagation_test.cc)
 
 handkin_test(core_fitting_test unit
   fitting/joint_observations_test.cc

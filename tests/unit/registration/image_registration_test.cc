@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 
 #include "core/geometry/rotation.h"
 #include "core/phantom/phantom.h"
@@ -66,28 +67,89 @@ PhantomTruth* ImageRegistration::truth_ = nullptr;
 std::vector<GreyVolume>* ImageRegistration::images_ = nullptr;
 std::vector<ImagePostureResult>* ImageRegistration::results_ = nullptr;
 
-TEST_F(ImageRegistration, Explore) {
+const char* ClassOf(Bone b) {
+  switch (InfoOf(b).kind) {
+    case BoneKind::kMetacarpal: return "metacarpal";
+    case BoneKind::kProximalPhalanx: return "proximal";
+    case BoneKind::kMiddlePhalanx: return "middle";
+    case BoneKind::kDistalPhalanx: return "distal";
+  }
+  return "?";
+}
+
+double RotationError(const BonePoseEstimate& e, const RigidTransform& truth) {
+  return RadToDeg(AngDist(e.motion.rotation, truth.rotation));
+}
+
+TEST_F(ImageRegistration, EveryBoneOfEveryPostureIsAnsweredWithItsConfidence) {
+  for (const ImagePostureResult& r : *results_) {
+    ASSERT_EQ(r.poses.size(), static_cast<size_t>(kBoneCount));
+    for (const BonePoseEstimate& e : r.poses) {
+      EXPECT_NE(std::find(e.notes.begin(), e.notes.end(), "from-image"), e.notes.end());
+      if (e.status == PoseStatus::kDiscarded) continue;
+      EXPECT_GE(e.repeats, 90) << e.posture << " " << NameOf(e.bone);
+      EXPECT_GT(e.sigma_r, 0);
+      EXPECT_FALSE(e.clusters.empty());
+    }
+  }
+}
+
+// The targets are the benchmark's (median 0.5 deg, p90 2 deg); three postures are too
+// few for a 90th percentile, so the test bounds the median per class and the worst unflagged.
+TEST_F(ImageRegistration, PosesMatchTheTruthPerBoneClass) {
+  std::map<std::string, std::vector<double>> errors;
+  for (int i = 0; i < kPostures; ++i) {
+    const TruthPosture& tp = truth_->postures[i + 1];
+    for (const BonePoseEstimate& e : (*results_)[i].poses) {
+      if (e.status == PoseStatus::kDiscarded) continue;
+      const RigidTransform& t = tp.poses[Index(e.bone)];
+      errors[ClassOf(e.bone)].push_back(RotationError(e, t));
+      EXPECT_LT(
+          (e.motion.CentroidDisplacement(e.centroid) - t.CentroidDisplacement(e.centroid)).norm(),
+          e.status == PoseStatus::kOk ? 0.5 : 1e9)
+          << tp.name << " " << NameOf(e.bone);
+    }
+  }
+  for (const char* c : {"metacarpal", "proximal", "middle"})
+    EXPECT_LT(Percentile(errors[c], 0.5), 0.5) << c;
+  EXPECT_LT(Percentile(errors["distal"], 0.5), 1.0);
+  for (const auto& [c, v] : errors) EXPECT_GE(v.size(), static_cast<size_t>(kPostures * 4)) << c;
+}
+
+TEST_F(ImageRegistration, EveryPoseOffByMoreThanFiveDegreesIsFlaggedOrDiscarded) {
+  for (int i = 0; i < kPostures; ++i) {
+    const TruthPosture& tp = truth_->postures[i + 1];
+    for (const BonePoseEstimate& e : (*results_)[i].poses) {
+      if (e.status != PoseStatus::kOk) continue;
+      EXPECT_LT(RotationError(e, tp.poses[Index(e.bone)]), 5.0) << tp.name << " " << NameOf(e.bone);
+    }
+  }
+}
+
+// Dice against the reference's label map carried by the true poses measures the registration
+// alone; against the posture's own (simulated manual) segmentation it cannot beat what the
+// true poses give, since two segmentations of one bone differ by the segmenters' errors.
+TEST_F(ImageRegistration, PropagatedLabelMapsOverlapTheTruthAsTheTruePosesDo) {
   for (int i = 0; i < kPostures; ++i) {
     const TruthPosture& tp = truth_->postures[i + 1];
     const ImagePostureResult& r = (*results_)[i];
-    const LabelVolume truth_labels = *ReadLabelVolume((dir_->path() / tp.labels_file).string());
-    const auto dice = DiceByBone(r.propagated, truth_labels);
+    EXPECT_EQ(r.propagated.grid.dims, (*images_)[i].grid.dims);
+    const LabelVolume segmented = *ReadLabelVolume((dir_->path() / tp.labels_file).string());
+    BoneMotions truth_motions;
+    for (const auto& b : AllBones()) truth_motions[Index(b.bone)] = tp.poses[Index(b.bone)];
+    const LabelVolume reference =
+        *ReadLabelVolume((dir_->path() / truth_->postures[0].labels_file).string());
+    const LabelVolume carried = PropagateLabels(reference, truth_motions, segmented.grid, Serial());
+    const auto by_truth = DiceByBone(r.propagated, carried);
+    const auto vs_labels = DiceByBone(r.propagated, segmented);
+    const auto ceiling = DiceByBone(carried, segmented);
     for (const BonePoseEstimate& e : r.poses) {
-      const RigidTransform& t = tp.poses[Index(e.bone)];
-      const auto& s = r.search.motions[Index(e.bone)];
-      const auto pj = ParentJointOf(e.bone);
-      const double rel =
-          pj ? RadToDeg(AngDist(t.rotation, tp.poses[Index(InfoOf(*pj).parent)].rotation)) : 0;
-      printf("rel %6.1f ", rel);
-      printf(
-          "%s %-4s search %6.2f deg %5.2f mm ncc %.3f | reg %6.2f deg %5.2f mm %s %s dice %.3f\n",
-          tp.name.c_str(), std::string(NameOf(e.bone)).c_str(),
-          s ? RadToDeg(AngDist(s->rotation, t.rotation)) : -1.0,
-          s ? (s->CentroidDisplacement(e.centroid) - t.CentroidDisplacement(e.centroid)).norm()
-            : -1.0,
-          r.search.ncc[Index(e.bone)], RadToDeg(AngDist(e.motion.rotation, t.rotation)),
-          (e.motion.CentroidDisplacement(e.centroid) - t.CentroidDisplacement(e.centroid)).norm(),
-          std::string(NameOf(e.status)).c_str(), e.path.c_str(), dice[Index(e.bone)].value_or(-1));
+      if (e.status != PoseStatus::kOk) continue;
+      const int k = Index(e.bone);
+      const bool distal = InfoOf(e.bone).kind == BoneKind::kDistalPhalanx;
+      EXPECT_GE(by_truth[k].value_or(0), distal ? 0.85 : 0.90) << tp.name << " " << NameOf(e.bone);
+      EXPECT_GE(vs_labels[k].value_or(0), ceiling[k].value_or(1) - 0.03)
+          << tp.name << " " << NameOf(e.bone);
     }
   }
 }
