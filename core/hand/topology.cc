@@ -79,6 +79,16 @@ const BoneInfo& InfoOf(Bone b) {
 const JointInfo& InfoOf(Joint j) {
   return kJoints[Index(j)];
 }
+std::string_view NameOf(BoneKind kind) {
+  switch (kind) {
+    case BoneKind::kMetacarpal: return "metacarpals";
+    case BoneKind::kProximalPhalanx: return "proximal phalanges";
+    case BoneKind::kMiddlePhalanx: return "middle phalanges";
+    case BoneKind::kDistalPhalanx: return "distal phalanges";
+  }
+  return "bones";
+}
+
 std::string_view NameOf(Bone b) {
   return InfoOf(b).name;
 }

@@ -92,6 +92,8 @@ const BoneInfo& InfoOf(Bone b);
 const JointInfo& InfoOf(Joint j);
 std::string_view NameOf(Bone b);
 std::string_view NameOf(Joint j);
+// The class in the plural, as reports group bones: "metacarpals", "proximal phalanges", ...
+std::string_view NameOf(BoneKind kind);
 
 // Case-insensitive, surrounding blanks ignored ("pp2 " -> PP2).
 std::optional<Bone> BoneFromName(std::string_view name);

@@ -3,12 +3,14 @@
 // the truth, flags, Dice of the propagated label maps, whole-hand time, and the joint model
 // fitted from either set of poses, axis by axis.
 //
-//   image_registration_bench [--postures N] [--threads T] [--no-fit]
+//   image_registration_bench [--phantom DIR] [--postures N] [--threads T] [--no-fit]
+//                            [--no-segmented]
 //
-// A phantom of N postures (default 50) is generated in a temporary directory first (not timed);
-// HANDKIN_BENCH_PHANTOM changes it (bench_settings.h). Only the reference posture's label map
-// is read by the image path; the others' label maps serve as the segmented baseline and for
-// Dice.
+// Without --phantom a phantom of N postures (default 50) is generated in a temporary directory
+// first (not timed); HANDKIN_BENCH_PHANTOM changes it (bench_settings.h). With --phantom, its
+// first N postures are used. --no-segmented skips the segmented baseline (and the fit). Only the
+// reference posture's label map is read by the image path; the others' label maps serve as the
+// segmented baseline and for Dice.
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -20,6 +22,7 @@
 #include "core/geometry/rotation.h"
 #include "core/kinematics/joint_axes.h"
 #include "core/phantom/phantom.h"
+#include "core/phantom/truth_json.h"
 #include "core/registration/image_registration.h"
 #include "core/util/statistics.h"
 #include "core/util/thread_pool.h"
@@ -31,14 +34,8 @@ namespace {
 
 using bench::Now;
 
-const char* ClassOf(Bone b) {
-  switch (InfoOf(b).kind) {
-    case BoneKind::kMetacarpal: return "metacarpals";
-    case BoneKind::kProximalPhalanx: return "proximal phalanges";
-    case BoneKind::kMiddlePhalanx: return "middle phalanges";
-    case BoneKind::kDistalPhalanx: return "distal phalanges";
-  }
-  return "?";
+std::string ClassOf(Bone b) {
+  return std::string(NameOf(InfoOf(b).kind));
 }
 
 struct Tally {
@@ -88,26 +85,38 @@ PoseSet PoseSetOf(const std::vector<std::vector<BonePoseEstimate>>& postures) {
 
 int Main(int argc, char** argv) {
   int postures = 50, threads = 0;
-  bool fit = true;
+  bool fit = true, segmented_baseline = true;
+  std::string phantom;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--postures" && i + 1 < argc) postures = std::atoi(argv[++i]);
     if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    if (a == "--phantom" && i + 1 < argc) phantom = argv[++i];
     if (a == "--no-fit") fit = false;
+    if (a == "--no-segmented") segmented_baseline = fit = false;
   }
   ThreadPool pool(threads);
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / fmt::format("handkin-image-bench-{}", ::getpid());
-  PhantomOptions p;
-  p.postures.count = postures;
-  bench::ApplyPhantomSettings(p);
-  std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
-  auto written = WritePhantom(p, dir.string(), pool, NoProgress());
+  const std::filesystem::path dir = !phantom.empty()
+                                        ? std::filesystem::path(phantom)
+                                        : std::filesystem::temp_directory_path() /
+                                              fmt::format("handkin-image-bench-{}", ::getpid());
+  StatusOr<PhantomTruth> written = PhantomTruth{};
+  if (phantom.empty()) {
+    PhantomOptions p;
+    p.postures.count = postures;
+    bench::ApplyPhantomSettings(p);
+    std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
+    written = WritePhantom(p, dir.string(), pool, NoProgress());
+  } else {
+    written = ReadPhantomTruth((dir / "truth.json").string());
+  }
   if (!written.ok()) {
     std::fprintf(stderr, "%s\n", written.status().ToString().c_str());
     return 1;
   }
-  const PhantomTruth& truth = *written;
+  PhantomTruth& truth = *written;
+  if (static_cast<int>(truth.postures.size()) > postures + 1) truth.postures.resize(postures + 1);
+  postures = static_cast<int>(truth.postures.size()) - 1;
   const auto path = [&](const std::string& f) { return (dir / f).string(); };
 
   // The images and label maps, read before anything is timed.
@@ -120,6 +129,15 @@ int Main(int argc, char** argv) {
 
   // Segmented: every posture's own label map and image, as today.
   ImageRegistrationOptions o;
+  // Experiments: HANDKIN_BENCH_SET="candidates=6,coarse_voxel=1.0,coarse_nb=2,step=5,passes=3".
+  bench::ForEachSetting("HANDKIN_BENCH_SET", [&](const std::string& k, double v) {
+    if (k == "candidates") o.search.refine_candidates = static_cast<int>(v);
+    if (k == "coarse_voxel") o.search.coarse_voxel_mm = v;
+    if (k == "coarse_nb") o.search.coarse_neighbourhood_mm = v;
+    if (k == "step") o.search.swing_step_deg = v;
+    if (k == "passes") o.passes = static_cast<int>(v);
+    if (k == "nb") o.search.neighbourhood_mm = v;
+  });
   double t0 = Now();
   std::vector<ReferenceBone> reference;
   std::vector<BonePoints> reference_points =
@@ -127,11 +145,13 @@ int Main(int argc, char** argv) {
   for (BonePoints& b : reference_points)
     reference.push_back(PrepareReferenceBone(std::move(b), o.registration));
   std::vector<PosturePoints> segmented_points;
-  for (size_t i = 1; i < truth.postures.size(); ++i) {
+  for (size_t i = 1; i < truth.postures.size() && segmented_baseline; ++i) {
     segmented_points.push_back(
         {truth.postures[i].name, *ExtractBonePoints(labels[i], &images[i], {}, o.points, pool)});
   }
-  const auto segmented = RegisterPostures(reference, segmented_points, o.registration, pool);
+  const auto segmented =
+      segmented_baseline ? RegisterPostures(reference, segmented_points, o.registration, pool)
+                         : std::vector<std::vector<BonePoseEstimate>>(truth.postures.size() - 1);
   const double t_segmented = Now() - t0;
 
   // From images: the reference's label map and image, the others' images alone.
@@ -268,7 +288,7 @@ int Main(int argc, char** argv) {
         "chose another type\n",
         within, compared, worst_deg, worst_mm, differ);
   }
-  std::filesystem::remove_all(dir);
+  if (phantom.empty()) std::filesystem::remove_all(dir);
   return 0;
 }
 

@@ -264,15 +264,7 @@ int Main(int argc, char** argv) {
   };
   std::map<std::string, FlagFigures> flag_precision;
   int flagged_over2 = 0, ok_over2 = 0, ok_count = 0;
-  auto class_of = [](Bone b) -> std::string {
-    switch (InfoOf(b).kind) {
-      case BoneKind::kMetacarpal: return "metacarpals";
-      case BoneKind::kProximalPhalanx: return "proximal";
-      case BoneKind::kMiddlePhalanx: return "middle";
-      case BoneKind::kDistalPhalanx: return "distal";
-    }
-    return "other";
-  };
+  auto class_of = [](Bone b) { return std::string(NameOf(InfoOf(b).kind)); };
   {
     size_t i = 0;
     for (int p = 1; p <= postures; ++p) {

@@ -67,14 +67,8 @@ PhantomTruth* ImageRegistration::truth_ = nullptr;
 std::vector<GreyVolume>* ImageRegistration::images_ = nullptr;
 std::vector<ImagePostureResult>* ImageRegistration::results_ = nullptr;
 
-const char* ClassOf(Bone b) {
-  switch (InfoOf(b).kind) {
-    case BoneKind::kMetacarpal: return "metacarpal";
-    case BoneKind::kProximalPhalanx: return "proximal";
-    case BoneKind::kMiddlePhalanx: return "middle";
-    case BoneKind::kDistalPhalanx: return "distal";
-  }
-  return "?";
+std::string ClassOf(Bone b) {
+  return std::string(NameOf(InfoOf(b).kind));
 }
 
 double RotationError(const BonePoseEstimate& e, const RigidTransform& truth) {
@@ -110,9 +104,9 @@ TEST_F(ImageRegistration, PosesMatchTheTruthPerBoneClass) {
           << tp.name << " " << NameOf(e.bone);
     }
   }
-  for (const char* c : {"metacarpal", "proximal", "middle"})
+  for (const char* c : {"metacarpals", "proximal phalanges", "middle phalanges"})
     EXPECT_LT(Percentile(errors[c], 0.5), 0.5) << c;
-  EXPECT_LT(Percentile(errors["distal"], 0.5), 1.0);
+  EXPECT_LT(Percentile(errors["distal phalanges"], 0.5), 1.0);
   for (const auto& [c, v] : errors) EXPECT_GE(v.size(), static_cast<size_t>(kPostures * 4)) << c;
 }
 
