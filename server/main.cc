@@ -1,5 +1,7 @@
 // handkin: MRI scans of one hand in many postures -> a skeletal movement model.
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <new>
 #include <string>
 
 #include "server/cli/commands.h"
@@ -20,6 +22,13 @@ int main(int argc, char** argv) {
   handkin::cli::RegisterExportCommand(app);
   handkin::cli::RegisterMocapCommands(app);
   handkin::cli::RegisterServeCommand(app);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    CLI11_PARSE(app, argc, argv);
+  } catch (const std::bad_alloc&) {
+    // A command's input bounded badly (the commands bound what they allocate, but a volume
+    // the machine cannot hold is still possible): one error line, not an abort.
+    std::fprintf(stderr, "handkin: error: out of memory [out-of-memory]\n");
+    return 1;
+  }
   return handkin::cli::ExitCode();
 }

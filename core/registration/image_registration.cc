@@ -38,9 +38,11 @@ void FlagImageMismatches(const ImageReference& reference, const GreyVolume& imag
       values.push_back(r.ncc[Index(e.bone)]);
     }
   }
-  if (values.size() < 3) return;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  const double limit = o.min_ncc_share * values[values.size() / 2];
+  double limit = o.min_ncc;
+  if (values.size() >= 3) {
+    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+    limit = std::max(limit, o.min_ncc_share * values[values.size() / 2]);
+  }
   for (BonePoseEstimate& e : r.poses) {
     if (e.status == PoseStatus::kDiscarded || r.ncc[Index(e.bone)] >= limit) continue;
     if (std::find(e.flags.begin(), e.flags.end(), "image-mismatch") == e.flags.end())
@@ -64,8 +66,8 @@ bool ImageRegistrationOptions::IsValid(std::string* why) const {
     *why = fmt::format("passes {} must lie in [1, 5]", passes);
     return false;
   }
-  if (!(min_ncc_share >= 0 && min_ncc_share <= 1) || research_candidate_factor < 1 ||
-      research_candidate_factor * search.refine_candidates > 40) {
+  if (!(min_ncc_share >= 0 && min_ncc_share <= 1) || !(min_ncc >= -1 && min_ncc <= 1) ||
+      research_candidate_factor < 1 || research_candidate_factor * search.refine_candidates > 40) {
     *why =
         "min_ncc_share must lie in [0, 1] and research_candidate_factor in [1, 40 / "
         "refine_candidates]";

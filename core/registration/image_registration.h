@@ -13,8 +13,9 @@
 //     parameter clustering, ICP, the anatomy checks, flags - the confidences (eqs. 5, 6),
 //     clusters and review API of segmented postures.
 //     A pose whose template's NCC with the posture image falls below `min_ncc_share` of the
-//     median over the posture's bones is flagged "image-mismatch" (priority 1): the image does
-//     not show that bone there, whatever the points agreed on (a guide on the wrong edges).
+//     median over the posture's bones, or below `min_ncc` whatever the others do, is flagged
+//     "image-mismatch" (priority 1): the image does not show that bone there, whatever the
+//     points agreed on (a guide on the wrong edges, a bone outside the field of view).
 //  4. Between passes, the bones registration did not pass as fine (flagged or discarded) are
 //     looked for again, each from its parent's registered motion (a wrong search of one bone
 //     would otherwise mislead every bone distal to it), the others keeping their registered
@@ -43,7 +44,8 @@ struct ImageRegistrationOptions {
   RegistrationOptions registration;
   int passes = 2;  // propagate, extract and register this often
   double min_ncc_share = 0.7;
-  // Bones looked for again between passes try this many times the candidates.
+  double min_ncc = 0.3;
+  // Bones looked for again between passes refine this many times the grid's candidates.
   int research_candidate_factor = 2;
   bool IsValid(std::string* why) const;
 };

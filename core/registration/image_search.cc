@@ -18,6 +18,9 @@
 namespace handkin {
 namespace {
 
+// A metacarpal at 0.2 mm in a generous box is about 8e6 voxels.
+constexpr double kMaxTemplateBoxVoxels = 64e6;
+
 // A bone's template with the extent of its mask along the long axis (mm from the centroid;
 // the axis's sign is settled once all bones are known).
 struct Draft {
@@ -341,6 +344,7 @@ std::pair<RigidTransform, double> RefineOnImage(const TemplateSamples& t,
   options.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) return {start, -2.0};
   const RigidTransform m = view.MotionAt(p.data());
   // sum r^2 = 2 (1 - NCC); Ceres reports half of it.
   return {m, 1.0 - summary.final_cost};
@@ -399,7 +403,7 @@ bool ImageSearchOptions::IsValid(std::string* why) const {
     *why = "template_samples and search_samples must lie in [50, 100000]";
     return false;
   }
-  if (!(swing_step_deg >= 1 && swing_step_deg <= 30) || !(root_shift_step_mm > 0) ||
+  if (!(swing_step_deg >= 1 && swing_step_deg <= 30) || !(root_shift_step_mm >= 0.25) ||
       !(root_shift_mm >= 0 && root_shift_mm <= 50) ||
       !(root_turn_deg >= 0 && root_turn_deg <= 45)) {
     *why = "the search grid's steps must be positive and its ranges bounded";
@@ -421,9 +425,29 @@ StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
   HANDKIN_RETURN_IF_ERROR(CheckSameGrid(labels.grid, image.grid));
   const auto boxes = labels.BoneBoxes();
   std::vector<Bone> bones;
+  const Eigen::Vector3d spacing = labels.grid.Spacing();
+  const double widest = std::max(o.neighbourhood_mm, o.coarse_neighbourhood_mm);
   for (const auto& info : AllBones()) {
-    if (!boxes[Index(info.bone)].empty()) bones.push_back(info.bone);
+    const VoxelBox& box = boxes[Index(info.bone)];
+    if (box.empty()) continue;
+    // The padded box is held several times over (mask, distances, positions): bounded before
+    // anything is allocated, whatever the voxel size or wherever a bone's stray voxels lie.
+    double voxels = 1;
+    for (int a = 0; a < 3; ++a)
+      voxels *=
+          static_cast<double>(box.hi[a] - box.lo[a] + 1) + 2 * (widest / spacing.minCoeff() + 1);
+    if (voxels > kMaxTemplateBoxVoxels) {
+      return InvalidArgumentError(
+          "bone-too-large",
+          fmt::format("{}'s box with its neighbourhood holds {:.3g} voxels, over the {:.3g} a "
+                      "template may span (stray voxels of the label far from the bone, or a very "
+                      "fine grid)",
+                      info.name, voxels, kMaxTemplateBoxVoxels));
+    }
+    bones.push_back(info.bone);
   }
+  if (bones.empty())
+    return InvalidArgumentError("labels-missing", "the reference label map holds no bone");
   const GreyVolume coarse = Coarsened(image, o.coarse_voxel_mm);
   std::vector<Draft> drafts(bones.size());
   parallel.Run(static_cast<int64_t>(bones.size()), [&](int64_t i) {

@@ -40,8 +40,10 @@ GreyVolume Coarsened(const GreyVolume& image, double voxel_mm) {
   const Eigen::Vector3d spacing = image.grid.Spacing();
   std::array<int64_t, 3> f, n;
   for (int a = 0; a < 3; ++a) {
-    f[a] = std::max<int64_t>(1, std::llround(voxel_mm / spacing[a]));
-    n[a] = (image.grid.dims[a] + f[a] - 1) / f[a];
+    // Whole blocks only: a partial block at the far face would average fewer voxels than its
+    // place on the coarse grid says (its centre lies nearer the face); its voxels are dropped.
+    f[a] = std::clamp<int64_t>(std::llround(voxel_mm / spacing[a]), 1, image.grid.dims[a]);
+    n[a] = image.grid.dims[a] / f[a];
   }
   GreyVolume out;
   out.grid.dims = n;
@@ -60,6 +62,7 @@ GreyVolume Coarsened(const GreyVolume& image, double voxel_mm) {
     for (int64_t j = 0; j < d[1]; ++j) {
       const size_t row = static_cast<size_t>(n[0] * (j / f[1] + n[1] * (k / f[2])));
       for (int64_t i = 0; i < d[0]; ++i, ++p) {
+        if (i / f[0] >= n[0] || j / f[1] >= n[1] || k / f[2] >= n[2]) continue;
         const size_t c = row + static_cast<size_t>(i / f[0]);
         sum[c] += image.values[p];
         ++hits[c];

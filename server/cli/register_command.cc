@@ -116,7 +116,7 @@ int RunRegisterIntoImage(const RegisterArgs& a, const RegistrationOptions& regis
   if (!image.ok()) return ReportError(image.status().WithContext(a.image));
   ThreadPool pool(a.threads);
   auto reference = PrepareImageReference(std::move(*labels), *ref_image, options, pool);
-  if (!reference.ok()) return ReportError(reference.status());
+  if (!reference.ok()) return ReportError(reference.status().WithContext(a.ref_labels));
   const std::string name = !a.posture.empty() ? a.posture : PostureNameOf(a.image);
   ConsoleProgress progress("register", a.quiet);
   auto results = RegisterIntoImages(*reference, {{name, &*image}}, options, pool, progress);

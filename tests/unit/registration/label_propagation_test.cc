@@ -74,8 +74,8 @@ TEST(Coarsened, AveragesBlocksAndKeepsTheScannerPlaceOfTheImage) {
   for (int k = 0; k < 10; ++k)
     for (int j = 0; j < 20; ++j)
       for (int i = 0; i < 40; ++i) g.values[g.grid.Linear(i, j, k)] = static_cast<float>(i);
-  const GreyVolume c = Coarsened(g, 1.6);  // blocks of 4
-  EXPECT_EQ(c.grid.dims, (std::array<int64_t, 3>{10, 5, 3}));
+  const GreyVolume c = Coarsened(g, 1.6);                      // blocks of 4
+  EXPECT_EQ(c.grid.dims, (std::array<int64_t, 3>{10, 5, 2}));  // the partial block of k dropped
   EXPECT_TRUE(c.grid.Spacing().isApprox(Eigen::Vector3d::Constant(1.6)));
   // A linear ramp stays a ramp where smoothing sees both neighbours: the block centre's value.
   const Eigen::Vector3d centre = c.grid.IndexToScanner(Eigen::Vector3d(4, 2, 1));
