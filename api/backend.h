@@ -79,6 +79,12 @@ class Backend {
   virtual StatusOr<Posture> GetPosture(const Principal& who, const std::string& hand,
                                        const std::string& posture) = 0;
 
+  // A posture's label map as a file to send: the one uploaded, or with `propagated` the one
+  // registration made for a posture uploaded with an image alone (the reference's bones
+  // carried by their poses onto its grid, NIfTI). kNotFound "labels-missing" /
+  // "propagated-labels-missing" when there is none.
+  virtual StatusOr<std::string> PostureLabelsFile(const Principal& who, const std::string& hand,
+                                                  const std::string& posture, bool propagated) = 0;
   // {reference_posture?, repeats?, seed?}: the registration job (or the one already queued
   // or running for the hand).
   virtual StatusOr<Job> StartRegistration(const Principal& who, const std::string& hand,
@@ -134,8 +140,8 @@ class Backend {
   // label map is gone.
   virtual StatusOr<std::string> OsimBundleFile(const Principal& who, const std::string& model) = 0;
   // The reference posture's bone surfaces for the model viewer, as a JSON file to send
-  // ({bones: [{bone, vertices_mm, triangles}]}, scanner frame, the bundle's decimated surfaces): made on first
-  // request, then kept. kFailedPrecondition as for the bundle.
+  // ({bones: [{bone, vertices_mm, triangles}]}, scanner frame, the bundle's decimated surfaces):
+  // made on first request, then kept. kFailedPrecondition as for the bundle.
   virtual StatusOr<std::string> ModelMeshesFile(const Principal& who, const std::string& model) = 0;
   // The report's picture of the hand (core/export/hand_figure.h, SVG) from the reference
   // posture's label map, made on first request, then kept. kFailedPrecondition when there is

@@ -49,6 +49,7 @@ struct Posture {
   std::string hand_id;
   std::string name;
   std::optional<FileRef> labels, image;
+  std::optional<FileRef> propagated;  // made by registration from the image alone (no labels)
   std::optional<std::string> label_mapping;  // as normalised at upload ("MC1:1,...")
   bool labels_follow_hand = true;            // read with the hand's labels (no labels=/other=)
   std::optional<std::string> ingest_job;     // its latest ingest job (read, not stored)

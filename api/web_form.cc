@@ -27,6 +27,7 @@ std::string_view WebFormHtml() {
  <button onclick="loadHand()">Open</button><div id="handInfo"></div></section>
 <section><h2>3. Postures</h2>
  <p>Files named <code>p03_labels.nii.gz</code> and <code>p03_image.nii.gz</code> (any of .nii, .nii.gz, .nrrd, .seg.nrrd) go to posture <code>p03</code>.</p>
+ <p>Segment one posture only: upload the reference posture's labels and image, and just the image of every other posture. Their bones are found in the images, and each gets a propagated label map (the reference's bones carried by their poses) to check in 3D Slicer or ITK-SNAP; a corrected label map uploaded for a posture replaces it and registers that posture again.</p>
  <p>mapping <input id="mapping" size="40" placeholder="default MC1:1,PP1:2,... or MC1:7,PP1:12,...">
  <label><input type="checkbox" id="otherBackground"> the label maps hold other structures (carpals, forearm, skin): read them as background</label>
  <button onclick="useMapping()">Use for this hand</button> <span id="mappingInfo"></span></p>
@@ -71,9 +72,18 @@ async function loadHand() {
   $('handInfo').textContent = h.name + ' (reference ' + h.reference_posture + ')';
   const p = await call('GET', '/v1/hands/' + h.id + '/postures');
   $('postures').innerHTML = '<tr><th>posture</th><th>labels</th><th>image</th><th>bones</th><th>poses</th><th>problems</th></tr>' +
-    p.postures.map(x => '<tr><td>' + x.name + '</td><td>' + (x.labels ? 'yes' : '-') + '</td><td>' + (x.image ? 'yes' : '-') +
+    p.postures.map(x => '<tr><td>' + x.name + '</td><td>' + (x.labels ? 'yes' : x.propagated_labels ?
+      '<button onclick="downloadPropagated(\'' + x.name + '\')">propagated</button>' : '-') + '</td><td>' + (x.image ? 'yes' : '-') +
       '</td><td>' + Object.keys((x.ingest || {}).bones || {}).length + '</td><td>' + x.registered_bones +
       '</td><td>' + ((x.ingest || {}).problems || []).join('; ') + '</td></tr>').join('');
+}
+// The propagated label map of a posture registered from its image alone, saved as a file
+// (fetched with the token: a plain link would not carry it).
+async function downloadPropagated(posture) {
+  const r = await fetch('/v1/hands/' + $('hand').value + '/postures/' + posture + '/labels?propagated=1', {headers: headers()});
+  if (!r.ok) { const j = await r.json(); $('error').textContent = (j.title || r.status) + ': ' + (j.detail || ''); return; }
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(await r.blob()); a.download = posture + '_propagated_labels.nii.gz'; a.click();
 }
 function upload(file, path) {
   return new Promise((resolve, reject) => {

@@ -5,21 +5,26 @@
 # intermediate model, download the model JSON, the poses, the HTML report and the .osim
 # bundle, compare the poses and the model with the
 # phantom's truth, stop the server. About 55 s on 2 cores with the default 20 postures;
-# --postures 50 for the paper's number (about 5 minutes).
-# Usage: scripts/demo.sh [--postures N] [--voxel MM] [--preset P] [--out DIR]
+# --postures 50 for the paper's number (about 5 minutes). --segment-one: only the reference
+# posture's label map is uploaded, every other posture as its grey image alone (issue 18: the
+# bones are found in the images), and a propagated label map is downloaded.
+# Usage: scripts/demo.sh [--postures N] [--voxel MM] [--preset P] [--out DIR] [--segment-one]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 postures=20
 voxel=0.38
 preset=intermediate
 out="${TMPDIR:-/tmp}/handkin-demo"
+segment_one=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --postures) postures="$2"; shift 2 ;;
     --voxel) voxel="$2"; shift 2 ;;
     --preset) preset="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    *) echo "usage: $0 [--postures N] [--voxel MM] [--preset P] [--out DIR]" >&2; exit 2 ;;
+    --segment-one) segment_one=p00; shift ;;
+    *) echo "usage: $0 [--postures N] [--voxel MM] [--preset P] [--out DIR] [--segment-one]" >&2
+       exit 2 ;;
   esac
 done
 "$root/scripts/build.sh" handkin
@@ -60,14 +65,23 @@ poll() { # job id -> waits, printing its progress (one updating line on a termin
   [ "$state" = succeeded ] || { echo "$j" >&2; return 1; }
 }
 
-echo "== 3. a hand, and every posture's label map and image uploaded"
+if [ -n "$segment_one" ]; then
+  echo "== 3. a hand: the reference posture's label map and image, every other posture's image alone"
+else
+  echo "== 3. a hand, and every posture's label map and image uploaded"
+fi
 hand=$(api POST /v1/hands '{"name": "phantom", "reference_posture": "p00"}' | field "['id']")
-upload_postures "$hand" "$out/phantom"
+upload_postures "$hand" "$out/phantom" "$segment_one"
 echo "   $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures"
 
-echo "== 4. registration (100 repeats per bone)"
+echo "== 4. registration (100 repeats per bone${segment_one:+; the bones found in the images})"
 poll "$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")"
 api GET "/v1/hands/$hand/poses" >"$out/poses.json"
+if [ -n "$segment_one" ]; then
+  curl -sS --fail-with-body -H "$auth" -o "$out/p01_propagated_labels.nii.gz" \
+    "$url/v1/hands/$hand/postures/p01/labels?propagated=1"
+  echo "   p01's propagated label map (to check in 3D Slicer or ITK-SNAP) -> $out/p01_propagated_labels.nii.gz"
+fi
 
 echo "== 5. fit: 18 joints x 8 types with leave-one-out cross-validation, preset $preset"
 job=$(api POST "/v1/hands/$hand/models" "{\"preset\": \"$preset\"}" | field "['id']")

@@ -32,6 +32,7 @@ add_library(handkin_server STATIC
   service/jobs/posture_points.cc
   service/jobs/ingest_job.cc
   service/jobs/registration_job.cc
+  service/jobs/image_postures.cc
   service/jobs/fit_job.cc
   service/executor/command.cc
   service/executor/local_executor.cc

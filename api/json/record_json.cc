@@ -79,6 +79,7 @@ nlohmann::json PostureJson(const Posture& p) {
   return {{"name", p.name},
           {"labels", file(p.labels)},
           {"image", file(p.image)},
+          {"propagated_labels", file(p.propagated)},
           {"label_mapping",
            p.label_mapping ? nlohmann::json(*p.label_mapping) : nlohmann::json(nullptr)},
           {"labels_follow_hand", p.labels_follow_hand},

@@ -1,5 +1,7 @@
 // /v1/hands/{hand}/postures: a posture's label map and image, uploaded as raw bodies (PUT) or
 // together from the web form (POST multipart/form-data); listing and reading postures.
+#include <fmt/format.h>
+
 #include <filesystem>
 
 #include "api/json/record_json.h"
@@ -96,9 +98,36 @@ void AppendPostureRoutes(Backend& b, RouteTable* table) {
       .handler = PutFile(b, "labels"),
   });
   table->push_back({
+      .method = "GET",
+      .path = "/v1/hands/{hand}/postures/{posture}/labels",
+      .summary = "The posture's label map as uploaded; propagated=1: the one registration made "
+                 "for a posture uploaded with an image alone (NIfTI, the reference's bones "
+                 "carried by their poses onto its grid), to check and correct",
+      .handler = [&b](const Call& c) -> StatusOr<Response> {
+        const std::optional<std::string> flag = QueryParam(c.request, "propagated");
+        if (flag && *flag != "0" && *flag != "1" && *flag != "true" && *flag != "false") {
+          return InvalidArgumentError("query-invalid", "propagated is 1 or 0");
+        }
+        const bool propagated = flag && (*flag == "1" || *flag == "true");
+        HANDKIN_ASSIGN_OR_RETURN(
+            const std::string file,
+            b.PostureLabelsFile(c.who(), c.Param("hand"), c.Param("posture"), propagated));
+        Response out;
+        // An upload's format is the lab's (NIfTI or NRRD); the propagated map is NIfTI.
+        out.content_type = propagated ? "application/gzip" : "application/octet-stream";
+        out.headers.push_back({"Content-Disposition",
+                               fmt::format("attachment; filename=\"{}_{}\"", c.Param("posture"),
+                                           propagated ? "propagated_labels.nii.gz" : "labels")});
+        out.body_file = file;
+        return out;
+      },
+  });
+  table->push_back({
       .method = "PUT",
       .path = "/v1/hands/{hand}/postures/{posture}/image",
-      .summary = "Upload a posture's grey-value image on the label map's grid",
+      .summary = "Upload a posture's grey-value image on the label map's grid; a posture with "
+                 "an image alone is registered into it from the reference's label map and "
+                 "image (only the reference segmented)",
       .body = BodyKind::kFile,
       .handler = PutFile(b, "image"),
   });

@@ -110,6 +110,7 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     progress.Update(++done, total, fmt::format("{} found in its image", postures[p].name));
   });
   for (int pass = 0; pass < o.passes; ++pass) {
+    if (progress.IsCancelled()) return CancelledError("registration stopped");
     // Each posture's points from its image, guided by the last motions ...
     std::vector<PosturePoints> points(postures.size());
     std::vector<Status> failed(postures.size());

@@ -73,7 +73,8 @@ struct ImagePostureResult {
   std::array<double, kBoneCount> ncc{};  // of each pose's template with the image
 };
 
-// Every posture; postures run in parallel. Progress counts postures and passes.
+// Every posture; postures run in parallel. Progress counts postures and passes; a cancelled
+// progress stops it between passes (kCancelled).
 StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     const ImageReference& reference, const std::vector<ImagePosture>& postures,
     const ImageRegistrationOptions& options, ParallelFor& parallel,

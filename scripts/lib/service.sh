@@ -12,13 +12,16 @@ field() { # python subscript ("['id']") -> that field of the JSON on stdin
   python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d' + sys.argv[1]))" "$1"
 }
 
-upload_postures() { # hand dir -> every p*_labels.nii.gz of dir and its p*_image.nii.gz
-                    # uploaded to the hand, a dot per posture
-  local hand=$1 dir=$2 labels p
+upload_postures() { # hand dir [only] -> every p*_labels.nii.gz of dir and its p*_image.nii.gz
+                    # uploaded to the hand, a dot per posture; with `only` (a posture), the
+                    # others' images alone (registered into them: segment one posture)
+  local hand=$1 dir=$2 only=${3:-} labels p
   for labels in "$dir"/p*_labels.nii.gz; do
     p=$(basename "$labels" _labels.nii.gz)
-    curl -sS --fail-with-body -H "$auth" -T "$labels" \
-      "$url/v1/hands/$hand/postures/$p/labels" >/dev/null
+    if [ -z "$only" ] || [ "$p" = "$only" ]; then
+      curl -sS --fail-with-body -H "$auth" -T "$labels" \
+        "$url/v1/hands/$hand/postures/$p/labels" >/dev/null
+    fi
     curl -sS --fail-with-body -H "$auth" -T "$dir/${p}_image.nii.gz" \
       "$url/v1/hands/$hand/postures/$p/image" >/dev/null
     printf '.'

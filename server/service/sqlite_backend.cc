@@ -380,6 +380,16 @@ StatusOr<Posture> SqliteBackend::PutPostureFiles(const api::Principal& who, cons
 
 namespace {
 
+// What a registration made of the posture (`posture`) or of every posture of the hand, its
+// poses and the propagated label maps that go with them, deleted inside the caller's
+// transaction: the files they were computed from changed.
+Status DropRegistration(Database& db, const std::string& hand,
+                        const std::optional<std::string>& posture) {
+  PoseStore poses(db);
+  HANDKIN_RETURN_IF_ERROR(posture ? poses.DeleteInPosture(hand, *posture) : poses.DeleteAll(hand));
+  return PostureStore(db).ClearPropagated(hand, posture, WallClock());
+}
+
 // Queues the posture's ingest (point extraction), inside the caller's transaction. An ingest
 // still queued for it will read its files as they are when it runs: a second one would only
 // do the same work again.
@@ -394,6 +404,45 @@ Status QueueIngest(Database& db, const api::Principal& who, const std::string& h
                 .owner_id = who.id,
                 .hand_id = hand,
                 .params = nlohmann::json{{"posture", posture}}.dump()})
+      .status();
+}
+
+}  // namespace
+
+namespace {
+
+// Postures uploaded with an image alone are registered into it from the reference's image: a
+// registration without one is refused when it is asked for, not after the labelled postures.
+Status CheckImagePathPossible(Database& db, const std::string& hand, const std::string& reference) {
+  PostureStore postures(db);
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> image_only, postures.ImageOnly(hand));
+  if (image_only.empty()) return Status::Ok();
+  HANDKIN_ASSIGN_OR_RETURN(const Posture ref, postures.Get(hand, reference));
+  if (ref.image) return Status::Ok();
+  return FailedPreconditionError(
+      "reference-image-missing",
+      fmt::format("{} has no label map: its bones are found in its image by the reference's "
+                  "image, and {} has none (upload it, or a label map for {})",
+                  image_only.front().name, reference, image_only.front().name));
+}
+
+// A label map uploaded for a posture that was registered from its image alone (its
+// propagated label map corrected, say) registers that posture again with the hand's last
+// registration's settings, unless a registration is queued or running (a running one
+// registers the postures uploaded meanwhile in another round).
+Status QueueRegistrationAgain(Database& db, const api::Principal& who, const std::string& hand) {
+  JobStore jobs(db);
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<Job> active,
+                           jobs.FirstActive(JobKind::kRegistration, hand));
+  if (active) return Status::Ok();
+  HANDKIN_ASSIGN_OR_RETURN(const std::optional<Job> last,
+                           jobs.LatestSucceeded(JobKind::kRegistration, hand));
+  if (!last) return Status::Ok();
+  return jobs
+      .Enqueue({.kind = std::string(NameOf(JobKind::kRegistration)),
+                .owner_id = who.id,
+                .hand_id = hand,
+                .params = last->params})
       .status();
 }
 
@@ -423,9 +472,11 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   // concurrent upload of its other file is checked against this one or sees it.
   PostureStore postures(*db);
   std::optional<std::string> stored_labels, stored_image;
+  bool had_propagated = false;
   if (const StatusOr<Posture> existing = postures.Get(hand, posture); existing.ok()) {
     if (existing->labels) stored_labels = existing->labels->sha256;
     if (existing->image) stored_image = existing->image->sha256;
+    had_propagated = existing->propagated.has_value();
   } else if (existing.status().code() != StatusCode::kNotFound) {
     return existing.status();
   }
@@ -469,11 +520,14 @@ Status SqliteBackend::StoreCheckedVolumes(const api::Principal& who, const std::
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> references, poses.References(hand));
   const bool is_reference =
       std::find(references.begin(), references.end(), posture) != references.end();
-  HANDKIN_RETURN_IF_ERROR(is_reference ? poses.DeleteAll(hand)
-                                       : poses.DeleteInPosture(hand, posture));
+  HANDKIN_RETURN_IF_ERROR(is_reference ? DropRegistration(*db, hand, std::nullopt)
+                                       : DropRegistration(*db, hand, posture));
   // Ingest (point extraction) as soon as the posture has its label map; again when its image
   // arrives, since the points come from the grey values.
   if (new_labels || stored_labels) HANDKIN_RETURN_IF_ERROR(QueueIngest(*db, who, hand, posture));
+  // A propagated label map replaced by the lab's: the posture is registered from it.
+  if (new_labels && had_propagated && !is_reference)
+    HANDKIN_RETURN_IF_ERROR(QueueRegistrationAgain(*db, who, hand));
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> orphans, UnreferencedFiles(*db));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   stored.RemoveBytes(orphans);
@@ -596,7 +650,7 @@ StatusOr<nlohmann::json> SqliteBackend::SetHandLabels(const api::Principal& who,
   }
   // Poses came from the bones as the old table named them: stale once any posture is read
   // differently (all of them: the reference's points may have changed).
-  if (!changed.empty()) HANDKIN_RETURN_IF_ERROR(PoseStore(*db).DeleteAll(hand));
+  if (!changed.empty()) HANDKIN_RETURN_IF_ERROR(DropRegistration(*db, hand, std::nullopt));
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
   answer["reingested_postures"] = changed.size();
   return answer;
@@ -630,6 +684,27 @@ StatusOr<Posture> SqliteBackend::GetPosture(const api::Principal& who, const std
   return PostureStore(*db).Get(hand, posture);
 }
 
+StatusOr<std::string> SqliteBackend::PostureLabelsFile(const api::Principal& who,
+                                                       const std::string& hand,
+                                                       const std::string& posture,
+                                                       bool propagated) {
+  HANDKIN_ASSIGN_OR_RETURN(const Posture p, GetPosture(who, hand, posture));
+  if (propagated) {
+    if (p.propagated) return FilePath(p.propagated->sha256);
+    return NotFoundError("propagated-labels-missing",
+                         p.labels ? fmt::format("{} has a label map of its own", posture)
+                                  : fmt::format("{} has not been registered from its image yet: "
+                                                "start a registration",
+                                                posture));
+  }
+  if (p.labels) return FilePath(p.labels->sha256);
+  return NotFoundError("labels-missing", p.propagated
+                                             ? fmt::format("{} has no label map uploaded; "
+                                                           "?propagated=1 gives the propagated one",
+                                                           posture)
+                                             : fmt::format("{} has no label map", posture));
+}
+
 StatusOr<Job> SqliteBackend::StartRegistration(const api::Principal& who, const std::string& hand,
                                                const nlohmann::json& body) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
@@ -659,13 +734,14 @@ StatusOr<Job> SqliteBackend::StartRegistration(const api::Principal& who, const 
         "reference-posture-missing",
         fmt::format("the reference posture {} has no label map yet", reference));
   }
+  HANDKIN_RETURN_IF_ERROR(CheckImagePathPossible(*db, hand, reference));
   // Poses relative to another reference cannot be fitted with the new ones: registering
   // against a new reference starts over, every posture registered again.
   PoseStore poses(*db);
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> references, poses.References(hand));
   if (std::any_of(references.begin(), references.end(),
                   [&](const std::string& r) { return r != reference; })) {
-    HANDKIN_RETURN_IF_ERROR(poses.DeleteAll(hand));
+    HANDKIN_RETURN_IF_ERROR(DropRegistration(*db, hand, std::nullopt));
   }
   HANDKIN_ASSIGN_OR_RETURN(
       const Job job, JobStore(*db).Enqueue({.kind = std::string(NameOf(JobKind::kRegistration)),

@@ -52,6 +52,11 @@ class SqliteBackend : public api::Backend {
   std::string DatabasePath() const { return data_dir_ + "/handkin.db"; }
   // This thread's connection.
   StatusOr<Database*> Db();
+  // The file store of this data directory, on `db`.
+  FileStore Files(Database& db) const;
+  // Held from a file's rename into files/ (FileStore::Keep) to its row's commit; taken before
+  // the write transaction.
+  std::unique_lock<std::mutex> LockFiles() { return std::unique_lock(files_mutex_); }
   // Deletes the files no posture or recording refers to any more (with their point sets),
   // unless an ingest or registration is queued or running (they read files they resolved
   // when they started): the workers call it when idle.
@@ -76,6 +81,8 @@ class SqliteBackend : public api::Backend {
                                              const api::Page& page) override;
   StatusOr<Posture> GetPosture(const api::Principal& who, const std::string& hand,
                                const std::string& posture) override;
+  StatusOr<std::string> PostureLabelsFile(const api::Principal& who, const std::string& hand,
+                                          const std::string& posture, bool propagated) override;
   StatusOr<Job> StartRegistration(const api::Principal& who, const std::string& hand,
                                   const nlohmann::json& body) override;
   StatusOr<api::Paged<nlohmann::json>> ListPoses(const api::Principal& who, const std::string& hand,
@@ -151,8 +158,6 @@ class SqliteBackend : public api::Backend {
   StatusOr<ModelRow> VisibleModelRow(const api::Principal& who, const std::string& model);
   StatusOr<std::shared_ptr<const Model>> VisibleModel(const api::Principal& who,
                                                       const std::string& model);
-  // The file store of this data directory, on `db`.
-  FileStore Files(Database& db) const;
   // Bundles of models that are gone.
   void RemoveStaleExports(Database& db);
   // At start: files a crash left renamed into files/ without their row.

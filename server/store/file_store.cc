@@ -64,7 +64,8 @@ StatusOr<std::vector<std::string>> FileStore::DropUnreferenced() {
   Statement s = db_.Prepare(
       "SELECT sha256 FROM files WHERE sha256 NOT IN (SELECT labels_sha256 FROM postures WHERE "
       "labels_sha256 IS NOT NULL UNION SELECT image_sha256 FROM postures WHERE image_sha256 IS "
-      "NOT NULL UNION SELECT sha256 FROM mocap)");
+      "NOT NULL UNION SELECT propagated_sha256 FROM postures WHERE propagated_sha256 IS NOT NULL "
+      "UNION SELECT sha256 FROM mocap)");
   std::vector<std::string> out;
   while (true) {
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());

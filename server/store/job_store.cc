@@ -266,6 +266,19 @@ StatusOr<bool> JobStore::AnyActive(std::initializer_list<JobKind> kinds) {
   return false;
 }
 
+StatusOr<std::optional<Job>> JobStore::LatestSucceeded(JobKind kind, const std::string& hand_id) {
+  Statement s = db_.Prepare(
+      "SELECT id FROM jobs WHERE hand_id = ? AND kind = ? AND state = 'succeeded' "
+      "ORDER BY finished_at DESC LIMIT 1");
+  s.Bind(1, hand_id).Bind(2, NameOf(kind));
+  HANDKIN_ASSIGN_OR_RETURN(const bool found, s.Step());
+  if (!found) return std::optional<Job>();
+  const std::string id = s.Text(0);
+  s.Reset();
+  HANDKIN_ASSIGN_OR_RETURN(Job job, Get(id));
+  return std::optional<Job>(std::move(job));
+}
+
 StatusOr<std::optional<std::string>> JobStore::LatestSucceededParam(JobKind kind,
                                                                     const std::string& hand_id,
                                                                     std::string_view param) {

@@ -68,6 +68,8 @@ class JobStore {
                           const std::string& value);
   // Whether any job of these kinds is queued or running (for any hand).
   StatusOr<bool> AnyActive(std::initializer_list<JobKind> kinds);
+  // The hand's latest succeeded job of `kind`, if any.
+  StatusOr<std::optional<Job>> LatestSucceeded(JobKind kind, const std::string& hand_id);
   // The string parameter `param` of the hand's latest succeeded job of `kind`, if any.
   StatusOr<std::optional<std::string>> LatestSucceededParam(JobKind kind,
                                                             const std::string& hand_id,

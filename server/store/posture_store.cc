@@ -9,13 +9,14 @@ constexpr const char* kSelect =
     "SELECT p.hand_id, p.name, p.labels_sha256, lf.size_bytes, p.image_sha256, imf.size_bytes, "
     "p.label_mapping, p.ingest, "
     "(SELECT COUNT(*) FROM poses WHERE hand_id = p.hand_id AND posture = p.name), p.updated_at, "
-    "p.labels_follow_hand, "
+    "p.labels_follow_hand, p.propagated_sha256, pf.size_bytes, "
     // The posture's latest ingest job, for a script to poll (jobs_by_hand keeps it cheap).
     "(SELECT j.id FROM jobs j WHERE j.hand_id = p.hand_id AND j.kind = 'ingest' AND "
     "json_extract(j.params, '$.posture') = p.name ORDER BY j.created_at DESC, j.rowid DESC "
     "LIMIT 1) "
     "FROM postures p LEFT JOIN files lf ON lf.sha256 = p.labels_sha256 "
-    "LEFT JOIN files imf ON imf.sha256 = p.image_sha256 WHERE p.hand_id = ?";
+    "LEFT JOIN files imf ON imf.sha256 = p.image_sha256 "
+    "LEFT JOIN files pf ON pf.sha256 = p.propagated_sha256 WHERE p.hand_id = ?";
 
 Posture FromRow(const Statement& s) {
   const auto file = [&](int column) -> std::optional<FileRef> {
@@ -32,7 +33,8 @@ Posture FromRow(const Statement& s) {
   p.registered_bones = s.Int(8);
   p.updated_at = s.Real(9);
   p.labels_follow_hand = s.Int(10) != 0;
-  p.ingest_job = s.OptionalText(11);
+  p.propagated = file(11);
+  p.ingest_job = s.OptionalText(13);
   return p;
 }
 
@@ -84,7 +86,7 @@ Status PostureStore::PutLabels(const std::string& hand, const std::string& name,
       "INSERT INTO postures (hand_id, name, labels_sha256, label_mapping, ingest, "
       "created_at, updated_at, labels_follow_hand) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?6, ?7) "
       "ON CONFLICT (hand_id, name) DO UPDATE SET labels_sha256 = ?3, label_mapping = ?4, "
-      "ingest = ?5, updated_at = ?6, labels_follow_hand = ?7");
+      "ingest = ?5, updated_at = ?6, labels_follow_hand = ?7, propagated_sha256 = NULL");
   p.Bind(1, hand).Bind(2, name).Bind(3, sha256).Bind(4, mapping).Bind(5, ingest).Bind(6, now);
   p.Bind(7, follows_hand ? 1 : 0);
   return p.Run();
@@ -98,6 +100,32 @@ Status PostureStore::PutImage(const std::string& hand, const std::string& name,
       "ON CONFLICT (hand_id, name) DO UPDATE SET image_sha256 = ?3, updated_at = ?4");
   p.Bind(1, hand).Bind(2, name).Bind(3, sha256).Bind(4, now);
   return p.Run();
+}
+
+StatusOr<std::vector<Posture>> PostureStore::ImageOnly(const std::string& hand) {
+  Statement s = db_.Prepare(std::string(kSelect) +
+                            " AND p.labels_sha256 IS NULL AND p.image_sha256 IS NOT NULL "
+                            "ORDER BY p.name");
+  s.Bind(1, hand);
+  return Rows(s);
+}
+
+Status PostureStore::SetPropagated(const std::string& hand, const std::string& name,
+                                   const std::string& sha256, double now) {
+  Statement s = db_.Prepare(
+      "UPDATE postures SET propagated_sha256 = ?, updated_at = ? WHERE hand_id = ? AND name = ? "
+      "AND labels_sha256 IS NULL");
+  s.Bind(1, sha256).Bind(2, now).Bind(3, hand).Bind(4, name);
+  return s.Run();
+}
+
+Status PostureStore::ClearPropagated(const std::string& hand,
+                                     const std::optional<std::string>& name, double now) {
+  Statement s = db_.Prepare(
+      "UPDATE postures SET propagated_sha256 = NULL, updated_at = ? WHERE hand_id = ? AND "
+      "propagated_sha256 IS NOT NULL AND (? IS NULL OR name = ?)");
+  s.Bind(1, now).Bind(2, hand).Bind(3, name).Bind(4, name);
+  return s.Run();
 }
 
 Status PostureStore::SetLabelSpec(const std::string& hand, const std::string& name,

@@ -963,7 +963,7 @@ std::vector<Row> BadInputTable::BadRows() const {
        .reason = "method-not-allowed"},
       {.name = "DELETE on a posture", .method = "DELETE", .target = form + "/p00", .status = 405,
        .reason = "method-not-allowed"},
-      {.name = "GET on an upload", .method = "GET", .target = labels00, .status = 405,
+      {.name = "GET on an image upload", .method = "GET", .target = image00, .status = 405,
        .reason = "method-not-allowed"},
       {.name = "PUT on a job", .method = "PUT", .target = "/v1/jobs/nope", .body = "{}",
        .status = 405, .reason = "method-not-allowed"},
@@ -1120,6 +1120,14 @@ std::vector<Row> BadInputTable::BadRows() const {
        .status = 400, .reason = "query-invalid"},
       {.name = "poses: page_token=abc", .method = "GET", .target = h + "/poses?page_token=abc",
        .status = 400, .reason = "query-invalid"},
+      {.name = "labels: propagated=maybe", .method = "GET",
+       .target = labels00 + "?propagated=maybe", .status = 400, .reason = "query-invalid"},
+      // reason from server/service/sqlite_backend.cc (PostureLabelsFile)
+      {.name = "the propagated labels of a segmented posture", .method = "GET",
+       .target = labels00 + "?propagated=1", .status = 404,
+       .reason = "propagated-labels-missing"},
+      {.name = "the labels of a posture that does not exist", .method = "GET",
+       .target = labels08 + "?propagated=1", .status = 404, .reason = "posture-not-found"},
       {.name = "report: format=%ff", .method = "GET", .target = "/v1/models/nope/report?format=%ff",
        .status = 400, .reason = "query-invalid"},
 

@@ -12,8 +12,12 @@
 #include <set>
 #include <thread>
 
+#include "core/geometry/rotation.h"
 #include "core/hand/label_mapping.h"
 #include "core/hand/topology.h"
+#include "core/io/pose_json.h"
+#include "core/phantom/truth_json.h"
+#include "core/registration/label_propagation.h"
 #include "core/volume/volume.h"
 #include "server/store/database.h"
 #include "server/store/point_store.h"
@@ -289,6 +293,119 @@ TEST_F(Service, StalePosesAreDroppedAndRegisteredAgain) {
                 .status,
             200);
   EXPECT_EQ(poses(), 0u);
+}
+
+// Segment one posture (issue 18): the reference uploaded with its label map and image, the
+// other postures with their images alone. One registration finds their bones in the images,
+// gives each a propagated label map to download, and a corrected label map uploaded for one of
+// them replaces its propagated map and registers it again from the labels.
+TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
+  const std::string hand = CreateHand(alice_);
+  const std::string postures = "/v1/hands/" + hand + "/postures/";
+  const auto put = [&](const std::string& p, const std::string& kind) {
+    const HttpResult r =
+        server_->Upload(postures + p + "/" + kind, alice_, PhantomFile(p + "_" + kind + ".nii.gz"));
+    EXPECT_EQ(r.status, 200) << p << " " << kind << ": " << r.body;
+    return r;
+  };
+  put("p00", "labels");
+  put("p01", "image");
+  put("p02", "image");
+  put("p03", "labels");
+  put("p03", "image");
+  // Without the reference's image nothing can find p01's bones: refused when asked.
+  HttpResult refused =
+      server_->Request("POST", "/v1/hands/" + hand + "/registrations", alice_, "{}");
+  EXPECT_EQ(refused.status, 409) << refused.body;
+  EXPECT_EQ(refused.Json()["reason"], "reference-image-missing") << refused.body;
+  put("p00", "image");
+
+  const nlohmann::json done = Wait(StartRegistration(hand, "{}"));
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  EXPECT_EQ(done["result"]["postures"], 3) << done.dump();
+  EXPECT_EQ(done["result"]["from_images"], 2) << done.dump();
+  ExpectFollowsSchema(done, "job");
+
+  // The poses found in the images, against the phantom's truth.
+  const PhantomTruth truth = ReadPhantomTruth(PhantomFile("truth.json")).value();
+  const auto truth_of = [&](const std::string& posture, Bone bone) {
+    for (const TruthPosture& t : truth.postures)
+      if (t.name == posture) return t.poses[Index(bone)];
+    ADD_FAILURE() << "no truth for " << posture;
+    return RigidTransform();
+  };
+  const nlohmann::json poses =
+      server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json()["poses"];
+  ASSERT_EQ(poses.size(), 12u) << poses.dump();
+  int from_image = 0;
+  for (const nlohmann::json& doc : poses) {
+    const PoseRecord pose = PoseRecordFromJson(doc).value();
+    const bool imaged =
+        std::find(pose.notes.begin(), pose.notes.end(), "from-image") != pose.notes.end();
+    EXPECT_EQ(imaged, pose.posture != "p03") << doc.dump();
+    from_image += imaged;
+    if (pose.status != PoseStatus::kOk) continue;
+    // The issue's bound for what is not flagged (5 deg) for the small distal phalanx, the
+    // segmented postures' accuracy for the rest.
+    const RigidTransform t = truth_of(pose.posture, pose.bone);
+    EXPECT_LT(RadToDeg(AngDist(pose.motion.rotation, t.rotation)),
+              pose.bone == Bone::kPD3 ? 5.0 : 2.0)
+        << doc.dump();
+  }
+  EXPECT_EQ(from_image, 8);
+
+  // p01's propagated label map: NIfTI on p01's grid, each bone where the phantom has it.
+  const nlohmann::json p01 = server_->Request("GET", postures + "p01", alice_).Json();
+  ASSERT_TRUE(p01["propagated_labels"].is_object()) << p01.dump();
+  EXPECT_TRUE(p01["labels"].is_null());
+  const HttpResult propagated =
+      server_->Request("GET", postures + "p01/labels?propagated=1", alice_);
+  ASSERT_EQ(propagated.status, 200) << propagated.body;
+  EXPECT_NE(propagated.headers.at("content-disposition").find("p01_propagated_labels.nii.gz"),
+            std::string::npos);
+  const std::string file = dir_.File("p01_propagated.nii.gz");
+  testing::WriteFile(file, propagated.body);
+  const LabelVolume carried = ReadLabelVolume(file, {.require_all_bones = false}).value();
+  const LabelVolume drawn =
+      ReadLabelVolume(PhantomFile("p01_labels.nii.gz"), {.require_all_bones = false}).value();
+  const auto dice = DiceByBone(carried, drawn);
+  for (Bone b : {Bone::kMC3, Bone::kPP3, Bone::kPM3, Bone::kPD3}) {
+    ASSERT_TRUE(dice[Index(b)].has_value()) << NameOf(b);
+    EXPECT_GT(*dice[Index(b)], b == Bone::kPD3 ? 0.6 : 0.75) << NameOf(b);
+  }
+  // What there is not: p03's own labels leave nothing propagated, p01 has no upload.
+  HttpResult missing = server_->Request("GET", postures + "p03/labels?propagated=1", alice_);
+  EXPECT_EQ(missing.status, 404);
+  EXPECT_EQ(missing.Json()["reason"], "propagated-labels-missing");
+  missing = server_->Request("GET", postures + "p01/labels", alice_);
+  EXPECT_EQ(missing.status, 404);
+  EXPECT_EQ(missing.Json()["reason"], "labels-missing");
+  EXPECT_EQ(server_->Request("GET", postures + "p01/labels?propagated=maybe", alice_).status, 400);
+  EXPECT_EQ(server_->Request("GET", postures + "p01/labels?propagated=1", bob_).status, 404);
+  const HttpResult own = server_->Request("GET", postures + "p03/labels", alice_);
+  ASSERT_EQ(own.status, 200);
+  EXPECT_EQ(own.body, testing::ReadFile(PhantomFile("p03_labels.nii.gz")));
+
+  // The lab corrects p01: its label map replaces the propagated one, and p01 is registered
+  // again (a job of its own, queued by the upload) from the labels.
+  const nlohmann::json corrected = put("p01", "labels").Json();
+  EXPECT_TRUE(corrected["propagated_labels"].is_null()) << corrected.dump();
+  EXPECT_EQ(corrected["registered_bones"], 0);
+  nlohmann::json again;
+  for (int i = 0; i < 600; ++i) {
+    again = server_->Request("GET", postures + "p01", alice_).Json();
+    if (again["registered_bones"] == 4) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(again["registered_bones"], 4) << again.dump();
+  for (const nlohmann::json& doc :
+       server_->Request("GET", "/v1/hands/" + hand + "/poses", alice_).Json()["poses"]) {
+    if (doc["posture"] != "p01") continue;
+    const PoseRecord pose = PoseRecordFromJson(doc).value();
+    EXPECT_EQ(std::find(pose.notes.begin(), pose.notes.end(), "from-image"), pose.notes.end())
+        << doc.dump();
+  }
+  EXPECT_EQ(server_->Request("GET", postures + "p01/labels?propagated=1", alice_).status, 404);
 }
 
 TEST_F(Service, AuthenticationAndOwnership) {

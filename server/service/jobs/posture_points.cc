@@ -25,13 +25,27 @@ StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database&
   return out;
 }
 
+StatusOr<std::vector<PostureFiles>> ImagePosturesOf(SqliteBackend& backend, Database& db,
+                                                    const std::string& hand) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> postures, PostureStore(db).ImageOnly(hand));
+  std::vector<PostureFiles> out;
+  for (const Posture& p : postures) {
+    PostureFiles f;
+    f.name = p.name;
+    f.image = backend.FilePath(p.image->sha256);
+    f.image_sha256 = p.image->sha256;
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
 StatusOr<bool> PostureFiles::StillStored(Database& db, const std::string& hand) const {
   const StatusOr<Posture> now = PostureStore(db).Get(hand, name);
   if (!now.ok()) {
     if (now.status().code() == StatusCode::kNotFound) return false;
     return now.status();
   }
-  return now->labels && now->labels->sha256 == labels_sha256 &&
+  return (now->labels ? now->labels->sha256 : std::string()) == labels_sha256 &&
          (now->image ? now->image->sha256 : std::string()) == image_sha256 &&
          now->label_mapping == mapping;
 }

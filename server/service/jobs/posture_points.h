@@ -14,10 +14,11 @@
 
 namespace handkin {
 
-// A posture with a label map: its name, the stored files' paths and where its points go.
+// A posture with its stored files: a label map (and perhaps an image), or an image alone
+// (registered into the image, issue 18). Its name, the files' paths and where its points go.
 struct PostureFiles {
   std::string name;
-  std::string labels, image;  // paths; image may be empty
+  std::string labels, image;  // paths; either may be empty, not both
   std::optional<std::string> mapping;
   std::string points;                       // where its point sets are (or go)
   std::string labels_sha256, image_sha256;  // what was stored when they were resolved
@@ -30,6 +31,10 @@ struct PostureFiles {
 // The hand's postures that have a label map, by name.
 StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database& db,
                                                const std::string& hand);
+// The hand's postures that have an image and no label map, by name (no points: the image
+// registration finds its own).
+StatusOr<std::vector<PostureFiles>> ImagePosturesOf(SqliteBackend& backend, Database& db,
+                                                    const std::string& hand);
 
 // The posture's bone points: stored by its ingest, or extracted now (and stored).
 StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLimits& limits,

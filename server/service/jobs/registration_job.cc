@@ -8,6 +8,7 @@
 #include "core/io/json_parse.h"
 #include "core/util/clock.h"
 #include "server/service/executor/registration_executor.h"
+#include "server/service/jobs/image_postures.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/service/jobs/posture_points.h"
 #include "server/store/pose_store.h"
@@ -36,9 +37,53 @@ StatusOr<bool> StorePoses(JobContext& c, const PostureFiles& reference, const Po
 
 }  // namespace
 
+namespace {
+
+// The postures still without poses, in two lists: those with label maps (for the executor) and
+// those with an image alone (registered into it here). Pointers into `postures` / `images`.
+struct RegistrationRound {
+  RegistrationPlan plan;
+  std::vector<const PostureFiles*> from_images;
+};
+
+StatusOr<RegistrationRound> PlanRound(JobContext& c, const std::string& reference_name,
+                                      const std::vector<PostureFiles>& postures,
+                                      const std::vector<PostureFiles>& images) {
+  RegistrationRound round;
+  const auto missing = [&](const PostureFiles& p) -> StatusOr<bool> {
+    HANDKIN_ASSIGN_OR_RETURN(const int64_t done,
+                             PoseStore(c.db).CountInPosture(*c.job.hand_id, p.name));
+    return done == 0;
+  };
+  for (const PostureFiles& p : postures) {
+    round.plan.stored.push_back(&p);
+    if (p.name == reference_name) {
+      round.plan.reference = &p;
+      continue;
+    }
+    HANDKIN_ASSIGN_OR_RETURN(const bool todo, missing(p));
+    if (todo) round.plan.todo.push_back(&p);
+  }
+  for (const PostureFiles& p : images) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool todo, missing(p));
+    if (todo) round.from_images.push_back(&p);
+  }
+  if (!round.plan.reference) {
+    return FailedPreconditionError("reference-posture-missing",
+                                   fmt::format("no label map for {}", reference_name));
+  }
+  return round;
+}
+
+}  // namespace
+
 // Every posture without poses yet, against the reference posture (a posture whose poses an
-// interrupted run wrote is done; its rows would be replaced by a run that redid it). Result:
-// {"postures": n stored, "poses": m, "stale": postures uploaded again meanwhile, not stored}.
+// interrupted run wrote is done; its rows would be replaced by a run that redid it): postures
+// with label maps by the executor, postures with an image alone into their images
+// (image_postures.h). A posture uploaded again while it was registered is registered again
+// from what is stored now, in another round (up to three). Result: {"postures": n stored,
+// "poses": m, "from_images": postures registered into their images, "stale": postures
+// uploaded again meanwhile and not stored}.
 StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json params, ParseJson(c.job.params));
   // Checked again here: a job queued by an older server (or written by hand) is data too.
@@ -46,35 +91,50 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   if (!params.contains("reference_posture") || !params["reference_posture"].is_string())
     return InvalidArgumentError("job-params-invalid", "a registration names its reference");
   const std::string reference_name = params["reference_posture"].get<std::string>();
-  RegistrationPlan plan;
-  plan.options.repeats = static_cast<int>(checked.value("repeats", int64_t{plan.options.repeats}));
-  plan.options.seed =
-      static_cast<uint64_t>(checked.value("seed", static_cast<int64_t>(plan.options.seed)));
-  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
-                           PosturesOf(c.backend, c.db, *c.job.hand_id));
-  for (const PostureFiles& p : postures) {
-    plan.stored.push_back(&p);
-    if (p.name == reference_name) {
-      plan.reference = &p;
-      continue;
+  RegistrationOptions options;
+  options.repeats = static_cast<int>(checked.value("repeats", int64_t{options.repeats}));
+  options.seed = static_cast<uint64_t>(checked.value("seed", static_cast<int64_t>(options.seed)));
+  RegistrationCounts total;
+  int64_t from_images = 0;
+  constexpr int kRounds = 3;
+  for (int round_index = 0; round_index < kRounds; ++round_index) {
+    HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
+                             PosturesOf(c.backend, c.db, *c.job.hand_id));
+    HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> images,
+                             ImagePosturesOf(c.backend, c.db, *c.job.hand_id));
+    HANDKIN_ASSIGN_OR_RETURN(RegistrationRound round,
+                             PlanRound(c, reference_name, postures, images));
+    if (round_index > 0 && round.plan.todo.empty() && round.from_images.empty()) break;
+    round.plan.options = options;
+    const PostureFiles& reference = *round.plan.reference;
+    // Said before any work: postures without labels need the reference's image.
+    if (!round.from_images.empty() && reference.image.empty()) {
+      return FailedPreconditionError(
+          "reference-image-missing",
+          fmt::format("{} has no label map, and the reference {} no image to find its bones by",
+                      round.from_images.front()->name, reference.name));
     }
-    HANDKIN_ASSIGN_OR_RETURN(const int64_t done,
-                             PoseStore(c.db).CountInPosture(*c.job.hand_id, p.name));
-    if (done == 0) plan.todo.push_back(&p);
+    const StorePosturePoses store = [&](const PostureFiles& posture,
+                                        const std::vector<PoseRow>& poses,
+                                        const std::function<Status()>& also) {
+      return StorePoses(c, reference, posture, poses, also);
+    };
+    HANDKIN_ASSIGN_OR_RETURN(const RegistrationCounts labelled,
+                             c.executor.Register(c, round.plan, store));
+    HANDKIN_ASSIGN_OR_RETURN(
+        const RegistrationCounts imaged,
+        RegisterImagePostures(c, reference, round.from_images, options, store));
+    total.postures += labelled.postures + imaged.postures;
+    total.poses += labelled.poses + imaged.poses;
+    from_images += imaged.postures;
+    // Only the last round's stale postures are left without poses.
+    total.stale = labelled.stale + imaged.stale;
+    if (total.stale == 0) break;
   }
-  if (!plan.reference) {
-    return FailedPreconditionError("reference-posture-missing",
-                                   fmt::format("no label map for {}", reference_name));
-  }
-  const PostureFiles& reference = *plan.reference;
-  const StorePosturePoses store = [&](const PostureFiles& posture,
-                                      const std::vector<PoseRow>& poses,
-                                      const std::function<Status()>& also) {
-    return StorePoses(c, reference, posture, poses, also);
-  };
-  HANDKIN_ASSIGN_OR_RETURN(const RegistrationCounts counts, c.executor.Register(c, plan, store));
-  return nlohmann::json{
-      {"postures", counts.postures}, {"poses", counts.poses}, {"stale", counts.stale}};
+  return nlohmann::json{{"postures", total.postures},
+                        {"poses", total.poses},
+                        {"from_images", from_images},
+                        {"stale", total.stale}};
 }
 
 }  // namespace handkin

@@ -66,8 +66,9 @@ class FakeBackend final : public api::Backend {
       HANDKIN_NOT_FOUND();
   StatusOr<std::string> ModelMeshesFile(const api::Principal&, const std::string&)
       HANDKIN_NOT_FOUND();
-  StatusOr<std::string> ReportFigure(const api::Principal&, const std::string&)
-      HANDKIN_NOT_FOUND();
+  StatusOr<std::string> ReportFigure(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
+  StatusOr<std::string> PostureLabelsFile(const api::Principal&, const std::string&,
+                                          const std::string&, bool) HANDKIN_NOT_FOUND();
   StatusOr<Job> GetJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
   StatusOr<Job> CancelJob(const api::Principal&, const std::string&) HANDKIN_NOT_FOUND();
 #undef HANDKIN_NOT_FOUND

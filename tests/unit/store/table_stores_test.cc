@@ -119,6 +119,43 @@ TEST_F(TableStores, FilesAreSharedByContentAndCollectedWhenNothingRefersToThem) 
   EXPECT_TRUE(std::filesystem::exists(files.PathOf("ff")));
 }
 
+// A posture uploaded with an image alone (issue 18): listed for registration into its image,
+// its propagated label map kept like an upload while it has no labels of its own, dropped with
+// its poses or when the lab's label map arrives.
+TEST_F(TableStores, APropagatedLabelMapLivesUntilTheLabsOwnArrives) {
+  const Hand h = HandStore(*db_).Create({.owner_id = alice_, .name = "h"}).value();
+  FileStore files(*db_, dir_.File("data"));
+  for (const char* sha : {"im", "pr", "lb"})
+    ASSERT_TRUE(files.Keep(Upload(sha, sha), sha, 2, 1).ok());
+  PostureStore postures(*db_);
+  ASSERT_TRUE(postures.PutImage(h.id, "p01", "im", 2.0).ok());
+  ASSERT_EQ(postures.ImageOnly(h.id).value().size(), 1u);
+  ASSERT_TRUE(postures.SetPropagated(h.id, "p01", "pr", 3.0).ok());
+  Posture p = postures.Get(h.id, "p01").value();
+  ASSERT_TRUE(p.propagated.has_value());
+  EXPECT_EQ(p.propagated->sha256, "pr");
+  EXPECT_EQ(p.propagated->size_bytes, 2);
+  EXPECT_EQ(files.DropUnreferenced().value(), std::vector<std::string>{"lb"})
+      << "the propagated map is referenced";
+  ASSERT_TRUE(files.Keep(Upload("lb2", "lb"), "lb", 2, 4.0).ok());
+  ASSERT_TRUE(postures.ClearPropagated(h.id, std::string("p02"), 4.0).ok());
+  EXPECT_TRUE(postures.Get(h.id, "p01").value().propagated) << "another posture's";
+  ASSERT_TRUE(postures.PutLabels(h.id, "p01", "lb", std::nullopt, true, "{}", 5.0).ok());
+  p = postures.Get(h.id, "p01").value();
+  EXPECT_FALSE(p.propagated) << "the lab's label map replaces it";
+  EXPECT_TRUE(postures.ImageOnly(h.id).value().empty());
+  ASSERT_TRUE(postures.SetPropagated(h.id, "p01", "pr", 6.0).ok());
+  EXPECT_FALSE(postures.Get(h.id, "p01").value().propagated)
+      << "a posture with labels takes no propagated map (a registration that finished late)";
+  EXPECT_EQ(files.DropUnreferenced().value(), std::vector<std::string>{"pr"});
+  // Cleared for the whole hand (its poses went).
+  ASSERT_TRUE(postures.PutImage(h.id, "p02", "im", 7.0).ok());
+  ASSERT_TRUE(files.Keep(Upload("pr2", "pr"), "pr", 2, 7.0).ok());
+  ASSERT_TRUE(postures.SetPropagated(h.id, "p02", "pr", 7.0).ok());
+  ASSERT_TRUE(postures.ClearPropagated(h.id, std::nullopt, 8.0).ok());
+  EXPECT_FALSE(postures.Get(h.id, "p02").value().propagated);
+}
+
 TEST_F(TableStores, ExecutorTasksRememberTheirArraysAndGoWithTheirJob) {
   NewJob queued;
   queued.kind = "registration";

@@ -1,0 +1,155 @@
+#include "server/service/jobs/image_postures.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+
+#include "core/io/json_parse.h"
+#include "core/io/pose_json.h"
+#include "core/registration/image_registration.h"
+#include "core/util/clock.h"
+#include "server/service/jobs/job_kind.h"
+#include "server/store/file_store.h"
+#include "server/store/posture_store.h"
+
+namespace handkin {
+namespace {
+
+// The job's progress seen through one batch: the batch's units placed among all of the
+// postures' (each posture counts a search and its passes), cancellation passed through.
+class BatchProgress : public Progress {
+ public:
+  BatchProgress(JobProgress& job, int64_t base, int64_t total)
+      : job_(job), base_(base), total_(total) {}
+  void Update(int64_t done, int64_t /*total*/, std::string_view message) override {
+    job_.Update(base_ + done, total_, message);
+  }
+  bool IsCancelled() const override { return job_.IsCancelled(); }
+
+ private:
+  JobProgress& job_;
+  int64_t base_, total_;
+};
+
+// The propagated label map written where the file store takes it from (synced).
+struct WrittenFile {
+  std::string path, sha256;
+  int64_t size = 0;
+};
+
+StatusOr<WrittenFile> WritePropagated(const SqliteBackend& backend, const std::string& job,
+                                      const std::string& posture, const LabelVolume& labels,
+                                      const LabelMapping& mapping) {
+  WrittenFile out;
+  // Job ids and posture names are checked names (no separators); the job's id keeps two
+  // workers' files apart.
+  out.path = fmt::format("{}/propagated-{}-{}.nii.gz", backend.TempDir(), job, posture);
+  HANDKIN_RETURN_IF_ERROR(WriteLabelVolumeNifti(out.path, labels, mapping));
+  HANDKIN_RETURN_IF_ERROR(FileStore::Sync(out.path));
+  out.sha256 = FileStore::HashOf(out.path);
+  std::error_code ec;
+  out.size = static_cast<int64_t>(std::filesystem::file_size(out.path, ec));
+  if (ec) return InternalError("cannot read the propagated label map's size");
+  return out;
+}
+
+LabelReadOptions ReferenceReadOptions(const PostureFiles& reference, const VolumeLimits& limits,
+                                      Status* error) {
+  LabelReadOptions read;
+  read.require_all_bones = false;
+  read.limits = limits;
+  if (reference.mapping) {
+    StatusOr<LabelSpec> spec = LabelSpec::Parse(*reference.mapping);
+    if (!spec.ok()) {
+      *error = spec.status();
+    } else {
+      read.Use(*spec);
+    }
+  }
+  return read;
+}
+
+}  // namespace
+
+StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureFiles& reference,
+                                                   const std::vector<const PostureFiles*>& todo,
+                                                   const RegistrationOptions& registration,
+                                                   const StorePosturePoses& store) {
+  RegistrationCounts counts;
+  if (todo.empty()) return counts;
+  if (reference.image.empty()) {
+    return FailedPreconditionError(
+        "reference-image-missing",
+        fmt::format("postures without label maps ({} ...) are registered into their images "
+                    "from the reference's image: upload one for {}",
+                    todo.front()->name, reference.name));
+  }
+  ImageRegistrationOptions options;
+  options.registration = registration;
+  options.search.seed = registration.seed;
+  const VolumeLimits limits = c.backend.UploadLimits();
+  c.progress.Report(0, 1, "preparing the reference's templates");
+  Status read_error;
+  const LabelReadOptions read = ReferenceReadOptions(reference, limits, &read_error);
+  HANDKIN_RETURN_IF_ERROR(read_error);
+  HANDKIN_ASSIGN_OR_RETURN(LabelVolume labels, ReadLabelVolume(reference.labels, read));
+  HANDKIN_ASSIGN_OR_RETURN(const GreyVolume ref_image, ReadGreyVolume(reference.image, limits));
+  HANDKIN_ASSIGN_OR_RETURN(const ImageReference prepared,
+                           PrepareImageReference(std::move(labels), ref_image, options, c.pool));
+
+  // Postures in batches as wide as the pool (each posture's search is one thread's work),
+  // stored as each batch ends: an interrupted job keeps what it finished.
+  const int64_t n = static_cast<int64_t>(todo.size());
+  const int64_t batch = std::max(1, c.pool.concurrency());
+  const int64_t units = n * (1 + options.passes);
+  for (int64_t first = 0; first < n; first += batch) {
+    if (c.progress.IsCancelled()) return CancelledError("registration stopped");
+    const int64_t last = std::min(n, first + batch);
+    std::vector<GreyVolume> images;
+    images.reserve(static_cast<size_t>(last - first));
+    std::vector<ImagePosture> postures;
+    for (int64_t i = first; i < last; ++i) {
+      HANDKIN_ASSIGN_OR_RETURN(GreyVolume image, ReadGreyVolume(todo[i]->image, limits));
+      images.push_back(std::move(image));
+    }
+    for (int64_t i = first; i < last; ++i) postures.push_back({todo[i]->name, &images[i - first]});
+    BatchProgress progress(c.progress, first * (1 + options.passes), units);
+    HANDKIN_ASSIGN_OR_RETURN(const std::vector<ImagePostureResult> results,
+                             RegisterIntoImages(prepared, postures, options, c.pool, progress));
+    for (int64_t i = first; i < last; ++i) {
+      const PostureFiles& posture = *todo[i];
+      const ImagePostureResult& r = results[i - first];
+      HANDKIN_ASSIGN_OR_RETURN(const WrittenFile file,
+                               WritePropagated(c.backend, c.job.id, posture.name, r.propagated,
+                                               prepared.labels.mapping));
+      std::vector<PoseRow> rows;
+      for (const BonePoseEstimate& e : r.poses)
+        rows.push_back({posture.name, std::string(NameOf(e.bone)), DumpJson(PoseEstimateJson(e))});
+      // The file's rename and its row under the files lock, as for an upload.
+      const auto keep = [&]() -> Status {
+        HANDKIN_RETURN_IF_ERROR(
+            c.backend.Files(c.db).Keep(file.path, file.sha256, file.size, WallClock()));
+        return PostureStore(c.db).SetPropagated(*c.job.hand_id, posture.name, file.sha256,
+                                                WallClock());
+      };
+      StatusOr<bool> stored = [&] {
+        const std::unique_lock files_lock = c.backend.LockFiles();
+        return store(posture, rows, keep);
+      }();
+      std::error_code ec;
+      std::filesystem::remove(file.path, ec);  // left only when not kept
+      HANDKIN_RETURN_IF_ERROR(stored.status());
+      if (*stored) {
+        ++counts.postures;
+        counts.poses += static_cast<int64_t>(rows.size());
+      } else {
+        ++counts.stale;
+      }
+    }
+  }
+  return counts;
+}
+
+}  // namespace handkin

@@ -1,0 +1,29 @@
+// The registration job's second path (issue 18): postures uploaded with an image and no label
+// map are registered straight into their grey values (core/registration/image_registration.h),
+// from the reference posture's label map and image. Each such posture also gets its propagated
+// label map - the reference's bones carried by their poses onto its grid - kept in the file
+// store with the poses, in the same transaction, for a lab member to check and correct.
+//
+// This path runs on the worker's own threads whatever the server's executor: the Slurm
+// executor registers point sets that ingest extracted from label maps, and these postures
+// have none.
+#pragma once
+
+#include <vector>
+
+#include "core/registration/registration.h"
+#include "server/service/executor/registration_executor.h"
+
+namespace handkin {
+
+struct JobContext;
+
+// Registers `todo` (postures without labels) against `reference`, storing each batch as it is
+// done through `store`. kFailedPrecondition "reference-image-missing" when the reference has
+// no image; kCancelled when the job is.
+StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureFiles& reference,
+                                                   const std::vector<const PostureFiles*>& todo,
+                                                   const RegistrationOptions& options,
+                                                   const StorePosturePoses& store);
+
+}  // namespace handkin
