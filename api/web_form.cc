@@ -67,8 +67,10 @@ async function createHand() {
   const h = await call('POST', '/v1/hands', {name: $('handName').value || 'hand', reference_posture: $('ref').value});
   $('hand').value = h.id; await loadHand();
 }
+let loadedHand = '';  // the hand the postures table shows
 async function loadHand() {
   const h = await call('GET', '/v1/hands/' + $('hand').value);
+  loadedHand = h.id;
   $('handInfo').textContent = h.name + ' (reference ' + h.reference_posture + ')';
   const p = await call('GET', '/v1/hands/' + h.id + '/postures');
   $('postures').innerHTML = '<tr><th>posture</th><th>labels</th><th>image</th><th>bones</th><th>poses</th><th>problems</th></tr>' +
@@ -80,8 +82,8 @@ async function loadHand() {
 // The propagated label map of a posture registered from its image alone, saved as a file
 // (fetched with the token: a plain link would not carry it).
 async function downloadPropagated(posture) {
-  const r = await fetch('/v1/hands/' + $('hand').value + '/postures/' + posture + '/labels?propagated=1', {headers: headers()});
-  if (!r.ok) { const j = await r.json(); $('error').textContent = (j.title || r.status) + ': ' + (j.detail || ''); return; }
+  const r = await fetch('/v1/hands/' + loadedHand + '/postures/' + posture + '/labels?propagated=1', {headers: headers()});
+  if (!r.ok) { const j = await r.json().catch(() => ({})); $('error').textContent = (j.title || r.status) + ': ' + (j.detail || ''); return; }
   const a = document.createElement('a');
   a.href = URL.createObjectURL(await r.blob()); a.download = posture + '_propagated_labels.nii.gz'; a.click();
 }

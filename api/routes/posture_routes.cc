@@ -2,7 +2,10 @@
 // together from the web form (POST multipart/form-data); listing and reading postures.
 #include <fmt/format.h>
 
+#include <array>
 #include <filesystem>
+#include <fstream>
+#include <string_view>
 
 #include "api/json/record_json.h"
 #include "api/multipart.h"
@@ -72,6 +75,19 @@ StatusOr<Response> PostForm(Backend& b, const Call& c) {
   return Response::Json(200, PostureJson(stored));
 }
 
+// The extension of a stored label map by its first bytes (the store keeps no file names):
+// NRRD's magic, gzip (a .nii.gz - labs compress NIfTI, NRRD compresses inside), else .nii.
+std::string LabelsExtension(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::array<char, 4> head{};
+  in.read(head.data(), head.size());
+  if (in.gcount() == 4 && std::string_view(head.data(), 4) == "NRRD") return ".nrrd";
+  if (in.gcount() >= 2 && static_cast<unsigned char>(head[0]) == 0x1f &&
+      static_cast<unsigned char>(head[1]) == 0x8b)
+    return ".nii.gz";
+  return ".nii";
+}
+
 RouteHandler PutFile(Backend& b, std::string kind) {
   return [&b, kind = std::move(kind)](const Call& c) -> StatusOr<Response> {
     HANDKIN_ASSIGN_OR_RETURN(
@@ -117,7 +133,8 @@ void AppendPostureRoutes(Backend& b, RouteTable* table) {
         out.content_type = propagated ? "application/gzip" : "application/octet-stream";
         out.headers.push_back({"Content-Disposition",
                                fmt::format("attachment; filename=\"{}_{}\"", c.Param("posture"),
-                                           propagated ? "propagated_labels.nii.gz" : "labels")});
+                                           propagated ? std::string("propagated_labels.nii.gz")
+                                                      : "labels" + LabelsExtension(file))});
         out.body_file = file;
         return out;
       },

@@ -322,12 +322,46 @@ class NccResiduals {
   std::vector<double> b_;
 };
 
-// Levenberg-Marquardt on the NCC from `start`; returns the motion and its NCC.
-std::pair<RigidTransform, double> RefineOnImage(const TemplateSamples& t,
-                                                const Eigen::Vector3d& centroid,
-                                                const GreyVolume& image,
-                                                const RigidTransform& start,
-                                                const ImageSearchOptions& o) {
+// Where a phalanx's joint holds it: its pivot (reference frame) and where its parent's motion
+// carries that pivot.
+struct JointAnchor {
+  Eigen::Vector3d pivot, target;
+};
+
+// The joint's pull in least-squares form: sqrt(2 w) (|m pivot - target| - slack) beyond the
+// slack, so that its half square is w mm^-2 of NCC.
+class JointGap {
+ public:
+  JointGap(const NccResiduals& motion, const JointAnchor& anchor, const ImageSearchOptions& o)
+      : motion_(motion),
+        anchor_(anchor),
+        slack_(o.joint_slack_mm),
+        scale_(std::sqrt(2 * o.joint_weight)) {}
+  double Excess(const double* p) const {
+    const double gap = (motion_.MotionAt(p) * anchor_.pivot - anchor_.target).norm();
+    return std::max(0.0, gap - slack_);
+  }
+  bool operator()(double const* const* p, double* residual) const {
+    residual[0] = scale_ * Excess(p[0]);
+    return true;
+  }
+
+ private:
+  const NccResiduals& motion_;
+  JointAnchor anchor_;
+  double slack_, scale_;
+};
+
+struct Refined {
+  RigidTransform motion;
+  double score;  // the NCC, less the joint's cost
+  double ncc;
+};
+
+// Levenberg-Marquardt on the NCC from `start` (held near `anchor` when given).
+Refined RefineOnImage(const TemplateSamples& t, const Eigen::Vector3d& centroid,
+                      const GreyVolume& image, const RigidTransform& start,
+                      const ImageSearchOptions& o, const JointAnchor* anchor) {
   auto* residuals = new NccResiduals(t, centroid, image, start, o.template_samples);
   const NccResiduals& view = *residuals;
   auto* cost = new ceres::DynamicNumericDiffCostFunction<NccResiduals, ceres::CENTRAL>(residuals);
@@ -336,6 +370,15 @@ std::pair<RigidTransform, double> RefineOnImage(const TemplateSamples& t,
   std::array<double, 6> p{};
   ceres::Problem problem;
   problem.AddResidualBlock(cost, nullptr, p.data());
+  const JointGap* gap_view = nullptr;  // owned by its cost function, as `view` is
+  if (anchor && o.joint_slack_mm > 0) {
+    auto* gap = new JointGap(view, *anchor, o);
+    gap_view = gap;
+    auto* gap_cost = new ceres::DynamicNumericDiffCostFunction<JointGap, ceres::CENTRAL>(gap);
+    gap_cost->AddParameterBlock(6);
+    gap_cost->SetNumResiduals(1);
+    problem.AddResidualBlock(gap_cost, nullptr, p.data());
+  }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = o.max_iterations;
@@ -344,10 +387,17 @@ std::pair<RigidTransform, double> RefineOnImage(const TemplateSamples& t,
   options.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
-  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) return {start, -2.0};
+  if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) return {start, -2.0, -2.0};
   const RigidTransform m = view.MotionAt(p.data());
-  // sum r^2 = 2 (1 - NCC); Ceres reports half of it.
-  return {m, 1.0 - summary.final_cost};
+  // sum r^2 = 2 (1 - NCC); Ceres reports half of it, with the joint's w excess^2.
+  const double excess = gap_view ? gap_view->Excess(p.data()) : 0.0;
+  const double joint_cost = o.joint_weight * excess * excess;
+  return {m, 1.0 - summary.final_cost, 1.0 - summary.final_cost + joint_cost};
+}
+
+bool IsPhalanxJoint(JointKind kind) {
+  return kind == JointKind::kMCP || kind == JointKind::kPIP || kind == JointKind::kDIP ||
+         kind == JointKind::kIP;
 }
 
 struct Candidate {
@@ -360,7 +410,8 @@ struct Candidate {
 std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume& image,
                                          const GreyVolume& coarse,
                                          std::vector<Candidate> candidates, double distinct_deg,
-                                         double distinct_mm, const ImageSearchOptions& o) {
+                                         double distinct_mm, const ImageSearchOptions& o,
+                                         const JointAnchor* anchor = nullptr) {
   std::sort(candidates.begin(), candidates.end(),
             [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
   std::vector<const Candidate*> picked;
@@ -372,17 +423,17 @@ std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume
     });
     if (distinct) picked.push_back(&c);
   }
-  std::vector<std::pair<RigidTransform, double>> rough;
+  std::vector<Refined> rough;
   for (const Candidate* c : picked)
-    rough.push_back(RefineOnImage(t.coarse, t.centroid, coarse, c->motion, o));
+    rough.push_back(RefineOnImage(t.coarse, t.centroid, coarse, c->motion, o, anchor));
   std::sort(rough.begin(), rough.end(),
-            [](const auto& a, const auto& b) { return a.second > b.second; });
-  std::pair<RigidTransform, double> best{RigidTransform::Identity(), -2.0};
+            [](const Refined& a, const Refined& b) { return a.score > b.score; });
+  Refined best{RigidTransform::Identity(), -2.0, -2.0};
   for (size_t k = 0; k < std::min<size_t>(2, rough.size()); ++k) {
-    auto sharp = RefineOnImage(t.fine, t.centroid, image, rough[k].first, o);
-    if (sharp.second > best.second) best = sharp;
+    const Refined sharp = RefineOnImage(t.fine, t.centroid, image, rough[k].motion, o, anchor);
+    if (sharp.score > best.score) best = sharp;
   }
-  return best;
+  return {best.motion, best.ncc};
 }
 
 }  // namespace
@@ -407,6 +458,11 @@ bool ImageSearchOptions::IsValid(std::string* why) const {
       !(root_shift_mm >= 0 && root_shift_mm <= 50) ||
       !(root_turn_deg >= 0 && root_turn_deg <= 45)) {
     *why = "the search grid's steps must be positive and its ranges bounded";
+    return false;
+  }
+  if (!(joint_slack_mm >= 0 && joint_slack_mm <= 50) ||
+      !(joint_weight >= 0 && joint_weight <= 10)) {
+    *why = "joint_slack_mm must lie in [0, 50] and joint_weight in [0, 10]";
     return false;
   }
   if (refine_candidates < 1 || refine_candidates > 20 || max_iterations < 1) {
@@ -519,7 +575,9 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
       }
     }
     result.candidates[Index(t.bone)] = static_cast<int>(candidates.size());
-    return Settle(t, image, coarse, std::move(candidates), 2 * o.swing_step_deg, 3.0, o);
+    const JointAnchor anchor{t.pivot, parent * t.pivot};
+    return Settle(t, image, coarse, std::move(candidates), 2 * o.swing_step_deg, 3.0, o,
+                  IsPhalanxJoint(kind) ? &anchor : nullptr);
   };
 
   // A known motion is taken as it is, with its NCC for the record.

@@ -49,6 +49,11 @@ struct ImageSearchOptions {
   double root_turn_deg = 8.0;  // ... and these turns about each axis
   int refine_candidates = 3;
   int max_iterations = 30;
+  // A phalanx stays on its joint: while it is refined, its pivot moving more than
+  // `joint_slack_mm` from where its parent's motion carries the pivot costs `joint_weight` NCC
+  // per mm^2 beyond (0: free). The grid's candidates all keep the pivot there.
+  double joint_slack_mm = 0;
+  double joint_weight = 0.01;
   uint64_t seed = 1;
   bool IsValid(std::string* why) const;
 };

@@ -428,13 +428,13 @@ Status CheckImagePathPossible(Database& db, const std::string& hand, const std::
 
 // A label map uploaded for a posture that was registered from its image alone (its
 // propagated label map corrected, say) registers that posture again with the hand's last
-// registration's settings, unless a registration is queued or running (a running one
-// registers the postures uploaded meanwhile in another round).
+// successful registration's settings (none: nothing is queued), unless a registration is
+// queued already. One queued while another runs waits for it (JobStore::Claim) and registers
+// what that one left.
 Status QueueRegistrationAgain(Database& db, const api::Principal& who, const std::string& hand) {
   JobStore jobs(db);
-  HANDKIN_ASSIGN_OR_RETURN(const std::optional<Job> active,
-                           jobs.FirstActive(JobKind::kRegistration, hand));
-  if (active) return Status::Ok();
+  HANDKIN_ASSIGN_OR_RETURN(const bool queued, jobs.AnyQueued(JobKind::kRegistration, hand));
+  if (queued) return Status::Ok();
   HANDKIN_ASSIGN_OR_RETURN(const std::optional<Job> last,
                            jobs.LatestSucceeded(JobKind::kRegistration, hand));
   if (!last) return Status::Ok();

@@ -104,9 +104,14 @@ StatusOr<std::optional<Job>> JobStore::Claim(const std::string& worker, double l
     WriteTransaction tx(db_);
     HANDKIN_RETURN_IF_ERROR(tx.status());
     const double now = clock_();
+    // A hand's registrations run one at a time (a second would register the same postures
+    // again): one queued while another of its hand runs with a live lease waits.
     Statement pick = db_.Prepare(fmt::format(
-        "SELECT {} FROM jobs WHERE state = 'queued' "
-        "OR (state = 'running' AND lease_expires_at < ?) ORDER BY created_at, id LIMIT 1",
+        "SELECT {} FROM jobs j WHERE (state = 'queued' "
+        "OR (state = 'running' AND lease_expires_at < ?1)) AND NOT (kind = 'registration' AND "
+        "EXISTS (SELECT 1 FROM jobs r WHERE r.kind = 'registration' AND r.hand_id = j.hand_id "
+        "AND r.id <> j.id AND r.state = 'running' AND r.lease_expires_at >= ?1)) "
+        "ORDER BY created_at, id LIMIT 1",
         kColumns));
     pick.Bind(1, now);
     HANDKIN_ASSIGN_OR_RETURN(const bool row, pick.Step());
@@ -264,6 +269,13 @@ StatusOr<bool> JobStore::AnyActive(std::initializer_list<JobKind> kinds) {
     if (active) return true;
   }
   return false;
+}
+
+StatusOr<bool> JobStore::AnyQueued(JobKind kind, const std::string& hand_id) {
+  Statement s =
+      db_.Prepare("SELECT 1 FROM jobs WHERE kind = ? AND hand_id = ? AND state = 'queued' LIMIT 1");
+  s.Bind(1, NameOf(kind)).Bind(2, hand_id);
+  return s.Step();
 }
 
 StatusOr<std::optional<Job>> JobStore::LatestSucceeded(JobKind kind, const std::string& hand_id) {

@@ -40,7 +40,8 @@ class JobStore {
 
   // The oldest queued job, or a running one whose lease has run out, now leased to `worker`
   // (attempts + 1). A job that has used up its attempts is failed instead
-  // ("job-attempts-exhausted") and the next one is tried. nullopt: nothing to do.
+  // ("job-attempts-exhausted") and the next one is tried. A hand's registration waits while
+  // another of the same hand runs. nullopt: nothing to do.
   StatusOr<std::optional<Job>> Claim(const std::string& worker, double lease_seconds);
 
   // Progress and a renewed lease. kFailedPrecondition "job-lease-lost" when the job is no
@@ -68,6 +69,8 @@ class JobStore {
                           const std::string& value);
   // Whether any job of these kinds is queued or running (for any hand).
   StatusOr<bool> AnyActive(std::initializer_list<JobKind> kinds);
+  // Whether a job of `kind` is queued (not running) for the hand.
+  StatusOr<bool> AnyQueued(JobKind kind, const std::string& hand_id);
   // The hand's latest succeeded job of `kind`, if any.
   StatusOr<std::optional<Job>> LatestSucceeded(JobKind kind, const std::string& hand_id);
   // The string parameter `param` of the hand's latest succeeded job of `kind`, if any.

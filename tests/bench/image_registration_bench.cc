@@ -136,6 +136,8 @@ int Main(int argc, char** argv) {
     if (k == "coarse_nb") o.search.coarse_neighbourhood_mm = v;
     if (k == "step") o.search.swing_step_deg = v;
     if (k == "passes") o.passes = static_cast<int>(v);
+    if (k == "joint_slack") o.search.joint_slack_mm = v;
+    if (k == "joint_weight") o.search.joint_weight = v;
     if (k == "nb") o.search.neighbourhood_mm = v;
   });
   double t0 = Now();

@@ -385,6 +385,7 @@ TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
   const HttpResult own = server_->Request("GET", postures + "p03/labels", alice_);
   ASSERT_EQ(own.status, 200);
   EXPECT_EQ(own.body, testing::ReadFile(PhantomFile("p03_labels.nii.gz")));
+  EXPECT_NE(own.headers.at("content-disposition").find("p03_labels.nii.gz"), std::string::npos);
 
   // The lab corrects p01: its label map replaces the propagated one, and p01 is registered
   // again (a job of its own, queued by the upload) from the labels.

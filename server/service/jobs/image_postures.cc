@@ -10,8 +10,10 @@
 #include "core/io/pose_json.h"
 #include "core/registration/image_registration.h"
 #include "core/util/clock.h"
+#include "core/util/ids.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/store/file_store.h"
+#include "server/store/hand_store.h"
 #include "server/store/posture_store.h"
 
 namespace handkin {
@@ -33,26 +35,49 @@ class BatchProgress : public Progress {
   int64_t base_, total_;
 };
 
-// The propagated label map written where the file store takes it from (synced).
+// The propagated label map written where the file store takes it from (synced), removed when
+// this goes unless the store took it (Keep renames it away).
 struct WrittenFile {
   std::string path, sha256;
   int64_t size = 0;
+  WrittenFile() = default;
+  WrittenFile(const WrittenFile&) = delete;
+  WrittenFile& operator=(const WrittenFile&) = delete;
+  ~WrittenFile() {
+    std::error_code ec;
+    if (!path.empty()) std::filesystem::remove(path, ec);
+  }
 };
 
-StatusOr<WrittenFile> WritePropagated(const SqliteBackend& backend, const std::string& job,
-                                      const std::string& posture, const LabelVolume& labels,
-                                      const LabelMapping& mapping) {
-  WrittenFile out;
-  // Job ids and posture names are checked names (no separators); the job's id keeps two
-  // workers' files apart.
-  out.path = fmt::format("{}/propagated-{}-{}.nii.gz", backend.TempDir(), job, posture);
-  HANDKIN_RETURN_IF_ERROR(WriteLabelVolumeNifti(out.path, labels, mapping));
-  HANDKIN_RETURN_IF_ERROR(FileStore::Sync(out.path));
-  out.sha256 = FileStore::HashOf(out.path);
+Status WritePropagated(const SqliteBackend& backend, const LabelVolume& labels,
+                       const LabelMapping& mapping, WrittenFile* out) {
+  // A name of its own: a job whose lease was lost may run twice at once.
+  out->path = fmt::format("{}/propagated-{}.nii.gz", backend.TempDir(), NewId());
+  HANDKIN_RETURN_IF_ERROR(WriteLabelVolumeNifti(out->path, labels, mapping));
+  HANDKIN_RETURN_IF_ERROR(FileStore::Sync(out->path));
+  out->sha256 = FileStore::HashOf(out->path);
   std::error_code ec;
-  out.size = static_cast<int64_t>(std::filesystem::file_size(out.path, ec));
+  out->size = static_cast<int64_t>(std::filesystem::file_size(out->path, ec));
   if (ec) return InternalError("cannot read the propagated label map's size");
-  return out;
+  return Status::Ok();
+}
+
+// The label values the propagated maps are written with: those an upload without labels=
+// is read with (the hand's label table or mapping, else the default), so that a corrected map
+// goes back as it came; the reference's own when those do not name every bone it has.
+StatusOr<LabelMapping> PropagatedMapping(Database& db, const std::string& hand,
+                                         const LabelVolume& reference) {
+  HANDKIN_ASSIGN_OR_RETURN(const Hand h, HandStore(db).Visible(hand, Viewer{"", true}));
+  LabelMapping uploads = LabelMapping::Default();
+  if (h.label_spec) {
+    HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*h.label_spec));
+    if (spec.mapping) uploads = *spec.mapping;
+  }
+  for (const BoneInfo& b : AllBones()) {
+    if (reference.voxel_counts[Index(b.bone)] > 0 && !uploads.LabelOf(b.bone))
+      return reference.mapping;
+  }
+  return uploads;
 }
 
 LabelReadOptions ReferenceReadOptions(const PostureFiles& reference, const VolumeLimits& limits,
@@ -99,6 +124,9 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
   HANDKIN_ASSIGN_OR_RETURN(const ImageReference prepared,
                            PrepareImageReference(std::move(labels), ref_image, options, c.pool));
 
+  HANDKIN_ASSIGN_OR_RETURN(const LabelMapping mapping,
+                           PropagatedMapping(c.db, *c.job.hand_id, prepared.labels));
+
   // Postures in batches as wide as the pool (each posture's search is one thread's work),
   // stored as each batch ends: an interrupted job keeps what it finished.
   const int64_t n = static_cast<int64_t>(todo.size());
@@ -111,8 +139,13 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
     images.reserve(static_cast<size_t>(last - first));
     std::vector<ImagePosture> postures;
     for (int64_t i = first; i < last; ++i) {
-      HANDKIN_ASSIGN_OR_RETURN(GreyVolume image, ReadGreyVolume(todo[i]->image, limits));
-      images.push_back(std::move(image));
+      StatusOr<GreyVolume> image = ReadGreyVolume(todo[i]->image, limits);
+      if (!image.ok()) {
+        // The server's path is no business of the client's; the posture is.
+        return Status(image.status().code(), image.status().reason(),
+                      fmt::format("the image of {} cannot be read", todo[i]->name));
+      }
+      images.push_back(std::move(*image));
     }
     for (int64_t i = first; i < last; ++i) postures.push_back({todo[i]->name, &images[i - first]});
     BatchProgress progress(c.progress, first * (1 + options.passes), units);
@@ -121,9 +154,8 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
     for (int64_t i = first; i < last; ++i) {
       const PostureFiles& posture = *todo[i];
       const ImagePostureResult& r = results[i - first];
-      HANDKIN_ASSIGN_OR_RETURN(const WrittenFile file,
-                               WritePropagated(c.backend, c.job.id, posture.name, r.propagated,
-                                               prepared.labels.mapping));
+      WrittenFile file;
+      HANDKIN_RETURN_IF_ERROR(WritePropagated(c.backend, r.propagated, mapping, &file));
       std::vector<PoseRow> rows;
       for (const BonePoseEstimate& e : r.poses)
         rows.push_back({posture.name, std::string(NameOf(e.bone)), DumpJson(PoseEstimateJson(e))});
@@ -138,8 +170,6 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
         const std::unique_lock files_lock = c.backend.LockFiles();
         return store(posture, rows, keep);
       }();
-      std::error_code ec;
-      std::filesystem::remove(file.path, ec);  // left only when not kept
       HANDKIN_RETURN_IF_ERROR(stored.status());
       if (*stored) {
         ++counts.postures;

@@ -2,7 +2,9 @@
 // map are registered straight into their grey values (core/registration/image_registration.h),
 // from the reference posture's label map and image. Each such posture also gets its propagated
 // label map - the reference's bones carried by their poses onto its grid - kept in the file
-// store with the poses, in the same transaction, for a lab member to check and correct.
+// store with the poses, in the same transaction, for a lab member to check and correct. It is
+// written with the label values an upload without labels= is read with (the hand's label
+// table or mapping, else the default), so that the corrected map goes back as it came.
 //
 // This path runs on the worker's own threads whatever the server's executor: the Slurm
 // executor registers point sets that ingest extracted from label maps, and these postures

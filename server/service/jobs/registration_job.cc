@@ -4,6 +4,9 @@
 // (server/service/executor/: this process's threads, or Slurm array tasks).
 #include <fmt/format.h>
 
+#include <memory>
+#include <set>
+
 #include "api/requests.h"
 #include "core/io/json_parse.h"
 #include "core/util/clock.h"
@@ -80,9 +83,9 @@ StatusOr<RegistrationRound> PlanRound(JobContext& c, const std::string& referenc
 // Every posture without poses yet, against the reference posture (a posture whose poses an
 // interrupted run wrote is done; its rows would be replaced by a run that redid it): postures
 // with label maps by the executor, postures with an image alone into their images
-// (image_postures.h). A posture uploaded again while it was registered is registered again
-// from what is stored now, in another round (up to three). Result: {"postures": n stored,
-// "poses": m, "from_images": postures registered into their images, "stale": postures
+// (image_postures.h). Postures uploaded while it ran (again, or new) are registered from what
+// is stored then in another round, on this worker (up to three rounds). Result: {"postures": n
+// stored, "poses": m, "from_images": postures registered into their images, "stale": postures
 // uploaded again meanwhile and not stored}.
 StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json params, ParseJson(c.job.params));
@@ -96,6 +99,13 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   options.seed = static_cast<uint64_t>(checked.value("seed", static_cast<int64_t>(options.seed)));
   RegistrationCounts total;
   int64_t from_images = 0;
+  // What earlier rounds took, by name and files: a posture is taken again only once it was
+  // uploaded again (one that got no pose rows is not retried within the job).
+  std::set<std::string> taken;
+  const auto key = [](const PostureFiles& p) {
+    return p.name + "/" + p.labels_sha256 + "/" + p.image_sha256;
+  };
+  std::unique_ptr<RegistrationExecutor> local;  // rounds after the first
   constexpr int kRounds = 3;
   for (int round_index = 0; round_index < kRounds; ++round_index) {
     HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
@@ -104,7 +114,12 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
                              ImagePosturesOf(c.backend, c.db, *c.job.hand_id));
     HANDKIN_ASSIGN_OR_RETURN(RegistrationRound round,
                              PlanRound(c, reference_name, postures, images));
+    const auto seen = [&](const PostureFiles* p) { return taken.count(key(*p)) > 0; };
+    std::erase_if(round.plan.todo, seen);
+    std::erase_if(round.from_images, seen);
     if (round_index > 0 && round.plan.todo.empty() && round.from_images.empty()) break;
+    for (const PostureFiles* p : round.plan.todo) taken.insert(key(*p));
+    for (const PostureFiles* p : round.from_images) taken.insert(key(*p));
     round.plan.options = options;
     const PostureFiles& reference = *round.plan.reference;
     // Said before any work: postures without labels need the reference's image.
@@ -119,8 +134,17 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
                                         const std::function<Status()>& also) {
       return StorePoses(c, reference, posture, poses, also);
     };
-    HANDKIN_ASSIGN_OR_RETURN(const RegistrationCounts labelled,
-                             c.executor.Register(c, round.plan, store));
+    // The server's executor takes the first round. A later round's few postures are
+    // registered here: an executor's record of its work (Slurm's task rows) is per job.
+    RegistrationExecutor* executor = &c.executor;
+    if (round_index > 0) {
+      if (!local) local = MakeLocalExecutor();
+      executor = local.get();
+    }
+    RegistrationCounts labelled;
+    if (round_index == 0 || !round.plan.todo.empty()) {
+      HANDKIN_ASSIGN_OR_RETURN(labelled, executor->Register(c, round.plan, store));
+    }
     HANDKIN_ASSIGN_OR_RETURN(
         const RegistrationCounts imaged,
         RegisterImagePostures(c, reference, round.from_images, options, store));
@@ -129,7 +153,6 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     from_images += imaged.postures;
     // Only the last round's stale postures are left without poses.
     total.stale = labelled.stale + imaged.stale;
-    if (total.stale == 0) break;
   }
   return nlohmann::json{{"postures", total.postures},
                         {"poses", total.poses},

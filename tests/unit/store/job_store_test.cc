@@ -134,6 +134,30 @@ TEST_F(JobStoreTest, ReleasedJobsAreQueuedAgainWithoutSpendingAnAttempt) {
   EXPECT_TRUE(jobs.Claim("next", 30).value().has_value());
 }
 
+// Two registrations of one hand would register the same postures twice: the second waits
+// until the first ends (or its worker is lost), while other hands and other kinds go on.
+TEST_F(JobStoreTest, AHandsSecondRegistrationWaitsWhileItsFirstRuns) {
+  JobStore jobs(*db_, clock_.Get());
+  const Job first = jobs.Enqueue({.kind = "registration", .hand_id = "h1"}).value();
+  clock_.now += 1;
+  const Job second = jobs.Enqueue({.kind = "registration", .hand_id = "h1"}).value();
+  clock_.now += 1;
+  const Job other = jobs.Enqueue({.kind = "registration", .hand_id = "h2"}).value();
+  clock_.now += 1;
+  const Job ingest = jobs.Enqueue({.kind = "ingest", .hand_id = "h1"}).value();
+  EXPECT_TRUE(jobs.AnyQueued(JobKind::kRegistration, "h1").value());
+  EXPECT_EQ(jobs.Claim("w1", 30).value()->id, first.id);
+  EXPECT_EQ(jobs.Claim("w2", 30).value()->id, other.id) << "h1's second waits";
+  EXPECT_EQ(jobs.Claim("w3", 30).value()->id, ingest.id);
+  EXPECT_FALSE(jobs.Claim("w4", 30).value().has_value());
+  // The first's worker is lost: its lease runs out, and the older job is taken over first.
+  clock_.now += 31;
+  EXPECT_EQ(jobs.Claim("w4", 30).value()->id, first.id);
+  ASSERT_TRUE(jobs.Succeed(first.id, "w4", "{}").ok());
+  EXPECT_EQ(jobs.Claim("w5", 30).value()->id, second.id);
+  EXPECT_FALSE(jobs.AnyQueued(JobKind::kRegistration, "h1").value());
+}
+
 TEST_F(JobStoreTest, TwoConnectionsNeverClaimTheSameJob) {
   constexpr int kJobs = 60;
   {
