@@ -23,7 +23,8 @@
 //  - The best `refine_candidates` distinct candidates (scored on the coarse level) are each
 //    refined over all six degrees of freedom by Ceres (Levenberg-Marquardt on the NCC's
 //    residual form, tricubic interpolation) on the coarse level; the two best are refined on
-//    the full image, and the best NCC there wins.
+//    the full image, and the best NCC there wins. A phalanx's refinement is held to its joint
+//    (`joint_slack_mm`): its pivot may leave where the parent carries it only at a cost.
 // The result is a start within about a millimetre and a degree or two, not a pose to report.
 #pragma once
 
@@ -51,9 +52,12 @@ struct ImageSearchOptions {
   int max_iterations = 30;
   // A phalanx stays on its joint: while it is refined, its pivot moving more than
   // `joint_slack_mm` from where its parent's motion carries the pivot costs `joint_weight` NCC
-  // per mm^2 beyond (0: free). The grid's candidates all keep the pivot there.
-  double joint_slack_mm = 0;
-  double joint_weight = 0.01;
+  // per mm^2 beyond (0: free), and candidates are compared with that cost. The grid's
+  // candidates all keep the pivot there. Without it a small distal phalanx's refinement slides
+  // into its parent's head or off the finger where the NCC is as good; 2 mm leaves room for a
+  // joint centre that is not where the pivot estimate puts it and for the joint's own play.
+  double joint_slack_mm = 2.0;
+  double joint_weight = 0.05;
   uint64_t seed = 1;
   bool IsValid(std::string* why) const;
 };

@@ -1,10 +1,14 @@
 // Propagated segmentations (label_propagation.h) and the coarse pyramid level the image search
-// scores on (resampling.h).
+// scores on (resampling.h); the image search's options (image_search.h).
 #include "core/registration/label_propagation.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+
 #include "core/geometry/rotation.h"
+#include "core/registration/image_search.h"
 #include "core/volume/resampling.h"
 
 namespace handkin {
@@ -81,6 +85,25 @@ TEST(Coarsened, AveragesBlocksAndKeepsTheScannerPlaceOfTheImage) {
   const Eigen::Vector3d centre = c.grid.IndexToScanner(Eigen::Vector3d(4, 2, 1));
   const Eigen::Vector3d fine = g.grid.ScannerToIndex(centre);
   EXPECT_NEAR(c.values[c.grid.Linear(4, 2, 1)], fine.x(), 1e-4);
+}
+
+// The search's options say what is wrong with them before any image is read.
+TEST(ImageSearchOptions, RefuseWhatCannotBeSearchedWith) {
+  std::string why;
+  EXPECT_TRUE(ImageSearchOptions().IsValid(&why)) << why;
+  const auto refused = [](auto change) {
+    ImageSearchOptions o;
+    change(o);
+    std::string reason;
+    return !o.IsValid(&reason) && !reason.empty();
+  };
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_slack_mm = -1; }));
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_weight = 11; }));
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_weight = std::nan(""); }));
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.coarse_voxel_mm = 0; }));
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.refine_candidates = 0; }));
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.swing_step_deg = 0.1; }));
+  EXPECT_FALSE(refused([](ImageSearchOptions& o) { o.joint_slack_mm = 0; })) << "0: no prior";
 }
 
 }  // namespace
