@@ -238,17 +238,21 @@ StatusOr<Job> JobStore::Cancel(const std::string& id) {
   return Get(id);
 }
 
-StatusOr<std::optional<Job>> JobStore::FirstActive(JobKind kind, const std::string& hand_id) {
-  Statement s = db_.Prepare(
-      "SELECT id FROM jobs WHERE kind = ? AND hand_id = ? AND state IN ('queued', 'running') "
-      "ORDER BY created_at LIMIT 1");
-  s.Bind(1, NameOf(kind)).Bind(2, hand_id);
+StatusOr<std::optional<Job>> JobStore::JobNamedBy(Statement& s) {
   HANDKIN_ASSIGN_OR_RETURN(const bool found, s.Step());
   if (!found) return std::optional<Job>();
   const std::string id = s.Text(0);
   s.Reset();
   HANDKIN_ASSIGN_OR_RETURN(Job job, Get(id));
   return std::optional<Job>(std::move(job));
+}
+
+StatusOr<std::optional<Job>> JobStore::FirstActive(JobKind kind, const std::string& hand_id) {
+  Statement s = db_.Prepare(
+      "SELECT id FROM jobs WHERE kind = ? AND hand_id = ? AND state IN ('queued', 'running') "
+      "ORDER BY created_at LIMIT 1");
+  s.Bind(1, NameOf(kind)).Bind(2, hand_id);
+  return JobNamedBy(s);
 }
 
 StatusOr<bool> JobStore::IsQueued(JobKind kind, const std::string& hand_id, std::string_view param,
@@ -283,12 +287,7 @@ StatusOr<std::optional<Job>> JobStore::LatestSucceeded(JobKind kind, const std::
       "SELECT id FROM jobs WHERE hand_id = ? AND kind = ? AND state = 'succeeded' "
       "ORDER BY finished_at DESC LIMIT 1");
   s.Bind(1, hand_id).Bind(2, NameOf(kind));
-  HANDKIN_ASSIGN_OR_RETURN(const bool found, s.Step());
-  if (!found) return std::optional<Job>();
-  const std::string id = s.Text(0);
-  s.Reset();
-  HANDKIN_ASSIGN_OR_RETURN(Job job, Get(id));
-  return std::optional<Job>(std::move(job));
+  return JobNamedBy(s);
 }
 
 StatusOr<std::optional<std::string>> JobStore::LatestSucceededParam(JobKind kind,

@@ -79,6 +79,8 @@ class JobStore {
                                                             std::string_view param);
 
  private:
+  // The job whose id is the first column of the statement's first row, if it has one.
+  StatusOr<std::optional<Job>> JobNamedBy(Statement& s);
   // Finishes a running job held by `worker` in `state`, setting one JSON column.
   Status Finish(const std::string& id, const std::string& worker, JobState state,
                 const char* column, std::optional<std::string_view> json);
