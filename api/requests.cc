@@ -50,4 +50,11 @@ StatusOr<int64_t> IntegerParam(std::string_view key, std::string_view text, int6
   return v;
 }
 
+StatusOr<bool> BooleanParam(std::string_view key, std::string_view text) {
+  if (text == "1" || text == "true") return true;
+  if (text == "0" || text == "false") return false;
+  return InvalidArgumentError(
+      "query-invalid", fmt::format("{} '{}' must be 1 or 0", key, ValidUtf8(text.substr(0, 64))));
+}
+
 }  // namespace handkin::api

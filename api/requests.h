@@ -30,4 +30,8 @@ StatusOr<nlohmann::json> RegistrationParams(const nlohmann::json& body);
 StatusOr<int64_t> IntegerParam(std::string_view key, std::string_view text, int64_t min,
                                int64_t max);
 
+// A yes/no query parameter: "1" or "true", "0" or "false"; "query-invalid" naming `key`
+// otherwise.
+StatusOr<bool> BooleanParam(std::string_view key, std::string_view text);
+
 }  // namespace handkin::api

@@ -9,6 +9,7 @@
 
 #include "api/json/record_json.h"
 #include "api/multipart.h"
+#include "api/requests.h"
 #include "api/routes/route_helpers.h"
 #include "api/routes/route_table.h"
 
@@ -120,11 +121,10 @@ void AppendPostureRoutes(Backend& b, RouteTable* table) {
                  "for a posture uploaded with an image alone (NIfTI, the reference's bones "
                  "carried by their poses onto its grid), to check and correct",
       .handler = [&b](const Call& c) -> StatusOr<Response> {
-        const std::optional<std::string> flag = QueryParam(c.request, "propagated");
-        if (flag && *flag != "0" && *flag != "1" && *flag != "true" && *flag != "false") {
-          return InvalidArgumentError("query-invalid", "propagated is 1 or 0");
+        bool propagated = false;
+        if (const std::optional<std::string> flag = QueryParam(c.request, "propagated")) {
+          HANDKIN_ASSIGN_OR_RETURN(propagated, BooleanParam("propagated", *flag));
         }
-        const bool propagated = flag && (*flag == "1" || *flag == "true");
         HANDKIN_ASSIGN_OR_RETURN(
             const std::string file,
             b.PostureLabelsFile(c.who(), c.Param("hand"), c.Param("posture"), propagated));

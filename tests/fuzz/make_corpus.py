@@ -279,6 +279,7 @@ def query_seeds():
         "path_segment.txt": b"/v1/hands/%ff/postures/p%2B01+x/labels",
         "utf8_mixed.txt": "posture=p\u00e9%C3%A9%E2%82%AC%F0%9F%96%90%ED%A0%80%C0%AF".encode(),
         "integers.txt": b"repeats=100&seed=0&seed=2147483647&x=-9223372036854775808&y=007",
+        "propagated.txt": b"propagated=1&propagated=true&p=0&q=false&r=maybe&s=TRUE&t=%31",
     }
 
 

@@ -1,7 +1,7 @@
 // Query strings and path segments as a request line carries them: ParseQuery, PercentDecode
 // (a query component: '+' a space), PercentDecodePath (RFC 3986: '+' a plus), the integer
-// parameters (IntegerParam, with the API's ranges) and the UTF-8 repair that everything
-// echoed into a problem goes through (ValidUtf8, IsValidUtf8).
+// parameters (IntegerParam, with the API's ranges), the yes/no ones (BooleanParam) and the
+// UTF-8 repair that everything echoed into a problem goes through (ValidUtf8, IsValidUtf8).
 #include <charconv>
 #include <cstdint>
 #include <limits>
@@ -82,8 +82,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   CheckUtf8(path);
   CheckUtf8(query);
   // A decoded segment is echoed into a 404 problem's detail and instance.
-  handkin::fuzz::CheckRefusal(
-      handkin::NotFoundError("hand-not-found", "no hand " + path), "a path in a problem");
+  handkin::fuzz::CheckRefusal(handkin::NotFoundError("hand-not-found", "no hand " + path),
+                              "a path in a problem");
 
   // The input as a query string.
   const std::map<std::string, std::string> params = handkin::api::ParseQuery(input);
@@ -95,6 +95,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     CheckInteger(key, value, 0, handkin::api::kMaxSeed, false);
     CheckInteger(key, value, std::numeric_limits<int64_t>::min(),
                  std::numeric_limits<int64_t>::max(), false);
+    // propagated=
+    const handkin::StatusOr<bool> flag = handkin::api::BooleanParam(key, value);
+    if (flag.ok()) {
+      Check(*flag == (value == "1" || value == "true"), "a yes/no parameter reads as written");
+    } else {
+      Check(value != "0" && value != "1" && value != "true" && value != "false",
+            "a yes/no parameter's four spellings are accepted");
+      handkin::fuzz::CheckRefusal(flag.status(), "BooleanParam");
+    }
   }
   return 0;
 }

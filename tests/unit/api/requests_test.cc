@@ -75,6 +75,21 @@ TEST(IntegerParam, WholeNumbersInRangeOnly) {
   }
 }
 
+TEST(BooleanParam, OneOrZeroTrueOrFalseOnly) {
+  EXPECT_TRUE(api::BooleanParam("propagated", "1").value());
+  EXPECT_TRUE(api::BooleanParam("propagated", "true").value());
+  EXPECT_FALSE(api::BooleanParam("propagated", "0").value());
+  EXPECT_FALSE(api::BooleanParam("propagated", "false").value());
+  for (const char* bad : {"", "yes", "TRUE", "2", " 1", "\xff"}) {
+    SCOPED_TRACE(bad);
+    auto v = api::BooleanParam("propagated", bad);
+    ASSERT_FALSE(v.ok());
+    EXPECT_EQ(v.status().reason(), "query-invalid");
+    EXPECT_NE(v.status().message().find("propagated"), std::string::npos);
+    EXPECT_TRUE(IsValidUtf8(v.status().message()));
+  }
+}
+
 TEST(PercentDecoding, APlusIsASpaceOnlyInQueries) {
   EXPECT_EQ(api::PercentDecodePath("a+b%20c"), "a+b c");
   EXPECT_EQ(api::PercentDecode("a+b%20c"), "a b c");
