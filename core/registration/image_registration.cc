@@ -76,6 +76,13 @@ bool ImageRegistrationOptions::IsValid(std::string* why) const {
   return true;
 }
 
+ImageRegistrationOptions ImageRegistrationOptions::From(const RegistrationOptions& registration) {
+  ImageRegistrationOptions o;
+  o.registration = registration;
+  o.search.seed = registration.seed;
+  return o;
+}
+
 StatusOr<ImageReference> PrepareImageReference(LabelVolume labels, const GreyVolume& image,
                                                const ImageRegistrationOptions& o,
                                                ParallelFor& parallel) {

@@ -48,6 +48,8 @@ struct ImageRegistrationOptions {
   // Bones looked for again between passes refine this many times the grid's candidates.
   int research_candidate_factor = 2;
   bool IsValid(std::string* why) const;
+  // The defaults around a segmented registration's options; the search draws with its seed.
+  static ImageRegistrationOptions From(const RegistrationOptions& registration);
 };
 
 // The reference posture, prepared once: its label map, its image's templates and its points.

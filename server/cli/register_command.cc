@@ -105,9 +105,7 @@ int RunRegisterIntoImage(const RegisterArgs& a, const RegistrationOptions& regis
     return ReportError(InvalidArgumentError(
         "register-inputs-invalid", "--bones cannot be used when registering into an image"));
   }
-  ImageRegistrationOptions options;
-  options.registration = registration;
-  options.search.seed = registration.seed;
+  const ImageRegistrationOptions options = ImageRegistrationOptions::From(registration);
   auto labels = ReadLabelVolume(a.ref_labels, read);
   if (!labels.ok()) return ReportError(labels.status().WithContext(a.ref_labels));
   auto ref_image = ReadGreyVolume(a.ref_image, read.limits);

@@ -106,14 +106,14 @@ StatusOr<std::optional<Job>> JobStore::Claim(const std::string& worker, double l
     const double now = clock_();
     // A hand's registrations run one at a time (a second would register the same postures
     // again): one queued while another of its hand runs with a live lease waits.
-    Statement pick = db_.Prepare(fmt::format(
-        "SELECT {} FROM jobs j WHERE (state = 'queued' "
-        "OR (state = 'running' AND lease_expires_at < ?1)) AND NOT (kind = 'registration' AND "
-        "EXISTS (SELECT 1 FROM jobs r WHERE r.kind = 'registration' AND r.hand_id = j.hand_id "
-        "AND r.id <> j.id AND r.state = 'running' AND r.lease_expires_at >= ?1)) "
-        "ORDER BY created_at, id LIMIT 1",
-        kColumns));
-    pick.Bind(1, now);
+    Statement pick = db_.Prepare(
+        fmt::format("SELECT {} FROM jobs j WHERE (state = 'queued' "
+                    "OR (state = 'running' AND lease_expires_at < ?1)) AND NOT (kind = ?2 AND "
+                    "EXISTS (SELECT 1 FROM jobs r WHERE r.kind = ?2 AND r.hand_id = j.hand_id "
+                    "AND r.id <> j.id AND r.state = 'running' AND r.lease_expires_at >= ?1)) "
+                    "ORDER BY created_at, id LIMIT 1",
+                    kColumns));
+    pick.Bind(1, now).Bind(2, NameOf(JobKind::kRegistration));
     HANDKIN_ASSIGN_OR_RETURN(const bool row, pick.Step());
     if (!row) return std::optional<Job>();
     Job job = JobFromRow(pick);

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <filesystem>
 
 #include "core/io/json_parse.h"
@@ -12,6 +11,7 @@
 #include "core/util/clock.h"
 #include "core/util/ids.h"
 #include "server/service/jobs/job_kind.h"
+#include "server/service/jobs/posture_points.h"
 #include "server/store/file_store.h"
 #include "server/store/hand_store.h"
 #include "server/store/posture_store.h"
@@ -80,22 +80,6 @@ StatusOr<LabelMapping> PropagatedMapping(Database& db, const std::string& hand,
   return uploads;
 }
 
-LabelReadOptions ReferenceReadOptions(const PostureFiles& reference, const VolumeLimits& limits,
-                                      Status* error) {
-  LabelReadOptions read;
-  read.require_all_bones = false;
-  read.limits = limits;
-  if (reference.mapping) {
-    StatusOr<LabelSpec> spec = LabelSpec::Parse(*reference.mapping);
-    if (!spec.ok()) {
-      *error = spec.status();
-    } else {
-      read.Use(*spec);
-    }
-  }
-  return read;
-}
-
 }  // namespace
 
 StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureFiles& reference,
@@ -104,21 +88,10 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
                                                    const StorePosturePoses& store) {
   RegistrationCounts counts;
   if (todo.empty()) return counts;
-  if (reference.image.empty()) {
-    return FailedPreconditionError(
-        "reference-image-missing",
-        fmt::format("postures without label maps ({} ...) are registered into their images "
-                    "from the reference's image: upload one for {}",
-                    todo.front()->name, reference.name));
-  }
-  ImageRegistrationOptions options;
-  options.registration = registration;
-  options.search.seed = registration.seed;
+  const ImageRegistrationOptions options = ImageRegistrationOptions::From(registration);
   const VolumeLimits limits = c.backend.UploadLimits();
   c.progress.Report(0, 1, "preparing the reference's templates");
-  Status read_error;
-  const LabelReadOptions read = ReferenceReadOptions(reference, limits, &read_error);
-  HANDKIN_RETURN_IF_ERROR(read_error);
+  HANDKIN_ASSIGN_OR_RETURN(const LabelReadOptions read, LabelReadOptionsOf(reference, limits));
   HANDKIN_ASSIGN_OR_RETURN(LabelVolume labels, ReadLabelVolume(reference.labels, read));
   HANDKIN_ASSIGN_OR_RETURN(const GreyVolume ref_image, ReadGreyVolume(reference.image, limits));
   HANDKIN_ASSIGN_OR_RETURN(const ImageReference prepared,

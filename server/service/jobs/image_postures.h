@@ -21,8 +21,8 @@ namespace handkin {
 struct JobContext;
 
 // Registers `todo` (postures without labels) against `reference`, storing each batch as it is
-// done through `store`. kFailedPrecondition "reference-image-missing" when the reference has
-// no image; kCancelled when the job is.
+// done through `store`; kCancelled when the job is. The reference has an image: the job says
+// "reference-image-missing" before any work otherwise.
 StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureFiles& reference,
                                                    const std::vector<const PostureFiles*>& todo,
                                                    const RegistrationOptions& options,

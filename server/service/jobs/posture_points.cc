@@ -50,9 +50,7 @@ StatusOr<bool> PostureFiles::StillStored(Database& db, const std::string& hand) 
          now->label_mapping == mapping;
 }
 
-StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLimits& limits,
-                                           ParallelFor& pool) {
-  if (auto stored = ReadPointSets(p.points); stored.ok()) return stored;
+StatusOr<LabelReadOptions> LabelReadOptionsOf(const PostureFiles& p, const VolumeLimits& limits) {
   LabelReadOptions read;
   read.require_all_bones = false;
   read.limits = limits;
@@ -60,6 +58,13 @@ StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLi
     HANDKIN_ASSIGN_OR_RETURN(const LabelSpec spec, LabelSpec::Parse(*p.mapping));
     read.Use(spec);
   }
+  return read;
+}
+
+StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLimits& limits,
+                                           ParallelFor& pool) {
+  if (auto stored = ReadPointSets(p.points); stored.ok()) return stored;
+  HANDKIN_ASSIGN_OR_RETURN(const LabelReadOptions read, LabelReadOptionsOf(p, limits));
   HANDKIN_ASSIGN_OR_RETURN(std::vector<BonePoints> points,
                            ReadBonePoints(p.labels, p.image, read, {}, pool));
   if (Status s = WritePointSets(p.points, points); !s.ok())

@@ -36,6 +36,10 @@ StatusOr<std::vector<PostureFiles>> PosturesOf(SqliteBackend& backend, Database&
 StatusOr<std::vector<PostureFiles>> ImagePosturesOf(SqliteBackend& backend, Database& db,
                                                     const std::string& hand);
 
+// How the posture's label map is read: with its label specification, bones allowed to be
+// missing, within the upload limits.
+StatusOr<LabelReadOptions> LabelReadOptionsOf(const PostureFiles& p, const VolumeLimits& limits);
+
 // The posture's bone points: stored by its ingest, or extracted now (and stored).
 StatusOr<std::vector<BonePoints>> PointsOf(const PostureFiles& p, const VolumeLimits& limits,
                                            ParallelFor& pool);
