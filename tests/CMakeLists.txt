@@ -19,7 +19,8 @@ function(handkin_test_suite name label)
 endfunction()
 
 add_library(handkin_test_support STATIC support/temp_dir.cc support/volumes.cc
-  support/server_process.cc support/osim_checks.cc support/headless_browser.cc)
+  support/server_process.cc support/osim_checks.cc support/headless_browser.cc
+  support/axis_bound.cc)
 target_include_directories(handkin_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 # Only the core: a test that needs the API, the store or the service links it itself; the
 # end-to-end tests run the handkin binary (HANDKIN_BINARY), built before them.

@@ -21,7 +21,7 @@ else()
 endif()
 
 add_executable(fitting_bench fitting_bench.cc)
-target_link_libraries(fitting_bench PRIVATE handkin_core handkin_warnings)
+target_link_libraries(fitting_bench PRIVATE handkin_test_support handkin_warnings)
 
 add_executable(service_bench service_bench.cc)
 target_link_libraries(service_bench PRIVATE handkin_test_support handkin_warnings)

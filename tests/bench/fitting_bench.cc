@@ -3,13 +3,16 @@
 // fitted axes' accuracy against the truth beside the closed-form SARA / SCoRE estimates.
 //
 //   fitting_bench [--postures 50] [--seeds 3] [--noise-deg 1.5] [--noise-mm 0.15] [--threads N]
-//                 [--per-type] [--coverage N]
+//                 [--per-type] [--coverage N] [--efficiency N]
 //
 // Times are wall-clock ("real") and the process's CPU time ("user", both cores together);
 // --per-type adds one thread's time per joint type, summed over the 18 joints, with and
 // without the cross-validation: where the whole-hand time goes. --coverage N instead fits
 // seeds 1..N with every type pinned to the truth and prints, per axis, how often the truth
 // lies inside its 95 % bootstrap region, and how far out (error over the region's size).
+// --efficiency N fits N noise draws with each joint's true type, as the model fits its selected
+// type, and prints every axis's RMS error beside its Cramer-Rao bound (axis_bound.h): what the
+// poses hold, whatever the estimator.
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -26,6 +29,7 @@
 #include "core/phantom/truth_poses.h"
 #include "core/util/statistics.h"
 #include "core/util/thread_pool.h"
+#include "tests/support/axis_bound.h"
 
 namespace handkin {
 namespace {
@@ -154,6 +158,17 @@ void PrintPerType(const PoseSet& poses) {
   }
 }
 
+double Rms(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x * x;
+  return v.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(v.size()));
+}
+
+// Axis k's bound; null where the bound is singular or its model is not the phantom's.
+const AxisBound* BoundOf(const JointBound& b, size_t k) {
+  return k < b.axes.size() && b.model_mismatch < 1e-9 ? &b.axes[k] : nullptr;
+}
+
 struct Errors {
   std::vector<double> fit_deg, sara_deg, fit_mm, sara_mm;
 };
@@ -185,6 +200,7 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
     std::vector<double> paper_deg, paper_mm, sara_deg, sara_mm;  // two-stage and SARA errors
   };
   std::map<std::pair<Joint, size_t>, Judged> judged;
+  std::map<Joint, JointBound> bounds;              // of the truth, the same for every seed
   std::vector<double> long_deg, long_mm;           // hinges whose range exceeds 60 deg, every seed
   std::vector<double> long_bound;                  // their HingeRotationBoundDeg
   std::vector<double> centre_model, centre_score;  // intersecting two-axis joints, every seed
@@ -198,6 +214,8 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
       const JointTypeFitResult& paper = m.candidates[static_cast<int>(m.type)];
       const JointObservations obs = ObserveJoint(poses, t.joint);
       const Eigen::Vector3d at = JointReferencePoint(obs);
+      if (seed == 1)
+        bounds[t.joint] = JointAxisBound(truth, t.joint, DegToRad(noise_deg), noise_mm, at);
       if (InfoOf(t.axes.type).axes == 2 && InfoOf(t.axes.type).intersecting) {
         centre_model.push_back((r.axes.axes[0].point - t.axes.axes[0].point).norm());
         centre_score.push_back((ScoreCentre(obs) - t.axes.axes[0].point).norm());
@@ -227,10 +245,11 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
   }
   fmt::print(
       "axis bootstrap calibration: {} postures, {:.2f} deg / {:.2f} mm, {} seeds, types "
-      "pinned; mean errors deg / mm of the model (refined), the two-stage fit and SARA\n"
-      "{:<6} {:>4} {:>12} {:>12} {:>14} {:>14} {:>13} {:>13} {:>13}\n",
+      "pinned; mean errors deg / mm of the model (refined), the two-stage fit and SARA; RMS "
+      "errors of the model and their Cramer-Rao bound (tests/bench/axis_bound.h)\n"
+      "{:<6} {:>4} {:>12} {:>12} {:>14} {:>14} {:>13} {:>13} {:>13} {:>13} {:>13}\n",
       postures, noise_deg, noise_mm, seeds, "joint", "axis", "in cone", "in radius", "p95 err/cone",
-      "p95 err/radius", "model", "two-stage", "SARA");
+      "p95 err/radius", "model", "two-stage", "SARA", "model RMS", "bound RMS");
   int all = 0, in_cone = 0, in_radius = 0, first_axes = 0, worse_than_sara = 0;
   // Further than SARA: the mean paired difference over seeds above twice its standard error.
   const auto further = [](const std::vector<double>& a, const std::vector<double>& b) {
@@ -256,10 +275,15 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
     const auto pair = [](const std::vector<double>& deg, const std::vector<double>& mm) {
       return deg.empty() ? std::string("-") : fmt::format("{:.2f} / {:.2f}", Mean(deg), Mean(mm));
     };
-    fmt::print("{:<6} {:>4} {:>9} / {} {:>9} / {} {:>14.2f} {:>14.2f} {:>13} {:>13} {:>13}\n",
-               NameOf(key.first), key.second, inside(j.cone), j.cone.size(), inside(j.radius),
-               j.radius.size(), Percentile(j.cone, 0.95), Percentile(j.radius, 0.95),
-               pair(j.deg, j.mm), pair(j.paper_deg, j.paper_mm), pair(j.sara_deg, j.sara_mm));
+    const AxisBound* b = BoundOf(bounds[key.first], key.second);
+    fmt::print(
+        "{:<6} {:>4} {:>9} / {} {:>9} / {} {:>14.2f} {:>14.2f} {:>13} {:>13} {:>13} {:>13} "
+        "{:>13}\n",
+        NameOf(key.first), key.second, inside(j.cone), j.cone.size(), inside(j.radius),
+        j.radius.size(), Percentile(j.cone, 0.95), Percentile(j.radius, 0.95), pair(j.deg, j.mm),
+        pair(j.paper_deg, j.paper_mm), pair(j.sara_deg, j.sara_mm),
+        fmt::format("{:.2f} / {:.2f}", Rms(j.deg), Rms(j.mm)),
+        b ? fmt::format("{:.2f} / {:.2f}", b->direction_deg_rms, b->position_mm_rms) : "-");
   }
   Row("true axes inside their 95 % cone / radius",
       fmt::format("{} / {} of {}", in_cone, in_radius, all), ">= 90 %");
@@ -286,6 +310,77 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
     Row("  their Cramer-Rao bound from rotations: mean/p95",
         fmt::format("{:.2f}/{:.2f} deg", 1.2533 * sum / n, 2.4477 * std::sqrt(squares / n)));
   }
+  return 0;
+}
+
+// The estimator against the bound over `draws` noise draws (seeds 1..draws): each joint's
+// true type fitted as FitHand fits a selected type (eq. 11, eq. 13, then rotations and
+// translations together), no cross-validation, no bootstrap. Per axis the RMS errors, the
+// bound's, their ratio, the share of draws within the 0.5 deg / 0.2 mm, and how many
+// postures the bound would need to come down to 0.5 deg (it falls as 1 / sqrt(postures)).
+int Efficiency(int postures, int draws, double noise_deg, double noise_mm, int threads) {
+  ThreadPool pool(threads);
+  const PhantomTruth truth = BenchTruth(postures, pool);
+  struct Draw {
+    std::map<std::pair<Joint, size_t>, AxisError> errors;
+  };
+  std::vector<Draw> results(static_cast<size_t>(draws));
+  pool.Run(draws, [&](int64_t d) {
+    const PoseSet poses =
+        NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(d + 1));
+    JointFitOptions o;
+    o.loocv = false;
+    for (const JointTruth& t : truth.joints) {
+      const JointObservations obs = ObserveJoint(poses, t.joint);
+      const JointTypeFitResult fit = RefineJointType(obs, FitJointType(obs, t.axes.type, o), o);
+      const Eigen::Vector3d at = JointReferencePoint(obs);
+      for (size_t k = 0; k < t.axes.axes.size() && k < fit.axes.axes.size(); ++k)
+        results[static_cast<size_t>(d)].errors[{t.joint, k}] =
+            ErrorOf(fit.axes.axes[k], t.axes.axes[k], at);
+    }
+  });
+  fmt::print(
+      "estimator vs Cramer-Rao bound: {} postures, {:.2f} deg / {:.2f} mm per pose, {} draws, "
+      "true types\n{:<6} {:>4} {:>7} {:>15} {:>15} {:>13} {:>15} {:>17}\n",
+      postures, noise_deg, noise_mm, draws, "joint", "axis", "ROM deg", "RMS deg / mm",
+      "bound deg / mm", "ratio", "within 0.5/0.2", "postures for 0.5");
+  int axes = 0, efficient = 0;
+  double worst = 0;
+  for (const JointTruth& t : truth.joints) {
+    const Eigen::Vector3d at = JointReferencePoint(ObserveJoint(TruthPoses(truth, 0, 0), t.joint));
+    const JointBound bound = JointAxisBound(truth, t.joint, DegToRad(noise_deg), noise_mm, at);
+    for (size_t k = 0; k < t.axes.axes.size(); ++k) {
+      std::vector<double> deg, mm;
+      int within = 0;
+      for (const Draw& d : results) {
+        const auto e = d.errors.find({t.joint, k});
+        if (e == d.errors.end()) continue;
+        deg.push_back(e->second.deg);
+        mm.push_back(e->second.mm);
+        within += e->second.deg <= 0.5 && e->second.mm <= 0.2;
+      }
+      const AxisBound* b = BoundOf(bound, k);
+      const double rom = RangeOfMotionDeg(truth, t, k);
+      std::string ratio = "-", needed = "-";
+      if (b) {
+        const double rd = Rms(deg) / b->direction_deg_rms, rm = Rms(mm) / b->position_mm_rms;
+        ratio = fmt::format("{:.2f} / {:.2f}", rd, rm);
+        ++axes;
+        efficient += rd <= 1.25 && rm <= 1.25;
+        worst = std::max({worst, rd, rm});
+        if (rom > 60)
+          needed =
+              fmt::format("{:.0f}", std::ceil(postures * std::pow(b->direction_deg_rms / 0.5, 2)));
+      }
+      fmt::print("{:<6} {:>4} {:>7.0f} {:>15} {:>15} {:>13} {:>11} / {} {:>17}\n", NameOf(t.joint),
+                 k, rom, fmt::format("{:.2f} / {:.2f}", Rms(deg), Rms(mm)),
+                 b ? fmt::format("{:.2f} / {:.2f}", b->direction_deg_rms, b->position_mm_rms) : "-",
+                 ratio, within, deg.size(), needed);
+    }
+  }
+  Row("axes within 1.25 x their bound (direction and position)",
+      fmt::format("{} of {}", efficient, axes));
+  Row("largest RMS error / bound", fmt::format("{:.2f}", worst), "1 = efficient");
   return 0;
 }
 
@@ -442,7 +537,7 @@ int Run(int postures, int seeds, double noise_deg, double noise_mm, int threads,
 
 int main(int argc, char** argv) {
   CLI::App app{"fitting benchmark"};
-  int postures = 50, seeds = 3, threads = 0, coverage = 0;
+  int postures = 50, seeds = 3, threads = 0, coverage = 0, efficiency = 0;
   bool per_type = false;
   double noise_deg = 1.5, noise_mm = 0.15;
   app.add_option("--postures", postures);
@@ -452,7 +547,11 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads);
   app.add_flag("--per-type", per_type, "one thread's time per joint type");
   app.add_option("--coverage", coverage, "the bootstrap's calibration over N seeds instead");
+  app.add_option("--efficiency", efficiency,
+                 "the axes' RMS errors over N noise draws against their Cramer-Rao bound instead");
   CLI11_PARSE(app, argc, argv);
+  if (efficiency > 0)
+    return handkin::Efficiency(postures, efficiency, noise_deg, noise_mm, threads);
   if (coverage > 0) return handkin::Coverage(postures, coverage, noise_deg, noise_mm, threads);
   return handkin::Run(postures, seeds, noise_deg, noise_mm, threads, per_type);
 }

@@ -53,6 +53,8 @@ else
   "$build/tests/bench/fitting_bench" --seeds 3
   # The axis bootstrap's calibration per axis, the types pinned to the truth.
   "$build/tests/bench/fitting_bench" --coverage 12
+  # Every axis's RMS error over 200 noise draws against its Cramer-Rao bound.
+  "$build/tests/bench/fitting_bench" --efficiency 200
 fi
 
 # The service: job polling at 64 connections and upload throughput, on loopback.

@@ -44,7 +44,8 @@ handkin_test(core_fitting_test unit
   fitting/joint_observations_test.cc
   fitting/joint_types_test.cc
   fitting/fit_command_test.cc
-  fitting/axis_uncertainty_test.cc)
+  fitting/axis_uncertainty_test.cc
+  fitting/axis_bound_test.cc)
 
 handkin_test_suite(core_fitting_phantom_test unit
   fitting/phantom_fit_test.cc
