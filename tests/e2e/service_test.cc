@@ -320,7 +320,21 @@ TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
   EXPECT_EQ(refused.Json()["reason"], "reference-image-missing") << refused.body;
   put("p00", "image");
 
-  const nlohmann::json done = Wait(StartRegistration(hand, "{}"));
+  // Polled as a script would: the labelled posture, then the images' searches, in one count.
+  const std::string job = StartRegistration(hand, "{}");
+  nlohmann::json done;
+  double fraction = 0;
+  for (int i = 0; i < 600; ++i) {
+    done = server_->Request("GET", "/v1/jobs/" + job, alice_).Json();
+    const nlohmann::json& p = done["progress"];
+    if (p["total"].get<int64_t>() > 0) {
+      const double now = p["done"].get<double>() / p["total"].get<double>();
+      EXPECT_GE(now, fraction) << "progress went back: " << p.dump();
+      fraction = now;
+    }
+    if (done["state"] != "queued" && done["state"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
   ASSERT_EQ(done["state"], "succeeded") << done.dump();
   EXPECT_EQ(done["result"]["postures"], 3) << done.dump();
   EXPECT_EQ(done["result"]["from_images"], 2) << done.dump();

@@ -82,6 +82,10 @@ StatusOr<LabelMapping> PropagatedMapping(Database& db, const std::string& hand,
 
 }  // namespace
 
+int64_t ImagePostureWorkUnits(int64_t postures, const RegistrationOptions& options) {
+  return postures * (1 + ImageRegistrationOptions::From(options).passes);
+}
+
 StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureFiles& reference,
                                                    const std::vector<const PostureFiles*>& todo,
                                                    const RegistrationOptions& registration,
@@ -104,7 +108,7 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
   // stored as each batch ends: an interrupted job keeps what it finished.
   const int64_t n = static_cast<int64_t>(todo.size());
   const int64_t batch = std::max(1, c.pool.concurrency());
-  const int64_t units = n * (1 + options.passes);
+  const int64_t units = ImagePostureWorkUnits(n, registration);
   for (int64_t first = 0; first < n; first += batch) {
     if (c.progress.IsCancelled()) return CancelledError("registration stopped");
     const int64_t last = std::min(n, first + batch);

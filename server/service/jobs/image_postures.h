@@ -28,4 +28,8 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
                                                    const RegistrationOptions& options,
                                                    const StorePosturePoses& store);
 
+// The units of work RegisterImagePostures reports progress in for `postures` postures (a
+// search and its passes each), so that a job can place them after its other phases.
+int64_t ImagePostureWorkUnits(int64_t postures, const RegistrationOptions& options);
+
 }  // namespace handkin

@@ -37,7 +37,9 @@ class JobProgress : public Progress {
   void Update(int64_t done, int64_t total, std::string_view message) override;
   bool IsCancelled() const override { return stop_ || stopping_; }
 
-  // Work is counted across phases: `base` units are done before this phase's.
+  // Work is counted across phases: `base` of the job's `total` units are done before this
+  // phase's, so a phase's `done` of its own total is reported as base + done of `total`
+  // (Update and Report both). A total of 0 ends the phases: reports are as given.
   void SetPhase(int64_t base, int64_t total);
   // Reports now (not rate-limited).
   void Report(int64_t done, int64_t total, std::string_view message);
@@ -59,6 +61,9 @@ class JobProgress : public Progress {
   std::string worker_;
   double lease_;
   const std::atomic<bool>& stopping_;
+  // Report as given, no phase applied.
+  void Store(int64_t done, int64_t total, std::string_view message);
+
   std::mutex mutex_;  // the rate limit and the phase
   std::chrono::steady_clock::time_point last_{};
   int64_t base_ = 0, base_total_ = 0;

@@ -27,11 +27,16 @@ const JobKindEntry* FindJobKind(std::string_view name) {
 }
 
 void JobProgress::Update(int64_t done, int64_t total, std::string_view message) {
+  // Held while storing, as before phases: pool threads' updates reach the store one at a time.
   std::lock_guard lock(mutex_);
   const auto now = std::chrono::steady_clock::now();
   if (done < total && now - last_ < std::chrono::milliseconds(500)) return;
   last_ = now;
-  Report(base_ + done, base_total_ > 0 ? base_total_ : total, message);
+  if (base_total_ > 0) {
+    Store(base_ + done, base_total_, message);
+  } else {
+    Store(done, total, message);
+  }
 }
 
 void JobProgress::SetPhase(int64_t base, int64_t total) {
@@ -41,6 +46,20 @@ void JobProgress::SetPhase(int64_t base, int64_t total) {
 }
 
 void JobProgress::Report(int64_t done, int64_t total, std::string_view message) {
+  int64_t base = 0, phases_total = 0;
+  {
+    std::lock_guard lock(mutex_);
+    base = base_;
+    phases_total = base_total_;
+  }
+  if (phases_total > 0) {
+    Store(base + done, phases_total, message);
+  } else {
+    Store(done, total, message);
+  }
+}
+
+void JobProgress::Store(int64_t done, int64_t total, std::string_view message) {
   StatusOr<Database*> db = backend_.Db();
   Stop(db.ok() ? JobStore(**db).Heartbeat(job_.id, worker_, done, total, message, lease_)
                : db.status());

@@ -111,6 +111,29 @@ TEST_F(Workers, ALeaseIsKeptWhileTheRunnerWorksBetweenReports) {
   EXPECT_EQ(taken->id, job.id);
 }
 
+// A job of two phases (a registration's labelled postures, then its image-only ones) reports
+// one count over both, so that a script polling it sees the progress only grow.
+TEST_F(Workers, ProgressIsCountedAcrossAJobsPhases) {
+  Database& db = *backend_->Db().value();
+  const Job job = ClaimedJob();
+  JobProgress progress(*backend_, job, "w1", kLease, stopping_);
+  const auto stored = [&] {
+    const Job j = JobStore(db).Get(job.id).value();
+    return std::pair{j.progress_done, j.progress_total};
+  };
+  progress.SetPhase(0, 10);
+  progress.Report(3, 4, "p03");
+  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{3, 10}));
+  progress.SetPhase(4, 10);
+  progress.Report(0, 1, "preparing the reference's templates");
+  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{4, 10}));
+  progress.Update(6, 6, "p07");  // a phase's end is never held back by the rate limit
+  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{10, 10}));
+  progress.SetPhase(0, 0);
+  progress.Report(1, 2, "as given");
+  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{1, 2}));
+}
+
 // A cancel is seen by the keeper's renewal, without the runner reporting anything.
 TEST_F(Workers, ACancelReachesARunnerThatDoesNotReport) {
   const Job job = ClaimedJob();
