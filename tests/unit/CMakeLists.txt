@@ -60,7 +60,8 @@ handkin_test(server_store_test unit
   store/table_stores_test.cc
   store/model_cache_test.cc
   service/slurm_text_test.cc
-  service/shared_folder_test.cc)
+  service/shared_folder_test.cc
+  service/image_batches_test.cc)
 target_link_libraries(server_store_test PRIVATE handkin_server)
 
 handkin_test(core_io_test unit

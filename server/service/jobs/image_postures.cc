@@ -80,7 +80,32 @@ StatusOr<LabelMapping> PropagatedMapping(Database& db, const std::string& hand,
   return uploads;
 }
 
+// A posture's image that cannot be read: the server's path is no business of the client's;
+// the posture is.
+Status Unreadable(const Status& why, const PostureFiles& posture) {
+  return Status(why.code(), why.reason(),
+                fmt::format("the image of {} cannot be read", posture.name));
+}
+
 }  // namespace
+
+std::vector<std::pair<size_t, size_t>> ImageBatches(const std::vector<int64_t>& bytes,
+                                                    int64_t max_count, int64_t max_bytes) {
+  std::vector<std::pair<size_t, size_t>> batches;
+  size_t first = 0;
+  while (first < bytes.size()) {
+    size_t last = first + 1;
+    int64_t held = bytes[first];
+    while (last < bytes.size() && static_cast<int64_t>(last - first) < max_count &&
+           held + bytes[last] <= max_bytes) {
+      held += bytes[last];
+      ++last;
+    }
+    batches.emplace_back(first, last);
+    first = last;
+  }
+  return batches;
+}
 
 int64_t ImagePostureWorkUnits(int64_t postures, const RegistrationOptions& options) {
   return postures * (1 + ImageRegistrationOptions::From(options).passes);
@@ -94,6 +119,13 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
   if (todo.empty()) return counts;
   const ImageRegistrationOptions options = ImageRegistrationOptions::From(registration);
   const VolumeLimits limits = c.backend.UploadLimits();
+  // The batches, sized from the images' headers before any work.
+  std::vector<int64_t> bytes;
+  for (const PostureFiles* p : todo) {
+    StatusOr<VolumeHeader> header = ReadVolumeHeader(p->image, limits);
+    if (!header.ok()) return Unreadable(header.status(), *p);
+    bytes.push_back(header->grid.VoxelCount() * static_cast<int64_t>(sizeof(float)));
+  }
   c.progress.Report(0, 1, "preparing the reference's templates");
   HANDKIN_ASSIGN_OR_RETURN(const LabelReadOptions read, LabelReadOptionsOf(reference, limits));
   HANDKIN_ASSIGN_OR_RETURN(LabelVolume labels, ReadLabelVolume(reference.labels, read));
@@ -104,24 +136,21 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
   HANDKIN_ASSIGN_OR_RETURN(const LabelMapping mapping,
                            PropagatedMapping(c.db, *c.job.hand_id, prepared.labels));
 
-  // Postures in batches as wide as the pool (each posture's search is one thread's work),
-  // stored as each batch ends: an interrupted job keeps what it finished.
+  // Postures in batches as wide as the pool (each posture's search is one thread's work) and
+  // within kImageBatchBytes; stored as each batch ends: an interrupted job keeps what it
+  // finished.
   const int64_t n = static_cast<int64_t>(todo.size());
-  const int64_t batch = std::max(1, c.pool.concurrency());
   const int64_t units = ImagePostureWorkUnits(n, registration);
-  for (int64_t first = 0; first < n; first += batch) {
+  for (const auto& [first_index, last_index] :
+       ImageBatches(bytes, std::max(1, c.pool.concurrency()), kImageBatchBytes)) {
+    const auto first = static_cast<int64_t>(first_index), last = static_cast<int64_t>(last_index);
     if (c.progress.IsCancelled()) return CancelledError("registration stopped");
-    const int64_t last = std::min(n, first + batch);
     std::vector<GreyVolume> images;
     images.reserve(static_cast<size_t>(last - first));
     std::vector<ImagePosture> postures;
     for (int64_t i = first; i < last; ++i) {
       StatusOr<GreyVolume> image = ReadGreyVolume(todo[i]->image, limits);
-      if (!image.ok()) {
-        // The server's path is no business of the client's; the posture is.
-        return Status(image.status().code(), image.status().reason(),
-                      fmt::format("the image of {} cannot be read", todo[i]->name));
-      }
+      if (!image.ok()) return Unreadable(image.status(), *todo[i]);
       images.push_back(std::move(*image));
     }
     for (int64_t i = first; i < last; ++i) postures.push_back({todo[i]->name, &images[i - first]});

@@ -11,6 +11,8 @@
 // have none.
 #pragma once
 
+#include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/registration/registration.h"
@@ -27,6 +29,17 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
                                                    const std::vector<const PostureFiles*>& todo,
                                                    const RegistrationOptions& options,
                                                    const StorePosturePoses& store);
+
+// How many grey values (as float) RegisterImagePostures holds in memory at once, besides the
+// reference's: a batch is as wide as the worker's threads and no wider than this allows (a
+// worker of many threads must not read as many whole images at once), but never empty.
+inline constexpr int64_t kImageBatchBytes = int64_t{4} << 30;
+
+// The batches `bytes` (one entry per posture's image, in order) are read in: [first, last)
+// ranges of at most `max_count` postures and at most `max_bytes` together, each with at least
+// one posture (an image larger than the budget is read alone).
+std::vector<std::pair<size_t, size_t>> ImageBatches(const std::vector<int64_t>& bytes,
+                                                    int64_t max_count, int64_t max_bytes);
 
 // The units of work RegisterImagePostures reports progress in for `postures` postures (a
 // search and its passes each), so that a job can place them after its other phases.
