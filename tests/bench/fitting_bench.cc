@@ -246,7 +246,7 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
   fmt::print(
       "axis bootstrap calibration: {} postures, {:.2f} deg / {:.2f} mm, {} seeds, types "
       "pinned; mean errors deg / mm of the model (refined), the two-stage fit and SARA; RMS "
-      "errors of the model and their Cramer-Rao bound (tests/bench/axis_bound.h)\n"
+      "errors of the model and their Cramer-Rao bound (tests/support/axis_bound.h)\n"
       "{:<6} {:>4} {:>12} {:>12} {:>14} {:>14} {:>13} {:>13} {:>13} {:>13} {:>13}\n",
       postures, noise_deg, noise_mm, seeds, "joint", "axis", "in cone", "in radius", "p95 err/cone",
       "p95 err/radius", "model", "two-stage", "SARA", "model RMS", "bound RMS");
@@ -318,13 +318,13 @@ int Coverage(int postures, int seeds, double noise_deg, double noise_mm, int thr
 // translations together), no cross-validation, no bootstrap. Per axis the RMS errors, the
 // bound's, their ratio, the share of draws within the 0.5 deg / 0.2 mm, and how many
 // postures the bound would need to come down to 0.5 deg (it falls as 1 / sqrt(postures)).
-int Efficiency(int postures, int draws, double noise_deg, double noise_mm, int threads) {
-  ThreadPool pool(threads);
-  const PhantomTruth truth = BenchTruth(postures, pool);
-  struct Draw {
-    std::map<std::pair<Joint, size_t>, AxisError> errors;
-  };
-  std::vector<Draw> results(static_cast<size_t>(draws));
+// One noise draw's axis errors, by joint and axis.
+using DrawErrors = std::map<std::pair<Joint, size_t>, AxisError>;
+
+// Seeds 1..draws, each joint's true type fitted as FitHand fits a selected type.
+std::vector<DrawErrors> FitDraws(const PhantomTruth& truth, int draws, double noise_deg,
+                                 double noise_mm, ThreadPool& pool) {
+  std::vector<DrawErrors> results(static_cast<size_t>(draws));
   pool.Run(draws, [&](int64_t d) {
     const PoseSet poses =
         NoisyTruthPoses(truth, DegToRad(noise_deg), noise_mm, static_cast<uint64_t>(d + 1));
@@ -335,10 +335,17 @@ int Efficiency(int postures, int draws, double noise_deg, double noise_mm, int t
       const JointTypeFitResult fit = RefineJointType(obs, FitJointType(obs, t.axes.type, o), o);
       const Eigen::Vector3d at = JointReferencePoint(obs);
       for (size_t k = 0; k < t.axes.axes.size() && k < fit.axes.axes.size(); ++k)
-        results[static_cast<size_t>(d)].errors[{t.joint, k}] =
+        results[static_cast<size_t>(d)][{t.joint, k}] =
             ErrorOf(fit.axes.axes[k], t.axes.axes[k], at);
     }
   });
+  return results;
+}
+
+int Efficiency(int postures, int draws, double noise_deg, double noise_mm, int threads) {
+  ThreadPool pool(threads);
+  const PhantomTruth truth = BenchTruth(postures, pool);
+  const std::vector<DrawErrors> results = FitDraws(truth, draws, noise_deg, noise_mm, pool);
   fmt::print(
       "estimator vs Cramer-Rao bound: {} postures, {:.2f} deg / {:.2f} mm per pose, {} draws, "
       "true types\n{:<6} {:>4} {:>7} {:>15} {:>15} {:>13} {:>15} {:>17}\n",
@@ -352,9 +359,9 @@ int Efficiency(int postures, int draws, double noise_deg, double noise_mm, int t
     for (size_t k = 0; k < t.axes.axes.size(); ++k) {
       std::vector<double> deg, mm;
       int within = 0;
-      for (const Draw& d : results) {
-        const auto e = d.errors.find({t.joint, k});
-        if (e == d.errors.end()) continue;
+      for (const DrawErrors& d : results) {
+        const auto e = d.find({t.joint, k});
+        if (e == d.end()) continue;
         deg.push_back(e->second.deg);
         mm.push_back(e->second.mm);
         within += e->second.deg <= 0.5 && e->second.mm <= 0.2;

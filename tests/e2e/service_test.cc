@@ -324,7 +324,7 @@ TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
   const std::string job = StartRegistration(hand, "{}");
   nlohmann::json done;
   double fraction = 0;
-  for (int i = 0; i < 600; ++i) {
+  for (int i = 0; i < 1500; ++i) {  // 300 s, as Wait allows
     done = server_->Request("GET", "/v1/jobs/" + job, alice_).Json();
     const nlohmann::json& p = done["progress"];
     if (p["total"].get<int64_t>() > 0) {
@@ -407,7 +407,7 @@ TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
   EXPECT_TRUE(corrected["propagated_labels"].is_null()) << corrected.dump();
   EXPECT_EQ(corrected["registered_bones"], 0);
   nlohmann::json again;
-  for (int i = 0; i < 600; ++i) {
+  for (int i = 0; i < 1500; ++i) {  // 300 s, as Wait allows
     again = server_->Request("GET", postures + "p01", alice_).Json();
     if (again["registered_bones"] == 4) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));

@@ -18,12 +18,6 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> Across(const Eigen::Vector3d& a) {
   return {e1, a.cross(e1)};
 }
 
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
 // The joint's axis parameters as perturbations of the true axes: a turn of the whole frame
 // (orthogonal types) or two tangent components per direction; one shift of the common point
 // (intersecting types) or two components across each axis of its point; the coupling (2cia).
@@ -125,61 +119,92 @@ Eigen::Matrix<double, 6, 1> Whitened(const Measured& model, const Measured& trut
   return r;
 }
 
+// What one posture tells of a joint: both bones' measurements as functions of the axis
+// parameters, the proximal bone's pose and the joint's coordinates, linearised at the truth.
+class PostureModel {
+ public:
+  PostureModel(const PhantomTruth& truth, const TruthPosture& posture, Joint joint,
+               const AxisParameters& params, double sigma_r, double sigma_t)
+      : info_(InfoOf(joint)),
+        params_(params),
+        posture_(posture),
+        q_(posture.coordinates[Index(joint)]),
+        cp_(truth.centroids[Index(info_.parent)]),
+        cd_(truth.centroids[Index(info_.child)]),
+        wr_(std::sqrt(3.0) / sigma_r),
+        wt_(std::sqrt(3.0) / sigma_t),
+        g_(params.Count()),
+        n_(6 + static_cast<int>(q_.size())),
+        at_truth_(Measurements(Eigen::VectorXd::Zero(g_ + n_))) {}
+
+  // How far the model's distal pose at the truth is from the phantom's (rad or mm).
+  double Mismatch() const {
+    const RigidTransform& child = posture_.poses[Index(info_.child)];
+    return std::max(
+        (at_truth_.second.rotation - child.rotation).cwiseAbs().maxCoeff(),
+        (at_truth_.second.displacement - child.CentroidDisplacement(cd_)).cwiseAbs().maxCoeff());
+  }
+
+  // The posture's Fisher information of the axis parameters, its nuisances (the proximal
+  // pose, the coordinates) eliminated by the Schur complement.
+  Eigen::MatrixXd Information() const {
+    constexpr double kStep = 1e-6;  // rad or mm; the residuals are smooth there
+    Eigen::MatrixXd jac(12, g_ + n_);
+    for (int c = 0; c < g_ + n_; ++c) {
+      Eigen::VectorXd plus = Eigen::VectorXd::Zero(g_ + n_), minus = plus;
+      plus[c] = kStep;
+      minus[c] = -kStep;
+      jac.col(c) = (Residual(plus) - Residual(minus)) / (2 * kStep);
+    }
+    const Eigen::MatrixXd jg = jac.leftCols(g_), jn = jac.rightCols(n_);
+    const Eigen::MatrixXd gn = jg.transpose() * jn;
+    return jg.transpose() * jg - gn * (jn.transpose() * jn).ldlt().solve(gn.transpose());
+  }
+
+ private:
+  // Both bones' measurements for x = (axis parameters, proximal pose, coordinates).
+  std::pair<Measured, Measured> Measurements(const Eigen::VectorXd& x) const {
+    const RigidTransform& parent = posture_.poses[Index(info_.parent)];
+    const JointAxes axes = params_.Apply(x.head(g_));
+    const Eigen::Matrix3d rp = MatrixFromRotationVector(x.segment<3>(g_)) * parent.rotation;
+    const Eigen::Vector3d dp = parent.CentroidDisplacement(cp_) + x.segment<3>(g_ + 3);
+    const RigidTransform tp = RigidTransform::FromCentroidDisplacement(rp, dp, cp_);
+    std::vector<double> coordinates = q_;
+    for (size_t k = 0; k < q_.size(); ++k) coordinates[k] += x[g_ + 6 + static_cast<int>(k)];
+    const RigidTransform td = tp * axes.Motion(coordinates);
+    return {{rp, dp}, {td.rotation, td.CentroidDisplacement(cd_)}};
+  }
+
+  Eigen::Matrix<double, 12, 1> Residual(const Eigen::VectorXd& x) const {
+    const auto m = Measurements(x);
+    Eigen::Matrix<double, 12, 1> r;
+    r.head<6>() = Whitened(m.first, at_truth_.first, wr_, wt_);
+    r.tail<6>() = Whitened(m.second, at_truth_.second, wr_, wt_);
+    return r;
+  }
+
+  const JointInfo& info_;
+  const AxisParameters& params_;
+  const TruthPosture& posture_;
+  const std::vector<double>& q_;
+  const Eigen::Vector3d cp_, cd_;
+  const double wr_, wt_;
+  const int g_, n_;
+  const std::pair<Measured, Measured> at_truth_;
+};
+
 }  // namespace
 
 JointBound JointAxisBound(const PhantomTruth& truth, Joint joint, double sigma_r, double sigma_t,
                           const Eigen::Vector3d& at) {
   const JointTruth& jt = truth.joints[Index(joint)];
-  const JointInfo& info = InfoOf(joint);
   const AxisParameters params(jt.axes, at);
-  const int g = params.Count(), dof = InfoOf(jt.axes.type).dof;
-  const int n = 6 + dof;  // per posture: the proximal bone's pose, the coordinates
-  const Eigen::Vector3d cp = truth.centroids[Index(info.parent)];
-  const Eigen::Vector3d cd = truth.centroids[Index(info.child)];
-  const double wr = std::sqrt(3.0) / sigma_r, wt = std::sqrt(3.0) / sigma_t;
-  constexpr double kStep = 1e-6;
-
   JointBound bound;
-  Eigen::MatrixXd fisher = Eigen::MatrixXd::Zero(g, g);
+  Eigen::MatrixXd fisher = Eigen::MatrixXd::Zero(params.Count(), params.Count());
   for (size_t j = 1; j < truth.postures.size(); ++j) {
-    const TruthPosture& p = truth.postures[j];
-    const RigidTransform& parent = p.poses[Index(info.parent)];
-    const std::vector<double>& q = p.coordinates[Index(joint)];
-    // Both bones' measurements for parameters x = (axis parameters, proximal pose, coordinates).
-    const auto model = [&](const Eigen::VectorXd& x) {
-      const JointAxes axes = params.Apply(x.head(g));
-      const Eigen::Matrix3d rp = MatrixFromRotationVector(x.segment<3>(g)) * parent.rotation;
-      const Eigen::Vector3d dp = parent.CentroidDisplacement(cp) + x.segment<3>(g + 3);
-      const RigidTransform tp = RigidTransform::FromCentroidDisplacement(rp, dp, cp);
-      std::vector<double> coordinates = q;
-      for (int k = 0; k < dof; ++k) coordinates[k] += x[g + 6 + k];
-      const RigidTransform td = tp * axes.Motion(coordinates);
-      return std::pair<Measured, Measured>{{rp, dp}, {td.rotation, td.CentroidDisplacement(cd)}};
-    };
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(g + n);
-    const auto at_truth = model(zero);
-    const RigidTransform& child = p.poses[Index(info.child)];
-    bound.model_mismatch = std::max(
-        {bound.model_mismatch, (at_truth.second.rotation - child.rotation).cwiseAbs().maxCoeff(),
-         (at_truth.second.displacement - child.CentroidDisplacement(cd)).cwiseAbs().maxCoeff()});
-    const auto residual = [&](const Eigen::VectorXd& x) {
-      const auto m = model(x);
-      Eigen::Matrix<double, 12, 1> r;
-      r.head<6>() = Whitened(m.first, at_truth.first, wr, wt);
-      r.tail<6>() = Whitened(m.second, at_truth.second, wr, wt);
-      return r;
-    };
-    Eigen::MatrixXd jac(12, g + n);
-    for (int c = 0; c < g + n; ++c) {
-      Eigen::VectorXd plus = zero, minus = zero;
-      plus[c] = kStep;
-      minus[c] = -kStep;
-      jac.col(c) = (residual(plus) - residual(minus)) / (2 * kStep);
-    }
-    const Eigen::MatrixXd jg = jac.leftCols(g), jn = jac.rightCols(n);
-    const Eigen::MatrixXd nn = jn.transpose() * jn;
-    const Eigen::MatrixXd gn = jg.transpose() * jn;
-    fisher += jg.transpose() * jg - gn * nn.ldlt().solve(gn.transpose());
+    const PostureModel posture(truth, truth.postures[j], joint, params, sigma_r, sigma_t);
+    bound.model_mismatch = std::max(bound.model_mismatch, posture.Mismatch());
+    fisher += posture.Information();
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(fisher);
   if (eig.eigenvalues().minCoeff() <= 1e-12 * eig.eigenvalues().maxCoeff()) return bound;

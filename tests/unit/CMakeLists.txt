@@ -44,7 +44,10 @@ handkin_test(core_fitting_test unit
   fitting/joint_observations_test.cc
   fitting/joint_types_test.cc
   fitting/fit_command_test.cc
-  fitting/axis_uncertainty_test.cc
+  fitting/axis_uncertainty_test.cc)
+
+# One process for the bound's tests: they share the simulated truth and 100 noise draws' fits.
+handkin_test_suite(core_fitting_bound_test unit
   fitting/axis_bound_test.cc)
 
 handkin_test_suite(core_fitting_phantom_test unit

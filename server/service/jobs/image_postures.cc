@@ -87,6 +87,18 @@ Status Unreadable(const Status& why, const PostureFiles& posture) {
                 fmt::format("the image of {} cannot be read", posture.name));
 }
 
+// Each posture's image as float, in bytes, from its header.
+StatusOr<std::vector<int64_t>> ImageBytes(const std::vector<const PostureFiles*>& todo,
+                                          const VolumeLimits& limits) {
+  std::vector<int64_t> bytes;
+  for (const PostureFiles* p : todo) {
+    StatusOr<VolumeHeader> header = ReadVolumeHeader(p->image, limits);
+    if (!header.ok()) return Unreadable(header.status(), *p);
+    bytes.push_back(header->grid.VoxelCount() * static_cast<int64_t>(sizeof(float)));
+  }
+  return bytes;
+}
+
 }  // namespace
 
 std::vector<std::pair<size_t, size_t>> ImageBatches(const std::vector<int64_t>& bytes,
@@ -120,12 +132,7 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
   const ImageRegistrationOptions options = ImageRegistrationOptions::From(registration);
   const VolumeLimits limits = c.backend.UploadLimits();
   // The batches, sized from the images' headers before any work.
-  std::vector<int64_t> bytes;
-  for (const PostureFiles* p : todo) {
-    StatusOr<VolumeHeader> header = ReadVolumeHeader(p->image, limits);
-    if (!header.ok()) return Unreadable(header.status(), *p);
-    bytes.push_back(header->grid.VoxelCount() * static_cast<int64_t>(sizeof(float)));
-  }
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<int64_t> bytes, ImageBytes(todo, limits));
   c.progress.Report(0, 1, "preparing the reference's templates");
   HANDKIN_ASSIGN_OR_RETURN(const LabelReadOptions read, LabelReadOptionsOf(reference, limits));
   HANDKIN_ASSIGN_OR_RETURN(LabelVolume labels, ReadLabelVolume(reference.labels, read));

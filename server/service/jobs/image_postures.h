@@ -30,9 +30,10 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
                                                    const RegistrationOptions& options,
                                                    const StorePosturePoses& store);
 
-// How many grey values (as float) RegisterImagePostures holds in memory at once, besides the
-// reference's: a batch is as wide as the worker's threads and no wider than this allows (a
-// worker of many threads must not read as many whole images at once), but never empty.
+// The bytes of grey values (as float) one batch of RegisterImagePostures reads at once: a batch
+// is as wide as the worker's threads and no wider than this allows, so that a worker of many
+// threads does not read as many whole scans at once; never empty. (The searches' own buffers
+// and the batch's propagated label maps come on top.)
 inline constexpr int64_t kImageBatchBytes = int64_t{4} << 30;
 
 // The batches `bytes` (one entry per posture's image, in order) are read in: [first, last)

@@ -16,6 +16,7 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <utility>
 
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
@@ -37,10 +38,12 @@ class JobProgress : public Progress {
   void Update(int64_t done, int64_t total, std::string_view message) override;
   bool IsCancelled() const override { return stop_ || stopping_; }
 
-  // Work is counted across phases: `base` of the job's `total` units are done before this
-  // phase's, so a phase's `done` of its own total is reported as base + done of `total`
-  // (Update and Report both). A total of 0 ends the phases: reports are as given.
-  void SetPhase(int64_t base, int64_t total);
+  // Work is counted across phases: this phase spans units [base, base + width) of the job's
+  // `total`, and whatever it reports as done of its own total (Update and Report both) is
+  // scaled into that span - so the count only grows, however a phase counts its own work (a
+  // re-attached Slurm run counts tasks an earlier run finished). A total of 0 ends the
+  // phases: reports are stored as given. PhaseScope sets one for a block.
+  void SetPhase(int64_t base, int64_t width, int64_t total);
   // Reports now (not rate-limited).
   void Report(int64_t done, int64_t total, std::string_view message);
   // Renews the lease while the work is between reports (the progress stays as reported).
@@ -61,15 +64,33 @@ class JobProgress : public Progress {
   std::string worker_;
   double lease_;
   const std::atomic<bool>& stopping_;
-  // Report as given, no phase applied.
-  void Store(int64_t done, int64_t total, std::string_view message);
-
   std::mutex mutex_;  // the rate limit and the phase
   std::chrono::steady_clock::time_point last_{};
-  int64_t base_ = 0, base_total_ = 0;
+  int64_t base_ = 0, width_ = 0, phases_total_ = 0;
   std::mutex report_mutex_;  // stop_status_
   std::atomic<bool> stop_{false};
   Status stop_status_;
+
+  // `done` of `total` placed in the phase (as given without one); mutex_ held.
+  std::pair<int64_t, int64_t> Placed(int64_t done, int64_t total) const;
+  // Stores a report as given.
+  void Store(int64_t done, int64_t total, std::string_view message);
+};
+
+// A phase of a job's progress for as long as it lives (JobProgress::SetPhase); the phases end
+// with it, on every way out of the block.
+class PhaseScope {
+ public:
+  PhaseScope(JobProgress& progress, int64_t base, int64_t width, int64_t total)
+      : progress_(progress) {
+    progress_.SetPhase(base, width, total);
+  }
+  ~PhaseScope() { progress_.SetPhase(0, 0, 0); }
+  PhaseScope(const PhaseScope&) = delete;
+  PhaseScope& operator=(const PhaseScope&) = delete;
+
+ private:
+  JobProgress& progress_;
 };
 
 // Renews a job's lease every third of it while the runner works, for as long as it lives:

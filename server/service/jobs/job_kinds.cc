@@ -32,31 +32,30 @@ void JobProgress::Update(int64_t done, int64_t total, std::string_view message) 
   const auto now = std::chrono::steady_clock::now();
   if (done < total && now - last_ < std::chrono::milliseconds(500)) return;
   last_ = now;
-  if (base_total_ > 0) {
-    Store(base_ + done, base_total_, message);
-  } else {
-    Store(done, total, message);
-  }
+  const auto [d, t] = Placed(done, total);
+  Store(d, t, message);
 }
 
-void JobProgress::SetPhase(int64_t base, int64_t total) {
+void JobProgress::SetPhase(int64_t base, int64_t width, int64_t total) {
   std::lock_guard lock(mutex_);
   base_ = base;
-  base_total_ = total;
+  width_ = width;
+  phases_total_ = total;
+}
+
+std::pair<int64_t, int64_t> JobProgress::Placed(int64_t done, int64_t total) const {
+  if (phases_total_ <= 0) return {done, total};
+  const double share = total > 0 ? std::clamp(static_cast<double>(done) / total, 0.0, 1.0) : 0.0;
+  return {base_ + static_cast<int64_t>(share * static_cast<double>(width_)), phases_total_};
 }
 
 void JobProgress::Report(int64_t done, int64_t total, std::string_view message) {
-  int64_t base = 0, phases_total = 0;
+  std::pair<int64_t, int64_t> placed;
   {
     std::lock_guard lock(mutex_);
-    base = base_;
-    phases_total = base_total_;
+    placed = Placed(done, total);
   }
-  if (phases_total > 0) {
-    Store(base + done, phases_total, message);
-  } else {
-    Store(done, total, message);
-  }
+  Store(placed.first, placed.second, message);
 }
 
 void JobProgress::Store(int64_t done, int64_t total, std::string_view message) {

@@ -143,22 +143,21 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     }
     // One count of work over both paths, so that a polling script sees progress only grow:
     // the executor's postures (and its reading of the reference) first, the images' searches
-    // after them.
-    const bool both = !round.from_images.empty();
+    // after them; each phase's own counts are scaled into its span.
     const int64_t labelled_units = static_cast<int64_t>(round.plan.todo.size()) + 1;
-    const int64_t all_units =
-        labelled_units +
+    const int64_t image_units =
         ImagePostureWorkUnits(static_cast<int64_t>(round.from_images.size()), options);
-    if (both) c.progress.SetPhase(0, all_units);
-    RegistrationCounts labelled;
+    const int64_t all_units = labelled_units + image_units;
+    RegistrationCounts labelled, imaged;
     if (round_index == 0 || !round.plan.todo.empty()) {
+      const PhaseScope phase(c.progress, 0, labelled_units, all_units);
       HANDKIN_ASSIGN_OR_RETURN(labelled, executor->Register(c, round.plan, store));
     }
-    if (both) c.progress.SetPhase(labelled_units, all_units);
-    const StatusOr<RegistrationCounts> imaged_or =
-        RegisterImagePostures(c, reference, round.from_images, options, store);
-    c.progress.SetPhase(0, 0);
-    HANDKIN_ASSIGN_OR_RETURN(const RegistrationCounts imaged, imaged_or);
+    if (!round.from_images.empty()) {
+      const PhaseScope phase(c.progress, labelled_units, image_units, all_units);
+      HANDKIN_ASSIGN_OR_RETURN(
+          imaged, RegisterImagePostures(c, reference, round.from_images, options, store));
+    }
     total.postures += labelled.postures + imaged.postures;
     total.poses += labelled.poses + imaged.poses;
     from_images += imaged.postures;

@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <map>
+#include <numbers>
 
 #include "core/fitting/joint_fit.h"
 #include "core/geometry/rotation.h"
@@ -18,7 +20,8 @@
 namespace handkin {
 namespace {
 
-constexpr double kSigmaR = 1.5 * M_PI / 180, kSigmaT = 0.15;  // per pose, the noise
+constexpr double kSigmaR = 1.5 * std::numbers::pi / 180,
+                 kSigmaT = 0.15;  // per pose, the noise
 
 const PhantomTruth& Truth() {
   static const PhantomTruth truth = [] {

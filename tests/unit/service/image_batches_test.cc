@@ -25,7 +25,7 @@ TEST(ImageBatches, ReadAnImageLargerThanTheBudgetAlone) {
   EXPECT_TRUE(ImageBatches({}, 4, 20).empty());
 }
 
-TEST(ImageBatches, TheDefaultBudgetHoldsTwoWorkersOfAFineScanEach) {
+TEST(ImageBatches, TheDefaultBudgetHoldsAFineScanForEachOfTwoThreads) {
   // A hand at (0.38 mm)^3: about 300 x 220 x 560 voxels, 148 MB as float.
   const int64_t fine = int64_t{300} * 220 * 560 * 4;
   EXPECT_EQ(ImageBatches({fine, fine}, 2, kImageBatchBytes), (Batches{{0, 2}}));

@@ -112,7 +112,9 @@ TEST_F(Workers, ALeaseIsKeptWhileTheRunnerWorksBetweenReports) {
 }
 
 // A job of two phases (a registration's labelled postures, then its image-only ones) reports
-// one count over both, so that a script polling it sees the progress only grow.
+// one count over both, each phase's own counts scaled into its span - so that a script polling
+// it sees the progress only grow, even where a phase counts more than the job planned for it
+// (a re-attached Slurm run counts the tasks an earlier run finished).
 TEST_F(Workers, ProgressIsCountedAcrossAJobsPhases) {
   Database& db = *backend_->Db().value();
   const Job job = ClaimedJob();
@@ -121,17 +123,25 @@ TEST_F(Workers, ProgressIsCountedAcrossAJobsPhases) {
     const Job j = JobStore(db).Get(job.id).value();
     return std::pair{j.progress_done, j.progress_total};
   };
-  progress.SetPhase(0, 10);
-  progress.Report(3, 4, "p03");
-  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{3, 10}));
-  progress.SetPhase(4, 10);
-  progress.Report(0, 1, "preparing the reference's templates");
-  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{4, 10}));
-  progress.Update(6, 6, "p07");  // a phase's end is never held back by the rate limit
-  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{10, 10}));
-  progress.SetPhase(0, 0);
-  progress.Report(1, 2, "as given");
-  EXPECT_EQ(stored(), (std::pair<int64_t, int64_t>{1, 2}));
+  using Count = std::pair<int64_t, int64_t>;
+  {
+    const PhaseScope labelled(progress, 0, 4, 10);
+    progress.Report(3, 4, "p03");
+    EXPECT_EQ(stored(), (Count{3, 10}));
+    progress.Report(7, 8, "a run that counts more tasks than planned");
+    EXPECT_EQ(stored(), (Count{3, 10}));
+    progress.Report(9, 8, "beyond its own total");
+    EXPECT_EQ(stored(), (Count{4, 10}));
+  }
+  {
+    const PhaseScope images(progress, 4, 6, 10);
+    progress.Report(0, 1, "preparing the reference's templates");
+    EXPECT_EQ(stored(), (Count{4, 10}));
+    progress.Update(6, 6, "p07");  // a phase's end is never held back by the rate limit
+    EXPECT_EQ(stored(), (Count{10, 10}));
+  }
+  progress.Report(1, 2, "after the phases, as given");
+  EXPECT_EQ(stored(), (Count{1, 2}));
 }
 
 // A cancel is seen by the keeper's renewal, without the runner reporting anything.
