@@ -252,7 +252,8 @@ compose_raw() {
 # podman-compose 1.0 prints a failed podman's "exit code: N" and exits 0: that line fails here.
 compose() {
   local before
-  before=$(wc -l <"$work/compose.log" 2>/dev/null || echo 0)
+  before=0  # the log's lines before this call (no log before the first)
+  if [ -f "$work/compose.log" ]; then before=$(wc -l <"$work/compose.log"); fi
   compose_raw "$@" >>"$work/compose.log" 2>&1 &&
     ! tail -n +"$((before + 1))" "$work/compose.log" | grep -q '^exit code: [1-9]' ||
     { tail -30 "$work/compose.log" >&2; echo "podman-compose $* failed" >&2; exit 1; }
