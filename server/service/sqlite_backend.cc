@@ -771,6 +771,8 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
                                                    const std::string& bone,
                                                    const PoseReview& review) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
+  // The propagated map drawn from the old pose is dropped with it (its file collected here).
+  std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
   HANDKIN_RETURN_IF_ERROR(VisibleHand(*db, who, hand).status());
@@ -783,7 +785,17 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
   HANDKIN_ASSIGN_OR_RETURN(nlohmann::json updated, ReviewPoseDocument(stored, review));
   row.document = DumpJson(updated);
   HANDKIN_RETURN_IF_ERROR(poses.Update(hand, row, WallClock()));
+  // A posture registered into its image: its propagated map showed the old pose. It is drawn
+  // again from the reviewed poses by a registration queued here (RedrawReviewed).
+  std::vector<std::string> orphans;
+  HANDKIN_ASSIGN_OR_RETURN(const Posture stored_posture, PostureStore(*db).Get(hand, posture));
+  if (stored_posture.propagated) {
+    HANDKIN_RETURN_IF_ERROR(PostureStore(*db).ClearPropagated(hand, posture, WallClock()));
+    HANDKIN_RETURN_IF_ERROR(QueueRegistrationAgain(*db, who, hand));
+    HANDKIN_ASSIGN_OR_RETURN(orphans, UnreferencedFiles(*db));
+  }
   HANDKIN_RETURN_IF_ERROR(tx.Commit());
+  Files(*db).RemoveBytes(orphans);
   return updated;
 }
 

@@ -401,6 +401,40 @@ TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
   EXPECT_EQ(own.body, testing::ReadFile(PhantomFile("p03_labels.nii.gz")));
   EXPECT_NE(own.headers.at("content-disposition").find("p03_labels.nii.gz"), std::string::npos);
 
+  // A person discards p02's PD3: its propagated map, drawn with the old pose, is dropped and
+  // drawn again from the reviewed poses by a registration the review queued - without PD3.
+  const auto propagated_of = [&](const std::string& posture) {
+    const HttpResult r =
+        server_->Request("GET", postures + posture + "/labels?propagated=1", alice_);
+    EXPECT_EQ(r.status, 200) << r.body;
+    const std::string path = dir_.File(posture + "_propagated_again.nii.gz");
+    testing::WriteFile(path, r.body);
+    return ReadLabelVolume(path, {.require_all_bones = false}).value();
+  };
+  const LabelVolume before_review = propagated_of("p02");
+  ASSERT_GT(before_review.voxel_counts[Index(Bone::kPD3)], 0);
+  const HttpResult reviewed = server_->Request("PUT", "/v1/hands/" + hand + "/poses/p02/PD3",
+                                               alice_, R"({"discard": true})");
+  ASSERT_EQ(reviewed.status, 200) << reviewed.body;
+  EXPECT_TRUE(
+      server_->Request("GET", postures + "p02", alice_).Json()["propagated_labels"].is_null());
+  nlohmann::json redrawn;
+  for (int i = 0; i < 1500; ++i) {  // 300 s, as Wait allows
+    redrawn = server_->Request("GET", postures + "p02", alice_).Json();
+    if (redrawn["propagated_labels"].is_object()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(redrawn["propagated_labels"].is_object()) << redrawn.dump();
+  const LabelVolume after_review = propagated_of("p02");
+  EXPECT_EQ(after_review.voxel_counts[Index(Bone::kPD3)], 0);
+  // The other bones as before (a neighbour may take the voxels PD3 contested).
+  for (Bone b : {Bone::kMC3, Bone::kPP3, Bone::kPM3}) {
+    EXPECT_GE(after_review.voxel_counts[Index(b)], before_review.voxel_counts[Index(b)])
+        << NameOf(b);
+    EXPECT_LE(after_review.voxel_counts[Index(b)], before_review.voxel_counts[Index(b)] * 1.01)
+        << NameOf(b);
+  }
+
   // The lab corrects p01: its label map replaces the propagated one, and p01 is registered
   // again (a job of its own, queued by the upload) from the labels.
   const nlohmann::json corrected = put("p01", "labels").Json();

@@ -8,12 +8,15 @@
 #include "core/io/json_parse.h"
 #include "core/io/pose_json.h"
 #include "core/registration/image_registration.h"
+#include "core/registration/label_propagation.h"
+#include "core/registration/pose_record.h"
 #include "core/util/clock.h"
 #include "core/util/ids.h"
 #include "server/service/jobs/job_kind.h"
 #include "server/service/jobs/posture_points.h"
 #include "server/store/file_store.h"
 #include "server/store/hand_store.h"
+#include "server/store/pose_store.h"
 #include "server/store/posture_store.h"
 
 namespace handkin {
@@ -97,6 +100,30 @@ StatusOr<std::vector<int64_t>> ImageBytes(const std::vector<const PostureFiles*>
     bytes.push_back(header->grid.VoxelCount() * static_cast<int64_t>(sizeof(float)));
   }
   return bytes;
+}
+
+// One posture's stored poses: the motions of the bones not discarded, and the documents
+// together (what a later check compares, to see that nobody reviewed them meanwhile).
+struct StoredPoses {
+  BoneMotions motions;
+  std::string documents;
+  bool any = false;
+};
+
+StatusOr<StoredPoses> StoredPosesOf(Database& db, const std::string& hand,
+                                    const std::string& posture) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows, PoseStore(db).List(hand));
+  StoredPoses out;
+  for (const PoseRow& row : rows) {
+    if (row.posture != posture) continue;
+    out.documents += row.bone + "\n" + row.document + "\n";
+    HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json document, ParseJson(row.document));
+    HANDKIN_ASSIGN_OR_RETURN(const PoseRecord pose, PoseRecordFromJson(document));
+    if (pose.status == PoseStatus::kDiscarded) continue;
+    out.motions[Index(pose.bone)] = pose.motion;
+    out.any = true;
+  }
+  return out;
 }
 
 }  // namespace
@@ -193,6 +220,51 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
     }
   }
   return counts;
+}
+
+StatusOr<int64_t> RedrawPropagated(JobContext& c, const PostureFiles& reference,
+                                   const std::vector<const PostureFiles*>& postures,
+                                   const StorePosturePoses& store) {
+  if (postures.empty()) return int64_t{0};
+  const VolumeLimits limits = c.backend.UploadLimits();
+  c.progress.Report(0, static_cast<int64_t>(postures.size()), "drawing propagated label maps");
+  HANDKIN_ASSIGN_OR_RETURN(const LabelReadOptions read, LabelReadOptionsOf(reference, limits));
+  HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(reference.labels, read));
+  HANDKIN_ASSIGN_OR_RETURN(const LabelMapping mapping,
+                           PropagatedMapping(c.db, *c.job.hand_id, labels));
+  int64_t drawn = 0;
+  for (size_t i = 0; i < postures.size(); ++i) {
+    if (c.progress.IsCancelled()) return CancelledError("registration stopped");
+    const PostureFiles& posture = *postures[i];
+    StatusOr<VolumeHeader> header = ReadVolumeHeader(posture.image, limits);
+    if (!header.ok()) return Unreadable(header.status(), posture);
+    HANDKIN_ASSIGN_OR_RETURN(const StoredPoses poses,
+                             StoredPosesOf(c.db, *c.job.hand_id, posture.name));
+    if (!poses.any) continue;  // every bone discarded: nothing to draw
+    WrittenFile file;
+    HANDKIN_RETURN_IF_ERROR(WritePropagated(
+        c.backend, PropagateLabels(labels, poses.motions, header->grid, c.pool), mapping, &file));
+    bool kept = false;
+    const auto keep = [&]() -> Status {
+      HANDKIN_ASSIGN_OR_RETURN(const StoredPoses now,
+                               StoredPosesOf(c.db, *c.job.hand_id, posture.name));
+      if (now.documents != poses.documents) return Status::Ok();  // reviewed meanwhile
+      HANDKIN_RETURN_IF_ERROR(
+          c.backend.Files(c.db).Keep(file.path, file.sha256, file.size, WallClock()));
+      kept = true;
+      return PostureStore(c.db).SetPropagated(*c.job.hand_id, posture.name, file.sha256,
+                                              WallClock());
+    };
+    StatusOr<bool> stored = [&] {
+      const std::unique_lock files_lock = c.backend.LockFiles();
+      return store(posture, {}, keep);
+    }();
+    HANDKIN_RETURN_IF_ERROR(stored.status());
+    drawn += *stored && kept;
+    c.progress.Report(static_cast<int64_t>(i) + 1, static_cast<int64_t>(postures.size()),
+                      posture.name);
+  }
+  return drawn;
 }
 
 }  // namespace handkin

@@ -30,6 +30,14 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
                                                    const RegistrationOptions& options,
                                                    const StorePosturePoses& store);
 
+// Draws the propagated label maps of `postures` (image-only postures with poses and no map:
+// a person reviewed one of their poses, which dropped the map drawn from the old ones) again
+// from the poses stored now, and stores each with the posture unchanged and its poses still
+// those it was drawn from; returns how many were stored. Needs the reference's label map only.
+StatusOr<int64_t> RedrawPropagated(JobContext& c, const PostureFiles& reference,
+                                   const std::vector<const PostureFiles*>& postures,
+                                   const StorePosturePoses& store);
+
 // The bytes of grey values (as float) one batch of RegisterImagePostures reads at once: a batch
 // is as wide as the worker's threads and no wider than this allows, so that a worker of many
 // threads does not read as many whole scans at once; never empty. (The searches' own buffers

@@ -4,6 +4,7 @@
 // (server/service/executor/: this process's threads, or Slurm array tasks).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <memory>
 #include <set>
 
@@ -15,6 +16,7 @@
 #include "server/service/jobs/job_kind.h"
 #include "server/service/jobs/posture_points.h"
 #include "server/store/pose_store.h"
+#include "server/store/posture_store.h"
 
 namespace handkin {
 namespace {
@@ -78,6 +80,31 @@ StatusOr<RegistrationRound> PlanRound(JobContext& c, const std::string& referenc
   return round;
 }
 
+// The propagated maps a person's review of a pose dropped (image-only postures with poses and
+// no map), drawn again from the poses as they are now.
+StatusOr<int64_t> RedrawReviewed(JobContext& c, const std::string& reference_name) {
+  const std::string& hand = *c.job.hand_id;
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> postures,
+                           PosturesOf(c.backend, c.db, hand));
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PostureFiles> images,
+                           ImagePosturesOf(c.backend, c.db, hand));
+  const auto reference = std::find_if(postures.begin(), postures.end(),
+                                      [&](const auto& p) { return p.name == reference_name; });
+  if (reference == postures.end()) return int64_t{0};
+  std::vector<const PostureFiles*> redraw;
+  for (const PostureFiles& p : images) {
+    HANDKIN_ASSIGN_OR_RETURN(const int64_t poses, PoseStore(c.db).CountInPosture(hand, p.name));
+    HANDKIN_ASSIGN_OR_RETURN(const Posture stored, PostureStore(c.db).Get(hand, p.name));
+    if (poses > 0 && !stored.propagated) redraw.push_back(&p);
+  }
+  const StorePosturePoses store = [&](const PostureFiles& posture,
+                                      const std::vector<PoseRow>& poses,
+                                      const std::function<Status()>& also) {
+    return StorePoses(c, *reference, posture, poses, also);
+  };
+  return RedrawPropagated(c, *reference, redraw, store);
+}
+
 }  // namespace
 
 // Every posture without poses yet, against the reference posture (a posture whose poses an
@@ -86,7 +113,8 @@ StatusOr<RegistrationRound> PlanRound(JobContext& c, const std::string& referenc
 // (image_postures.h). Postures uploaded while it ran (again, or new) are registered from what
 // is stored then in another round, on this worker (up to three rounds). Result: {"postures": n
 // stored, "poses": m, "from_images": postures registered into their images, "stale": postures
-// uploaded again meanwhile and not stored}.
+// uploaded again meanwhile and not stored, "redrawn": propagated maps drawn again after a
+// person's review of a pose (RedrawReviewed)}.
 StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json params, ParseJson(c.job.params));
   // Checked again here: a job queued by an older server (or written by hand) is data too.
@@ -164,10 +192,12 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     // Only the last round's stale postures are left without poses.
     total.stale = labelled.stale + imaged.stale;
   }
+  HANDKIN_ASSIGN_OR_RETURN(const int64_t redrawn, RedrawReviewed(c, reference_name));
   return nlohmann::json{{"postures", total.postures},
                         {"poses", total.poses},
                         {"from_images", from_images},
-                        {"stale", total.stale}};
+                        {"stale", total.stale},
+                        {"redrawn", redrawn}};
 }
 
 }  // namespace handkin
