@@ -93,7 +93,8 @@ class Backend {
   virtual StatusOr<Paged<nlohmann::json>> ListPoses(const Principal& who, const std::string& hand,
                                                     const Page& page) = 0;
   // A person's choice for a flagged pose (core/registration/pose_record.h); the pose
-  // document as stored after it.
+  // document as stored after it. For a posture registered into its image, the propagated map
+  // drawn with the old poses is dropped and a registration queued that draws it again.
   virtual StatusOr<nlohmann::json> ReviewPose(const Principal& who, const std::string& hand,
                                               const std::string& posture, const std::string& bone,
                                               const PoseReview& review) = 0;

@@ -771,7 +771,8 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
                                                    const std::string& bone,
                                                    const PoseReview& review) {
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
-  // The propagated map drawn from the old pose is dropped with it (its file collected here).
+  // The propagated map drawn from the old pose is dropped with it (under the files lock, as
+  // every change of a file's references).
   std::lock_guard files_lock(files_mutex_);
   WriteTransaction tx(*db);
   HANDKIN_RETURN_IF_ERROR(tx.status());
@@ -786,10 +787,12 @@ StatusOr<nlohmann::json> SqliteBackend::ReviewPose(const api::Principal& who,
   row.document = DumpJson(updated);
   HANDKIN_RETURN_IF_ERROR(poses.Update(hand, row, WallClock()));
   // A posture registered into its image: its propagated map showed the old pose. It is drawn
-  // again from the reviewed poses by a registration queued here (RedrawReviewed).
+  // again from the reviewed poses by a registration queued here (RedrawReviewed) - queued
+  // whether or not a map is there now, since one a review dropped may not be drawn yet. The
+  // old map's bytes go when no registration is active (UnreferencedFiles).
   std::vector<std::string> orphans;
   HANDKIN_ASSIGN_OR_RETURN(const Posture stored_posture, PostureStore(*db).Get(hand, posture));
-  if (stored_posture.propagated) {
+  if (!stored_posture.labels && stored_posture.image) {
     HANDKIN_RETURN_IF_ERROR(PostureStore(*db).ClearPropagated(hand, posture, WallClock()));
     HANDKIN_RETURN_IF_ERROR(QueueRegistrationAgain(*db, who, hand));
     HANDKIN_ASSIGN_OR_RETURN(orphans, UnreferencedFiles(*db));

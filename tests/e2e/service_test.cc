@@ -422,7 +422,7 @@ TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
   for (int i = 0; i < 1500; ++i) {  // 300 s, as Wait allows
     redrawn = server_->Request("GET", postures + "p02", alice_).Json();
     if (redrawn["propagated_labels"].is_object()) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   ASSERT_TRUE(redrawn["propagated_labels"].is_object()) << redrawn.dump();
   const LabelVolume after_review = propagated_of("p02");
@@ -444,7 +444,7 @@ TEST_F(Service, PosturesUploadedWithAnImageAloneAreRegisteredIntoIt) {
   for (int i = 0; i < 1500; ++i) {  // 300 s, as Wait allows
     again = server_->Request("GET", postures + "p01", alice_).Json();
     if (again["registered_bones"] == 4) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   ASSERT_EQ(again["registered_bones"], 4) << again.dump();
   for (const nlohmann::json& doc :

@@ -102,12 +102,11 @@ StatusOr<std::vector<int64_t>> ImageBytes(const std::vector<const PostureFiles*>
   return bytes;
 }
 
-// One posture's stored poses: the motions of the bones not discarded, and the documents
-// together (what a later check compares, to see that nobody reviewed them meanwhile).
+// One posture's stored poses: the motions to draw, and the documents together (what a later
+// check compares, to see that nobody reviewed them meanwhile).
 struct StoredPoses {
   BoneMotions motions;
   std::string documents;
-  bool any = false;
 };
 
 StatusOr<StoredPoses> StoredPosesOf(Database& db, const std::string& hand,
@@ -119,9 +118,10 @@ StatusOr<StoredPoses> StoredPosesOf(Database& db, const std::string& hand,
     out.documents += row.bone + "\n" + row.document + "\n";
     HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json document, ParseJson(row.document));
     HANDKIN_ASSIGN_OR_RETURN(const PoseRecord pose, PoseRecordFromJson(document));
-    if (pose.status == PoseStatus::kDiscarded) continue;
+    // As the first draw (image_registration's GuideOf): every bone with its motion, but for
+    // those a person discarded.
+    if (pose.status == PoseStatus::kDiscarded && pose.HasFlag("discarded-by-review")) continue;
     out.motions[Index(pose.bone)] = pose.motion;
-    out.any = true;
   }
   return out;
 }
@@ -222,47 +222,61 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
   return counts;
 }
 
+namespace {
+
+// One posture's map drawn from its stored poses and stored; false where it was not (the
+// posture, the reference or the poses changed meanwhile).
+StatusOr<bool> RedrawOne(JobContext& c, const PostureFiles& posture, const LabelVolume& labels,
+                         const LabelMapping& mapping, const VolumeLimits& limits,
+                         const StorePosturePoses& store) {
+  HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader header, ReadVolumeHeader(posture.image, limits));
+  HANDKIN_ASSIGN_OR_RETURN(const StoredPoses poses,
+                           StoredPosesOf(c.db, *c.job.hand_id, posture.name));
+  // Every bone discarded by a person: a map of background, which says so.
+  WrittenFile file;
+  HANDKIN_RETURN_IF_ERROR(WritePropagated(
+      c.backend, PropagateLabels(labels, poses.motions, header.grid, c.pool), mapping, &file));
+  bool kept = false;
+  const auto keep = [&]() -> Status {
+    HANDKIN_ASSIGN_OR_RETURN(const StoredPoses now,
+                             StoredPosesOf(c.db, *c.job.hand_id, posture.name));
+    if (now.documents != poses.documents) return Status::Ok();  // reviewed meanwhile
+    HANDKIN_RETURN_IF_ERROR(
+        c.backend.Files(c.db).Keep(file.path, file.sha256, file.size, WallClock()));
+    kept = true;
+    return PostureStore(c.db).SetPropagated(*c.job.hand_id, posture.name, file.sha256, WallClock());
+  };
+  const std::unique_lock files_lock = c.backend.LockFiles();
+  HANDKIN_ASSIGN_OR_RETURN(const bool stored, store(posture, {}, keep));
+  return stored && kept;
+}
+
+}  // namespace
+
 StatusOr<int64_t> RedrawPropagated(JobContext& c, const PostureFiles& reference,
                                    const std::vector<const PostureFiles*>& postures,
                                    const StorePosturePoses& store) {
   if (postures.empty()) return int64_t{0};
   const VolumeLimits limits = c.backend.UploadLimits();
-  c.progress.Report(0, static_cast<int64_t>(postures.size()), "drawing propagated label maps");
   HANDKIN_ASSIGN_OR_RETURN(const LabelReadOptions read, LabelReadOptionsOf(reference, limits));
   HANDKIN_ASSIGN_OR_RETURN(const LabelVolume labels, ReadLabelVolume(reference.labels, read));
   HANDKIN_ASSIGN_OR_RETURN(const LabelMapping mapping,
                            PropagatedMapping(c.db, *c.job.hand_id, labels));
   int64_t drawn = 0;
-  for (size_t i = 0; i < postures.size(); ++i) {
+  for (const PostureFiles* posture : postures) {
     if (c.progress.IsCancelled()) return CancelledError("registration stopped");
-    const PostureFiles& posture = *postures[i];
-    StatusOr<VolumeHeader> header = ReadVolumeHeader(posture.image, limits);
-    if (!header.ok()) return Unreadable(header.status(), posture);
-    HANDKIN_ASSIGN_OR_RETURN(const StoredPoses poses,
-                             StoredPosesOf(c.db, *c.job.hand_id, posture.name));
-    if (!poses.any) continue;  // every bone discarded: nothing to draw
-    WrittenFile file;
-    HANDKIN_RETURN_IF_ERROR(WritePropagated(
-        c.backend, PropagateLabels(labels, poses.motions, header->grid, c.pool), mapping, &file));
-    bool kept = false;
-    const auto keep = [&]() -> Status {
-      HANDKIN_ASSIGN_OR_RETURN(const StoredPoses now,
-                               StoredPosesOf(c.db, *c.job.hand_id, posture.name));
-      if (now.documents != poses.documents) return Status::Ok();  // reviewed meanwhile
-      HANDKIN_RETURN_IF_ERROR(
-          c.backend.Files(c.db).Keep(file.path, file.sha256, file.size, WallClock()));
-      kept = true;
-      return PostureStore(c.db).SetPropagated(*c.job.hand_id, posture.name, file.sha256,
-                                              WallClock());
-    };
-    StatusOr<bool> stored = [&] {
-      const std::unique_lock files_lock = c.backend.LockFiles();
-      return store(posture, {}, keep);
-    }();
-    HANDKIN_RETURN_IF_ERROR(stored.status());
-    drawn += *stored && kept;
-    c.progress.Report(static_cast<int64_t>(i) + 1, static_cast<int64_t>(postures.size()),
-                      posture.name);
+    // Reviewed again while it was drawn: drawn again from those poses (a few times at most).
+    constexpr int kAttempts = 3;
+    for (int attempt = 0; attempt < kAttempts; ++attempt) {
+      const StatusOr<bool> stored = RedrawOne(c, *posture, labels, mapping, limits, store);
+      // One posture's trouble (a pose document or an image header that no longer reads) is
+      // not the other postures': it keeps no map, and the next registration tries again.
+      if (!stored.ok()) break;
+      if (*stored) {
+        ++drawn;
+        break;
+      }
+    }
   }
   return drawn;
 }

@@ -91,6 +91,10 @@ StatusOr<int64_t> RedrawReviewed(JobContext& c, const std::string& reference_nam
   const auto reference = std::find_if(postures.begin(), postures.end(),
                                       [&](const auto& p) { return p.name == reference_name; });
   if (reference == postures.end()) return int64_t{0};
+  // Only poses made against this reference are drawn with its labels.
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> references,
+                           PoseStore(c.db).References(hand));
+  if (references != std::vector<std::string>{reference_name}) return int64_t{0};
   std::vector<const PostureFiles*> redraw;
   for (const PostureFiles& p : images) {
     HANDKIN_ASSIGN_OR_RETURN(const int64_t poses, PoseStore(c.db).CountInPosture(hand, p.name));
