@@ -48,6 +48,20 @@ Status PoseStore::Update(const std::string& hand, const PoseRow& pose, double no
   return s.Run();
 }
 
+StatusOr<std::vector<PoseRow>> PoseStore::ListInPosture(const std::string& hand,
+                                                        const std::string& posture) {
+  Statement s = db_.Prepare(
+      "SELECT posture, bone, pose FROM poses WHERE hand_id = ? AND posture = ? ORDER BY bone");
+  s.Bind(1, hand).Bind(2, posture);
+  std::vector<PoseRow> out;
+  while (true) {
+    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) break;
+    out.push_back({s.Text(0), s.Text(1), s.Text(2)});
+  }
+  return out;
+}
+
 StatusOr<int64_t> PoseStore::CountInPosture(const std::string& hand, const std::string& posture) {
   Statement s = db_.Prepare("SELECT COUNT(*) FROM poses WHERE hand_id = ? AND posture = ?");
   s.Bind(1, hand).Bind(2, posture);

@@ -25,6 +25,8 @@ class PoseStore {
   // Replaces an existing row's document (a person's review).
   Status Update(const std::string& hand, const PoseRow& pose, double now);
   StatusOr<int64_t> CountInPosture(const std::string& hand, const std::string& posture);
+  // One posture's poses, by bone.
+  StatusOr<std::vector<PoseRow>> ListInPosture(const std::string& hand, const std::string& posture);
   // Removes the posture's poses (its files changed: they describe what is gone).
   Status DeleteInPosture(const std::string& hand, const std::string& posture);
   // Removes every pose of the hand (the reference they are relative to changed).

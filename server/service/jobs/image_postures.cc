@@ -111,10 +111,10 @@ struct StoredPoses {
 
 StatusOr<StoredPoses> StoredPosesOf(Database& db, const std::string& hand,
                                     const std::string& posture) {
-  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows, PoseStore(db).List(hand));
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows,
+                           PoseStore(db).ListInPosture(hand, posture));
   StoredPoses out;
   for (const PoseRow& row : rows) {
-    if (row.posture != posture) continue;
     out.documents += row.bone + "\n" + row.document + "\n";
     HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json document, ParseJson(row.document));
     HANDKIN_ASSIGN_OR_RETURN(const PoseRecord pose, PoseRecordFromJson(document));

@@ -84,6 +84,15 @@ TEST_F(TableStores, APostureCollectsItsLabelsAndImageInOneRow) {
   EXPECT_EQ(postures.Get(h.id, "p01").value().registered_bones, 1) << "a pose is replaced";
   EXPECT_EQ(poses.Get(h.id, "p01", "MC1").value().document, R"({"again": 1})");
   EXPECT_EQ(poses.Get(h.id, "p01", "PD5").status().reason(), "pose-not-found");
+  // A posture's poses by bone, and no other posture's.
+  ASSERT_TRUE(poses.Put(h.id, {"p02", "MC1", "{}"}, "job2", 7.0).ok());
+  ASSERT_TRUE(poses.Put(h.id, {"p01", "MC2", "{}"}, "job2", 7.0).ok());
+  const std::vector<PoseRow> p01 = poses.ListInPosture(h.id, "p01").value();
+  ASSERT_EQ(p01.size(), 2u);
+  EXPECT_EQ(p01[0].bone, "MC1");
+  EXPECT_EQ(p01[0].document, R"({"again": 1})");
+  EXPECT_EQ(p01[1].bone, "MC2");
+  EXPECT_TRUE(poses.ListInPosture(h.id, "p03").value().empty());
 }
 
 TEST_F(TableStores, FilesAreSharedByContentAndCollectedWhenNothingRefersToThem) {
