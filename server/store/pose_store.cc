@@ -3,12 +3,10 @@
 #include <fmt/format.h>
 
 namespace handkin {
+namespace {
 
-StatusOr<std::vector<PoseRow>> PoseStore::List(const std::string& hand, int limit, int64_t offset) {
-  Statement s = db_.Prepare(
-      "SELECT posture, bone, pose FROM poses WHERE hand_id = ? ORDER BY posture, bone "
-      "LIMIT ? OFFSET ?");
-  s.Bind(1, hand).Bind(2, limit).Bind(3, offset);
+// The rows of a statement that selects posture, bone, pose.
+StatusOr<std::vector<PoseRow>> Rows(Statement& s) {
   std::vector<PoseRow> out;
   while (true) {
     HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
@@ -16,6 +14,16 @@ StatusOr<std::vector<PoseRow>> PoseStore::List(const std::string& hand, int limi
     out.push_back({s.Text(0), s.Text(1), s.Text(2)});
   }
   return out;
+}
+
+}  // namespace
+
+StatusOr<std::vector<PoseRow>> PoseStore::List(const std::string& hand, int limit, int64_t offset) {
+  Statement s = db_.Prepare(
+      "SELECT posture, bone, pose FROM poses WHERE hand_id = ? ORDER BY posture, bone "
+      "LIMIT ? OFFSET ?");
+  s.Bind(1, hand).Bind(2, limit).Bind(3, offset);
+  return Rows(s);
 }
 
 StatusOr<PoseRow> PoseStore::Get(const std::string& hand, const std::string& posture,
@@ -53,13 +61,7 @@ StatusOr<std::vector<PoseRow>> PoseStore::ListInPosture(const std::string& hand,
   Statement s = db_.Prepare(
       "SELECT posture, bone, pose FROM poses WHERE hand_id = ? AND posture = ? ORDER BY bone");
   s.Bind(1, hand).Bind(2, posture);
-  std::vector<PoseRow> out;
-  while (true) {
-    HANDKIN_ASSIGN_OR_RETURN(const bool row, s.Step());
-    if (!row) break;
-    out.push_back({s.Text(0), s.Text(1), s.Text(2)});
-  }
-  return out;
+  return Rows(s);
 }
 
 StatusOr<int64_t> PoseStore::CountInPosture(const std::string& hand, const std::string& posture) {

@@ -12,9 +12,7 @@ namespace {
 
 // Two unit vectors across `a`.
 std::pair<Eigen::Vector3d, Eigen::Vector3d> Across(const Eigen::Vector3d& a) {
-  const Eigen::Vector3d seed =
-      std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  const Eigen::Vector3d e1 = a.cross(seed).normalized();
+  const Eigen::Vector3d e1 = a.unitOrthogonal();
   return {e1, a.cross(e1)};
 }
 

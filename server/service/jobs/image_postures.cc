@@ -224,11 +224,14 @@ StatusOr<RegistrationCounts> RegisterImagePostures(JobContext& c, const PostureF
 
 namespace {
 
-// One posture's map drawn from its stored poses and stored; false where it was not (the
-// posture, the reference or the poses changed meanwhile).
-StatusOr<bool> RedrawOne(JobContext& c, const PostureFiles& posture, const LabelVolume& labels,
-                         const LabelMapping& mapping, const VolumeLimits& limits,
-                         const StorePosturePoses& store) {
+// What became of one posture's redrawn map.
+enum class Redrawn { kStored, kPosesChanged, kPostureChanged };
+
+// One posture's map drawn from its stored poses and stored, unless the posture, the reference
+// or the poses changed meanwhile.
+StatusOr<Redrawn> RedrawOne(JobContext& c, const PostureFiles& posture, const LabelVolume& labels,
+                            const LabelMapping& mapping, const VolumeLimits& limits,
+                            const StorePosturePoses& store) {
   HANDKIN_ASSIGN_OR_RETURN(const VolumeHeader header, ReadVolumeHeader(posture.image, limits));
   HANDKIN_ASSIGN_OR_RETURN(const StoredPoses poses,
                            StoredPosesOf(c.db, *c.job.hand_id, posture.name));
@@ -248,7 +251,8 @@ StatusOr<bool> RedrawOne(JobContext& c, const PostureFiles& posture, const Label
   };
   const std::unique_lock files_lock = c.backend.LockFiles();
   HANDKIN_ASSIGN_OR_RETURN(const bool stored, store(posture, {}, keep));
-  return stored && kept;
+  if (!stored) return Redrawn::kPostureChanged;
+  return kept ? Redrawn::kStored : Redrawn::kPosesChanged;
 }
 
 }  // namespace
@@ -266,13 +270,14 @@ StatusOr<int64_t> RedrawPropagated(JobContext& c, const PostureFiles& reference,
   for (const PostureFiles* posture : postures) {
     if (c.progress.IsCancelled()) return CancelledError("registration stopped");
     // Reviewed again while it was drawn: drawn again from those poses (a few times at most).
+    // Uploaded again (or the reference): nothing to draw; the registration it queued does.
     constexpr int kAttempts = 3;
     for (int attempt = 0; attempt < kAttempts; ++attempt) {
-      const StatusOr<bool> stored = RedrawOne(c, *posture, labels, mapping, limits, store);
+      const StatusOr<Redrawn> result = RedrawOne(c, *posture, labels, mapping, limits, store);
       // One posture's trouble (a pose document or an image header that no longer reads) is
       // not the other postures': it keeps no map, and the next registration tries again.
-      if (!stored.ok()) break;
-      if (*stored) {
+      if (!result.ok() || *result == Redrawn::kPostureChanged) break;
+      if (*result == Redrawn::kStored) {
         ++drawn;
         break;
       }

@@ -95,11 +95,13 @@ StatusOr<int64_t> RedrawReviewed(JobContext& c, const std::string& reference_nam
   HANDKIN_ASSIGN_OR_RETURN(const std::vector<std::string> references,
                            PoseStore(c.db).References(hand));
   if (references != std::vector<std::string>{reference_name}) return int64_t{0};
+  // The rows ImagePosturesOf read its files from say which have poses and no map.
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<Posture> rows, PostureStore(c.db).ImageOnly(hand));
   std::vector<const PostureFiles*> redraw;
   for (const PostureFiles& p : images) {
-    HANDKIN_ASSIGN_OR_RETURN(const int64_t poses, PoseStore(c.db).CountInPosture(hand, p.name));
-    HANDKIN_ASSIGN_OR_RETURN(const Posture stored, PostureStore(c.db).Get(hand, p.name));
-    if (poses > 0 && !stored.propagated) redraw.push_back(&p);
+    const auto row =
+        std::find_if(rows.begin(), rows.end(), [&](const Posture& r) { return r.name == p.name; });
+    if (row != rows.end() && row->registered_bones > 0 && !row->propagated) redraw.push_back(&p);
   }
   const StorePosturePoses store = [&](const PostureFiles& posture,
                                       const std::vector<PoseRow>& poses,
