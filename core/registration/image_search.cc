@@ -45,13 +45,35 @@ TemplateSamples Shuffled(std::vector<Eigen::Vector3d> positions, std::vector<flo
   return out;
 }
 
-Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, const GreyVolume& coarse,
-              Bone bone, const VoxelBox& box, const ImageSearchOptions& o) {
+// A pyramid level of the posture (or reference) image and the neighbourhood its templates
+// reach into.
+struct CoarseLevel {
+  GreyVolume image;
+  double neighbourhood_mm = 0;
+};
+
+// The level of the root (and of a bone whose parent is not segmented), and of the others.
+struct CoarseLevels {
+  CoarseLevel root, joint;
+  CoarseLevels(const GreyVolume& image, const ImageSearchOptions& o)
+      : root{Coarsened(image, o.coarse_voxel_mm), o.coarse_neighbourhood_mm},
+        joint{Coarsened(image, o.joint_coarse_voxel_mm), o.joint_coarse_neighbourhood_mm} {}
+  const CoarseLevel& Of(const BoneTemplate& t) const { return t.root_level ? root : joint; }
+};
+
+double WidestNeighbourhood(const ImageSearchOptions& o) {
+  return std::max({o.neighbourhood_mm, o.coarse_neighbourhood_mm, o.joint_coarse_neighbourhood_mm});
+}
+
+Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, const CoarseLevel& level,
+              Bone bone, bool root_level, const VoxelBox& box, const ImageSearchOptions& o) {
   Draft d;
   d.t.bone = bone;
+  d.t.root_level = root_level;
+  const GreyVolume& coarse = level.image;
   const Eigen::Vector3d spacing = labels.grid.Spacing();
   const double voxel = spacing.mean();
-  const double widest = std::max(o.neighbourhood_mm, o.coarse_neighbourhood_mm);
+  const double widest = std::max(o.neighbourhood_mm, level.neighbourhood_mm);
   const int pad = static_cast<int>(std::ceil(widest / spacing.minCoeff())) + 1;
   std::array<int64_t, 3> origin;
   std::array<int, 3> n;
@@ -79,7 +101,7 @@ Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, const GreyVolu
   }
   const std::vector<double> d2 = SquaredDistanceTransform(mask, n);
   const double reach2 = std::pow(o.neighbourhood_mm / voxel, 2);
-  const double coarse_reach2 = std::pow(o.coarse_neighbourhood_mm / voxel, 2);
+  const double coarse_reach2 = std::pow(level.neighbourhood_mm / voxel, 2);
   const Eigen::Matrix3d to_coarse = coarse.grid.index_to_scanner.inverse().topLeftCorner<3, 3>();
   const Eigen::Vector3d coarse_origin =
       coarse.grid.index_to_scanner.inverse().topRightCorner<3, 1>();
@@ -445,8 +467,15 @@ bool ImageSearchOptions::IsValid(std::string* why) const {
                        coarse_neighbourhood_mm);
     return false;
   }
-  if (!(coarse_voxel_mm > 0 && coarse_voxel_mm <= 10)) {
-    *why = fmt::format("coarse_voxel_mm {} must lie in (0, 10]", coarse_voxel_mm);
+  if (!(joint_coarse_neighbourhood_mm > 0 && joint_coarse_neighbourhood_mm <= 10)) {
+    *why = fmt::format("joint_coarse_neighbourhood_mm {} must lie in (0, 10]",
+                       joint_coarse_neighbourhood_mm);
+    return false;
+  }
+  if (!(coarse_voxel_mm > 0 && coarse_voxel_mm <= 10) ||
+      !(joint_coarse_voxel_mm > 0 && joint_coarse_voxel_mm <= 10)) {
+    *why = fmt::format("coarse voxels {} and {} mm must lie in (0, 10]", coarse_voxel_mm,
+                       joint_coarse_voxel_mm);
     return false;
   }
   if (template_samples < 50 || search_samples < 50 || template_samples > 100000 ||
@@ -482,7 +511,7 @@ StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
   const auto boxes = labels.BoneBoxes();
   std::vector<Bone> bones;
   const Eigen::Vector3d spacing = labels.grid.Spacing();
-  const double widest = std::max(o.neighbourhood_mm, o.coarse_neighbourhood_mm);
+  const double widest = WidestNeighbourhood(o);
   for (const auto& info : AllBones()) {
     const VoxelBox& box = boxes[Index(info.bone)];
     if (box.empty()) continue;
@@ -504,11 +533,15 @@ StatusOr<std::vector<BoneTemplate>> MakeBoneTemplates(const LabelVolume& labels,
   }
   if (bones.empty())
     return InvalidArgumentError("labels-missing", "the reference label map holds no bone");
-  const GreyVolume coarse = Coarsened(image, o.coarse_voxel_mm);
+  const CoarseLevels levels(image, o);
   std::vector<Draft> drafts(bones.size());
   parallel.Run(static_cast<int64_t>(bones.size()), [&](int64_t i) {
     const Bone b = bones[static_cast<size_t>(i)];
-    drafts[static_cast<size_t>(i)] = MakeOne(labels, image, coarse, b, boxes[Index(b)], o);
+    // Looked for over shifts: the root, and a bone whose parent is not in the label map.
+    const std::optional<Joint> up = ParentJointOf(b);
+    const bool root = !up || boxes[Index(InfoOf(*up).parent)].empty();
+    drafts[static_cast<size_t>(i)] =
+        MakeOne(labels, image, root ? levels.root : levels.joint, b, root, boxes[Index(b)], o);
   });
   SetPivots(drafts);
   std::vector<BoneTemplate> out;
@@ -532,11 +565,12 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
                                      const GreyVolume& image, const ImageSearchOptions& o,
                                      const BoneMotions* known) {
   ImageSearchResult result;
-  const GreyVolume coarse = Coarsened(image, o.coarse_voxel_mm);
+  const CoarseLevels levels(image, o);
   std::array<const BoneTemplate*, kBoneCount> of{};
   for (const BoneTemplate& t : templates) of[Index(t.bone)] = &t;
 
   auto search_root = [&](const BoneTemplate& t) {
+    const GreyVolume& coarse = levels.Of(t).image;
     std::vector<Candidate> candidates;
     const int steps = static_cast<int>(std::floor(o.root_shift_mm / o.root_shift_step_mm));
     std::vector<Eigen::Matrix3d> turns{Eigen::Matrix3d::Identity()};
@@ -564,6 +598,7 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
 
   auto search_child = [&](const BoneTemplate& t, JointKind kind, const RigidTransform& parent) {
     const Range range = RangeOf(kind);
+    const GreyVolume& coarse = levels.Of(t).image;
     std::vector<Candidate> candidates;
     for (const Eigen::Vector3d& d : ConeDirections(t.long_axis, range.cone_deg, o.swing_step_deg)) {
       const Eigen::Matrix3d swing =

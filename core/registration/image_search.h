@@ -7,9 +7,12 @@
 // the voxels of other bones. A motion is scored by the normalised cross-correlation (NCC) of
 // the template with the posture image at the template's positions carried by that motion.
 // The marrow's texture makes that score sharp but its basin narrow (a millimetre), so every
-// search runs first on a coarse pyramid level (Coarsened to `coarse_voxel_mm`, with a template
-// dilated by `coarse_neighbourhood_mm`), whose basin is as wide as the bone, and is then
-// sharpened on the full image.
+// search runs first on a coarse pyramid level and is then sharpened on the full image. The
+// root, searched over shifts, uses a level whose basin is as wide as the shift grid's step
+// (`coarse_voxel_mm`, a template dilated by `coarse_neighbourhood_mm`); a bone searched from
+// its parent uses a finer one (`joint_coarse_voxel_mm`, `joint_coarse_neighbourhood_mm`),
+// since its grid is dense over the joint's range and a small bone must still have a shape
+// there.
 //
 // The bones are found along the hand's tree (MC2 first, then every joint's distal bone from
 // its proximal bone's motion), so that a phalanx is looked for only where its joint lets it
@@ -39,13 +42,22 @@
 namespace handkin {
 
 struct ImageSearchOptions {
-  double neighbourhood_mm = 1.5;         // the template: the bone's mask dilated by this
-  double coarse_neighbourhood_mm = 3.0;  // ... on the coarse level
-  double coarse_voxel_mm = 1.5;          // the coarse level's voxels
-  int template_samples = 2500;           // template voxels used when refining (evenly drawn)
-  int search_samples = 600;              // ... and when scoring the grid's candidates
-  double swing_step_deg = 6.0;           // spacing of the long axis's directions in a joint's cone
-  double root_shift_mm = 8.0;            // MC2 is looked for within this shift of where it was ...
+  double neighbourhood_mm = 1.5;  // the template: the bone's mask dilated by this
+  // The coarse level of a bone looked for over shifts (the root): as wide as the shift grid's
+  // step, so that one of its candidates lies in the basin.
+  double coarse_neighbourhood_mm = 3.0;
+  double coarse_voxel_mm = 1.5;
+  // The coarse level of a bone looked for from its parent: its grid is dense over the joint's
+  // range already, so the level needs to tell the bone's shape apart more than it needs a
+  // wide basin. At 1.5 mm a distal phalanx is four voxels across and a flexed middle phalanx's
+  // true pose scores below wrong ones (p90 of the distal phalanges 4.9 vs 1.9 deg at 0.75 mm
+  // on the 20-posture phantom).
+  double joint_coarse_neighbourhood_mm = 2.0;
+  double joint_coarse_voxel_mm = 0.75;
+  int template_samples = 2500;  // template voxels used when refining (evenly drawn)
+  int search_samples = 600;     // ... and when scoring the grid's candidates
+  double swing_step_deg = 6.0;  // spacing of the long axis's directions in a joint's cone
+  double root_shift_mm = 8.0;   // MC2 is looked for within this shift of where it was ...
   double root_shift_step_mm = 2.0;
   double root_turn_deg = 8.0;  // ... and these turns about each axis
   int refine_candidates = 3;
@@ -73,8 +85,9 @@ struct TemplateSamples {
 // parent.
 struct BoneTemplate {
   Bone bone = Bone::kMC2;
-  TemplateSamples fine;    // the reference image
-  TemplateSamples coarse;  // its coarse level, in the wider neighbourhood
+  TemplateSamples fine;     // the reference image
+  TemplateSamples coarse;   // its coarse level, in the wider neighbourhood
+  bool root_level = false;  // the coarse level is the root's (coarse_voxel_mm), not the joints
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();    // of the mask's voxels
   Eigen::Vector3d long_axis = Eigen::Vector3d::UnitZ();  // unit, from the pivot outward
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();       // joint centre against the parent

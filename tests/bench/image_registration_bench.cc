@@ -139,6 +139,8 @@ int Main(int argc, char** argv) {
     if (k == "joint_slack") o.search.joint_slack_mm = v;
     if (k == "joint_weight") o.search.joint_weight = v;
     if (k == "nb") o.search.neighbourhood_mm = v;
+    if (k == "joint_coarse_voxel") o.search.joint_coarse_voxel_mm = v;
+    if (k == "joint_coarse_nb") o.search.joint_coarse_neighbourhood_mm = v;
   });
   double t0 = Now();
   std::vector<ReferenceBone> reference;

@@ -1,0 +1,95 @@
+// The NCC search alone (image_search.h): which pyramid level each bone is looked for on, and
+// that a finger whose metacarpal chain is not segmented is still found from its first bone.
+#include "core/registration/image_search.h"
+
+#include <gtest/gtest.h>
+
+#include "core/geometry/rotation.h"
+#include "core/phantom/phantom.h"
+#include "core/util/thread_pool.h"
+#include "tests/support/temp_dir.h"
+
+namespace handkin {
+namespace {
+
+// One posture besides the reference, of the middle finger alone: MC3 has no parent in the
+// label map, so it is looked for as the root is.
+class OneFinger : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ThreadPool pool(2);
+    PhantomOptions p;
+    p.seed = 4;
+    p.postures.count = 1;
+    p.bones = {Bone::kMC3, Bone::kPP3, Bone::kPM3, Bone::kPD3};
+    auto written = WritePhantom(p, dir_.path().string(), pool, NoProgress());
+    ASSERT_TRUE(written.ok()) << written.status().ToString();
+    truth_ = std::move(*written);
+    LabelReadOptions subset;
+    subset.require_all_bones = false;
+    auto labels = ReadLabelVolume(Path(truth_.postures[0].labels_file), subset);
+    ASSERT_TRUE(labels.ok()) << labels.status().ToString();
+    for (const TruthPosture& tp : truth_.postures) {
+      auto image = ReadGreyVolume(Path(tp.image_file));
+      ASSERT_TRUE(image.ok()) << image.status().ToString();
+      images_.push_back(std::move(*image));
+    }
+    auto made = MakeBoneTemplates(*labels, images_[0], options_, pool);
+    ASSERT_TRUE(made.ok()) << made.status().ToString();
+    templates_ = std::move(*made);
+  }
+  std::string Path(const std::string& f) const { return (dir_.path() / f).string(); }
+
+  testing::TempDir dir_;
+  PhantomTruth truth_;
+  std::vector<GreyVolume> images_;
+  ImageSearchOptions options_;
+  std::vector<BoneTemplate> templates_;
+};
+
+TEST_F(OneFinger, ABoneWithoutASegmentedParentIsLookedForOnTheRootsLevel) {
+  ASSERT_EQ(templates_.size(), 4u);
+  for (const BoneTemplate& t : templates_)
+    EXPECT_EQ(t.root_level, t.bone == Bone::kMC3) << NameOf(t.bone);
+}
+
+// The joints' level is finer than the root's: its samples lie closer to the bone.
+TEST_F(OneFinger, APhalanxsCoarseTemplateReachesLessFarThanTheRootsWould) {
+  ASSERT_LT(options_.joint_coarse_voxel_mm, options_.coarse_voxel_mm);
+  ASSERT_LT(options_.joint_coarse_neighbourhood_mm, options_.coarse_neighbourhood_mm);
+  ImageSearchOptions wide = options_;
+  wide.joint_coarse_neighbourhood_mm = options_.coarse_neighbourhood_mm;
+  ThreadPool pool(2);
+  LabelReadOptions subset;
+  subset.require_all_bones = false;
+  const auto labels = ReadLabelVolume(Path(truth_.postures[0].labels_file), subset);
+  const auto widened = MakeBoneTemplates(*labels, images_[0], wide, pool);
+  ASSERT_TRUE(widened.ok());
+  for (size_t i = 0; i < templates_.size(); ++i) {
+    const auto farthest = [](const BoneTemplate& t) {
+      double d = 0;
+      for (const Eigen::Vector3d& x : t.coarse.positions) d = std::max(d, (x - t.centroid).norm());
+      return d;
+    };
+    if (templates_[i].root_level)
+      EXPECT_NEAR(farthest(templates_[i]), farthest((*widened)[i]), 1e-9);
+    else
+      EXPECT_LT(farthest(templates_[i]), farthest((*widened)[i]) - 0.5)
+          << NameOf(templates_[i].bone);
+  }
+}
+
+TEST_F(OneFinger, EveryBoneIsFoundNearItsTruePose) {
+  const ImageSearchResult r = SearchBonesInImage(templates_, images_[1], options_);
+  for (const BoneTemplate& t : templates_) {
+    const auto& m = r.motions[Index(t.bone)];
+    ASSERT_TRUE(m.has_value()) << NameOf(t.bone);
+    const RigidTransform& truth = truth_.postures[1].poses[Index(t.bone)];
+    EXPECT_LT(RadToDeg(AngDist(m->rotation, truth.rotation)), 5.0) << NameOf(t.bone);
+    EXPECT_LT((*m * t.centroid - truth * t.centroid).norm(), 1.0) << NameOf(t.bone);
+    EXPECT_GT(r.ncc[Index(t.bone)], 0.5) << NameOf(t.bone);
+  }
+}
+
+}  // namespace
+}  // namespace handkin
