@@ -112,7 +112,9 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
   std::atomic<int64_t> done{0};
   std::vector<ImagePostureResult> out(postures.size());
   parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
-    out[p].search = SearchBonesInImage(reference.templates, *postures[p].image, o.search);
+    if (progress.IsCancelled()) return;
+    out[p].search =
+        SearchBonesInImage(reference.templates, *postures[p].image, o.search, nullptr, &progress);
     out[p].searched = out[p].search.motions;
     progress.Update(++done, total, fmt::format("{} found in its image", postures[p].name));
   });
@@ -129,7 +131,8 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
         const BoneMotions trusted = TrustedOf(out[p].poses);
         ImageSearchOptions harder = o.search;
         harder.refine_candidates *= o.research_candidate_factor;
-        out[p].search = SearchBonesInImage(reference.templates, image, harder, &trusted);
+        out[p].search = SearchBonesInImage(reference.templates, image, harder, &trusted, &progress);
+        if (out[p].search.cancelled) return;
       }
       const BoneMotions& guide = out[p].search.motions;
       const LabelVolume guide_labels =
@@ -143,6 +146,7 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
       points[p].points = std::move(*extracted);
     });
     for (const Status& s : failed) HANDKIN_RETURN_IF_ERROR(s);
+    if (progress.IsCancelled()) return CancelledError("registration stopped");
     // ... registered as segmented postures are.
     auto poses = RegisterPostures(reference.bones, points, o.registration, parallel);
     for (size_t p = 0; p < postures.size(); ++p) out[p].poses = std::move(poses[p]);

@@ -563,7 +563,7 @@ double TemplateNcc(const TemplateSamples& t, const RigidTransform& motion, const
 
 ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
                                      const GreyVolume& image, const ImageSearchOptions& o,
-                                     const BoneMotions* known) {
+                                     const BoneMotions* known, const Progress* progress) {
   ImageSearchResult result;
   const CoarseLevels levels(image, o);
   std::array<const BoneTemplate*, kBoneCount> of{};
@@ -632,6 +632,10 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
     const JointInfo& info = InfoOf(j);
     const BoneTemplate* t = of[Index(info.child)];
     if (!t || take_known(*t)) continue;
+    if (progress && progress->IsCancelled()) {
+      result.cancelled = true;
+      break;
+    }
     const auto& parent = result.motions[Index(info.parent)];
     const auto [m, ncc] = parent ? search_child(*t, info.kind, *parent) : search_root(*t);
     result.motions[Index(info.child)] = m;

@@ -36,6 +36,7 @@
 
 #include "core/registration/label_propagation.h"
 #include "core/util/parallel.h"
+#include "core/util/progress.h"
 #include "core/util/status.h"
 #include "core/volume/volume.h"
 
@@ -104,15 +105,19 @@ struct ImageSearchResult {
   BoneMotions motions;                       // reference -> posture; nullopt: no template
   std::array<double, kBoneCount> ncc{};      // of the chosen motion, on the refinement's samples
   std::array<int, kBoneCount> candidates{};  // grid candidates scored
+  bool cancelled = false;                    // stopped before every bone was looked for
 };
 
 // Every template's bone found in `image`, along the tree; a bone whose parent has no motion is
 // looked for as the root is. Bones with a motion in `known` (if given) are not looked for:
 // their known motion is taken, and their children start from it. Serial: callers run postures
-// in parallel.
+// in parallel. A `progress` that is cancelled stops the search before the next bone (a bone
+// takes a fraction of a second; a posture several seconds); the bones not reached then have
+// no motion, and `cancelled` says so.
 ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
                                      const GreyVolume& image, const ImageSearchOptions& options,
-                                     const BoneMotions* known = nullptr);
+                                     const BoneMotions* known = nullptr,
+                                     const Progress* progress = nullptr);
 
 // The NCC of template samples carried by `motion` with `image` (tricubic), over the first
 // `count` positions.

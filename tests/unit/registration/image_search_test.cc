@@ -6,6 +6,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/phantom/phantom.h"
+#include "core/registration/image_registration.h"
 #include "core/util/thread_pool.h"
 #include "tests/support/temp_dir.h"
 
@@ -89,6 +90,46 @@ TEST_F(OneFinger, EveryBoneIsFoundNearItsTruePose) {
     EXPECT_LT((*m * t.centroid - truth * t.centroid).norm(), 1.0) << NameOf(t.bone);
     EXPECT_GT(r.ncc[Index(t.bone)], 0.5) << NameOf(t.bone);
   }
+}
+
+// A job stopped by a person after `allowed` questions "cancelled?" were answered no.
+class Stopped : public Progress {
+ public:
+  explicit Stopped(int allowed) : allowed_(allowed) {}
+  void Update(int64_t, int64_t, std::string_view) override { ++updates; }
+  bool IsCancelled() const override { return ++asked_ > allowed_; }
+  int updates = 0;
+
+ private:
+  int allowed_;
+  mutable int asked_ = 0;
+};
+
+TEST_F(OneFinger, ACancelledSearchStopsBeforeTheNextBone) {
+  Stopped after_one(1);  // MC3 (no parent: looked for as the root is) is searched, then stop
+  const ImageSearchResult r =
+      SearchBonesInImage(templates_, images_[1], options_, nullptr, &after_one);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_TRUE(r.motions[Index(Bone::kMC3)].has_value());
+  for (Bone b : {Bone::kPP3, Bone::kPM3, Bone::kPD3})
+    EXPECT_FALSE(r.motions[Index(b)].has_value()) << NameOf(b);
+  EXPECT_FALSE(SearchBonesInImage(templates_, images_[1], options_).cancelled);
+}
+
+TEST_F(OneFinger, ACancelledRegistrationIntoImagesSaysSo) {
+  ThreadPool pool(2);
+  LabelReadOptions subset;
+  subset.require_all_bones = false;
+  auto labels = ReadLabelVolume(Path(truth_.postures[0].labels_file), subset);
+  ASSERT_TRUE(labels.ok());
+  const ImageRegistrationOptions o;
+  auto reference = PrepareImageReference(std::move(*labels), images_[0], o, pool);
+  ASSERT_TRUE(reference.ok()) << reference.status().ToString();
+  Stopped stopped(0);
+  const auto r = RegisterIntoImages(*reference, {{"p01", &images_[1]}}, o, pool, stopped);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kCancelled) << r.status().ToString();
+  EXPECT_EQ(stopped.updates, 0) << "no posture was searched";
 }
 
 }  // namespace
