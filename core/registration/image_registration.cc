@@ -115,11 +115,19 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     if (progress.IsCancelled()) return;
     out[p].search =
         SearchBonesInImage(reference.templates, *postures[p].image, o.search, nullptr, &progress);
+    if (out[p].search.cancelled) return;
     out[p].searched = out[p].search.motions;
     progress.Update(++done, total, fmt::format("{} found in its image", postures[p].name));
   });
+  // A search stopped part-way leaves bones without motions: never propagated or registered,
+  // whatever IsCancelled answers later.
+  const auto stopped = [&] {
+    return progress.IsCancelled() ||
+           std::any_of(out.begin(), out.end(),
+                       [](const ImagePostureResult& r) { return r.search.cancelled; });
+  };
   for (int pass = 0; pass < o.passes; ++pass) {
-    if (progress.IsCancelled()) return CancelledError("registration stopped");
+    if (stopped()) return CancelledError("registration stopped");
     // Each posture's points from its image, guided by the last motions ...
     std::vector<PosturePoints> points(postures.size());
     std::vector<Status> failed(postures.size());
@@ -146,7 +154,7 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
       points[p].points = std::move(*extracted);
     });
     for (const Status& s : failed) HANDKIN_RETURN_IF_ERROR(s);
-    if (progress.IsCancelled()) return CancelledError("registration stopped");
+    if (stopped()) return CancelledError("registration stopped");
     // ... registered as segmented postures are.
     auto poses = RegisterPostures(reference.bones, points, o.registration, parallel);
     for (size_t p = 0; p < postures.size(); ++p) out[p].poses = std::move(poses[p]);

@@ -76,7 +76,8 @@ struct ImagePostureResult {
 };
 
 // Every posture; postures run in parallel. Progress counts postures and passes; a cancelled
-// progress stops it between passes (kCancelled).
+// progress stops it (kCancelled) before the next bone of a search, before the next posture
+// and between passes.
 StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     const ImageReference& reference, const std::vector<ImagePosture>& postures,
     const ImageRegistrationOptions& options, ParallelFor& parallel,

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "core/geometry/distance_transform.h"
 #include "core/geometry/rotation.h"
@@ -46,18 +47,34 @@ TemplateSamples Shuffled(std::vector<Eigen::Vector3d> positions, std::vector<flo
 }
 
 // A pyramid level of the posture (or reference) image and the neighbourhood its templates
-// reach into.
-struct CoarseLevel {
-  GreyVolume image;
-  double neighbourhood_mm = 0;
+// reach into. Coarsened averages whole blocks of voxels, so a level no coarser than the image
+// (0.75 mm on a grid of 0.5 mm or coarser) is the image itself, not a copy of it.
+class CoarseLevel {
+ public:
+  CoarseLevel(const GreyVolume& image, double voxel_mm, double neighbourhood_mm)
+      : source_(image), neighbourhood_mm_(neighbourhood_mm) {
+    const Eigen::Vector3d spacing = image.grid.Spacing();
+    bool coarser = false;
+    for (int a = 0; a < 3; ++a) coarser |= std::llround(voxel_mm / spacing[a]) > 1;
+    if (coarser) owned_ = Coarsened(image, voxel_mm);
+  }
+  CoarseLevel(const CoarseLevel&) = delete;
+  CoarseLevel& operator=(const CoarseLevel&) = delete;
+  const GreyVolume& image() const { return owned_ ? *owned_ : source_; }
+  double neighbourhood_mm() const { return neighbourhood_mm_; }
+
+ private:
+  const GreyVolume& source_;
+  std::optional<GreyVolume> owned_;
+  double neighbourhood_mm_;
 };
 
 // The level of the root (and of a bone whose parent is not segmented), and of the others.
 struct CoarseLevels {
   CoarseLevel root, joint;
   CoarseLevels(const GreyVolume& image, const ImageSearchOptions& o)
-      : root{Coarsened(image, o.coarse_voxel_mm), o.coarse_neighbourhood_mm},
-        joint{Coarsened(image, o.joint_coarse_voxel_mm), o.joint_coarse_neighbourhood_mm} {}
+      : root(image, o.coarse_voxel_mm, o.coarse_neighbourhood_mm),
+        joint(image, o.joint_coarse_voxel_mm, o.joint_coarse_neighbourhood_mm) {}
   const CoarseLevel& Of(const BoneTemplate& t) const { return t.root_level ? root : joint; }
 };
 
@@ -70,10 +87,10 @@ Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, const CoarseLe
   Draft d;
   d.t.bone = bone;
   d.t.root_level = root_level;
-  const GreyVolume& coarse = level.image;
+  const GreyVolume& coarse = level.image();
   const Eigen::Vector3d spacing = labels.grid.Spacing();
   const double voxel = spacing.mean();
-  const double widest = std::max(o.neighbourhood_mm, level.neighbourhood_mm);
+  const double widest = std::max(o.neighbourhood_mm, level.neighbourhood_mm());
   const int pad = static_cast<int>(std::ceil(widest / spacing.minCoeff())) + 1;
   std::array<int64_t, 3> origin;
   std::array<int, 3> n;
@@ -101,7 +118,7 @@ Draft MakeOne(const LabelVolume& labels, const GreyVolume& image, const CoarseLe
   }
   const std::vector<double> d2 = SquaredDistanceTransform(mask, n);
   const double reach2 = std::pow(o.neighbourhood_mm / voxel, 2);
-  const double coarse_reach2 = std::pow(level.neighbourhood_mm / voxel, 2);
+  const double coarse_reach2 = std::pow(level.neighbourhood_mm() / voxel, 2);
   const Eigen::Matrix3d to_coarse = coarse.grid.index_to_scanner.inverse().topLeftCorner<3, 3>();
   const Eigen::Vector3d coarse_origin =
       coarse.grid.index_to_scanner.inverse().topRightCorner<3, 1>();
@@ -570,7 +587,7 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
   for (const BoneTemplate& t : templates) of[Index(t.bone)] = &t;
 
   auto search_root = [&](const BoneTemplate& t) {
-    const GreyVolume& coarse = levels.Of(t).image;
+    const GreyVolume& coarse = levels.Of(t).image();
     std::vector<Candidate> candidates;
     const int steps = static_cast<int>(std::floor(o.root_shift_mm / o.root_shift_step_mm));
     std::vector<Eigen::Matrix3d> turns{Eigen::Matrix3d::Identity()};
@@ -598,7 +615,7 @@ ImageSearchResult SearchBonesInImage(const std::vector<BoneTemplate>& templates,
 
   auto search_child = [&](const BoneTemplate& t, JointKind kind, const RigidTransform& parent) {
     const Range range = RangeOf(kind);
-    const GreyVolume& coarse = levels.Of(t).image;
+    const GreyVolume& coarse = levels.Of(t).image();
     std::vector<Candidate> candidates;
     for (const Eigen::Vector3d& d : ConeDirections(t.long_axis, range.cone_deg, o.swing_step_deg)) {
       const Eigen::Matrix3d swing =

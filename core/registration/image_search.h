@@ -53,6 +53,9 @@ struct ImageSearchOptions {
   // wide basin. At 1.5 mm a distal phalanx is four voxels across and a flexed middle phalanx's
   // true pose scores below wrong ones (p90 of the distal phalanges 4.9 vs 1.9 deg at 0.75 mm
   // on the 20-posture phantom).
+  // Coarse levels average whole blocks of the image's voxels: 0.75 mm is 2 x 0.38 mm, and on
+  // grids of 0.5 mm or coarser it is the image itself. MakeBoneTemplates and
+  // SearchBonesInImage must be given the same levels and neighbourhoods.
   double joint_coarse_neighbourhood_mm = 2.0;
   double joint_coarse_voxel_mm = 0.75;
   int template_samples = 2500;  // template voxels used when refining (evenly drawn)
@@ -88,7 +91,7 @@ struct BoneTemplate {
   Bone bone = Bone::kMC2;
   TemplateSamples fine;     // the reference image
   TemplateSamples coarse;   // its coarse level, in the wider neighbourhood
-  bool root_level = false;  // the coarse level is the root's (coarse_voxel_mm), not the joints
+  bool root_level = false;  // on the root's coarse level (coarse_voxel_mm), not the joints'
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();    // of the mask's voxels
   Eigen::Vector3d long_axis = Eigen::Vector3d::UnitZ();  // unit, from the pivot outward
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();       // joint centre against the parent

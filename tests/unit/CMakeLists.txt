@@ -93,4 +93,4 @@ target_link_libraries(core_mocap_test PRIVATE handkin_api)
 
 # Registration into unsegmented images: one fixture (a phantom registered from its images).
 handkin_test_suite(core_image_registration_test unit registration/image_registration_test.cc)
-handkin_test(core_image_search_test unit registration/image_search_test.cc)
+handkin_test_suite(core_image_search_test unit registration/image_search_test.cc)

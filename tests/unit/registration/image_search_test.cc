@@ -8,6 +8,7 @@
 #include "core/phantom/phantom.h"
 #include "core/registration/image_registration.h"
 #include "core/util/thread_pool.h"
+#include "core/volume/resampling.h"
 #include "tests/support/temp_dir.h"
 
 namespace handkin {
@@ -17,36 +18,50 @@ namespace {
 // label map, so it is looked for as the root is.
 class OneFinger : public ::testing::Test {
  protected:
-  void SetUp() override {
+  // Built once for the suite (one process: handkin_test_suite).
+  struct Shared {
+    testing::TempDir dir;
+    PhantomTruth truth;
+    std::vector<GreyVolume> images;
+    ImageSearchOptions options;
+    std::vector<BoneTemplate> templates;
+    bool ready = false;
+  };
+  static void SetUpTestSuite() {
+    shared_ = new Shared();
     ThreadPool pool(2);
     PhantomOptions p;
     p.seed = 4;
     p.postures.count = 1;
     p.bones = {Bone::kMC3, Bone::kPP3, Bone::kPM3, Bone::kPD3};
-    auto written = WritePhantom(p, dir_.path().string(), pool, NoProgress());
+    auto written = WritePhantom(p, shared_->dir.path().string(), pool, NoProgress());
     ASSERT_TRUE(written.ok()) << written.status().ToString();
-    truth_ = std::move(*written);
+    shared_->truth = std::move(*written);
     LabelReadOptions subset;
     subset.require_all_bones = false;
-    auto labels = ReadLabelVolume(Path(truth_.postures[0].labels_file), subset);
+    auto labels = ReadLabelVolume(Path(shared_->truth.postures[0].labels_file), subset);
     ASSERT_TRUE(labels.ok()) << labels.status().ToString();
-    for (const TruthPosture& tp : truth_.postures) {
+    for (const TruthPosture& tp : shared_->truth.postures) {
       auto image = ReadGreyVolume(Path(tp.image_file));
       ASSERT_TRUE(image.ok()) << image.status().ToString();
-      images_.push_back(std::move(*image));
+      shared_->images.push_back(std::move(*image));
     }
-    auto made = MakeBoneTemplates(*labels, images_[0], options_, pool);
+    auto made = MakeBoneTemplates(*labels, shared_->images[0], shared_->options, pool);
     ASSERT_TRUE(made.ok()) << made.status().ToString();
-    templates_ = std::move(*made);
+    shared_->templates = std::move(*made);
+    shared_->ready = true;
   }
-  std::string Path(const std::string& f) const { return (dir_.path() / f).string(); }
+  static void TearDownTestSuite() { delete shared_; }
+  void SetUp() override { ASSERT_TRUE(shared_->ready) << "the phantom could not be made"; }
+  static std::string Path(const std::string& f) { return (shared_->dir.path() / f).string(); }
 
-  testing::TempDir dir_;
-  PhantomTruth truth_;
-  std::vector<GreyVolume> images_;
-  ImageSearchOptions options_;
-  std::vector<BoneTemplate> templates_;
+  static Shared* shared_;
+  const PhantomTruth& truth_ = shared_->truth;
+  const std::vector<GreyVolume>& images_ = shared_->images;
+  const ImageSearchOptions& options_ = shared_->options;
+  const std::vector<BoneTemplate>& templates_ = shared_->templates;
 };
+OneFinger::Shared* OneFinger::shared_ = nullptr;
 
 TEST_F(OneFinger, ABoneWithoutASegmentedParentIsLookedForOnTheRootsLevel) {
   ASSERT_EQ(templates_.size(), 4u);
@@ -64,6 +79,7 @@ TEST_F(OneFinger, APhalanxsCoarseTemplateReachesLessFarThanTheRootsWould) {
   LabelReadOptions subset;
   subset.require_all_bones = false;
   const auto labels = ReadLabelVolume(Path(truth_.postures[0].labels_file), subset);
+  ASSERT_TRUE(labels.ok()) << labels.status().ToString();
   const auto widened = MakeBoneTemplates(*labels, images_[0], wide, pool);
   ASSERT_TRUE(widened.ok());
   for (size_t i = 0; i < templates_.size(); ++i) {
@@ -77,6 +93,21 @@ TEST_F(OneFinger, APhalanxsCoarseTemplateReachesLessFarThanTheRootsWould) {
     else
       EXPECT_LT(farthest(templates_[i]), farthest((*widened)[i]) - 0.5)
           << NameOf(templates_[i].bone);
+  }
+}
+
+// The coarse samples are the level's grey values: the template matches the reference image's
+// own level where it stands, and no other level as well.
+TEST_F(OneFinger, ATemplatesCoarseSamplesComeFromItsOwnLevel) {
+  for (const BoneTemplate& t : templates_) {
+    const double own = t.root_level ? options_.coarse_voxel_mm : options_.joint_coarse_voxel_mm;
+    const double other = t.root_level ? options_.joint_coarse_voxel_mm : options_.coarse_voxel_mm;
+    const int n = static_cast<int>(t.coarse.positions.size());
+    const RigidTransform still = RigidTransform::Identity();
+    const double on_own = TemplateNcc(t.coarse, still, Coarsened(images_[0], own), n);
+    EXPECT_GT(on_own, 0.98) << NameOf(t.bone);
+    EXPECT_LT(TemplateNcc(t.coarse, still, Coarsened(images_[0], other), n), on_own - 0.01)
+        << NameOf(t.bone);
   }
 }
 

@@ -101,6 +101,8 @@ TEST(ImageSearchOptions, RefuseWhatCannotBeSearchedWith) {
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_weight = 11; }));
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_weight = std::nan(""); }));
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.coarse_voxel_mm = 0; }));
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_coarse_voxel_mm = 0; }));
+  EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_coarse_neighbourhood_mm = 11; }));
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.refine_candidates = 0; }));
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.swing_step_deg = 0.1; }));
   EXPECT_FALSE(refused([](ImageSearchOptions& o) { o.joint_slack_mm = 0; })) << "0: no prior";
