@@ -112,7 +112,10 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
   std::atomic<int64_t> done{0};
   std::vector<ImagePostureResult> out(postures.size());
   parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
-    if (progress.IsCancelled()) return;
+    if (progress.IsCancelled()) {
+      out[p].search.cancelled = true;  // not looked for at all
+      return;
+    }
     out[p].search =
         SearchBonesInImage(reference.templates, *postures[p].image, o.search, nullptr, &progress);
     if (out[p].search.cancelled) return;
