@@ -122,9 +122,18 @@ int Main(int argc, char** argv) {
   // The images and label maps, read before anything is timed.
   std::vector<GreyVolume> images;
   std::vector<LabelVolume> labels;
+  LabelReadOptions read;
+  read.require_all_bones = !truth.bones.empty() && truth.bones.size() == AllBones().size();
   for (const TruthPosture& tp : truth.postures) {
-    images.push_back(*ReadGreyVolume(path(tp.image_file)));
-    labels.push_back(*ReadLabelVolume(path(tp.labels_file)));
+    auto image = ReadGreyVolume(path(tp.image_file));
+    auto label_map = ReadLabelVolume(path(tp.labels_file), read);  // a --bones phantom: some
+    if (!image.ok() || !label_map.ok()) {
+      std::fprintf(stderr, "%s: %s\n", tp.name.c_str(),
+                   (!image.ok() ? image.status() : label_map.status()).ToString().c_str());
+      return 1;
+    }
+    images.push_back(std::move(*image));
+    labels.push_back(std::move(*label_map));
   }
 
   // Segmented: every posture's own label map and image, as today.
