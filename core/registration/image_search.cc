@@ -479,14 +479,10 @@ std::pair<RigidTransform, double> Settle(const BoneTemplate& t, const GreyVolume
 
 bool ImageSearchOptions::IsValid(std::string* why) const {
   if (!(neighbourhood_mm > 0 && neighbourhood_mm <= 10) ||
-      !(coarse_neighbourhood_mm > 0 && coarse_neighbourhood_mm <= 10)) {
-    *why = fmt::format("neighbourhoods {} and {} mm must lie in (0, 10]", neighbourhood_mm,
-                       coarse_neighbourhood_mm);
-    return false;
-  }
-  if (!(joint_coarse_neighbourhood_mm > 0 && joint_coarse_neighbourhood_mm <= 10)) {
-    *why = fmt::format("joint_coarse_neighbourhood_mm {} must lie in (0, 10]",
-                       joint_coarse_neighbourhood_mm);
+      !(coarse_neighbourhood_mm > 0 && coarse_neighbourhood_mm <= 10) ||
+      !(joint_coarse_neighbourhood_mm > 0 && joint_coarse_neighbourhood_mm <= 10)) {
+    *why = fmt::format("neighbourhoods {}, {} and {} mm must lie in (0, 10]", neighbourhood_mm,
+                       coarse_neighbourhood_mm, joint_coarse_neighbourhood_mm);
     return false;
   }
   if (!(coarse_voxel_mm > 0 && coarse_voxel_mm <= 10) ||

@@ -123,7 +123,7 @@ int Main(int argc, char** argv) {
   std::vector<GreyVolume> images;
   std::vector<LabelVolume> labels;
   LabelReadOptions read;
-  read.require_all_bones = !truth.bones.empty() && truth.bones.size() == AllBones().size();
+  read.require_all_bones = truth.bones.size() == AllBones().size();
   for (const TruthPosture& tp : truth.postures) {
     auto image = ReadGreyVolume(path(tp.image_file));
     auto label_map = ReadLabelVolume(path(tp.labels_file), read);  // a --bones phantom: some

@@ -22,6 +22,7 @@ class OneFinger : public ::testing::Test {
   struct Shared {
     testing::TempDir dir;
     PhantomTruth truth;
+    LabelVolume labels;  // the reference posture's
     std::vector<GreyVolume> images;
     ImageSearchOptions options;
     std::vector<BoneTemplate> templates;
@@ -41,12 +42,13 @@ class OneFinger : public ::testing::Test {
     subset.require_all_bones = false;
     auto labels = ReadLabelVolume(Path(shared_->truth.postures[0].labels_file), subset);
     ASSERT_TRUE(labels.ok()) << labels.status().ToString();
+    shared_->labels = std::move(*labels);
     for (const TruthPosture& tp : shared_->truth.postures) {
       auto image = ReadGreyVolume(Path(tp.image_file));
       ASSERT_TRUE(image.ok()) << image.status().ToString();
       shared_->images.push_back(std::move(*image));
     }
-    auto made = MakeBoneTemplates(*labels, shared_->images[0], shared_->options, pool);
+    auto made = MakeBoneTemplates(shared_->labels, shared_->images[0], shared_->options, pool);
     ASSERT_TRUE(made.ok()) << made.status().ToString();
     shared_->templates = std::move(*made);
     shared_->ready = true;
@@ -57,6 +59,7 @@ class OneFinger : public ::testing::Test {
 
   static Shared* shared_;
   const PhantomTruth& truth_ = shared_->truth;
+  const LabelVolume& labels_ = shared_->labels;
   const std::vector<GreyVolume>& images_ = shared_->images;
   const ImageSearchOptions& options_ = shared_->options;
   const std::vector<BoneTemplate>& templates_ = shared_->templates;
@@ -76,11 +79,7 @@ TEST_F(OneFinger, APhalanxsCoarseTemplateReachesLessFarThanTheRootsWould) {
   ImageSearchOptions wide = options_;
   wide.joint_coarse_neighbourhood_mm = options_.coarse_neighbourhood_mm;
   ThreadPool pool(2);
-  LabelReadOptions subset;
-  subset.require_all_bones = false;
-  const auto labels = ReadLabelVolume(Path(truth_.postures[0].labels_file), subset);
-  ASSERT_TRUE(labels.ok()) << labels.status().ToString();
-  const auto widened = MakeBoneTemplates(*labels, images_[0], wide, pool);
+  const auto widened = MakeBoneTemplates(labels_, images_[0], wide, pool);
   ASSERT_TRUE(widened.ok());
   for (size_t i = 0; i < templates_.size(); ++i) {
     const auto farthest = [](const BoneTemplate& t) {
@@ -149,12 +148,8 @@ TEST_F(OneFinger, ACancelledSearchStopsBeforeTheNextBone) {
 
 TEST_F(OneFinger, ACancelledRegistrationIntoImagesSaysSo) {
   ThreadPool pool(2);
-  LabelReadOptions subset;
-  subset.require_all_bones = false;
-  auto labels = ReadLabelVolume(Path(truth_.postures[0].labels_file), subset);
-  ASSERT_TRUE(labels.ok());
   const ImageRegistrationOptions o;
-  auto reference = PrepareImageReference(std::move(*labels), images_[0], o, pool);
+  auto reference = PrepareImageReference(labels_, images_[0], o, pool);
   ASSERT_TRUE(reference.ok()) << reference.status().ToString();
   Stopped stopped(0);
   const auto r = RegisterIntoImages(*reference, {{"p01", &images_[1]}}, o, pool, stopped);
