@@ -14,12 +14,15 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "core/fitting/hand_fit.h"
 #include "core/geometry/rotation.h"
+#include "core/io/pose_set_json.h"
 #include "core/kinematics/joint_axes.h"
 #include "core/phantom/phantom.h"
 #include "core/phantom/truth_json.h"
@@ -63,13 +66,23 @@ void PrintTallies(const std::string& title, const std::map<std::string, Tally>& 
   fmt::print("\n{}\n", title);
   fmt::print("  {:<20} {:>6} {:>8} {:>8} {:>8} {:>9} {:>7} {:>9} {:>9}\n", "bones", "poses",
              "med deg", "p90 deg", "max deg", "med mm", ">5 deg", "unflagged", "flagged");
-  for (const auto& [name, t] : by_class) {
-    if (t.rot_deg.empty()) continue;
+  const auto print_row = [](const std::string& name, const Tally& t) {
+    if (t.rot_deg.empty()) return;
     fmt::print("  {:<20} {:>6} {:>8.3f} {:>8.3f} {:>8.2f} {:>9.3f} {:>7} {:>9} {:>9}\n", name,
                t.rot_deg.size(), Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9),
                *std::max_element(t.rot_deg.begin(), t.rot_deg.end()), Percentile(t.trans_mm, 0.5),
                t.wrong, t.wrong_unflagged, t.flagged);
+  };
+  Tally all;  // the issues' targets are over every pose
+  for (const auto& [name, t] : by_class) {
+    print_row(name, t);
+    all.rot_deg.insert(all.rot_deg.end(), t.rot_deg.begin(), t.rot_deg.end());
+    all.trans_mm.insert(all.trans_mm.end(), t.trans_mm.begin(), t.trans_mm.end());
+    all.wrong += t.wrong;
+    all.wrong_unflagged += t.wrong_unflagged;
+    all.flagged += t.flagged;
   }
+  print_row("every bone", all);
 }
 
 PoseSet PoseSetOf(const std::vector<std::vector<BonePoseEstimate>>& postures) {
@@ -83,17 +96,73 @@ PoseSet PoseSetOf(const std::vector<std::vector<BonePoseEstimate>>& postures) {
   return set;
 }
 
+// The model from images against the model from segmented postures, axis by axis (the issue's
+// target), beside the segmented fit's own 95 % cones and both models' distance from the model
+// of the true poses.
+void PrintModelComparison(const HandFit& seg, const HandFit& img, const HandFit& truth) {
+  const auto a = seg.SelectedAxes(), b = img.SelectedAxes(), t = truth.SelectedAxes();
+  fmt::print("\nmodel from images vs model from segmented postures (target: 1 deg / 0.5 mm)\n");
+  fmt::print("  {:<6} {:>5} {:>5} {:>5} {:>10} {:>10} {:>14} {:>14}\n", "joint", "seg", "img",
+             "true", "axis deg", "offset mm", "seg cone95 deg", "seg/img-true deg");
+  int within = 0, compared = 0, differ = 0;
+  double worst_deg = 0, worst_mm = 0;
+  for (const auto& j : AllJoints()) {
+    const int k = Index(j.joint);
+    const std::string ta(NameOf(a[k].type)), tb(NameOf(b[k].type)), tt(NameOf(t[k].type));
+    if (a[k].type != b[k].type) {
+      ++differ;
+      fmt::print("  {:<6} {:>5} {:>5} {:>5}   (types differ)\n", j.name, ta, tb, tt);
+      continue;
+    }
+    const auto& cones = seg.joints[k].selected().uncertainty;
+    for (size_t x = 0; x < a[k].axes.size(); ++x) {
+      const auto& ax = a[k].axes[x];
+      const double deg = RadToDeg(AxisAngle(ax.direction, b[k].axes[x].direction));
+      const double mm = AxisOffsetNear(b[k].axes[x], ax, ax.point);
+      const std::string cone =
+          x < cones.size() ? fmt::format("{:.2f}", cones[x].direction_deg_95) : "-";
+      const std::string vs_truth =
+          t[k].type == a[k].type
+              ? fmt::format("{:.2f}/{:.2f}",
+                            RadToDeg(AxisAngle(ax.direction, t[k].axes[x].direction)),
+                            RadToDeg(AxisAngle(b[k].axes[x].direction, t[k].axes[x].direction)))
+              : "-";
+      fmt::print("  {:<6} {:>5} {:>5} {:>5} {:>10.3f} {:>10.3f} {:>14} {:>14}\n",
+                 x == 0 ? std::string(j.name) : "", x == 0 ? ta : "", x == 0 ? tb : "",
+                 x == 0 ? tt : "", deg, mm, cone, vs_truth);
+      ++compared;
+      within += deg <= 1.0 && mm <= 0.5;
+      worst_deg = std::max(worst_deg, deg);
+      worst_mm = std::max(worst_mm, mm);
+    }
+  }
+  fmt::print(
+      "  {} of {} axes within 1 deg and 0.5 mm (worst {:.2f} deg, {:.2f} mm); {} joints "
+      "chose another type\n",
+      within, compared, worst_deg, worst_mm, differ);
+}
+
 int Main(int argc, char** argv) {
   int postures = 50, threads = 0;
   bool fit = true, segmented_baseline = true;
   std::string phantom;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--postures" && i + 1 < argc) postures = std::atoi(argv[++i]);
-    if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-    if (a == "--phantom" && i + 1 < argc) phantom = argv[++i];
-    if (a == "--no-fit") fit = false;
-    if (a == "--no-segmented") segmented_baseline = fit = false;
+    if ((a == "--postures" || a == "--threads" || a == "--phantom") && i + 1 < argc) {
+      const char* v = argv[++i];
+      if (a == "--postures") postures = std::atoi(v);
+      if (a == "--threads") threads = std::atoi(v);
+      if (a == "--phantom") phantom = v;
+    } else if (a == "--no-fit") {
+      fit = false;
+    } else if (a == "--no-segmented") {
+      segmented_baseline = fit = false;
+    } else {
+      std::fprintf(stderr,
+                   "usage: image_registration_bench [--phantom DIR] [--postures N] [--threads T] "
+                   "[--no-fit] [--no-segmented]\n");
+      return 2;
+    }
   }
   ThreadPool pool(threads);
   const std::filesystem::path dir = !phantom.empty()
@@ -187,6 +256,7 @@ int Main(int argc, char** argv) {
   std::map<std::string, Tally> seg_tally, image_tally, search_tally;
   int mismatch = 0, mismatch_wrong = 0;  // "image-mismatch" flags, and how many are > 2 deg off
   std::map<std::string, std::vector<double>> dice_labels, dice_truth, dice_ceiling;
+  std::map<Bone, std::vector<double>> dice_truth_by_bone;  // the target is per bone
   std::vector<std::vector<BonePoseEstimate>> from_images;
   for (size_t i = 1; i < truth.postures.size(); ++i) {
     const TruthPosture& tp = truth.postures[i];
@@ -238,6 +308,7 @@ int Main(int argc, char** argv) {
       const int k = Index(b.bone);
       if (d_labels[k]) dice_labels[ClassOf(b.bone)].push_back(*d_labels[k]);
       if (d_truth[k]) dice_truth[ClassOf(b.bone)].push_back(*d_truth[k]);
+      if (d_truth[k]) dice_truth_by_bone[b.bone].push_back(*d_truth[k]);
       if (d_ceiling[k]) dice_ceiling[ClassOf(b.bone)].push_back(*d_ceiling[k]);
     }
   }
@@ -262,44 +333,50 @@ int Main(int argc, char** argv) {
     fmt::print("  {:<20} {:>22} {:>22} {:>22}\n", name, fmtd(d), fmtd(dice_truth[name]),
                fmtd(dice_ceiling[name]));
   }
+  std::map<std::string, std::pair<double, Bone>> lowest;  // per class: the lowest bone mean
+  for (const auto& [bone, d] : dice_truth_by_bone) {
+    auto [it, added] = lowest.try_emplace(ClassOf(bone), Mean(d), bone);
+    if (!added && Mean(d) < it->second.first) it->second = {Mean(d), bone};
+  }
+  fmt::print("  lowest bone's mean vs truth-carried:");
+  for (const auto& [name, m] : lowest) fmt::print(" {} {:.3f}", NameOf(m.second), m.first);
+  fmt::print("\n");
 
   if (fit) {
+    // The same fit of three pose sets: the segmented postures', the image path's, and the true
+    // poses (with the segmented poses' confidences, so only the poses differ). The segmented
+    // fit's 95 % cones say how far its own axes move when the postures are resampled.
+    // HANDKIN_BENCH_FIT="weights=0" fits every posture with the same weight.
     HandFitOptions fo;
+    bench::ForEachSetting("HANDKIN_BENCH_FIT", [&](const std::string& k, double v) {
+      if (k == "weights") fo.weights.use_weights = v != 0;
+    });
+    std::vector<std::vector<BonePoseEstimate>> true_poses = segmented;
+    for (size_t i = 1; i < truth.postures.size(); ++i) {
+      for (BonePoseEstimate& e : true_poses[i - 1]) {
+        e.motion = truth.postures[i].poses[Index(e.bone)];
+        e.status = PoseStatus::kOk;
+      }
+    }
+    // HANDKIN_BENCH_POSES=DIR writes the three pose sets there, for handkin fit.
+    if (const char* out = std::getenv("HANDKIN_BENCH_POSES")) {
+      std::filesystem::create_directories(out);
+      const std::pair<const char*, const std::vector<std::vector<BonePoseEstimate>>*> sets[] = {
+          {"segmented.json", &segmented},
+          {"images.json", &from_images},
+          {"truth.json", &true_poses}};
+      for (const auto& [name, set] : sets) {
+        std::ofstream(std::filesystem::path(out) / name) << PoseSetJson(PoseSetOf(*set)).dump();
+      }
+    }
     auto seg_fit = FitHand(PoseSetOf(segmented), fo, pool, NoProgress());
     auto image_fit = FitHand(PoseSetOf(from_images), fo, pool, NoProgress());
-    if (!seg_fit.ok() || !image_fit.ok()) {
+    auto truth_fit = FitHand(PoseSetOf(true_poses), fo, pool, NoProgress());
+    if (!seg_fit.ok() || !image_fit.ok() || !truth_fit.ok()) {
       std::fprintf(stderr, "fit failed\n");
       return 1;
     }
-    const auto a = seg_fit->SelectedAxes(), b = image_fit->SelectedAxes();
-    fmt::print("\nmodel from images vs model from segmented postures (target: 1 deg / 0.5 mm)\n");
-    fmt::print("  {:<6} {:>5} {:>5} {:>10} {:>10}\n", "joint", "seg", "img", "axis deg",
-               "offset mm");
-    int within = 0, compared = 0, differ = 0;
-    double worst_deg = 0, worst_mm = 0;
-    for (const auto& j : AllJoints()) {
-      const int k = Index(j.joint);
-      const std::string ta(NameOf(a[k].type)), tb(NameOf(b[k].type));
-      if (a[k].type != b[k].type) {
-        ++differ;
-        fmt::print("  {:<6} {:>5} {:>5}   (types differ)\n", j.name, ta, tb);
-        continue;
-      }
-      for (size_t x = 0; x < a[k].axes.size(); ++x) {
-        const double deg = RadToDeg(AxisAngle(a[k].axes[x].direction, b[k].axes[x].direction));
-        const double mm = AxisOffsetNear(b[k].axes[x], a[k].axes[x], a[k].axes[x].point);
-        fmt::print("  {:<6} {:>5} {:>5} {:>10.3f} {:>10.3f}\n", x == 0 ? std::string(j.name) : "",
-                   x == 0 ? ta : "", x == 0 ? tb : "", deg, mm);
-        ++compared;
-        within += deg <= 1.0 && mm <= 0.5;
-        worst_deg = std::max(worst_deg, deg);
-        worst_mm = std::max(worst_mm, mm);
-      }
-    }
-    fmt::print(
-        "  {} of {} axes within 1 deg and 0.5 mm (worst {:.2f} deg, {:.2f} mm); {} joints "
-        "chose another type\n",
-        within, compared, worst_deg, worst_mm, differ);
+    PrintModelComparison(*seg_fit, *image_fit, *truth_fit);
   }
   if (phantom.empty()) std::filesystem::remove_all(dir);
   return 0;
