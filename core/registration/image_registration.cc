@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <atomic>
 
+#include "core/geometry/rotation.h"
+#include "core/registration/icp.h"
+
 namespace handkin {
 namespace {
 
@@ -26,27 +29,96 @@ BoneMotions TrustedOf(const std::vector<BonePoseEstimate>& poses) {
   return trusted;
 }
 
-// Each pose's template NCC with the image; poses far below the posture's median flagged.
-void FlagImageMismatches(const ImageReference& reference, const GreyVolume& image,
-                         const ImageRegistrationOptions& o, ImagePostureResult& r) {
+const BoneTemplate* TemplateOf(const ImageReference& reference, Bone bone) {
+  for (const BoneTemplate& t : reference.templates) {
+    if (t.bone == bone) return &t;
+  }
+  return nullptr;
+}
+
+const ReferenceBone* ReferenceOf(const ImageReference& reference, Bone bone) {
+  for (const ReferenceBone& b : reference.bones) {
+    if (b.points.bone == bone) return &b;
+  }
+  return nullptr;
+}
+
+const BonePoints* PointsOf(const std::vector<BonePoints>& points, Bone bone) {
+  for (const BonePoints& b : points) {
+    if (b.bone == bone) return &b;
+  }
+  return nullptr;
+}
+
+bool Contains(const std::vector<std::string>& v, std::string_view s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+// The posture's NCC limit: min_ncc, or min_ncc_share of the median over its bones.
+double NccLimit(const ImagePostureResult& r, const ImageRegistrationOptions& o) {
   std::vector<double> values;
   for (const BonePoseEstimate& e : r.poses) {
-    if (e.status == PoseStatus::kDiscarded) continue;
-    for (const BoneTemplate& t : reference.templates) {
-      if (t.bone != e.bone) continue;
-      r.ncc[Index(e.bone)] = TemplateNcc(t.fine, e.motion, image, o.search.template_samples);
-      values.push_back(r.ncc[Index(e.bone)]);
-    }
+    if (e.status != PoseStatus::kDiscarded) values.push_back(r.ncc[Index(e.bone)]);
   }
   double limit = o.min_ncc;
   if (values.size() >= 3) {
     std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
     limit = std::max(limit, o.min_ncc_share * values[values.size() / 2]);
   }
+  return limit;
+}
+
+// One candidate pose for a bone the image doubts, and its template's NCC with the image.
+struct ImageCandidate {
+  RigidTransform start;  // the search's motion
+  RigidTransform motion;
+  std::optional<IcpResult> refinement;  // none: a search's motion as it is
+  double ncc = -1;
+};
+
+// The best of ICP started from each search's motion and, where ICP leaves the image behind,
+// the search's motion itself.
+std::optional<ImageCandidate> BestFromSearches(const BonePoseEstimate& e,
+                                               const std::vector<const BoneMotions*>& searches,
+                                               const ReferenceBone& ref, const IcpTarget& target,
+                                               const BoneTemplate& t, const GreyVolume& image,
+                                               const ImageRegistrationOptions& o) {
+  std::optional<ImageCandidate> best;
+  for (const BoneMotions* s : searches) {
+    const auto& motion = (*s)[Index(e.bone)];
+    if (!motion) continue;
+    ImageCandidate raw{*motion, *motion, std::nullopt,
+                       TemplateNcc(t.fine, *motion, image, o.search.template_samples)};
+    ImageCandidate refined = raw;
+    const IcpResult icp = target.Refine(ref.points.points, *motion, o.registration.icp);
+    if (icp.pairs >= 3) {
+      refined = {*motion, icp.motion, icp,
+                 TemplateNcc(t.fine, icp.motion, image, o.search.template_samples)};
+    }
+    // The points' refinement is finer than the image's where it keeps the image's answer.
+    const ImageCandidate& c =
+        refined.refinement && refined.ncc >= raw.ncc - o.image_choice_margin ? refined : raw;
+    if (!best || c.ncc > best->ncc) best = c;
+  }
+  return best;
+}
+
+// Each pose's template NCC with the image.
+void MeasureNcc(const ImageReference& reference, const GreyVolume& image,
+                const ImageRegistrationOptions& o, ImagePostureResult& r) {
+  for (const BonePoseEstimate& e : r.poses) {
+    if (e.status == PoseStatus::kDiscarded) continue;
+    if (const BoneTemplate* t = TemplateOf(reference, e.bone))
+      r.ncc[Index(e.bone)] = TemplateNcc(t->fine, e.motion, image, o.search.template_samples);
+  }
+}
+
+// Poses far below the posture's median NCC flagged.
+void FlagImageMismatches(const ImageRegistrationOptions& o, ImagePostureResult& r) {
+  const double limit = NccLimit(r, o);
   for (BonePoseEstimate& e : r.poses) {
     if (e.status == PoseStatus::kDiscarded || r.ncc[Index(e.bone)] >= limit) continue;
-    if (std::find(e.flags.begin(), e.flags.end(), "image-mismatch") == e.flags.end())
-      e.flags.push_back("image-mismatch");
+    if (!Contains(e.flags, "image-mismatch")) e.flags.push_back("image-mismatch");
     if (e.status == PoseStatus::kOk) e.status = PoseStatus::kFlagged;
     e.review_priority = e.review_priority == 0 ? 1 : std::min(e.review_priority, 1);
   }
@@ -67,10 +139,11 @@ bool ImageRegistrationOptions::IsValid(std::string* why) const {
     return false;
   }
   if (!(min_ncc_share >= 0 && min_ncc_share <= 1) || !(min_ncc >= -1 && min_ncc <= 1) ||
-      research_candidate_factor < 1 || research_candidate_factor * search.refine_candidates > 40) {
+      research_candidate_factor < 1 || research_candidate_factor * search.refine_candidates > 40 ||
+      !(image_choice_margin >= 0 && image_choice_margin <= 1)) {
     *why =
-        "min_ncc_share must lie in [0, 1] and research_candidate_factor in [1, 40 / "
-        "refine_candidates]";
+        "min_ncc_share and image_choice_margin must lie in [0, 1] and research_candidate_factor in "
+        "[1, 40 / refine_candidates]";
     return false;
   }
   return true;
@@ -81,6 +154,38 @@ ImageRegistrationOptions ImageRegistrationOptions::From(const RegistrationOption
   o.registration = registration;
   o.search.seed = registration.seed;
   return o;
+}
+
+void ChooseByImage(const ImageReference& reference, const GreyVolume& image,
+                   const std::vector<BonePoints>& points,
+                   const std::vector<const BoneMotions*>& searches,
+                   const ImageRegistrationOptions& o, ImagePostureResult& r) {
+  MeasureNcc(reference, image, o, r);
+  const double limit = NccLimit(r, o);
+  for (BonePoseEstimate& e : r.poses) {
+    if (e.status == PoseStatus::kDiscarded) continue;
+    const double now = r.ncc[Index(e.bone)];
+    if (now >= limit && !Contains(e.flags, "fallback")) continue;
+    const BoneTemplate* t = TemplateOf(reference, e.bone);
+    const ReferenceBone* ref = ReferenceOf(reference, e.bone);
+    const BonePoints* y = PointsOf(points, e.bone);
+    if (!t || !ref || !y || y->points.size() < 3) continue;
+    const IcpTarget target(y->points, o.registration.icp.normal_neighbours);
+    const auto best = BestFromSearches(e, searches, *ref, target, *t, image, o);
+    if (!best || best->ncc <= now + o.image_choice_margin) continue;
+    e.motion = best->motion;
+    e.clustered_motion = best->start;  // what the refinement started from
+    e.refined = best->refinement.has_value();
+    e.refinement = best->refinement;
+    e.chosen_cluster = -1;
+    e.sigma_r = std::max(e.sigma_r, DegToRad(5.0));
+    e.sigma_t = std::max(e.sigma_t, 1.0);
+    e.path = "image-search";
+    if (!Contains(e.flags, "chosen-by-image")) e.flags.push_back("chosen-by-image");
+    e.status = PoseStatus::kFlagged;
+    e.review_priority = 1;
+    r.ncc[Index(e.bone)] = best->ncc;
+  }
 }
 
 StatusOr<ImageReference> PrepareImageReference(LabelVolume labels, const GreyVolume& image,
@@ -162,7 +267,10 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     auto poses = RegisterPostures(reference.bones, points, o.registration, parallel);
     for (size_t p = 0; p < postures.size(); ++p) out[p].poses = std::move(poses[p]);
     parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
-      FlagImageMismatches(reference, *postures[p].image, o, out[p]);
+      const GreyVolume& image = *postures[p].image;
+      ChooseByImage(reference, image, points[p].points, {&out[p].searched, &out[p].search.motions},
+                    o, out[p]);
+      FlagImageMismatches(o, out[p]);
       progress.Update(++done, total, fmt::format("{} pass {}", postures[p].name, pass + 1));
     });
   }

@@ -16,6 +16,9 @@
 //     median over the posture's bones, or below `min_ncc` whatever the others do, is flagged
 //     "image-mismatch" (priority 1): the image does not show that bone there, whatever the
 //     points agreed on (a guide on the wrong edges, a bone outside the field of view).
+//     Where the points' pose is a fallback or such a mismatch, the image chooses between it and
+//     ICP started from the searches' motions (first search and last); a pose replaced so is
+//     flagged "chosen-by-image" (priority 1), its path "image-search".
 //  4. Between passes, the bones registration did not pass as fine (flagged or discarded) are
 //     looked for again, each from its parent's registered motion (a wrong search of one bone
 //     would otherwise mislead every bone distal to it), the others keeping their registered
@@ -47,6 +50,10 @@ struct ImageRegistrationOptions {
   double min_ncc = 0.3;
   // Bones looked for again between passes refine this many times the grid's candidates.
   int research_candidate_factor = 2;
+  // A pose the image doubts (a fallback, or below the NCC limit) gives way to a search's motion
+  // refined by ICP when the image prefers that by more than this much NCC; a search's motion
+  // is taken unrefined where ICP loses more than this of its NCC.
+  double image_choice_margin = 0.05;
   bool IsValid(std::string* why) const;
   // The defaults around a segmented registration's options; the search draws with its seed.
   static ImageRegistrationOptions From(const RegistrationOptions& registration);
@@ -74,6 +81,20 @@ struct ImagePostureResult {
   BoneMotions searched;                  // what the first search alone found
   std::array<double, kBoneCount> ncc{};  // of each pose's template with the image
 };
+
+// Step 3's choice, for one posture whose poses registration has just produced from `points`:
+// measures each pose's template NCC with `image` into r.ncc, and where a pose is a fallback or
+// below the posture's NCC limit, tries ICP on the same points from each search's motion (the
+// search's motion itself where ICP loses more than image_choice_margin of its NCC). A small
+// bone's points fit many poses about as well (a fallback picks by residual among starts that
+// all fit); its grey values do not. The pose is replaced only when the image prefers the other
+// by more than image_choice_margin; it is then flagged "chosen-by-image" (priority 1: the points
+// and the image disagree), its path is "image-search" and its σ at least a fallback's (5°,
+// 1 mm), since its repeats described another pose.
+void ChooseByImage(const ImageReference& reference, const GreyVolume& image,
+                   const std::vector<BonePoints>& points,
+                   const std::vector<const BoneMotions*>& searches,
+                   const ImageRegistrationOptions& options, ImagePostureResult& r);
 
 // Every posture; postures run in parallel. Progress counts postures and passes; a cancelled
 // progress stops it (kCancelled) before the next bone of a search, before the next posture

@@ -326,7 +326,8 @@ constexpr FlagRule kFlagRules[] = {
     {"cluster-too-small", 1},
     {"implausible", 1},
     {"fallback", 1},
-    {"image-mismatch", 1},  // registration into an image: image_registration.h
+    {"image-mismatch", 1},   // registration into an image: image_registration.h
+    {"chosen-by-image", 1},  // the same: the points and the image disagree
     {"poor-fit", 2},
     {"few-repeats", 2},
     {"ambiguous", 2},

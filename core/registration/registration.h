@@ -80,7 +80,8 @@ struct BonePoseEstimate {
   std::vector<std::string> notes;
   int review_priority = 0;  // 1: look first (fallback, implausible); 2: then (poor-fit); 0: none
   // Which path produced the pose: "clusters", "clusters-chosen-by-anatomy",
-  // "fallback-from-parent", "fallback-from-principal-axes", "fallback-from-small-cluster", or
+  // "fallback-from-parent", "fallback-from-principal-axes", "fallback-from-small-cluster",
+  // "image-search" (image_registration.h: ChooseByImage), or
   // "none" (discarded).
   std::string path = "clusters";
   RigidTransform clustered_motion;      // before refinement

@@ -280,14 +280,20 @@ int Main(int argc, char** argv) {
           true_ncc = TemplateNcc(bt.fine, t, images[i], 2500);
           final_ncc = TemplateNcc(bt.fine, e.motion, images[i], 2500);
         }
-        std::fprintf(stderr,
-                     "DUMP %s %s truth %.2f deg %.2f mm (ncc %.3f), search off %.2f deg ncc %.3f, "
-                     "registered off %.2f deg %s final ncc %.3f\n",
-                     tp.name.c_str(), std::string(NameOf(e.bone)).c_str(),
-                     RadToDeg(RotationAngle(t.rotation)), t.CentroidDisplacement(e.centroid).norm(),
-                     true_ncc, s ? RadToDeg(AngDist(s->rotation, t.rotation)) : -1.0,
-                     r.search.ncc[Index(e.bone)], RadToDeg(AngDist(e.motion.rotation, t.rotation)),
-                     std::string(NameOf(e.status)).c_str(), final_ncc);
+        const auto& last = r.search.motions[Index(e.bone)];
+        std::string flags;
+        for (const std::string& f : e.flags) flags += f + ",";
+        for (const std::string& f : e.notes) flags += f + ",";
+        std::fprintf(
+            stderr,
+            "DUMP %s %s truth %.2f deg %.2f mm (ncc %.3f), search off %.2f deg, last search "
+            "off %.2f deg ncc %.3f, registered off %.2f deg %s final ncc %.3f %s\n",
+            tp.name.c_str(), std::string(NameOf(e.bone)).c_str(),
+            RadToDeg(RotationAngle(t.rotation)), t.CentroidDisplacement(e.centroid).norm(),
+            true_ncc, s ? RadToDeg(AngDist(s->rotation, t.rotation)) : -1.0,
+            last ? RadToDeg(AngDist(last->rotation, t.rotation)) : -1.0,
+            r.search.ncc[Index(e.bone)], RadToDeg(AngDist(e.motion.rotation, t.rotation)),
+            std::string(NameOf(e.status)).c_str(), final_ncc, flags.c_str());
       }
       if (const auto& s = r.searched[Index(e.bone)]) {
         BonePoseEstimate searched = e;

@@ -7,6 +7,7 @@
 #include "core/geometry/rotation.h"
 #include "core/phantom/phantom.h"
 #include "core/registration/image_registration.h"
+#include "core/registration/label_propagation.h"
 #include "core/util/thread_pool.h"
 #include "core/volume/resampling.h"
 #include "tests/support/temp_dir.h"
@@ -156,6 +157,94 @@ TEST_F(OneFinger, ACancelledRegistrationIntoImagesSaysSo) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kCancelled) << r.status().ToString();
   EXPECT_EQ(stopped.updates, 0) << "no posture was searched";
+}
+
+// Step 3's choice (ChooseByImage): a pose the points got wrong gives way to the search's when the
+// image shows the bone there, and a pose the image agrees with is left alone.
+class ImageChoice : public OneFinger {
+ protected:
+  void SetUp() override {
+    OneFinger::SetUp();
+    ThreadPool pool(2);
+    auto reference = PrepareImageReference(labels_, images_[0], o_, pool);
+    ASSERT_TRUE(reference.ok()) << reference.status().ToString();
+    reference_ = std::move(*reference);
+    const auto& truth = truth_.postures[1];
+    BoneMotions true_motions;
+    for (const ReferenceBone& b : reference_.bones)
+      true_motions[Index(b.points.bone)] = truth.poses[Index(b.points.bone)];
+    const LabelVolume carried = PropagateLabels(labels_, true_motions, images_[1].grid, pool);
+    auto points = ExtractBonePoints(carried, &images_[1], {}, o_.points, pool);
+    ASSERT_TRUE(points.ok()) << points.status().ToString();
+    points_ = std::move(*points);
+    poses_ = RegisterPosture(reference_.bones, points_, "p01", o_.registration, pool);
+    ASSERT_EQ(poses_.size(), 4u);
+    search_ = SearchBonesInImage(reference_.templates, images_[1], o_.search).motions;
+  }
+  // PD3's pose from the poses, and its error against the truth.
+  BonePoseEstimate& Pd3(ImagePostureResult& r) {
+    for (BonePoseEstimate& e : r.poses) {
+      if (e.bone == Bone::kPD3) return e;
+    }
+    ADD_FAILURE() << "no PD3";
+    return r.poses.front();
+  }
+  double ErrorDeg(const BonePoseEstimate& e) const {
+    return RadToDeg(AngDist(e.motion.rotation, truth_.postures[1].poses[Index(e.bone)].rotation));
+  }
+  // PD3 turned half about its long axis: a twin its points fit about as well.
+  RigidTransform Turned(const RigidTransform& m) const {
+    for (const ReferenceBone& b : reference_.bones) {
+      if (b.points.bone != Bone::kPD3) continue;
+      const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI * 0.6, b.long_axis).toRotationMatrix();
+      return m * RigidTransform::FromCentroidDisplacement(turn, Eigen::Vector3d::Zero(),
+                                                          b.points.centroid);
+    }
+    return m;
+  }
+
+  const ImageRegistrationOptions o_;
+  ImageReference reference_;
+  std::vector<BonePoints> points_;
+  std::vector<BonePoseEstimate> poses_;
+  BoneMotions search_;
+};
+
+TEST_F(ImageChoice, AFallbackTheImageDoesNotShowGivesWayToTheSearchsMotion) {
+  ImagePostureResult r;
+  r.poses = poses_;
+  BonePoseEstimate& pd3 = Pd3(r);
+  ASSERT_LT(ErrorDeg(pd3), 3.0) << "the points alone find PD3 on this phantom";
+  pd3.motion = Turned(pd3.motion);
+  pd3.flags = {"fallback"};
+  pd3.status = PoseStatus::kFlagged;
+  ASSERT_GT(ErrorDeg(pd3), 60.0);
+  ChooseByImage(reference_, images_[1], points_, {&search_}, o_, r);
+  EXPECT_LT(ErrorDeg(Pd3(r)), 3.0);
+  EXPECT_EQ(Pd3(r).path, "image-search");
+  EXPECT_NE(std::find(Pd3(r).flags.begin(), Pd3(r).flags.end(), "chosen-by-image"),
+            Pd3(r).flags.end());
+  EXPECT_EQ(Pd3(r).review_priority, 1);
+  EXPECT_GE(Pd3(r).sigma_r, DegToRad(5.0) - 1e-12);
+  EXPECT_GT(r.ncc[Index(Bone::kPD3)], 0.5);
+  for (size_t i = 0; i < r.poses.size(); ++i) {
+    if (r.poses[i].bone == Bone::kPD3) continue;
+    EXPECT_TRUE(r.poses[i].motion.rotation.isApprox(poses_[i].motion.rotation))
+        << NameOf(r.poses[i].bone) << ": the image shows it where the points put it";
+    EXPECT_NE(r.poses[i].path, "image-search");
+  }
+}
+
+TEST_F(ImageChoice, APoseTheImageShowsIsKeptWhateverTheSearchSays) {
+  ImagePostureResult r;
+  r.poses = poses_;
+  BoneMotions wrong = search_;
+  wrong[Index(Bone::kPD3)] = Turned(*search_[Index(Bone::kPD3)]);
+  const RigidTransform before = Pd3(r).motion;
+  Pd3(r).flags = {"fallback"};  // doubted by the points, shown by the image
+  ChooseByImage(reference_, images_[1], points_, {&wrong}, o_, r);
+  EXPECT_TRUE(Pd3(r).motion.rotation.isApprox(before.rotation)) << ErrorDeg(Pd3(r));
+  EXPECT_NE(Pd3(r).path, "image-search");
 }
 
 }  // namespace

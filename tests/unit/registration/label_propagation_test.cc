@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/geometry/rotation.h"
+#include "core/registration/image_registration.h"
 #include "core/registration/image_search.h"
 #include "core/volume/resampling.h"
 
@@ -87,16 +88,20 @@ TEST(Coarsened, AveragesBlocksAndKeepsTheScannerPlaceOfTheImage) {
   EXPECT_NEAR(c.values[c.grid.Linear(4, 2, 1)], fine.x(), 1e-4);
 }
 
+// Whether options changed by `change` are refused, with a reason.
+template <typename Options, typename Change>
+bool Refused(Change change) {
+  Options o;
+  change(o);
+  std::string reason;
+  return !o.IsValid(&reason) && !reason.empty();
+}
+
 // The search's options say what is wrong with them before any image is read.
 TEST(ImageSearchOptions, RefuseWhatCannotBeSearchedWith) {
   std::string why;
   EXPECT_TRUE(ImageSearchOptions().IsValid(&why)) << why;
-  const auto refused = [](auto change) {
-    ImageSearchOptions o;
-    change(o);
-    std::string reason;
-    return !o.IsValid(&reason) && !reason.empty();
-  };
+  const auto refused = [](auto change) { return Refused<ImageSearchOptions>(change); };
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_slack_mm = -1; }));
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_weight = 11; }));
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.joint_weight = std::nan(""); }));
@@ -106,6 +111,19 @@ TEST(ImageSearchOptions, RefuseWhatCannotBeSearchedWith) {
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.refine_candidates = 0; }));
   EXPECT_TRUE(refused([](ImageSearchOptions& o) { o.swing_step_deg = 0.1; }));
   EXPECT_FALSE(refused([](ImageSearchOptions& o) { o.joint_slack_mm = 0; })) << "0: no prior";
+}
+
+// The same for registration into images as a whole.
+TEST(ImageRegistrationOptions, RefuseWhatCannotBeRegisteredWith) {
+  std::string why;
+  EXPECT_TRUE(ImageRegistrationOptions().IsValid(&why)) << why;
+  const auto refused = [](auto change) { return Refused<ImageRegistrationOptions>(change); };
+  EXPECT_TRUE(refused([](ImageRegistrationOptions& o) { o.passes = 0; }));
+  EXPECT_TRUE(refused([](ImageRegistrationOptions& o) { o.min_ncc_share = 1.5; }));
+  EXPECT_TRUE(refused([](ImageRegistrationOptions& o) { o.image_choice_margin = -0.1; }));
+  EXPECT_TRUE(refused([](ImageRegistrationOptions& o) { o.image_choice_margin = std::nan(""); }));
+  EXPECT_TRUE(refused([](ImageRegistrationOptions& o) { o.search.refine_candidates = 0; }));
+  EXPECT_FALSE(refused([](ImageRegistrationOptions& o) { o.image_choice_margin = 0; }));
 }
 
 }  // namespace
