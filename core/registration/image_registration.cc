@@ -70,37 +70,68 @@ double NccLimit(const ImagePostureResult& r, const ImageRegistrationOptions& o) 
 
 // One candidate pose for a bone the image doubts, and its template's NCC with the image.
 struct ImageCandidate {
-  RigidTransform start;  // the search's motion
-  RigidTransform motion;
-  std::optional<IcpResult> refinement;  // none: a search's motion as it is
+  RigidTransform start;   // the search's motion
+  RigidTransform motion;  // the refinement's, or the start where the refinement lost the image
+  std::optional<IcpResult> refinement;  // ICP from the start, if it ran
+  bool refined = false;                 // motion is the refinement's
   double ncc = -1;
 };
 
 // The best of ICP started from each search's motion and, where ICP leaves the image behind,
-// the search's motion itself.
+// the search's motion itself. A search that found the bone where an earlier one did adds
+// nothing (in the first pass both searches are one).
 std::optional<ImageCandidate> BestFromSearches(const BonePoseEstimate& e,
                                                const std::vector<const BoneMotions*>& searches,
                                                const ReferenceBone& ref, const IcpTarget& target,
                                                const BoneTemplate& t, const GreyVolume& image,
                                                const ImageRegistrationOptions& o) {
   std::optional<ImageCandidate> best;
+  std::vector<RigidTransform> tried;
   for (const BoneMotions* s : searches) {
-    const auto& motion = (*s)[Index(e.bone)];
-    if (!motion) continue;
-    ImageCandidate raw{*motion, *motion, std::nullopt,
-                       TemplateNcc(t.fine, *motion, image, o.search.template_samples)};
-    ImageCandidate refined = raw;
-    const IcpResult icp = target.Refine(ref.points.points, *motion, o.registration.icp);
+    const auto& start = (*s)[Index(e.bone)];
+    if (!start) continue;
+    if (std::any_of(tried.begin(), tried.end(), [&](const RigidTransform& m) {
+          return m.rotation.isApprox(start->rotation) && m.translation.isApprox(start->translation);
+        }))
+      continue;
+    tried.push_back(*start);
+    ImageCandidate c{*start, *start, std::nullopt, false,
+                     TemplateNcc(t.fine, *start, image, o.search.template_samples)};
+    const IcpResult icp = target.Refine(ref.points.points, *start, o.registration.icp);
     if (icp.pairs >= 3) {
-      refined = {*motion, icp.motion, icp,
-                 TemplateNcc(t.fine, icp.motion, image, o.search.template_samples)};
+      c.refinement = icp;
+      // The points' refinement is finer than the image's where it keeps the image's answer.
+      const double refined_ncc = TemplateNcc(t.fine, icp.motion, image, o.search.template_samples);
+      if (refined_ncc >= c.ncc - o.image_choice_margin) {
+        c.motion = icp.motion;
+        c.refined = true;
+        c.ncc = refined_ncc;
+      }
     }
-    // The points' refinement is finer than the image's where it keeps the image's answer.
-    const ImageCandidate& c =
-        refined.refinement && refined.ncc >= raw.ncc - o.image_choice_margin ? refined : raw;
     if (!best || c.ncc > best->ncc) best = c;
   }
   return best;
+}
+
+// What a replaced pose's flags and notes said of the pose the points had chosen.
+constexpr std::string_view kPointsPoseFlags[] = {"fallback",
+                                                 "fallback-from-parent",
+                                                 "fallback-from-principal-axes",
+                                                 "fallback-from-small-cluster",
+                                                 "fallback-one-start",
+                                                 "poor-fit",
+                                                 "ambiguous",
+                                                 "implausible",
+                                                 "refinement-moved-far",
+                                                 "refinement-rejected",
+                                                 "chosen-by-anatomy",
+                                                 "symmetric-twin",
+                                                 "anatomy-agrees",
+                                                 "few-repeats",
+                                                 "image-mismatch"};
+
+void Erase(std::vector<std::string>& v, std::string_view s) {
+  v.erase(std::remove(v.begin(), v.end(), s), v.end());
 }
 
 // Each pose's template NCC with the image.
@@ -113,9 +144,8 @@ void MeasureNcc(const ImageReference& reference, const GreyVolume& image,
   }
 }
 
-// Poses far below the posture's median NCC flagged.
-void FlagImageMismatches(const ImageRegistrationOptions& o, ImagePostureResult& r) {
-  const double limit = NccLimit(r, o);
+// Poses below the posture's NCC limit flagged.
+void FlagImageMismatches(double limit, ImagePostureResult& r) {
   for (BonePoseEstimate& e : r.poses) {
     if (e.status == PoseStatus::kDiscarded || r.ncc[Index(e.bone)] >= limit) continue;
     if (!Contains(e.flags, "image-mismatch")) e.flags.push_back("image-mismatch");
@@ -156,10 +186,10 @@ ImageRegistrationOptions ImageRegistrationOptions::From(const RegistrationOption
   return o;
 }
 
-void ChooseByImage(const ImageReference& reference, const GreyVolume& image,
-                   const std::vector<BonePoints>& points,
-                   const std::vector<const BoneMotions*>& searches,
-                   const ImageRegistrationOptions& o, ImagePostureResult& r) {
+double ChooseByImage(const ImageReference& reference, const GreyVolume& image,
+                     const std::vector<BonePoints>& points,
+                     const std::vector<const BoneMotions*>& searches,
+                     const ImageRegistrationOptions& o, ImagePostureResult& r) {
   MeasureNcc(reference, image, o, r);
   const double limit = NccLimit(r, o);
   for (BonePoseEstimate& e : r.poses) {
@@ -175,17 +205,24 @@ void ChooseByImage(const ImageReference& reference, const GreyVolume& image,
     if (!best || best->ncc <= now + o.image_choice_margin) continue;
     e.motion = best->motion;
     e.clustered_motion = best->start;  // what the refinement started from
-    e.refined = best->refinement.has_value();
+    e.refined = best->refined;
     e.refinement = best->refinement;
-    e.chosen_cluster = -1;
-    e.sigma_r = std::max(e.sigma_r, DegToRad(5.0));
-    e.sigma_t = std::max(e.sigma_t, 1.0);
+    e.chosen_cluster = -1;  // the clusters stay, for a review
+    // The repeats' spread described the pose the points chose, not this one.
+    e.sigma_r = DegToRad(5.0);
+    e.sigma_t = 1.0;
+    for (std::string_view f : kPointsPoseFlags) {
+      Erase(e.flags, f);
+      Erase(e.notes, f);
+    }
+    e.flags.push_back("chosen-by-image");
+    e.notes.push_back("points-pose-replaced");
     e.path = "image-search";
-    if (!Contains(e.flags, "chosen-by-image")) e.flags.push_back("chosen-by-image");
     e.status = PoseStatus::kFlagged;
     e.review_priority = 1;
     r.ncc[Index(e.bone)] = best->ncc;
   }
+  return limit;
 }
 
 StatusOr<ImageReference> PrepareImageReference(LabelVolume labels, const GreyVolume& image,
@@ -268,9 +305,9 @@ StatusOr<std::vector<ImagePostureResult>> RegisterIntoImages(
     for (size_t p = 0; p < postures.size(); ++p) out[p].poses = std::move(poses[p]);
     parallel.Run(static_cast<int64_t>(postures.size()), [&](int64_t p) {
       const GreyVolume& image = *postures[p].image;
-      ChooseByImage(reference, image, points[p].points, {&out[p].searched, &out[p].search.motions},
-                    o, out[p]);
-      FlagImageMismatches(o, out[p]);
+      const double limit = ChooseByImage(reference, image, points[p].points,
+                                         {&out[p].searched, &out[p].search.motions}, o, out[p]);
+      FlagImageMismatches(limit, out[p]);
       progress.Update(++done, total, fmt::format("{} pass {}", postures[p].name, pass + 1));
     });
   }

@@ -12,13 +12,13 @@
 //  3. RegisterPostures (registration.h) registers the reference points to those points:
 //     parameter clustering, ICP, the anatomy checks, flags - the confidences (eqs. 5, 6),
 //     clusters and review API of segmented postures.
-//     A pose whose template's NCC with the posture image falls below `min_ncc_share` of the
-//     median over the posture's bones, or below `min_ncc` whatever the others do, is flagged
-//     "image-mismatch" (priority 1): the image does not show that bone there, whatever the
-//     points agreed on (a guide on the wrong edges, a bone outside the field of view).
-//     Where the points' pose is a fallback or such a mismatch, the image chooses between it and
-//     ICP started from the searches' motions (first search and last); a pose replaced so is
-//     flagged "chosen-by-image" (priority 1), its path "image-search".
+//     Where the points' pose is a fallback, or its template's NCC with the posture image falls
+//     below `min_ncc_share` of the median over the posture's bones or below `min_ncc`, the
+//     image chooses between it and ICP started from the searches' motions (first search and
+//     last): ChooseByImage; a pose replaced so is flagged "chosen-by-image" (priority 1), its
+//     path "image-search". A pose still below that limit is then flagged "image-mismatch"
+//     (priority 1): the image does not show that bone there, whatever the points agreed on (a
+//     guide on the wrong edges, a bone outside the field of view).
 //  4. Between passes, the bones registration did not pass as fine (flagged or discarded) are
 //     looked for again, each from its parent's registered motion (a wrong search of one bone
 //     would otherwise mislead every bone distal to it), the others keeping their registered
@@ -88,13 +88,16 @@ struct ImagePostureResult {
 // search's motion itself where ICP loses more than image_choice_margin of its NCC). A small
 // bone's points fit many poses about as well (a fallback picks by residual among starts that
 // all fit); its grey values do not. The pose is replaced only when the image prefers the other
-// by more than image_choice_margin; it is then flagged "chosen-by-image" (priority 1: the points
-// and the image disagree), its path is "image-search" and its σ at least a fallback's (5°,
-// 1 mm), since its repeats described another pose.
-void ChooseByImage(const ImageReference& reference, const GreyVolume& image,
-                   const std::vector<BonePoints>& points,
-                   const std::vector<const BoneMotions*>& searches,
-                   const ImageRegistrationOptions& options, ImagePostureResult& r);
+// by more than image_choice_margin. A replaced pose is flagged "chosen-by-image" (priority 1:
+// the points and the image disagree) and nothing else, since the earlier flags described the
+// points' pose (the note "points-pose-replaced" says there was one); its path is
+// "image-search", its σ a fallback's 5° and 1 mm, clustered_motion the search's motion and
+// refinement the ICP from it (refined: whether it was taken). Returns the NCC limit, which the
+// "image-mismatch" flags are then set by: replacing poses raises the median.
+double ChooseByImage(const ImageReference& reference, const GreyVolume& image,
+                     const std::vector<BonePoints>& points,
+                     const std::vector<const BoneMotions*>& searches,
+                     const ImageRegistrationOptions& options, ImagePostureResult& r);
 
 // Every posture; postures run in parallel. Progress counts postures and passes; a cancelled
 // progress stops it (kCancelled) before the next bone of a search, before the next posture

@@ -15,6 +15,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -150,9 +151,18 @@ int Main(int argc, char** argv) {
     const std::string a = argv[i];
     if ((a == "--postures" || a == "--threads" || a == "--phantom") && i + 1 < argc) {
       const char* v = argv[++i];
-      if (a == "--postures") postures = std::atoi(v);
-      if (a == "--threads") threads = std::atoi(v);
-      if (a == "--phantom") phantom = v;
+      if (a == "--phantom") {
+        phantom = v;
+        continue;
+      }
+      char* end = nullptr;
+      const long n = std::strtol(v, &end, 10);
+      if (end == v || *end != '\0' || n < (a == "--postures" ? 1 : 0) || n > 10000) {
+        std::fprintf(stderr, "%s %s: a whole number is needed (postures at least 1)\n", a.c_str(),
+                     v);
+        return 2;
+      }
+      (a == "--postures" ? postures : threads) = static_cast<int>(n);
     } else if (a == "--no-fit") {
       fit = false;
     } else if (a == "--no-segmented") {
@@ -208,18 +218,30 @@ int Main(int argc, char** argv) {
   // Segmented: every posture's own label map and image, as today.
   ImageRegistrationOptions o;
   // Experiments: HANDKIN_BENCH_SET="candidates=6,coarse_voxel=1.0,coarse_nb=2,step=5,passes=3".
+  const std::map<std::string, std::function<void(double)>> settings = {
+      {"candidates", [&](double v) { o.search.refine_candidates = static_cast<int>(v); }},
+      {"coarse_voxel", [&](double v) { o.search.coarse_voxel_mm = v; }},
+      {"coarse_nb", [&](double v) { o.search.coarse_neighbourhood_mm = v; }},
+      {"step", [&](double v) { o.search.swing_step_deg = v; }},
+      {"passes", [&](double v) { o.passes = static_cast<int>(v); }},
+      {"joint_slack", [&](double v) { o.search.joint_slack_mm = v; }},
+      {"joint_weight", [&](double v) { o.search.joint_weight = v; }},
+      {"nb", [&](double v) { o.search.neighbourhood_mm = v; }},
+      {"joint_coarse_voxel", [&](double v) { o.search.joint_coarse_voxel_mm = v; }},
+      {"joint_coarse_nb", [&](double v) { o.search.joint_coarse_neighbourhood_mm = v; }},
+      {"choice_margin", [&](double v) { o.image_choice_margin = v; }},
+  };
+  std::string unknown;
   bench::ForEachSetting("HANDKIN_BENCH_SET", [&](const std::string& k, double v) {
-    if (k == "candidates") o.search.refine_candidates = static_cast<int>(v);
-    if (k == "coarse_voxel") o.search.coarse_voxel_mm = v;
-    if (k == "coarse_nb") o.search.coarse_neighbourhood_mm = v;
-    if (k == "step") o.search.swing_step_deg = v;
-    if (k == "passes") o.passes = static_cast<int>(v);
-    if (k == "joint_slack") o.search.joint_slack_mm = v;
-    if (k == "joint_weight") o.search.joint_weight = v;
-    if (k == "nb") o.search.neighbourhood_mm = v;
-    if (k == "joint_coarse_voxel") o.search.joint_coarse_voxel_mm = v;
-    if (k == "joint_coarse_nb") o.search.joint_coarse_neighbourhood_mm = v;
+    if (const auto it = settings.find(k); it != settings.end())
+      it->second(v);
+    else
+      unknown += " " + k;
   });
+  if (!unknown.empty()) {
+    std::fprintf(stderr, "HANDKIN_BENCH_SET: unknown setting(s)%s\n", unknown.c_str());
+    return 2;
+  }
   double t0 = Now();
   std::vector<ReferenceBone> reference;
   std::vector<BonePoints> reference_points =
@@ -354,25 +376,40 @@ int Main(int argc, char** argv) {
     // fit's 95 % cones say how far its own axes move when the postures are resampled.
     // HANDKIN_BENCH_FIT="weights=0" fits every posture with the same weight.
     HandFitOptions fo;
+    unknown.clear();
     bench::ForEachSetting("HANDKIN_BENCH_FIT", [&](const std::string& k, double v) {
-      if (k == "weights") fo.weights.use_weights = v != 0;
+      if (k == "weights")
+        fo.weights.use_weights = v != 0;
+      else
+        unknown += " " + k;
     });
+    if (!unknown.empty()) {
+      std::fprintf(stderr, "HANDKIN_BENCH_FIT: unknown setting(s)%s\n", unknown.c_str());
+      return 2;
+    }
+    // A pose the segmented run discarded stays so: its sigmas are no confidence.
     std::vector<std::vector<BonePoseEstimate>> true_poses = segmented;
     for (size_t i = 1; i < truth.postures.size(); ++i) {
       for (BonePoseEstimate& e : true_poses[i - 1]) {
         e.motion = truth.postures[i].poses[Index(e.bone)];
-        e.status = PoseStatus::kOk;
+        if (e.status != PoseStatus::kDiscarded) e.status = PoseStatus::kOk;
       }
     }
     // HANDKIN_BENCH_POSES=DIR writes the three pose sets there, for handkin fit.
     if (const char* out = std::getenv("HANDKIN_BENCH_POSES")) {
-      std::filesystem::create_directories(out);
+      std::error_code ec;
+      std::filesystem::create_directories(out, ec);
       const std::pair<const char*, const std::vector<std::vector<BonePoseEstimate>>*> sets[] = {
           {"segmented.json", &segmented},
           {"images.json", &from_images},
           {"truth.json", &true_poses}};
       for (const auto& [name, set] : sets) {
-        std::ofstream(std::filesystem::path(out) / name) << PoseSetJson(PoseSetOf(*set)).dump();
+        std::ofstream file(std::filesystem::path(out) / name);
+        file << PoseSetJson(PoseSetOf(*set)).dump();
+        if (ec || !file.flush()) {
+          std::fprintf(stderr, "HANDKIN_BENCH_POSES: cannot write %s in %s\n", name, out);
+          return 1;
+        }
       }
     }
     auto seg_fit = FitHand(PoseSetOf(segmented), fo, pool, NoProgress());

@@ -192,7 +192,7 @@ class ImageChoice : public OneFinger {
   double ErrorDeg(const BonePoseEstimate& e) const {
     return RadToDeg(AngDist(e.motion.rotation, truth_.postures[1].poses[Index(e.bone)].rotation));
   }
-  // PD3 turned half about its long axis: a twin its points fit about as well.
+  // PD3 turned 108 deg about its long axis, through its centroid.
   RigidTransform Turned(const RigidTransform& m) const {
     for (const ReferenceBone& b : reference_.bones) {
       if (b.points.bone != Bone::kPD3) continue;
@@ -219,13 +219,16 @@ TEST_F(ImageChoice, AFallbackTheImageDoesNotShowGivesWayToTheSearchsMotion) {
   pd3.flags = {"fallback"};
   pd3.status = PoseStatus::kFlagged;
   ASSERT_GT(ErrorDeg(pd3), 60.0);
-  ChooseByImage(reference_, images_[1], points_, {&search_}, o_, r);
+  (void)ChooseByImage(reference_, images_[1], points_, {&search_}, o_, r);
   EXPECT_LT(ErrorDeg(Pd3(r)), 3.0);
   EXPECT_EQ(Pd3(r).path, "image-search");
-  EXPECT_NE(std::find(Pd3(r).flags.begin(), Pd3(r).flags.end(), "chosen-by-image"),
-            Pd3(r).flags.end());
+  EXPECT_EQ(Pd3(r).flags, std::vector<std::string>{"chosen-by-image"})
+      << "the fallback described the points' pose, not this one";
   EXPECT_EQ(Pd3(r).review_priority, 1);
-  EXPECT_GE(Pd3(r).sigma_r, DegToRad(5.0) - 1e-12);
+  EXPECT_EQ(Pd3(r).status, PoseStatus::kFlagged);
+  EXPECT_NEAR(Pd3(r).sigma_r, DegToRad(5.0), 1e-12);
+  EXPECT_TRUE(Pd3(r).refinement.has_value()) << "ICP ran from the search's motion";
+  EXPECT_TRUE(Pd3(r).clustered_motion.rotation.isApprox(search_[Index(Bone::kPD3)]->rotation));
   EXPECT_GT(r.ncc[Index(Bone::kPD3)], 0.5);
   for (size_t i = 0; i < r.poses.size(); ++i) {
     if (r.poses[i].bone == Bone::kPD3) continue;
@@ -235,6 +238,21 @@ TEST_F(ImageChoice, AFallbackTheImageDoesNotShowGivesWayToTheSearchsMotion) {
   }
 }
 
+// Not a fallback: the points agreed on the turned pose, but the image does not show PD3 there.
+TEST_F(ImageChoice, APoseBelowThePosturesNccLimitGivesWayToo) {
+  ImagePostureResult r;
+  r.poses = poses_;
+  Pd3(r).motion = Turned(Pd3(r).motion);
+  Pd3(r).flags.clear();
+  Pd3(r).status = PoseStatus::kOk;
+  const double limit = ChooseByImage(reference_, images_[1], points_, {}, o_, r);
+  ASSERT_LT(r.ncc[Index(Bone::kPD3)], limit) << "the image must doubt the turned pose";
+  const double limit_after = ChooseByImage(reference_, images_[1], points_, {&search_}, o_, r);
+  EXPECT_LT(ErrorDeg(Pd3(r)), 3.0);
+  EXPECT_EQ(Pd3(r).path, "image-search");
+  EXPECT_GE(r.ncc[Index(Bone::kPD3)], limit_after);
+}
+
 TEST_F(ImageChoice, APoseTheImageShowsIsKeptWhateverTheSearchSays) {
   ImagePostureResult r;
   r.poses = poses_;
@@ -242,7 +260,7 @@ TEST_F(ImageChoice, APoseTheImageShowsIsKeptWhateverTheSearchSays) {
   wrong[Index(Bone::kPD3)] = Turned(*search_[Index(Bone::kPD3)]);
   const RigidTransform before = Pd3(r).motion;
   Pd3(r).flags = {"fallback"};  // doubted by the points, shown by the image
-  ChooseByImage(reference_, images_[1], points_, {&wrong}, o_, r);
+  (void)ChooseByImage(reference_, images_[1], points_, {&wrong}, o_, r);
   EXPECT_TRUE(Pd3(r).motion.rotation.isApprox(before.rotation)) << ErrorDeg(Pd3(r));
   EXPECT_NE(Pd3(r).path, "image-search");
 }
