@@ -50,10 +50,6 @@ const BonePoints* PointsOf(const std::vector<BonePoints>& points, Bone bone) {
   return nullptr;
 }
 
-bool Contains(const std::vector<std::string>& v, std::string_view s) {
-  return std::find(v.begin(), v.end(), s) != v.end();
-}
-
 // The posture's NCC limit: min_ncc, or min_ncc_share of the median over its bones.
 double NccLimit(const ImagePostureResult& r, const ImageRegistrationOptions& o) {
   std::vector<double> values;
@@ -113,27 +109,6 @@ std::optional<ImageCandidate> BestFromSearches(const BonePoseEstimate& e,
   return best;
 }
 
-// What a replaced pose's flags and notes said of the pose the points had chosen.
-constexpr std::string_view kPointsPoseFlags[] = {"fallback",
-                                                 "fallback-from-parent",
-                                                 "fallback-from-principal-axes",
-                                                 "fallback-from-small-cluster",
-                                                 "fallback-one-start",
-                                                 "poor-fit",
-                                                 "ambiguous",
-                                                 "implausible",
-                                                 "refinement-moved-far",
-                                                 "refinement-rejected",
-                                                 "chosen-by-anatomy",
-                                                 "symmetric-twin",
-                                                 "anatomy-agrees",
-                                                 "few-repeats",
-                                                 "image-mismatch"};
-
-void Erase(std::vector<std::string>& v, std::string_view s) {
-  v.erase(std::remove(v.begin(), v.end(), s), v.end());
-}
-
 // Each pose's template NCC with the image.
 void MeasureNcc(const ImageReference& reference, const GreyVolume& image,
                 const ImageRegistrationOptions& o, ImagePostureResult& r) {
@@ -148,7 +123,7 @@ void MeasureNcc(const ImageReference& reference, const GreyVolume& image,
 void FlagImageMismatches(double limit, ImagePostureResult& r) {
   for (BonePoseEstimate& e : r.poses) {
     if (e.status == PoseStatus::kDiscarded || r.ncc[Index(e.bone)] >= limit) continue;
-    if (!Contains(e.flags, "image-mismatch")) e.flags.push_back("image-mismatch");
+    AddFlag(e, "image-mismatch");
     if (e.status == PoseStatus::kOk) e.status = PoseStatus::kFlagged;
     e.review_priority = e.review_priority == 0 ? 1 : std::min(e.review_priority, 1);
   }
@@ -195,7 +170,7 @@ double ChooseByImage(const ImageReference& reference, const GreyVolume& image,
   for (BonePoseEstimate& e : r.poses) {
     if (e.status == PoseStatus::kDiscarded) continue;
     const double now = r.ncc[Index(e.bone)];
-    if (now >= limit && !Contains(e.flags, "fallback")) continue;
+    if (now >= limit && !HasFlag(e, "fallback")) continue;
     const BoneTemplate* t = TemplateOf(reference, e.bone);
     const ReferenceBone* ref = ReferenceOf(reference, e.bone);
     const BonePoints* y = PointsOf(points, e.bone);
@@ -211,12 +186,10 @@ double ChooseByImage(const ImageReference& reference, const GreyVolume& image,
     // The repeats' spread described the pose the points chose, not this one.
     e.sigma_r = DegToRad(5.0);
     e.sigma_t = 1.0;
-    for (std::string_view f : kPointsPoseFlags) {
-      Erase(e.flags, f);
-      Erase(e.notes, f);
-    }
-    e.flags.push_back("chosen-by-image");
-    e.notes.push_back("points-pose-replaced");
+    // Every flag and note so far is registration's, on the pose the points chose ("from-image"
+    // comes after the last pass).
+    e.flags = {"chosen-by-image"};
+    e.notes = {"points-pose-replaced"};
     e.path = "image-search";
     e.status = PoseStatus::kFlagged;
     e.review_priority = 1;

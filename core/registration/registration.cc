@@ -92,10 +92,6 @@ bool Contains(const std::vector<std::string>& list, std::string_view item) {
   return std::find(list.begin(), list.end(), item) != list.end();
 }
 
-void AddFlag(BonePoseEstimate& e, std::string flag) {
-  if (!Contains(e.flags, flag)) e.flags.push_back(std::move(flag));
-}
-
 void UpdateStatus(BonePoseEstimate& e) {
   if (e.status == PoseStatus::kDiscarded) return;
   e.status = e.flags.empty() ? PoseStatus::kOk : PoseStatus::kFlagged;
@@ -290,6 +286,14 @@ void ResolveByAnatomy(const std::vector<ReferenceBone>& reference,
     AddFlag(*e, "symmetric-twin");
     e->status = PoseStatus::kFlagged;
   }
+}
+
+bool HasFlag(const BonePoseEstimate& e, std::string_view flag) {
+  return Contains(e.flags, flag);
+}
+
+void AddFlag(BonePoseEstimate& e, std::string flag) {
+  if (!HasFlag(e, flag)) e.flags.push_back(std::move(flag));
 }
 
 void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& o) {

@@ -125,6 +125,10 @@ void FallBackWhereClusteringFailed(const std::vector<ReferenceBone>& reference,
                                    std::vector<BonePoseEstimate>& estimates,
                                    const RegistrationOptions& options);
 
+// Whether the pose carries `flag`, and adding a flag once (the status is the caller's).
+bool HasFlag(const BonePoseEstimate& e, std::string_view flag);
+void AddFlag(BonePoseEstimate& e, std::string flag);
+
 // Flags "poor-fit" every refined bone whose ICP residual exceeds poor_fit_factor times the
 // median over the posture's bones (needs three or more bones).
 void FlagPoorFits(std::vector<BonePoseEstimate>& estimates, const RegistrationOptions& options);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
+#include <vector>
 
 namespace handkin::bench {
 
@@ -42,6 +43,23 @@ void ForEachSetting(const char* variable,
     f(item.substr(0, eq), std::atof(item.substr(eq + 1).c_str()));
     pos = comma + 1;
   }
+}
+
+bool ApplySettings(const char* variable, const SettingTable& table) {
+  std::string unknown;
+  std::vector<std::pair<const std::function<void(double)>*, double>> known;
+  ForEachSetting(variable, [&](const std::string& k, double v) {
+    if (const auto it = table.find(k); it != table.end())
+      known.emplace_back(&it->second, v);
+    else
+      unknown += " " + k;
+  });
+  if (!unknown.empty()) {
+    std::fprintf(stderr, "%s: unknown setting(s)%s\n", variable, unknown.c_str());
+    return false;
+  }
+  for (const auto& [set, v] : known) (*set)(v);
+  return true;
 }
 
 void ApplyPhantomSettings(PhantomOptions& p) {

@@ -15,7 +15,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -218,7 +217,7 @@ int Main(int argc, char** argv) {
   // Segmented: every posture's own label map and image, as today.
   ImageRegistrationOptions o;
   // Experiments: HANDKIN_BENCH_SET="candidates=6,coarse_voxel=1.0,coarse_nb=2,step=5,passes=3".
-  const std::map<std::string, std::function<void(double)>> settings = {
+  const bench::SettingTable settings = {
       {"candidates", [&](double v) { o.search.refine_candidates = static_cast<int>(v); }},
       {"coarse_voxel", [&](double v) { o.search.coarse_voxel_mm = v; }},
       {"coarse_nb", [&](double v) { o.search.coarse_neighbourhood_mm = v; }},
@@ -231,17 +230,7 @@ int Main(int argc, char** argv) {
       {"joint_coarse_nb", [&](double v) { o.search.joint_coarse_neighbourhood_mm = v; }},
       {"choice_margin", [&](double v) { o.image_choice_margin = v; }},
   };
-  std::string unknown;
-  bench::ForEachSetting("HANDKIN_BENCH_SET", [&](const std::string& k, double v) {
-    if (const auto it = settings.find(k); it != settings.end())
-      it->second(v);
-    else
-      unknown += " " + k;
-  });
-  if (!unknown.empty()) {
-    std::fprintf(stderr, "HANDKIN_BENCH_SET: unknown setting(s)%s\n", unknown.c_str());
-    return 2;
-  }
+  if (!bench::ApplySettings("HANDKIN_BENCH_SET", settings)) return 2;
   double t0 = Now();
   std::vector<ReferenceBone> reference;
   std::vector<BonePoints> reference_points =
@@ -288,7 +277,7 @@ int Main(int argc, char** argv) {
       seg_tally[ClassOf(e.bone)].Add(e, tp.poses[Index(e.bone)]);
     for (const BonePoseEstimate& e : r.poses) {
       image_tally[ClassOf(e.bone)].Add(e, tp.poses[Index(e.bone)]);
-      if (std::find(e.flags.begin(), e.flags.end(), "image-mismatch") != e.flags.end()) {
+      if (HasFlag(e, "image-mismatch")) {
         ++mismatch;
         mismatch_wrong +=
             RadToDeg(AngDist(e.motion.rotation, tp.poses[Index(e.bone)].rotation)) > 2;
@@ -376,17 +365,9 @@ int Main(int argc, char** argv) {
     // fit's 95 % cones say how far its own axes move when the postures are resampled.
     // HANDKIN_BENCH_FIT="weights=0" fits every posture with the same weight.
     HandFitOptions fo;
-    unknown.clear();
-    bench::ForEachSetting("HANDKIN_BENCH_FIT", [&](const std::string& k, double v) {
-      if (k == "weights")
-        fo.weights.use_weights = v != 0;
-      else
-        unknown += " " + k;
-    });
-    if (!unknown.empty()) {
-      std::fprintf(stderr, "HANDKIN_BENCH_FIT: unknown setting(s)%s\n", unknown.c_str());
+    if (!bench::ApplySettings("HANDKIN_BENCH_FIT",
+                              {{"weights", [&](double v) { fo.weights.use_weights = v != 0; }}}))
       return 2;
-    }
     // A pose the segmented run discarded stays so: its sigmas are no confidence.
     std::vector<std::vector<BonePoseEstimate>> true_poses = segmented;
     for (size_t i = 1; i < truth.postures.size(); ++i) {
@@ -395,26 +376,26 @@ int Main(int argc, char** argv) {
         if (e.status != PoseStatus::kDiscarded) e.status = PoseStatus::kOk;
       }
     }
+    const PoseSet seg_set = PoseSetOf(segmented), image_set = PoseSetOf(from_images),
+                  truth_set = PoseSetOf(true_poses);
     // HANDKIN_BENCH_POSES=DIR writes the three pose sets there, for handkin fit.
     if (const char* out = std::getenv("HANDKIN_BENCH_POSES")) {
       std::error_code ec;
       std::filesystem::create_directories(out, ec);
-      const std::pair<const char*, const std::vector<std::vector<BonePoseEstimate>>*> sets[] = {
-          {"segmented.json", &segmented},
-          {"images.json", &from_images},
-          {"truth.json", &true_poses}};
+      const std::pair<const char*, const PoseSet*> sets[] = {
+          {"segmented.json", &seg_set}, {"images.json", &image_set}, {"truth.json", &truth_set}};
       for (const auto& [name, set] : sets) {
         std::ofstream file(std::filesystem::path(out) / name);
-        file << PoseSetJson(PoseSetOf(*set)).dump();
+        file << PoseSetJson(*set).dump();
         if (ec || !file.flush()) {
           std::fprintf(stderr, "HANDKIN_BENCH_POSES: cannot write %s in %s\n", name, out);
           return 1;
         }
       }
     }
-    auto seg_fit = FitHand(PoseSetOf(segmented), fo, pool, NoProgress());
-    auto image_fit = FitHand(PoseSetOf(from_images), fo, pool, NoProgress());
-    auto truth_fit = FitHand(PoseSetOf(true_poses), fo, pool, NoProgress());
+    auto seg_fit = FitHand(seg_set, fo, pool, NoProgress());
+    auto image_fit = FitHand(image_set, fo, pool, NoProgress());
+    auto truth_fit = FitHand(truth_set, fo, pool, NoProgress());
     if (!seg_fit.ok() || !image_fit.ok() || !truth_fit.ok()) {
       std::fprintf(stderr, "fit failed\n");
       return 1;

@@ -163,23 +163,45 @@ TEST_F(OneFinger, ACancelledRegistrationIntoImagesSaysSo) {
 // image shows the bone there, and a pose the image agrees with is left alone.
 class ImageChoice : public OneFinger {
  protected:
+  // Prepared once for the suite: the reference, the posture's points (from the reference carried
+  // by the true poses), their registration and the image search.
+  struct Prepared {
+    ImageReference reference;
+    std::vector<BonePoints> points;
+    std::vector<BonePoseEstimate> poses;
+    BoneMotions search;
+    bool ready = false;
+  };
+  static void SetUpTestSuite() {
+    OneFinger::SetUpTestSuite();
+    prepared_ = new Prepared();
+    if (!shared_->ready) return;
+    const ImageRegistrationOptions o;
+    ThreadPool pool(2);
+    auto reference = PrepareImageReference(shared_->labels, shared_->images[0], o, pool);
+    ASSERT_TRUE(reference.ok()) << reference.status().ToString();
+    prepared_->reference = std::move(*reference);
+    BoneMotions true_motions;
+    for (const ReferenceBone& b : prepared_->reference.bones)
+      true_motions[Index(b.points.bone)] = shared_->truth.postures[1].poses[Index(b.points.bone)];
+    const GreyVolume& image = shared_->images[1];
+    const LabelVolume carried = PropagateLabels(shared_->labels, true_motions, image.grid, pool);
+    auto points = ExtractBonePoints(carried, &image, {}, o.points, pool);
+    ASSERT_TRUE(points.ok()) << points.status().ToString();
+    prepared_->points = std::move(*points);
+    prepared_->poses =
+        RegisterPosture(prepared_->reference.bones, prepared_->points, "p01", o.registration, pool);
+    prepared_->search = SearchBonesInImage(prepared_->reference.templates, image, o.search).motions;
+    prepared_->ready = true;
+  }
+  static void TearDownTestSuite() {
+    delete prepared_;
+    OneFinger::TearDownTestSuite();
+  }
   void SetUp() override {
     OneFinger::SetUp();
-    ThreadPool pool(2);
-    auto reference = PrepareImageReference(labels_, images_[0], o_, pool);
-    ASSERT_TRUE(reference.ok()) << reference.status().ToString();
-    reference_ = std::move(*reference);
-    const auto& truth = truth_.postures[1];
-    BoneMotions true_motions;
-    for (const ReferenceBone& b : reference_.bones)
-      true_motions[Index(b.points.bone)] = truth.poses[Index(b.points.bone)];
-    const LabelVolume carried = PropagateLabels(labels_, true_motions, images_[1].grid, pool);
-    auto points = ExtractBonePoints(carried, &images_[1], {}, o_.points, pool);
-    ASSERT_TRUE(points.ok()) << points.status().ToString();
-    points_ = std::move(*points);
-    poses_ = RegisterPosture(reference_.bones, points_, "p01", o_.registration, pool);
+    ASSERT_TRUE(prepared_->ready) << "the posture could not be prepared";
     ASSERT_EQ(poses_.size(), 4u);
-    search_ = SearchBonesInImage(reference_.templates, images_[1], o_.search).motions;
   }
   // PD3's pose from the poses, and its error against the truth.
   BonePoseEstimate& Pd3(ImagePostureResult& r) {
@@ -203,12 +225,14 @@ class ImageChoice : public OneFinger {
     return m;
   }
 
+  static Prepared* prepared_;
   const ImageRegistrationOptions o_;
-  ImageReference reference_;
-  std::vector<BonePoints> points_;
-  std::vector<BonePoseEstimate> poses_;
-  BoneMotions search_;
+  const ImageReference& reference_ = prepared_->reference;
+  const std::vector<BonePoints>& points_ = prepared_->points;
+  const std::vector<BonePoseEstimate>& poses_ = prepared_->poses;
+  const BoneMotions& search_ = prepared_->search;
 };
+ImageChoice::Prepared* ImageChoice::prepared_ = nullptr;
 
 TEST_F(ImageChoice, AFallbackTheImageDoesNotShowGivesWayToTheSearchsMotion) {
   ImagePostureResult r;
