@@ -73,10 +73,11 @@ IcpTarget& IcpTarget::operator=(IcpTarget&&) noexcept = default;
 bool IcpOptions::IsValid(std::string* why) const {
   if (max_iterations < 1 || !(keep_fraction > 0.1 && keep_fraction <= 1) ||
       !(max_pair_distance_mm > 0) || !(start_factor >= 1) || max_source_points < 10 ||
-      normal_neighbours < 3) {
+      normal_neighbours < 3 || !(robust_width == 0 || robust_width >= 1)) {
     *why =
         "ICP needs iterations >= 1, keep fraction in (0.1, 1], a positive pair distance, "
-        "a start factor >= 1, >= 10 source points and >= 3 normal neighbours";
+        "a start factor >= 1, >= 10 source points, >= 3 normal neighbours and a robust width "
+        "of 0 (off) or >= 1";
     return false;
   }
   return true;
@@ -135,12 +136,26 @@ IcpResult IcpTarget::Refine(std::span<const Eigen::Vector3d> source, const Rigid
     Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     double sum_r2 = 0;
+    double width = 0;
+    if (o.robust_width > 0) {
+      std::vector<double> abs_r(pairs.size());
+      for (size_t k = 0; k < pairs.size(); ++k) abs_r[k] = std::abs(pairs[k].r);
+      std::nth_element(abs_r.begin(), abs_r.begin() + static_cast<std::ptrdiff_t>(abs_r.size() / 2),
+                       abs_r.end());
+      // Floored so that an exact fit (residuals all but zero) still moves.
+      width = std::max(1e-3, o.robust_width * 1.4826 * abs_r[abs_r.size() / 2]);
+    }
     for (const Pair& q : pairs) {
       Eigen::Matrix<double, 6, 1> j;
       j.head<3>() = (q.p - c).cross(q.n);
       j.tail<3>() = q.n;
-      a += j * j.transpose();
-      b -= j * q.r;
+      double w = 1.0;
+      if (width > 0) {
+        const double u = q.r / width;
+        w = std::abs(u) < 1 ? (1 - u * u) * (1 - u * u) : 0.0;
+      }
+      a += w * j * j.transpose();
+      b -= w * j * q.r;
       sum_r2 += q.r * q.r;
     }
     result.rms_mm = std::sqrt(sum_r2 / static_cast<double>(pairs.size()));

@@ -5,8 +5,8 @@
 // point; pairs farther than `max_pair_distance_mm` are dropped, then all but the
 // `keep_fraction` closest (by their distance along the posture point's normal) - so missing
 // slabs, banding edges and other partial mismatches do not pull. The linearised
-// point-to-plane problem is solved exactly for the six motion parameters; repeat until the
-// step is tiny.
+// point-to-plane problem is solved exactly for the six motion parameters, the kept pairs
+// weighed by a robust (Tukey) weight of their residuals; repeat until the step is tiny.
 #pragma once
 
 #include <Eigen/Core>
@@ -28,6 +28,13 @@ struct IcpOptions {
   double start_factor = 3.0;
   int max_source_points = 2500;  // reference points used (evenly strided)
   int normal_neighbours = 12;    // for the posture points' PCA normals
+  // Each iteration weighs the kept pairs by Tukey's biweight of their residuals, zero beyond
+  // this many robust standard deviations (1.4826 x the median absolute residual; 4.685 is the
+  // usual width, 95 % efficient for Gaussian noise); 0: plain least squares. Trimming drops
+  // scattered outliers; a coherent patch of points displaced together (an image edge moved by
+  // a dark banding stripe along a small bone) is too many to trim and pulls a plain fit round
+  // (the distal phalanges' p90 from 3.2 to 2.3 deg at 0.38 mm, registration_bench).
+  double robust_width = 4.685;
   bool IsValid(std::string* why) const;
 };
 

@@ -137,6 +137,7 @@ int Main(int argc, char** argv) {
     if (k == "shapes") options.clustering.shapes = static_cast<int>(v);
     if (k == "matches") options.clustering.max_matches_per_lookup = static_cast<int>(v);
     if (k == "keep") options.icp.keep_fraction = v;
+    if (k == "robust") options.icp.robust_width = v;
     if (k == "pair") options.icp.max_pair_distance_mm = v;
     if (k == "neighbours") options.icp.normal_neighbours = static_cast<int>(v);
     if (k == "side_tol") options.clustering.side_tolerance_mm = v;

@@ -5,7 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "core/geometry/rotation.h"
 #include "core/phantom/bone_meshes.h"
@@ -162,6 +167,59 @@ TEST(Icp, RefinesAFewDegreesOffToTheTruth) {
   EXPECT_LT(RadToDeg(AngDist(r.motion.rotation, truth.rotation)), 0.1);
   EXPECT_LT(r.rms_mm, r.initial_rms_mm);
   EXPECT_LT(r.rms_mm, 0.05);
+}
+
+// A dark banding stripe along a small bone moves the image's edge inward over a whole side:
+// a coherent patch, too large to trim. The robust weights keep the fit on the rest.
+TEST(Icp, HoldsAgainstAPatchOfPointsDisplacedTogether) {
+  const TriangleMesh mesh = *LoadBoneMesh(Bone::kPD5);
+  const BonePoints x = SampleSurface(mesh, Bone::kPD5, 3000, 21);
+  const RigidTransform truth{Rot(Eigen::Vector3d(0, 1, 1).normalized(), 0.6),
+                             Eigen::Vector3d(3, -2, 4)};
+  BonePoints y0 = SampleSurface(mesh, Bone::kPD5, 3000, 22);
+  // A quarter of the surface, on one side of the long axis, 0.6 mm inward.
+  Eigen::Vector3d c = y0.centroid;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : y0.points) cov += (p - c) * (p - c).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pca(cov);
+  const Eigen::Vector3d side = pca.eigenvectors().col(1);  // across the bone
+  std::vector<double> across;
+  for (const auto& p : y0.points) across.push_back((p - c).dot(side));
+  std::vector<double> sorted = across;
+  std::sort(sorted.begin(), sorted.end());
+  const double cut = sorted[sorted.size() * 3 / 4];
+  int displaced = 0;
+  for (size_t k = 0; k < y0.points.size(); ++k) {
+    if (across[k] < cut) continue;
+    y0.points[k] += 0.6 * y0.normals[k];  // normals point into the bone
+    ++displaced;
+  }
+  ASSERT_GT(displaced, 600);
+  const BonePoints y = Moved(y0, truth);
+  const IcpTarget target(y.points, 12);
+  IcpOptions plain;
+  plain.robust_width = 0;
+  const double plain_deg =
+      RadToDeg(AngDist(target.Refine(x.points, truth, plain).motion.rotation, truth.rotation));
+  const double robust_deg = RadToDeg(
+      AngDist(target.Refine(x.points, truth, IcpOptions{}).motion.rotation, truth.rotation));
+  std::printf("started at the truth: plain ICP %.2f deg off, robust %.2f deg\n", plain_deg,
+              robust_deg);
+  EXPECT_LT(robust_deg, 0.5 * plain_deg);
+}
+
+TEST(Icp, RefusesARobustWidthThatWouldWeighAwayTheInliers) {
+  std::string why;
+  IcpOptions o;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.robust_width = 0;  // plain least squares
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  for (double bad : {0.5, -1.0, std::nan("")}) {
+    o.robust_width = bad;
+    why.clear();
+    EXPECT_FALSE(o.IsValid(&why)) << bad;
+    EXPECT_NE(why.find("robust width"), std::string::npos) << why;
+  }
 }
 
 // Where clustering found no mode, the bone still gets a pose: ICP from its parent's motion
