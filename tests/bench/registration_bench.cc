@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -99,13 +101,35 @@ int Main(int argc, char** argv) {
   std::string dir;
   int postures = 50, open3d_postures = 10, threads = 0;
   double open3d_voxel = 1.0;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--phantom") dir = argv[i + 1];
-    if (a == "--postures") postures = std::atoi(argv[i + 1]);
-    if (a == "--open3d-postures") open3d_postures = std::atoi(argv[i + 1]);
-    if (a == "--threads") threads = std::atoi(argv[i + 1]);
-    if (a == "--open3d-voxel") open3d_voxel = std::atof(argv[i + 1]);
+    const bool known = a == "--phantom" || a == "--postures" || a == "--open3d-postures" ||
+                       a == "--threads" || a == "--open3d-voxel";
+    if (!known || i + 1 >= argc) {
+      std::fprintf(stderr,
+                   "usage: registration_bench [--phantom DIR] [--postures N] "
+                   "[--open3d-postures K] [--open3d-voxel MM] [--threads T]\n");
+      return 2;
+    }
+    const char* v = argv[++i];
+    if (a == "--phantom") {
+      dir = v;
+      continue;
+    }
+    char* end = nullptr;
+    const double x = std::strtod(v, &end);
+    const bool whole = a != "--open3d-voxel";
+    if (end == v || *end != '\0' || !(x >= (a == "--postures" ? 1 : 0)) || x > 10000 ||
+        (whole && x != std::floor(x)) || (!whole && !(x > 0))) {
+      std::fprintf(stderr, "%s %s: %s\n", a.c_str(), v,
+                   whole ? "a whole number is needed (postures at least 1)"
+                         : "a positive voxel size (mm) is needed");
+      return 2;
+    }
+    if (a == "--postures") postures = static_cast<int>(x);
+    if (a == "--open3d-postures") open3d_postures = static_cast<int>(x);
+    if (a == "--threads") threads = static_cast<int>(x);
+    if (a == "--open3d-voxel") open3d_voxel = x;
   }
   ThreadPool pool(threads);
   std::filesystem::path tmp;
@@ -127,26 +151,35 @@ int Main(int argc, char** argv) {
 
   RegistrationOptions options;
   // Experiments: HANDKIN_BENCH_SET="stop=10,max_x=400,icp_points=2500" overrides options.
-  ForEachSetting("HANDKIN_BENCH_SET", [&](const std::string& k, double v) {
-    if (k == "stop") options.clustering.stop_count = static_cast<int>(v);
-    if (k == "max_x") options.clustering.max_x_triples = static_cast<int>(v);
-    if (k == "icp_points") options.icp.max_source_points = static_cast<int>(v);
-    if (k == "icp_iter") options.icp.max_iterations = static_cast<int>(v);
-    if (k == "subsample") options.subsample = static_cast<int>(v);
-    if (k == "table_shapes") options.clustering.table_shapes = static_cast<int>(v);
-    if (k == "shapes") options.clustering.shapes = static_cast<int>(v);
-    if (k == "matches") options.clustering.max_matches_per_lookup = static_cast<int>(v);
-    if (k == "keep") options.icp.keep_fraction = v;
-    if (k == "robust") options.icp.robust_width = v;
-    if (k == "pair") options.icp.max_pair_distance_mm = v;
-    if (k == "neighbours") options.icp.normal_neighbours = static_cast<int>(v);
-    if (k == "side_tol") options.clustering.side_tolerance_mm = v;
-    if (k == "fit_tol") options.clustering.fit_tolerance_mm = v;
-    if (k == "t_bw") options.clustering.translation_bandwidth_mm = v;
-    if (k == "r_bw") options.clustering.rotation_bandwidth = v;
-    if (k == "min_share") options.clustering.min_side_share = v;
-    if (k == "max_share") options.clustering.max_side_share = v;
-  });
+  auto whole = [](int& field) { return [&field](double v) { field = static_cast<int>(v); }; };
+  auto real = [](double& field) { return [&field](double v) { field = v; }; };
+  ClusteringOptions& cl = options.clustering;
+  IcpOptions& icp = options.icp;
+  const bench::SettingTable table{
+      {"stop", whole(cl.stop_count)},
+      {"max_x", whole(cl.max_x_triples)},
+      {"icp_points", whole(icp.max_source_points)},
+      {"icp_iter", whole(icp.max_iterations)},
+      {"subsample", whole(options.subsample)},
+      {"table_shapes", whole(cl.table_shapes)},
+      {"shapes", whole(cl.shapes)},
+      {"matches", whole(cl.max_matches_per_lookup)},
+      {"keep", real(icp.keep_fraction)},
+      {"robust", real(icp.robust_width)},
+      {"pair", real(icp.max_pair_distance_mm)},
+      {"neighbours", whole(icp.normal_neighbours)},
+      {"side_tol", real(cl.side_tolerance_mm)},
+      {"fit_tol", real(cl.fit_tolerance_mm)},
+      {"t_bw", real(cl.translation_bandwidth_mm)},
+      {"r_bw", real(cl.rotation_bandwidth)},
+      {"min_share", real(cl.min_side_share)},
+      {"max_share", real(cl.max_side_share)},
+  };
+  if (!bench::ApplySettings("HANDKIN_BENCH_SET", table)) return 2;
+  if (std::string why; !options.IsValid(&why)) {
+    std::fprintf(stderr, "HANDKIN_BENCH_SET: %s\n", why.c_str());
+    return 2;
+  }
   double t_points = 0;
   auto points_of = [&](const TruthPosture& tp) {
     const double t0 = Now();
