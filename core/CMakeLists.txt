@@ -75,6 +75,7 @@ add_library(handkin_core STATIC
   registration/triple_point_set.cc
   registration/pose_clustering.cc
   registration/pose_record.cc
+  registration/review_summary.cc
   registration/point_distance_grid.cc
   registration/icp.cc
   registration/label_propagation.cc

@@ -75,7 +75,10 @@ upload_postures "$hand" "$out/phantom" "$segment_one"
 echo "   $(api GET "/v1/hands/$hand/postures" | field "['postures'].__len__()") postures"
 
 echo "== 4. registration (100 repeats per bone${segment_one:+; the bones found in the images})"
-poll "$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")"
+registration=$(api POST "/v1/hands/$hand/registrations" '{}' | field "['id']")
+poll "$registration"
+# A bone flagged in most postures: its reference view is the likely cause (review it once).
+echo "   bones flagged in most postures: $(api GET "/v1/jobs/$registration" | flagged_bones)"
 api GET "/v1/hands/$hand/poses" >"$out/poses.json"
 if [ -n "$segment_one" ]; then
   curl -sS --fail-with-body -H "$auth" -o "$out/p01_propagated_labels.nii.gz" \

@@ -123,6 +123,9 @@ TEST_F(Service, UploadRegisterFitDownload) {
   ASSERT_EQ(done["state"], "succeeded") << done.dump();
   EXPECT_EQ(done["result"]["postures"], 3);
   EXPECT_EQ(done["progress"]["done"], done["progress"]["total"]);
+  // Three postures are too few for a bone to be "flagged in most" of them (five at least).
+  ASSERT_TRUE(done["result"]["flagged_bones"].is_array()) << done.dump();
+  EXPECT_TRUE(done["result"]["flagged_bones"].empty()) << done.dump();
   // Every upload was ingested: point counts per bone on the posture, the points stored under
   // the content hashes of the posture's label map and image.
   for (int i = 0; i < 200; ++i) {

@@ -38,7 +38,8 @@ handkin_test(core_registration_test unit
   registration/phantom_registration_test.cc
   registration/coarse_grid_registration_test.cc
   registration/register_command_test.cc
-  registration/label_propagation_test.cc)
+  registration/label_propagation_test.cc
+  registration/review_summary_test.cc)
 
 handkin_test(core_fitting_test unit
   fitting/joint_observations_test.cc

@@ -10,6 +10,8 @@
 
 #include "api/requests.h"
 #include "core/io/json_parse.h"
+#include "core/io/pose_json.h"
+#include "core/registration/review_summary.h"
 #include "core/util/clock.h"
 #include "server/service/executor/registration_executor.h"
 #include "server/service/jobs/image_postures.h"
@@ -111,6 +113,27 @@ StatusOr<int64_t> RedrawReviewed(JobContext& c, const std::string& reference_nam
   return RedrawPropagated(c, *reference, redraw, store);
 }
 
+// The hand's bones whose poses need review in most postures (review_summary.h), over every
+// stored pose, as the job's result shows them. A stored document that does not read back is
+// left out of the count rather than failing work that is done.
+StatusOr<nlohmann::json> FlaggedBones(JobContext& c) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows, PoseStore(c.db).List(*c.job.hand_id));
+  std::vector<PoseRecord> records;
+  for (const PoseRow& row : rows) {
+    auto document = ParseJson(row.document);
+    if (!document.ok()) continue;
+    if (auto record = PoseRecordFromJson(*document); record.ok())
+      records.push_back(std::move(*record));
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (const BoneFlagCount& b : BonesFlaggedInMostPostures(records)) {
+    out.push_back({{"bone", std::string(NameOf(b.bone))},
+                   {"needs_review", b.needs_review},
+                   {"postures", b.postures}});
+  }
+  return out;
+}
+
 }  // namespace
 
 // Every posture without poses yet, against the reference posture (a posture whose poses an
@@ -120,7 +143,8 @@ StatusOr<int64_t> RedrawReviewed(JobContext& c, const std::string& reference_nam
 // is stored then in another round, on this worker (up to three rounds). Result: {"postures": n
 // stored, "poses": m, "from_images": postures registered into their images, "stale": postures
 // uploaded again meanwhile and not stored, "redrawn": propagated maps drawn again after a
-// person's review of a pose (RedrawReviewed)}.
+// person's review of a pose (RedrawReviewed), "flagged_bones": [{"bone", "needs_review",
+// "postures"}] for bones whose poses need review in most postures (review_summary.h)}.
 StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
   HANDKIN_ASSIGN_OR_RETURN(const nlohmann::json params, ParseJson(c.job.params));
   // Checked again here: a job queued by an older server (or written by hand) is data too.
@@ -199,11 +223,10 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     total.stale = labelled.stale + imaged.stale;
   }
   HANDKIN_ASSIGN_OR_RETURN(const int64_t redrawn, RedrawReviewed(c, reference_name));
-  return nlohmann::json{{"postures", total.postures},
-                        {"poses", total.poses},
-                        {"from_images", from_images},
-                        {"stale", total.stale},
-                        {"redrawn", redrawn}};
+  HANDKIN_ASSIGN_OR_RETURN(nlohmann::json flagged_bones, FlaggedBones(c));
+  return nlohmann::json{{"postures", total.postures}, {"poses", total.poses},
+                        {"from_images", from_images}, {"stale", total.stale},
+                        {"redrawn", redrawn},         {"flagged_bones", std::move(flagged_bones)}};
 }
 
 }  // namespace handkin
