@@ -47,7 +47,7 @@ done
 url=$(grep -o 'http://[0-9.:]*' "$out/serve.log" | head -1)
 echo "   $url (web form at $url/, API description at $url/openapi.json)"
 auth="Authorization: Bearer $token"
-source "$root/scripts/lib/service.sh"  # api, field, upload_postures, osim_summary
+source "$root/scripts/lib/service.sh"  # api, field, flagged_bones, upload_postures, osim_summary
 poll() { # job id -> waits, printing its progress (one updating line on a terminal, a line
          # per change otherwise); fails unless it succeeded
   local job=$1 state="" line="" last=""

@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <nanoflann.hpp>
 
 #include "core/geometry/rotation.h"
@@ -73,11 +74,12 @@ IcpTarget& IcpTarget::operator=(IcpTarget&&) noexcept = default;
 bool IcpOptions::IsValid(std::string* why) const {
   if (max_iterations < 1 || !(keep_fraction > 0.1 && keep_fraction <= 1) ||
       !(max_pair_distance_mm > 0) || !(start_factor >= 1) || max_source_points < 10 ||
-      normal_neighbours < 3 || !(robust_width == 0 || robust_width >= 1)) {
+      normal_neighbours < 3 ||
+      !(robust_width == 0 || (robust_width >= 1 && std::isfinite(robust_width)))) {
     *why =
         "ICP needs iterations >= 1, keep fraction in (0.1, 1], a positive pair distance, "
         "a start factor >= 1, >= 10 source points, >= 3 normal neighbours and a robust width "
-        "of 0 (off) or >= 1";
+        "of 0 (off) or a finite width >= 1";
     return false;
   }
   return true;
@@ -136,14 +138,20 @@ IcpResult IcpTarget::Refine(std::span<const Eigen::Vector3d> source, const Rigid
     Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     double sum_r2 = 0;
+    // The robust scale from the kept pairs (the trimmed ones are the far tail already), floored
+    // at a micrometre so that a fit that is all but exact weighs its pairs, not rounding noise.
+    // Where fewer than six pairs would keep any weight the problem is too thin to weigh: the
+    // pairs then count alike.
     double width = 0;
     if (o.robust_width > 0) {
       std::vector<double> abs_r(pairs.size());
       for (size_t k = 0; k < pairs.size(); ++k) abs_r[k] = std::abs(pairs[k].r);
       std::nth_element(abs_r.begin(), abs_r.begin() + static_cast<std::ptrdiff_t>(abs_r.size() / 2),
                        abs_r.end());
-      // Floored so that an exact fit (residuals all but zero) still moves.
       width = std::max(1e-3, o.robust_width * 1.4826 * abs_r[abs_r.size() / 2]);
+      const auto inside =
+          std::count_if(abs_r.begin(), abs_r.end(), [&](double r) { return r < width; });
+      if (inside < 6) width = 0;
     }
     for (const Pair& q : pairs) {
       Eigen::Matrix<double, 6, 1> j;

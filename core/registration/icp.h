@@ -29,11 +29,13 @@ struct IcpOptions {
   int max_source_points = 2500;  // reference points used (evenly strided)
   int normal_neighbours = 12;    // for the posture points' PCA normals
   // Each iteration weighs the kept pairs by Tukey's biweight of their residuals, zero beyond
-  // this many robust standard deviations (1.4826 x the median absolute residual; 4.685 is the
-  // usual width, 95 % efficient for Gaussian noise); 0: plain least squares. Trimming drops
-  // scattered outliers; a coherent patch of points displaced together (an image edge moved by
-  // a dark banding stripe along a small bone) is too many to trim and pulls a plain fit round
-  // (the distal phalanges' p90 from 3.2 to 2.3 deg at 0.38 mm, registration_bench).
+  // this many robust standard deviations (1.4826 x the median absolute residual of the kept
+  // pairs; 4.685 is the usual width, about 95 % efficient for Gaussian noise - taken after
+  // trimming, the scale is some 10 % low); 0: plain least squares. Trimming drops scattered
+  // outliers; a coherent patch of points displaced together (an image edge moved by a dark
+  // banding stripe along a small bone) is too many to trim and pulls a plain fit round
+  // (registration_bench, 20-posture phantom: the distal phalanges' p90 3.18 -> 2.33 deg at
+  // 0.38 mm, 3.18 -> 2.90 at 0.76 mm; figures per grid in the README).
   double robust_width = 4.685;
   bool IsValid(std::string* why) const;
 };

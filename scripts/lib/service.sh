@@ -12,10 +12,12 @@ field() { # python subscript ("['id']") -> that field of the JSON on stdin
   python3 -c "import json,sys; d=json.load(sys.stdin); print(eval('d' + sys.argv[1]))" "$1"
 }
 
-flagged_bones() { # a registration job's JSON on stdin -> "PD5 (19 of 20), ..." or "none"
+flagged_bones() { # a registration job's JSON on stdin -> "PD5 (20 of 20), ..." or "none"
+                  # ("unknown" when the server did not say)
   python3 -c "import json,sys
-b = json.load(sys.stdin)['result'].get('flagged_bones', [])
-print(', '.join('%s (%d of %d)' % (x['bone'], x['needs_review'], x['postures']) for x in b) or 'none')"
+r = json.load(sys.stdin)['result']
+b = r.get('flagged_bones')
+print('unknown' if b is None else ', '.join('%s (%d of %d)' % (x['bone'], x['needs_review'], x['postures']) for x in b) or 'none')"
 }
 
 upload_postures() { # hand dir [only] -> every p*_labels.nii.gz of dir and its p*_image.nii.gz

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
@@ -40,7 +41,15 @@ void ForEachSetting(const char* variable,
     const size_t comma = std::min(text.find(',', pos), text.size());
     const std::string item = text.substr(pos, comma - pos);
     const size_t eq = item.find('=');
-    f(item.substr(0, eq), std::atof(item.substr(eq + 1).c_str()));
+    // A value that is not a number whole is NaN, which ApplySettings refuses.
+    double value = std::nan("");
+    if (eq != std::string::npos) {
+      const std::string text_value = item.substr(eq + 1);
+      char* end = nullptr;
+      const double v = std::strtod(text_value.c_str(), &end);
+      if (!text_value.empty() && *end == '\0') value = v;
+    }
+    f(item.substr(0, eq), value);
     pos = comma + 1;
   }
 }
@@ -48,14 +57,20 @@ void ForEachSetting(const char* variable,
 bool ApplySettings(const char* variable, const SettingTable& table) {
   std::string unknown;
   std::vector<std::pair<const std::function<void(double)>*, double>> known;
+  std::string not_numbers;
   ForEachSetting(variable, [&](const std::string& k, double v) {
-    if (const auto it = table.find(k); it != table.end())
-      known.emplace_back(&it->second, v);
-    else
+    if (const auto it = table.find(k); it == table.end())
       unknown += " " + k;
+    else if (std::isnan(v))
+      not_numbers += " " + k;
+    else
+      known.emplace_back(&it->second, v);
   });
-  if (!unknown.empty()) {
-    std::fprintf(stderr, "%s: unknown setting(s)%s\n", variable, unknown.c_str());
+  if (!unknown.empty() || !not_numbers.empty()) {
+    if (!unknown.empty())
+      std::fprintf(stderr, "%s: unknown setting(s)%s\n", variable, unknown.c_str());
+    if (!not_numbers.empty())
+      std::fprintf(stderr, "%s: not a number:%s\n", variable, not_numbers.c_str());
     return false;
   }
   for (const auto& [set, v] : known) (*set)(v);

@@ -16,11 +16,13 @@ double Now();  // seconds, monotonic
 std::string Machine();
 
 // Calls f(key, value) for each "key=value" of the comma-separated list in the environment
-// variable, if it is set: the benchmarks' experiment switches.
+// variable, if it is set: the benchmarks' experiment switches (NaN for a value that is not a
+// number).
 void ForEachSetting(const char* variable, const std::function<void(const std::string&, double)>& f);
 
 // The same against a table of the keys a benchmark knows: each setter called with its value.
-// An unknown key (a typo) is named on stderr and nothing is applied: false.
+// An unknown key (a typo) or a value that is not a number is named on stderr and nothing is
+// applied: false.
 using SettingTable = std::map<std::string, std::function<void(double)>>;
 bool ApplySettings(const char* variable, const SettingTable& table);
 

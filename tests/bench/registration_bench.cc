@@ -106,10 +106,11 @@ int Main(int argc, char** argv) {
     const bool known = a == "--phantom" || a == "--postures" || a == "--open3d-postures" ||
                        a == "--threads" || a == "--open3d-voxel";
     if (!known || i + 1 >= argc) {
-      std::fprintf(stderr,
+      const bool help = a == "--help" || a == "-h";
+      std::fprintf(help ? stdout : stderr,
                    "usage: registration_bench [--phantom DIR] [--postures N] "
                    "[--open3d-postures K] [--open3d-voxel MM] [--threads T]\n");
-      return 2;
+      return help ? 0 : 2;
     }
     const char* v = argv[++i];
     if (a == "--phantom") {
@@ -122,8 +123,8 @@ int Main(int argc, char** argv) {
     if (end == v || *end != '\0' || !(x >= (a == "--postures" ? 1 : 0)) || x > 10000 ||
         (whole && x != std::floor(x)) || (!whole && !(x > 0))) {
       std::fprintf(stderr, "%s %s: %s\n", a.c_str(), v,
-                   whole ? "a whole number is needed (postures at least 1)"
-                         : "a positive voxel size (mm) is needed");
+                   whole ? "a whole number from 0 to 10000 is needed (postures at least 1)"
+                         : "a positive voxel size (mm) up to 10000 is needed");
       return 2;
     }
     if (a == "--postures") postures = static_cast<int>(x);
@@ -131,27 +132,13 @@ int Main(int argc, char** argv) {
     if (a == "--threads") threads = static_cast<int>(x);
     if (a == "--open3d-voxel") open3d_voxel = x;
   }
-  ThreadPool pool(threads);
-  std::filesystem::path tmp;
-  if (dir.empty()) {
-    tmp = std::filesystem::temp_directory_path() / fmt::format("handkin-bench-{}", ::getpid());
-    dir = tmp.string();
-    PhantomOptions p;
-    p.postures.count = postures;
-    ApplyPhantomSettings(p);  // HANDKIN_BENCH_PHANTOM: experiments (bench_settings.h)
-    std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
-    auto t = WritePhantom(p, dir, pool, NoProgress());
-    if (!t.ok()) {
-      std::fprintf(stderr, "%s\n", t.status().ToString().c_str());
-      return 1;
-    }
-  }
-  const PhantomTruth truth = *ReadPhantomTruth(dir + "/truth.json");
-  postures = std::min<int>(postures, static_cast<int>(truth.postures.size()) - 1);
-
+  // Settings first: a typo is refused before a phantom is generated.
   RegistrationOptions options;
   // Experiments: HANDKIN_BENCH_SET="stop=10,max_x=400,icp_points=2500" overrides options.
-  auto whole = [](int& field) { return [&field](double v) { field = static_cast<int>(v); }; };
+  // A whole-number setting given a fraction is rounded to the nearest.
+  auto whole = [](int& field) {
+    return [&field](double v) { field = static_cast<int>(std::lround(v)); };
+  };
   auto real = [](double& field) { return [&field](double v) { field = v; }; };
   ClusteringOptions& cl = options.clustering;
   IcpOptions& icp = options.icp;
@@ -180,6 +167,24 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "HANDKIN_BENCH_SET: %s\n", why.c_str());
     return 2;
   }
+  ThreadPool pool(threads);
+  std::filesystem::path tmp;
+  if (dir.empty()) {
+    tmp = std::filesystem::temp_directory_path() / fmt::format("handkin-bench-{}", ::getpid());
+    dir = tmp.string();
+    PhantomOptions p;
+    p.postures.count = postures;
+    ApplyPhantomSettings(p);  // HANDKIN_BENCH_PHANTOM: experiments (bench_settings.h)
+    std::fprintf(stderr, "generating a %d-posture phantom in %s ...\n", postures, dir.c_str());
+    auto t = WritePhantom(p, dir, pool, NoProgress());
+    if (!t.ok()) {
+      std::fprintf(stderr, "%s\n", t.status().ToString().c_str());
+      return 1;
+    }
+  }
+  const PhantomTruth truth = *ReadPhantomTruth(dir + "/truth.json");
+  postures = std::min<int>(postures, static_cast<int>(truth.postures.size()) - 1);
+
   double t_points = 0;
   auto points_of = [&](const TruthPosture& tp) {
     const double t0 = Now();

@@ -3,9 +3,11 @@
 // results are stored is decided here; the postures are registered by the server's executor
 // (server/service/executor/: this process's threads, or Slurm array tasks).
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <memory>
+#include <optional>
 #include <set>
 
 #include "api/requests.h"
@@ -114,17 +116,31 @@ StatusOr<int64_t> RedrawReviewed(JobContext& c, const std::string& reference_nam
 }
 
 // The hand's bones whose poses need review in most postures (review_summary.h), over every
-// stored pose, as the job's result shows them. A stored document that does not read back is
-// left out of the count rather than failing work that is done.
-StatusOr<nlohmann::json> FlaggedBones(JobContext& c) {
-  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows, PoseStore(c.db).List(*c.job.hand_id));
-  std::vector<PoseRecord> records;
-  for (const PoseRow& row : rows) {
-    auto document = ParseJson(row.document);
-    if (!document.ok()) continue;
-    if (auto record = PoseRecordFromJson(*document); record.ok())
-      records.push_back(std::move(*record));
+// stored pose, as the job's result shows them; nullopt where the poses cannot be read. The
+// poses are committed by then: a summary of them never fails the work that made them.
+std::optional<nlohmann::json> FlaggedBones(JobContext& c) {
+  auto rows = PoseStore(c.db).List(*c.job.hand_id);
+  if (!rows.ok()) {
+    spdlog::warn("job {}: no flagged_bones, the poses were not read: {}", c.job.id,
+                 rows.status().ToString());
+    return std::nullopt;
   }
+  std::vector<PoseRecord> records;
+  int unread = 0;
+  for (const PoseRow& row : *rows) {
+    auto document = ParseJson(row.document);
+    if (!document.ok()) {
+      ++unread;
+      continue;
+    }
+    auto record = PoseRecordFromJson(*document);
+    if (!record.ok()) {
+      ++unread;
+      continue;
+    }
+    records.push_back(std::move(*record));
+  }
+  if (unread > 0) spdlog::warn("job {}: {} stored poses did not read back", c.job.id, unread);
   nlohmann::json out = nlohmann::json::array();
   for (const BoneFlagCount& b : BonesFlaggedInMostPostures(records)) {
     out.push_back({{"bone", std::string(NameOf(b.bone))},
@@ -223,10 +239,13 @@ StatusOr<nlohmann::json> RunRegistrationJob(JobContext& c) {
     total.stale = labelled.stale + imaged.stale;
   }
   HANDKIN_ASSIGN_OR_RETURN(const int64_t redrawn, RedrawReviewed(c, reference_name));
-  HANDKIN_ASSIGN_OR_RETURN(nlohmann::json flagged_bones, FlaggedBones(c));
-  return nlohmann::json{{"postures", total.postures}, {"poses", total.poses},
-                        {"from_images", from_images}, {"stale", total.stale},
-                        {"redrawn", redrawn},         {"flagged_bones", std::move(flagged_bones)}};
+  nlohmann::json result{{"postures", total.postures},
+                        {"poses", total.poses},
+                        {"from_images", from_images},
+                        {"stale", total.stale},
+                        {"redrawn", redrawn}};
+  if (auto flagged = FlaggedBones(c)) result["flagged_bones"] = std::move(*flagged);
+  return result;
 }
 
 }  // namespace handkin

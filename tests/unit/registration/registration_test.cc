@@ -205,6 +205,8 @@ TEST(Icp, HoldsAgainstAPatchOfPointsDisplacedTogether) {
       AngDist(target.Refine(x.points, truth, IcpOptions{}).motion.rotation, truth.rotation));
   std::printf("started at the truth: plain ICP %.2f deg off, robust %.2f deg\n", plain_deg,
               robust_deg);
+  EXPECT_GT(plain_deg, 0.3) << "the patch must pull a plain fit, or this tests nothing";
+  EXPECT_LT(robust_deg, 0.25);
   EXPECT_LT(robust_deg, 0.5 * plain_deg);
 }
 
@@ -214,7 +216,7 @@ TEST(Icp, RefusesARobustWidthThatWouldWeighAwayTheInliers) {
   EXPECT_TRUE(o.IsValid(&why)) << why;
   o.robust_width = 0;  // plain least squares
   EXPECT_TRUE(o.IsValid(&why)) << why;
-  for (double bad : {0.5, -1.0, std::nan("")}) {
+  for (double bad : {0.5, -1.0, std::nan(""), HUGE_VAL}) {
     o.robust_width = bad;
     why.clear();
     EXPECT_FALSE(o.IsValid(&why)) << bad;
