@@ -127,6 +127,7 @@ IcpResult IcpTarget::Refine(std::span<const Eigen::Vector3d> source, const Rigid
   };
   if (pair_up(initial, o.max_pair_distance_mm)) result.initial_rms_mm = rms();
   double limit = o.start_factor * o.max_pair_distance_mm;
+  std::vector<double> abs_r;  // the robust scale's workspace, reused by every iteration
   for (result.iterations = 0; result.iterations < o.max_iterations; ++result.iterations) {
     const bool final_limit = limit <= o.max_pair_distance_mm;
     if (!pair_up(result.motion, limit)) break;
@@ -144,7 +145,7 @@ IcpResult IcpTarget::Refine(std::span<const Eigen::Vector3d> source, const Rigid
     // pairs then count alike.
     double width = 0;
     if (o.robust_width > 0) {
-      std::vector<double> abs_r(pairs.size());
+      abs_r.resize(pairs.size());
       for (size_t k = 0; k < pairs.size(); ++k) abs_r[k] = std::abs(pairs[k].r);
       std::nth_element(abs_r.begin(), abs_r.begin() + static_cast<std::ptrdiff_t>(abs_r.size() / 2),
                        abs_r.end());

@@ -963,23 +963,13 @@ StatusOr<Report> SqliteBackend::GetReport(const api::Principal& who, const std::
   HANDKIN_ASSIGN_OR_RETURN(const std::shared_ptr<const Model> m, VisibleModel(who, model));
   HANDKIN_ASSIGN_OR_RETURN(Database * db, Db());
   // Every pose of the model's hand (the model is visible, so its hand is).
-  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows,
-                           PoseStore(*db).List(m->hand.value_or("")));
-  std::vector<PoseRecord> poses;
-  poses.reserve(rows.size());
-  for (const PoseRow& r : rows) {
-    // A stored pose that cannot be read (written by another version, damaged) is left out of
-    // the report, not the report refused.
-    StatusOr<nlohmann::json> document = ParseJson(r.document);
-    StatusOr<PoseRecord> pose =
-        document.ok() ? PoseRecordFromJson(*document) : StatusOr<PoseRecord>(document.status());
-    if (!pose.ok()) {
-      spdlog::warn("report of model {}: pose {}/{} left out: {}", model, r.posture, r.bone,
-                   pose.status().ToString());
-      continue;
-    }
-    poses.push_back(std::move(*pose));
-  }
+  // A stored pose that cannot be read (written by another version, damaged) is left out of
+  // the report, not the report refused.
+  std::vector<std::string> unreadable;
+  HANDKIN_ASSIGN_OR_RETURN(std::vector<PoseRecord> poses,
+                           PoseStore(*db).ListRecords(m->hand.value_or(""), unreadable));
+  for (const std::string& why : unreadable)
+    spdlog::warn("report of model {}: pose {} left out", model, why);
   Report report = BuildReport(*m, std::move(poses));
   if (const StatusOr<Hand> hand = HandStore(*db).Visible(m->hand.value_or(""), ViewerOf(who));
       hand.ok())

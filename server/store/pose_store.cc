@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include "core/io/json_parse.h"
+#include "core/io/pose_json.h"
+
 namespace handkin {
 namespace {
 
@@ -24,6 +27,23 @@ StatusOr<std::vector<PoseRow>> PoseStore::List(const std::string& hand, int limi
       "LIMIT ? OFFSET ?");
   s.Bind(1, hand).Bind(2, limit).Bind(3, offset);
   return Rows(s);
+}
+
+StatusOr<std::vector<PoseRecord>> PoseStore::ListRecords(const std::string& hand,
+                                                         std::vector<std::string>& unreadable) {
+  HANDKIN_ASSIGN_OR_RETURN(const std::vector<PoseRow> rows, List(hand));
+  std::vector<PoseRecord> out;
+  out.reserve(rows.size());
+  for (const PoseRow& r : rows) {
+    StatusOr<nlohmann::json> document = ParseJson(r.document);
+    StatusOr<PoseRecord> pose =
+        document.ok() ? PoseRecordFromJson(*document) : StatusOr<PoseRecord>(document.status());
+    if (pose.ok())
+      out.push_back(std::move(*pose));
+    else
+      unreadable.push_back(fmt::format("{}/{}: {}", r.posture, r.bone, pose.status().ToString()));
+  }
+  return out;
 }
 
 StatusOr<PoseRow> PoseStore::Get(const std::string& hand, const std::string& posture,

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "api/records.h"
+#include "core/registration/pose_record.h"
 #include "core/util/status.h"
 #include "server/store/database.h"
 
@@ -17,6 +18,11 @@ class PoseStore {
 
   // By posture, then bone; up to `limit` from `offset` (limit < 0: all).
   StatusOr<std::vector<PoseRow>> List(const std::string& hand, int limit = -1, int64_t offset = 0);
+  // Every pose of the hand decoded (core/io/pose_json.h), by posture then bone. A stored
+  // document that does not read back (written by another version, damaged) is left out and
+  // named in `unreadable` ("posture/bone: why"): a summary of many poses is not refused for one.
+  StatusOr<std::vector<PoseRecord>> ListRecords(const std::string& hand,
+                                                std::vector<std::string>& unreadable);
   // kNotFound "pose-not-found".
   StatusOr<PoseRow> Get(const std::string& hand, const std::string& posture,
                         const std::string& bone);

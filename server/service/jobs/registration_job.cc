@@ -12,7 +12,6 @@
 
 #include "api/requests.h"
 #include "core/io/json_parse.h"
-#include "core/io/pose_json.h"
 #include "core/registration/review_summary.h"
 #include "core/util/clock.h"
 #include "server/service/executor/registration_executor.h"
@@ -119,30 +118,17 @@ StatusOr<int64_t> RedrawReviewed(JobContext& c, const std::string& reference_nam
 // stored pose, as the job's result shows them; nullopt where the poses cannot be read. The
 // poses are committed by then: a summary of them never fails the work that made them.
 std::optional<nlohmann::json> FlaggedBones(JobContext& c) {
-  auto rows = PoseStore(c.db).List(*c.job.hand_id);
-  if (!rows.ok()) {
+  std::vector<std::string> unreadable;
+  auto records = PoseStore(c.db).ListRecords(*c.job.hand_id, unreadable);
+  if (!records.ok()) {
     spdlog::warn("job {}: no flagged_bones, the poses were not read: {}", c.job.id,
-                 rows.status().ToString());
+                 records.status().ToString());
     return std::nullopt;
   }
-  std::vector<PoseRecord> records;
-  int unread = 0;
-  for (const PoseRow& row : *rows) {
-    auto document = ParseJson(row.document);
-    if (!document.ok()) {
-      ++unread;
-      continue;
-    }
-    auto record = PoseRecordFromJson(*document);
-    if (!record.ok()) {
-      ++unread;
-      continue;
-    }
-    records.push_back(std::move(*record));
-  }
-  if (unread > 0) spdlog::warn("job {}: {} stored poses did not read back", c.job.id, unread);
+  for (const std::string& why : unreadable)
+    spdlog::warn("job {}: pose {} left out of flagged_bones", c.job.id, why);
   nlohmann::json out = nlohmann::json::array();
-  for (const BoneFlagCount& b : BonesFlaggedInMostPostures(records)) {
+  for (const BoneFlagCount& b : BonesFlaggedInMostPostures(*records)) {
     out.push_back({{"bone", std::string(NameOf(b.bone))},
                    {"needs_review", b.needs_review},
                    {"postures", b.postures}});
