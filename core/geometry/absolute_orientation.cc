@@ -19,7 +19,8 @@ Eigen::Matrix3d AlignVectors(const Eigen::Vector3d& a, const Eigen::Vector3d& b)
     Eigen::Vector3d perp = a.unitOrthogonal();
     return Rot(perp, M_PI);
   }
-  return Rot(axis / s, std::atan2(s, c));
+  const double h = std::hypot(s, c);  // 1 for unit a and b, up to rounding
+  return RotFromCosSin(axis / s, c / h, s / h);
 }
 
 }  // namespace
@@ -54,7 +55,10 @@ std::optional<RigidTransform> AlignThreePoints(const std::array<Eigen::Vector3d,
     c += yc.dot(xp);
     s += xp.cross(yc).dot(uy);
   }
-  const Eigen::Matrix3d r = Rot(uy, std::atan2(s, c)) * r_plane;
+  // theta = atan2(s, c), taken by its cosine and sine: this runs for every hypothesis.
+  const double h = std::hypot(s, c);
+  const Eigen::Matrix3d r =
+      (h > 0 ? RotFromCosSin(uy, c / h, s / h) : Eigen::Matrix3d::Identity()) * r_plane;
   return RigidTransform{r, cy - r * cx};
 }
 

@@ -36,12 +36,18 @@ double AngleFromHaarRadius(double rho) {
 }  // namespace
 
 Eigen::Vector3d HaarBallFromRotation(const Eigen::Matrix3d& rotation) {
-  const Eigen::Vector3d v = RotationVectorFromMatrix(rotation);
-  const double t = v.norm();
-  if (t < 1e-300) return Eigen::Vector3d::Zero();
+  // From the unit quaternion (w, v) with w >= 0: the angle t = 2 atan2(|v|, w), its sine
+  // 2 w |v|, and the axis v / |v|. Clustering maps every hypothesis here, so no second
+  // trigonometric call and no detour through the rotation vector.
+  Eigen::Quaterniond q(rotation);
+  q.normalize();
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double vn = q.vec().norm();
+  if (vn < 1e-300) return Eigen::Vector3d::Zero();
+  const double t = 2.0 * std::atan2(vn, q.w());
   // For small t, (t - sin t) loses digits; its series t^3/6 - t^5/120 does not.
-  const double f = t < 1e-3 ? t * t * t / 6.0 - std::pow(t, 5) / 120.0 : t - std::sin(t);
-  return v * (std::cbrt(f / kPi) / t);
+  const double f = t < 1e-3 ? t * t * t / 6.0 - std::pow(t, 5) / 120.0 : t - 2.0 * q.w() * vn;
+  return q.vec() * (std::cbrt(f / kPi) / vn);
 }
 
 Eigen::Matrix3d RotationFromHaarBall(const Eigen::Vector3d& r) {

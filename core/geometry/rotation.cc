@@ -9,9 +9,11 @@
 namespace handkin {
 
 Eigen::Matrix3d Rot(const Eigen::Vector3d& a, double q) {
-  const double c = std::cos(q);
+  return RotFromCosSin(a, std::cos(q), std::sin(q));
+}
+
+Eigen::Matrix3d RotFromCosSin(const Eigen::Vector3d& a, double c, double s) {
   const double cp = 1.0 - c;
-  const double s = std::sin(q);
   Eigen::Matrix3d r;
   r << c + cp * a.x() * a.x(), cp * a.x() * a.y() - a.z() * s, cp * a.x() * a.z() + a.y() * s,
       cp * a.x() * a.y() + a.z() * s, c + cp * a.y() * a.y(), cp * a.y() * a.z() - a.x() * s,

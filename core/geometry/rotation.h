@@ -13,6 +13,9 @@ class Rng;
 
 // eq. 10: the rotation by angle q (radians, right-handed) about the unit axis a.
 Eigen::Matrix3d Rot(const Eigen::Vector3d& a, double q);
+// The same rotation from the angle's cosine and sine (c^2 + s^2 = 1), for callers that have
+// them without the angle: it saves an atan2 and a sincos.
+Eigen::Matrix3d RotFromCosSin(const Eigen::Vector3d& a, double c, double s);
 
 // eq. 2: the angle of the rotation that carries r1 into r2, in [0, pi]. Computed from the
 // quaternion of r2 * r1^T (2 atan2(|v|, |w|)) rather than acos of the trace, which loses

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <tuple>
 #include <unordered_map>
 
 #include "core/geometry/absolute_orientation.h"
@@ -67,8 +68,10 @@ Eigen::Matrix3d TriangleFrame(const Eigen::Vector3d& p1, const Eigen::Vector3d& 
   return f;
 }
 
+// 0 below -kEdge, 2 above kEdge, else 1; without branches, which the normals' components
+// would mispredict a third of the time in the tables' inner loop.
 int Bin(double v) {
-  return v < -kEdge ? 0 : (v > kEdge ? 2 : 1);
+  return static_cast<int>(v >= -kEdge) + static_cast<int>(v > kEdge);
 }
 
 uint32_t ExactKey(const Eigen::Matrix3d& frame, const std::array<Eigen::Vector3d, 3>& normals) {
@@ -86,15 +89,20 @@ void TolerantKeys(const Eigen::Matrix3d& frame, const std::array<Eigen::Vector3d
   for (const auto& n : normals) {
     const Eigen::Vector3d c = frame * n;
     for (int a = 0; a < 3; ++a) {
-      const int b = Bin(c[a]);
+      const uint32_t b = static_cast<uint32_t>(Bin(c[a]));
       int other = -1;
       if (std::abs(c[a] - kEdge) < kSlack) other = b == 1 ? 2 : 1;
       if (std::abs(c[a] + kEdge) < kSlack) other = b == 1 ? 0 : 1;
       const size_t m = keys.size();
+      if (other < 0 || m >= 64) {
+        for (size_t i = 0; i < m; ++i) keys[i] = keys[i] * 3 + b;
+        continue;
+      }
+      // Every key so far splits in two: this bin and its neighbour.
+      keys.resize(std::min<size_t>(64, 2 * m));
       for (size_t i = 0; i < m; ++i) {
-        if (other >= 0 && keys.size() < 64)
-          keys.push_back(keys[i] * 3 + static_cast<uint32_t>(other));
-        keys[i] = keys[i] * 3 + static_cast<uint32_t>(b);
+        if (m + i < keys.size()) keys[m + i] = keys[i] * 3 + static_cast<uint32_t>(other);
+        keys[i] = keys[i] * 3 + b;
       }
     }
   }
@@ -168,20 +176,25 @@ CongruentTriples FileCongruentTriples(const TriplePointSet& y, const std::vector
   return t;
 }
 
+// `thirds` is the caller's scratch, reused across the few hundred draws of an estimate.
 std::optional<Triple> DrawTriple(const TriplePointSet& x, const std::vector<uint8_t>& active,
-                                 const Shape& s, double tol, Rng& rng) {
+                                 const Shape& s, double tol, Rng& rng,
+                                 std::vector<uint32_t>& thirds) {
   const int i = static_cast<int>(rng.UniformInt(static_cast<uint64_t>(x.size())));
   if (!active[i]) return std::nullopt;
   const auto shell_a = x.Shell(i, s.a, tol);
   if (shell_a.empty()) return std::nullopt;
   const auto& j = shell_a[rng.UniformInt(shell_a.size())];
   if (!active[j.index]) return std::nullopt;
-  std::vector<uint32_t> thirds;
+  thirds.clear();
+  // |b - s.b| <= tol, compared squared (no square root per candidate).
+  const double b_lo = std::max(0.0, s.b - tol), b_hi = s.b + tol;
+  const double b_lo2 = b_lo * b_lo, b_hi2 = b_hi * b_hi;
+  const Eigen::Vector3d& pj = x.point(static_cast<int>(j.index));
   for (const auto& k : x.Shell(i, s.c, tol)) {
     if (!active[k.index] || k.index == j.index) continue;
-    const double b =
-        (x.point(static_cast<int>(j.index)) - x.point(static_cast<int>(k.index))).norm();
-    if (std::abs(b - s.b) <= tol) thirds.push_back(k.index);
+    const double b2 = (pj - x.point(static_cast<int>(k.index))).squaredNorm();
+    if (b2 >= b_lo2 && b2 <= b_hi2) thirds.push_back(k.index);
   }
   if (thirds.empty()) return std::nullopt;
   return Triple{static_cast<uint32_t>(i), j.index, thirds[rng.UniformInt(thirds.size())]};
@@ -203,9 +216,13 @@ uint64_t BinKey(const Eigen::Matrix<double, 6, 1>& u) {
 }
 
 // Flat-kernel mean shift from `start`; returns the mode and the members within the kernel.
+// `drift`, if given, receives the farthest the mode went from the start.
 std::pair<Eigen::Matrix<double, 6, 1>, std::vector<int>> MeanShift(
-    const std::vector<Eigen::Matrix<double, 6, 1>>& u, Eigen::Matrix<double, 6, 1> m) {
+    const std::vector<Eigen::Matrix<double, 6, 1>>& u, Eigen::Matrix<double, 6, 1> m,
+    double* drift = nullptr) {
   std::vector<int> members;
+  const Eigen::Matrix<double, 6, 1> start = m;
+  if (drift) *drift = 0;
   for (int it = 0; it < 30; ++it) {
     members.clear();
     Eigen::Matrix<double, 6, 1> sum = Eigen::Matrix<double, 6, 1>::Zero();
@@ -219,6 +236,7 @@ std::pair<Eigen::Matrix<double, 6, 1>, std::vector<int>> MeanShift(
     const Eigen::Matrix<double, 6, 1> next = sum / static_cast<double>(members.size());
     const double step = (next - m).norm();
     m = next;
+    if (drift) *drift = std::max(*drift, (m - start).norm());
     if (step < 1e-3) break;
   }
   return {m, members};
@@ -312,18 +330,17 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
     return u;
   };
 
-  std::vector<uint32_t> matches;
+  std::vector<uint32_t> matches, thirds;
   for (est.x_triples = 0; est.x_triples < o.max_x_triples && best_bin < o.stop_count;
        ++est.x_triples) {
     const size_t s = static_cast<size_t>(est.x_triples) % shapes.size();
-    const auto xt = DrawTriple(x, xa, *shapes[s], tol, rng);
+    const auto xt = DrawTriple(x, xa, *shapes[s], tol, rng, thirds);
     if (!xt) continue;
     std::array<Eigen::Vector3d, 3> xp, xn;
     for (int v = 0; v < 3; ++v) {
       xp[v] = x.point(static_cast<int>((*xt)[v]));
       xn[v] = x.normal(static_cast<int>((*xt)[v]));
     }
-    matches.clear();
     matches.clear();
     for (uint32_t ti : tables[s]->Lookup(ExactKey(TriangleFrame(xp[0], xp[1], xp[2]), xn))) {
       const Triple& yt = tables[s]->triples[ti];
@@ -418,12 +435,33 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   // antipodes are one rotation, and near the identity its scale is even.
   const RigidTransform pivot = mean_motion(modes[chosen].members);
   const Eigen::Vector3d pivot_d = pivot.CentroidDisplacement(centroid);
+  // Only hypotheses within kReach bandwidths of the pivot can join a kernel whose centre
+  // stays within kReach - 1 of it; the others are sent far away without their Haar-ball
+  // coordinates (two thirds of an estimate's hypotheses, and the costliest step per
+  // hypothesis). Should the mode drift farther, the shift is redone over all of them.
+  constexpr double kReach = 2.5;
+  const double max_rotation_deg = [&] {
+    const double rho = kReach * o.rotation_bandwidth;
+    return rho >= 1 ? 180.0 : RadToDeg(RotationAngle(RotationFromHaarBall({rho, 0, 0})));
+  }();
+  const double min_trace = 1 + 2 * std::cos(DegToRad(std::min(180.0, max_rotation_deg + 0.1)));
+  const double max_d2 = std::pow(kReach * o.translation_bandwidth_mm, 2);
+  auto local_of = [&](size_t k, bool all) -> Eigen::Matrix<double, 6, 1> {
+    const Eigen::Vector3d dd = hyps[k].displacement - pivot_d;
+    if (!all && (dd.squaredNorm() > max_d2 ||
+                 (pivot.rotation.array() * hyps[k].motion.rotation.array()).sum() < min_trace)) {
+      return Eigen::Matrix<double, 6, 1>::Constant(1e6);
+    }
+    return coordinates(pivot.rotation.transpose() * hyps[k].motion.rotation, dd);
+  };
   std::vector<Eigen::Matrix<double, 6, 1>> local(hyps.size());
-  for (size_t k = 0; k < hyps.size(); ++k) {
-    local[k] = coordinates(pivot.rotation.transpose() * hyps[k].motion.rotation,
-                           hyps[k].displacement - pivot_d);
+  for (size_t k = 0; k < hyps.size(); ++k) local[k] = local_of(k, false);
+  double drift = 0;
+  auto [mode, members] = MeanShift(local, Eigen::Matrix<double, 6, 1>::Zero(), &drift);
+  if (drift > kReach - 1) {
+    for (size_t k = 0; k < hyps.size(); ++k) local[k] = local_of(k, true);
+    std::tie(mode, members) = MeanShift(local, Eigen::Matrix<double, 6, 1>::Zero());
   }
-  const auto [mode, members] = MeanShift(local, Eigen::Matrix<double, 6, 1>::Zero());
   if (members.empty()) return std::nullopt;
   std::vector<Eigen::Matrix3d> rs;
   Eigen::Vector3d d = Eigen::Vector3d::Zero();
