@@ -424,9 +424,10 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
       on += y_distance.Distance(m * x.point(i)) <= o.fit_tolerance_mm;
     return static_cast<double>(on) / x.size();
   };
-  size_t chosen = 0;
-  for (size_t k = 0; k < modes.size(); ++k) {
-    if (modes[k].members.size() * 4 < modes[0].members.size()) break;
+  size_t chosen = 0, close = 0;  // close: the maxima that come close to the largest
+  while (close < modes.size() && modes[close].members.size() * 4 >= modes[0].members.size())
+    ++close;
+  for (size_t k = 0; close > 1 && k < close; ++k) {  // a lone maximum needs no weighing
     modes[k].fit = fit_of(mean_motion(modes[k].members));
     if (modes[k].fit > modes[chosen].fit) chosen = k;
   }
