@@ -34,6 +34,43 @@ struct IcpTarget::Index {
   const Eigen::Vector3d& NormalOf(uint32_t i);
 };
 
+namespace {
+
+// A nanoflann result set for the one nearest point closer than a bound: the tree prunes every
+// branch beyond the bound from the first node on. ICP seeds it with the pairing limit and with
+// last iteration's partner (the motion moved a little since), which makes the search a few
+// node visits; the answer is the exact nearest point within the bound.
+class NearestWithin {
+ public:
+  explicit NearestWithin(double bound2) : best_(bound2) {}
+  void Seed(double d2, uint32_t index) {
+    if (d2 < best_) {
+      best_ = d2;
+      index_ = index;
+      found_ = true;
+    }
+  }
+  size_t size() const { return found_ ? 1 : 0; }
+  bool full() const { return true; }  // prune by worstDist() from the start
+  bool addPoint(double d2, uint32_t index) {
+    Seed(d2, index);
+    return true;
+  }
+  double worstDist() const { return best_; }
+  bool found() const { return found_; }
+  uint32_t index() const { return index_; }
+  double distance2() const { return best_; }
+
+ private:
+  double best_;
+  uint32_t index_ = 0;
+  bool found_ = false;
+};
+
+constexpr uint32_t kNoPartner = 0xFFFFFFFFu;
+
+}  // namespace
+
 IcpTarget::IcpTarget(std::span<const Eigen::Vector3d> points, int normal_neighbours)
     : index_(std::make_unique<Index>()) {
   index_->cloud.points.assign(points.begin(), points.end());
@@ -105,15 +142,21 @@ IcpResult IcpTarget::Refine(std::span<const Eigen::Vector3d> source, const Rigid
   };
   std::vector<Pair> pairs;
   pairs.reserve(src.size());
+  std::vector<uint32_t> partner(src.size(), kNoPartner);  // each source point's last nearest
   // Pairs within max_distance, trimmed to the keep_fraction closest along the normals.
   auto pair_up = [&](const RigidTransform& motion, double max_distance) {
     pairs.clear();
     const double max_d2 = max_distance * max_distance;
-    for (const auto& x : src) {
-      const Eigen::Vector3d p = motion * x;
-      uint32_t j;
-      double d2;
-      if (index_->tree->knnSearch(p.data(), 1, &j, &d2) != 1 || d2 > max_d2) continue;
+    for (size_t s = 0; s < src.size(); ++s) {
+      const Eigen::Vector3d p = motion * src[s];
+      // The nearest point within max_distance; none, and the point has no pair.
+      NearestWithin nearest(max_d2 * (1 + 1e-12));
+      if (partner[s] != kNoPartner)
+        nearest.Seed((p - index_->cloud.points[partner[s]]).squaredNorm(), partner[s]);
+      index_->tree->findNeighbors(nearest, p.data(), nanoflann::SearchParams());
+      if (!nearest.found() || nearest.distance2() > max_d2) continue;
+      const uint32_t j = nearest.index();
+      partner[s] = j;
       const Eigen::Vector3d& n = index_->NormalOf(j);
       pairs.push_back({p, n, (p - index_->cloud.points[j]).dot(n)});
     }
