@@ -427,7 +427,11 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
   e.centroid = reference.points.centroid;
   const uint64_t seed = BoneSeed(o, posture, e.bone);
   const TriplePointSet y_triples = TriplePointSet::Build(y, o.subsample, MixSeed(seed, 1));
-  const PointDistanceGrid y_distance = PointDistanceGrid::Build(y.points, 0.5, 3.0);
+  // Clustering asks only whether a point lies within fit_tolerance of Y: distances beyond it
+  // need not be known, and the grid's margin need only hold a point that close (plus a
+  // half cell of rounding), which keeps a small bone's grid a third smaller.
+  const PointDistanceGrid y_distance =
+      PointDistanceGrid::Build(y.points, 0.5, o.clustering.fit_tolerance_mm + 1.0);
   Rng table_rng(MixSeed(seed, 2));
   const CongruentTripleTables tables =
       CongruentTripleTables::Build(reference.triples, y_triples, o.clustering, table_rng);
