@@ -317,10 +317,16 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
 
   const double max_residual2 = 3.0 * (1.5 * tol) * (1.5 * tol);
   const double min_normal_cos = 0.5;
+  // Sized for a typical estimate's few hundred hypotheses, so that they are not regrown.
+  const size_t expected = static_cast<size_t>(o.max_x_triples);
   std::vector<Hypothesis> hyps;
   std::vector<Eigen::Matrix<double, 6, 1>> us;
   std::unordered_map<uint64_t, int> bins;
   std::vector<uint64_t> keys;  // each hypothesis's bin
+  hyps.reserve(expected);
+  us.reserve(expected);
+  keys.reserve(expected);
+  bins.reserve(expected);
   int best_bin = 0;
   ClusteringEstimate est;
   auto coordinates = [&](const Eigen::Matrix3d& r, const Eigen::Vector3d& d) {
@@ -380,14 +386,18 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   // Density maxima by mean shift from the fullest bins.
   std::vector<std::pair<int, uint64_t>> ranked;
   for (const auto& [key, count] : bins) ranked.emplace_back(count, key);
-  std::sort(ranked.begin(), ranked.end(), std::greater<>());
+  // Only the fullest 2 x modes start a shift; (count, key) pairs are distinct, so their
+  // order is the full sort's.
+  const size_t starts = std::min(ranked.size(), static_cast<size_t>(2 * o.modes));
+  std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(starts),
+                    ranked.end(), std::greater<>());
   struct Mode {
     Eigen::Matrix<double, 6, 1> u;
     std::vector<int> members;
     double fit = 0;
   };
   std::vector<Mode> modes;
-  for (size_t r = 0; r < ranked.size() && r < static_cast<size_t>(2 * o.modes); ++r) {
+  for (size_t r = 0; r < starts; ++r) {
     Eigen::Matrix<double, 6, 1> start = Eigen::Matrix<double, 6, 1>::Zero();
     int n = 0;
     for (size_t k = 0; k < us.size(); ++k) {
