@@ -46,5 +46,21 @@ TEST(HaarBall, RoundTrips) {
             1e-15);
 }
 
+TEST(HaarBall, IsTheRotationVectorScaledToTheCubeRootOfTheHaarMeasure) {
+  // The definition, r = v / |v| * cbrt((t - sin t) / pi) with t = |v| the angle, against the
+  // quaternion shortcut the clustering uses, from near the identity to near a half turn.
+  Rng rng(54);
+  for (double angle : {1e-6, 1e-3, 0.01, 0.5, 2.0, 3.0, M_PI - 1e-6}) {
+    for (int i = 0; i < 50; ++i) {
+      const Eigen::Vector3d v = RandomUnitVector(rng) * angle;
+      const double t = v.norm();
+      const double f = t < 1e-3 ? t * t * t / 6.0 - std::pow(t, 5) / 120.0 : t - std::sin(t);
+      const Eigen::Vector3d expected = v / t * std::cbrt(f / M_PI);
+      const Eigen::Vector3d r = HaarBallFromRotation(MatrixFromRotationVector(v));
+      EXPECT_LT((r - expected).norm(), 1e-9 * std::max(1.0, expected.norm())) << "angle " << angle;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace handkin
