@@ -794,10 +794,13 @@ TEST_F(Service, SlowClientsAreCutOff) {
   server_ = std::make_unique<ServerProcess>(data_, "--read-timeout-seconds 1");
   boost::asio::io_context ioc;
   boost::asio::ip::tcp::socket socket(ioc);
+  // The clock starts before the connection: the server's timer starts when it accepts, so a
+  // client descheduled between connecting and writing (a loaded CI machine) must not make
+  // the wait look shorter than the timeout.
+  const auto start = std::chrono::steady_clock::now();
   socket.connect(
       {boost::asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(server_->port())});
   boost::asio::write(socket, boost::asio::buffer(std::string("GET /healthz HTTP/1.1\r\n")));
-  const auto start = std::chrono::steady_clock::now();
   char byte;
   boost::system::error_code ec;
   socket.read_some(boost::asio::buffer(&byte, 1), ec);  // blocks until the server gives up
