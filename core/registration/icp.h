@@ -26,7 +26,10 @@ struct IcpOptions {
   // to it over the first iterations, so a start a few degrees off still finds its pairs.
   double max_pair_distance_mm = 1.5;
   double start_factor = 3.0;
-  int max_source_points = 2500;  // reference points used (evenly strided)
+  // Reference points are taken at a stride of (their count / this), rounded down: between
+  // this many and twice as many are used. Rounding up instead (never more than this) cost
+  // accuracy: registration_bench's median 0.261 -> 0.277 deg on seed 11 at 0.38 mm.
+  int max_source_points = 2500;
   int normal_neighbours = 12;    // for the posture points' PCA normals
   // Each iteration weighs the kept pairs by Tukey's biweight of their residuals, zero beyond
   // this many robust standard deviations (1.4826 x the median absolute residual of the kept

@@ -447,9 +447,9 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
   const RigidTransform pivot = mean_motion(modes[chosen].members);
   const Eigen::Vector3d pivot_d = pivot.CentroidDisplacement(centroid);
   // Only hypotheses within kReach bandwidths of the pivot can join a kernel whose centre
-  // stays within kReach - 1 of it; the others are sent far away without their Haar-ball
-  // coordinates (two thirds of an estimate's hypotheses, and the costliest step per
-  // hypothesis). Should the mode drift farther, the shift is redone over all of them.
+  // stays within kReach - 1 of it; the others (the other maxima's and the scattered ones) are
+  // sent far away without their Haar-ball coordinates, the costliest step per hypothesis.
+  // Should the mode drift farther, the shift is redone over all of them: the result is exact.
   constexpr double kReach = 2.5;
   const double max_rotation_deg = [&] {
     const double rho = kReach * o.rotation_bandwidth;
