@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <tuple>
 #include <unordered_map>
 
@@ -455,7 +456,10 @@ std::optional<ClusteringEstimate> EstimatePoseByClustering(const TriplePointSet&
     const double rho = kReach * o.rotation_bandwidth;
     return rho >= 1 ? 180.0 : RadToDeg(RotationAngle(RotationFromHaarBall({rho, 0, 0})));
   }();
-  const double min_trace = 1 + 2 * std::cos(DegToRad(std::min(180.0, max_rotation_deg + 0.1)));
+  // Beyond a half turn no rotation is excluded (a trace rounded below -1 must not be).
+  const double min_trace = max_rotation_deg + 0.1 >= 180.0
+                               ? -std::numeric_limits<double>::infinity()
+                               : 1 + 2 * std::cos(DegToRad(max_rotation_deg + 0.1));
   const double max_d2 = std::pow(kReach * o.translation_bandwidth_mm, 2);
   auto local_of = [&](size_t k, bool all) -> Eigen::Matrix<double, 6, 1> {
     const Eigen::Vector3d dd = hyps[k].displacement - pivot_d;

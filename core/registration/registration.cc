@@ -429,9 +429,11 @@ BonePoseEstimate RegisterBone(const ReferenceBone& reference, const BonePoints& 
   const TriplePointSet y_triples = TriplePointSet::Build(y, o.subsample, MixSeed(seed, 1));
   // Clustering asks only whether a point lies within fit_tolerance of Y: distances beyond it
   // need not be known, and the grid's margin need only hold a point that close (plus a
-  // half cell of rounding), which keeps a small bone's grid a third smaller.
-  const PointDistanceGrid y_distance =
-      PointDistanceGrid::Build(y.points, 0.5, o.clustering.fit_tolerance_mm + 1.0);
+  // half cell of rounding), which keeps a small bone's grid a third smaller. The margin is a
+  // whole number of cells, so the cells lie where a wider grid's would.
+  constexpr double kCell = 0.5;
+  const PointDistanceGrid y_distance = PointDistanceGrid::Build(
+      y.points, kCell, kCell * std::ceil((o.clustering.fit_tolerance_mm + 1.0) / kCell));
   Rng table_rng(MixSeed(seed, 2));
   const CongruentTripleTables tables =
       CongruentTripleTables::Build(reference.triples, y_triples, o.clustering, table_rng);

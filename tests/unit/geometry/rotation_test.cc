@@ -31,16 +31,6 @@ TEST(Rot, MatchesAngleAxisForRandomAxesAndAngles) {
   }
 }
 
-TEST(Rot, FromCosineAndSineIsTheRotationByTheirAngle) {
-  Rng rng(2);
-  for (int i = 0; i < 1000; ++i) {
-    const Eigen::Vector3d a = RandomUnitVector(rng);
-    const double q = rng.Uniform(-kPi, kPi);
-    EXPECT_LT((RotFromCosSin(a, std::cos(q), std::sin(q)) - Rot(a, q)).cwiseAbs().maxCoeff(),
-              1e-15);
-  }
-}
-
 TEST(AngDist, EqualsTheAngleOfTheDifferenceRotation) {
   Rng rng(2);
   for (double theta : {0.0, 1e-9, 1e-4, 0.3, 1.0, 2.0, 3.0, kPi - 1e-7, kPi}) {

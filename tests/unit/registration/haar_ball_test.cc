@@ -57,8 +57,17 @@ TEST(HaarBall, IsTheRotationVectorScaledToTheCubeRootOfTheHaarMeasure) {
       const double f = t < 1e-3 ? t * t * t / 6.0 - std::pow(t, 5) / 120.0 : t - std::sin(t);
       const Eigen::Vector3d expected = v / t * std::cbrt(f / M_PI);
       const Eigen::Vector3d r = HaarBallFromRotation(MatrixFromRotationVector(v));
-      EXPECT_LT((r - expected).norm(), 1e-9 * std::max(1.0, expected.norm())) << "angle " << angle;
+      // Relative: the reference's t - sin t itself loses some ten digits near t = 1e-3.
+      EXPECT_LT((r - expected).norm(), 1e-9 * expected.norm()) << "angle " << angle;
     }
+  }
+  // The identity is the centre; a half turn (w = 0, either sign of the axis) is the surface.
+  EXPECT_EQ(HaarBallFromRotation(Eigen::Matrix3d::Identity()).norm(), 0.0);
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Vector3d axis = RandomUnitVector(rng);
+    const Eigen::Vector3d r = HaarBallFromRotation(Rot(axis, M_PI));
+    EXPECT_NEAR(r.norm(), 1.0, 1e-12);
+    EXPECT_NEAR(std::abs(r.dot(axis)), 1.0, 1e-12);
   }
 }
 
