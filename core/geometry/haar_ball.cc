@@ -39,15 +39,15 @@ Eigen::Vector3d HaarBallFromRotation(const Eigen::Matrix3d& rotation) {
   // From the unit quaternion (w, v) with w >= 0: the angle t = 2 atan2(|v|, w), its sine
   // 2 w |v|, and the axis v / |v|. Clustering maps every hypothesis here, so no second
   // trigonometric call and no detour through the rotation vector.
-  Eigen::Quaterniond q(rotation);
-  q.normalize();
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const double vn = q.vec().norm();
+  const Eigen::Vector4d q = QuaternionFromMatrix(rotation);  // w >= 0
+  const double w = q[0];
+  const Eigen::Vector3d v = q.tail<3>();
+  const double vn = v.norm();
   if (vn < 1e-300) return Eigen::Vector3d::Zero();
-  const double t = 2.0 * std::atan2(vn, q.w());
+  const double t = 2.0 * std::atan2(vn, w);
   // For small t, (t - sin t) loses digits; its series t^3/6 - t^5/120 does not.
-  const double f = t < 1e-3 ? t * t * t / 6.0 - std::pow(t, 5) / 120.0 : t - 2.0 * q.w() * vn;
-  return q.vec() * (std::cbrt(f / kPi) / vn);
+  const double f = t < 1e-3 ? t * t * t / 6.0 - std::pow(t, 5) / 120.0 : t - 2.0 * w * vn;
+  return v * (std::cbrt(f / kPi) / vn);
 }
 
 Eigen::Matrix3d RotationFromHaarBall(const Eigen::Vector3d& r) {

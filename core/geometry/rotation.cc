@@ -44,13 +44,12 @@ Eigen::Matrix3d MatrixFromQuaternion(const Eigen::Vector4d& wxyz) {
 }
 
 Eigen::Vector3d RotationVectorFromMatrix(const Eigen::Matrix3d& r) {
-  Eigen::Quaterniond q(r);
-  q.normalize();
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const double vn = q.vec().norm();
+  const Eigen::Vector4d q = QuaternionFromMatrix(r);  // w >= 0
+  const Eigen::Vector3d v = q.tail<3>();
+  const double vn = v.norm();
   if (vn < 1e-300) return Eigen::Vector3d::Zero();
-  const double angle = 2.0 * std::atan2(vn, q.w());
-  return q.vec() * (angle / vn);
+  const double angle = 2.0 * std::atan2(vn, q[0]);
+  return v * (angle / vn);
 }
 
 Eigen::Matrix3d MatrixFromRotationVector(const Eigen::Vector3d& v) {

@@ -16,8 +16,7 @@ std::vector<BoneFlagCount> BonesFlaggedInMostPostures(const std::vector<PoseReco
   }
   std::vector<BoneFlagCount> out;
   for (const BoneFlagCount& c : counts) {
-    if (c.postures > 0 && c.postures >= o.min_postures && c.needs_review > o.min_share * c.postures)
-      out.push_back(c);
+    if (c.postures >= o.min_postures && c.needs_review > o.min_share * c.postures) out.push_back(c);
   }
   return out;
 }
